@@ -1,0 +1,12 @@
+// The list of softdeca subcommands, in the order `softdeca --help` shows them.
+#include "cli/command.hpp"
+
+namespace softdeca::cli {
+
+void register_info(Registrar& r);
+
+void register_all(Registrar& r) {
+  register_info(r);
+}
+
+}  // namespace softdeca::cli

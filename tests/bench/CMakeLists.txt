@@ -1,0 +1,8 @@
+# Google Benchmark programs (not run by ctest): build with the rest, run by hand or by
+# `softdeca bench`. Each writes its figures with --benchmark_out=FILE.json.
+# softdeca_add_bench(NAME n SOURCES ... LIBS ...)
+function(softdeca_add_bench)
+  cmake_parse_arguments(B "" "NAME" "SOURCES;LIBS" ${ARGN})
+  add_executable(${B_NAME} ${B_SOURCES})
+  target_link_libraries(${B_NAME} PRIVATE benchmark::benchmark ${B_LIBS})
+endfunction()

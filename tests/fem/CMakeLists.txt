@@ -1,0 +1,1 @@
+# tests of src/fem (add with softdeca_add_test)

@@ -1,0 +1,1 @@
+# tests of src/lhm (add with softdeca_add_test)

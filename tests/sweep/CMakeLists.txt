@@ -1,0 +1,1 @@
+# tests of src/sweep (add with softdeca_add_test)
