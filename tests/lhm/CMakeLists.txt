@@ -1,1 +1,6 @@
-# tests of src/lhm (add with softdeca_add_test)
+# Tests of lhm: each *.cmake fragment here registers its tests (softdeca_add_test / _cli_test),
+# so parallel work adds files instead of editing one list.
+file(GLOB _fragments CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(_f IN LISTS _fragments)
+  include(${_f})
+endforeach()

@@ -1,1 +1,6 @@
-softdeca_add_test(NAME mpi_parallel_h5 SOURCES test_parallel_h5.cpp LIBS softdeca_mpi RANKS 2 LABELS unit)
+# Tests of mpi: each *.cmake fragment here registers its tests (softdeca_add_test / _cli_test),
+# so parallel work adds files instead of editing one list.
+file(GLOB _fragments CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(_f IN LISTS _fragments)
+  include(${_f})
+endforeach()

@@ -1,0 +1,79 @@
+#pragma once
+// The FEM as the sweep sees it: one head, many (material, weights) samples.
+// Implemented in src/fem (head_simulator.cpp). The sweep (src/sweep, mpi/) uses only this header.
+#include <mpi.h>
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/summary.hpp"
+#include "lhm/head_model.hpp"
+
+namespace softdeca::fem {
+
+/// Parameters of one material (units: E in kPa, density in kg/m^3). Validated on parse.
+struct MaterialParams {
+  std::string model = "stable-neo-hookean";  ///< registered material name
+  double youngs_kpa = 5.0;
+  double poisson = 0.45;
+  double density = 1000.0;
+};
+
+/// Materials of a head: per region, optionally per named local region later.
+struct HeadMaterials {
+  MaterialParams fat;
+  MaterialParams muscle;
+  double muscle_strength = 1.0;  ///< k_m: scales the activation stiffness
+};
+
+/// Why/how a solve ended.
+struct SolveStats {
+  bool converged = false;
+  int newton_iterations = 0;
+  int load_steps = 0;
+  int cutbacks = 0;
+  std::string snes_reason;       ///< PETSc's SNESConvergedReason name of the last solve
+  double residual_norm = 0.0;
+  double min_det_F = 0.0;
+  double seconds = 0.0;
+  double assembly_seconds = 0.0, linear_solve_seconds = 0.0;
+  Json to_json() const;
+};
+
+struct SampleResult {
+  RowMatX3d skin;       ///< #S by 3 simulated skin positions (mm)
+  RowMatX3d linear;     ///< #S by 3 linear-rig positions for the same weights (mm)
+  SolveStats stats;
+};
+
+/// Solver controls for one sample (retries shrink `initial_step`).
+struct SolveControls {
+  double initial_step = 0.25;  ///< pseudo-time step of the load continuation (0, 1]
+  double min_step = 1.0 / 256;
+  double rtol = 1e-8, atol = 1e-10;
+  int max_newton = 50;
+};
+
+/// One identity's FEM, built once (tets, activation data, PETSc objects) and reused for any
+/// number of samples. Every PETSc object lives on `comm` (PETSC_COMM_SELF for one rank).
+class HeadSimulator {
+ public:
+  HeadSimulator(const lhm::HeadModel& model, const std::vector<std::string>& effects, MPI_Comm comm);
+  ~HeadSimulator();
+  HeadSimulator(const HeadSimulator&) = delete;
+  HeadSimulator& operator=(const HeadSimulator&) = delete;
+
+  /// Quasi-static solve for one expression. Never throws for non-convergence: the result's
+  /// stats say converged=false and why.
+  SampleResult solve(const HeadMaterials& materials, const std::array<double, 52>& weights,
+                     const SolveControls& controls = {});
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+}  // namespace softdeca::fem
