@@ -1,0 +1,44 @@
+#pragma once
+// Geometric queries on triangle meshes, backed by CGAL (AABB trees, exact predicates,
+// Polygon_mesh_processing). All CGAL code lives in geometry.cpp: include this header, not CGAL.
+#include <memory>
+
+#include "core/mesh.hpp"
+
+namespace softdeca::lhm {
+
+/// Number of pairs of faces of `mesh` that intersect (CGAL PMP self_intersections; faces sharing
+/// a vertex or edge only through that element do not count).
+int count_self_intersections(const TriMesh& mesh);
+
+/// Whether any face of `a` intersects any face of `b` (CGAL PMP do_intersect on the surfaces).
+bool surfaces_intersect(const TriMesh& a, const TriMesh& b);
+
+/// Fast repeated queries against one closed surface (built once).
+class SurfaceQuery {
+ public:
+  explicit SurfaceQuery(const TriMesh& mesh);
+  ~SurfaceQuery();
+  SurfaceQuery(SurfaceQuery&&) noexcept;
+  SurfaceQuery& operator=(SurfaceQuery&&) noexcept;
+
+  /// Whether p lies strictly inside the closed surface (CGAL Side_of_triangle_mesh).
+  bool inside(const Eigen::Vector3d& p) const;
+  /// Unsigned distance from p to the surface and the closest point.
+  double distance(const Eigen::Vector3d& p, Eigen::Vector3d* closest = nullptr) const;
+  /// Signed distance: negative inside.
+  double signed_distance(const Eigen::Vector3d& p) const;
+  /// First intersection of the ray origin + t * dir (t > 0) with the surface, farthest if
+  /// `farthest`. Returns t, or a negative value if the ray misses.
+  double ray_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, bool farthest) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Minimum over the vertices of `inner` of the distance to `outer` (a cheap, conservative
+/// layer-thickness measure once `inner` is known to lie inside `outer`).
+double min_vertex_distance(const TriMesh& inner, const TriMesh& outer);
+
+}  // namespace softdeca::lhm
