@@ -41,4 +41,19 @@ class SurfaceQuery {
 /// layer-thickness measure once `inner` is known to lie inside `outer`).
 double min_vertex_distance(const TriMesh& inner, const TriMesh& outer);
 
+/// Soft-tissue depth (skin to skull) per skin vertex, two measures:
+///   along_normal  #S  distance along the inward vertex normal -n to the first skull hit; where
+///                     that ray misses the skull within `max_ray_mm` (nose tip over the nasal
+///                     aperture, eye openings), the nearest-bone distance instead
+///   nearest       #S  distance to the nearest skull point
+///   ray_hit       #S  1 where along_normal came from a ray hit, 0 where it fell back
+/// Forensic tables (Stephan & Simpson 2008; De Greef et al. 2006) measure perpendicular to the
+/// skin, i.e. along_normal; nearest is a lower bound on it.
+struct TissueDepth {
+  Eigen::VectorXd along_normal, nearest;
+  Eigen::VectorXi ray_hit;
+};
+TissueDepth soft_tissue_depth(const TriMesh& skin, const TriMesh& skull,
+                              double max_ray_mm = 40.0);
+
 }  // namespace softdeca::lhm
