@@ -1,6 +1,8 @@
 #pragma once
 // Geometric queries on triangle meshes, backed by CGAL (AABB trees, exact predicates,
 // Polygon_mesh_processing). All CGAL code lives in geometry.cpp: include this header, not CGAL.
+#include <cstdint>
+#include <functional>
 #include <memory>
 
 #include "core/mesh.hpp"
@@ -55,5 +57,29 @@ struct TissueDepth {
 };
 TissueDepth soft_tissue_depth(const TriMesh& skin, const TriMesh& skull,
                               double max_ray_mm = 40.0);
+
+/// A scalar field over space (mm -> value).
+using ScalarField = std::function<double(const Eigen::Vector3d&)>;
+
+struct ImplicitMeshOptions {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< inside the surface
+  double radius = 100.0;     ///< bounding sphere about `centre` (the field is > 0 on it)
+  ScalarField facet_size;    ///< wanted facet size (mm) at a point; empty: `default_size`
+  double default_size = 3.0;
+  double facet_distance = 0.2;  ///< max distance of facet centres to the surface (mm)
+  double facet_angle = 30.0;    ///< min facet angle (degrees)
+  std::uint32_t seed = 0;       ///< CGAL random seed (initial points): fixed = deterministic
+};
+
+/// Closed, outward triangle surface of {f = 0} for a field negative inside (CGAL Mesh_3:
+/// Labeled_mesh_domain_3::create_implicit_mesh_domain, make_mesh_3 with facet criteria only,
+/// facets_in_complex_3_to_triangle_mesh). Only the component(s) reached by Mesh_3's initial
+/// rays from `centre` are guaranteed; mesh one component per call.
+TriMesh mesh_implicit_surface(const ScalarField& f, const ImplicitMeshOptions& options);
+
+/// CGAL PMP isotropic_remeshing to `edge_mm` of the faces whose centroid passes `select` (all
+/// faces when empty); the rest stays as is. Deterministic.
+void isotropic_remesh(TriMesh& mesh, double edge_mm, int iterations = 3,
+                      const std::function<bool(const Eigen::Vector3d&)>& select = {});
 
 }  // namespace softdeca::lhm

@@ -27,6 +27,23 @@ struct TemplateOptions {
 /// muscle_table, landmarks (skin vertices + skull points), jaw_pivot, jaw_axis.
 void build_template_geometry(HeadModel& model, const TemplateOptions& options);
 
+/// Unit fibre direction of muscle `muscle` (index into model.muscle_table) near point p: the
+/// tangent of the muscle's sweep (origin -> insertion; along the loop for ring muscles) at the
+/// cross-section nearest p. Relies on the template's muscle vertex layout (ring-major rings of
+/// 12 vertices, plus 2 cap centres for open tubes), which warps and fits preserve.
+Eigen::Vector3d muscle_fibre_direction(const HeadModel& model, int muscle,
+                                       const Eigen::Vector3d& p);
+
+/// Soft-tissue depth at the named landmarks (see soft_tissue_depth in geometry.hpp for the two
+/// measures): along the inward skin normal to the first skull hit (nearest bone where that ray
+/// misses within 40 mm, e.g. nose_tip), and to the nearest skull point.
+struct LandmarkDepth {
+  std::string name;
+  double along_normal = 0, nearest = 0;
+  bool ray_hit = false;
+};
+std::vector<LandmarkDepth> landmark_tissue_depths(const HeadModel& model);
+
 /// Shrink-wrapped icospheres of level `level` around skin, muscles and skull: fills skin_wrap,
 /// muscle_wrap, skull_wrap (same F), skull_wrap_part. Guarantees no self-intersections, strict
 /// nesting skull < skull_wrap < muscle_wrap < skin_wrap with at least `min_thickness_mm` between

@@ -1,0 +1,25 @@
+// Soft-tissue depth at the landmarks (no CGAL here: SurfaceQuery does the queries).
+#include "lhm/geometry.hpp"
+#include "lhm/pipeline.hpp"
+
+namespace softdeca::lhm {
+
+std::vector<LandmarkDepth> landmark_tissue_depths(const HeadModel& model) {
+  // Only the landmark vertices: a one-vertex-per-landmark probe of soft_tissue_depth's rule.
+  const SurfaceQuery bone(model.skull);
+  const RowMatX3d N = vertex_normals(model.skin);
+  std::vector<LandmarkDepth> out;
+  for (const Landmark& l : model.landmarks) {
+    LandmarkDepth d;
+    d.name = l.name;
+    const Eigen::Vector3d p = model.skin.V.row(l.skin_vertex);
+    d.nearest = bone.distance(p);
+    const double t = bone.ray_hit(p, -Eigen::Vector3d(N.row(l.skin_vertex)), false);
+    d.ray_hit = t > 0 && t <= 40.0;
+    d.along_normal = d.ray_hit ? t : d.nearest;
+    out.push_back(d);
+  }
+  return out;
+}
+
+}  // namespace softdeca::lhm
