@@ -93,11 +93,20 @@ bool SurfaceQuery::inside(const Eigen::Vector3d& p) const {
   return (*impl_->side)(to_point(p)) == CGAL::ON_BOUNDED_SIDE;
 }
 
-double SurfaceQuery::distance(const Eigen::Vector3d& p, Eigen::Vector3d* closest) const {
+double SurfaceQuery::distance(const Eigen::Vector3d& p, Eigen::Vector3d* closest,
+                              int* face) const {
   const Point q = to_point(p);
-  const Point c = impl_->tree.closest_point(q);
-  if (closest) *closest = to_eigen(c);
-  return std::sqrt(CGAL::squared_distance(q, c));
+  const auto pp = impl_->tree.closest_point_and_primitive(q);
+  if (closest) *closest = to_eigen(pp.first);
+  if (face) *face = static_cast<int>(pp.second.idx());
+  return std::sqrt(CGAL::squared_distance(q, pp.first));
+}
+
+bool SurfaceQuery::intersects_triangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                       const Eigen::Vector3d& c) const {
+  const K::Triangle_3 t(to_point(a), to_point(b), to_point(c));
+  if (t.is_degenerate()) return impl_->tree.do_intersect(K::Segment_3(to_point(a), to_point(b)));
+  return impl_->tree.do_intersect(t);
 }
 
 double SurfaceQuery::signed_distance(const Eigen::Vector3d& p) const {

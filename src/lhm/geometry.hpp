@@ -26,8 +26,12 @@ class SurfaceQuery {
 
   /// Whether p lies strictly inside the closed surface (CGAL Side_of_triangle_mesh).
   bool inside(const Eigen::Vector3d& p) const;
-  /// Unsigned distance from p to the surface and the closest point.
-  double distance(const Eigen::Vector3d& p, Eigen::Vector3d* closest = nullptr) const;
+  /// Unsigned distance from p to the surface, the closest point and the index of its face.
+  double distance(const Eigen::Vector3d& p, Eigen::Vector3d* closest = nullptr,
+                  int* face = nullptr) const;
+  /// Whether triangle (a, b, c) intersects the surface (exact predicate, AABB tree).
+  bool intersects_triangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                           const Eigen::Vector3d& c) const;
   /// Signed distance: negative inside.
   double signed_distance(const Eigen::Vector3d& p) const;
   /// First intersection of the ray origin + t * dir (t > 0) with the surface, farthest if
