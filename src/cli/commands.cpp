@@ -4,9 +4,11 @@
 namespace softdeca::cli {
 
 void register_info(Registrar& r);
+void register_template(Registrar& r);
 
 void register_all(Registrar& r) {
   register_info(r);
+  register_template(r);
 }
 
 }  // namespace softdeca::cli

@@ -45,8 +45,9 @@ void embed_skin(HeadModel& model);
 /// invariant fails.
 Json check_model(const HeadModel& model);
 
-/// The template (geometry + wraps + tets + embedding + blendshapes).
-HeadModel build_template(const TemplateOptions& options);
+/// The template (geometry + wraps + tets + embedding + blendshapes). If `timings` is given, it
+/// receives the wall time of each stage in seconds ({"geometry": s, "wraps": s, ...}).
+HeadModel build_template(const TemplateOptions& options, Json* timings = nullptr);
 
 // ---- rig (arkit.cpp, blendshapes.cpp) ----
 
