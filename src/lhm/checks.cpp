@@ -231,13 +231,15 @@ Json check_model(const HeadModel& m) {
                                    {"skin_to_skin_wrap", min_vertex_distance(m.skin, m.skin_wrap)}};
     if (!(std::min(t_sm, t_ms) > 0)) problems.push_back("zero layer thickness between wraps");
 
-    // ---- soft-tissue depth: skin vertex to the nearest skull point ----
+    // ---- soft-tissue depth: along the inward skin normal to the skull (forensic convention;
+    // nearest-bone distance where the ray misses), see soft_tissue_depth ----
     if (m.skull.num_faces() > 0) {
-      const SurfaceQuery skull(m.skull);
+      const TissueDepth tdv = soft_tissue_depth(m.skin, m.skull);
       std::vector<double> depth;
       const std::vector<int> face = face_region(m, q_skin_wrap);
-      for (int v : face) depth.push_back(skull.distance(m.skin.V.row(v).transpose()));
+      for (int v : face) depth.push_back(tdv.along_normal[v]);
       Json td;
+      td["measure"] = "along the inward skin normal to the first skull hit (nearest bone where it misses)";
       td["face"] = percentiles(depth);
       td["face"]["vertices"] = static_cast<int>(face.size());
       td["face"]["region"] = "skin vertices with normal z >= 0.3, between menton and forehead, within 10 mm of skin_wrap";
@@ -250,8 +252,10 @@ Json check_model(const HeadModel& m) {
           problems.push_back("landmark " + l.name + " has no valid skin vertex");
           continue;
         }
-        const double d = skull.distance(m.skin.V.row(l.skin_vertex).transpose());
+        const double d = tdv.along_normal[l.skin_vertex];
         e["depth_mm"] = d;
+        e["nearest_bone_mm"] = tdv.nearest[l.skin_vertex];
+        e["ray_hit"] = tdv.ray_hit[l.skin_vertex] == 1;
         if (auto r = forensic_range(l.name)) {
           const bool in = d >= r->lo && d <= r->hi;
           e["forensic_range_mm"] = {r->lo, r->hi};
