@@ -1,0 +1,130 @@
+// The tet stages on the real procedural template (small level): conforming split, exact volume,
+// embedding, muscle labels, and every check_model invariant.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <map>
+
+#include "lhm/geometry.hpp"
+#include "lhm/pipeline.hpp"
+#include "lhm/tet_layers.hpp"
+
+using namespace softdeca;
+
+namespace {
+
+constexpr int kLevel = 3;
+
+/// Template anatomy and wraps, built once for all tests of this program.
+const lhm::HeadModel& base_model() {
+  static const lhm::HeadModel m = [] {
+    lhm::HeadModel h;
+    lhm::TemplateOptions opt;
+    opt.level = kLevel;
+    h.level = kLevel;
+    lhm::build_template_geometry(h, opt);
+    lhm::build_wraps(h, kLevel);
+    return h;
+  }();
+  return m;
+}
+
+lhm::HeadModel with_tets(int layers) {
+  lhm::HeadModel m = base_model();
+  lhm::build_tet_layers(m, layers);
+  lhm::embed_skin(m);
+  return m;
+}
+
+Eigen::Vector3d centroid(const TetMesh& mesh, int t) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 4; ++i) c += mesh.V.row(mesh.T(t, i)).transpose();
+  return c / 4.0;
+}
+
+}  // namespace
+
+TEST(Template, ConformingSplitExactVolumeAllLayers) {
+  for (int layers : {1, 2, 3}) {
+    const lhm::HeadModel m = with_tets(layers);
+    const TetMesh& T = m.tets.mesh;
+    const int nw = m.skull_wrap.num_vertices(), nf = m.skull_wrap.num_faces();
+    // Triangle use counts: 2 for interior, 1 for the skull_wrap (shell 0) and skin_wrap
+    // (shell 2K) faces, nothing else.
+    std::map<std::array<int, 3>, int> use;
+    for (int t = 0; t < T.num_tets(); ++t)
+      for (int k = 0; k < 4; ++k) {
+        std::array<int, 3> f;
+        for (int i = 0, j = 0; i < 4; ++i)
+          if (i != k) f[j++] = T.T(t, i);
+        std::sort(f.begin(), f.end());
+        ++use[f];
+      }
+    int boundary = 0, bad = 0;
+    for (const auto& [tri, n] : use) {
+      const bool inner = tri[2] < nw, outer = tri[0] >= 2 * layers * nw;
+      if (inner || outer) ++boundary;
+      if (n != (inner || outer ? 1 : 2)) ++bad;
+    }
+    EXPECT_EQ(bad, 0) << "layers " << layers;
+    EXPECT_EQ(boundary, 2 * nf) << "layers " << layers;
+    const Eigen::VectorXd vol = lhm::tet_volumes(T);
+    EXPECT_GT(vol.minCoeff(), 0.0);
+    const double between = enclosed_volume(m.skin_wrap) - enclosed_volume(m.skull_wrap);
+    EXPECT_NEAR(vol.sum() / between, 1.0, 1e-9) << "layers " << layers;
+  }
+}
+
+TEST(Template, EmbeddingReproducesSkin) {
+  const lhm::HeadModel m = with_tets(2);
+  const auto& e = m.embedding;
+  const TetMesh& T = m.tets.mesh;
+  int inside = 0;
+  for (int v = 0; v < m.skin.num_vertices(); ++v) {
+    ASSERT_GE(e.tet[v], 0);
+    Eigen::RowVector3d x = Eigen::RowVector3d::Zero();
+    for (int i = 0; i < 4; ++i) x += e.bary(v, i) * T.V.row(T.T(e.tet[v], i));
+    if (e.dist[v] > 0) {
+      ASSERT_NEAR((x - m.skin.V.row(v)).norm(), e.dist[v], 1e-6);
+      continue;
+    }
+    ++inside;
+    ASSERT_LT((x - m.skin.V.row(v)).norm(), 1e-9) << "vertex " << v;
+  }
+  EXPECT_EQ(inside + e.num_outside, m.skin.num_vertices());
+  EXPECT_GT(inside, m.skin.num_vertices() / 2);
+}
+
+TEST(Template, MuscleTetsLieInsideTheirMuscle) {
+  const lhm::HeadModel m = with_tets(2);
+  const TetMesh& T = m.tets.mesh;
+  std::vector<lhm::SurfaceQuery> q;
+  for (const auto& mu : m.muscle_table) {
+    TriMesh s;
+    s.V = m.muscles.V;
+    s.F = m.muscles.F.middleRows(mu.first_face, mu.num_faces);
+    q.emplace_back(s);
+  }
+  int labelled = 0;
+  for (int t = 0; t < T.num_tets(); ++t) {
+    const int mu = m.tets.muscle[t];
+    if (mu < 0) continue;
+    ++labelled;
+    ASSERT_LT(mu, static_cast<int>(q.size()));
+    ASSERT_TRUE(q[mu].inside(centroid(T, t))) << "tet " << t << " muscle " << m.muscle_table[mu].name;
+    ASSERT_NEAR(m.tets.fibre.row(t).norm(), 1.0, 1e-12);
+  }
+  EXPECT_GT(labelled, 0);
+}
+
+TEST(Template, CheckModelOk) {
+  const lhm::HeadModel m = with_tets(2);
+  const Json j = lhm::check_model(m);
+  EXPECT_TRUE(j["ok"].get<bool>()) << j["problems"].dump(2);
+  EXPECT_EQ(j["wrap_self_intersections"]["skin_wrap"].get<int>(), 0);
+  EXPECT_GT(j["min_layer_thickness_mm"]["skull_wrap_to_muscle_wrap"].get<double>(), 0.0);
+  EXPECT_GT(j["min_layer_thickness_mm"]["muscle_wrap_to_skin_wrap"].get<double>(), 0.0);
+  EXPECT_TRUE(j["tet_conformity"]["conforming"].get<bool>());
+  EXPECT_GT(j["tissue_depth_mm"]["face"]["vertices"].get<int>(), 0);
+}
