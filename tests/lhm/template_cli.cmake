@@ -2,7 +2,7 @@
 function(softdeca_template_cli_test name mode regex)
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:softdeca> "-DARGS=${ARGN}"
     -DMODE=${mode} "-DREGEX=${regex}" -DOUT=${CMAKE_CURRENT_BINARY_DIR}/${name}_out
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_template_cli.cmake)
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_template_cli.cmake)
   set_tests_properties(${name} PROPERTIES LABELS "cli;pipeline" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 600)
 endfunction()
 softdeca_template_cli_test(cli_template_level2 good "" --level 2 --layers 1)

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <array>
 #include <map>
 #include <numeric>
@@ -258,4 +259,23 @@ TEST(CheckModel, SyntheticHeadOkAndBrokenHeadNot) {
   lhm::HeadModel moved = m;
   moved.embedding.bary.row(3) << 1, 0, 0, 0;
   EXPECT_FALSE(lhm::check_model(moved)["ok"].get<bool>());
+}
+
+TEST(TetLayers, SaveLoadRoundTrip) {
+  lhm::HeadModel m = test::synthetic_head(2, /*dent=*/true);
+  lhm::build_tet_layers(m, 2);
+  lhm::embed_skin(m);
+  const auto dir = std::filesystem::temp_directory_path() / "softdeca_test_tet_roundtrip";
+  std::filesystem::remove_all(dir);
+  lhm::save_model(m, dir);
+  const lhm::HeadModel r = lhm::load_model(dir);
+  EXPECT_EQ(r.tets.mesh.T, m.tets.mesh.T);
+  EXPECT_EQ(r.tets.mesh.V, m.tets.mesh.V);
+  EXPECT_EQ(r.tets.region, m.tets.region);
+  EXPECT_EQ(r.tets.muscle, m.tets.muscle);
+  EXPECT_EQ(r.tets.node_class, m.tets.node_class);
+  EXPECT_EQ(r.embedding.tet, m.embedding.tet);
+  EXPECT_EQ(r.embedding.bary, m.embedding.bary);
+  EXPECT_EQ(r.embedding.num_outside, m.embedding.num_outside);
+  std::filesystem::remove_all(dir);
 }

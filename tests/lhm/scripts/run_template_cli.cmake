@@ -1,3 +1,4 @@
+# Not a test fragment (tests/lhm/*.cmake are): run by template_cli.cmake with cmake -P.
 # softdeca template CLI checks. MODE=good: runs ARGS, expects exit 0, summary.json with
 # "ok": true and every model file in OUT. MODE=bad: expects exit 2 and OUT not created.
 file(REMOVE_RECURSE "${OUT}")
