@@ -93,9 +93,9 @@ bool is_ring_muscle(const Muscle& m) {
   return m.group.rfind("orbicularis", 0) == 0 || m.name.rfind("orbicularis", 0) == 0;
 }
 
-// One muscle as the labelling sees it: its closed surface, its box, and its axis (the segment
-// origin->insertion, or for ring muscles a circle fitted to its vertices by PCA: centre = mean,
-// normal = direction of least variance, radius = mean in-plane distance).
+// One muscle as the labelling sees it: its closed surface, its box, and its axis for resolving
+// overlaps (the segment origin->insertion, or for ring muscles a circle fitted to its vertices
+// by PCA: centre = mean, normal = direction of least variance, radius = mean in-plane distance).
 struct MuscleShape {
   SurfaceQuery query;
   Eigen::AlignedBox3d box;
@@ -134,12 +134,10 @@ struct MuscleShape {
     return (p - (origin + t * ab)).norm();
   }
 
-  /// Unit fibre direction at p: origin->insertion, or the ring's tangent n x (p - c).
-  Eigen::Vector3d fibre(const Eigen::Vector3d& p) const {
-    if (ring) {
-      Eigen::Vector3d t = normal.cross(p - centre);
-      if (t.norm() > 1e-9) return t.normalized();
-    }
+  /// Unit fibre direction at p: origin->insertion; for ring muscles the tangent of the ring
+  /// (muscle_fibre_direction: the sweep's tangent at the cross-section nearest p).
+  Eigen::Vector3d fibre(const HeadModel& model, int index, const Eigen::Vector3d& p) const {
+    if (ring) return muscle_fibre_direction(model, index, p);
     return (insertion - origin).normalized();
   }
 };
@@ -204,7 +202,7 @@ void label_muscles(const HeadModel& model, TetLayers& tets) {
       if (d < best[t]) {
         best[t] = d;
         tets.muscle[t] = static_cast<int>(m);
-        tets.fibre.row(t) = s.fibre(c).transpose();
+        tets.fibre.row(t) = s.fibre(model, static_cast<int>(m), c).transpose();
       }
     }
   }

@@ -176,13 +176,14 @@ TEST(TetLayers, MuscleLabelsAndFibres) {
     ASSERT_NEAR(f.norm(), 1.0, 1e-12);
     const auto& info = m.muscle_table[mu];
     if (info.group == "orbicularis_oris") {
-      // Ring tangent: perpendicular to the ring's axis and to the radial direction.
+      // Ring tangent: perpendicular to the ring's axis and to the radial direction, up to the
+      // discretisation of the tangent to the 48 cross-sections (half a step: sin 3.75 deg).
       const Eigen::Vector3d n = Eigen::Vector3d(0, -0.3, 1).normalized();
       const Eigen::Vector3d centre = 0.5 * (info.origin + info.insertion);
       Eigen::Vector3d radial = c - centre;
       radial -= radial.dot(n) * n;
       EXPECT_LT(std::abs(f.dot(n)), 0.05);
-      EXPECT_LT(std::abs(f.dot(radial.normalized())), 0.05);
+      EXPECT_LT(std::abs(f.dot(radial.normalized())), 0.1);
     } else {
       EXPECT_NEAR(f.dot((info.insertion - info.origin).normalized()), 1.0, 1e-12);
     }
