@@ -12,46 +12,9 @@
 #include "core/summary.hpp"
 #include "core/timer.hpp"
 #include "lhm/pipeline.hpp"
-#include "lhm/tet_layers.hpp"
+#include "lhm/model_folder.hpp"
 
 namespace softdeca::cli {
-namespace {
-
-/// The skull with its faces reordered by part (part of a face = part of its first vertex), so
-/// that each part is one OBJ group.
-void write_skull_obj(const std::filesystem::path& path, const lhm::HeadModel& m) {
-  const char* names[] = {"cranium", "mandible", "upper_teeth", "lower_teeth"};
-  TriMesh sorted = m.skull;
-  std::vector<int> order(m.skull.num_faces());
-  std::iota(order.begin(), order.end(), 0);
-  auto part = [&](int f) { return m.skull_part[m.skull.F(f, 0)]; };
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return part(a) < part(b); });
-  std::vector<ObjGroup> groups;
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    sorted.F.row(i) = m.skull.F.row(order[i]);
-    const int p = part(order[i]);
-    if (groups.empty() || groups.back().name != names[p])
-      groups.push_back({names[p], static_cast<int>(i), 0});
-    ++groups.back().num_faces;
-  }
-  write_obj(path, sorted, groups);
-}
-
-void write_tets_vtu(const std::filesystem::path& path, const lhm::TetLayers& t) {
-  const Eigen::VectorXd vol = lhm::tet_volumes(t.mesh), q = lhm::tet_mean_ratio(t.mesh);
-  auto field = [](const char* name, const auto& v) {
-    VtuField f{name, 1, {}};
-    for (Eigen::Index i = 0; i < v.size(); ++i) f.values.push_back(static_cast<double>(v[i]));
-    return f;
-  };
-  VtuField fibre{"fibre", 3, std::vector<double>(t.fibre.data(), t.fibre.data() + t.fibre.size())};
-  write_vtu(path, t.mesh,
-            {field("region", t.region), field("muscle", t.muscle), field("layer", t.layer),
-             field("volume", vol), field("quality", q), fibre},
-            {field("node_class", t.node_class)});
-}
-
-}  // namespace
 
 void register_template(Registrar& r) {
   static lhm::TemplateOptions opt;
@@ -74,17 +37,7 @@ void register_template(Registrar& r) {
 
     log::info("template: writing %s ...", out.c_str());
     timer.reset();
-    lhm::save_model(model, staged.staging());
-    write_obj(staged.path("skin.obj"), model.skin);
-    write_obj(staged.path("eyes.obj"), model.eyes);
-    write_skull_obj(staged.path("skull.obj"), model);
-    std::vector<ObjGroup> muscles;
-    for (const auto& m : model.muscle_table) muscles.push_back({m.name, m.first_face, m.num_faces});
-    write_obj(staged.path("muscles.obj"), model.muscles, muscles);
-    write_obj(staged.path("skin_wrap.obj"), model.skin_wrap);
-    write_obj(staged.path("muscle_wrap.obj"), model.muscle_wrap);
-    write_obj(staged.path("skull_wrap.obj"), model.skull_wrap);
-    write_tets_vtu(staged.path("tets.vtu"), model.tets);
+    lhm::write_model_folder(model, staged.staging());
     timings["write"] = timer.seconds();
 
     summary["options"] = {{"level", opt.level}, {"layers", opt.layers}, {"skin_edge_mm", opt.skin_edge_mm}};

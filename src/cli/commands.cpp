@@ -5,10 +5,16 @@ namespace softdeca::cli {
 
 void register_info(Registrar& r);
 void register_template(Registrar& r);
+void register_identity(Registrar& r);
+void register_fit(Registrar& r);
+void register_blendshapes(Registrar& r);
 
 void register_all(Registrar& r) {
   register_info(r);
   register_template(r);
+  register_identity(r);
+  register_fit(r);
+  register_blendshapes(r);
 }
 
 }  // namespace softdeca::cli

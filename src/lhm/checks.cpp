@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "lhm/forensic.hpp"
 #include "lhm/geometry.hpp"
 #include "lhm/pipeline.hpp"
 #include "lhm/tet_layers.hpp"
@@ -310,6 +311,14 @@ Json check_model(const HeadModel& m) {
   for (auto it = j.begin(); it != j.end(); ++it)
     if (it.key() != "ok") ordered[it.key()] = it.value();
   return ordered;
+}
+
+bool forensic_depth_range(const std::string& landmark, double* lo, double* hi) {
+  const auto r = forensic_range(landmark);
+  if (!r) return false;
+  *lo = r->lo;
+  *hi = r->hi;
+  return true;
 }
 
 }  // namespace softdeca::lhm

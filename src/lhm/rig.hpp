@@ -19,6 +19,7 @@
 #include <Eigen/Geometry>
 
 #include "lhm/head_model.hpp"
+#include "lhm/pipeline.hpp"
 
 namespace softdeca::lhm {
 
@@ -49,6 +50,11 @@ struct IdentityMode {
 const std::vector<IdentityMode>& identity_modes();
 /// Displacement of the template skin per unit coefficient of `mode` (#S by 3, mm).
 RowMatX3d identity_mode_field(const HeadModel& tmpl, int mode);
+
+/// fit_model() that also reports timings per stage ("timings_s") and fit details ("fit":
+/// RBF centres and residual, skull placement per landmark, clearance pushes).
+HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::string& name, const FitOptions& options,
+                    Json* report);
 
 /// Centres of the two eyeballs (left = +X first) from model.eyes; throws if the model has no eyes.
 std::array<Eigen::Vector3d, 2> eyeball_centres(const HeadModel& model);

@@ -28,8 +28,7 @@ HeadModel build_template(const TemplateOptions& options, Json* timings) {
   stage("wraps", [&] { build_wraps(model, options.level); });
   stage("tets", [&] { build_tet_layers(model, options.layers); });
   stage("embedding", [&] { embed_skin(model); });
-  // LEAD-INTEGRATE(lhm-rig): enable once branch lhm-rig (build_template_blendshapes) is merged:
-  // stage("blendshapes", [&] { build_template_blendshapes(model); });
+  stage("blendshapes", [&] { build_template_blendshapes(model); });
   if (timings) *timings = times;
   return model;
 }
