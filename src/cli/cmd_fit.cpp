@@ -13,21 +13,26 @@
 
 namespace softdeca::cli {
 
-/// Reads and validates a skin for fitting to `tmpl`; InputError naming the file otherwise.
-TriMesh read_fit_skin(const std::string& file, const lhm::HeadModel& tmpl) {
+/// Reads a skin and checks what needs no template: readable, finite, closed manifold, free of
+/// self-intersections. InputError naming the file otherwise.
+TriMesh read_fit_skin(const std::string& file) {
   TriMesh skin = read_surface(file);  // unreadable, non-triangles, NaN/inf
-  if (skin.num_vertices() != tmpl.skin.num_vertices())
-    throw InputError(file, "vertices", "has " + std::to_string(skin.num_vertices()) + " vertices, the template has " +
-                                           std::to_string(tmpl.skin.num_vertices()) + " (expected template topology)");
-  if (skin.num_faces() != tmpl.skin.num_faces() || skin.F != tmpl.skin.F)
-    throw InputError(file, "faces", "has " + std::to_string(skin.num_faces()) + " faces, not the template's " +
-                                        std::to_string(tmpl.skin.num_faces()) + " in template order (expected template topology)");
   if (!skin.V.allFinite()) throw InputError(file, "vertices", "non-finite coordinates");
   validate_closed_manifold(skin, file, "skin");
   const int self = lhm::count_self_intersections(skin);
   if (self > 0)
     throw InputError(file, "skin", std::to_string(self) + " pairs of faces intersect (expected a surface without self-intersections)");
   return skin;
+}
+
+/// Checks that `skin` is in the topology of `tmpl` (same vertex count, same faces in order).
+void check_template_topology(const TriMesh& skin, const lhm::HeadModel& tmpl, const std::string& file) {
+  if (skin.num_vertices() != tmpl.skin.num_vertices())
+    throw InputError(file, "vertices", "has " + std::to_string(skin.num_vertices()) + " vertices, the template has " +
+                                           std::to_string(tmpl.skin.num_vertices()) + " (expected template topology)");
+  if (skin.num_faces() != tmpl.skin.num_faces() || skin.F != tmpl.skin.F)
+    throw InputError(file, "faces", "has " + std::to_string(skin.num_faces()) + " faces, not the template's " +
+                                        std::to_string(tmpl.skin.num_faces()) + " in template order (expected template topology)");
 }
 
 void register_fit(Registrar& r) {
@@ -40,11 +45,12 @@ void register_fit(Registrar& r) {
     if (!(opt.min_thickness_mm > 0 && opt.min_thickness_mm <= 5))
       throw InputError("", "--min-thickness", "got " + std::to_string(opt.min_thickness_mm) + ", expected (0, 5] mm");
     if (!std::filesystem::exists(skin_file)) throw InputError(skin_file, "", "file not found");
+    const TriMesh skin = read_fit_skin(skin_file);
     StagedOutput staged(out);
     Timer total;
     const lhm::HeadModel tmpl = template_model(tmpl_dir, level);
     const double t_template = total.seconds();
-    const TriMesh skin = read_fit_skin(skin_file, tmpl);
+    check_template_topology(skin, tmpl, skin_file);
     const std::string id = name.empty() ? std::filesystem::path(skin_file).stem().string() : name;
     Timer timer;
     Json report;
