@@ -1,0 +1,99 @@
+#pragma once
+// Parallel assembly of the total energy, its gradient and Hessian into PETSc objects on a
+// caller-given communicator (never PETSC_COMM_WORLD).
+//
+// Layout: every DOF is a PETSc unknown, block size 3 (node-major), so GAMG sees 3x3 blocks and the
+// rigid-body near-null space. Dirichlet DOFs are handled like MatZeroRowsColumns with diagonal
+// d: the assembler always evaluates with u_d = prescribed_u[d] (whatever the vector holds), the
+// gradient is 0 at constrained DOFs, and the Hessian has their rows and columns zeroed and d on
+// the diagonal (done per element before insertion, so no extra communication). A Newton step
+// therefore never moves a constrained DOF, and the reduced system is the free-DOF system.
+//
+// Parallel: tets are partitioned with METIS (rank groups > 1); a node is owned by the lowest rank
+// among its tets; nodes are renumbered so each rank owns a contiguous block. Each rank assembles
+// its own tets with MatSetValuesBlocked / VecSetValuesBlocked (ADD_VALUES).
+#include <mpi.h>
+#include <petscmat.h>
+#include <petscvec.h>
+
+#include <Eigen/Core>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "fem/model.hpp"
+
+namespace softdeca::fem {
+
+/// Wall-time accumulators (s).
+struct AssemblyTimes {
+  double assembly = 0.0;
+};
+
+class Assembler {
+ public:
+  /// Builds the layout, preallocates the matrix (once) and the near-null space. `model` must
+  /// outlive the assembler; its loads may change between calls, its mesh and DOF sets may not.
+  Assembler(const ElasticModel& model, MPI_Comm comm);
+  ~Assembler();
+  Assembler(const Assembler&) = delete;
+  Assembler& operator=(const Assembler&) = delete;
+
+  MPI_Comm comm() const { return comm_; }
+  /// A new vector with the DOF layout (caller VecDestroy's it).
+  Vec create_vector() const;
+  /// The preallocated Hessian matrix (owned here; reused by every Hessian call).
+  Mat matrix() const { return H_; }
+
+  /// E(u). Returns false if non-finite (outside a material's domain).
+  bool energy(Vec u, double* E);
+  /// g = dE/du with zeros at constrained DOFs. Returns false if non-finite.
+  bool gradient(Vec u, Vec g);
+  /// H = d2E/du2 (constrained rows/columns replaced by the scaled identity). False if non-finite.
+  bool hessian(Vec u, Mat H);
+
+  /// Sets the constrained DOFs of u to model.prescribed_u.
+  void apply_dirichlet(Vec u) const;
+
+  /// Reaction force per Dirichlet set (N): sum over the set's DOFs of the unconstrained
+  /// gradient dE/du (the force the support exerts on the body), as (set name -> per axis).
+  std::map<std::string, Eigen::Vector3d> reactions(Vec u);
+
+  /// Displacement in the model's node order on every rank: 3#V (constrained DOFs prescribed).
+  Eigen::VectorXd gather(Vec u) const;
+  /// Writes a model-ordered 3#V vector into u (every rank passes the same values).
+  void scatter(const Eigen::VectorXd& values, Vec u) const;
+
+  /// Per-tet det F and energy density Psi (MPa) in model tet order, on every rank.
+  void tet_fields(Vec u, std::vector<double>* det_F, std::vector<double>* psi);
+  /// min over tets of det F (all ranks).
+  double min_det_F(Vec u);
+
+  const AssemblyTimes& times() const { return times_; }
+  int num_local_tets() const { return static_cast<int>(my_tets_.size()); }
+
+ private:
+  void localize(Vec u);  // u -> x_local_ (positions of the nodes this rank touches)
+  Mat34 element_positions(int local_tet) const;
+  TetShape shape(int tet) const;
+
+  const ElasticModel& model_;
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  int owned_begin_ = 0, owned_end_ = 0;   // owned node range (PETSc numbering)
+  std::vector<int> node_to_petsc_;        // model node -> PETSc node
+  std::vector<int> petsc_to_node_;
+  std::vector<int> my_tets_;              // model tet ids assembled here
+  std::vector<int> local_nodes_;          // model node ids whose positions this rank needs
+  std::vector<int> node_to_local_;        // model node -> index in local_nodes_ or -1
+  std::vector<TetShape> shapes_;          // per my tet, reference shape
+  std::vector<char> constrained_;         // per model DOF
+  Eigen::VectorXd x_local_;               // 3 * #local_nodes current positions
+  double dirichlet_diagonal_ = 1.0;
+  Vec u_local_ = nullptr;                 // sequential, 3 * #local_nodes
+  VecScatter to_local_ = nullptr;
+  Mat H_ = nullptr;
+  AssemblyTimes times_;
+};
+
+}  // namespace softdeca::fem

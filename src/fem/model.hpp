@@ -1,0 +1,67 @@
+#pragma once
+// What the FEM solves: a P1 tet mesh, a material per tet, Dirichlet-constrained DOFs,
+// nodal external forces and optional per-tet rest-shape changes. Plain data, shared by every
+// rank of the solving communicator (each rank holds the whole model; it assembles its own tets).
+//
+// Total energy minimised (u = displacement, x = X + u):
+//   E(u) = sum_e det(A_e) V_e Psi_e(F_e A_e^-1) - f_ext . u
+// with u_d = prescribed_u[d] for every constrained DOF d.
+#include <Eigen/Core>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "fem/elements.hpp"
+#include "fem/material.hpp"
+
+namespace softdeca::fem {
+
+/// A named set of constrained DOFs; dof = 3 * node + component (0 = x, 1 = y, 2 = z).
+struct DirichletSet {
+  std::string name;
+  std::vector<int> dofs;
+};
+
+struct ElasticModel {
+  ElementType element = ElementType::P1Tet;
+  TetMesh mesh;                          ///< reference configuration X (mm); T positively oriented
+  std::vector<MaterialPtr> materials;    ///< distinct materials
+  std::vector<int> tet_material;         ///< #T, index into `materials`
+  std::vector<Mat3> rest_transform;      ///< empty, or #T rest-shape changes A_e (det > 0)
+  std::vector<DirichletSet> dirichlet;   ///< constrained DOFs (fixed structure after setup)
+  Eigen::VectorXd prescribed_u;          ///< 3#V, current values of constrained DOFs (others unused)
+  Eigen::VectorXd external_force;        ///< 3#V, current nodal external forces (N); empty = none
+  bool project_psd = false;              ///< clamp each element tangent to PSD
+
+  int num_dofs() const { return 3 * mesh.num_nodes(); }
+};
+
+/// Sets the model's loads for load parameter s in [0, 1] (pseudo-time of the continuation):
+/// prescribed_u, external_force, rest_transform. Called before every load step.
+using LoadFunction = std::function<void(double s, ElasticModel& model)>;
+
+/// The default load path: prescribed displacements and external forces at s = 1, scaled by s.
+struct ScaledLoads {
+  Eigen::VectorXd prescribed_u_full;    ///< 3#V
+  Eigen::VectorXd external_force_full;  ///< 3#V or empty
+  void operator()(double s, ElasticModel& model) const {
+    model.prescribed_u = s * prescribed_u_full;
+    if (external_force_full.size()) model.external_force = s * external_force_full;
+  }
+};
+
+/// Lumped nodal gravity forces (N): each tet gives rho V g / 4 to each of its nodes.
+///   g  acceleration (mm/s^2).  Returns 3#V.
+Eigen::VectorXd gravity_forces(const ElasticModel& model, const Eigen::Vector3d& g);
+
+/// Nodal forces (N) of a dead-load traction t (MPa) on reference triangles F (#F by 3), one
+/// third of t * area to each corner. Returns 3#V.
+Eigen::VectorXd traction_forces(const TetMesh& mesh, const RowMatX3i& faces, const Eigen::Vector3d& t);
+
+/// Orients every tet positively (swaps two nodes if det < 0); throws InputError(source, "tets")
+/// naming the first degenerate tet (|V| <= tol * mean |V|).
+void orient_tets(TetMesh& mesh, const std::string& source, double tol = 1e-12);
+
+}  // namespace softdeca::fem
