@@ -64,7 +64,8 @@ class Assembler {
   /// Writes a model-ordered 3#V vector into u (every rank passes the same values).
   void scatter(const Eigen::VectorXd& values, Vec u) const;
 
-  /// Per-tet det F and energy density Psi (MPa) in model tet order, on every rank.
+  /// Per-tet det F (of the physical F = Ds Dm^-1, without rest-shape change) and energy density
+  /// (N mm per reference mm^3 = MPa) in model tet order, on every rank.
   void tet_fields(Vec u, std::vector<double>* det_F, std::vector<double>* psi);
   /// min over tets of det F (all ranks).
   double min_det_F(Vec u);

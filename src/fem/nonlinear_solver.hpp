@@ -30,6 +30,8 @@ struct ContinuationOptions {
   bool retry_trust_region = true;  ///< retry a failed step with newtontr before cutting back
 };
 
+struct SolverContext;  // SNES callback context (nonlinear_solver.cpp)
+
 class NonlinearSolver {
  public:
   /// `model` must outlive the solver; its loads are set by the LoadFunction given to solve().
@@ -53,15 +55,14 @@ class NonlinearSolver {
   SNES snes() const { return snes_; }
 
  private:
-  struct Step;
-  bool solve_step(double s, const SolveControls& controls, const ContinuationOptions& options,
-                  SolveStats& stats);
+  bool run_snes(SNES snes, const SolveControls& controls, SolveStats& stats);
   ElasticModel& model_;
   MPI_Comm comm_;
   std::unique_ptr<Assembler> assembler_;
-  SNES snes_ = nullptr;
+  std::unique_ptr<SolverContext> ctx_;
+  SNES snes_ = nullptr, snes_tr_ = nullptr;  // newtonls, and the newtontr retry (made on demand)
   Vec u_ = nullptr, r_ = nullptr, u_start_ = nullptr;
-  double linear_seconds_ = 0.0;
+  int last_iterations_ = 0;
 };
 
 /// Sets the project's default linear solver options (CG + GAMG + esteig settings) where the user

@@ -1,0 +1,411 @@
+// Parallel assembly (layout and Dirichlet handling described in assembly.hpp).
+#include "fem/assembly.hpp"
+
+#include <metis.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "core/timer.hpp"
+
+namespace softdeca::fem {
+namespace {
+
+void check(PetscErrorCode ierr, const char* what) {
+  if (ierr) throw std::runtime_error(std::string("PETSc error in ") + what);
+}
+
+// METIS dual-graph partition of the tets (neighbours share a face). Rank 0 computes, all receive.
+std::vector<int> partition_tets(const TetMesh& mesh, int parts, MPI_Comm comm, int rank) {
+  const int nT = mesh.num_tets();
+  std::vector<int> part(nT, 0);
+  if (parts <= 1) return part;
+  if (rank == 0) {
+    idx_t ne = nT, nn = mesh.num_nodes(), ncommon = 3, nparts = parts, objval = 0;
+    std::vector<idx_t> eptr(nT + 1), eind(4 * nT), epart(nT), npart(nn);
+    for (int t = 0; t <= nT; ++t) eptr[t] = 4 * t;
+    for (int t = 0; t < nT; ++t)
+      for (int a = 0; a < 4; ++a) eind[4 * t + a] = mesh.T(t, a);
+    idx_t options[METIS_NOPTIONS];
+    METIS_SetDefaultOptions(options);
+    options[METIS_OPTION_SEED] = 1;
+    const int rc = METIS_PartMeshDual(&ne, &nn, eptr.data(), eind.data(), nullptr, nullptr, &ncommon, &nparts,
+                                      nullptr, options, &objval, epart.data(), npart.data());
+    if (rc != METIS_OK) throw std::runtime_error("METIS_PartMeshDual failed");
+    for (int t = 0; t < nT; ++t) part[t] = static_cast<int>(epart[t]);
+  }
+  MPI_Bcast(part.data(), nT, MPI_INT, 0, comm);
+  return part;
+}
+
+}  // namespace
+
+Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), comm_(comm) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  const TetMesh& m = model.mesh;
+  const int nV = m.num_nodes(), nT = m.num_tets();
+  if (static_cast<int>(model.tet_material.size()) != nT) throw std::invalid_argument("tet_material size != #T");
+
+  // Ownership: tets by METIS, nodes by the lowest rank among their tets (orphans to rank 0).
+  const std::vector<int> tet_part = partition_tets(m, size_, comm_, rank_);
+  std::vector<int> node_owner(nV, size_);
+  for (int t = 0; t < nT; ++t)
+    for (int a = 0; a < 4; ++a) node_owner[m.T(t, a)] = std::min(node_owner[m.T(t, a)], tet_part[t]);
+  std::vector<char> orphan(nV, 0);
+  for (int n = 0; n < nV; ++n)
+    if (node_owner[n] == size_) node_owner[n] = 0, orphan[n] = 1;
+  node_to_petsc_.assign(nV, -1);
+  petsc_to_node_.assign(nV, -1);
+  int next = 0;
+  for (int r = 0; r < size_; ++r) {
+    if (r == rank_) owned_begin_ = next;
+    for (int n = 0; n < nV; ++n)
+      if (node_owner[n] == r) node_to_petsc_[n] = next, petsc_to_node_[next++] = n;
+    if (r == rank_) owned_end_ = next;
+  }
+
+  // My tets and the nodes whose positions I need.
+  std::vector<char> needed(nV, 0);
+  for (int t = 0; t < nT; ++t)
+    if (tet_part[t] == rank_) {
+      my_tets_.push_back(t);
+      for (int a = 0; a < 4; ++a) needed[m.T(t, a)] = 1;
+    }
+  for (int p = owned_begin_; p < owned_end_; ++p) needed[petsc_to_node_[p]] = 1;
+  node_to_local_.assign(nV, -1);
+  for (int n = 0; n < nV; ++n)
+    if (needed[n]) node_to_local_[n] = static_cast<int>(local_nodes_.size()), local_nodes_.push_back(n);
+  shapes_.reserve(my_tets_.size());
+  for (int t : my_tets_) {
+    Mat34 X;
+    for (int a = 0; a < 4; ++a) X.col(a) = m.V.row(m.T(t, a)).transpose();
+    shapes_.push_back(p1_shape(X));
+  }
+
+  // Constrained DOFs (orphan nodes are pinned: they have no stiffness).
+  constrained_.assign(3 * nV, 0);
+  for (const auto& set : model.dirichlet)
+    for (int d : set.dofs) constrained_.at(d) = 1;
+  for (int n = 0; n < nV; ++n)
+    if (orphan[n]) constrained_[3 * n] = constrained_[3 * n + 1] = constrained_[3 * n + 2] = 1;
+
+  // Diagonal for constrained rows: a typical element stiffness (lambda + 2 mu) h, for conditioning.
+  double sum = 0.0;
+  for (int t = 0; t < nT; ++t) {
+    const Lame l = model.materials[model.tet_material[t]]->lame();
+    const double V = std::abs(tet_signed_volume(m.V.row(m.T(t, 0)), m.V.row(m.T(t, 1)), m.V.row(m.T(t, 2)),
+                                                m.V.row(m.T(t, 3))));
+    sum += (std::abs(l.lambda) + 2.0 * l.mu) * std::cbrt(V);
+  }
+  dirichlet_diagonal_ = nT ? sum / nT : 1.0;
+
+  // Matrix: block size 3, preallocated from the node graph (rows = owned nodes).
+  const int nown = owned_end_ - owned_begin_;
+  std::vector<std::vector<int>> adj(nown);
+  for (int t = 0; t < nT; ++t)
+    for (int a = 0; a < 4; ++a) {
+      const int pa = node_to_petsc_[m.T(t, a)];
+      if (pa < owned_begin_ || pa >= owned_end_) continue;
+      for (int b = 0; b < 4; ++b) adj[pa - owned_begin_].push_back(node_to_petsc_[m.T(t, b)]);
+    }
+  std::vector<PetscInt> dnnz(nown), onnz(nown);
+  for (int i = 0; i < nown; ++i) {
+    auto& a = adj[i];
+    a.push_back(owned_begin_ + i);
+    std::sort(a.begin(), a.end());
+    a.erase(std::unique(a.begin(), a.end()), a.end());
+    dnnz[i] = static_cast<PetscInt>(std::count_if(a.begin(), a.end(), [&](int p) { return p >= owned_begin_ && p < owned_end_; }));
+    onnz[i] = static_cast<PetscInt>(a.size()) - dnnz[i];
+  }
+  check(MatCreate(comm_, &H_), "MatCreate");
+  check(MatSetSizes(H_, 3 * nown, 3 * nown, PETSC_DETERMINE, PETSC_DETERMINE), "MatSetSizes");
+  check(MatSetBlockSize(H_, 3), "MatSetBlockSize");
+  check(MatSetType(H_, MATAIJ), "MatSetType");
+  check(MatSetFromOptions(H_), "MatSetFromOptions");  // -mat_type baij / sbaij allowed
+  check(MatXAIJSetPreallocation(H_, 3, dnnz.data(), onnz.data(), dnnz.data(), onnz.data()), "preallocation");
+  PetscBool is_sbaij = PETSC_FALSE;
+  PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(H_), &is_sbaij, MATSBAIJ, MATSEQSBAIJ, MATMPISBAIJ, "");
+  if (is_sbaij) MatSetOption(H_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE);
+  MatSetOption(H_, MAT_ROW_ORIENTED, PETSC_FALSE);  // Eigen blocks are column-major
+  MatSetOption(H_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE);
+  MatSetOption(H_, MAT_SYMMETRIC, PETSC_TRUE);
+  MatSetOption(H_, MAT_SYMMETRY_ETERNAL, PETSC_TRUE);
+
+  // Near-null space: rigid-body modes of the reference coordinates (for GAMG).
+  Vec coords = create_vector();
+  {
+    PetscScalar* c = nullptr;
+    VecGetArray(coords, &c);
+    for (int p = owned_begin_; p < owned_end_; ++p)
+      for (int k = 0; k < 3; ++k) c[3 * (p - owned_begin_) + k] = m.V(petsc_to_node_[p], k);
+    VecRestoreArray(coords, &c);
+    MatNullSpace nsp = nullptr;
+    check(MatNullSpaceCreateRigidBody(coords, &nsp), "MatNullSpaceCreateRigidBody");
+    MatSetNearNullSpace(H_, nsp);
+    MatNullSpaceDestroy(&nsp);
+  }
+
+  // Scatter global u -> positions of my local nodes.
+  std::vector<PetscInt> idx(local_nodes_.size());
+  for (size_t i = 0; i < local_nodes_.size(); ++i) idx[i] = node_to_petsc_[local_nodes_[i]];
+  IS is = nullptr;
+  check(ISCreateBlock(PETSC_COMM_SELF, 3, static_cast<PetscInt>(idx.size()), idx.data(), PETSC_COPY_VALUES, &is), "ISCreateBlock");
+  check(VecCreateSeq(PETSC_COMM_SELF, 3 * static_cast<PetscInt>(local_nodes_.size()), &u_local_), "VecCreateSeq");
+  check(VecScatterCreate(coords, is, u_local_, nullptr, &to_local_), "VecScatterCreate");
+  ISDestroy(&is);
+  VecDestroy(&coords);
+  x_local_.resize(3 * local_nodes_.size());
+}
+
+Assembler::~Assembler() {
+  VecScatterDestroy(&to_local_);
+  VecDestroy(&u_local_);
+  MatDestroy(&H_);
+}
+
+Vec Assembler::create_vector() const {
+  Vec v = nullptr;
+  VecCreateMPI(comm_, 3 * (owned_end_ - owned_begin_), PETSC_DETERMINE, &v);
+  VecSetBlockSize(v, 3);
+  VecSet(v, 0.0);
+  return v;
+}
+
+void Assembler::localize(Vec u) {
+  VecScatterBegin(to_local_, u, u_local_, INSERT_VALUES, SCATTER_FORWARD);
+  VecScatterEnd(to_local_, u, u_local_, INSERT_VALUES, SCATTER_FORWARD);
+  const PetscScalar* a = nullptr;
+  VecGetArrayRead(u_local_, &a);
+  const bool have_prescribed = model_.prescribed_u.size() == model_.num_dofs();
+  for (size_t i = 0; i < local_nodes_.size(); ++i) {
+    const int n = local_nodes_[i];
+    for (int k = 0; k < 3; ++k) {
+      const int d = 3 * n + k;
+      const double ud = constrained_[d] ? (have_prescribed ? model_.prescribed_u[d] : 0.0) : a[3 * i + k];
+      x_local_[3 * i + k] = model_.mesh.V(n, k) + ud;
+    }
+  }
+  VecRestoreArrayRead(u_local_, &a);
+}
+
+Mat34 Assembler::element_positions(int lt) const {
+  Mat34 x;
+  const int t = my_tets_[lt];
+  for (int a = 0; a < 4; ++a) x.col(a) = x_local_.segment<3>(3 * node_to_local_[model_.mesh.T(t, a)]);
+  return x;
+}
+
+TetShape Assembler::shape(int lt) const {
+  if (model_.rest_transform.empty()) return shapes_[lt];
+  return p1_shape_transformed(shapes_[lt], model_.rest_transform[my_tets_[lt]]);
+}
+
+bool Assembler::energy(Vec u, double* E) {
+  Timer timer;
+  localize(u);
+  double local = 0.0;
+  ElementEval ev;
+  for (int lt = 0; lt < num_local_tets(); ++lt) {
+    const int t = my_tets_[lt];
+    p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kEnergy, false, ev);
+    local += ev.energy;
+  }
+  if (model_.external_force.size() == model_.num_dofs()) {
+    for (int p = owned_begin_; p < owned_end_; ++p) {
+      const int n = petsc_to_node_[p];
+      const int li = node_to_local_[n];
+      for (int k = 0; k < 3; ++k)
+        local -= model_.external_force[3 * n + k] * (x_local_[3 * li + k] - model_.mesh.V(n, k));
+    }
+  }
+  MPI_Allreduce(&local, E, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  times_.assembly += timer.seconds();
+  return std::isfinite(*E);
+}
+
+namespace {
+// PETSc block indices of a tet's nodes.
+inline void block_indices(const TetMesh& m, const std::vector<int>& to_petsc, int t, PetscInt idx[4]) {
+  for (int a = 0; a < 4; ++a) idx[a] = to_petsc[m.T(t, a)];
+}
+}  // namespace
+
+bool Assembler::gradient(Vec u, Vec g) {
+  Timer timer;
+  localize(u);
+  VecZeroEntries(g);
+  int ok = 1;
+  ElementEval ev;
+  PetscInt idx[4];
+  for (int lt = 0; lt < num_local_tets(); ++lt) {
+    const int t = my_tets_[lt];
+    if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kStress, false, ev)) {
+      ok = 0;
+      continue;
+    }
+    for (int a = 0; a < 4; ++a)
+      for (int k = 0; k < 3; ++k)
+        if (constrained_[3 * model_.mesh.T(t, a) + k]) ev.gradient[3 * a + k] = 0.0;
+    block_indices(model_.mesh, node_to_petsc_, t, idx);
+    VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES);
+  }
+  VecAssemblyBegin(g);
+  VecAssemblyEnd(g);
+  PetscScalar* a = nullptr;
+  VecGetArray(g, &a);
+  const bool have_f = model_.external_force.size() == model_.num_dofs();
+  for (int p = owned_begin_; p < owned_end_; ++p) {
+    const int n = petsc_to_node_[p];
+    for (int k = 0; k < 3; ++k) {
+      double& gi = a[3 * (p - owned_begin_) + k];
+      if (constrained_[3 * n + k]) gi = 0.0;
+      else if (have_f) gi -= model_.external_force[3 * n + k];
+      if (!std::isfinite(gi)) ok = 0;
+    }
+  }
+  VecRestoreArray(g, &a);
+  int all_ok = 0;
+  MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
+  times_.assembly += timer.seconds();
+  return all_ok == 1;
+}
+
+bool Assembler::hessian(Vec u, Mat H) {
+  Timer timer;
+  localize(u);
+  MatZeroEntries(H);
+  int ok = 1;
+  ElementEval ev;
+  PetscInt idx[4];
+  for (int lt = 0; lt < num_local_tets(); ++lt) {
+    const int t = my_tets_[lt];
+    if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
+                         model_.project_psd, ev)) {
+      ok = 0;
+      continue;
+    }
+    for (int a = 0; a < 4; ++a)
+      for (int k = 0; k < 3; ++k)
+        if (constrained_[3 * model_.mesh.T(t, a) + k]) {
+          ev.hessian.row(3 * a + k).setZero();
+          ev.hessian.col(3 * a + k).setZero();
+        }
+    if (!ev.hessian.allFinite()) ok = 0;
+    block_indices(model_.mesh, node_to_petsc_, t, idx);
+    MatSetValuesBlocked(H, 4, idx, 4, idx, ev.hessian.data(), ADD_VALUES);
+  }
+  for (int p = owned_begin_; p < owned_end_; ++p)
+    for (int k = 0; k < 3; ++k)
+      if (constrained_[3 * petsc_to_node_[p] + k]) MatSetValue(H, 3 * p + k, 3 * p + k, dirichlet_diagonal_, ADD_VALUES);
+  MatAssemblyBegin(H, MAT_FINAL_ASSEMBLY);
+  MatAssemblyEnd(H, MAT_FINAL_ASSEMBLY);
+  int all_ok = 0;
+  MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
+  times_.assembly += timer.seconds();
+  return all_ok == 1;
+}
+
+void Assembler::apply_dirichlet(Vec u) const {
+  if (model_.prescribed_u.size() != model_.num_dofs()) return;
+  PetscScalar* a = nullptr;
+  VecGetArray(u, &a);
+  for (int p = owned_begin_; p < owned_end_; ++p)
+    for (int k = 0; k < 3; ++k) {
+      const int d = 3 * petsc_to_node_[p] + k;
+      if (constrained_[d]) a[3 * (p - owned_begin_) + k] = model_.prescribed_u[d];
+    }
+  VecRestoreArray(u, &a);
+}
+
+std::map<std::string, Eigen::Vector3d> Assembler::reactions(Vec u) {
+  localize(u);
+  // Full (unconstrained) gradient, summed per set over the DOFs each rank owns.
+  Vec g = create_vector();
+  ElementEval ev;
+  PetscInt idx[4];
+  for (int lt = 0; lt < num_local_tets(); ++lt) {
+    const int t = my_tets_[lt];
+    p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kStress, false, ev);
+    block_indices(model_.mesh, node_to_petsc_, t, idx);
+    VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES);
+  }
+  VecAssemblyBegin(g);
+  VecAssemblyEnd(g);
+  const PetscScalar* a = nullptr;
+  VecGetArrayRead(g, &a);
+  const bool have_f = model_.external_force.size() == model_.num_dofs();
+  std::map<std::string, Eigen::Vector3d> out;
+  for (const auto& set : model_.dirichlet) {
+    Eigen::Vector3d local = Eigen::Vector3d::Zero(), total;
+    for (int d : set.dofs) {
+      const int p = node_to_petsc_[d / 3];
+      if (p < owned_begin_ || p >= owned_end_) continue;
+      local[d % 3] += a[3 * (p - owned_begin_) + d % 3] - (have_f ? model_.external_force[d] : 0.0);
+    }
+    MPI_Allreduce(local.data(), total.data(), 3, MPI_DOUBLE, MPI_SUM, comm_);
+    out[set.name] = total;
+  }
+  VecRestoreArrayRead(g, &a);
+  VecDestroy(&g);
+  return out;
+}
+
+Eigen::VectorXd Assembler::gather(Vec u) const {
+  VecScatter sc = nullptr;
+  Vec all = nullptr;
+  VecScatterCreateToAll(u, &sc, &all);
+  VecScatterBegin(sc, u, all, INSERT_VALUES, SCATTER_FORWARD);
+  VecScatterEnd(sc, u, all, INSERT_VALUES, SCATTER_FORWARD);
+  const PetscScalar* a = nullptr;
+  VecGetArrayRead(all, &a);
+  const int nV = model_.mesh.num_nodes();
+  const bool have_prescribed = model_.prescribed_u.size() == model_.num_dofs();
+  Eigen::VectorXd out(3 * nV);
+  for (int n = 0; n < nV; ++n)
+    for (int k = 0; k < 3; ++k) {
+      const int d = 3 * n + k;
+      out[d] = constrained_[d] ? (have_prescribed ? model_.prescribed_u[d] : 0.0) : a[3 * node_to_petsc_[n] + k];
+    }
+  VecRestoreArrayRead(all, &a);
+  VecScatterDestroy(&sc);
+  VecDestroy(&all);
+  return out;
+}
+
+void Assembler::scatter(const Eigen::VectorXd& values, Vec u) const {
+  PetscScalar* a = nullptr;
+  VecGetArray(u, &a);
+  for (int p = owned_begin_; p < owned_end_; ++p)
+    for (int k = 0; k < 3; ++k) a[3 * (p - owned_begin_) + k] = values[3 * petsc_to_node_[p] + k];
+  VecRestoreArray(u, &a);
+}
+
+void Assembler::tet_fields(Vec u, std::vector<double>* det_F, std::vector<double>* psi) {
+  localize(u);
+  const int nT = model_.mesh.num_tets();
+  std::vector<double> d(nT, 0.0), e(nT, 0.0);
+  ElementEval ev;
+  for (int lt = 0; lt < num_local_tets(); ++lt) {
+    const int t = my_tets_[lt];
+    const TetShape s = shape(lt);
+    p1_element_eval(*model_.materials[model_.tet_material[t]], s, element_positions(lt), kEnergy, false, ev);
+    d[t] = p1_deformation_gradient(shapes_[lt], element_positions(lt)).determinant();  // physical F
+    e[t] = ev.energy / shapes_[lt].volume;  // per reference volume
+  }
+  if (det_F) det_F->assign(nT, 0.0), MPI_Allreduce(d.data(), det_F->data(), nT, MPI_DOUBLE, MPI_SUM, comm_);
+  if (psi) psi->assign(nT, 0.0), MPI_Allreduce(e.data(), psi->data(), nT, MPI_DOUBLE, MPI_SUM, comm_);
+}
+
+double Assembler::min_det_F(Vec u) {
+  localize(u);
+  double local = std::numeric_limits<double>::infinity(), global = 0.0;
+  for (int lt = 0; lt < num_local_tets(); ++lt)
+    local = std::min(local, p1_deformation_gradient(shapes_[lt], element_positions(lt)).determinant());
+  MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, comm_);
+  return global;
+}
+
+}  // namespace softdeca::fem
