@@ -308,6 +308,43 @@ bool Assembler::hessian(Vec u, Mat H) {
   return all_ok == 1;
 }
 
+bool Assembler::dirichlet_coupling(Vec u, const Eigen::VectorXd& delta, Vec out) {
+  Timer timer;
+  localize(u);
+  VecZeroEntries(out);
+  int ok = 1;
+  ElementEval ev;
+  PetscInt idx[4];
+  for (int lt = 0; lt < num_local_tets(); ++lt) {
+    const int t = my_tets_[lt];
+    Vec12 d = Vec12::Zero();
+    bool any = false;
+    for (int a = 0; a < 4; ++a)
+      for (int k = 0; k < 3; ++k) {
+        const int dof = 3 * model_.mesh.T(t, a) + k;
+        if (constrained_[dof] && delta[dof] != 0.0) d[3 * a + k] = delta[dof], any = true;
+      }
+    if (!any) continue;
+    if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
+                         model_.project_psd, ev)) {
+      ok = 0;
+      continue;
+    }
+    Vec12 r = ev.hessian * d;
+    for (int a = 0; a < 4; ++a)
+      for (int k = 0; k < 3; ++k)
+        if (constrained_[3 * model_.mesh.T(t, a) + k]) r[3 * a + k] = 0.0;
+    block_indices(model_.mesh, node_to_petsc_, t, idx);
+    VecSetValuesBlocked(out, 4, idx, r.data(), ADD_VALUES);
+  }
+  VecAssemblyBegin(out);
+  VecAssemblyEnd(out);
+  int all_ok = 0;
+  MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
+  times_.assembly += timer.seconds();
+  return all_ok == 1;
+}
+
 void Assembler::apply_dirichlet(Vec u) const {
   if (model_.prescribed_u.size() != model_.num_dofs()) return;
   PetscScalar* a = nullptr;

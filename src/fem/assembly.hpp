@@ -52,6 +52,11 @@ class Assembler {
   /// H = d2E/du2 (constrained rows/columns replaced by the scaled identity). False if non-finite.
   bool hessian(Vec u, Mat H);
 
+  /// out = K_FD delta: the Hessian's free-row, constrained-column block times a change `delta`
+  /// (3#V, model order; only constrained entries used) of the prescribed values. 0 at constrained
+  /// rows. Used to lift a Dirichlet change into the interior (the load-step predictor).
+  bool dirichlet_coupling(Vec u, const Eigen::VectorXd& delta, Vec out);
+
   /// Sets the constrained DOFs of u to model.prescribed_u.
   void apply_dirichlet(Vec u) const;
 

@@ -116,6 +116,43 @@ bool NonlinearSolver::run_snes(SNES snes, const SolveControls& c, SolveStats& st
   return ierr == 0 && reason > 0;
 }
 
+void NonlinearSolver::predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats) {
+  Assembler& a = *assembler_;
+  Eigen::VectorXd new_prescribed = model_.prescribed_u;
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(model_.num_dofs());
+  if (old_prescribed.size() == new_prescribed.size()) delta = new_prescribed - old_prescribed;
+  else if (new_prescribed.size() == model_.num_dofs()) delta = new_prescribed;
+  // Linearise at the previous state (old Dirichlet values), with the new forces / rest shapes.
+  if (old_prescribed.size() == model_.num_dofs()) model_.prescribed_u = old_prescribed;
+  else model_.prescribed_u = Eigen::VectorXd::Zero(model_.num_dofs());
+  Vec rhs = a.create_vector(), coupling = a.create_vector(), du = a.create_vector();
+  const double assembly_before = a.times().assembly;
+  Timer timer;
+  bool ok = a.gradient(u_, rhs) && a.dirichlet_coupling(u_, delta, coupling) && a.hessian(u_, a.matrix());
+  model_.prescribed_u = new_prescribed;
+  if (ok) {
+    VecAXPY(rhs, 1.0, coupling);
+    VecScale(rhs, -1.0);
+    KSP ksp = nullptr;
+    SNESGetKSP(snes_, &ksp);
+    KSPSetOperators(ksp, a.matrix(), a.matrix());
+    KSPSolve(ksp, rhs, du);
+    KSPConvergedReason reason;
+    KSPGetConvergedReason(ksp, &reason);
+    ok = reason > 0;
+  }
+  if (ok) {
+    VecAXPY(u_, 1.0, du);
+    a.apply_dirichlet(u_);
+    double E = 0.0;
+    if (!a.energy(u_, &E)) VecCopy(u_start_, u_);  // predictor left the domain: start plain
+  }
+  stats.linear_solve_seconds += std::max(0.0, timer.seconds() - (a.times().assembly - assembly_before));
+  VecDestroy(&rhs);
+  VecDestroy(&coupling);
+  VecDestroy(&du);
+}
+
 SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls& controls,
                                   const ContinuationOptions& options) {
   Timer total;
@@ -123,16 +160,20 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
   const double assembly0 = assembler_->times().assembly;
   double s = 0.0, ds = std::clamp(controls.initial_step, controls.min_step, 1.0);
   bool failed = false;
+  Vec u_pred = assembler_->create_vector();
   while (s < 1.0 && !failed) {
     double s_try = std::min(1.0, s + ds);
     if (1.0 - s_try < 1e-12) s_try = 1.0;
-    load(s_try, model_);
     VecCopy(u_, u_start_);
+    const Eigen::VectorXd old_prescribed = model_.prescribed_u;
+    load(s_try, model_);
+    if (options.predictor) predict(old_prescribed, stats);
+    VecCopy(u_, u_pred);
     bool ok = run_snes(snes_, controls, stats);
     if (!ok && options.retry_trust_region) {
       log::info("load step s=%.4g: %s with newtonls; retrying with newtontr", s_try, stats.snes_reason.c_str());
       if (!snes_tr_) snes_tr_ = make_snes(comm_, *assembler_, r_, ctx_.get(), SNESNEWTONTR);
-      VecCopy(u_start_, u_);
+      VecCopy(u_pred, u_);
       ok = run_snes(snes_tr_, controls, stats);
     }
     if (ok) {
@@ -142,12 +183,14 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
       continue;
     }
     VecCopy(u_start_, u_);
+    load(s, model_);  // back to the loads of the last converged state
     ++stats.cutbacks;
     ds *= 0.5;
     log::info("load step s=%.4g failed (%s): cutting the step to %.4g", s_try, stats.snes_reason.c_str(), ds);
     if (ds < controls.min_step) failed = true;
   }
-  load(s, model_);  // the loads the returned state is in equilibrium with
+  VecDestroy(&u_pred);
+  if (failed) load(s, model_);  // the loads the returned state is in equilibrium with
   stats.converged = !failed;
   assembler_->apply_dirichlet(u_);
   Vec g = assembler_->create_vector();

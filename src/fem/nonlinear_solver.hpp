@@ -28,6 +28,10 @@ struct ContinuationOptions {
   double growth = 1.5;             ///< step growth after an easy step
   int easy_newton_iterations = 5;  ///< at most this many Newton iterations = easy step
   bool retry_trust_region = true;  ///< retry a failed step with newtontr before cutting back
+  /// Predictor: before each step, one linear solve that lifts the change of the loads (prescribed
+  /// values, forces, rest shapes) into the free DOFs: K_FF du = -g_F(u; new loads, old Dirichlet
+  /// values) - K_FD delta_D. Keeps a moving boundary from inverting the tets next to it.
+  bool predictor = true;
 };
 
 struct SolverContext;  // SNES callback context (nonlinear_solver.cpp)
@@ -56,6 +60,7 @@ class NonlinearSolver {
 
  private:
   bool run_snes(SNES snes, const SolveControls& controls, SolveStats& stats);
+  void predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats);
   ElasticModel& model_;
   MPI_Comm comm_;
   std::unique_ptr<Assembler> assembler_;

@@ -1,0 +1,1 @@
+softdeca_add_test(NAME fem_solver SOURCES test_solver.cpp LIBS softdeca_fem LABELS unit verification)
