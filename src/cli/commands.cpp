@@ -4,9 +4,11 @@
 namespace softdeca::cli {
 
 void register_info(Registrar& r);
+void register_simulate(Registrar& r);
 
 void register_all(Registrar& r) {
   register_info(r);
+  register_simulate(r);
 }
 
 }  // namespace softdeca::cli

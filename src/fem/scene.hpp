@@ -1,0 +1,82 @@
+#pragma once
+// Scene files (TOML). The top-level key `kind` picks the scene type ("mesh" when absent):
+//   kind = "mesh": a plain tet mesh with named sets, materials per region, Dirichlet sets,
+//                  tractions, gravity (this file; documented in docs/fem.md).
+//   kind = "head": a head model (added by the head scene code: one line in scene.cpp's list).
+// Every scene type is one SceneRunner; unknown keys or names are InputError(file, key).
+#include <mpi.h>
+
+#include <filesystem>
+#include <initializer_list>
+#include <map>
+#include <string>
+#include <toml++/toml.h>
+#include <vector>
+
+#include "fem/fem_mesh.hpp"
+#include "fem/model.hpp"
+#include "fem/sample_api.hpp"
+
+namespace softdeca::fem {
+
+/// Runs one scene, writes its outputs into `out_dir` (staged) and returns the exit code.
+using SceneRunner = int (*)(const toml::table& scene, const std::filesystem::path& scene_file,
+                            const std::filesystem::path& out_dir, MPI_Comm comm);
+
+/// Parses a TOML file; syntax errors become InputError(file, "line:col", ...).
+toml::table load_scene(const std::filesystem::path& file);
+/// The scene's kind ("mesh" if the key is absent).
+std::string scene_kind(const toml::table& scene, const std::filesystem::path& file);
+/// The runner of `kind`; InputError(file, "kind") if none is registered.
+SceneRunner find_scene_runner(const std::string& kind, const std::filesystem::path& file);
+
+// ---- TOML helpers shared by scene parsers ----
+
+/// Throws InputError(file, prefix + key) for a key of `t` not in `allowed`.
+void check_keys(const toml::table& t, std::initializer_list<const char*> allowed, const std::string& file,
+                const std::string& prefix);
+/// A finite number at t[key] (int or float) or `fallback` when absent; InputError otherwise.
+double get_number(const toml::table& t, const std::string& key, double fallback, const std::string& file,
+                  const std::string& field);
+/// A 3-vector of finite numbers at t[key]; InputError if absent/wrong.
+Eigen::Vector3d get_vec3(const toml::table& t, const std::string& key, const std::string& file,
+                         const std::string& field);
+/// Material parameters from a table with keys model, youngs_kpa, poisson, density (validated).
+MaterialParams parse_material(const toml::table& t, const MaterialParams& defaults, const std::string& file,
+                              const std::string& field);
+
+// ---- kind = "mesh" ----
+
+struct DirichletSpec {
+  std::string set;
+  std::array<bool, 3> constrained{false, false, false};
+  Eigen::Vector3d displacement = Eigen::Vector3d::Zero();  ///< mm at load parameter s = 1
+};
+struct TractionSpec {
+  std::string set;
+  Eigen::Vector3d traction_mpa = Eigen::Vector3d::Zero();  ///< at s = 1
+};
+
+struct MeshScene {
+  std::filesystem::path file;                     ///< the scene file
+  FemMesh mesh;
+  std::vector<MaterialParams> region_materials;   ///< per mesh region
+  std::vector<DirichletSpec> dirichlet;
+  std::vector<TractionSpec> tractions;
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  ///< mm/s^2 (0 = off)
+  SolveControls controls;
+  bool project_psd = false;
+};
+
+/// Parses and validates a kind = "mesh" scene (mesh read, sets resolved). InputError on bad input.
+MeshScene parse_mesh_scene(const toml::table& scene, const std::filesystem::path& file);
+
+/// The model and its load path (prescribed displacements and forces at s = 1) of a mesh scene.
+ElasticModel build_model(const MeshScene& scene, ScaledLoads* loads);
+
+/// SceneRunner for kind = "mesh": writes deformed.vtu (per-tet det_F, energy_density, region;
+/// per-node displacement) and summary.json.
+int run_mesh_scene(const toml::table& scene, const std::filesystem::path& scene_file,
+                   const std::filesystem::path& out_dir, MPI_Comm comm);
+
+}  // namespace softdeca::fem
