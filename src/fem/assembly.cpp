@@ -273,9 +273,92 @@ bool Assembler::gradient(Vec u, Vec g) {
   return all_ok == 1;
 }
 
+bool Assembler::setup_csr_offsets() {
+  PetscBool seqaij = PETSC_FALSE;
+  PetscObjectTypeCompare(reinterpret_cast<PetscObject>(H_), MATSEQAIJ, &seqaij);
+  if (!seqaij) return false;
+  PetscInt n = 0;
+  const PetscInt *ia = nullptr, *ja = nullptr;
+  PetscBool done = PETSC_FALSE;
+  MatGetRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done);
+  if (!done) return false;
+  csr_rowptr_.assign(ia, ia + n + 1);
+  auto find = [&](PetscInt row, PetscInt col) -> int {
+    const PetscInt* b = ja + ia[row];
+    const PetscInt* e = ja + ia[row + 1];
+    const PetscInt* it = std::lower_bound(b, e, col);
+    return (it != e && *it == col) ? static_cast<int>(it - b) : -1;
+  };
+  bool ok = true;
+  csr_offsets_.resize(16 * my_tets_.size());
+  for (int lt = 0; lt < num_local_tets(); ++lt)
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b) {
+        const PetscInt pa = node_to_petsc_[model_.mesh.T(my_tets_[lt], a)];
+        const PetscInt pb = node_to_petsc_[model_.mesh.T(my_tets_[lt], b)];
+        const int off = find(3 * pa, 3 * pb);
+        ok = ok && off >= 0 && find(3 * pa + 1, 3 * pb) == off && find(3 * pa + 2, 3 * pb) == off;
+        csr_offsets_[16 * lt + 4 * a + b] = off;
+      }
+  constrained_diag_.clear();
+  for (int p = owned_begin_; p < owned_end_; ++p)
+    for (int k = 0; k < 3; ++k)
+      if (constrained_[3 * petsc_to_node_[p] + k]) {
+        const int off = find(3 * p + k, 3 * p + k);
+        ok = ok && off >= 0;
+        constrained_diag_.push_back(static_cast<int>(ia[3 * p + k]) + off);
+      }
+  MatRestoreRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done);
+  return ok;
+}
+
 bool Assembler::hessian(Vec u, Mat H) {
   Timer timer;
   localize(u);
+  if (H == H_ && csr_ready_) {
+    // Fast path (sequential AIJ, structure fixed since the first assembly).
+    int ok = 1;
+    PetscScalar* v = nullptr;
+    MatSeqAIJGetArray(H_, &v);
+    std::fill(v, v + csr_rowptr_.back(), 0.0);
+    ElementEval ev;
+    for (int lt = 0; lt < num_local_tets(); ++lt) {
+      const int t = my_tets_[lt];
+      if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
+                           model_.project_psd, ev)) {
+        ok = 0;
+        continue;
+      }
+      for (int a = 0; a < 4; ++a)
+        for (int k = 0; k < 3; ++k)
+          if (constrained_[3 * model_.mesh.T(t, a) + k]) {
+            ev.hessian.row(3 * a + k).setZero();
+            ev.hessian.col(3 * a + k).setZero();
+          }
+      if (!ev.hessian.allFinite()) ok = 0;
+      const int* off = &csr_offsets_[16 * lt];
+      for (int a = 0; a < 4; ++a) {
+        const int pa = node_to_petsc_[model_.mesh.T(t, a)];
+        for (int k = 0; k < 3; ++k) {
+          PetscScalar* row = v + csr_rowptr_[3 * pa + k];
+          for (int b = 0; b < 4; ++b) {
+            PetscScalar* dst = row + off[4 * a + b];
+            dst[0] += ev.hessian(3 * a + k, 3 * b);
+            dst[1] += ev.hessian(3 * a + k, 3 * b + 1);
+            dst[2] += ev.hessian(3 * a + k, 3 * b + 2);
+          }
+        }
+      }
+    }
+    for (int pos : constrained_diag_) v[pos] += dirichlet_diagonal_;
+    MatSeqAIJRestoreArray(H_, &v);
+    MatAssemblyBegin(H_, MAT_FINAL_ASSEMBLY);
+    MatAssemblyEnd(H_, MAT_FINAL_ASSEMBLY);
+    int all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
+    times_.assembly += timer.seconds();
+    return all_ok == 1;
+  }
   MatZeroEntries(H);
   int ok = 1;
   ElementEval ev;
@@ -294,14 +377,25 @@ bool Assembler::hessian(Vec u, Mat H) {
           ev.hessian.col(3 * a + k).setZero();
         }
     if (!ev.hessian.allFinite()) ok = 0;
+    // Insert with scalar indices in increasing order: AIJ's MatSetValues then walks each row
+    // forward instead of searching it (about 2x faster than unsorted MatSetValuesBlocked).
     block_indices(model_.mesh, node_to_petsc_, t, idx);
-    MatSetValuesBlocked(H, 4, idx, 4, idx, ev.hessian.data(), ADD_VALUES);
+    int order[4] = {0, 1, 2, 3};
+    std::sort(order, order + 4, [&](int a, int b) { return idx[a] < idx[b]; });
+    PetscInt dofs[12];
+    for (int a = 0; a < 4; ++a)
+      for (int k = 0; k < 3; ++k) dofs[3 * a + k] = 3 * idx[order[a]] + k;
+    Mat12 sorted;
+    for (int b = 0; b < 4; ++b)
+      for (int a = 0; a < 4; ++a) sorted.block<3, 3>(3 * a, 3 * b) = ev.hessian.block<3, 3>(3 * order[a], 3 * order[b]);
+    MatSetValues(H, 12, dofs, 12, dofs, sorted.data(), ADD_VALUES);
   }
   for (int p = owned_begin_; p < owned_end_; ++p)
     for (int k = 0; k < 3; ++k)
       if (constrained_[3 * petsc_to_node_[p] + k]) MatSetValue(H, 3 * p + k, 3 * p + k, dirichlet_diagonal_, ADD_VALUES);
   MatAssemblyBegin(H, MAT_FINAL_ASSEMBLY);
   MatAssemblyEnd(H, MAT_FINAL_ASSEMBLY);
+  if (H == H_ && !csr_ready_) csr_ready_ = setup_csr_offsets();
   int all_ok = 0;
   MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
   times_.assembly += timer.seconds();

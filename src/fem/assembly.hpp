@@ -100,6 +100,14 @@ class Assembler {
   VecScatter to_local_ = nullptr;
   Mat H_ = nullptr;
   AssemblyTimes times_;
+  // Sequential AIJ fast path: after the first assembly, per tet and node pair (a, b) the index of
+  // column 3 pb in row 3 pa's CSR pattern (the same for all 3 rows of a node), so later Hessians
+  // add into the value array directly instead of searching rows in MatSetValues.
+  bool setup_csr_offsets();
+  bool csr_ready_ = false;
+  std::vector<int> csr_offsets_;      // 16 per my tet
+  std::vector<PetscInt> csr_rowptr_;  // CSR row starts (copy)
+  std::vector<int> constrained_diag_; // value-array position of each constrained owned DOF's diagonal
 };
 
 }  // namespace softdeca::fem

@@ -70,7 +70,7 @@ void set_default_linear_solver_options() {
   set_default_option("-ksp_rtol", "1e-6");
   set_default_option("-ksp_max_it", "2000");
   set_default_option("-mg_levels_ksp_chebyshev_esteig", "0,0.2,0,1.2");
-  set_default_option("-mg_levels_esteig_ksp_max_it", "20");
+  set_default_option("-pc_gamg_esteig_ksp_max_it", "20");  // GAMG computes the estimate itself
 }
 
 NonlinearSolver::NonlinearSolver(ElasticModel& model, MPI_Comm comm) : model_(model), comm_(comm) {
