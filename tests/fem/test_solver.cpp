@@ -219,3 +219,46 @@ TEST(Solver, MeshConvergenceIsSecondOrderInL2) {
   EXPECT_GT(rate2, 1.8);
   EXPECT_LT(rate2, 2.5);
 }
+
+TEST(Assembly, HessianMatchesFiniteDifferenceOfGradientOnBothPaths) {
+  // First hessian() call inserts with MatSetValues, later ones use the CSR fast path: both must
+  // equal the directional finite difference of the assembled gradient (free DOFs).
+  FemMesh fm = box_mesh({2, 1, 1}, {3, 2, 2}, 0.25, 8);
+  ElasticModel model = test::model_of(fm, test::material("stable-neo-hookean", 100.0, 0.4));
+  test::constrain(model, fm, "xmin", -1);
+  test::constrain(model, fm, "xmax", 1);
+  Assembler a(model, PETSC_COMM_WORLD);
+  Vec u = a.create_vector(), v = a.create_vector(), up = a.create_vector(), um = a.create_vector();
+  Vec gp = a.create_vector(), gm = a.create_vector(), Hv = a.create_vector();
+  PetscRandom rnd;
+  PetscRandomCreate(PETSC_COMM_WORLD, &rnd);
+  PetscRandomSetInterval(rnd, -0.1, 0.1);
+  VecSetRandom(u, rnd);
+  VecSetRandom(v, rnd);
+  const double h = 1e-6;
+  VecWAXPY(up, h, v, u);
+  VecWAXPY(um, -h, v, u);
+  ASSERT_TRUE(a.gradient(up, gp));
+  ASSERT_TRUE(a.gradient(um, gm));
+  VecAXPY(gp, -1.0, gm);
+  VecScale(gp, 1.0 / (2 * h));  // finite-difference H v (0 at constrained rows)
+  PetscReal ref = 0;
+  VecNorm(gp, NORM_2, &ref);
+  // Zero v at constrained DOFs: H has identity there, the gradient difference 0.
+  Vec mask = a.create_vector(), zero = a.create_vector();
+  a.gradient(up, mask);  // any vector; build the mask from apply_dirichlet instead:
+  VecSet(mask, 1.0);
+  model.prescribed_u = Eigen::VectorXd::Zero(model.num_dofs());
+  a.apply_dirichlet(mask);  // constrained entries -> 0
+  VecPointwiseMult(v, v, mask);
+  for (int pass = 0; pass < 2; ++pass) {
+    ASSERT_TRUE(a.hessian(u, a.matrix()));
+    MatMult(a.matrix(), v, Hv);
+    VecAXPY(Hv, -1.0, gp);
+    PetscReal err = 0;
+    VecNorm(Hv, NORM_2, &err);
+    EXPECT_LT(err / ref, 1e-6) << "pass " << pass;
+  }
+  for (Vec* w : {&u, &v, &up, &um, &gp, &gm, &Hv, &mask, &zero}) VecDestroy(w);
+  PetscRandomDestroy(&rnd);
+}
