@@ -8,6 +8,7 @@ void register_template(Registrar& r);
 void register_identity(Registrar& r);
 void register_fit(Registrar& r);
 void register_blendshapes(Registrar& r);
+void register_simulate(Registrar& r);
 
 void register_all(Registrar& r) {
   register_info(r);
@@ -15,6 +16,7 @@ void register_all(Registrar& r) {
   register_identity(r);
   register_fit(r);
   register_blendshapes(r);
+  register_simulate(r);
 }
 
 }  // namespace softdeca::cli
