@@ -1,0 +1,387 @@
+#include "fem/activation.hpp"
+
+#include <petscksp.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Sparse>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <unistd.h>
+
+#include "core/error.hpp"
+#include "core/h5.hpp"
+#include "core/log.hpp"
+#include "core/timer.hpp"
+#include "fem/jaw.hpp"
+#include "fem/petsc_util.hpp"
+
+namespace softdeca::fem {
+
+// ---- symmetric log / exp ------------------------------------------------------------------
+
+namespace {
+Vec6 pack_sym(const Eigen::Matrix3d& M) {
+  Vec6 v;
+  v << M(0, 0), M(1, 1), M(2, 2), M(0, 1), M(1, 2), M(0, 2);
+  return v;
+}
+Eigen::Matrix3d unpack_sym(const Vec6& v) {
+  Eigen::Matrix3d M;
+  M << v[0], v[3], v[5], v[3], v[1], v[4], v[5], v[4], v[2];
+  return M;
+}
+}  // namespace
+
+// log S = Q diag(log lambda) Q^T for S = Q diag(lambda) Q^T.
+Vec6 sym_log(const Eigen::Matrix3d& S) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(S);
+  const Eigen::Vector3d l = es.eigenvalues().array().log();
+  return pack_sym(es.eigenvectors() * l.asDiagonal() * es.eigenvectors().transpose());
+}
+
+Eigen::Matrix3d sym_exp(const Vec6& L) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(unpack_sym(L));
+  const Eigen::Vector3d e = es.eigenvalues().array().exp();
+  return es.eigenvectors() * e.asDiagonal() * es.eigenvectors().transpose();
+}
+
+// S = sqrt(F^T F) = Q diag(sqrt(sigma)) Q^T with F^T F = Q diag(sigma) Q^T.
+Eigen::Matrix3d polar_stretch(const Eigen::Matrix3d& F, double lo, double hi, bool* clamped) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(F.transpose() * F);
+  Eigen::Vector3d s = es.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+  const Eigen::Vector3d c = s.cwiseMax(lo).cwiseMin(hi);
+  if (clamped) *clamped = (c - s).cwiseAbs().maxCoeff() > 0.0;
+  return es.eigenvectors() * c.asDiagonal() * es.eigenvectors().transpose();
+}
+
+Eigen::Matrix3d ActivationData::blend(Eigen::Index m, const std::array<double, 52>& w) const {
+  Vec6 L = Vec6::Zero();
+  for (std::size_t i = 0; i < log_stretch.size(); ++i)
+    if (w[i] != 0.0) L += w[i] * log_stretch[i].row(m).transpose();
+  if (L.isZero(0.0)) return Eigen::Matrix3d::Identity();
+  return sym_exp(L);
+}
+
+Json ActivationData::to_json() const {
+  Json j;
+  j["muscle_tets"] = muscle_tets.size();
+  j["model_hash"] = model_hash;
+  j["from_cache"] = from_cache;
+  j["seconds"] = seconds;
+  j["inverted_tets"] = inverted_tets;
+  j["clamped_stretches"] = clamped_stretches;
+  j["max_log_stretch"] = max_log_stretch;
+  return j;
+}
+
+// ---- harmonic extension -------------------------------------------------------------------
+
+namespace {
+
+/// Gradients of the four P1 basis functions of tet (X0..X3) as rows of a 4 by 3 matrix, and V.
+Eigen::Matrix<double, 4, 3> basis_gradients(const RowMatX3d& X, const Eigen::RowVector4i& t,
+                                            double* volume) {
+  Eigen::Matrix3d Dm;
+  for (int a = 0; a < 3; ++a) Dm.col(a) = (X.row(t[a + 1]) - X.row(t[0])).transpose();
+  *volume = std::abs(Dm.determinant()) / 6.0;
+  const Eigen::Matrix3d Dinv = Dm.inverse();
+  Eigen::Matrix<double, 4, 3> G;
+  G.bottomRows<3>() = Dinv;  // grad phi_a = row a-1 of Dm^-1 (a = 1..3)
+  G.row(0) = -Dinv.colwise().sum();
+  return G;
+}
+
+/// PETSc SeqAIJ copy of an Eigen row-major sparse matrix.
+Mat to_petsc(const Eigen::SparseMatrix<double, Eigen::RowMajor>& A) {
+  const PetscInt n = static_cast<PetscInt>(A.rows());
+  std::vector<PetscInt> nnz(n);
+  for (PetscInt r = 0; r < n; ++r) nnz[r] = static_cast<PetscInt>(A.outerIndexPtr()[r + 1] - A.outerIndexPtr()[r]);
+  Mat M;
+  SOFTDECA_PETSC(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz.data(), &M));
+  for (PetscInt r = 0; r < n; ++r) {
+    const int b = A.outerIndexPtr()[r], e = A.outerIndexPtr()[r + 1];
+    std::vector<PetscInt> cols(A.innerIndexPtr() + b, A.innerIndexPtr() + e);
+    SOFTDECA_PETSC(MatSetValues(M, 1, &r, e - b, cols.data(), A.valuePtr() + b, INSERT_VALUES));
+  }
+  SOFTDECA_PETSC(MatAssemblyBegin(M, MAT_FINAL_ASSEMBLY));
+  SOFTDECA_PETSC(MatAssemblyEnd(M, MAT_FINAL_ASSEMBLY));
+  SOFTDECA_PETSC(MatSetOption(M, MAT_SPD, PETSC_TRUE));
+  return M;
+}
+
+}  // namespace
+
+std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
+                                                 const std::vector<RowMatX3d>& skin_disp,
+                                                 const std::vector<RowMatX3d>& skull_disp,
+                                                 const ActivationOptions& options) {
+  ensure_petsc_initialized();
+  const RowMatX3d& X = model.tets.mesh.V;
+  const RowMatX4i& T = model.tets.mesh.T;
+  const int N = static_cast<int>(X.rows());
+  const int S = static_cast<int>(model.embedding.tet.size());
+  if (model.skin.V.rows() != S)
+    throw InputError("model", "embedding", "skin and embedding sizes differ");
+  if (options.skin_weight <= 0.0) throw InputError("activation", "skin_weight", "must be > 0");
+
+  // Q = L + alpha B^T B (scalar, N by N).
+  using Trip = Eigen::Triplet<double>;
+  std::vector<Trip> lap, bb;
+  lap.reserve(T.rows() * 16);
+  bb.reserve(static_cast<std::size_t>(S) * 16);
+  for (Eigen::Index e = 0; e < T.rows(); ++e) {
+    double V = 0.0;
+    const Eigen::RowVector4i t = T.row(e);
+    const Eigen::Matrix<double, 4, 3> G = basis_gradients(X, t, &V);
+    const Eigen::Matrix4d Ke = V * G * G.transpose();
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b) lap.emplace_back(t[a], t[b], Ke(a, b));
+  }
+  for (int s = 0; s < S; ++s) {
+    const Eigen::RowVector4i t = T.row(model.embedding.tet[s]);
+    const Eigen::RowVector4d b = model.embedding.bary.row(s);
+    for (int a = 0; a < 4; ++a)
+      for (int c = 0; c < 4; ++c) bb.emplace_back(t[a], t[c], b[a] * b[c]);
+  }
+  Eigen::SparseMatrix<double, Eigen::RowMajor> L(N, N), BtB(N, N);
+  L.setFromTriplets(lap.begin(), lap.end());
+  BtB.setFromTriplets(bb.begin(), bb.end());
+  const double alpha = options.skin_weight * L.diagonal().sum() / std::max(BtB.diagonal().sum(), 1e-300);
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> Q = L + alpha * BtB;
+
+  // Free / prescribed split.
+  std::vector<int> free_index(N, -1), free_nodes;
+  for (int i = 0; i < N; ++i)
+    if (model.tets.node_class[i] == lhm::kFreeNode) {
+      free_index[i] = static_cast<int>(free_nodes.size());
+      free_nodes.push_back(i);
+    }
+  const int nf = static_cast<int>(free_nodes.size());
+  std::vector<Trip> qff;
+  for (int r = 0; r < N; ++r) {
+    if (free_index[r] < 0) continue;
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(Q, r); it; ++it)
+      if (free_index[it.col()] >= 0) qff.emplace_back(free_index[r], free_index[it.col()], it.value());
+  }
+  Eigen::SparseMatrix<double, Eigen::RowMajor> Qff(nf, nf);
+  Qff.setFromTriplets(qff.begin(), qff.end());
+
+  Mat A = to_petsc(Qff);
+  KSP ksp;
+  SOFTDECA_PETSC(KSPCreate(PETSC_COMM_SELF, &ksp));
+  SOFTDECA_PETSC(KSPSetOptionsPrefix(ksp, "activation_"));
+  SOFTDECA_PETSC(KSPSetOperators(ksp, A, A));
+  SOFTDECA_PETSC(KSPSetType(ksp, KSPPREONLY));
+  PC pc;
+  SOFTDECA_PETSC(KSPGetPC(ksp, &pc));
+  SOFTDECA_PETSC(PCSetType(pc, PCCHOLESKY));
+  SOFTDECA_PETSC(KSPSetFromOptions(ksp));
+  SOFTDECA_PETSC(KSPSetUp(ksp));
+  Vec rhs, sol;
+  SOFTDECA_PETSC(MatCreateVecs(A, &sol, &rhs));
+
+  std::vector<RowMatX3d> out(skin_disp.size());
+  for (std::size_t k = 0; k < skin_disp.size(); ++k) {
+    // rhs = alpha B^T d - Q_{f,D} u_D  (per axis)
+    RowMatX3d full_rhs = RowMatX3d::Zero(N, 3);
+    for (int s = 0; s < S; ++s) {
+      const Eigen::RowVector4i t = T.row(model.embedding.tet[s]);
+      for (int a = 0; a < 4; ++a)
+        full_rhs.row(t[a]) += alpha * model.embedding.bary(s, a) * skin_disp[k].row(s);
+    }
+    RowMatX3d uD = RowMatX3d::Zero(N, 3);
+    for (int i = 0; i < N; ++i)
+      if (free_index[i] < 0) uD.row(i) = skull_disp[k].row(i);
+    full_rhs -= Q * uD;
+    out[k] = uD;
+    for (int c = 0; c < 3; ++c) {
+      PetscScalar* r;
+      SOFTDECA_PETSC(VecGetArray(rhs, &r));
+      for (int f = 0; f < nf; ++f) r[f] = full_rhs(free_nodes[f], c);
+      SOFTDECA_PETSC(VecRestoreArray(rhs, &r));
+      SOFTDECA_PETSC(KSPSolve(ksp, rhs, sol));
+      KSPConvergedReason reason;
+      SOFTDECA_PETSC(KSPGetConvergedReason(ksp, &reason));
+      if (reason < 0) throw NumericalError("activation: volumetric extension solve failed (KSP reason " +
+                                           std::to_string(static_cast<int>(reason)) + ")");
+      const PetscScalar* x;
+      SOFTDECA_PETSC(VecGetArrayRead(sol, &x));
+      for (int f = 0; f < nf; ++f) out[k](free_nodes[f], c) = x[f];
+      SOFTDECA_PETSC(VecRestoreArrayRead(sol, &x));
+    }
+  }
+  VecDestroy(&rhs);
+  VecDestroy(&sol);
+  KSPDestroy(&ksp);
+  MatDestroy(&A);
+  return out;
+}
+
+// ---- per-tet stretches --------------------------------------------------------------------
+
+ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options) {
+  Timer timer;
+  const auto& bs = model.blendshapes;
+  if (bs.deltas.size() != 52)
+    throw InputError("model", "blendshapes", "expected 52 blendshape deltas, found " +
+                                                 std::to_string(bs.deltas.size()));
+  const RowMatX3d& X = model.tets.mesh.V;
+  const int N = static_cast<int>(X.rows());
+
+  // Skull-wrap motion per shape: zero, except the mandible for the four jaw shapes.
+  std::vector<RowMatX3d> skull_disp(52, RowMatX3d::Zero(N, 3));
+  for (int i : {kJawOpenIndex, kJawLeftIndex, kJawRightIndex, kJawForwardIndex}) {
+    std::array<double, 52> w{};
+    w[i] = 1.0;
+    skull_disp[i] = prescribe_skull_nodes(X, model.tets.node_class, jaw_motion(model, w)) - X;
+  }
+  const std::vector<RowMatX3d> u = extend_skin_displacements(model, bs.deltas, skull_disp, options);
+
+  ActivationData data;
+  std::vector<int> mt;
+  for (Eigen::Index e = 0; e < model.tets.muscle.size(); ++e)
+    if (model.tets.muscle[e] >= 0) mt.push_back(static_cast<int>(e));
+  data.muscle_tets = Eigen::Map<Eigen::VectorXi>(mt.data(), static_cast<Eigen::Index>(mt.size()));
+  const Eigen::Index M = data.muscle_tets.size();
+  data.log_stretch.assign(52, RowMatX6d::Zero(M, 6));
+  const RowMatX4i& T = model.tets.mesh.T;
+  for (Eigen::Index m = 0; m < M; ++m) {
+    const Eigen::RowVector4i t = T.row(data.muscle_tets[m]);
+    Eigen::Matrix3d Dm;
+    for (int a = 0; a < 3; ++a) Dm.col(a) = (X.row(t[a + 1]) - X.row(t[0])).transpose();
+    const Eigen::Matrix3d Dm_inv = Dm.inverse();
+    for (int i = 0; i < 52; ++i) {
+      Eigen::Matrix3d Ds = Dm;
+      for (int a = 0; a < 3; ++a) Ds.col(a) += (u[i].row(t[a + 1]) - u[i].row(t[0])).transpose();
+      const Eigen::Matrix3d F = Ds * Dm_inv;
+      if (F.determinant() <= 0.0) ++data.inverted_tets;
+      bool clamped = false;
+      const Eigen::Matrix3d S = polar_stretch(F, options.min_stretch, options.max_stretch, &clamped);
+      if (clamped) ++data.clamped_stretches;
+      const Vec6 L = sym_log(S);
+      data.log_stretch[i].row(m) = L.transpose();
+      const double norm = std::sqrt(L.head<3>().squaredNorm() + 2.0 * L.tail<3>().squaredNorm());
+      data.max_log_stretch = std::max(data.max_log_stretch, norm);
+    }
+  }
+  data.model_hash = activation_model_hash(model);
+  data.seconds = timer.seconds();
+  return data;
+}
+
+// ---- cache --------------------------------------------------------------------------------
+
+namespace {
+struct Fnv1a {
+  std::uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ c[i]) * 1099511628211ull;
+  }
+  template <class Derived>
+  void eigen(const Eigen::DenseBase<Derived>& m) {
+    const auto r = m.derived().eval();
+    const long long dims[2] = {static_cast<long long>(r.rows()), static_cast<long long>(r.cols())};
+    bytes(dims, sizeof dims);
+    bytes(r.data(), sizeof(typename Derived::Scalar) * static_cast<std::size_t>(r.size()));
+  }
+};
+std::filesystem::path& cache_file_setting() {
+  static std::filesystem::path p;
+  return p;
+}
+}  // namespace
+
+std::string activation_model_hash(const lhm::HeadModel& model) {
+  Fnv1a f;
+  const int versions[2] = {lhm::kTemplateVersion, kActivationVersion};
+  f.bytes(versions, sizeof versions);
+  f.eigen(model.tets.mesh.V);
+  f.eigen(model.tets.mesh.T);
+  f.eigen(model.tets.node_class);
+  f.eigen(model.tets.muscle);
+  f.eigen(model.embedding.tet);
+  f.eigen(model.embedding.bary);
+  for (const auto& d : model.blendshapes.deltas) f.eigen(d);
+  f.eigen(model.jaw_pivot);
+  f.eigen(model.jaw_axis);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(f.h));
+  return hex;
+}
+
+void save_activation(const ActivationData& data, const std::filesystem::path& file) {
+  const std::filesystem::path tmp = file.string() + ".tmp" + std::to_string(::getpid());
+  {
+    h5::Handle f = h5::create_file(tmp.string());
+    h5::write_attr(f, "model_hash", data.model_hash);
+    h5::write_attr(f, "activation_version", static_cast<long long>(kActivationVersion));
+    h5::write_attr(f, "template_version", static_cast<long long>(lhm::kTemplateVersion));
+    h5::write_attr(f, "seconds", data.seconds);
+    h5::write_attr(f, "inverted_tets", static_cast<long long>(data.inverted_tets));
+    h5::write_attr(f, "clamped_stretches", static_cast<long long>(data.clamped_stretches));
+    h5::write_attr(f, "max_log_stretch", data.max_log_stretch);
+    const Eigen::Index M = data.muscle_tets.size();
+    h5::write_matrix(f, "muscle_tets", data.muscle_tets.data(), static_cast<hsize_t>(M), 1);
+    // log_stretch: [52 * M, 6], shape-major (rows i*M .. i*M+M-1 are blendshape i).
+    RowMatX6d all(52 * M, 6);
+    for (int i = 0; i < 52; ++i) all.middleRows(i * M, M) = data.log_stretch[i];
+    h5::write_matrix(f, "log_stretch", all.data(), static_cast<hsize_t>(all.rows()), 6);
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+std::optional<ActivationData> load_activation(const std::filesystem::path& file, const std::string& hash) {
+  if (!std::filesystem::exists(file)) return std::nullopt;
+  try {
+    h5::Handle f = h5::open_file(file.string(), false);
+    const std::string fs = file.string();
+    if (h5::read_attr_string(f, "model_hash", fs) != hash) return std::nullopt;
+    if (h5::read_attr_int(f, "activation_version", fs) != kActivationVersion) return std::nullopt;
+    ActivationData d;
+    d.model_hash = hash;
+    d.from_cache = true;
+    d.inverted_tets = static_cast<int>(h5::read_attr_int(f, "inverted_tets", fs));
+    d.clamped_stretches = static_cast<int>(h5::read_attr_int(f, "clamped_stretches", fs));
+    d.max_log_stretch = h5::read_attr_double(f, "max_log_stretch", fs);
+    const auto mt = h5::read_matrix_i(f, "muscle_tets", fs);
+    d.muscle_tets = Eigen::Map<const Eigen::VectorXi>(mt.data(), mt.size());
+    const auto all = h5::read_matrix_d(f, "log_stretch", fs);
+    const Eigen::Index M = d.muscle_tets.size();
+    if (all.rows() != 52 * M || all.cols() != 6) return std::nullopt;
+    d.log_stretch.resize(52);
+    for (int i = 0; i < 52; ++i) d.log_stretch[i] = all.middleRows(i * M, M);
+    return d;
+  } catch (const std::exception& e) {
+    log::warn("activation cache %s unreadable (%s): recomputing", file.c_str(), e.what());
+    return std::nullopt;
+  }
+}
+
+ActivationData load_or_compute_activation(const lhm::HeadModel& model,
+                                          const std::filesystem::path& cache_file,
+                                          const ActivationOptions& options) {
+  if (!cache_file.empty()) {
+    if (auto cached = load_activation(cache_file, activation_model_hash(model))) {
+      log::info("activation: loaded %s", cache_file.c_str());
+      return *cached;
+    }
+  }
+  ActivationData d = compute_activation(model, options);
+  log::info("activation: %d muscle tets x 52 shapes in %.2f s", static_cast<int>(d.muscle_tets.size()),
+            d.seconds);
+  if (!cache_file.empty()) {
+    try {
+      save_activation(d, cache_file);
+    } catch (const std::exception& e) {
+      log::warn("activation cache %s not written: %s", cache_file.c_str(), e.what());
+    }
+  }
+  return d;
+}
+
+void set_activation_cache_file(const std::filesystem::path& file) { cache_file_setting() = file; }
+const std::filesystem::path& activation_cache_file() { return cache_file_setting(); }
+
+}  // namespace softdeca::fem

@@ -1,0 +1,93 @@
+#pragma once
+// Activation data of shape-targeting muscles (DESIGN.md §4), computed once per identity.
+//
+// 1. Volumetric extension: for each of the 52 blendshapes, the skin displacement D_i (#S by 3) is
+//    extended to tet-node displacements u (#N by 3) minimising the harmonic (P1 Laplacian) energy
+//    with the embedded skin as a soft least-squares constraint and the skull wrap as a hard one:
+//        min_u  sum_e V_e |grad u|_e^2 + alpha sum_s |sum_k b_sk u_{t_s k} - D_i,s|^2
+//        u = 0 on cranium nodes,  u = jaw motion of shape i - X on mandible nodes
+//    alpha = skin_weight * trace(L) / trace(B^T B) (so skin_weight is dimensionless). The three
+//    axes decouple: one scalar SPD system (free nodes), factored once (PETSc KSP, default
+//    preonly + Cholesky, options prefix "activation_"), 156 right-hand sides.
+// 2. Per muscle tet e (tets with a muscle id) and blendshape i: F_ie = I + grad u_i, polar stretch
+//    S_ie = sqrt(F^T F) with eigenvalues clamped to [min_stretch, max_stretch], stored as
+//    log S_ie (6 numbers: xx, yy, zz, xy, yz, xz).
+// 3. Blending: A_e(w) = exp(sum_i w_i log S_ie), symmetric positive definite by construction.
+#include <Eigen/Core>
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/summary.hpp"
+#include "lhm/head_model.hpp"
+
+namespace softdeca::fem {
+
+/// Version of the activation algorithm and of activation.h5's layout (part of the cache key).
+inline constexpr int kActivationVersion = 1;
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
+
+/// log of a symmetric positive definite 3x3 as (xx, yy, zz, xy, yz, xz).
+Vec6 sym_log(const Eigen::Matrix3d& S);
+/// exp of the symmetric matrix given by (xx, yy, zz, xy, yz, xz).
+Eigen::Matrix3d sym_exp(const Vec6& L);
+/// Polar stretch sqrt(F^T F) with eigenvalues clamped to [lo, hi]; `clamped` set when it had to.
+Eigen::Matrix3d polar_stretch(const Eigen::Matrix3d& F, double lo, double hi, bool* clamped = nullptr);
+
+struct ActivationOptions {
+  double skin_weight = 100.0;  ///< relative weight of the embedded-skin constraint (> 0)
+  double min_stretch = 0.25, max_stretch = 4.0;
+};
+
+struct ActivationData {
+  Eigen::VectorXi muscle_tets;          ///< #M tet indices carrying a muscle id
+  std::vector<RowMatX6d> log_stretch;   ///< 52 entries, each #M by 6
+  std::string model_hash;               ///< content hash of the model inputs (cache key)
+  double seconds = 0.0;                 ///< precompute wall time (0 when loaded from the cache)
+  bool from_cache = false;
+  int inverted_tets = 0;                ///< (tet, shape) pairs whose extension had det F <= 0
+  int clamped_stretches = 0;            ///< (tet, shape) pairs whose stretch was clamped
+  double max_log_stretch = 0.0;         ///< max Frobenius norm of log S over all tets and shapes
+
+  /// Activation of muscle tet m (index into muscle_tets): exp(sum_i w_i log S_im).
+  Eigen::Matrix3d blend(Eigen::Index m, const std::array<double, 52>& weights) const;
+  Json to_json() const;
+};
+
+/// Harmonic extension of skin displacements into the tet volume (step 1 above).
+///   skin_disp   K entries, each #S by 3 (skin vertex displacements)
+///   skull_disp  K entries, each #N by 3 (used on non-free nodes only)
+///   returns     K entries, each #N by 3 node displacements
+std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
+                                                 const std::vector<RowMatX3d>& skin_disp,
+                                                 const std::vector<RowMatX3d>& skull_disp,
+                                                 const ActivationOptions& options = {});
+
+/// Steps 1-2 for the model's 52 blendshapes (PETSC_COMM_SELF: every rank computes its own copy).
+ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options = {});
+
+/// Hex content hash of what the activation depends on (tets, labels, embedding, blendshapes, jaw,
+/// template and activation versions).
+std::string activation_model_hash(const lhm::HeadModel& model);
+
+void save_activation(const ActivationData& data, const std::filesystem::path& file);
+/// Loads `file` if it exists and its hash equals `hash`; otherwise std::nullopt.
+std::optional<ActivationData> load_activation(const std::filesystem::path& file, const std::string& hash);
+
+/// Cached activation: `cache_file` (e.g. DIR/activation.h5) when fresh, else computed and
+/// written there (when cache_file is non-empty).
+ActivationData load_or_compute_activation(const lhm::HeadModel& model,
+                                          const std::filesystem::path& cache_file,
+                                          const ActivationOptions& options = {});
+
+/// Process-wide default cache file for HeadSimulator (empty: no cache). The simulate command sets
+/// it to HEAD_DIR/activation.h5 for a head folder; the sweep may set it per identity.
+void set_activation_cache_file(const std::filesystem::path& file);
+const std::filesystem::path& activation_cache_file();
+
+}  // namespace softdeca::fem
