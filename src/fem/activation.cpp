@@ -2,7 +2,7 @@
 
 #include <petscksp.h>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Dense>
 #include <Eigen/Sparse>
 #include <cmath>
 #include <cstdint>

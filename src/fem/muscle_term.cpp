@@ -1,5 +1,7 @@
 #include "fem/muscle_term.hpp"
 
+#include <Eigen/Dense>
+
 namespace softdeca::fem {
 
 Activation Activation::from(const Eigen::Matrix3d& A) {
