@@ -1,11 +1,12 @@
 #pragma once
 // Rigid jaw motion of the mandible nodes (DESIGN.md §4), driven by the four ARKit jaw weights.
 //
-// Convention (the same as the rig's jaw blendshapes, src/lhm/blendshapes.cpp): for weights
+// Convention (the same as the rig's jaw blendshapes, src/lhm/rig.hpp and blendshapes.cpp): for weights
 // w = (jawOpen, jawLeft, jawRight, jawForward), the mandible moves rigidly as
 //     x' = p + R_Y(yaw) R_a(open) (x - p) + forward * e_Z
 // with p = model.jaw_pivot (midpoint of the condyles), a = model.jaw_axis (condyle axis, +X),
-//     open    = kJawOpenRadians    * w_jawOpen                      (positive about +a: chin down)
+//     open    = sign * kJawOpenRadians * w_jawOpen   (sign chosen so the chin, below and in front
+//                                                      of the pivot, moves down; +1 for a = +X)
 //     yaw     = kJawSideRadians    * (w_jawLeft - w_jawRight)       (positive about +Y: chin to +X,
 //                                                                    the subject's left)
 //     forward = kJawForwardMm      * w_jawForward                   (mm along +Z, out of the face)
@@ -13,16 +14,17 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <cmath>
 
 #include "core/mesh.hpp"
 #include "lhm/head_model.hpp"
 
 namespace softdeca::fem {
 
-/// Jaw rotation at jawOpen = 1: 0.35 rad (20 degrees, about 35 mm incisal opening on the template).
-inline constexpr double kJawOpenRadians = 0.35;
-/// Sideways jaw rotation at jawLeft = 1 or jawRight = 1: 0.12 rad (about 7 degrees).
-inline constexpr double kJawSideRadians = 0.12;
+/// Jaw rotation at jawOpen = 1: 20 degrees (0.349 rad, about 35 mm incisal opening).
+inline constexpr double kJawOpenRadians = 20.0 * M_PI / 180.0;
+/// Sideways jaw rotation at jawLeft = 1 or jawRight = 1: 6 degrees.
+inline constexpr double kJawSideRadians = 6.0 * M_PI / 180.0;
 /// Protrusion at jawForward = 1 (mm along +Z).
 inline constexpr double kJawForwardMm = 6.0;
 

@@ -4,6 +4,17 @@
 
 namespace softdeca::fem {
 
+PassiveDensity passive_density(const Material& material) {
+  return [&material](const Eigen::Matrix3d& F, int order, DensityDerivs& out) {
+    MaterialEval ev;
+    const int needs = kEnergy | (order >= 1 ? kStress : 0) | (order >= 2 ? kTangent : 0);
+    material.evaluate(F, needs, ev);
+    out.psi = ev.psi;
+    if (order >= 1) out.P = ev.P;
+    if (order >= 2) out.dPdF = ev.dPdF;
+  };
+}
+
 Activation Activation::from(const Eigen::Matrix3d& A) {
   Activation a;
   a.A = A;

@@ -18,11 +18,11 @@
 #include <Eigen/Core>
 #include <functional>
 
+#include "fem/elements.hpp"
+#include "fem/material.hpp"
+
 namespace softdeca::fem {
 
-using Mat9 = Eigen::Matrix<double, 9, 9>;
-using Vec12 = Eigen::Matrix<double, 12, 1>;
-using Mat12 = Eigen::Matrix<double, 12, 12>;
 using Mat43 = Eigen::Matrix<double, 4, 3, Eigen::RowMajor>;
 
 /// An energy density and its derivatives at one deformation gradient.
@@ -37,6 +37,9 @@ struct DensityDerivs {
 
 /// A passive hyperelastic density: fills `out` up to derivative `order` (0, 1 or 2) at `F`.
 using PassiveDensity = std::function<void(const Eigen::Matrix3d& F, int order, DensityDerivs& out)>;
+
+/// A registered material as a PassiveDensity (the material must outlive the function).
+PassiveDensity passive_density(const Material& material);
 
 /// The activation of one tet: A, its inverse and determinant (kept together: computed once).
 struct Activation {

@@ -122,6 +122,30 @@ TEST(MuscleTerm, GradientAndHessianMatchFiniteDifferences) {
   }
 }
 
+TEST(MuscleTerm, RegistryMaterialsPassFiniteDifferences) {
+  // The project's stable neo-Hookean (any F, inverted too) through the split.
+  MaterialParams p;
+  p.youngs_kpa = 5.0;
+  p.poisson = 0.45;
+  const MaterialPtr snh = make_material(p);
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  const Tet t = reference_tet();
+  for (int trial = 0; trial < 24; ++trial) {
+    Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
+    for (int i = 0; i < 9; ++i) F(i / 3, i % 3) += u(rng);
+    if (trial % 3 == 1) {
+      Eigen::JacobiSVD<Eigen::Matrix3d> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Vector3d s = svd.singularValues();
+      s[2] = 1e-3;
+      F = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
+    } else if (trial % 3 == 2) {
+      F.col(1) = -F.col(1);
+    }
+    check_fd(passive_density(*snh), t, F, Activation::from(random_spd(rng, 0.3)));
+  }
+}
+
 TEST(MuscleTerm, IdentityActivationIsThePassiveMaterial) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-0.3, 0.3);

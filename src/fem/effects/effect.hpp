@@ -1,0 +1,78 @@
+#pragma once
+// Composable effects of a head simulation (DESIGN.md §4): a scene lists effect names; only the
+// listed effects are created, build their data and write their terms into the FEM model.
+//
+// Adding an effect = one file in src/fem/effects/ (a HeadEffect subclass and its factory) plus
+// one line in the list in effects/registry.cpp.
+//
+// Life cycle, driven by HeadSolver (fem/head_solver.hpp):
+//   build(problem)                once per identity, in registry order (elasticity first)
+//   begin_sample(problem, setup)  once per solve (materials and weights known)
+//   apply(s, problem)             at every load step s in [0, 1] of the continuation; before the
+//                                 calls the solver resets prescribed_u to 0, external_force to 0
+//                                 and (if any effect uses_rest_transform) rest_transform to I.
+#include <mpi.h>
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/summary.hpp"
+#include "fem/model.hpp"
+#include "fem/sample_api.hpp"
+#include "lhm/head_model.hpp"
+
+namespace softdeca::fem {
+
+/// What effects read and write: the head, the FEM model built from it, and the node sets.
+struct HeadProblem {
+  const lhm::HeadModel& head;
+  ElasticModel& model;
+  MPI_Comm comm;
+  std::vector<int> cranium_nodes;   ///< fixed skull-wrap nodes
+  std::vector<int> mandible_nodes;  ///< skull-wrap nodes on the mandible (rigid jaw motion)
+  /// Material slots in model.materials / model.tet_material.
+  static constexpr int kFatMaterial = 0, kMuscleMaterial = 1, kActuatedMaterial = 2;
+};
+
+/// One sample's inputs.
+struct SampleSetup {
+  const HeadMaterials& materials;
+  const std::array<double, 52>& weights;
+};
+
+class HeadEffect {
+ public:
+  virtual ~HeadEffect() = default;
+  virtual void build(HeadProblem&) {}
+  virtual void begin_sample(HeadProblem&, const SampleSetup&) {}
+  virtual void apply(double /*s*/, HeadProblem&) {}
+  /// True if apply() writes model.rest_transform (multiplying into it, so effects compose).
+  virtual bool uses_rest_transform() const { return false; }
+  /// Figures of this effect's data for summary.json (e.g. activation precompute time).
+  virtual Json report() const { return Json::object(); }
+};
+
+using EffectFactory = std::unique_ptr<HeadEffect> (*)();
+
+struct EffectEntry {
+  const char* name;
+  EffectFactory make;
+  const char* summary;  ///< one line for error messages and docs
+};
+
+/// All known effects, in application order.
+const std::vector<EffectEntry>& effect_registry();
+
+/// Effects for `names` (in registry order, duplicates ignored). Throws InputError(source,
+/// "effects", ...) for an unknown name (listing the known ones) or when "elasticity" is missing.
+std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> make_effects(
+    const std::vector<std::string>& names, const std::string& source);
+
+// Factories (one per file in src/fem/effects/).
+std::unique_ptr<HeadEffect> make_elasticity_effect();
+std::unique_ptr<HeadEffect> make_muscles_effect();
+std::unique_ptr<HeadEffect> make_jaw_effect();
+
+}  // namespace softdeca::fem

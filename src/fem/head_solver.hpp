@@ -1,0 +1,57 @@
+#pragma once
+// The head FEM behind HeadSimulator (sample_api.hpp), with the extra outputs the simulate command
+// writes (node positions, per-tet fields, volumes). One identity, many samples.
+//
+// Energy (DESIGN.md §4): fat tets  V Psi_fat(F);  muscle-layer tets without a muscle id
+// V Psi_muscle(F);  tets with a muscle id  det(A) V Psi_muscle,k_m(F A^-1) (effect "muscles");
+// skull-wrap nodes Dirichlet: cranium fixed, mandible rigid (effect "jaw"). Solved by fem-core's
+// NonlinearSolver (SNES newtonls + continuation): activation and jaw ramp with s in [0, 1].
+#include <mpi.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/summary.hpp"
+#include "fem/sample_api.hpp"
+#include "lhm/head_model.hpp"
+
+namespace softdeca::fem {
+
+class HeadSolver {
+ public:
+  /// `effects`: names from effect_registry(); InputError(source, "effects") on unknown ones.
+  HeadSolver(const lhm::HeadModel& model, const std::vector<std::string>& effects, MPI_Comm comm,
+             const std::string& source = "effects");
+  ~HeadSolver();
+  HeadSolver(const HeadSolver&) = delete;
+  HeadSolver& operator=(const HeadSolver&) = delete;
+
+  /// Quasi-static solve from the rest state. Never throws for non-convergence.
+  SampleResult solve(const HeadMaterials& materials, const std::array<double, 52>& weights,
+                     const SolveControls& controls = {});
+
+  // ---- state of the last solve ----
+  /// Deformed node positions, #N by 3 (every rank).
+  RowMatX3d node_positions() const;
+  /// Per-tet det F and energy density (MPa), model tet order.
+  void tet_fields(std::vector<double>* det_F, std::vector<double>* psi) const;
+
+  /// Sum of fat-tet volumes (mm^3) for node positions X (#N by 3).
+  double fat_volume(const RowMatX3d& X) const;
+  /// Skin positions (#S by 3) from node positions through the embedding:
+  /// skin_rest + sum_a b_a (X_a - X_rest_a) (exact at rest, also for vertices outside the tets).
+  RowMatX3d skin_from_nodes(const RowMatX3d& X) const;
+
+  const lhm::HeadModel& head() const;
+  const std::vector<std::string>& effect_names() const;
+  /// Per-effect reports (activation figures, ...), and the build time of the simulator (s).
+  Json report() const;
+  double build_seconds() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace softdeca::fem
