@@ -20,19 +20,13 @@ bool has_jaw_motion(const std::array<double, 52>& w) {
   return w[j.open] != 0.0 || w[j.left] != 0.0 || w[j.right] != 0.0 || w[j.forward] != 0.0;
 }
 
-// x' = p + R_Y(yaw) R_a(open) (x - p) + f e_Z   =>   R = R_Y R_a,  t = p - R p + f e_Z
 RigidMotion jaw_motion(const lhm::HeadModel& model, const std::array<double, 52>& w, double scale) {
-  const auto& j = jaw_indices();
-  const Eigen::Vector3d axis = model.jaw_axis.normalized();
-  const Eigen::Vector3d chin_dir(0, -1, 1);
-  const double sign = (Eigen::AngleAxisd(kJawOpenRadians, axis) * chin_dir).y() < chin_dir.y() ? 1.0 : -1.0;
-  const double open = sign * scale * kJawOpenRadians * w[j.open];
-  const double yaw = scale * kJawSideRadians * (w[j.left] - w[j.right]);
-  const double forward = scale * kJawForwardMm * w[j.forward];
+  std::array<double, 52> scaled = w;
+  for (double& x : scaled) x *= scale;
+  const Eigen::Isometry3d T = lhm::mandible_transform(model, scaled);
   RigidMotion m;
-  m.R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(open, axis))
-            .toRotationMatrix();
-  m.t = model.jaw_pivot - m.R * model.jaw_pivot + forward * Eigen::Vector3d::UnitZ();
+  m.R = T.linear();
+  m.t = T.translation();
   return m;
 }
 

@@ -18,15 +18,15 @@
 
 #include "core/mesh.hpp"
 #include "lhm/head_model.hpp"
+#include "lhm/rig.hpp"
 
 namespace softdeca::fem {
 
-/// Jaw rotation at jawOpen = 1: 20 degrees (0.349 rad, about 35 mm incisal opening).
-inline constexpr double kJawOpenRadians = 20.0 * M_PI / 180.0;
-/// Sideways jaw rotation at jawLeft = 1 or jawRight = 1: 6 degrees.
-inline constexpr double kJawSideRadians = 6.0 * M_PI / 180.0;
-/// Protrusion at jawForward = 1 (mm along +Z).
-inline constexpr double kJawForwardMm = 6.0;
+/// The rig's constants (lhm/rig.hpp): 20 degrees at jawOpen = 1, 6 degrees at jawLeft/jawRight = 1,
+/// 6 mm at jawForward = 1.
+inline constexpr double kJawOpenRadians = lhm::kJawOpenRadians;
+inline constexpr double kJawSideRadians = lhm::kJawSideRadians;
+inline constexpr double kJawForwardMm = lhm::kJawForwardMm;
 
 /// Indices of the jaw weights in lhm::arkit_names().
 inline constexpr int kJawForwardIndex = 22, kJawLeftIndex = 23, kJawOpenIndex = 24,
@@ -40,7 +40,8 @@ struct RigidMotion {
 };
 
 /// The mandible's rigid motion for the 52 ARKit weights (only the four jaw weights matter),
-/// scaled by `scale` (the load-continuation parameter in [0, 1]).
+/// scaled by `scale` (the load-continuation parameter in [0, 1]): lhm::mandible_transform of
+/// scale * weights, so the FEM's jaw and the rig's jaw blendshapes are the same motion.
 RigidMotion jaw_motion(const lhm::HeadModel& model, const std::array<double, 52>& weights,
                        double scale = 1.0);
 
