@@ -5,10 +5,12 @@ namespace softdeca::cli {
 
 void register_info(Registrar& r);
 void register_template(Registrar& r);
+void register_simulate(Registrar& r);
 
 void register_all(Registrar& r) {
   register_info(r);
   register_template(r);
+  register_simulate(r);
 }
 
 }  // namespace softdeca::cli
