@@ -98,6 +98,8 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   return r;
 }
 
+void HeadSolver::set_project_psd(bool on) { impl_->model.project_psd = on; }
+
 RowMatX3d HeadSolver::node_positions() const {
   const Eigen::VectorXd u = impl_->solver->assembler().gather(impl_->solver->displacement());
   return impl_->model.mesh.V + Eigen::Map<const RowMatX3d>(u.data(), impl_->model.mesh.num_nodes(), 3);

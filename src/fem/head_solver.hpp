@@ -31,6 +31,9 @@ class HeadSolver {
   SampleResult solve(const HeadMaterials& materials, const std::array<double, 52>& weights,
                      const SolveControls& controls = {});
 
+  /// Clamp element tangents to PSD (solver option; default off).
+  void set_project_psd(bool on);
+
   // ---- state of the last solve ----
   /// Deformed node positions, #N by 3 (every rank).
   RowMatX3d node_positions() const;

@@ -8,6 +8,7 @@
 #include "core/log.hpp"
 #include "core/mesh_io.hpp"
 #include "core/summary.hpp"
+#include "fem/head_scene.hpp"
 #include "fem/nonlinear_solver.hpp"
 #include "fem/units.hpp"
 
@@ -18,6 +19,7 @@ namespace {
 const std::vector<std::pair<std::string, SceneRunner>>& scene_runners() {
   static const std::vector<std::pair<std::string, SceneRunner>> list = {
       {"mesh", &run_mesh_scene},
+      {"head", &run_head_scene},
   };
   return list;
 }

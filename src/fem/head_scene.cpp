@@ -1,0 +1,336 @@
+// kind = "head" scenes: parse, build or load the head, solve every frame, write the outputs.
+#include "fem/head_scene.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <optional>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/mesh_io.hpp"
+#include "core/summary.hpp"
+#include "core/timer.hpp"
+#include "fem/activation.hpp"
+#include "fem/effects/effect.hpp"
+#include "fem/head_solver.hpp"
+#include "fem/jaw.hpp"
+#include "fem/scene.hpp"
+
+namespace softdeca::fem {
+namespace {
+
+const toml::table* table_at(const toml::table& t, const char* key, const std::string& file, const std::string& field) {
+  const toml::node* n = t.get(key);
+  if (!n) return nullptr;
+  if (!n->is_table()) throw InputError(file, field, "expected a table");
+  return n->as_table();
+}
+std::string string_at(const toml::table& t, const char* key, const std::string& fallback, const std::string& file,
+                      const std::string& field) {
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  if (!n->is_string()) throw InputError(file, field, "expected a string");
+  return n->value<std::string>().value();
+}
+int int_at(const toml::table& t, const char* key, int fallback, int lo, int hi, const std::string& file,
+           const std::string& field) {
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  if (!n->is_integer()) throw InputError(file, field, "expected an integer");
+  const long long v = n->value<long long>().value();
+  if (v < lo || v > hi)
+    throw InputError(file, field, "got " + std::to_string(v) + ", expected " + std::to_string(lo) + ".." + std::to_string(hi));
+  return static_cast<int>(v);
+}
+
+/// Weights of one frame: a string "jawOpen=0.5, mouthSmileLeft=1" or a table {jawOpen = 0.5}.
+std::array<double, 52> parse_frame_weights(const toml::node& n, const std::string& file, const std::string& field) {
+  if (n.is_string()) return lhm::parse_weights(n.value<std::string>().value(), file + ": " + field);
+  if (!n.is_table()) throw InputError(file, field, "expected a string \"name=value, ...\" or a table {name = value}");
+  std::string text;
+  for (const auto& [k, v] : *n.as_table()) {
+    if (!(v.is_integer() || v.is_floating_point()))
+      throw InputError(file, field + "." + std::string(k.str()), "expected a number in 0..1");
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "=%.17g", v.value<double>().value());
+    text += (text.empty() ? "" : ",") + std::string(k.str()) + buf;
+  }
+  return lhm::parse_weights(text, file + ": " + field);
+}
+
+}  // namespace
+
+HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& path) {
+  const std::string file = path.string();
+  HeadScene sc;
+  sc.file = path;
+  check_keys(t, {"kind", "head", "materials", "weights", "frames", "effects", "solver"}, file, "");
+
+  // [head]
+  const toml::table* head = table_at(t, "head", file, "head");
+  if (!head) throw InputError(file, "head", "missing [head] table (model = \"template\" or a model folder)");
+  check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache"}, file, "head.");
+  sc.head = string_at(*head, "model", "template", file, "head.model");
+  sc.template_options.level = int_at(*head, "level", sc.template_options.level, 1, 6, file, "head.level");
+  sc.template_options.layers = int_at(*head, "layers", sc.template_options.layers, 1, 8, file, "head.layers");
+  sc.template_options.skin_edge_mm = get_number(*head, "skin_edge_mm", sc.template_options.skin_edge_mm, file, "head.skin_edge_mm");
+  if (!(sc.template_options.skin_edge_mm >= 0.5 && sc.template_options.skin_edge_mm <= 20.0))
+    throw InputError(file, "head.skin_edge_mm", "expected 0.5..20 mm");
+  sc.cache = string_at(*head, "cache", "", file, "head.cache");
+  if (sc.head != "template") {
+    if (!std::filesystem::exists(std::filesystem::path(sc.head) / "model.h5"))
+      throw InputError(file, "head.model", "'" + sc.head + "' is neither \"template\" nor a folder with model.h5");
+    if (head->get("level") || head->get("layers") || head->get("cache"))
+      throw InputError(file, "head", "level, layers and cache apply only to model = \"template\"");
+  }
+
+  // [materials]
+  if (const toml::table* m = table_at(t, "materials", file, "materials")) {
+    check_keys(*m, {"fat", "muscle", "muscle_strength"}, file, "materials.");
+    if (const toml::table* f = table_at(*m, "fat", file, "materials.fat"))
+      sc.materials.fat = parse_material(*f, sc.materials.fat, file, "materials.fat");
+    if (const toml::table* f = table_at(*m, "muscle", file, "materials.muscle"))
+      sc.materials.muscle = parse_material(*f, sc.materials.muscle, file, "materials.muscle");
+    sc.materials.muscle_strength = get_number(*m, "muscle_strength", 1.0, file, "materials.muscle_strength");
+    if (!(sc.materials.muscle_strength > 0.0 && sc.materials.muscle_strength <= 100.0))
+      throw InputError(file, "materials.muscle_strength", "expected 0 < muscle_strength <= 100");
+  }
+  validate_material_params(sc.materials.fat, file, "materials.fat");
+  validate_material_params(sc.materials.muscle, file, "materials.muscle");
+
+  // weights = "..." (one frame) or [[frames]] {name, weights}
+  if (t.get("weights") && t.get("frames")) throw InputError(file, "frames", "give either weights or [[frames]], not both");
+  if (const toml::node* w = t.get("weights")) {
+    sc.frames.push_back({"frame_000", parse_frame_weights(*w, file, "weights")});
+  } else if (const toml::node* fr = t.get("frames")) {
+    const toml::array* a = fr->as_array();
+    if (!a || a->empty()) throw InputError(file, "frames", "expected a non-empty array of tables [[frames]]");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const std::string field = "frames[" + std::to_string(i) + "]";
+      const toml::table* ft = (*a)[i].as_table();
+      if (!ft) throw InputError(file, field, "expected a table {name, weights}");
+      check_keys(*ft, {"name", "weights"}, file, field + ".");
+      char def[32];
+      std::snprintf(def, sizeof def, "frame_%03zu", i);
+      HeadFrame f{string_at(*ft, "name", def, file, field + ".name"), {}};
+      for (char c : f.name)
+        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-'))
+          throw InputError(file, field + ".name", "expected letters, digits, '_' or '-' (used in file names)");
+      const toml::node* w = ft->get("weights");
+      if (!w) throw InputError(file, field + ".weights", "missing");
+      f.weights = parse_frame_weights(*w, file, field + ".weights");
+      sc.frames.push_back(f);
+    }
+  } else {
+    throw InputError(file, "weights", "missing: give weights = \"jawOpen=0.5, ...\" or [[frames]]");
+  }
+
+  // effects = [...]
+  if (const toml::node* e = t.get("effects")) {
+    const toml::array* a = e->as_array();
+    if (!a) throw InputError(file, "effects", "expected an array of effect names");
+    sc.effects.clear();
+    for (const auto& n : *a) {
+      if (!n.is_string()) throw InputError(file, "effects", "expected an array of strings");
+      sc.effects.push_back(n.value<std::string>().value());
+    }
+  }
+  make_effects(sc.effects, file);  // unknown names fail here, before any work
+
+  // [solver]
+  if (const toml::table* s = table_at(t, "solver", file, "solver")) {
+    check_keys(*s, {"initial_step", "min_step", "rtol", "atol", "max_newton", "project_psd"}, file, "solver.");
+    SolveControls& c = sc.controls;
+    c.initial_step = get_number(*s, "initial_step", c.initial_step, file, "solver.initial_step");
+    c.min_step = get_number(*s, "min_step", c.min_step, file, "solver.min_step");
+    c.rtol = get_number(*s, "rtol", c.rtol, file, "solver.rtol");
+    c.atol = get_number(*s, "atol", c.atol, file, "solver.atol");
+    c.max_newton = int_at(*s, "max_newton", c.max_newton, 1, 1000, file, "solver.max_newton");
+    if (!(c.initial_step > 0 && c.initial_step <= 1)) throw InputError(file, "solver.initial_step", "expected 0 < initial_step <= 1");
+    if (!(c.min_step > 0 && c.min_step <= c.initial_step)) throw InputError(file, "solver.min_step", "expected 0 < min_step <= initial_step");
+    if (!(c.rtol > 0 && c.rtol < 1)) throw InputError(file, "solver.rtol", "expected 0 < rtol < 1");
+    if (!(c.atol > 0)) throw InputError(file, "solver.atol", "expected atol > 0");
+    if (const toml::node* p = s->get("project_psd")) {
+      if (!p->is_boolean()) throw InputError(file, "solver.project_psd", "expected true or false");
+      sc.project_psd = p->value<bool>().value();
+    }
+  }
+  return sc;
+}
+
+namespace {
+
+/// The head of a scene: loaded from its folder, or the template (from the cache when fresh).
+/// Also points the activation cache at the folder the model lives in.
+lhm::HeadModel obtain_head(const HeadScene& sc, Json& info) {
+  Timer timer;
+  lhm::HeadModel model;
+  if (sc.head != "template") {
+    model = lhm::load_model(sc.head);
+    set_activation_cache_file(std::filesystem::path(sc.head) / "activation.h5");
+    info["source"] = "folder";
+  } else {
+    bool loaded = false;
+    if (!sc.cache.empty() && std::filesystem::exists(sc.cache / "model.h5")) {
+      try {
+        model = lhm::load_model(sc.cache);
+        loaded = model.level == sc.template_options.level &&
+                 model.tets.layers_per_tissue == sc.template_options.layers;
+      } catch (const InputError& e) {
+        log::warn("template cache %s not usable (%s): rebuilding", sc.cache.c_str(), e.what());
+      }
+    }
+    if (!loaded) {
+      log::info("head: building the template (level %d, %d layers)", sc.template_options.level,
+                sc.template_options.layers);
+      model = lhm::build_template(sc.template_options);
+      if (!sc.cache.empty()) {
+        std::filesystem::create_directories(sc.cache);
+        lhm::save_model(model, sc.cache);
+      }
+    }
+    info["source"] = loaded ? "template cache" : "template built";
+    set_activation_cache_file(sc.cache.empty() ? std::filesystem::path() : sc.cache / "activation.h5");
+  }
+  info["model"] = sc.head;
+  info["identity"] = model.identity;
+  info["level"] = model.level;
+  info["layers"] = model.tets.layers_per_tissue;
+  info["nodes"] = model.tets.mesh.num_nodes();
+  info["tets"] = model.tets.mesh.num_tets();
+  info["skin_vertices"] = model.skin.num_vertices();
+  info["seconds"] = timer.seconds();
+  return model;
+}
+
+Json nonzero_weights(const std::array<double, 52>& w) {
+  Json j = Json::object();
+  for (int i = 0; i < 52; ++i)
+    if (w[i] != 0.0) j[lhm::arkit_names()[i]] = w[i];
+  return j;
+}
+
+double percent_change(double now, double rest) { return rest != 0.0 ? 100.0 * (now - rest) / rest : 0.0; }
+
+/// Linear rig's fat-layer volume: the linear skin displacement extended into the volume by the
+/// same harmonic extension as the activation data (mandible moved by the jaw weights).
+double linear_fat_volume(const HeadSolver& solver, const RowMatX3d& linear, const std::array<double, 52>& w) {
+  const lhm::HeadModel& h = solver.head();
+  const RowMatX3d& X = h.tets.mesh.V;
+  const RowMatX3d skull = prescribe_skull_nodes(X, h.tets.node_class, jaw_motion(h, w)) - X;
+  const auto u = extend_skin_displacements(h, {linear - h.skin.V}, {skull});
+  return solver.fat_volume(X + u[0]);
+}
+
+}  // namespace
+
+int run_head_scene(const toml::table& table, const std::filesystem::path& scene_file,
+                   const std::filesystem::path& out_dir, MPI_Comm comm) {
+  Timer total;
+  const HeadScene sc = parse_head_scene(table, scene_file);  // every input error before any work
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  std::optional<StagedOutput> staged;  // rank 0 writes
+  if (rank == 0) staged.emplace(out_dir);
+  Json summary;
+  summary["kind"] = "head";
+  summary["scene"] = scene_file.string();
+  Json head_info;
+  const lhm::HeadModel model = obtain_head(sc, head_info);
+  summary["head"] = head_info;
+
+  HeadSolver solver(model, sc.effects, comm, scene_file.string());
+  solver.set_project_psd(sc.project_psd);
+  log::info("head: %d nodes, %d tets; effects built in %.2f s", model.tets.mesh.num_nodes(),
+            model.tets.mesh.num_tets(), solver.build_seconds());
+
+  const double rest_fat = solver.fat_volume(model.tets.mesh.V);
+  const double rest_skin = enclosed_volume(model.skin);
+  Json frames = Json::array();
+  bool all_converged = true;
+  int newton = 0, cutbacks = 0, load_steps = 0;
+  double residual = 0.0, min_det = INFINITY, assembly = 0.0, linear_solve = 0.0, solve_seconds = 0.0;
+  std::string reason;
+  for (const HeadFrame& f : sc.frames) {
+    log::info("frame %s: solving", f.name.c_str());
+    const SampleResult r = solver.solve(sc.materials, f.weights, sc.controls);
+    const RowMatX3d X = solver.node_positions();
+    std::vector<double> det_F, psi;
+    solver.tet_fields(&det_F, &psi);
+    Json j;
+    j["name"] = f.name;
+    j["weights"] = nonzero_weights(f.weights);
+    for (const auto& [k, v] : r.stats.to_json().items()) j[k] = v;
+    const bool finite = r.skin.allFinite() && X.allFinite();
+    if (!finite) j["converged"] = false;
+    j["fat_volume_change_percent"] = percent_change(solver.fat_volume(X), rest_fat);
+    j["linear_fat_volume_change_percent"] = percent_change(linear_fat_volume(solver, r.linear, f.weights), rest_fat);
+    TriMesh skin = model.skin, lin = model.skin;
+    skin.V = r.skin;
+    lin.V = r.linear;
+    j["skin_volume_change_percent"] = percent_change(enclosed_volume(skin), rest_skin);
+    j["linear_skin_volume_change_percent"] = percent_change(enclosed_volume(lin), rest_skin);
+    const Eigen::VectorXd disp = (r.skin - model.skin.V).rowwise().norm();
+    const Eigen::VectorXd to_lin = (r.skin - r.linear).rowwise().norm();
+    const Eigen::VectorXd rest_to_lin = (model.skin.V - r.linear).rowwise().norm();
+    j["max_displacement_mm"] = disp.maxCoeff();
+    j["mean_distance_to_linear_mm"] = to_lin.mean();
+    j["max_distance_to_linear_mm"] = to_lin.maxCoeff();
+    j["mean_distance_rest_to_linear_mm"] = rest_to_lin.mean();
+    log::info("frame %s: %s, %d Newton its, %d cutbacks, min det F %.3g, %.2f s", f.name.c_str(),
+              r.stats.snes_reason.c_str(), r.stats.newton_iterations, r.stats.cutbacks, r.stats.min_det_F,
+              r.stats.seconds);
+    if (rank == 0) {
+      write_obj(staged->path("skin_" + f.name + ".obj"), skin);
+      write_obj(staged->path("linear_" + f.name + ".obj"), lin);
+      TetMesh deformed = model.tets.mesh;
+      deformed.V = X;
+      std::vector<double> region(model.tets.region.data(), model.tets.region.data() + model.tets.region.size());
+      std::vector<double> muscle(model.tets.muscle.data(), model.tets.muscle.data() + model.tets.muscle.size());
+      const RowMatX3d U = X - model.tets.mesh.V;
+      write_vtu(staged->path("tets_" + f.name + ".vtu"), deformed,
+                {{"det_F", 1, det_F}, {"energy_density", 1, psi}, {"region", 1, region}, {"muscle", 1, muscle}},
+                {{"displacement", 3, std::vector<double>(U.data(), U.data() + U.size())}});
+    }
+    all_converged = all_converged && j["converged"].get<bool>();
+    newton += r.stats.newton_iterations;
+    cutbacks += r.stats.cutbacks;
+    load_steps += r.stats.load_steps;
+    residual = std::max(residual, r.stats.residual_norm);
+    min_det = std::min(min_det, r.stats.min_det_F);
+    assembly += r.stats.assembly_seconds;
+    linear_solve += r.stats.linear_solve_seconds;
+    solve_seconds += r.stats.seconds;
+    reason = r.stats.snes_reason;
+    frames.push_back(j);
+  }
+  // Top level: the whole run (sums / extremes over frames; per-frame figures of the last frame).
+  summary["converged"] = all_converged;
+  summary["newton_iterations"] = newton;
+  summary["load_steps"] = load_steps;
+  summary["cutbacks"] = cutbacks;
+  summary["snes_reason"] = reason;
+  summary["residual_norm"] = residual;
+  summary["min_det_F"] = min_det;
+  for (const char* k : {"fat_volume_change_percent", "linear_fat_volume_change_percent", "skin_volume_change_percent",
+                        "linear_skin_volume_change_percent", "max_displacement_mm", "mean_distance_to_linear_mm",
+                        "max_distance_to_linear_mm", "mean_distance_rest_to_linear_mm"})
+    summary[k] = frames.back()[k];
+  summary["effects"] = solver.report();
+  summary["frames"] = frames;
+  const double wall = total.seconds();
+  summary["solve_seconds"] = solve_seconds;
+  summary["wall_seconds"] = wall;
+  summary["wall_seconds_split"] = {{"assembly", assembly},
+                                   {"linear_solve", linear_solve},
+                                   {"other", std::max(0.0, wall - assembly - linear_solve)},
+                                   {"head_model", head_info["seconds"]},
+                                   {"effects_build", solver.build_seconds()}};
+  if (rank == 0) {
+    write_json_atomic(staged->path("summary.json"), summary);
+    staged->commit();
+  }
+  return all_converged ? kExitOk : kExitFailure;
+}
+
+}  // namespace softdeca::fem

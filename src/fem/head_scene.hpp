@@ -1,0 +1,43 @@
+#pragma once
+// Head scenes (kind = "head") of `softdeca simulate`: a head (template or fitted identity folder),
+// materials, frames of blendshape weights, effects, solver controls. Documented in
+// inputs/scenes/demo.toml. Outputs per frame: skin_NAME.obj, linear_NAME.obj, tets_NAME.vtu
+// (per-tet det_F, energy_density, region, muscle; per-node displacement); summary.json.
+#include <mpi.h>
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <toml++/toml.h>
+#include <vector>
+
+#include "fem/sample_api.hpp"
+#include "lhm/pipeline.hpp"
+
+namespace softdeca::fem {
+
+struct HeadFrame {
+  std::string name;
+  std::array<double, 52> weights{};
+};
+
+struct HeadScene {
+  std::filesystem::path file;
+  std::string head = "template";         ///< "template" or a folder holding model.h5
+  lhm::TemplateOptions template_options;  ///< for head = "template"
+  std::filesystem::path cache;            ///< template cache folder (model.h5, activation.h5); may be empty
+  HeadMaterials materials;
+  std::vector<HeadFrame> frames;
+  std::vector<std::string> effects{"elasticity", "muscles", "jaw"};
+  SolveControls controls;
+  bool project_psd = false;
+};
+
+/// Parses and validates a head scene (no model is built yet). InputError on bad input.
+HeadScene parse_head_scene(const toml::table& scene, const std::filesystem::path& file);
+
+/// SceneRunner for kind = "head".
+int run_head_scene(const toml::table& scene, const std::filesystem::path& scene_file,
+                   const std::filesystem::path& out_dir, MPI_Comm comm);
+
+}  // namespace softdeca::fem
