@@ -49,7 +49,7 @@ TEST_F(HeadTemplate, RestStateAndActivationAtZeroWeights) {
   const SampleResult r = s.solve(HeadMaterials{}, zero);
   EXPECT_TRUE(r.stats.converged);
   EXPECT_LT(r.stats.residual_norm, 1e-12);
-  EXPECT_EQ((r.skin - m.skin.V).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LT((r.skin - m.skin.V).cwiseAbs().maxCoeff(), 1e-9);  // mm: round-off
   EXPECT_EQ((r.linear - m.skin.V).cwiseAbs().maxCoeff(), 0.0);
 }
 

@@ -1,0 +1,53 @@
+// HeadSimulator on a spherical layered head built by the real LHM stages (prism split, muscle
+// labels, embedding): rest state, jawOpen = 0.3, mouthSmileLeft = 1, and the activation cache.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <algorithm>
+
+#include "fem/activation.hpp"
+#include "fem/head_solver.hpp"
+#include "fem/petsc_session.hpp"
+#include "sphere_head.hpp"
+
+using namespace softdeca;
+using namespace softdeca::fem;
+
+namespace {
+const lhm::HeadModel& head() {
+  static const lhm::HeadModel m = test::sphere_head(2, 1);
+  return m;
+}
+double mean_distance(const RowMatX3d& a, const RowMatX3d& b) { return (a - b).rowwise().norm().mean(); }
+}  // namespace
+
+TEST(HeadSphere, ModelHasMuscleTetsAndMandible) {
+  const lhm::HeadModel& m = head();
+  EXPECT_GT((m.tets.muscle.array() >= 0).count(), 10);
+  EXPECT_GT((m.tets.node_class.array() == lhm::kMandibleNode).count(), 5);
+  EXPECT_EQ(m.embedding.num_outside, 0);
+}
+
+TEST(HeadSphere, RestJawAndSmile) {
+  PetscSession petsc;
+  const lhm::HeadModel& m = head();
+  HeadSolver s(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  const std::array<double, 52> zero{};
+  const SampleResult rest = s.solve(HeadMaterials{}, zero);
+  EXPECT_TRUE(rest.stats.converged);
+  EXPECT_LT(rest.stats.residual_norm, 1e-12);
+  EXPECT_LT((rest.skin - m.skin.V).cwiseAbs().maxCoeff(), 1e-9);  // mm: round-off
+
+  for (const char* text : {"jawOpen=0.3", "mouthSmileLeft=1"}) {
+    SCOPED_TRACE(text);
+    const SampleResult r = s.solve(HeadMaterials{}, lhm::parse_weights(text, "test"));
+    EXPECT_TRUE(r.stats.converged) << r.stats.snes_reason;
+    EXPECT_GT(r.stats.min_det_F, 0.0);
+    EXPECT_TRUE(r.skin.allFinite());
+    EXPECT_GT((r.skin - m.skin.V).rowwise().norm().maxCoeff(), 0.3);
+    EXPECT_LT(mean_distance(r.skin, r.linear), mean_distance(m.skin.V, r.linear));
+    std::printf("%s: %d Newton its, %d cutbacks, mean |sim - linear| %.3f mm, mean |rest - linear| %.3f mm\n", text,
+                r.stats.newton_iterations, r.stats.cutbacks, mean_distance(r.skin, r.linear),
+                mean_distance(m.skin.V, r.linear));
+  }
+}
