@@ -260,7 +260,8 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     Json j;
     j["name"] = f.name;
     j["weights"] = nonzero_weights(f.weights);
-    for (const auto& [k, v] : r.stats.to_json().items()) j[k] = v;
+    const Json stats = r.stats.to_json();  // keep alive: items() refers into it
+    for (const auto& [k, v] : stats.items()) j[k] = v;
     const bool finite = r.skin.allFinite() && X.allFinite();
     if (!finite) j["converged"] = false;
     j["fat_volume_change_percent"] = percent_change(solver.fat_volume(X), rest_fat);
