@@ -1,6 +1,7 @@
 // kind = "head" scenes: parse, build or load the head, solve every frame, write the outputs.
 #include "fem/head_scene.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <optional>
@@ -262,6 +263,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     j["weights"] = nonzero_weights(f.weights);
     const Json stats = r.stats.to_json();  // keep alive: items() refers into it
     for (const auto& [k, v] : stats.items()) j[k] = v;
+    j["inverted_tets"] = std::count_if(det_F.begin(), det_F.end(), [](double d) { return !(d > 0.0); });
     const bool finite = r.skin.allFinite() && X.allFinite();
     if (!finite) j["converged"] = false;
     j["fat_volume_change_percent"] = percent_change(solver.fat_volume(X), rest_fat);
@@ -313,7 +315,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   summary["snes_reason"] = reason;
   summary["residual_norm"] = residual;
   summary["min_det_F"] = min_det;
-  for (const char* k : {"fat_volume_change_percent", "linear_fat_volume_change_percent", "skin_volume_change_percent",
+  for (const char* k : {"inverted_tets", "fat_volume_change_percent", "linear_fat_volume_change_percent", "skin_volume_change_percent",
                         "linear_skin_volume_change_percent", "max_displacement_mm", "mean_distance_to_linear_mm",
                         "max_distance_to_linear_mm", "mean_distance_rest_to_linear_mm"})
     summary[k] = frames.back()[k];
