@@ -4,9 +4,13 @@
 namespace softdeca::cli {
 
 void register_info(Registrar& r);
+void register_sweep(Registrar& r);
+void register_merge(Registrar& r);
 
 void register_all(Registrar& r) {
   register_info(r);
+  register_sweep(r);
+  register_merge(r);
 }
 
 }  // namespace softdeca::cli

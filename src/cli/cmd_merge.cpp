@@ -1,0 +1,77 @@
+// softdeca merge A.h5 B.h5 ... --out ALL.h5: join results files of one spec (job-array slices,
+// partial runs) into one file equal to a single run's. Also: softdeca sweep-status FILE.
+#include <mpi.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "cli/command.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/summary.hpp"
+#include "mpi/driver.hpp"
+#include "sweep/results.hpp"
+
+namespace fs = std::filesystem;
+
+namespace softdeca::cli {
+
+void register_merge(Registrar& r) {
+  static std::vector<std::string> inputs;
+  static std::string out;
+  CLI::App* sub = r.add("merge", "join sweep results files of one spec into one", [] {
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    int code = kExitOk;
+    if (rank == 0) {
+      if (fs::is_directory(out)) throw InputError(out, "--out", "is a directory (expected FILE.h5)");
+      if (fs::path(out).has_parent_path()) fs::create_directories(fs::path(out).parent_path());
+      const sweep::ResultsInfo m = sweep::merge_results(inputs, out);
+      h5::Handle f = h5::open_file(out, false);
+      h5::Handle faces(H5Dopen2(f, "meta/skin_faces", H5P_DEFAULT));
+      h5::Handle space(H5Dget_space(faces));
+      hsize_t dims[2] = {0, 0};
+      H5Sget_simple_extent_dims(space, dims, nullptr);
+      fs::path xmf(out);
+      xmf.replace_extension(".xmf");
+      sweep::write_xdmf(xmf.string(), fs::path(out).filename().string(), m.num_samples, m.num_vertices,
+                        static_cast<long long>(dims[0]));
+      Json j;
+      j["command"] = "merge";
+      j["inputs"] = inputs;
+      j["out"] = out;
+      j["spec_hash"] = m.spec_hash;
+      j["samples_total"] = m.num_samples;
+      j["status"] = {{"done", m.count(sweep::kDone)}, {"failed", m.count(sweep::kFailed)},
+                     {"pending", m.count(sweep::kPending)}};
+      write_json_atomic(mpi::summary_path(out), j);
+      log::info("merged %zu files into %s: %lld done, %lld failed, %lld pending", inputs.size(), out.c_str(),
+                m.count(sweep::kDone), m.count(sweep::kFailed), m.count(sweep::kPending));
+    }
+    MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    return code;
+  });
+  sub->add_option("inputs", inputs, "results files (same spec)")->required();
+  sub->add_option("--out", out, "merged results file (must not exist)")->required();
+
+  static std::string status_file;
+  CLI::App* st = r.add("sweep-status", "print the row counts of a sweep results file as JSON", [] {
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    if (rank == 0) {
+      const sweep::ResultsInfo info = sweep::inspect_results(status_file);
+      Json j;
+      j["file"] = status_file;
+      j["spec_hash"] = info.spec_hash;
+      j["samples_total"] = info.num_samples;
+      j["done"] = info.count(sweep::kDone);
+      j["failed"] = info.count(sweep::kFailed);
+      j["pending"] = info.count(sweep::kPending);
+      std::printf("%s\n", j.dump().c_str());
+    }
+    return kExitOk;
+  });
+  st->add_option("file", status_file, "results file")->required();
+}
+
+}  // namespace softdeca::cli

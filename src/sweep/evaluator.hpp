@@ -1,0 +1,50 @@
+#pragma once
+// What the sweep driver needs from "the physics": one object per rank group that is told which
+// identity comes next (built once, reused for all of its samples) and evaluates samples.
+// Production: FemEvaluator (fem_evaluator.cpp: LHM fit + fem::HeadSimulator). Tests use an
+// analytic stand-in (tests/sweep/), never linked into the softdeca program.
+#include <mpi.h>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "fem/sample_api.hpp"
+#include "sweep/spec.hpp"
+
+namespace softdeca::sweep {
+
+/// Identity-independent shape of one result row, plus what /meta records.
+struct ResultsLayout {
+  int num_vertices = 0;                      ///< V: skin vertices (template topology)
+  RowMatX3i faces;                           ///< #F by 3 skin faces
+  std::vector<std::string> blendshape_names; ///< 52 ARKit names, Apple's order
+  int template_version = 0;
+  std::string evaluator;                     ///< e.g. "fem" (recorded in /meta)
+};
+
+/// Every method is collective over the evaluator's group communicator (all ranks of the group
+/// call it with the same arguments); results are complete on the group's rank 0.
+/// Determinism contract: evaluate() depends only on (identity, sample, controls) and the group
+/// size, never on which group runs it or in which order samples arrive.
+class SampleEvaluator {
+ public:
+  virtual ~SampleEvaluator() = default;
+  virtual ResultsLayout layout() = 0;
+  /// Build (or fetch) what the samples of `identity` need. Throws on failure; the driver then
+  /// records that identity's samples as failed.
+  virtual void prepare_identity(const IdentitySpec& identity) = 0;
+  /// One solve of the prepared identity. Reports non-convergence in stats (never throws for it).
+  virtual fem::SampleResult evaluate(const Sample& sample, const fem::SolveControls& controls) = 0;
+};
+
+/// Creates the evaluator of one rank group (collective over `group`).
+using EvaluatorFactory = std::function<std::unique_ptr<SampleEvaluator>(const SweepSpec&, MPI_Comm group)>;
+
+/// The production evaluator (LHM + FEM). Defined in fem_evaluator.cpp, which is compiled only
+/// when the FEM and LHM implementations are present (SOFTDECA_HAVE_FEM).
+std::unique_ptr<SampleEvaluator> make_fem_evaluator(const SweepSpec& spec, MPI_Comm group);
+
+}  // namespace softdeca::sweep

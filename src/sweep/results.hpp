@@ -1,0 +1,88 @@
+#pragma once
+// The sweep results file (one HDF5 file per sweep; schema in docs/results-format.md).
+// Creation and inspection are serial (rank 0); rows are written through RowWriter, which works on
+// a file opened serially or with the MPI-IO driver (then every rank opens it collectively and
+// each row is written by one rank with independent I/O: pre-allocated datasets mean no metadata
+// changes after creation).
+#include <hdf5.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/h5.hpp"
+#include "core/mesh.hpp"
+#include "fem/sample_api.hpp"
+#include "sweep/evaluator.hpp"
+#include "sweep/spec.hpp"
+
+namespace softdeca::sweep {
+
+inline constexpr const char* kResultsFormat = "softdeca-sweep-results";
+inline constexpr long long kResultsFormatVersion = 1;
+inline constexpr std::size_t kReasonLength = 128;  ///< bytes of /samples/reason entries
+
+/// /samples/status values.
+enum RowStatus : std::int8_t { kPending = 0, kDone = 1, kFailed = 2 };
+
+/// Column names of /samples/stats (N by K float64).
+const std::vector<std::string>& stats_columns();
+
+/// What the driver knows about a finished sample besides the FEM's stats.
+struct RowInfo {
+  int tries = 1;              ///< solves tried (1 = first try converged)
+  double initial_step = 0;    ///< SolveControls.initial_step of the last try
+  int group = 0, rank = 0;    ///< rank group and world rank that wrote the row
+  double wall_seconds = 0;    ///< all tries together
+};
+/// One /samples/stats row, stats_columns() order.
+std::vector<double> stats_row(const fem::SolveStats& s, const RowInfo& info);
+
+/// Create `path` (serial; atomic: written to a temporary name, then renamed). Writes /meta and
+/// every input dataset of /samples; the output datasets are allocated, chunked by sample, and
+/// every status is kPending.
+void create_results(const std::string& path, const SweepSpec& spec, const std::vector<Sample>& samples,
+                    const ResultsLayout& layout);
+
+/// Header and status column of an existing results file.
+struct ResultsInfo {
+  std::string spec_hash;
+  long long num_samples = 0;
+  int num_vertices = 0;
+  std::vector<std::int8_t> status;
+  long long count(RowStatus s) const;
+};
+/// Open read-only and validate (is a softdeca results file, not truncated, readable status).
+/// InputError(path, field, problem) on anything wrong; never modifies the file.
+ResultsInfo inspect_results(const std::string& path);
+
+/// Writes result rows. Constructing and destroying it opens/closes datasets (collective under
+/// MPI-IO); write() is independent (one rank per row).
+class RowWriter {
+ public:
+  explicit RowWriter(hid_t file);
+  /// Writes positions, linear, stats and reason of `row`, and only then its status.
+  ///   skin, linear  V by 3 (may be empty for a failed row)
+  void write(long long row, const RowMatX3d& skin, const RowMatX3d& linear,
+             const std::vector<double>& stats, const std::string& reason, RowStatus status);
+  /// Copy row `row` of `src` (another results file of the same spec) into this file.
+  void copy_row_from(hid_t src, long long row);
+
+ private:
+  h5::Handle positions_, linear_, stats_, reason_, status_;
+  int num_vertices_ = 0;
+  std::size_t num_stats_ = 0;
+};
+
+/// ParaView/VisIt sidecar: an XDMF temporal collection with one triangle grid per sample whose
+/// geometry is the sample's row of /samples/positions (attribute "linear": the linear rig).
+/// `h5_name` is the results file's name as seen from the .xmf (same folder).
+void write_xdmf(const std::string& xmf_path, const std::string& h5_name, long long num_samples,
+                int num_vertices, long long num_faces);
+
+/// Join results files of one spec (e.g. array-job slices) into `output` (created; must not
+/// exist): rows done or failed in any input are taken from it; rows done in several inputs must
+/// agree. InputError on different specs or unreadable inputs. Returns the merged header.
+ResultsInfo merge_results(const std::vector<std::string>& inputs, const std::string& output);
+
+}  // namespace softdeca::sweep

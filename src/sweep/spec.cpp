@@ -1,0 +1,583 @@
+// Strict TOML parsing of sweep specs, their canonical form and hash, and sample expansion.
+#include "sweep/spec.hpp"
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "lhm/pipeline.hpp"
+#include "sweep/hash.hpp"
+#include "sweep/sampling.hpp"
+
+namespace fs = std::filesystem;
+
+namespace softdeca::sweep {
+namespace {
+
+std::string read_bytes(const fs::path& path, const std::string& from, const std::string& key) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(from, key, "cannot open '" + path.string() + "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Parsing context: the file name for messages and the folder relative paths start from.
+struct Ctx {
+  std::string file;
+  fs::path dir;
+  [[noreturn]] void fail(const std::string& key, const std::string& expected) const {
+    throw InputError(file, key, expected);
+  }
+};
+
+std::string join(const std::string& prefix, const std::string& key) {
+  return prefix.empty() ? key : prefix + "." + key;
+}
+
+/// Unknown keys are errors (a typo must not silently fall back to a default).
+void check_keys(const Ctx& c, const toml::table& t, const std::string& prefix,
+                const std::set<std::string>& allowed) {
+  for (auto&& [k, v] : t) {
+    (void)v;
+    const std::string key(k.str());
+    if (!allowed.count(key)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      c.fail(join(prefix, key), "unknown key (expected one of: " + list + ")");
+    }
+  }
+}
+
+const toml::table* get_table(const Ctx& c, const toml::table& t, const std::string& prefix,
+                             const std::string& key, bool required) {
+  const toml::node* n = t.get(key);
+  if (!n) {
+    if (required) c.fail(join(prefix, key), "missing (expected a table)");
+    return nullptr;
+  }
+  if (!n->is_table()) c.fail(join(prefix, key), "expected a table");
+  return n->as_table();
+}
+
+double number(const Ctx& c, const toml::node& n, const std::string& key) {
+  if (auto v = n.value<double>(); v && (n.is_floating_point() || n.is_integer())) {
+    if (!std::isfinite(*v)) c.fail(key, "expected a finite number");
+    return *v;
+  }
+  c.fail(key, "expected a number");
+}
+
+double get_number(const Ctx& c, const toml::table& t, const std::string& prefix,
+                  const std::string& key, double fallback) {
+  const toml::node* n = t.get(key);
+  return n ? number(c, *n, join(prefix, key)) : fallback;
+}
+
+long long get_int(const Ctx& c, const toml::table& t, const std::string& prefix,
+                  const std::string& key, long long fallback, long long lo, long long hi) {
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  if (!n->is_integer()) c.fail(join(prefix, key), "expected an integer");
+  long long v = *n->value<long long>();
+  if (v < lo || v > hi)
+    c.fail(join(prefix, key), "out of range (expected " + std::to_string(lo) + " .. " +
+                                  std::to_string(hi) + ", got " + std::to_string(v) + ")");
+  return v;
+}
+
+std::string get_string(const Ctx& c, const toml::table& t, const std::string& prefix,
+                       const std::string& key, const std::string& fallback) {
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  if (!n->is_string()) c.fail(join(prefix, key), "expected a string");
+  return *n->value<std::string>();
+}
+
+bool get_bool(const Ctx& c, const toml::table& t, const std::string& prefix,
+              const std::string& key, bool fallback) {
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  if (!n->is_boolean()) c.fail(join(prefix, key), "expected true or false");
+  return *n->value<bool>();
+}
+
+std::vector<std::string> get_strings(const Ctx& c, const toml::table& t, const std::string& prefix,
+                                     const std::string& key) {
+  std::vector<std::string> out;
+  const toml::node* n = t.get(key);
+  if (!n) return out;
+  if (!n->is_array()) c.fail(join(prefix, key), "expected an array of strings");
+  for (const auto& e : *n->as_array()) {
+    if (!e.is_string()) c.fail(join(prefix, key), "expected an array of strings");
+    out.push_back(*e.value<std::string>());
+  }
+  return out;
+}
+
+int shape_index(const Ctx& c, const std::string& key, const std::string& name) {
+  const int i = lhm::arkit_index(name);
+  if (i < 0) c.fail(key, "unknown ARKit blendshape '" + name + "' (expected e.g. jawOpen, eyeBlinkLeft)");
+  return i;
+}
+
+// ---- identities ----
+
+void parse_identities(const Ctx& c, const toml::table& root, SweepSpec& spec) {
+  const std::string p = "identities";
+  const toml::table* t = get_table(c, root, "", p, true);
+  check_keys(c, *t, p, {"template", "procedural", "files"});
+  if (get_bool(c, *t, p, "template", false)) {
+    IdentitySpec id;
+    id.kind = IdentitySpec::Kind::kTemplate;
+    id.name = "template";
+    id.key = Hasher().str("template").value();
+    spec.identities.push_back(id);
+  }
+  if (const toml::table* proc = get_table(c, *t, p, "procedural", false)) {
+    const std::string pp = join(p, "procedural");
+    check_keys(c, *proc, pp, {"count", "seed"});
+    if (!proc->get("count")) c.fail(join(pp, "count"), "missing (expected an integer >= 1)");
+    const int count = static_cast<int>(get_int(c, *proc, pp, "count", 1, 1, 100000));
+    const auto seed = static_cast<std::uint64_t>(get_int(c, *proc, pp, "seed", 1, 0, INT64_MAX));
+    for (int i = 0; i < count; ++i) {
+      IdentitySpec id;
+      id.kind = IdentitySpec::Kind::kProcedural;
+      id.seed = seed;
+      id.count = count;
+      id.index = i;
+      id.name = "proc-" + std::to_string(seed) + "-" + std::to_string(i);
+      id.key = Hasher().str("procedural").u64(seed).u64(count).u64(i).value();
+      spec.identities.push_back(id);
+    }
+  }
+  for (const auto& f : get_strings(c, *t, p, "files")) {
+    IdentitySpec id;
+    id.kind = IdentitySpec::Kind::kFile;
+    id.file = fs::path(f).is_absolute() ? fs::path(f) : c.dir / f;
+    id.name = id.file.stem().string();
+    id.key = Hasher().str("file").str(read_bytes(id.file, c.file, "identities.files")).value();
+    spec.identities.push_back(id);
+  }
+  if (spec.identities.empty())
+    c.fail(p, "no identities (expected template = true, procedural = {count, seed} or files)");
+}
+
+// ---- expressions ----
+
+std::string weight_label(double w) {
+  std::ostringstream ss;
+  ss << w;
+  return ss.str();
+}
+
+void parse_expression_set(const Ctx& c, const toml::table& t, const std::string& p,
+                          std::vector<ExpressionSpec>& out) {
+  const std::string kind = get_string(c, t, p, "kind", "");
+  if (kind == "neutral") {
+    check_keys(c, t, p, {"kind"});
+    out.push_back({"neutral", {}});
+  } else if (kind == "single") {
+    check_keys(c, t, p, {"kind", "shapes", "weights"});
+    std::vector<int> shapes;
+    const toml::node* sn = t.get("shapes");
+    if (sn && sn->is_string() && *sn->value<std::string>() == "all") {
+      for (int i = 0; i < 52; ++i) shapes.push_back(i);
+    } else {
+      for (const auto& s : get_strings(c, t, p, "shapes")) shapes.push_back(shape_index(c, join(p, "shapes"), s));
+    }
+    if (shapes.empty()) c.fail(join(p, "shapes"), "empty (expected ARKit names or \"all\")");
+    std::vector<double> weights;
+    if (const toml::node* wn = t.get("weights")) {
+      if (!wn->is_array()) c.fail(join(p, "weights"), "expected an array of numbers in (0, 1]");
+      for (const auto& e : *wn->as_array()) weights.push_back(number(c, e, join(p, "weights")));
+    } else {
+      weights = {1.0};
+    }
+    if (weights.empty()) c.fail(join(p, "weights"), "empty (expected numbers in (0, 1])");
+    for (double w : weights)
+      if (!(w > 0 && w <= 1)) c.fail(join(p, "weights"), "expected numbers in (0, 1], got " + weight_label(w));
+    for (int s : shapes)
+      for (double w : weights) {
+        ExpressionSpec e;
+        e.name = lhm::arkit_names()[s] + "@" + weight_label(w);
+        e.weights[s] = w;
+        out.push_back(e);
+      }
+  } else if (kind == "random") {
+    check_keys(c, t, p, {"kind", "count", "seed", "active", "min_weight", "max_weight", "shapes"});
+    if (!t.get("count")) c.fail(join(p, "count"), "missing (expected an integer >= 1)");
+    const int count = static_cast<int>(get_int(c, t, p, "count", 1, 1, 1000000));
+    const auto seed = static_cast<std::uint64_t>(get_int(c, t, p, "seed", 1, 0, INT64_MAX));
+    std::vector<int> pool;
+    for (const auto& s : get_strings(c, t, p, "shapes")) pool.push_back(shape_index(c, join(p, "shapes"), s));
+    if (pool.empty())
+      for (int i = 0; i < 52; ++i) pool.push_back(i);
+    const int active = static_cast<int>(get_int(c, t, p, "active", 3, 1, 52));
+    if (active > static_cast<int>(pool.size()))
+      c.fail(join(p, "active"), "more active shapes than shapes to choose from (expected <= " +
+                                    std::to_string(pool.size()) + ")");
+    const double wmin = get_number(c, t, p, "min_weight", 0.2);
+    const double wmax = get_number(c, t, p, "max_weight", 1.0);
+    if (!(wmin >= 0 && wmax <= 1 && wmin <= wmax))
+      c.fail(join(p, "min_weight"), "expected 0 <= min_weight <= max_weight <= 1");
+    Stream rng(splitmix64(seed ^ 0x5eed0e5ull));
+    for (int k = 0; k < count; ++k) {
+      ExpressionSpec e;
+      e.name = "random-" + std::to_string(seed) + "-" + std::to_string(k);
+      std::vector<int> left = pool;
+      for (int a = 0; a < active; ++a) {
+        const auto j = rng.below(left.size());
+        e.weights[left[j]] = wmin + (wmax - wmin) * rng.uniform();
+        left.erase(left.begin() + static_cast<std::ptrdiff_t>(j));
+      }
+      out.push_back(e);
+    }
+  } else if (kind == "frame") {
+    check_keys(c, t, p, {"kind", "name", "weights"});
+    const std::string w = get_string(c, t, p, "weights", "");
+    ExpressionSpec e;
+    e.name = get_string(c, t, p, "name", w.empty() ? "neutral" : w);
+    e.weights = lhm::parse_weights(w, c.file + ": " + join(p, "weights"));
+    out.push_back(e);
+  } else if (kind == "csv") {
+    check_keys(c, t, p, {"kind", "file", "stride", "max_frames"});
+    const std::string f = get_string(c, t, p, "file", "");
+    if (f.empty()) c.fail(join(p, "file"), "missing (expected a Live Link Face CSV path)");
+    const int stride = static_cast<int>(get_int(c, t, p, "stride", 1, 1, 1000000));
+    const int max_frames = static_cast<int>(get_int(c, t, p, "max_frames", 0, 0, 100000000));
+    const fs::path path = fs::path(f).is_absolute() ? fs::path(f) : c.dir / f;
+    auto frames = read_live_link_csv(path, stride, max_frames);
+    if (frames.empty()) c.fail(join(p, "file"), "no frames in '" + path.string() + "'");
+    out.insert(out.end(), frames.begin(), frames.end());
+  } else {
+    c.fail(join(p, "kind"), "expected one of neutral, single, random, frame, csv (got '" + kind + "')");
+  }
+}
+
+void parse_expressions(const Ctx& c, const toml::table& root, SweepSpec& spec) {
+  const toml::node* n = root.get("expressions");
+  if (!n) c.fail("expressions", "missing (expected [[expressions]] tables)");
+  if (!n->is_array_of_tables()) c.fail("expressions", "expected [[expressions]] tables");
+  int i = 0;
+  for (const auto& e : *n->as_array())
+    parse_expression_set(c, *e.as_table(), "expressions[" + std::to_string(i++) + "]", spec.expressions);
+  if (spec.expressions.empty()) c.fail("expressions", "empty (expected at least one set)");
+}
+
+// ---- materials ----
+
+ParamRange parse_range(const Ctx& c, const toml::table& t, const std::string& p,
+                       const std::string& key, const std::string& unit, double fallback,
+                       double lo, double hi, bool lo_open, bool hi_open, const std::string& expected) {
+  ParamRange r;
+  r.name = join(p == "materials" ? "" : p.substr(std::string("materials.").size()), key);
+  r.unit = unit;
+  r.min = r.max = fallback;
+  const std::string k = join(p, key);
+  if (const toml::node* n = t.get(key)) {
+    if (n->is_array()) {
+      const auto& a = *n->as_array();
+      if (a.size() != 2) c.fail(k, "expected [min, max] (two numbers) or a number");
+      r.min = number(c, a[0], k);
+      r.max = number(c, a[1], k);
+    } else if (n->is_table()) {
+      const auto& rt = *n->as_table();
+      check_keys(c, rt, k, {"min", "max", "scale"});
+      if (!rt.get("min") || !rt.get("max")) c.fail(k, "expected {min, max[, scale]}");
+      r.min = get_number(c, rt, k, "min", 0);
+      r.max = get_number(c, rt, k, "max", 0);
+      const std::string scale = get_string(c, rt, k, "scale", "linear");
+      if (scale != "linear" && scale != "log") c.fail(join(k, "scale"), "expected \"linear\" or \"log\"");
+      r.log_scale = scale == "log";
+    } else {
+      r.min = r.max = number(c, *n, k);
+      if (!(n->is_floating_point() || n->is_integer())) c.fail(k, "expected a number or [min, max]");
+    }
+    if (r.min > r.max) c.fail(k, "min > max (expected [min, max] with min < max)");
+    if ((n->is_array() || n->is_table()) && r.min == r.max)
+      c.fail(k, "empty range (min == max; give a single number for a fixed value)");
+  }
+  auto inside = [&](double v) {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  };
+  if (!inside(r.min) || !inside(r.max)) c.fail(k, "out of range (expected " + expected + ")");
+  if (r.log_scale && r.min <= 0) c.fail(k, "log scale needs min > 0");
+  return r;
+}
+
+void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
+  const std::string p = "materials";
+  MaterialSpec& m = spec.materials;
+  const fem::HeadMaterials defaults;
+  static const toml::table empty;
+  const toml::table* t = get_table(c, root, "", p, false);
+  if (!t) t = &empty;
+  check_keys(c, *t, p, {"sampling", "count", "points", "seed", "fat", "muscle", "muscle_strength"});
+  const std::string sampling = get_string(c, *t, p, "sampling", "sobol");
+  if (sampling == "sobol") m.sampling = MaterialSampling::kSobol;
+  else if (sampling == "lhs") m.sampling = MaterialSampling::kLatinHypercube;
+  else if (sampling == "grid") m.sampling = MaterialSampling::kGrid;
+  else c.fail(join(p, "sampling"), "expected \"sobol\", \"lhs\" or \"grid\"");
+  m.count = static_cast<int>(get_int(c, *t, p, "count", 1, 1, 10000000));
+  m.points = static_cast<int>(get_int(c, *t, p, "points", 2, 1, 1000));
+  m.seed = static_cast<std::uint64_t>(get_int(c, *t, p, "seed", 1, 0, INT64_MAX));
+  if (t->get("count") && m.sampling == MaterialSampling::kGrid)
+    c.fail(join(p, "count"), "not used by grid sampling (expected points = nodes per range)");
+  if (t->get("points") && m.sampling != MaterialSampling::kGrid)
+    c.fail(join(p, "points"), "only used by grid sampling (expected count for sobol/lhs)");
+  for (const char* region : {"fat", "muscle"}) {
+    const std::string rp = join(p, region);
+    const fem::MaterialParams& d = std::string(region) == "fat" ? defaults.fat : defaults.muscle;
+    const toml::table* rt = get_table(c, *t, p, region, false);
+    if (!rt) rt = &empty;
+    check_keys(c, *rt, rp, {"model", "youngs_kpa", "poisson", "density"});
+    (std::string(region) == "fat" ? m.fat_model : m.muscle_model) = get_string(c, *rt, rp, "model", d.model);
+    m.params.push_back(parse_range(c, *rt, rp, "youngs_kpa", "kPa", d.youngs_kpa, 0, 1e9, true, false, "E > 0 kPa"));
+    m.params.push_back(parse_range(c, *rt, rp, "poisson", "1", d.poisson, 0, 0.5, false, true, "0 <= nu < 0.5"));
+    m.params.push_back(parse_range(c, *rt, rp, "density", "kg/m^3", d.density, 0, 1e6, true, false, "density > 0 kg/m^3"));
+  }
+  m.params.push_back(parse_range(c, *t, p, "muscle_strength", "1", defaults.muscle_strength, 0, 1e6,
+                                 false, false, "muscle_strength >= 0"));
+  int varied = 0;
+  for (const auto& r : m.params) varied += r.varied();
+  if (varied == 0 && m.count > 1)
+    c.fail(join(p, "count"), "> 1 but no material parameter is a range (expected count = 1)");
+}
+
+// ---- the rest ----
+
+void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
+  spec.name = get_string(c, root, "", "name", c.file.empty() ? "sweep" : fs::path(c.file).stem().string());
+  spec.effects = get_strings(c, root, "", "effects");
+  if (const toml::table* r = get_table(c, root, "", "resolution", false)) {
+    check_keys(c, *r, "resolution", {"level", "layers"});
+    spec.level = static_cast<int>(get_int(c, *r, "resolution", "level", spec.level, 1, 6));
+    spec.layers = static_cast<int>(get_int(c, *r, "resolution", "layers", spec.layers, 1, 8));
+  }
+  if (const toml::table* s = get_table(c, root, "", "solver", false)) {
+    const std::string p = "solver";
+    SolverSpec& v = spec.solver;
+    check_keys(c, *s, p, {"initial_step", "min_step", "retries", "rtol", "atol", "max_newton"});
+    v.initial_step = get_number(c, *s, p, "initial_step", v.initial_step);
+    if (!(v.initial_step > 0 && v.initial_step <= 1)) c.fail(join(p, "initial_step"), "expected 0 < initial_step <= 1");
+    v.min_step = get_number(c, *s, p, "min_step", v.min_step);
+    if (!(v.min_step > 0 && v.min_step <= v.initial_step)) c.fail(join(p, "min_step"), "expected 0 < min_step <= initial_step");
+    v.retries = static_cast<int>(get_int(c, *s, p, "retries", v.retries, 0, 20));
+    v.rtol = get_number(c, *s, p, "rtol", v.rtol);
+    v.atol = get_number(c, *s, p, "atol", v.atol);
+    if (!(v.rtol > 0 && v.rtol < 1)) c.fail(join(p, "rtol"), "expected 0 < rtol < 1");
+    if (!(v.atol > 0)) c.fail(join(p, "atol"), "expected atol > 0");
+    v.max_newton = static_cast<int>(get_int(c, *s, p, "max_newton", v.max_newton, 1, 10000));
+  }
+}
+
+Json weights_json(const std::array<double, 52>& w) {
+  Json a = Json::array();
+  for (double x : w) a.push_back(x);
+  return a;
+}
+
+/// The resolved spec: every value the samples depend on, with defaults filled in, in a fixed
+/// key order. Comments, key order and formatting of the file do not change it.
+Json canonicalise(const SweepSpec& s) {
+  Json j;
+  j["format"] = "softdeca-sweep-spec-1";
+  j["name"] = s.name;
+  Json ids = Json::array();
+  for (const auto& id : s.identities)
+    ids.push_back({{"name", id.name}, {"key", hex64(id.key)}});
+  j["identities"] = ids;
+  Json ex = Json::array();
+  for (const auto& e : s.expressions) ex.push_back({{"name", e.name}, {"weights", weights_json(e.weights)}});
+  j["expressions"] = ex;
+  const char* sampling[] = {"sobol", "lhs", "grid"};
+  Json m;
+  m["sampling"] = sampling[static_cast<int>(s.materials.sampling)];
+  m["count"] = s.materials.count;
+  m["points"] = s.materials.points;
+  m["seed"] = s.materials.seed;
+  m["fat_model"] = s.materials.fat_model;
+  m["muscle_model"] = s.materials.muscle_model;
+  Json ps = Json::array();
+  for (const auto& r : s.materials.params)
+    ps.push_back({{"name", r.name}, {"unit", r.unit}, {"min", r.min}, {"max", r.max}, {"log", r.log_scale}});
+  m["params"] = ps;
+  j["materials"] = m;
+  j["effects"] = s.effects;
+  j["resolution"] = {{"level", s.level}, {"layers", s.layers}};
+  j["solver"] = {{"initial_step", s.solver.initial_step}, {"min_step", s.solver.min_step},
+                 {"retries", s.solver.retries}, {"rtol", s.solver.rtol}, {"atol", s.solver.atol},
+                 {"max_newton", s.solver.max_newton}};
+  return j;
+}
+
+}  // namespace
+
+double ParamRange::at(double u) const {
+  if (!varied()) return min;
+  if (log_scale) return std::exp(std::log(min) + u * (std::log(max) - std::log(min)));
+  return min + u * (max - min);
+}
+
+SweepSpec parse_spec_text(const std::string& text, const fs::path& file) {
+  Ctx c{file.string(), file.has_parent_path() ? file.parent_path() : fs::path(".")};
+  toml::table root;
+  try {
+    root = toml::parse(text, file.string());
+  } catch (const toml::parse_error& e) {
+    std::ostringstream where;
+    where << "line " << e.source().begin.line << ", column " << e.source().begin.column;
+    throw InputError(c.file, where.str(), std::string("TOML syntax: ") + std::string(e.description()));
+  }
+  check_keys(c, root, "", {"name", "identities", "expressions", "materials", "effects", "resolution", "solver"});
+  SweepSpec spec;
+  spec.file = file;
+  spec.text = text;
+  parse_rest(c, root, spec);
+  parse_identities(c, root, spec);
+  parse_expressions(c, root, spec);
+  parse_materials(c, root, spec);
+  spec.canonical = canonicalise(spec);
+  spec.hash = hex64(Hasher().str(spec.canonical.dump()).value());
+  return spec;
+}
+
+SweepSpec parse_spec(const fs::path& path) {
+  if (fs::is_directory(path)) throw InputError(path.string(), "", "is a directory (expected a sweep spec .toml)");
+  return parse_spec_text(read_bytes(path, path.string(), ""), path);
+}
+
+Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
+material_values(const MaterialSpec& m) {
+  std::vector<int> varied;
+  for (int j = 0; j < static_cast<int>(m.params.size()); ++j)
+    if (m.params[j].varied()) varied.push_back(j);
+  const int d = static_cast<int>(varied.size());
+  Design U;
+  if (d == 0) U = Design(1, 0);
+  else if (m.sampling == MaterialSampling::kSobol) U = sobol_points(m.count, d, m.seed);
+  else if (m.sampling == MaterialSampling::kLatinHypercube) U = latin_hypercube(m.count, d, m.seed);
+  else U = grid_points(m.points, d);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> X(U.rows(), m.params.size());
+  for (Eigen::Index i = 0; i < U.rows(); ++i) {
+    for (int j = 0; j < static_cast<int>(m.params.size()); ++j) X(i, j) = m.params[j].min;
+    for (int k = 0; k < d; ++k) X(i, varied[k]) = m.params[varied[k]].at(U(i, k));
+  }
+  return X;
+}
+
+std::vector<Sample> expand_samples(const SweepSpec& spec) {
+  const auto X = material_values(spec.materials);
+  const int I = static_cast<int>(spec.identities.size());
+  const int E = static_cast<int>(spec.expressions.size());
+  const int M = static_cast<int>(X.rows());
+  Hasher scene;
+  for (const auto& e : spec.effects) scene.str(e);
+  scene.u64(spec.level).u64(spec.layers).str(spec.materials.fat_model).str(spec.materials.muscle_model);
+  std::vector<Sample> out;
+  out.reserve(static_cast<std::size_t>(I) * E * M);
+  for (int i = 0; i < I; ++i)
+    for (int e = 0; e < E; ++e)
+      for (int m = 0; m < M; ++m) {
+        Sample s;
+        s.row = static_cast<int>(out.size());
+        s.identity = i;
+        s.expression = e;
+        s.material = m;
+        s.weights = spec.expressions[e].weights;
+        s.params.assign(X.row(m).data(), X.row(m).data() + X.cols());
+        s.materials.fat.model = spec.materials.fat_model;
+        s.materials.muscle.model = spec.materials.muscle_model;
+        s.materials.fat.youngs_kpa = s.params[0];
+        s.materials.fat.poisson = s.params[1];
+        s.materials.fat.density = s.params[2];
+        s.materials.muscle.youngs_kpa = s.params[3];
+        s.materials.muscle.poisson = s.params[4];
+        s.materials.muscle.density = s.params[5];
+        s.materials.muscle_strength = s.params[6];
+        Hasher h = scene;
+        h.u64(spec.identities[i].key);
+        for (double w : s.weights) h.f64(w);
+        for (double v : s.params) h.f64(v);
+        s.id = h.value();
+        s.seed = splitmix64(s.id);
+        out.push_back(std::move(s));
+      }
+  return out;
+}
+
+// ---- Live Link Face CSV ----
+
+namespace {
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream ss(line);
+  while (std::getline(ss, cell, ',')) {
+    while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
+    while (!cell.empty() && cell.front() == ' ') cell.erase(cell.begin());
+    out.push_back(cell);
+  }
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+bool is_rotation_column(const std::string& name) {
+  static const std::set<std::string> rot = {"HeadYaw", "HeadPitch", "HeadRoll", "LeftEyeYaw",
+                                            "LeftEyePitch", "LeftEyeRoll", "RightEyeYaw",
+                                            "RightEyePitch", "RightEyeRoll"};
+  return rot.count(name) > 0;
+}
+}  // namespace
+
+std::vector<ExpressionSpec> read_live_link_csv(const fs::path& path, int stride, int max_frames) {
+  std::ifstream in(path);
+  const std::string file = path.string();
+  if (!in) throw InputError(file, "", "cannot open Live Link Face CSV");
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(file, "header", "empty file (expected Timecode,BlendShapeCount,...)");
+  if (line.size() >= 3 && static_cast<unsigned char>(line[0]) == 0xEF) line = line.substr(3);  // UTF-8 BOM
+  const auto header = split_csv_line(line);
+  if (header.size() < 3 || header[0] != "Timecode" || header[1] != "BlendShapeCount")
+    throw InputError(file, "header", "expected Live Link Face columns Timecode,BlendShapeCount,EyeBlinkLeft,...");
+  std::vector<int> column_shape(header.size(), -1);
+  for (std::size_t k = 2; k < header.size(); ++k) {
+    if (is_rotation_column(header[k])) continue;
+    const int s = lhm::arkit_index(header[k]);
+    if (s < 0) throw InputError(file, "header", "unknown column '" + header[k] + "' (expected ARKit blendshape names)");
+    column_shape[k] = s;
+  }
+  std::vector<ExpressionSpec> frames;
+  const std::string stem = path.stem().string();
+  for (int row = 0; std::getline(in, line); ++row) {
+    if (line.empty() || line == "\r") continue;
+    if (row % stride != 0) continue;
+    const auto cells = split_csv_line(line);
+    const std::string where = "line " + std::to_string(row + 2);
+    if (cells.size() != header.size())
+      throw InputError(file, where, "has " + std::to_string(cells.size()) + " cells (expected " +
+                                        std::to_string(header.size()) + ")");
+    ExpressionSpec e;
+    e.name = stem + "#" + std::to_string(row);
+    for (std::size_t k = 2; k < cells.size(); ++k) {
+      if (column_shape[k] < 0) continue;
+      char* end = nullptr;
+      double w = std::strtod(cells[k].c_str(), &end);
+      if (cells[k].empty() || *end != '\0' || !std::isfinite(w))
+        throw InputError(file, where + ", " + header[k], "not a number: '" + cells[k] + "'");
+      // Live Link Face rounds to a few digits and may overshoot slightly: clamp tiny excursions.
+      if (w < -1e-3 || w > 1 + 1e-3)
+        throw InputError(file, where + ", " + header[k], "weight outside 0..1 (" + cells[k] + ")");
+      e.weights[column_shape[k]] = std::min(1.0, std::max(0.0, w));
+    }
+    frames.push_back(e);
+    if (max_frames > 0 && static_cast<int>(frames.size()) >= max_frames) break;
+  }
+  return frames;
+}
+
+}  // namespace softdeca::sweep

@@ -1,0 +1,112 @@
+#pragma once
+// The sweep spec (TOML, inputs/sweeps/*.toml): identities x expressions x materials, the scene's
+// effects and resolution, solver retry controls. Parsed strictly: unknown keys, empty ranges,
+// min > max, counts <= 0 or non-physical values throw InputError(file, key, expected).
+// Every rank parses the same file to the same samples (no communication needed).
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/summary.hpp"
+#include "fem/sample_api.hpp"
+
+namespace softdeca::sweep {
+
+/// One identity of the sweep.
+struct IdentitySpec {
+  enum class Kind { kTemplate, kProcedural, kFile };
+  Kind kind = Kind::kTemplate;
+  std::string name;          ///< "template", "proc-<seed>-<i>", or the file's stem
+  std::uint64_t seed = 0;    ///< procedural: the seed of sample_identities(seed, count)
+  int count = 0;             ///< procedural: count passed to sample_identities
+  int index = 0;             ///< procedural: which of the `count` coefficient vectors
+  std::filesystem::path file;  ///< file: skin in template topology (OBJ/PLY)
+  std::uint64_t key = 0;     ///< hash of the above (file: of its bytes)
+};
+
+/// One expression frame: 52 ARKit weights (Apple's order, lhm::arkit_names()).
+struct ExpressionSpec {
+  std::string name;  ///< e.g. "neutral", "jawOpen@0.5", "random-3-1", "smile.csv#12"
+  std::array<double, 52> weights{};
+};
+
+/// A material parameter: fixed (min == max) or a range sampled on a linear or log scale.
+struct ParamRange {
+  std::string name;   ///< e.g. "fat.youngs_kpa"
+  std::string unit;   ///< e.g. "kPa"
+  double min = 0, max = 0;
+  bool log_scale = false;
+  bool varied() const { return max > min; }
+  /// Map u in [0,1) to the range.
+  double at(double u) const;
+};
+
+enum class MaterialSampling { kSobol, kLatinHypercube, kGrid };
+
+struct MaterialSpec {
+  MaterialSampling sampling = MaterialSampling::kSobol;
+  int count = 1;          ///< sobol / lhs: number of material samples
+  int points = 2;         ///< grid: nodes per varied parameter
+  std::uint64_t seed = 1; ///< sobol: digital shift (0 = none); lhs: permutations and jitter
+  std::string fat_model = "stable-neo-hookean", muscle_model = "stable-neo-hookean";
+  /// Always these 7, in this order: fat.{youngs_kpa, poisson, density}, muscle.{youngs_kpa,
+  /// poisson, density}, muscle_strength. They are the columns of /samples/params.
+  std::vector<ParamRange> params;
+};
+
+struct SolverSpec {
+  double initial_step = 0.25;  ///< SolveControls.initial_step of the first try
+  double min_step = 1.0 / 256;
+  int retries = 3;             ///< further tries, each halving initial_step
+  double rtol = 1e-8, atol = 1e-10;
+  int max_newton = 50;
+};
+
+struct SweepSpec {
+  std::filesystem::path file;  ///< where it was read from
+  std::string text;            ///< the file's bytes (stored in /meta)
+  std::string name;
+  std::vector<IdentitySpec> identities;
+  std::vector<ExpressionSpec> expressions;
+  MaterialSpec materials;
+  std::vector<std::string> effects;  ///< passed to the FEM (its registry rejects unknown names)
+  int level = 3, layers = 1;         ///< resolution: wrap icosphere level, tet layers per tissue
+  SolverSpec solver;
+  Json canonical;    ///< resolved spec (defaults filled, CSV frames inlined), sorted keys
+  std::string hash;  ///< 16 hex digits: FNV-1a 64 of canonical.dump()
+};
+
+/// One FEM solve of the sweep. Row index = (identity * E + expression) * M + material, so the
+/// samples of one identity are consecutive (its head model is built once per rank group).
+struct Sample {
+  int row = 0;
+  int identity = 0, expression = 0, material = 0;
+  std::array<double, 52> weights{};
+  fem::HeadMaterials materials;
+  std::vector<double> params;  ///< P values, MaterialSpec::params order
+  std::uint64_t id = 0;        ///< hash of identity key, weights, materials, effects, resolution
+  std::uint64_t seed = 0;      ///< splitmix64(id): for anything random inside the solve
+};
+
+/// Parse and validate a spec file. Relative paths inside it (identity files, CSVs) resolve
+/// against the spec's folder.
+SweepSpec parse_spec(const std::filesystem::path& path);
+/// Parse from text (tests); `file` names the source in messages and anchors relative paths.
+SweepSpec parse_spec_text(const std::string& text, const std::filesystem::path& file);
+
+/// Material design: M by P parameter values (the sampled design mapped to the ranges).
+Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>
+material_values(const MaterialSpec& spec);
+
+/// All samples of the sweep in row order.
+std::vector<Sample> expand_samples(const SweepSpec& spec);
+
+/// Live Link Face CSV (Timecode,BlendShapeCount,EyeBlinkLeft,...,HeadYaw,...): one frame per
+/// row, head and eye rotation columns ignored. `stride` keeps every stride-th frame, at most
+/// `max_frames` (0: all). InputError on unknown columns, bad numbers or weights outside 0..1.
+std::vector<ExpressionSpec> read_live_link_csv(const std::filesystem::path& path, int stride,
+                                               int max_frames);
+
+}  // namespace softdeca::sweep
