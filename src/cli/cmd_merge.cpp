@@ -54,10 +54,12 @@ void register_merge(Registrar& r) {
   sub->add_option("inputs", inputs, "results files (same spec)")->required();
   sub->add_option("--out", out, "merged results file (must not exist)")->required();
 
-  static std::string status_file;
+  static std::string status_file, same_as;
+  static bool done_only = false;
   CLI::App* st = r.add("sweep-status", "print the row counts of a sweep results file as JSON", [] {
     int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    int code = kExitOk;
     if (rank == 0) {
       const sweep::ResultsInfo info = sweep::inspect_results(status_file);
       Json j;
@@ -67,11 +69,21 @@ void register_merge(Registrar& r) {
       j["done"] = info.count(sweep::kDone);
       j["failed"] = info.count(sweep::kFailed);
       j["pending"] = info.count(sweep::kPending);
+      if (!same_as.empty()) {
+        const std::string diff = sweep::compare_results(status_file, same_as, done_only);
+        j["same_as"] = same_as;
+        j["same"] = diff.empty();
+        if (!diff.empty()) j["difference"] = diff;
+        code = diff.empty() ? kExitOk : kExitFailure;
+      }
       std::printf("%s\n", j.dump().c_str());
     }
-    return kExitOk;
+    MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    return code;
   });
   st->add_option("file", status_file, "results file")->required();
+  st->add_option("--same-as", same_as, "exit 1 unless FILE's rows equal this file's bitwise (not stats)");
+  st->add_flag("--done-only", done_only, "with --same-as: compare only the rows done in FILE");
 }
 
 }  // namespace softdeca::cli

@@ -334,6 +334,38 @@ void write_xdmf(const std::string& xmf_path, const std::string& h5_name, long lo
   fs::rename(tmp, xmf_path);
 }
 
+std::string compare_results(const std::string& a, const std::string& b, bool done_only) {
+  const ResultsInfo ia = inspect_results(a), ib = inspect_results(b);
+  if (ia.spec_hash != ib.spec_hash) return "spec hashes differ (" + ia.spec_hash + " vs " + ib.spec_hash + ")";
+  if (ia.num_samples != ib.num_samples || ia.num_vertices != ib.num_vertices) return "sizes differ";
+  h5::Handle fa = h5::open_file(a, false), fb = h5::open_file(b, false);
+  struct Item { const char* name; hid_t type; std::size_t bytes; };
+  const std::size_t V3 = static_cast<std::size_t>(ia.num_vertices) * 3;
+  h5::Handle rt = reason_type();
+  const Item items[] = {{"samples/params", H5T_NATIVE_DOUBLE, 0}, {"samples/weights", H5T_NATIVE_DOUBLE, 52 * 8},
+                        {"samples/positions", H5T_NATIVE_FLOAT, V3 * 4}, {"samples/linear", H5T_NATIVE_FLOAT, V3 * 4},
+                        {"samples/reason", rt, kReasonLength}, {"samples/status", H5T_NATIVE_INT8, 1}};
+  for (const Item& it : items) {
+    h5::Handle da = open_dataset(fa, it.name, a), db = open_dataset(fb, it.name, b);
+    std::size_t bytes = it.bytes;
+    if (bytes == 0) {  // params: P columns
+      h5::Handle sp(H5Dget_space(da));
+      hsize_t dims[2] = {0, 0};
+      H5Sget_simple_extent_dims(sp, dims, nullptr);
+      bytes = dims[1] * 8;
+    }
+    std::vector<char> ra(bytes), rb(bytes);
+    for (long long row = 0; row < ia.num_samples; ++row) {
+      if (done_only && ia.status[row] != kDone) continue;
+      read_row(da, row, it.type, ra.data(), it.name);
+      read_row(db, row, it.type, rb.data(), it.name);
+      if (std::memcmp(ra.data(), rb.data(), bytes) != 0)
+        return std::string(it.name) + " differs at row " + std::to_string(row);
+    }
+  }
+  return "";
+}
+
 ResultsInfo merge_results(const std::vector<std::string>& inputs, const std::string& output) {
   if (inputs.empty()) throw InputError("", "inputs", "no results files to merge");
   if (fs::exists(output)) throw InputError(output, "--out", "exists (merge never overwrites)");

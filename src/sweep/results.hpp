@@ -80,6 +80,11 @@ class RowWriter {
 void write_xdmf(const std::string& xmf_path, const std::string& h5_name, long long num_samples,
                 int num_vertices, long long num_faces);
 
+/// Compare the sample rows of two results files of one spec: params, weights, positions, linear,
+/// reason and status bitwise (not stats: they hold timings). With `done_only`, only rows done in
+/// `a` are compared (each must be done and equal in `b`). Returns "" when equal, else what differs.
+std::string compare_results(const std::string& a, const std::string& b, bool done_only);
+
 /// Join results files of one spec (e.g. array-job slices) into `output` (created; must not
 /// exist): rows done or failed in any input are taken from it; rows done in several inputs must
 /// agree. InputError on different specs or unreadable inputs. Returns the merged header.

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# SIGUSR1 (Slurm's preemption warning) to mpirun: all ranks finish their sample, flush, exit 75;
+# --restart completes the file bitwise equal to an uninterrupted run. A restart with another
+# spec is refused (exit 2, file untouched).
+set -euo pipefail
+source "$(dirname "$0")/lib.sh" "$@"
+reference
+
+mpirun -n 2 "$analytic" "$spec" --out "$work/sig.h5" "${knobs[@]}" &
+mpirun_pid=$!
+wait_rows "$work/sig.h5" 8
+kill -USR1 "$mpirun_pid"
+set +e; wait "$mpirun_pid"; rc=$?; set -e
+[ "$rc" = 75 ] || fail "interrupted run: exit $rc, expected 75"
+pending=$(status_field "$work/sig.h5" pending)
+[ "$pending" -gt 0 ] || fail "the run had already finished; nothing tested"
+grep -q '"exit_code": 75' "$work/sig.summary.json" || fail "summary.json lacks exit_code 75"
+echo "interrupted with $pending rows pending"
+
+sed 's/seed = 11/seed = 12/' "$spec" > "$work/other.toml"
+sum=$(md5sum < "$work/sig.h5")
+set +e
+out=$(mpirun -n 2 "$analytic" "$work/other.toml" --out "$work/sig.h5" --restart 2>&1); rc=$?
+set -e
+[ "$rc" = 2 ] || fail "restart with another spec: exit $rc, expected 2"
+echo "$out" | grep -q "another sweep spec" || fail "unclear message: $out"
+[ "$(md5sum < "$work/sig.h5")" = "$sum" ] || fail "file modified by the refused restart"
+
+mpirun -n 2 "$analytic" "$spec" --out "$work/sig.h5" "${knobs[@]}" --restart || fail "restart failed"
+"$softdeca" sweep-status "$work/sig.h5" --same-as "$work/ref.h5" || fail "restarted file differs"
+echo "PASS"

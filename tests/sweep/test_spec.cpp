@@ -1,0 +1,194 @@
+// Sweep spec: strict parsing, canonical hash, sample expansion, Live Link Face CSV.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "core/error.hpp"
+#include "lhm/pipeline.hpp"
+#include "sweep/spec.hpp"
+
+using namespace softdeca;
+using namespace softdeca::sweep;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path kSweeps = fs::path(SOFTDECA_SOURCE_DIR) / "inputs" / "sweeps";
+
+const std::string kBase = R"(
+name = "t"
+[identities]
+procedural = { count = 2, seed = 7 }
+[[expressions]]
+kind = "neutral"
+[[expressions]]
+kind = "single"
+shapes = ["jawOpen"]
+weights = [0.5, 1.0]
+[materials]
+sampling = "sobol"
+count = 4
+[materials.fat]
+youngs_kpa = [2.0, 8.0]
+)";
+
+/// Field named by the InputError thrown while parsing `text`, or "" if none was thrown.
+std::string error_field(const std::string& text) {
+  try {
+    parse_spec_text(text, "test.toml");
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "test.toml");
+    return e.field();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(SweepSpec, TinySpecExpandsToTheCrossProduct) {
+  const SweepSpec s = parse_spec(kSweeps / "tiny.toml");
+  EXPECT_EQ(s.identities.size(), 2u);
+  EXPECT_EQ(s.expressions.size(), 6u);  // neutral, 2 single, 2 random, 1 csv frame
+  const auto samples = expand_samples(s);
+  ASSERT_EQ(samples.size(), 2u * 6u * 4u);
+  // Row order: identity-major, then expression, then material.
+  for (std::size_t r = 0; r < samples.size(); ++r) {
+    EXPECT_EQ(samples[r].row, static_cast<int>(r));
+    EXPECT_EQ(samples[r].identity, static_cast<int>(r / 24));
+    EXPECT_EQ(samples[r].expression, static_cast<int>(r / 4 % 6));
+    EXPECT_EQ(samples[r].material, static_cast<int>(r % 4));
+  }
+  // The spec's ranges hold; the log-scale fat stiffness and the strength vary.
+  for (const auto& smp : samples) {
+    EXPECT_GE(smp.materials.fat.youngs_kpa, 2.0);
+    EXPECT_LE(smp.materials.fat.youngs_kpa, 8.0);
+    EXPECT_DOUBLE_EQ(smp.materials.fat.poisson, 0.45);
+    EXPECT_GE(smp.materials.muscle_strength, 0.5);
+    EXPECT_LE(smp.materials.muscle_strength, 1.5);
+  }
+  EXPECT_NE(samples[0].params[0], samples[1].params[0]);
+  EXPECT_EQ(s.hash.size(), 16u);
+}
+
+TEST(SweepSpec, SampleIdsAreStableAndSeedsDiffer) {
+  const auto a = expand_samples(parse_spec(kSweeps / "tiny.toml"));
+  const auto b = expand_samples(parse_spec(kSweeps / "tiny.toml"));
+  std::set<std::uint64_t> seeds;
+  for (std::size_t r = 0; r < a.size(); ++r) {
+    EXPECT_EQ(a[r].id, b[r].id);
+    EXPECT_EQ(a[r].seed, b[r].seed);
+    seeds.insert(a[r].seed);
+  }
+  EXPECT_EQ(seeds.size(), a.size());
+}
+
+TEST(SweepSpec, HashIgnoresFormattingButNotValues) {
+  const std::string reordered = R"(
+# a comment and another key order
+[materials.fat]
+youngs_kpa = [2.0, 8.0]
+[materials]
+count = 4
+sampling = "sobol"
+[[expressions]]
+kind = "neutral"
+[[expressions]]
+weights = [0.5, 1.0]
+shapes = ["jawOpen"]
+kind = "single"
+[identities]
+procedural = { seed = 7, count = 2 }
+)";
+  const SweepSpec a = parse_spec_text(kBase, "test.toml");
+  const SweepSpec b = parse_spec_text("name = \"t\"\n" + reordered, "test.toml");
+  EXPECT_EQ(a.hash, b.hash);
+  std::string changed = kBase;
+  changed.replace(changed.find("8.0"), 3, "9.0");
+  EXPECT_NE(parse_spec_text(changed, "test.toml").hash, a.hash);
+}
+
+TEST(SweepSpec, StrictParsingNamesTheField) {
+  EXPECT_EQ(error_field(kBase + "colour = 3\n"), "materials.fat.colour");
+  EXPECT_EQ(error_field("colour = 3\n" + kBase), "colour");
+  EXPECT_EQ(error_field(kBase + "[materials.muscle]\nyoungs_kpa = [4.0, 4.0]\n"), "materials.muscle.youngs_kpa");
+  EXPECT_EQ(error_field(kBase + "[materials.muscle]\nyoungs_kpa = [9.0, 4.0]\n"), "materials.muscle.youngs_kpa");
+  EXPECT_EQ(error_field(kBase + "[materials.muscle]\npoisson = 0.5\n"), "materials.muscle.poisson");
+  EXPECT_EQ(error_field(kBase + "[materials.muscle]\nyoungs_kpa = -1.0\n"), "materials.muscle.youngs_kpa");
+  EXPECT_EQ(error_field(kBase + "[resolution]\nlevel = 0\n"), "resolution.level");
+  EXPECT_EQ(error_field(kBase + "[solver]\ninitial_step = 0\n"), "solver.initial_step");
+  std::string zero = kBase;
+  zero.replace(zero.find("count = 2"), 9, "count = 0");
+  EXPECT_EQ(error_field(zero), "identities.procedural.count");
+  std::string bad_shape = kBase;
+  bad_shape.replace(bad_shape.find("\"jawOpen\""), 9, "\"jawOpn\"");
+  EXPECT_EQ(error_field(bad_shape), "expressions[1].shapes");
+  EXPECT_EQ(error_field("[identities]\ntemplate = true\n"), "expressions");
+  EXPECT_EQ(error_field("[[expressions]]\nkind = \"neutral\"\n"), "identities");
+  EXPECT_EQ(error_field(kBase + "[[expressions]]\nkind = \"random\"\ncount = 3\nactive = 0\n"), "expressions[2].active");
+  EXPECT_EQ(error_field("name = = 3").rfind("line 1", 0), 0u);
+  EXPECT_EQ(error_field(kBase), "");
+}
+
+TEST(SweepSpec, NoVariedParameterMeansOneMaterial) {
+  std::string fixed = kBase;
+  fixed.replace(fixed.find("youngs_kpa = [2.0, 8.0]"), 23, "youngs_kpa = 3.0");
+  EXPECT_EQ(error_field(fixed), "materials.count");
+  fixed.replace(fixed.find("count = 4"), 9, "count = 1");
+  const SweepSpec s = parse_spec_text(fixed, "test.toml");
+  EXPECT_EQ(material_values(s.materials).rows(), 1);
+  EXPECT_DOUBLE_EQ(material_values(s.materials)(0, 0), 3.0);
+}
+
+TEST(SweepSpec, GridCoversEveryCombination) {
+  std::string grid = kBase;
+  const std::string sobol = "sampling = \"sobol\"\ncount = 4";
+  grid.replace(grid.find(sobol), sobol.size(), "sampling = \"grid\"\npoints = 3");
+  grid += "[materials.muscle]\npoisson = [0.40, 0.48]\n";
+  const SweepSpec s = parse_spec_text(grid, "test.toml");
+  const auto X = material_values(s.materials);
+  ASSERT_EQ(X.rows(), 9);
+  std::set<std::pair<double, double>> combos;
+  for (int i = 0; i < 9; ++i) combos.insert({X(i, 0), X(i, 4)});
+  EXPECT_EQ(combos.size(), 9u);
+}
+
+TEST(SweepSpec, RandomExpressionsAreSparseAndSeeded) {
+  const std::string spec = kBase + "[[expressions]]\nkind = \"random\"\ncount = 5\nseed = 9\nactive = 4\nmax_weight = 0.7\n";
+  const SweepSpec a = parse_spec_text(spec, "test.toml");
+  const SweepSpec b = parse_spec_text(spec, "test.toml");
+  ASSERT_EQ(a.expressions.size(), 3u + 5u);
+  for (int k = 3; k < 8; ++k) {
+    int active = 0;
+    for (int i = 0; i < 52; ++i) {
+      EXPECT_EQ(a.expressions[k].weights[i], b.expressions[k].weights[i]);
+      EXPECT_LE(a.expressions[k].weights[i], 0.7);
+      active += a.expressions[k].weights[i] > 0;
+    }
+    EXPECT_EQ(active, 4);
+  }
+  EXPECT_NE(a.expressions[3].weights, a.expressions[4].weights);
+}
+
+TEST(LiveLinkCsv, ReadsFramesByArkitName) {
+  const auto frames = read_live_link_csv(fs::path(SOFTDECA_SOURCE_DIR) / "inputs/expressions/smile-blink.csv", 1, 0);
+  ASSERT_EQ(frames.size(), 12u);
+  const int smile = lhm::arkit_index("mouthSmileLeft"), blink = lhm::arkit_index("eyeBlinkRight");
+  ASSERT_GE(smile, 0);
+  EXPECT_NEAR(frames[0].weights[smile], 0.0, 1e-12);
+  EXPECT_GT(frames[5].weights[smile], 0.7);
+  EXPECT_DOUBLE_EQ(frames[5].weights[blink], 1.0);
+  const auto strided = read_live_link_csv(fs::path(SOFTDECA_SOURCE_DIR) / "inputs/expressions/smile-blink.csv", 4, 2);
+  ASSERT_EQ(strided.size(), 2u);
+  EXPECT_EQ(strided[1].weights, frames[4].weights);
+}
+
+TEST(LiveLinkCsv, RejectsBadWeightsAndColumns) {
+  const fs::path dir = fs::temp_directory_path() / ("softdeca_csv_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "big.csv") << "Timecode,BlendShapeCount,JawOpen,HeadYaw\n00:00:00:00.000,1,1.5,0.1\n";
+  std::ofstream(dir / "nan.csv") << "Timecode,BlendShapeCount,JawOpen\n00:00:00:00.000,1,abc\n";
+  std::ofstream(dir / "short.csv") << "Timecode,BlendShapeCount,JawOpen\n00:00:00:00.000,1\n";
+  for (const char* f : {"big.csv", "nan.csv", "short.csv"})
+    EXPECT_THROW(read_live_link_csv(dir / f, 1, 0), InputError) << f;
+  fs::remove_all(dir);
+}
