@@ -9,8 +9,8 @@ reference
 mkdir -p "$work/pids"
 mpirun -n 2 "$analytic" "$spec" --out "$work/killed.h5" "${knobs[@]}" --pid-dir "$work/pids" &
 mpirun_pid=$!
-wait_rows "$work/killed.h5" 8
-kill -9 "$(cat "$work/pids/rank1.pid")"
+wait_rows "$work/killed.h5" 6
+kill -9 "$(cat "$work/pids/rank1.pid")" || fail "rank 1 was not running any more"
 set +e; wait "$mpirun_pid"; rc=$?; set -e
 echo "mpirun after kill -9 of rank 1: exit $rc"
 [ "$rc" -ne 0 ] || fail "mpirun exited 0 after a rank was killed"

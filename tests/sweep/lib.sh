@@ -9,22 +9,27 @@ export HDF5_USE_FILE_LOCKING=FALSE
 source "$src/jobs/env.sh"
 rm -rf "$work"
 mkdir -p "$work"
-# Costs: 48 samples of at least 60 ms sleep + some compute on 2 ranks: about 2 s per run.
-knobs=(--sleep-ms 60 --cost-ms 5 --retry-every 5 --fail-every 11 --checkpoint-every 4 --progress-seconds 0.5)
+# Costs: 48 samples of at least 120 ms sleep + some compute on 2 ranks: about 3-4 s per run.
+knobs=(--sleep-ms 120 --cost-ms 5 --retry-every 5 --fail-every 11 --checkpoint-every 4 --progress-seconds 0.5)
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 # JSON field of `softdeca sweep-status FILE` (empty if the file is not readable yet).
 status_field() { "$softdeca" sweep-status "$1" 2>/dev/null | sed -n "s/.*\"$2\":\([0-9]*\).*/\1/p"; }
 
+# Rows of FILE with status done or failed, read with h5dump (fast: no MPI start-up).
+finished_rows() {
+  [ -f "$1" ] || { echo 0; return; }
+  h5dump -d /samples/status -y -w 0 -o "$work/status.txt" "$1" >/dev/null 2>&1 || { echo 0; return; }
+  tr -c '0-9\n' ' ' < "$work/status.txt" | tr ' ' '\n' | grep -c '^[12]$' || true
+}
+
 # Wait (up to ~30 s) until FILE has at least N rows done or failed.
 wait_rows() {
-  local file=$1 n=$2 d f
-  for _ in $(seq 1 300); do
-    d=$(status_field "$file" done)
-    f=$(status_field "$file" failed)
-    if [ -n "$d" ] && [ $((d + f)) -ge "$n" ]; then return 0; fi
-    sleep 0.1
+  local file=$1 n=$2
+  for _ in $(seq 1 600); do
+    if [ "$(finished_rows "$file")" -ge "$n" ]; then return 0; fi
+    sleep 0.05
   done
   fail "$file never reached $n finished rows"
 }

@@ -8,8 +8,8 @@ reference
 
 mpirun -n 2 "$analytic" "$spec" --out "$work/sig.h5" "${knobs[@]}" &
 mpirun_pid=$!
-wait_rows "$work/sig.h5" 8
-kill -USR1 "$mpirun_pid"
+wait_rows "$work/sig.h5" 6
+kill -USR1 "$mpirun_pid" || fail "mpirun was not running any more"
 set +e; wait "$mpirun_pid"; rc=$?; set -e
 [ "$rc" = 75 ] || fail "interrupted run: exit $rc, expected 75"
 pending=$(status_field "$work/sig.h5" pending)
@@ -17,7 +17,7 @@ pending=$(status_field "$work/sig.h5" pending)
 grep -q '"exit_code": 75' "$work/sig.summary.json" || fail "summary.json lacks exit_code 75"
 echo "interrupted with $pending rows pending"
 
-sed 's/seed = 11/seed = 12/' "$spec" > "$work/other.toml"
+sed -e 's/seed = 11/seed = 12/' -e "s|../expressions/|$src/inputs/expressions/|" "$spec" > "$work/other.toml"
 sum=$(md5sum < "$work/sig.h5")
 set +e
 out=$(mpirun -n 2 "$analytic" "$work/other.toml" --out "$work/sig.h5" --restart 2>&1); rc=$?

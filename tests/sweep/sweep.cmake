@@ -6,26 +6,44 @@ softdeca_add_test(NAME sweep_sampling SOURCES test_sampling.cpp LIBS softdeca_sw
 softdeca_add_test(NAME sweep_results SOURCES test_results.cpp LIBS softdeca_sweep LABELS unit)
 
 # The analytic stand-in for the FEM: test code only, never part of softdeca.
-add_library(softdeca_sweep_analytic STATIC ${CMAKE_CURRENT_LIST_DIR}/analytic_evaluator.cpp)
-target_link_libraries(softdeca_sweep_analytic PUBLIC softdeca_sweep softdeca_lhm)
+add_library(softdeca_analytic_evaluator STATIC ${CMAKE_CURRENT_LIST_DIR}/analytic_evaluator.cpp)
+target_link_libraries(softdeca_analytic_evaluator PUBLIC softdeca_sweep softdeca_lhm)
 add_executable(softdeca_sweep_analytic ${CMAKE_CURRENT_LIST_DIR}/sweep_analytic_main.cpp)
-target_link_libraries(softdeca_sweep_analytic PRIVATE softdeca_sweep_analytic softdeca_mpi CLI11::CLI11)
+target_link_libraries(softdeca_sweep_analytic PRIVATE softdeca_analytic_evaluator softdeca_mpi CLI11::CLI11)
 
-softdeca_add_test(NAME sweep_driver SOURCES test_driver.cpp LIBS softdeca_mpi softdeca_sweep_analytic
+# The program the CLI tests run: softdeca itself once the LHM/FEM stages are in (it links only
+# then), before that a build of the same main.cpp/cmd_sweep.cpp/cmd_merge.cpp with only the
+# sweep commands.
+if(SOFTDECA_SWEEP_FEM)
+  set(SWEEP_CLI_EXE softdeca)
+else()
+  add_executable(softdeca_sweep_tools ${PROJECT_SOURCE_DIR}/src/cli/main.cpp ${CMAKE_CURRENT_LIST_DIR}/tool_commands.cpp
+    ${PROJECT_SOURCE_DIR}/src/cli/cmd_sweep.cpp ${PROJECT_SOURCE_DIR}/src/cli/cmd_merge.cpp)
+  target_link_libraries(softdeca_sweep_tools PRIVATE softdeca_mpi softdeca_sweep CLI11::CLI11 MPI::MPI_CXX)
+  set(SWEEP_CLI_EXE softdeca_sweep_tools)
+endif()
+function(sweep_cli_test)
+  cmake_parse_arguments(T "" "NAME;EXIT;REGEX" "ARGS" ${ARGN})
+  add_test(NAME ${T_NAME} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${SWEEP_CLI_EXE}> "-DARGS=${T_ARGS}"
+    -DEXPECT_EXIT=${T_EXIT} "-DREGEX=${T_REGEX}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "cli;sweep" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 120)
+endfunction()
+
+softdeca_add_test(NAME sweep_driver SOURCES test_driver.cpp LIBS softdeca_mpi softdeca_analytic_evaluator
   RANKS 2 LABELS unit TIMEOUT 300)
 
 # Bad input through the real program: exit code 2, nothing written.
 set(_specs ${CMAKE_CURRENT_LIST_DIR}/specs)
 foreach(_bad unknown-key empty-range min-gt-max zero-count bad-poisson unknown-shape bad-kind bad-csv-column)
-  softdeca_add_cli_test(NAME sweep_bad_${_bad} ARGS sweep ${_specs}/bad-${_bad}.toml --out
-    ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 EXIT 2 REGEX "(bad-${_bad}.toml|bad-column.csv): " LABELS sweep)
+  sweep_cli_test(NAME sweep_bad_${_bad} ARGS sweep ${_specs}/bad-${_bad}.toml --out
+    ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 EXIT 2 REGEX "(bad-${_bad}.toml|bad-column.csv): ")
 endforeach()
-softdeca_add_cli_test(NAME sweep_out_is_directory ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/tiny.toml
-  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "is a directory" LABELS sweep)
-softdeca_add_cli_test(NAME sweep_bad_slice ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/tiny.toml
-  --out ${CMAKE_CURRENT_BINARY_DIR}/slice.h5 --slice 3/2 EXIT 2 REGEX "--slice" LABELS sweep)
-softdeca_add_cli_test(NAME sweep_demo_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/demo.toml
-  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "is a directory" LABELS sweep)
+sweep_cli_test(NAME sweep_out_is_directory ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/tiny.toml
+  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "is a directory")
+sweep_cli_test(NAME sweep_bad_slice ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/tiny.toml
+  --out ${CMAKE_CURRENT_BINARY_DIR}/slice.h5 --slice 3/2 EXIT 2 REGEX "--slice")
+sweep_cli_test(NAME sweep_demo_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/demo.toml
+  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "is a directory")
 
 # Shell-level tests of the driver through the analytic program (and softdeca merge/sweep-status).
 foreach(_t fault_kill signal_restart slurm_jobs)
@@ -37,7 +55,7 @@ foreach(_t fault_kill signal_restart slurm_jobs)
     set(_timeout 300)
   endif()
   add_test(NAME sweep_${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/${_t}.sh
-    $<TARGET_FILE:softdeca_sweep_analytic> $<TARGET_FILE:softdeca> ${PROJECT_SOURCE_DIR}
+    $<TARGET_FILE:softdeca_sweep_analytic> $<TARGET_FILE:${SWEEP_CLI_EXE}> ${PROJECT_SOURCE_DIR}
     ${CMAKE_CURRENT_BINARY_DIR}/${_t})
   set_tests_properties(sweep_${_t} PROPERTIES LABELS "${_labels}" PROCESSORS 2 TIMEOUT ${_timeout}
     ENVIRONMENT "${SOFTDECA_MPI_ENV}" SKIP_RETURN_CODE 77)
