@@ -51,11 +51,11 @@ namespace {
 struct RankFigures {
   double samples = 0, failed = 0, abandoned = 0, identities = 0;
   double compute_seconds = 0, prepare_seconds = 0, hdf5_seconds = 0, wait_seconds = 0;
-  double peak_rss_mb = 0;
-  static constexpr int kCount = 9;
+  double peak_rss_mb = 0, row_write_seconds = 0, open_close_seconds = 0;
+  static constexpr int kCount = 11;
   void to(double* v) const {
     double a[kCount] = {samples, failed, abandoned, identities, compute_seconds, prepare_seconds,
-                        hdf5_seconds, wait_seconds, peak_rss_mb};
+                        hdf5_seconds, wait_seconds, peak_rss_mb, row_write_seconds, open_close_seconds};
     std::copy(a, a + kCount, v);
   }
 };
@@ -190,8 +190,10 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
   if (T) MPI_Bcast(todo.data(), static_cast<int>(T), MPI_LONG_LONG, 0, world);
   if (exists) log::info("restart: %lld of %lld rows in this slice still to do", T, last_row - first_row);
 
+  Timer ot;
   h5::Handle file = open_parallel(o.out, world, false);
   std::unique_ptr<sweep::RowWriter> writer = std::make_unique<sweep::RowWriter>(file);
+  fig.open_close_seconds += ot.seconds();
   fig.hdf5_seconds += t.seconds();
 
   // ---- the work loop ----
@@ -214,6 +216,11 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
     }
     MPI_Bcast(&p, 1, MPI_LONG_LONG, 0, group_comm);
     while (next_checkpoint < T && next_checkpoint <= p) {
+      // Waiting for the other groups to finish their current sample is load imbalance, not I/O:
+      // time it separately from the flush itself.
+      Timer w;
+      MPI_Barrier(world);
+      fig.wait_seconds += w.seconds();
       Timer f;
       h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "checkpoint flush");
       fig.hdf5_seconds += f.seconds();
@@ -302,6 +309,7 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
         writer->write(sample.row, result.skin, result.linear, sweep::stats_row(result.stats, info), reason,
                       done ? sweep::kDone : sweep::kFailed);
         fig.hdf5_seconds += wt.seconds();
+        fig.row_write_seconds += wt.seconds();
         queue.count_finished(!done);
         fig.samples += 1;
         fig.failed += !done;
@@ -320,10 +328,15 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
   }
 
   // ---- final flush and close (collective), then the summary on rank 0 ----
+  Timer fw;
+  MPI_Barrier(world);
+  fig.wait_seconds += fw.seconds();
   Timer ft;
   h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "final flush");
+  Timer ct;
   writer.reset();
   file.reset();
+  fig.open_close_seconds += ct.seconds();
   fig.hdf5_seconds += ft.seconds();
   const double loop_seconds = loop_timer.seconds();
   int signaled = stop_signal();
@@ -364,7 +377,7 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
     j["samples_in_slice"] = last_row - first_row;
     j["todo_at_start"] = T;
     j["finished_this_run"] = run_done + run_failed;
-    double h5 = 0, compute = 0, prepare = 0, rss = 0, finished = 0, failed_run = 0;
+    double h5 = 0, compute = 0, prepare = 0, wait = 0, rss = 0, finished = 0, failed_run = 0;
     Json per_rank = Json::array();
     for (int r = 0; r < size; ++r) {
       const double* v = &all[r * RankFigures::kCount];
@@ -373,10 +386,13 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
       compute += v[4];
       prepare += v[5];
       h5 += v[6];
+      wait += v[7];
       rss = std::max(rss, v[8]);
       per_rank.push_back({{"rank", r}, {"group", r / k}, {"samples_written", v[0]}, {"failed", v[1]},
                           {"abandoned", v[2]}, {"identities_prepared", v[3]}, {"compute_seconds", v[4]},
-                          {"prepare_seconds", v[5]}, {"hdf5_seconds", v[6]}, {"peak_rss_mb", v[8]}});
+                          {"prepare_seconds", v[5]}, {"hdf5_seconds", v[6]}, {"checkpoint_wait_seconds", v[7]},
+                          {"hdf5_row_write_seconds", v[9]}, {"hdf5_open_close_seconds", v[10]},
+                          {"peak_rss_mb", v[8]}});
     }
     j["done_this_run"] = finished - failed_run;
     j["failed_this_run"] = failed_run;
@@ -387,6 +403,7 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
     j["samples_per_second"] = finished / std::max(loop_seconds, 1e-9);
     j["hdf5_seconds"] = h5;
     j["hdf5_fraction"] = h5 / std::max(wall_seconds * size, 1e-9);
+    j["checkpoint_wait_seconds"] = wait;
     j["compute_seconds"] = compute;
     j["prepare_seconds"] = prepare;
     j["peak_rss_mb_max"] = rss;
