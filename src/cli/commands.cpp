@@ -9,6 +9,8 @@ void register_identity(Registrar& r);
 void register_fit(Registrar& r);
 void register_blendshapes(Registrar& r);
 void register_simulate(Registrar& r);
+void register_sweep(Registrar& r);
+void register_merge(Registrar& r);
 
 void register_all(Registrar& r) {
   register_info(r);
@@ -17,6 +19,8 @@ void register_all(Registrar& r) {
   register_fit(r);
   register_blendshapes(r);
   register_simulate(r);
+  register_sweep(r);
+  register_merge(r);
 }
 
 }  // namespace softdeca::cli
