@@ -163,7 +163,8 @@ double skin(const V3& p) {
                            std::abs(p.x()) - kMouthHalfWidth, 1.0);
   const double ellipse = (std::sqrt(std::pow(p.x() / 20.0, 2) + std::pow(dy / 7.0, 2)) - 1.0) * 7.0;
   const double pocket = smax(std::abs(depth - 6.25) - 1.75, ellipse, 1.0);
-  d = smax(d, -smin(slit, pocket, 1.5), 1.0);
+  // Only in front of the face (z > 60), or the slit would also cut the nape.
+  d = smax(d, -smax(smin(slit, pocket, 1.5), 60.0 - p.z(), 1.0), 1.0);
   return d;
 }
 

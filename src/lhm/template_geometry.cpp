@@ -148,7 +148,8 @@ struct MuscleSpec {
 std::vector<std::vector<V3>> muscle_rings(const std::vector<V3>& skin_path, const MuscleSpec& s,
                                           bool loop) {
   const int n = static_cast<int>(skin_path.size());
-  std::vector<std::vector<V3>> rings;
+  std::vector<V3> normal(n), lateral(n);
+  std::vector<double> depth(n), thick(n);
   for (int i = 0; i < n; ++i) {
     const double u01 = loop ? 0.5 : static_cast<double>(i) / (n - 1);
     const V3& P = skin_path[i];
@@ -164,15 +165,34 @@ std::vector<std::vector<V3>> muscle_rings(const std::vector<V3>& skin_path, cons
       const V3 Q = project(anatomy::skin_base, P + side * 0.5 * s.width * e);
       T = std::min(T, tissue_below(Q, anatomy::gradient(anatomy::skin_base, Q)));
     }
-    double h = std::min(s.thickness, std::max(0.5, T - 1.8));
+    const double h = std::min(s.thickness, std::max(0.5, T - 1.8));
     const double alpha = s.alpha0 + (s.alpha1 - s.alpha0) * u01;
-    const double depth = std::clamp(alpha * T, 0.9 + h / 2, std::max(0.9 + h / 2, T - 0.9 - h / 2));
+    normal[i] = nP;
+    lateral[i] = e;
+    thick[i] = h;
+    depth[i] = std::clamp(alpha * T, 0.9 + h / 2, std::max(0.9 + h / 2, T - 0.9 - h / 2));
+  }
+  // Depth and thickness vary smoothly along the muscle (a jump would fold adjacent rings):
+  // running minimum of the thickness, then three sweeps of a 3-point average of both.
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<double> d2 = depth, h2 = thick;
+    for (int i = 0; i < n; ++i) {
+      const int a = loop ? (i + n - 1) % n : std::max(i - 1, 0);
+      const int b = loop ? (i + 1) % n : std::min(i + 1, n - 1);
+      d2[i] = (depth[a] + depth[i] + depth[b]) / 3.0;
+      h2[i] = std::min({thick[a], thick[i], thick[b]});
+    }
+    depth = d2;
+    thick = h2;
+  }
+  std::vector<std::vector<V3>> rings;
+  for (int i = 0; i < n; ++i) {
     std::vector<V3> ring;
     for (int k = 0; k < kRing; ++k) {
       const double th = 2 * M_PI * k / kRing;
-      const double u = 0.5 * s.width * std::cos(th), v = 0.5 * h * std::sin(th);
-      const V3 Q = project(anatomy::skin_base, P + u * e);
-      ring.push_back(Q - (depth + v) * anatomy::gradient(anatomy::skin_base, Q));
+      const double u = 0.5 * s.width * std::cos(th), v = 0.5 * thick[i] * std::sin(th);
+      const V3 Q = project(anatomy::skin_base, skin_path[i] + u * lateral[i]);
+      ring.push_back(Q - (depth[i] + v) * anatomy::gradient(anatomy::skin_base, Q));
     }
     rings.push_back(ring);
   }
