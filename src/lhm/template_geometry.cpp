@@ -57,11 +57,10 @@ TriMesh tube_from_rings(const std::vector<std::vector<V3>>& rings, bool closed_l
   }
   if (!closed_loop) {
     const int c0 = n * kRing, c1 = c0 + 1;
-    V3 m0 = V3::Zero(), m1 = V3::Zero();
-    for (int k = 0; k < kRing; ++k) {
-      m0 += rings[0][k] / kRing;
-      m1 += rings[n - 1][k] / kRing;
-    }
+    // Cap centres: the middle of the section (between its u = 0 vertices), which sees the
+    // whole ring even where a sheet bends with the skin.
+    const V3 m0 = 0.5 * (rings[0][kRing / 4] + rings[0][3 * kRing / 4]);
+    const V3 m1 = 0.5 * (rings[n - 1][kRing / 4] + rings[n - 1][3 * kRing / 4]);
     m.V.row(c0) = m0;
     m.V.row(c1) = m1;
     for (int k = 0; k < kRing; ++k) {
@@ -142,21 +141,77 @@ struct MuscleSpec {
   bool paired = true;
 };
 
-// Cross-section rings of a muscle whose centreline follows the skin at a depth. Each ring
-// vertex at angle th sits below the skin point P + u e (u = w/2 cos th, lateral) at depth
-// depth + v (v = h/2 sin th) along that point's normal, so sheets follow the curvature.
-std::vector<std::vector<V3>> muscle_rings(const std::vector<V3>& skin_path, const MuscleSpec& s,
-                                          bool loop) {
+// Neighbour indices along a sweep of n samples (wrapping for loops, clamped for open paths).
+int prev_index(int i, int n, bool loop) { return loop ? (i + n - 1) % n : std::max(i - 1, 0); }
+int next_index(int i, int n, bool loop) { return loop ? (i + 1) % n : std::min(i + 1, n - 1); }
+
+// Three-point smoothing x_i <- (x_{i-1} + 2 x_i + x_{i+1}) / 4 (open paths keep their ends).
+template <class T>
+void smooth_along(std::vector<T>& x, bool loop, int passes) {
+  const int n = static_cast<int>(x.size());
+  for (int pass = 0; pass < passes; ++pass) {
+    std::vector<T> y = x;
+    for (int i = loop ? 0 : 1; i < (loop ? n : n - 1); ++i)
+      y[i] = (x[prev_index(i, n, loop)] + 2.0 * x[i] + x[next_index(i, n, loop)]) / 4.0;
+    x = y;
+  }
+}
+
+// Running minimum over the 3-neighbourhood (keeps a limit where it applies, then smoothing).
+void min_filter(std::vector<double>& x, bool loop) {
+  const int n = static_cast<int>(x.size());
+  std::vector<double> y = x;
+  for (int i = 0; i < n; ++i)
+    y[i] = std::min({x[prev_index(i, n, loop)], x[i], x[next_index(i, n, loop)]});
+  x = y;
+}
+
+// One cross-section of a muscle sweep: a planar ring in the plane through the centreline point
+// c spanned by the lateral e and the skin-side normal n (both perpendicular to the centreline
+// tangent). Ring vertex k at angle th_k = 2 pi k / 12:
+//   x_k = c + s (u_k e + (b(u_k) + v_k) n),  u_k = w/2 cos th_k,  v_k = h/2 sin th_k,
+// where b(u) is the skin height above the centre's skin point at lateral offset u (the sheet
+// bends with the skin across its width) and s in (0, 1] the section's scale.
+struct Section {
+  V3 c, n, e;
+  V3 skin_point;  // skin above c (u = 0)
+  double w = 0, h = 0, scale = 1;
+};
+
+std::vector<V3> section_ring(const Section& q) {
+  std::vector<V3> ring;
+  for (int k = 0; k < kRing; ++k) {
+    const double th = 2 * M_PI * k / kRing;
+    const double u = q.scale * 0.5 * q.w * std::cos(th), v = q.scale * 0.5 * q.h * std::sin(th);
+    const V3 Q = project(anatomy::skin_base, q.skin_point + u * q.e);
+    // Bend relative to the centre's skin point, limited so the section stays a thin band.
+    const double b = std::clamp((Q - q.skin_point).dot(q.n), -0.25 * std::abs(u), 0.25 * std::abs(u));
+    ring.push_back(q.c + u * q.e + (b + v) * q.n);
+  }
+  return ring;
+}
+
+// Sections of a muscle whose centreline follows the skin at a depth (fraction alpha of the
+// local tissue thickness T, clamped to keep >= 0.9 mm above and below), smoothed along the
+// sweep. Each section lies in the plane normal to the smoothed centreline; its lateral axis is
+// the skin normal projected onto that plane, crossed with the tangent (a rotation-minimising
+// frame tied to the skin, so sheets stay parallel to it). Section extents obey the curvature
+// bound x . K <= 0.8 (K = dT/ds, the centreline curvature vector): adjacent section planes
+// then never meet inside the tube.
+std::vector<Section> muscle_sections(std::vector<V3> skin_path, const MuscleSpec& s, bool loop) {
   const int n = static_cast<int>(skin_path.size());
-  std::vector<V3> normal(n), lateral(n);
+  // Smoothed path on the skin.
+  for (int pass = 0; pass < 4; ++pass) {
+    smooth_along(skin_path, loop, 1);
+    for (V3& p : skin_path) p = project(anatomy::skin_base, p);
+  }
+  std::vector<V3> normal(n), centre(n);
   std::vector<double> depth(n), thick(n);
   for (int i = 0; i < n; ++i) {
     const double u01 = loop ? 0.5 : static_cast<double>(i) / (n - 1);
     const V3& P = skin_path[i];
     const V3 nP = anatomy::gradient(anatomy::skin_base, P);
-    const V3 next = skin_path[loop ? (i + 1) % n : std::min(i + 1, n - 1)];
-    const V3 prev = skin_path[loop ? (i + n - 1) % n : std::max(i - 1, 0)];
-    V3 t = next - prev;
+    V3 t = skin_path[next_index(i, n, loop)] - skin_path[prev_index(i, n, loop)];
     t = (t - t.dot(nP) * nP).normalized();
     const V3 e = t.cross(nP).normalized();
     // Local thickness: the smallest over the centre and both lateral edges.
@@ -168,35 +223,92 @@ std::vector<std::vector<V3>> muscle_rings(const std::vector<V3>& skin_path, cons
     const double h = std::min(s.thickness, std::max(0.5, T - 1.8));
     const double alpha = s.alpha0 + (s.alpha1 - s.alpha0) * u01;
     normal[i] = nP;
-    lateral[i] = e;
     thick[i] = h;
     depth[i] = std::clamp(alpha * T, 0.9 + h / 2, std::max(0.9 + h / 2, T - 0.9 - h / 2));
   }
-  // Depth and thickness vary smoothly along the muscle (a jump would fold adjacent rings):
-  // running minimum of the thickness, then three sweeps of a 3-point average of both.
   for (int pass = 0; pass < 3; ++pass) {
-    std::vector<double> d2 = depth, h2 = thick;
-    for (int i = 0; i < n; ++i) {
-      const int a = loop ? (i + n - 1) % n : std::max(i - 1, 0);
-      const int b = loop ? (i + 1) % n : std::min(i + 1, n - 1);
-      d2[i] = (depth[a] + depth[i] + depth[b]) / 3.0;
-      h2[i] = std::min({thick[a], thick[i], thick[b]});
-    }
-    depth = d2;
-    thick = h2;
+    min_filter(thick, loop);
+    smooth_along(depth, loop, 1);
   }
-  std::vector<std::vector<V3>> rings;
+  smooth_along(normal, loop, 2);
   for (int i = 0; i < n; ++i) {
-    std::vector<V3> ring;
-    for (int k = 0; k < kRing; ++k) {
-      const double th = 2 * M_PI * k / kRing;
-      const double u = 0.5 * s.width * std::cos(th), v = 0.5 * thick[i] * std::sin(th);
-      const V3 Q = project(anatomy::skin_base, skin_path[i] + u * lateral[i]);
-      ring.push_back(Q - (depth[i] + v) * anatomy::gradient(anatomy::skin_base, Q));
-    }
-    rings.push_back(ring);
+    normal[i].normalize();
+    centre[i] = skin_path[i] - depth[i] * normal[i];
   }
+  smooth_along(centre, loop, 2);
+
+  std::vector<Section> sec(n);
+  std::vector<V3> tangent(n);
+  for (int i = 0; i < n; ++i)
+    tangent[i] = (centre[next_index(i, n, loop)] - centre[prev_index(i, n, loop)]).normalized();
+  std::vector<double> scale(n, 1.0);
+  for (int i = 0; i < n; ++i) {
+    Section& q = sec[i];
+    const V3& t = tangent[i];
+    q.c = centre[i];
+    q.n = (normal[i] - normal[i].dot(t) * t).normalized();
+    q.e = t.cross(q.n);
+    q.skin_point = project(anatomy::skin_base, q.c + depth[i] * q.n);
+    q.w = s.width;
+    q.h = thick[i];
+    // Curvature vector from the neighbouring tangents (one-sided at open ends).
+    const int a = prev_index(i, n, loop), b = next_index(i, n, loop);
+    const double ds = (centre[b] - centre[a]).norm();
+    const V3 K = ds > 0 ? V3((tangent[b] - tangent[a]) / ds) : V3::Zero();
+    for (int it = 0; it < 30; ++it) {
+      q.scale = scale[i];
+      double reach = 0;
+      for (const V3& x : section_ring(q)) reach = std::max(reach, (x - q.c).dot(K));
+      if (reach <= 0.8) break;
+      scale[i] *= 0.9;
+    }
+  }
+  for (int pass = 0; pass < 2; ++pass) min_filter(scale, loop);
+  smooth_along(scale, loop, 2);
+  for (int i = 0; i < n; ++i) sec[i].scale = scale[i];
+  return sec;
+}
+
+// Keeps every ring vertex >= kClearance inside the skin mesh: sections too close shrink
+// (their neighbours follow, so extents vary smoothly).
+constexpr double kClearance = 1.0;
+void keep_inside_skin(std::vector<Section>& sec, bool loop, const SurfaceQuery& skin) {
+  const int n = static_cast<int>(sec.size());
+  std::vector<double> scale(n);
+  for (int i = 0; i < n; ++i) {
+    Section& q = sec[i];
+    // The centre itself must be deep enough: move it along -n by the deficit.
+    // (Iterated: in a skin crease the depth grows slower than the step.)
+    for (int it = 0; it < 10; ++it) {
+      const double deficit = kClearance + 0.5 * q.h + 0.1 + skin.signed_distance(q.c);
+      if (deficit <= 0) break;
+      q.c -= deficit * q.n;
+    }
+    for (int it = 0; it < 30; ++it) {
+      double clearance = 1e300;
+      for (const V3& x : section_ring(q)) clearance = std::min(clearance, -skin.signed_distance(x));
+      if (clearance >= kClearance) break;
+      q.scale *= 0.9;
+    }
+    scale[i] = q.scale;
+  }
+  for (int pass = 0; pass < 2; ++pass) min_filter(scale, loop);
+  for (int i = 0; i < n; ++i) sec[i].scale = std::min(sec[i].scale, scale[i]);
+}
+
+std::vector<std::vector<V3>> rings_of(const std::vector<Section>& sec) {
+  std::vector<std::vector<V3>> rings;
+  for (const Section& q : sec) rings.push_back(section_ring(q));
   return rings;
+}
+
+// Whether any face of the tube crosses the skin mesh.
+bool crosses_skin(const TriMesh& tube, const SurfaceQuery& skin) {
+  for (int f = 0; f < tube.num_faces(); ++f)
+    if (skin.intersects_triangle(tube.V.row(tube.F(f, 0)), tube.V.row(tube.F(f, 1)),
+                                 tube.V.row(tube.F(f, 2))))
+      return true;
+  return false;
 }
 
 V3 front_hit(double x, double y) {
@@ -230,6 +342,7 @@ const std::vector<MuscleSpec>& muscle_specs() {
 }
 
 void build_muscles(HeadModel& model) {
+  const SurfaceQuery skin(model.skin);
   model.muscles = TriMesh{};
   model.muscle_table.clear();
   constexpr int kSamples = 14, kLoopSamples = 32;
@@ -253,8 +366,23 @@ void build_muscles(HeadModel& model) {
         for (int i = 0; i < kSamples; ++i)
           path.push_back(project(anatomy::skin_base, a + (b - a) * i / (kSamples - 1.0)));
       }
-      const auto rings = muscle_rings(path, s, s.ring);
-      const TriMesh tube = tube_from_rings(rings, s.ring);
+      // Sweep, then shrink until the tube is free of self-intersections and of the skin
+      // (deterministic: fixed factors, fixed order).
+      std::vector<Section> sec = muscle_sections(path, s, s.ring);
+      keep_inside_skin(sec, s.ring, skin);
+      std::vector<std::vector<V3>> rings = rings_of(sec);
+      TriMesh tube = tube_from_rings(rings, s.ring);
+      for (int it = 0; it < 12; ++it) {
+        const int self = count_self_intersections(tube);
+        const bool cross = crosses_skin(tube, skin);
+        if (self == 0 && !cross) break;
+        if (it == 0 || it == 11)
+          log::info("template: muscle %s: %d self-intersections%s, shrinking", mu.name.c_str(), self,
+                    cross ? ", crosses skin" : "");
+        for (Section& q : sec) q.scale *= 0.9;
+        rings = rings_of(sec);
+        tube = tube_from_rings(rings, s.ring);
+      }
       auto centre = [&](int i) {
         V3 c = V3::Zero();
         for (const V3& q : rings[i]) c += q / kRing;

@@ -155,14 +155,28 @@ TEST(TemplateGeometry, MusclesClosedInsideSkin) {
     ASSERT_TRUE(skin.inside(h.muscles.V.row(v))) << v;
 }
 
-// KNOWN FAILURE (to fix): some muscle tubes fold (frontalis, orbicularis oculi/oris, levator
-// labii superioris, platysma: 4-26 face pairs) and a few muscle faces cross the skin although
-// every muscle vertex lies inside it. Run with --gtest_also_run_disabled_tests.
-TEST(TemplateGeometry, DISABLED_MusclesFreeOfIntersections) {
+// Every muscle tube is free of self-intersections (no folds where the sweep bends or a sheet
+// follows a concave skin region).
+TEST(TemplateGeometry, MusclesFreeOfIntersections) {
   const HeadModel& h = model();
   for (const auto& m : h.muscle_table)
     EXPECT_EQ(lhm::count_self_intersections(sub_mesh(h.muscles, m.first_face, m.num_faces)), 0)
         << m.name;
+}
+
+// Strictly inside the skin: no muscle face crosses the skin surface (vertices inside is not
+// enough: a face may span a skin fold or cavity), and each vertex keeps a clearance.
+TEST(TemplateGeometry, MuscleFacesDoNotCrossSkin) {
+  const HeadModel& h = model();
+  const lhm::SurfaceQuery skin(h.skin);
+  for (const auto& m : h.muscle_table) {
+    const TriMesh tube = sub_mesh(h.muscles, m.first_face, m.num_faces);
+    EXPECT_FALSE(lhm::surfaces_intersect(tube, h.skin)) << m.name;
+    double clearance = 1e300;
+    for (int v = 0; v < tube.num_vertices(); ++v)
+      clearance = std::min(clearance, -skin.signed_distance(tube.V.row(v)));
+    EXPECT_GT(clearance, 0.9) << m.name;  // the template keeps >= 1 mm
+  }
   EXPECT_FALSE(lhm::surfaces_intersect(h.muscles, h.skin));
 }
 
