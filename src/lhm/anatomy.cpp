@@ -2,7 +2,10 @@
 #include "lhm/anatomy.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+
+#include <Eigen/Geometry>
 
 namespace softdeca::lhm::anatomy {
 
@@ -35,6 +38,25 @@ double smin(double a, double b, double k) {
   return std::min(a, b) - h * h * k * 0.25;
 }
 double smax(double a, double b, double k) { return -smin(-a, -b, k); }
+
+// Early-outs (exact, not approximations): smin(a, b, k) = a whenever b >= a + k (then h = 0),
+// so a primitive whose lower bound lb already satisfies lb >= a + k need not be evaluated.
+// Likewise smax(a, b, k) = a whenever b <= a - k. The fields stay bit-identical.
+template <class F>
+double smin_lazy(double a, double lb, double k, F b) {
+  return lb >= a + k ? a : smin(a, b(), k);
+}
+
+// Lower bounds on the primitives. Capsule: |p - mid| - (|b - a| / 2 + r) (triangle inequality).
+double capsule_bound(const V3& p, const V3& a, const V3& b, double r) {
+  return (p - 0.5 * (a + b)).norm() - 0.5 * (b - a).norm() - r;
+}
+// Ellipsoid (the k0 (k0 - 1) / k1 approximation): with k0 > 1, k0 / k1 >= min r and
+// k0 >= |q| / max r, so the value is >= (|q| / max r - 1) min r; no bound (-inf) inside.
+double ellipsoid_bound(const V3& p, const V3& c, const V3& r) {
+  const double k0 = (p - c).norm() / r.maxCoeff();
+  return k0 > 1.0 ? (k0 - 1.0) * r.minCoeff() : -1e300;
+}
 
 struct DepthSite {
   V3 c;          // bone-side position (mm)
@@ -101,15 +123,22 @@ std::vector<V3> make_arch(double y) {
 
 double bony_head(const V3& p) {
   const V3 m = mirror(p);
-  double d = sd_ellipsoid(p, {0, 18, -6}, {70, 88, 91});                 // neurocranium
-  d = smin(d, sd_capsule(p, {-40, 14, 80}, {40, 14, 80}, 7), 10);        // brow ridge
-  d = smin(d, sd_ellipsoid(p, {0, -35, 40}, {42, 32, 46}), 14);          // maxilla
-  d = smin(d, sd_ellipsoid(m, {45, -12, 48}, {20, 13, 24}), 10);         // zygomatic bodies
-  d = smin(d, sd_capsule(m, {55, -10, 40}, {62, -8, 0}, 6), 8);          // zygomatic arches
-  d = smin(d, sd_ellipsoid(p, {0, -72, 30}, {50, 32, 56}), 14);          // mandible hull
-  d = smin(d, sd_ellipsoid(p, {0, -92, 70}, {18, 14, 14}), 8);           // chin
-  d = smin(d, sd_capsule(p, {0, 5, 84}, {0, -21, 97}, 4), 6);            // nasal bones
-  d = smin(d, sd_capsule(p, {0, -50, -28}, {0, -112, -32}, 46), 25);     // neck
+  // Smooth union of the primitives; each term is skipped (exactly) when its bound is too far.
+  auto ell = [&](double d, const V3& q, const V3& c, const V3& r, double k) {
+    return smin_lazy(d, ellipsoid_bound(q, c, r), k, [&] { return sd_ellipsoid(q, c, r); });
+  };
+  auto cap = [&](double d, const V3& q, const V3& a, const V3& b, double r, double k) {
+    return smin_lazy(d, capsule_bound(q, a, b, r), k, [&] { return sd_capsule(q, a, b, r); });
+  };
+  double d = sd_ellipsoid(p, {0, 18, -6}, {70, 88, 91});  // neurocranium
+  d = cap(d, p, {-40, 14, 80}, {40, 14, 80}, 7, 10);       // brow ridge
+  d = ell(d, p, {0, -35, 40}, {42, 32, 46}, 14);           // maxilla
+  d = ell(d, m, {45, -12, 48}, {20, 13, 24}, 10);          // zygomatic bodies
+  d = cap(d, m, {55, -10, 40}, {62, -8, 0}, 6, 8);         // zygomatic arches
+  d = ell(d, p, {0, -72, 30}, {50, 32, 56}, 14);           // mandible hull
+  d = ell(d, p, {0, -92, 70}, {18, 14, 14}, 8);            // chin
+  d = cap(d, p, {0, 5, 84}, {0, -21, 97}, 4, 6);           // nasal bones
+  d = cap(d, p, {0, -50, -28}, {0, -112, -32}, 46, 25);    // neck
   return d;
 }
 
@@ -131,16 +160,28 @@ double depth_field(const V3& p) {
 double skin_base(const V3& p) {
   const V3 m = mirror(p);
   double d = bony_head(p) - depth_field(p);
-  double nose = smin(sd_capsule(p, {0, -21, 100}, {0, -27, 106}, 3.2),   // dorsum
-                     sd_capsule(p, {0, -27, 106}, {0, -33, 113}, 5), 3);
-  nose = smin(nose, sd_sphere(p, {0, -36, 113}, 8), 6);                  // tip
-  nose = smin(nose, sd_ellipsoid(m, {13, -42, 100}, {8, 7, 8}), 6);      // alae
-  nose = smin(nose, sd_capsule(p, {0, -38, 110}, {0, -46, 99}, 4.5), 4); // columella
-  d = smin(d, nose, 6);
-  const double lips = std::min(sd_ellipsoid(p, {0, -56.5, 90}, {22, 6, 6}),
-                               sd_ellipsoid(p, {0, -67.5, 89}, {20, 6, 6}));
-  d = smin(d, lips, 5);
-  d = smin(d, sd_ellipsoid(m, {74, -2, -14}, {7, 28, 15}), 6);           // ears
+  // Nose: a smooth union of five primitives; smin(a, b, k) >= min(a, b) - k / 4, so the union
+  // is >= (min of the primitive bounds) - (3 + 6 + 6 + 4) / 4.
+  const double nose_bound =
+      std::min({capsule_bound(p, {0, -21, 100}, {0, -27, 106}, 3.2),
+                capsule_bound(p, {0, -27, 106}, {0, -33, 113}, 5),
+                sd_sphere(p, {0, -36, 113}, 8), ellipsoid_bound(m, {13, -42, 100}, {8, 7, 8}),
+                capsule_bound(p, {0, -38, 110}, {0, -46, 99}, 4.5)}) - 4.75;
+  d = smin_lazy(d, nose_bound, 6, [&] {
+    double nose = smin(sd_capsule(p, {0, -21, 100}, {0, -27, 106}, 3.2),   // dorsum
+                       sd_capsule(p, {0, -27, 106}, {0, -33, 113}, 5), 3);
+    nose = smin(nose, sd_sphere(p, {0, -36, 113}, 8), 6);                  // tip
+    nose = smin(nose, sd_ellipsoid(m, {13, -42, 100}, {8, 7, 8}), 6);      // alae
+    return smin(nose, sd_capsule(p, {0, -38, 110}, {0, -46, 99}, 4.5), 4); // columella
+  });
+  const double lips_bound = std::min(ellipsoid_bound(p, {0, -56.5, 90}, {22, 6, 6}),
+                                     ellipsoid_bound(p, {0, -67.5, 89}, {20, 6, 6}));
+  d = smin_lazy(d, lips_bound, 5, [&] {
+    return std::min(sd_ellipsoid(p, {0, -56.5, 90}, {22, 6, 6}),
+                    sd_ellipsoid(p, {0, -67.5, 89}, {20, 6, 6}));
+  });
+  d = smin_lazy(d, ellipsoid_bound(m, {74, -2, -14}, {7, 28, 15}), 6,  // ears
+                [&] { return sd_ellipsoid(m, {74, -2, -14}, {7, 28, 15}); });
   return d;
 }
 
@@ -149,19 +190,30 @@ double skin(const V3& p) {
   const double base = skin_base(p);
   double d = base;
   // Eye socket: the eyeball's sphere plus 1.5 mm, joined with an almond fissure in front.
-  const double eye = smin(sd_sphere(m, kEyeCentreL, kEyeRadius + 1.5),
-                          sd_ellipsoid(m, kEyeCentreL + V3(0, 0, 14), {14, 5.5, 7}), 3);
-  d = smax(d, -eye, 1.5);
+  // smax(d, -eye, 1.5) = d when -eye <= d - 1.5; eye >= min(sphere, almond bound) - 3 / 4.
+  const double eye_bound = std::min(sd_sphere(m, kEyeCentreL, kEyeRadius + 1.5),
+                                    ellipsoid_bound(m, kEyeCentreL + V3(0, 0, 14), {14, 5.5, 7})) -
+                           0.75;
+  if (-eye_bound > d - 1.5) {
+    const double eye = smin(sd_sphere(m, kEyeCentreL, kEyeRadius + 1.5),
+                            sd_ellipsoid(m, kEyeCentreL + V3(0, 0, 14), {14, 5.5, 7}), 3);
+    d = smax(d, -eye, 1.5);
+  }
   // Mouth: a slit between the lips (half-opening 1.8 mm at the centre, closing at the corners)
   // down to 7 mm below the skin, into a pocket 4.5-8 mm below the skin (in front of the
   // teeth, which sit at >= 11 mm). Depth below the skin = -skin_base.
   const double depth = -base;
   const double dy = p.y() - kMouthY;
+  const double ellipse = (std::sqrt(std::pow(p.x() / 20.0, 2) + std::pow(dy / 7.0, 2)) - 1.0) * 7.0;
+  // The carved region X >= max(60 - z, min(|x| - 24, ellipse) - 1.5 / 4) (slit >= |x| - 24,
+  // pocket >= ellipse); smax(d, -X, 1) = d when -X <= d - 1.
+  const double mouth_bound =
+      std::max(60.0 - p.z(), std::min(std::abs(p.x()) - kMouthHalfWidth, ellipse) - 0.375);
+  if (-mouth_bound <= d - 1.0) return d;
   const double xr = p.x() / kMouthHalfWidth;
   const double half_open = 1.8 * (1.0 - xr * xr);
   const double slit = smax(smax(std::abs(dy) - half_open, depth - 7.0, 1.0),
                            std::abs(p.x()) - kMouthHalfWidth, 1.0);
-  const double ellipse = (std::sqrt(std::pow(p.x() / 20.0, 2) + std::pow(dy / 7.0, 2)) - 1.0) * 7.0;
   const double pocket = smax(std::abs(depth - 6.25) - 1.75, ellipse, 1.0);
   // Only in front of the face (z > 60), or the slit would also cut the nape.
   d = smax(d, -smax(smin(slit, pocket, 1.5), 60.0 - p.z(), 1.0), 1.0);
@@ -172,6 +224,23 @@ const std::vector<V3>& dental_arch(bool upper) {
   static const std::vector<V3> up = make_arch(kUpperToothY);
   static const std::vector<V3> lo = make_arch(kLowerToothY);
   return upper ? up : lo;
+}
+
+// Lower bound on teeth(p): distance to the arch's bounding box minus the tooth radius.
+static double teeth_bound(const V3& p, bool upper) {
+  static const auto box = [] {
+    std::array<Eigen::AlignedBox3d, 2> b;
+    for (int u = 0; u < 2; ++u)
+      for (const V3& q : dental_arch(u == 1)) b[u].extend(q);
+    return b;
+  }();
+  return box[upper ? 1 : 0].exteriorDistance(p) - kToothRadius;
+}
+
+// smax(d, c - teeth(p), k), skipping the capsule chain when c - teeth_bound <= d - k (exact).
+static double carve_teeth(double d, const V3& p, bool upper, double c, double k) {
+  if (c - teeth_bound(p, upper) <= d - k) return d;
+  return smax(d, c - teeth(p, upper), k);
 }
 
 double teeth(const V3& p, bool upper) {
@@ -190,8 +259,8 @@ double cranium(const V3& p) {
   d = smax(d, -orbit, 2);
   d = smax(d, -sd_ellipsoid(p, {0, -30, 88}, {11, 16, 10}), 2);  // nasal aperture
   d = smax(d, 2.0 - jaw_region(p), 2);                            // jaw gap 2 mm
-  d = smax(d, 1.2 - teeth(p, true), 1);
-  d = smax(d, 1.2 - teeth(p, false), 1);
+  d = carve_teeth(d, p, true, 1.2, 1);
+  d = carve_teeth(d, p, false, 1.2, 1);
   return d;
 }
 
@@ -200,13 +269,16 @@ double mandible(const V3& p) {
   double d = smax(g, -(g + 11.0), 3);                // 11 mm shell under g
   d = smax(d, jaw_region(p + V3(0, 1.5, 0)), 2);      // 1.5 mm below the occlusal plane / condyles
   d = smax(d, below_lower_border(p), 3);
-  d = smax(d, 1.2 - teeth(p, true), 1);
-  d = smax(d, 1.2 - teeth(p, false), 1);
+  d = carve_teeth(d, p, true, 1.2, 1);
+  d = carve_teeth(d, p, false, 1.2, 1);
   return d;
 }
 
 double bone(const V3& p) {
-  return std::min({cranium(p), mandible(p), teeth(p, true), teeth(p, false)});
+  double d = std::min(cranium(p), mandible(p));
+  for (bool upper : {true, false})
+    if (teeth_bound(p, upper) < d) d = std::min(d, teeth(p, upper));
+  return d;
 }
 
 V3 gradient(double (*f)(const V3&), const V3& p, double h) {

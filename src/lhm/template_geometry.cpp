@@ -3,7 +3,9 @@
 // tubes, and places the landmarks. Deterministic: fixed seeds, sequential CGAL, no clocks.
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <stdexcept>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,9 @@ namespace {
 
 using anatomy::V3;
 constexpr int kRing = 12;  // vertices per cross-section ring of a parametric tube
+
+// Process CPU seconds (the build is sequential; wall time depends on the machine's load).
+double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 // Append mesh b to a (vertex indices shifted).
 void append(TriMesh& a, const TriMesh& b) {
@@ -235,7 +240,15 @@ std::vector<Section> muscle_sections(std::vector<V3> skin_path, const MuscleSpec
     normal[i].normalize();
     centre[i] = skin_path[i] - depth[i] * normal[i];
   }
-  smooth_along(centre, loop, 2);
+  // Smoothing never lifts the centreline towards the skin (across a skin crease the smoothed
+  // curve would cut above the crease's floor): a sample keeps its smoothed position only where
+  // that is at least as deep (skin field no larger).
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<V3> smoothed = centre;
+    smooth_along(smoothed, loop, 1);
+    for (int i = 0; i < n; ++i)
+      if (anatomy::skin(smoothed[i]) <= anatomy::skin(centre[i])) centre[i] = smoothed[i];
+  }
 
   std::vector<Section> sec(n);
   std::vector<V3> tangent(n);
@@ -302,13 +315,13 @@ std::vector<std::vector<V3>> rings_of(const std::vector<Section>& sec) {
   return rings;
 }
 
-// Whether any face of the tube crosses the skin mesh.
-bool crosses_skin(const TriMesh& tube, const SurfaceQuery& skin) {
+// The first face of the tube that crosses the skin mesh, or -1.
+int face_crossing_skin(const TriMesh& tube, const SurfaceQuery& skin) {
   for (int f = 0; f < tube.num_faces(); ++f)
     if (skin.intersects_triangle(tube.V.row(tube.F(f, 0)), tube.V.row(tube.F(f, 1)),
                                  tube.V.row(tube.F(f, 2))))
-      return true;
-  return false;
+      return f;
+  return -1;
 }
 
 V3 front_hit(double x, double y) {
@@ -372,14 +385,29 @@ void build_muscles(HeadModel& model) {
       keep_inside_skin(sec, s.ring, skin);
       std::vector<std::vector<V3>> rings = rings_of(sec);
       TriMesh tube = tube_from_rings(rings, s.ring);
-      for (int it = 0; it < 12; ++it) {
+      // Fallback: a fold shrinks every section; a face across the skin (a tube segment
+      // spanning a concave skin crease) moves the sections it joins, and their neighbours,
+      // 0.3 mm deeper and shrinks them.
+      const int n = static_cast<int>(sec.size());
+      for (int it = 0; it < 40; ++it) {
         const int self = count_self_intersections(tube);
-        const bool cross = crosses_skin(tube, skin);
-        if (self == 0 && !cross) break;
-        if (it == 0 || it == 11)
-          log::info("template: muscle %s: %d self-intersections%s, shrinking", mu.name.c_str(), self,
-                    cross ? ", crosses skin" : "");
-        for (Section& q : sec) q.scale *= 0.9;
+        const int cross = face_crossing_skin(tube, skin);
+        if (self == 0 && cross < 0) break;
+        if (it == 39) log::info("template: muscle %s still intersecting", mu.name.c_str());
+        if (self > 0)
+          for (Section& q : sec) q.scale *= 0.9;
+        if (cross >= 0) {
+          std::set<int> hit;
+          for (int k = 0; k < 3; ++k) {
+            const int r = tube.F(cross, k) / kRing;  // cap centres map to r = n: clamp
+            for (int d = -1; d <= 1; ++d)
+              hit.insert(s.ring ? (r + d + n) % n : std::clamp(r + d, 0, n - 1));
+          }
+          for (int r : hit) {
+            sec[r].c -= 0.3 * sec[r].n;
+            sec[r].scale *= 0.95;
+          }
+        }
         rings = rings_of(sec);
         tube = tube_from_rings(rings, s.ring);
       }
@@ -408,15 +436,17 @@ bool in_eye_region(const V3& c) {
 }
 
 // Skin mesh: Mesh_3 with a sizing field fine at the mouth slit (0.8 mm) and eyelids (1.2 mm)
-// and coarse (1.6 x edge) elsewhere, then isotropic remeshing to `edge` away from the mouth,
+// and coarse (2 x edge) elsewhere, then isotropic remeshing to `edge` away from the mouth,
 // then Newton projection of the remeshed vertices (away from mouth and eyes) back onto the
 // field, which restores the accuracy the coarse Mesh_3 pass gave up.
 TriMesh mesh_skin(double edge) {
   ImplicitMeshOptions o;
   o.centre = {0, -20, 0};
   o.radius = 180;
-  o.facet_distance = 0.4;
-  const double coarse = 1.6 * edge;
+  // Coarse Mesh_3 (facet distance 0.8 mm, 2 x edge away from mouth and eyes): the remesh and
+  // the projection below restore the accuracy, for less Delaunay refinement.
+  o.facet_distance = 0.8;
+  const double coarse = 2.0 * edge;
   o.facet_size = [coarse](const V3& p) {
     const double dm = std::max({std::abs(p.x()) - 26.0, std::abs(p.y() - anatomy::kMouthY) - 6.0,
                                 75.0 - p.z(), 0.0});
@@ -426,8 +456,10 @@ TriMesh mesh_skin(double edge) {
   };
   o.seed = 1;
   Timer t;
+  const double cpu0 = cpu_seconds();
   TriMesh skin = mesh_implicit_surface(anatomy::skin, o);
-  log::info("template: skin Mesh_3 %d vertices (%.2f s)", skin.num_vertices(), t.seconds());
+  log::info("template: skin Mesh_3 %d vertices (%.2f s, cpu %.2f s)", skin.num_vertices(), t.seconds(),
+            cpu_seconds() - cpu0);
   isotropic_remesh(skin, edge, 3, [](const V3& c) { return !in_mouth_region(c); });
   for (int v = 0; v < skin.num_vertices(); ++v) {
     V3 p = skin.V.row(v);
@@ -444,7 +476,7 @@ TriMesh mesh_part(double (*f)(const V3&), const V3& centre, double radius, doubl
   o.centre = centre;
   o.radius = radius;
   o.default_size = size;
-  o.facet_distance = 0.35;
+  o.facet_distance = 0.5;
   o.seed = seed;
   return mesh_implicit_surface(f, o);
 }
@@ -524,8 +556,9 @@ void build_template_geometry(HeadModel& model, const TemplateOptions& options) {
   if (!(options.skin_edge_mm >= 0.5 && options.skin_edge_mm <= 10.0))
     throw std::invalid_argument("skin_edge_mm must be in [0.5, 10]");
   Timer timer;
+  const double cpu0 = cpu_seconds();
   model.skin = mesh_skin(options.skin_edge_mm);
-  log::info("template: skin %d vertices (%.2f s)", model.skin.num_vertices(), timer.seconds());
+  log::info("template: skin %d vertices (%.2f s, cpu %.2f s)", model.skin.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
 
   // Eyes: two spheres (icosphere level 3) in the sockets.
   model.eyes = TriMesh{};
@@ -537,11 +570,12 @@ void build_template_geometry(HeadModel& model, const TemplateOptions& options) {
     append(model.eyes, e);
   }
 
-  // Skull: cranium, mandible (Mesh_3), teeth (tubes about the dental arches).
+  // Skull: cranium, mandible (Mesh_3: 4 and 3.5 mm facets, 0.5 mm facet distance), teeth
+  // (tubes about the dental arches).
   TriMesh cranium = mesh_part(anatomy::cranium, {0, -20, -10}, 175, 4.0, 2);
-  log::info("template: cranium %d vertices (%.2f s)", cranium.num_vertices(), timer.seconds());
-  TriMesh mandible = mesh_part(anatomy::mandible, {0, -85, 55}, 140, 2.5, 3);
-  log::info("template: mandible %d vertices (%.2f s)", mandible.num_vertices(), timer.seconds());
+  log::info("template: cranium %d vertices (%.2f s, cpu %.2f s)", cranium.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
+  TriMesh mandible = mesh_part(anatomy::mandible, {0, -85, 55}, 140, 3.5, 3);
+  log::info("template: mandible %d vertices (%.2f s, cpu %.2f s)", mandible.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
   TriMesh upper = circular_tube(anatomy::dental_arch(true), anatomy::kToothRadius * 0.97);
   TriMesh lower = circular_tube(anatomy::dental_arch(false), anatomy::kToothRadius * 0.97);
   model.skull = TriMesh{};
@@ -558,7 +592,7 @@ void build_template_geometry(HeadModel& model, const TemplateOptions& options) {
 
   build_muscles(model);
   place_landmarks(model);
-  log::info("template: muscles, landmarks (%.2f s)", timer.seconds());
+  log::info("template: muscles, landmarks (%.2f s, cpu %.2f s)", timer.seconds(), cpu_seconds() - cpu0);
 
   // Jaw: the condyles are the tops of the rami; pivot at their midpoint, axis +X.
   double top = -1e9, zsum = 0;
