@@ -452,7 +452,7 @@ TriMesh mesh_skin(double edge) {
                                 75.0 - p.z(), 0.0});
     const V3 m(std::abs(p.x()), p.y(), p.z());
     const double de = std::max((m - anatomy::kEyeCentreL).norm() - 18.0, 0.0);
-    return std::min({coarse, 0.8 + 0.3 * dm, 1.2 + 0.3 * de});
+    return std::min({coarse, 0.8 + 0.5 * dm, 1.2 + 0.5 * de});
   };
   o.seed = 1;
   Timer t;
