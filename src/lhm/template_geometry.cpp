@@ -393,6 +393,9 @@ void build_muscles(HeadModel& model) {
         const int self = count_self_intersections(tube);
         const int cross = face_crossing_skin(tube, skin);
         if (self == 0 && cross < 0) break;
+        if (it == 0)
+          log::info("template: muscle %s: %d self-intersections%s before the fallback",
+                    mu.name.c_str(), self, cross >= 0 ? ", crosses the skin" : "");
         if (it == 39) log::info("template: muscle %s still intersecting", mu.name.c_str());
         if (self > 0)
           for (Section& q : sec) q.scale *= 0.9;
