@@ -3,7 +3,9 @@
 // tubes, and places the landmarks. Deterministic: fixed seeds, sequential CGAL, no clocks.
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <stdexcept>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,9 @@ namespace {
 
 using anatomy::V3;
 constexpr int kRing = 12;  // vertices per cross-section ring of a parametric tube
+
+// Process CPU seconds (the build is sequential; wall time depends on the machine's load).
+double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 // Append mesh b to a (vertex indices shifted).
 void append(TriMesh& a, const TriMesh& b) {
@@ -57,11 +62,10 @@ TriMesh tube_from_rings(const std::vector<std::vector<V3>>& rings, bool closed_l
   }
   if (!closed_loop) {
     const int c0 = n * kRing, c1 = c0 + 1;
-    V3 m0 = V3::Zero(), m1 = V3::Zero();
-    for (int k = 0; k < kRing; ++k) {
-      m0 += rings[0][k] / kRing;
-      m1 += rings[n - 1][k] / kRing;
-    }
+    // Cap centres: the middle of the section (between its u = 0 vertices), which sees the
+    // whole ring even where a sheet bends with the skin.
+    const V3 m0 = 0.5 * (rings[0][kRing / 4] + rings[0][3 * kRing / 4]);
+    const V3 m1 = 0.5 * (rings[n - 1][kRing / 4] + rings[n - 1][3 * kRing / 4]);
     m.V.row(c0) = m0;
     m.V.row(c1) = m1;
     for (int k = 0; k < kRing; ++k) {
@@ -142,20 +146,77 @@ struct MuscleSpec {
   bool paired = true;
 };
 
-// Cross-section rings of a muscle whose centreline follows the skin at a depth. Each ring
-// vertex at angle th sits below the skin point P + u e (u = w/2 cos th, lateral) at depth
-// depth + v (v = h/2 sin th) along that point's normal, so sheets follow the curvature.
-std::vector<std::vector<V3>> muscle_rings(const std::vector<V3>& skin_path, const MuscleSpec& s,
-                                          bool loop) {
+// Neighbour indices along a sweep of n samples (wrapping for loops, clamped for open paths).
+int prev_index(int i, int n, bool loop) { return loop ? (i + n - 1) % n : std::max(i - 1, 0); }
+int next_index(int i, int n, bool loop) { return loop ? (i + 1) % n : std::min(i + 1, n - 1); }
+
+// Three-point smoothing x_i <- (x_{i-1} + 2 x_i + x_{i+1}) / 4 (open paths keep their ends).
+template <class T>
+void smooth_along(std::vector<T>& x, bool loop, int passes) {
+  const int n = static_cast<int>(x.size());
+  for (int pass = 0; pass < passes; ++pass) {
+    std::vector<T> y = x;
+    for (int i = loop ? 0 : 1; i < (loop ? n : n - 1); ++i)
+      y[i] = (x[prev_index(i, n, loop)] + 2.0 * x[i] + x[next_index(i, n, loop)]) / 4.0;
+    x = y;
+  }
+}
+
+// Running minimum over the 3-neighbourhood (keeps a limit where it applies, then smoothing).
+void min_filter(std::vector<double>& x, bool loop) {
+  const int n = static_cast<int>(x.size());
+  std::vector<double> y = x;
+  for (int i = 0; i < n; ++i)
+    y[i] = std::min({x[prev_index(i, n, loop)], x[i], x[next_index(i, n, loop)]});
+  x = y;
+}
+
+// One cross-section of a muscle sweep: a planar ring in the plane through the centreline point
+// c spanned by the lateral e and the skin-side normal n (both perpendicular to the centreline
+// tangent). Ring vertex k at angle th_k = 2 pi k / 12:
+//   x_k = c + s (u_k e + (b(u_k) + v_k) n),  u_k = w/2 cos th_k,  v_k = h/2 sin th_k,
+// where b(u) is the skin height above the centre's skin point at lateral offset u (the sheet
+// bends with the skin across its width) and s in (0, 1] the section's scale.
+struct Section {
+  V3 c, n, e;
+  V3 skin_point;  // skin above c (u = 0)
+  double w = 0, h = 0, scale = 1;
+};
+
+std::vector<V3> section_ring(const Section& q) {
+  std::vector<V3> ring;
+  for (int k = 0; k < kRing; ++k) {
+    const double th = 2 * M_PI * k / kRing;
+    const double u = q.scale * 0.5 * q.w * std::cos(th), v = q.scale * 0.5 * q.h * std::sin(th);
+    const V3 Q = project(anatomy::skin_base, q.skin_point + u * q.e);
+    // Bend relative to the centre's skin point, limited so the section stays a thin band.
+    const double b = std::clamp((Q - q.skin_point).dot(q.n), -0.25 * std::abs(u), 0.25 * std::abs(u));
+    ring.push_back(q.c + u * q.e + (b + v) * q.n);
+  }
+  return ring;
+}
+
+// Sections of a muscle whose centreline follows the skin at a depth (fraction alpha of the
+// local tissue thickness T, clamped to keep >= 0.9 mm above and below), smoothed along the
+// sweep. Each section lies in the plane normal to the smoothed centreline; its lateral axis is
+// the skin normal projected onto that plane, crossed with the tangent (a rotation-minimising
+// frame tied to the skin, so sheets stay parallel to it). Section extents obey the curvature
+// bound x . K <= 0.8 (K = dT/ds, the centreline curvature vector): adjacent section planes
+// then never meet inside the tube.
+std::vector<Section> muscle_sections(std::vector<V3> skin_path, const MuscleSpec& s, bool loop) {
   const int n = static_cast<int>(skin_path.size());
-  std::vector<std::vector<V3>> rings;
+  // Smoothed path on the skin.
+  for (int pass = 0; pass < 4; ++pass) {
+    smooth_along(skin_path, loop, 1);
+    for (V3& p : skin_path) p = project(anatomy::skin_base, p);
+  }
+  std::vector<V3> normal(n), centre(n);
+  std::vector<double> depth(n), thick(n);
   for (int i = 0; i < n; ++i) {
     const double u01 = loop ? 0.5 : static_cast<double>(i) / (n - 1);
     const V3& P = skin_path[i];
     const V3 nP = anatomy::gradient(anatomy::skin_base, P);
-    const V3 next = skin_path[loop ? (i + 1) % n : std::min(i + 1, n - 1)];
-    const V3 prev = skin_path[loop ? (i + n - 1) % n : std::max(i - 1, 0)];
-    V3 t = next - prev;
+    V3 t = skin_path[next_index(i, n, loop)] - skin_path[prev_index(i, n, loop)];
     t = (t - t.dot(nP) * nP).normalized();
     const V3 e = t.cross(nP).normalized();
     // Local thickness: the smallest over the centre and both lateral edges.
@@ -164,19 +225,103 @@ std::vector<std::vector<V3>> muscle_rings(const std::vector<V3>& skin_path, cons
       const V3 Q = project(anatomy::skin_base, P + side * 0.5 * s.width * e);
       T = std::min(T, tissue_below(Q, anatomy::gradient(anatomy::skin_base, Q)));
     }
-    double h = std::min(s.thickness, std::max(0.5, T - 1.8));
+    const double h = std::min(s.thickness, std::max(0.5, T - 1.8));
     const double alpha = s.alpha0 + (s.alpha1 - s.alpha0) * u01;
-    const double depth = std::clamp(alpha * T, 0.9 + h / 2, std::max(0.9 + h / 2, T - 0.9 - h / 2));
-    std::vector<V3> ring;
-    for (int k = 0; k < kRing; ++k) {
-      const double th = 2 * M_PI * k / kRing;
-      const double u = 0.5 * s.width * std::cos(th), v = 0.5 * h * std::sin(th);
-      const V3 Q = project(anatomy::skin_base, P + u * e);
-      ring.push_back(Q - (depth + v) * anatomy::gradient(anatomy::skin_base, Q));
-    }
-    rings.push_back(ring);
+    normal[i] = nP;
+    thick[i] = h;
+    depth[i] = std::clamp(alpha * T, 0.9 + h / 2, std::max(0.9 + h / 2, T - 0.9 - h / 2));
   }
+  for (int pass = 0; pass < 3; ++pass) {
+    min_filter(thick, loop);
+    smooth_along(depth, loop, 1);
+  }
+  smooth_along(normal, loop, 2);
+  for (int i = 0; i < n; ++i) {
+    normal[i].normalize();
+    centre[i] = skin_path[i] - depth[i] * normal[i];
+  }
+  // Smoothing never lifts the centreline towards the skin (across a skin crease the smoothed
+  // curve would cut above the crease's floor): a sample keeps its smoothed position only where
+  // that is at least as deep (skin field no larger).
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<V3> smoothed = centre;
+    smooth_along(smoothed, loop, 1);
+    for (int i = 0; i < n; ++i)
+      if (anatomy::skin(smoothed[i]) <= anatomy::skin(centre[i])) centre[i] = smoothed[i];
+  }
+
+  std::vector<Section> sec(n);
+  std::vector<V3> tangent(n);
+  for (int i = 0; i < n; ++i)
+    tangent[i] = (centre[next_index(i, n, loop)] - centre[prev_index(i, n, loop)]).normalized();
+  std::vector<double> scale(n, 1.0);
+  for (int i = 0; i < n; ++i) {
+    Section& q = sec[i];
+    const V3& t = tangent[i];
+    q.c = centre[i];
+    q.n = (normal[i] - normal[i].dot(t) * t).normalized();
+    q.e = t.cross(q.n);
+    q.skin_point = project(anatomy::skin_base, q.c + depth[i] * q.n);
+    q.w = s.width;
+    q.h = thick[i];
+    // Curvature vector from the neighbouring tangents (one-sided at open ends).
+    const int a = prev_index(i, n, loop), b = next_index(i, n, loop);
+    const double ds = (centre[b] - centre[a]).norm();
+    const V3 K = ds > 0 ? V3((tangent[b] - tangent[a]) / ds) : V3::Zero();
+    for (int it = 0; it < 30; ++it) {
+      q.scale = scale[i];
+      double reach = 0;
+      for (const V3& x : section_ring(q)) reach = std::max(reach, (x - q.c).dot(K));
+      if (reach <= 0.8) break;
+      scale[i] *= 0.9;
+    }
+  }
+  for (int pass = 0; pass < 2; ++pass) min_filter(scale, loop);
+  smooth_along(scale, loop, 2);
+  for (int i = 0; i < n; ++i) sec[i].scale = scale[i];
+  return sec;
+}
+
+// Keeps every ring vertex >= kClearance inside the skin mesh: sections too close shrink
+// (their neighbours follow, so extents vary smoothly).
+constexpr double kClearance = 1.0;
+void keep_inside_skin(std::vector<Section>& sec, bool loop, const SurfaceQuery& skin) {
+  const int n = static_cast<int>(sec.size());
+  std::vector<double> scale(n);
+  for (int i = 0; i < n; ++i) {
+    Section& q = sec[i];
+    // The centre itself must be deep enough: move it along -n by the deficit.
+    // (Iterated: in a skin crease the depth grows slower than the step.)
+    for (int it = 0; it < 10; ++it) {
+      const double deficit = kClearance + 0.5 * q.h + 0.1 + skin.signed_distance(q.c);
+      if (deficit <= 0) break;
+      q.c -= deficit * q.n;
+    }
+    for (int it = 0; it < 30; ++it) {
+      double clearance = 1e300;
+      for (const V3& x : section_ring(q)) clearance = std::min(clearance, -skin.signed_distance(x));
+      if (clearance >= kClearance) break;
+      q.scale *= 0.9;
+    }
+    scale[i] = q.scale;
+  }
+  for (int pass = 0; pass < 2; ++pass) min_filter(scale, loop);
+  for (int i = 0; i < n; ++i) sec[i].scale = std::min(sec[i].scale, scale[i]);
+}
+
+std::vector<std::vector<V3>> rings_of(const std::vector<Section>& sec) {
+  std::vector<std::vector<V3>> rings;
+  for (const Section& q : sec) rings.push_back(section_ring(q));
   return rings;
+}
+
+// The first face of the tube that crosses the skin mesh, or -1.
+int face_crossing_skin(const TriMesh& tube, const SurfaceQuery& skin) {
+  for (int f = 0; f < tube.num_faces(); ++f)
+    if (skin.intersects_triangle(tube.V.row(tube.F(f, 0)), tube.V.row(tube.F(f, 1)),
+                                 tube.V.row(tube.F(f, 2))))
+      return f;
+  return -1;
 }
 
 V3 front_hit(double x, double y) {
@@ -210,6 +355,7 @@ const std::vector<MuscleSpec>& muscle_specs() {
 }
 
 void build_muscles(HeadModel& model) {
+  const SurfaceQuery skin(model.skin);
   model.muscles = TriMesh{};
   model.muscle_table.clear();
   constexpr int kSamples = 14, kLoopSamples = 32;
@@ -233,8 +379,41 @@ void build_muscles(HeadModel& model) {
         for (int i = 0; i < kSamples; ++i)
           path.push_back(project(anatomy::skin_base, a + (b - a) * i / (kSamples - 1.0)));
       }
-      const auto rings = muscle_rings(path, s, s.ring);
-      const TriMesh tube = tube_from_rings(rings, s.ring);
+      // Sweep, then shrink until the tube is free of self-intersections and of the skin
+      // (deterministic: fixed factors, fixed order).
+      std::vector<Section> sec = muscle_sections(path, s, s.ring);
+      keep_inside_skin(sec, s.ring, skin);
+      std::vector<std::vector<V3>> rings = rings_of(sec);
+      TriMesh tube = tube_from_rings(rings, s.ring);
+      // Fallback: a fold shrinks every section; a face across the skin (a tube segment
+      // spanning a concave skin crease) moves the sections it joins, and their neighbours,
+      // 0.3 mm deeper and shrinks them.
+      const int n = static_cast<int>(sec.size());
+      for (int it = 0; it < 40; ++it) {
+        const int self = count_self_intersections(tube);
+        const int cross = face_crossing_skin(tube, skin);
+        if (self == 0 && cross < 0) break;
+        if (it == 0)
+          log::info("template: muscle %s: %d self-intersections%s before the fallback",
+                    mu.name.c_str(), self, cross >= 0 ? ", crosses the skin" : "");
+        if (it == 39) log::info("template: muscle %s still intersecting", mu.name.c_str());
+        if (self > 0)
+          for (Section& q : sec) q.scale *= 0.9;
+        if (cross >= 0) {
+          std::set<int> hit;
+          for (int k = 0; k < 3; ++k) {
+            const int r = tube.F(cross, k) / kRing;  // cap centres map to r = n: clamp
+            for (int d = -1; d <= 1; ++d)
+              hit.insert(s.ring ? (r + d + n) % n : std::clamp(r + d, 0, n - 1));
+          }
+          for (int r : hit) {
+            sec[r].c -= 0.3 * sec[r].n;
+            sec[r].scale *= 0.95;
+          }
+        }
+        rings = rings_of(sec);
+        tube = tube_from_rings(rings, s.ring);
+      }
       auto centre = [&](int i) {
         V3 c = V3::Zero();
         for (const V3& q : rings[i]) c += q / kRing;
@@ -260,26 +439,30 @@ bool in_eye_region(const V3& c) {
 }
 
 // Skin mesh: Mesh_3 with a sizing field fine at the mouth slit (0.8 mm) and eyelids (1.2 mm)
-// and coarse (1.6 x edge) elsewhere, then isotropic remeshing to `edge` away from the mouth,
+// and coarse (2 x edge) elsewhere, then isotropic remeshing to `edge` away from the mouth,
 // then Newton projection of the remeshed vertices (away from mouth and eyes) back onto the
 // field, which restores the accuracy the coarse Mesh_3 pass gave up.
 TriMesh mesh_skin(double edge) {
   ImplicitMeshOptions o;
   o.centre = {0, -20, 0};
   o.radius = 180;
-  o.facet_distance = 0.4;
-  const double coarse = 1.6 * edge;
+  // Coarse Mesh_3 (facet distance 0.8 mm, 2 x edge away from mouth and eyes): the remesh and
+  // the projection below restore the accuracy, for less Delaunay refinement.
+  o.facet_distance = 0.8;
+  const double coarse = 2.0 * edge;
   o.facet_size = [coarse](const V3& p) {
     const double dm = std::max({std::abs(p.x()) - 26.0, std::abs(p.y() - anatomy::kMouthY) - 6.0,
                                 75.0 - p.z(), 0.0});
     const V3 m(std::abs(p.x()), p.y(), p.z());
     const double de = std::max((m - anatomy::kEyeCentreL).norm() - 18.0, 0.0);
-    return std::min({coarse, 0.8 + 0.3 * dm, 1.2 + 0.3 * de});
+    return std::min({coarse, 0.8 + 0.5 * dm, 1.2 + 0.5 * de});
   };
   o.seed = 1;
   Timer t;
+  const double cpu0 = cpu_seconds();
   TriMesh skin = mesh_implicit_surface(anatomy::skin, o);
-  log::info("template: skin Mesh_3 %d vertices (%.2f s)", skin.num_vertices(), t.seconds());
+  log::info("template: skin Mesh_3 %d vertices (%.2f s, cpu %.2f s)", skin.num_vertices(), t.seconds(),
+            cpu_seconds() - cpu0);
   isotropic_remesh(skin, edge, 3, [](const V3& c) { return !in_mouth_region(c); });
   for (int v = 0; v < skin.num_vertices(); ++v) {
     V3 p = skin.V.row(v);
@@ -296,7 +479,7 @@ TriMesh mesh_part(double (*f)(const V3&), const V3& centre, double radius, doubl
   o.centre = centre;
   o.radius = radius;
   o.default_size = size;
-  o.facet_distance = 0.35;
+  o.facet_distance = 0.5;
   o.seed = seed;
   return mesh_implicit_surface(f, o);
 }
@@ -376,8 +559,9 @@ void build_template_geometry(HeadModel& model, const TemplateOptions& options) {
   if (!(options.skin_edge_mm >= 0.5 && options.skin_edge_mm <= 10.0))
     throw std::invalid_argument("skin_edge_mm must be in [0.5, 10]");
   Timer timer;
+  const double cpu0 = cpu_seconds();
   model.skin = mesh_skin(options.skin_edge_mm);
-  log::info("template: skin %d vertices (%.2f s)", model.skin.num_vertices(), timer.seconds());
+  log::info("template: skin %d vertices (%.2f s, cpu %.2f s)", model.skin.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
 
   // Eyes: two spheres (icosphere level 3) in the sockets.
   model.eyes = TriMesh{};
@@ -389,11 +573,12 @@ void build_template_geometry(HeadModel& model, const TemplateOptions& options) {
     append(model.eyes, e);
   }
 
-  // Skull: cranium, mandible (Mesh_3), teeth (tubes about the dental arches).
+  // Skull: cranium, mandible (Mesh_3: 4 and 3.5 mm facets, 0.5 mm facet distance), teeth
+  // (tubes about the dental arches).
   TriMesh cranium = mesh_part(anatomy::cranium, {0, -20, -10}, 175, 4.0, 2);
-  log::info("template: cranium %d vertices (%.2f s)", cranium.num_vertices(), timer.seconds());
-  TriMesh mandible = mesh_part(anatomy::mandible, {0, -85, 55}, 140, 2.5, 3);
-  log::info("template: mandible %d vertices (%.2f s)", mandible.num_vertices(), timer.seconds());
+  log::info("template: cranium %d vertices (%.2f s, cpu %.2f s)", cranium.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
+  TriMesh mandible = mesh_part(anatomy::mandible, {0, -85, 55}, 140, 3.5, 3);
+  log::info("template: mandible %d vertices (%.2f s, cpu %.2f s)", mandible.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
   TriMesh upper = circular_tube(anatomy::dental_arch(true), anatomy::kToothRadius * 0.97);
   TriMesh lower = circular_tube(anatomy::dental_arch(false), anatomy::kToothRadius * 0.97);
   model.skull = TriMesh{};
@@ -410,7 +595,7 @@ void build_template_geometry(HeadModel& model, const TemplateOptions& options) {
 
   build_muscles(model);
   place_landmarks(model);
-  log::info("template: muscles, landmarks (%.2f s)", timer.seconds());
+  log::info("template: muscles, landmarks (%.2f s, cpu %.2f s)", timer.seconds(), cpu_seconds() - cpu0);
 
   // Jaw: the condyles are the tops of the rami; pivot at their midpoint, axis +X.
   double top = -1e9, zsum = 0;
