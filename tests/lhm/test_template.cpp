@@ -14,7 +14,9 @@ using namespace softdeca;
 
 namespace {
 
-constexpr int kLevel = 3;
+// Level 4 (the default): coarser skull wraps stand off the bone by more than the soft-tissue
+// depth in places, which leaves most of the skin inside the skull wrap (level 3: 60 %).
+constexpr int kLevel = 4;
 
 /// Template anatomy and wraps, built once for all tests of this program.
 const lhm::HeadModel& base_model() {
@@ -93,6 +95,8 @@ TEST(Template, EmbeddingReproducesSkin) {
     ASSERT_LT((x - m.skin.V.row(v)).norm(), 1e-9) << "vertex " << v;
   }
   EXPECT_EQ(inside + e.num_outside, m.skin.num_vertices());
+  // The rest lies in the mouth cavity, the eye sockets and where the skull wrap stands off the
+  // bone by more than the tissue depth (level 4: about 19 %).
   EXPECT_GT(inside, m.skin.num_vertices() / 2);
 }
 
