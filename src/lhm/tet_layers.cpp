@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,7 @@
 #include "core/log.hpp"
 #include "lhm/geometry.hpp"
 #include "lhm/pipeline.hpp"
+#include "lhm/tet_grid.hpp"
 
 namespace softdeca::lhm {
 
@@ -182,6 +184,9 @@ void check_inputs(const HeadModel& model, int layers) {
 // Muscle label and fibre of each tet: the muscle whose closed surface contains the centroid
 // (box test first, then CGAL side-of-mesh); among overlapping muscles the one whose axis is
 // nearest. Only muscle-layer tets are tested: build_wraps puts every muscle inside muscle_wrap.
+// Fallback for a muscle thinner than the tets (no centroid inside it, e.g. risorius at level 4):
+// it gets the still unlabelled muscle-layer tets that contain one of its surface vertices, so
+// that every muscle can be actuated.
 void label_muscles(const HeadModel& model, TetLayers& tets) {
   const int nt = tets.mesh.num_tets();
   tets.muscle = Eigen::VectorXi::Constant(nt, -1);
@@ -205,6 +210,27 @@ void label_muscles(const HeadModel& model, TetLayers& tets) {
         tets.fibre.row(t) = s.fibre(model, static_cast<int>(m), c).transpose();
       }
     }
+  }
+
+  std::vector<int> count(shapes.size(), 0);
+  for (int t = 0; t < nt; ++t)
+    if (tets.muscle[t] >= 0) ++count[tets.muscle[t]];
+  std::optional<TetGrid> grid;
+  for (std::size_t m = 0; m < shapes.size(); ++m) {
+    if (count[m] > 0) continue;
+    if (!grid) grid.emplace(tets.mesh);
+    const TriMesh surface = muscle_surface(model, model.muscle_table[m]);
+    for (int v = 0; v < surface.num_vertices(); ++v) {
+      const auto hit = grid->locate(surface.V.row(v).transpose(), 1e-12);
+      if (!hit || tets.region[hit->first] != kMuscleLayer || tets.muscle[hit->first] >= 0) continue;
+      const int t = hit->first;
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int i = 0; i < 4; ++i) c += tets.mesh.V.row(tets.mesh.T(t, i)).transpose();
+      tets.muscle[t] = static_cast<int>(m);
+      tets.fibre.row(t) = shapes[m].fibre(model, static_cast<int>(m), c / 4.0).transpose();
+      ++count[m];
+    }
+    if (count[m] == 0) log::warn("tets: muscle %s lies in no muscle-layer tet", model.muscle_table[m].name.c_str());
   }
 }
 

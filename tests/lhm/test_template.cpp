@@ -14,8 +14,8 @@ using namespace softdeca;
 
 namespace {
 
-// Level 4 (the default): coarser skull wraps stand off the bone by more than the soft-tissue
-// depth in places, which leaves most of the skin inside the skull wrap (level 3: 60 %).
+// Level 4 (the default): at level 3 the coarse skull wrap stands off the bone by more than the
+// tissue depth in places and 60 % of the skin lies inside it.
 constexpr int kLevel = 4;
 
 /// Template anatomy and wraps, built once for all tests of this program.
@@ -95,8 +95,8 @@ TEST(Template, EmbeddingReproducesSkin) {
     ASSERT_LT((x - m.skin.V.row(v)).norm(), 1e-9) << "vertex " << v;
   }
   EXPECT_EQ(inside + e.num_outside, m.skin.num_vertices());
-  // The rest lies in the mouth cavity, the eye sockets and where the skull wrap stands off the
-  // bone by more than the tissue depth (level 4: about 19 %).
+  // The rest lies in the mouth cavity and the eye sockets, inside the skull wrap (level 4:
+  // 4770 of 24875, 97 % of them more than 8 mm below the skin wrap).
   EXPECT_GT(inside, m.skin.num_vertices() / 2);
 }
 
@@ -104,22 +104,52 @@ TEST(Template, MuscleTetsLieInsideTheirMuscle) {
   const lhm::HeadModel m = with_tets(2);
   const TetMesh& T = m.tets.mesh;
   std::vector<lhm::SurfaceQuery> q;
+  std::vector<TriMesh> surfaces;
   for (const auto& mu : m.muscle_table) {
     TriMesh s;
     s.V = m.muscles.V;
     s.F = m.muscles.F.middleRows(mu.first_face, mu.num_faces);
+    surfaces.push_back(s);
     q.emplace_back(s);
   }
-  int labelled = 0;
+  // Does tet t contain a vertex of muscle mu (the fallback rule for muscles thinner than tets)?
+  auto holds_vertex = [&](int t, int mu) {
+    Eigen::Matrix3d M;
+    const Eigen::Vector3d x0 = T.V.row(T.T(t, 0));
+    for (int i = 0; i < 3; ++i) M.col(i) = T.V.row(T.T(t, i + 1)).transpose() - x0;
+    const Eigen::Matrix3d Minv = M.inverse();
+    const auto& F = surfaces[mu].F;
+    for (int f = 0; f < F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d l = Minv * (surfaces[mu].V.row(F(f, k)).transpose() - x0);
+        if (l.minCoeff() >= -1e-9 && l.sum() <= 1 + 1e-9) return true;
+      }
+    return false;
+  };
+  std::vector<int> per_muscle(m.muscle_table.size(), 0);
   for (int t = 0; t < T.num_tets(); ++t) {
     const int mu = m.tets.muscle[t];
     if (mu < 0) continue;
-    ++labelled;
     ASSERT_LT(mu, static_cast<int>(q.size()));
-    ASSERT_TRUE(q[mu].inside(centroid(T, t))) << "tet " << t << " muscle " << m.muscle_table[mu].name;
+    ++per_muscle[mu];
+    ASSERT_EQ(m.tets.region[t], lhm::kMuscleLayer);
+    ASSERT_TRUE(q[mu].inside(centroid(T, t)) || holds_vertex(t, mu))
+        << "tet " << t << " muscle " << m.muscle_table[mu].name;
     ASSERT_NEAR(m.tets.fibre.row(t).norm(), 1.0, 1e-12);
   }
-  EXPECT_GT(labelled, 0);
+  // A muscle without tets must lie wholly outside the muscle layer (then it is the wraps' doing:
+  // at level 4 buccinator and depressor_anguli_oris lie inside the skull wrap).
+  const lhm::SurfaceQuery skull_wrap(m.skull_wrap), muscle_wrap(m.muscle_wrap);
+  int without = 0;
+  for (std::size_t i = 0; i < per_muscle.size(); ++i) {
+    if (per_muscle[i] > 0) continue;
+    ++without;
+    for (int v = 0; v < surfaces[i].F.rows(); ++v) {
+      const Eigen::Vector3d p = surfaces[i].V.row(surfaces[i].F(v, 0));
+      ASSERT_FALSE(muscle_wrap.inside(p) && !skull_wrap.inside(p)) << m.muscle_table[i].name << " has no tets";
+    }
+  }
+  EXPECT_LT(without, static_cast<int>(per_muscle.size()) / 2);
 }
 
 TEST(Template, CheckModelOk) {
