@@ -174,7 +174,12 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
       log::info("load step s=%.4g: %s with newtonls; retrying with newtontr", s_try, stats.snes_reason.c_str());
       if (!snes_tr_) snes_tr_ = make_snes(comm_, *assembler_, r_, ctx_.get(), SNESNEWTONTR);
       VecCopy(u_pred, u_);
+      // The retry also projects element tangents to PSD: an indefinite Hessian is the usual reason
+      // CG fails inside Newton on large compressive / inverted steps.
+      const bool projected = model_.project_psd;
+      model_.project_psd = options.retry_with_psd_projection || projected;
       ok = run_snes(snes_tr_, controls, stats);
+      model_.project_psd = projected;
     }
     if (ok) {
       s = s_try;

@@ -4,7 +4,7 @@
 // Each load step solves min_u E(u; s) with SNES newtonls and a backtracking line search on the
 // energy (SNESSetObjective); non-finite energy/residual/Hessian are PETSc domain errors, not
 // crashes. A failed step (any SNES_DIVERGED_* reason, KSP failure included) is retried once with
-// newtontr from the same start; if that fails too the step is cut by 0.5 (down to
+// newtontr (and PSD-projected element tangents) from the same start; if that fails too the step is cut by 0.5 (down to
 // controls.min_step, then the solve stops and reports failure). After an easy step (at most
 // `easy_newton_iterations` Newton iterations) the step grows by `growth` (capped at 1 - s).
 //
@@ -28,6 +28,7 @@ struct ContinuationOptions {
   double growth = 1.5;             ///< step growth after an easy step
   int easy_newton_iterations = 5;  ///< at most this many Newton iterations = easy step
   bool retry_trust_region = true;  ///< retry a failed step with newtontr before cutting back
+  bool retry_with_psd_projection = true;  ///< the newtontr retry uses PSD-projected element tangents
   /// Predictor: before each step, one linear solve that lifts the change of the loads (prescribed
   /// values, forces, rest shapes) into the free DOFs: K_FF du = -g_F(u; new loads, old Dirichlet
   /// values) - K_FD delta_D. Keeps a moving boundary from inverting the tets next to it.
