@@ -142,10 +142,20 @@ void NonlinearSolver::predict(const Eigen::VectorXd& old_prescribed, SolveStats&
     ok = reason > 0;
   }
   if (ok) {
-    VecAXPY(u_, 1.0, du);
+    // Accept the largest of 1, 1/2, 1/4, 1/8 of the step that lowers the energy (with the new
+    // loads); a linear prediction of a large force step can overshoot far into distortion.
     a.apply_dirichlet(u_);
-    double E = 0.0;
-    if (!a.energy(u_, &E)) VecCopy(u_start_, u_);  // predictor left the domain: start plain
+    double E0 = 0.0;
+    const bool start_finite = a.energy(u_, &E0);
+    Vec trial = a.create_vector();
+    bool accepted = false;
+    for (double alpha = 1.0; alpha >= 0.125 && !accepted; alpha *= 0.5) {
+      VecWAXPY(trial, alpha, du, u_);
+      double E = 0.0;
+      accepted = a.energy(trial, &E) && (!start_finite || E < E0);
+    }
+    if (accepted) VecCopy(trial, u_);
+    VecDestroy(&trial);
   }
   stats.linear_solve_seconds += std::max(0.0, timer.seconds() - (a.times().assembly - assembly_before));
   VecDestroy(&rhs);
@@ -160,7 +170,6 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
   const double assembly0 = assembler_->times().assembly;
   double s = 0.0, ds = std::clamp(controls.initial_step, controls.min_step, 1.0);
   bool failed = false;
-  Vec u_pred = assembler_->create_vector();
   while (s < 1.0 && !failed) {
     double s_try = std::min(1.0, s + ds);
     if (1.0 - s_try < 1e-12) s_try = 1.0;
@@ -168,15 +177,22 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
     const Eigen::VectorXd old_prescribed = model_.prescribed_u;
     load(s_try, model_);
     if (options.predictor) predict(old_prescribed, stats);
-    VecCopy(u_, u_pred);
     bool ok = run_snes(snes_, controls, stats);
+    // Retries from the last converged state: (1) newtonls with PSD-projected element tangents
+    // (an indefinite Hessian is the usual reason CG fails inside Newton under compression or
+    // large rotation), (2) newtontr, also projected.
+    const bool projected = model_.project_psd;
+    if (!ok && options.retry_with_psd_projection && !projected) {
+      log::info("load step s=%.4g: %s; retrying with PSD-projected tangents", s_try, stats.snes_reason.c_str());
+      VecCopy(u_start_, u_);
+      model_.project_psd = true;
+      ok = run_snes(snes_, controls, stats);
+      model_.project_psd = projected;
+    }
     if (!ok && options.retry_trust_region) {
-      log::info("load step s=%.4g: %s with newtonls; retrying with newtontr", s_try, stats.snes_reason.c_str());
+      log::info("load step s=%.4g: %s; retrying with newtontr", s_try, stats.snes_reason.c_str());
       if (!snes_tr_) snes_tr_ = make_snes(comm_, *assembler_, r_, ctx_.get(), SNESNEWTONTR);
-      VecCopy(u_pred, u_);
-      // The retry also projects element tangents to PSD: an indefinite Hessian is the usual reason
-      // CG fails inside Newton on large compressive / inverted steps.
-      const bool projected = model_.project_psd;
+      VecCopy(u_start_, u_);
       model_.project_psd = options.retry_with_psd_projection || projected;
       ok = run_snes(snes_tr_, controls, stats);
       model_.project_psd = projected;
@@ -194,7 +210,6 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
     log::info("load step s=%.4g failed (%s): cutting the step to %.4g", s_try, stats.snes_reason.c_str(), ds);
     if (ds < controls.min_step) failed = true;
   }
-  VecDestroy(&u_pred);
   if (failed) load(s, model_);  // the loads the returned state is in equilibrium with
   stats.converged = !failed;
   assembler_->apply_dirichlet(u_);

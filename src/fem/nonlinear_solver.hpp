@@ -3,8 +3,8 @@
 //
 // Each load step solves min_u E(u; s) with SNES newtonls and a backtracking line search on the
 // energy (SNESSetObjective); non-finite energy/residual/Hessian are PETSc domain errors, not
-// crashes. A failed step (any SNES_DIVERGED_* reason, KSP failure included) is retried once with
-// newtontr (and PSD-projected element tangents) from the same start; if that fails too the step is cut by 0.5 (down to
+// crashes. A failed step (any SNES_DIVERGED_* reason, KSP failure included) is retried from the
+// same start with PSD-projected element tangents (newtonls), then with newtontr; if that fails too the step is cut by 0.5 (down to
 // controls.min_step, then the solve stops and reports failure). After an easy step (at most
 // `easy_newton_iterations` Newton iterations) the step grows by `growth` (capped at 1 - s).
 //
@@ -28,7 +28,7 @@ struct ContinuationOptions {
   double growth = 1.5;             ///< step growth after an easy step
   int easy_newton_iterations = 5;  ///< at most this many Newton iterations = easy step
   bool retry_trust_region = true;  ///< retry a failed step with newtontr before cutting back
-  bool retry_with_psd_projection = true;  ///< the newtontr retry uses PSD-projected element tangents
+  bool retry_with_psd_projection = true;  ///< first retry: newtonls with PSD-projected tangents
   /// Predictor: before each step, one linear solve that lifts the change of the loads (prescribed
   /// values, forces, rest shapes) into the free DOFs: K_FF du = -g_F(u; new loads, old Dirichlet
   /// values) - K_FD delta_D. Keeps a moving boundary from inverting the tets next to it.

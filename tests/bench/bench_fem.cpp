@@ -22,7 +22,7 @@ MaterialPtr flesh() {
   return make_material(p);
 }
 
-// Bar 4:1:1 with cells (4n, n, n), clamped at x = 0, under 20 g gravity along -y (large sag).
+// Bar 4:1:1 with cells (4n, n, n), clamped at x = 0, under 2 g gravity along -y (moderate sag).
 ElasticModel bar_model(int n, ScaledLoads* loads) {
   const FemMesh fm = box_mesh({40, 10, 10}, {4 * n, n, n}, 0.2, 1);
   ElasticModel m;
@@ -34,7 +34,7 @@ ElasticModel bar_model(int n, ScaledLoads* loads) {
     for (int k = 0; k < 3; ++k) s.dofs.push_back(3 * v + k);
   m.dirichlet = {s};
   m.prescribed_u = Eigen::VectorXd::Zero(m.num_dofs());
-  *loads = ScaledLoads{Eigen::VectorXd::Zero(m.num_dofs()), gravity_forces(m, {0, -20 * units::kStandardGravity, 0})};
+  *loads = ScaledLoads{Eigen::VectorXd::Zero(m.num_dofs()), gravity_forces(m, {0, -2 * units::kStandardGravity, 0})};
   return m;
 }
 

@@ -1,4 +1,5 @@
 // Building blocks of isotropic hyperelastic kernels: cofactor, Hessian of det F, PSD projection.
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "fem/material.hpp"
@@ -38,6 +39,7 @@ Mat9 det_hessian(const Mat3& F) {
 }
 
 void project_psd(Mat9& H) {
+  if (Eigen::LLT<Mat9>(H).info() == Eigen::Success) return;  // already PD: cheap common case
   Eigen::SelfAdjointEigenSolver<Mat9> eig(H);
   const Vec9& lam = eig.eigenvalues();
   if (lam.minCoeff() >= 0.0) return;
