@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.hpp"
+#include "core/mesh_io.hpp"
 #include "fem/fem_mesh.hpp"
 #include "fem/scene.hpp"
 
@@ -78,4 +79,17 @@ TEST(Scene, BadInputNamesFileAndField) {
       EXPECT_EQ(e.file(), kData + f);
     }
   }
+}
+
+TEST(FemMesh, ReadsVtuWithRegionField) {
+  const FemMesh box = box_mesh({1, 1, 1}, {2, 2, 2});
+  std::vector<double> region(box.mesh.num_tets());
+  for (int t = 0; t < box.mesh.num_tets(); ++t) region[t] = t % 2 ? 7 : 3;
+  const auto path = std::filesystem::temp_directory_path() / "softdeca_fem_mesh_io.vtu";
+  write_vtu(path, box.mesh, {{"region", 1, region}});
+  const FemMesh m = read_fem_mesh(path);
+  EXPECT_EQ(m.mesh.num_tets(), box.mesh.num_tets());
+  EXPECT_EQ(m.region_names.size(), 2u);
+  EXPECT_NE(m.region[0], m.region[1]);
+  std::filesystem::remove(path);
 }
