@@ -1,31 +1,46 @@
 #!/usr/bin/env bash
-# The main job on the built-in default: build the template head, sample two identities, fit the
-# layered head model to both and print their figures. Output: outputs/demo/ (or $1).
+# The main job on the built-in default (outputs/demo/, or $1):
+#   1. the template head (level 4, 2 layers per tissue) with its checks;
+#   2. two identities from the procedural identity space, the LHM fitted to both;
+#   3. the demo scene (template smiling, jaw half open) through the head FEM;
+#   4. the demo sweep on 2 MPI ranks into one parallel HDF5 file.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/jobs/setup.sh"
 source "$root/jobs/env.sh"
 exe="${SOFTDECA_BUILD_DIR:-$root/build}/src/cli/softdeca"
-out="${1:-$root/outputs/demo}"
+out="$(realpath -m "${1:-$root/outputs/demo}")"
 mkdir -p "$out"
+cd "$root"
 
-echo "== template head (level 4, 2 layers per tissue)"
+figures() {  # print the key figures of a summary.json
+  /usr/bin/python3 - "$@" <<'PY' || cat "$@"
+import json, sys
+for path in sys.argv[1:]:
+    s = json.load(open(path))
+    print(f"-- {path}")
+    for k, v in s.items():
+        text = json.dumps(v)
+        print(f"   {k}: {text[:300]}{'...' if len(text) > 300 else ''}")
+PY
+}
+
+echo "== 1. template head (level 4, 2 layers per tissue)"
 "$exe" template --level 4 --layers 2 --out "$out/template"
-echo "== two identities from the procedural identity space"
+figures "$out/template/summary.json"
+
+echo "== 2. two identities, LHM fitted to both"
 "$exe" identity --seed 7 --count 2 --model "$out/template" --out "$out/identities"
 for i in 0 1; do
-  echo "== fit the layered head model to identity $i"
   "$exe" fit --skin "$out/identities/identity_00$i.obj" --template "$out/template" --out "$out/fit_$i"
+  figures "$out/fit_$i/summary.json"
 done
-echo "== figures"
-/usr/bin/python3 - "$out" <<'PY' 2>/dev/null || for d in template fit_0 fit_1; do echo "-- $d"; cat "$out/$d/summary.json"; done
-import json, sys, os
-out = sys.argv[1]
-for d in ("template", "fit_0", "fit_1"):
-    s = json.load(open(os.path.join(out, d, "summary.json")))
-    print(f"-- {d}: ok={s.get('ok')}")
-    for key in ("counts", "tets", "wraps", "tissue_depth", "embedding", "timings"):
-        if key in s:
-            print(f"   {key}: {json.dumps(s[key])[:400]}")
-PY
+
+echo "== 3. demo scene: jawOpen=0.5, mouthSmileLeft=1, mouthSmileRight=1"
+"$exe" simulate "$root/inputs/scenes/demo.toml" --out "$out/simulate" -snes_converged_reason
+figures "$out/simulate/summary.json"
+
+echo "== 4. demo sweep on 2 ranks"
+mkdir -p "$out/sweep"
+"$root/jobs/sweep-local.sh" "$root/inputs/sweeps/demo.toml" "$out/sweep/demo.h5" 2
 echo "outputs in $out"
