@@ -138,15 +138,33 @@ struct FaceFrame {
     for (int v = 0; v < m.eyes.num_vertices(); ++v, ++n)
       r += (m.eyes.V.row(v).transpose() - eye[m.eyes.V(v, 0) > 0 ? 0 : 1]).norm();
     eye_radius = r / n;
-    for (int s = 0; s < 2; ++s) {
-      const V3 u = upper_lid[s] - eye[s], l = lower_lid[s] - eye[s];
-      psi_upper[s] = std::atan2(u.y(), u.z());
-      psi_lower[s] = std::atan2(l.y(), l.z());
-      aperture[s] = psi_upper[s] - psi_lower[s];
-      if (!(aperture[s] > 0)) throw std::invalid_argument("upper lid is not above the lower lid");
-    }
+    for (int s = 0; s < 2; ++s) lid_margins(s);
     jaw_open_sign = lhm::jaw_open_sign(m);
     jaw = jaw_weight();
+  }
+
+  /// Lid margins of eye s: angles psi = atan2(dy, dz) about the eyeball centre of the skin
+  /// vertices in the pupil column (|dx| < 3 mm, in front, within 2.5 radii) that bound the
+  /// opening: the smallest psi above 0 (upper margin) and the largest below 0 (lower margin).
+  /// Falls back to the upper_lid/lower_lid landmarks when the column has no opening.
+  void lid_margins(int s) {
+    double up = 1e9, lo = -1e9;
+    for (int v = 0; v < m.skin.num_vertices(); ++v) {
+      const V3 r = m.skin.V.row(v).transpose() - eye[s];
+      if (std::abs(r.x()) > 3.0 || r.z() <= 0 || r.norm() > 2.5 * eye_radius) continue;
+      const double psi = std::atan2(r.y(), r.z());
+      if (psi > 0) up = std::min(up, psi);
+      else lo = std::max(lo, psi);
+    }
+    if (up > 1e8 || lo < -1e8 || up - lo < 2.0 * M_PI / 180.0) {
+      const V3 u = upper_lid[s] - eye[s], l = lower_lid[s] - eye[s];
+      up = std::atan2(u.y(), u.z());
+      lo = std::atan2(l.y(), l.z());
+    }
+    psi_upper[s] = up;
+    psi_lower[s] = lo;
+    aperture[s] = up - lo;
+    if (!(aperture[s] > 0)) throw std::invalid_argument("upper lid is not above the lower lid");
   }
 
   /// Harmonic jaw weight (see the file comment); constraints in mm around the landmarks.
@@ -218,72 +236,72 @@ void build_template_blendshapes(HeadModel& model) {
     const double sx = sgn(s);
     const V3 brow = 0.5 * (f.brow_inner[s] + f.brow_outer[s]);
     // Brows: corrugator/depressors pull down and in; frontalis lifts.
-    set(nm("browDown", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("browDown", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return V3(-sx * 1.5, -4.0, 1.0) * ellipsoid_bump(x, brow, V3(24, 16, 20)) * side_weight(x.x(), s == 0 ? 1 : -1);
     });
-    set(nm("browOuterUp", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("browOuterUp", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return V3(0, 5.0, 0.5) * ellipsoid_bump(x, f.brow_outer[s], V3(18, 18, 18)) * side_weight(x.x(), s == 0 ? 1 : -1);
     });
-    set(nm("cheekSquint", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("cheekSquint", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return V3(0, 4.0, 1.0) * ellipsoid_bump(x, f.cheek[s], V3(20, 18, 20)) * side_weight(x.x(), s == 0 ? 1 : -1);
     });
     // Lids: rotations about the eyeball centre (see the file comment).
     const double A = f.aperture[s];
-    set(nm("eyeBlink", s).c_str(), [=, &f](const V3& x, int) { return f.eye_rotation(x, s, X, 0.9 * A * f.lid(x, s, true)); });
-    set(nm("eyeWide", s).c_str(), [=, &f](const V3& x, int) { return f.eye_rotation(x, s, X, -0.3 * A * f.lid(x, s, true)); });
-    set(nm("eyeSquint", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("eyeBlink", s).c_str(), [=, &f](const V3& x, int) -> V3 { return f.eye_rotation(x, s, X, 0.9 * A * f.lid(x, s, true)); });
+    set(nm("eyeWide", s).c_str(), [=, &f](const V3& x, int) -> V3 { return f.eye_rotation(x, s, X, -0.3 * A * f.lid(x, s, true)); });
+    set(nm("eyeSquint", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return f.eye_rotation(x, s, X, -0.25 * A * f.lid(x, s, false)) +
              V3(0, 2.0, 0.5) * ellipsoid_bump(x, f.cheek[s], V3(18, 14, 18)) * side_weight(x.x(), s == 0 ? 1 : -1);
     });
-    set(nm("eyeLookDown", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("eyeLookDown", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return f.eye_rotation(x, s, X, 0.3 * A * f.lid(x, s, true) + 0.15 * A * f.lid(x, s, false));
     });
-    set(nm("eyeLookUp", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("eyeLookUp", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return f.eye_rotation(x, s, X, -0.2 * A * f.lid(x, s, true) - 0.1 * A * f.lid(x, s, false));
     });
     // In = toward the nose: -X for the left eye. A rotation by +b about +Y moves the front to +X.
     const double look = 5.0 * M_PI / 180.0;
     auto lids = [=, &f](const V3& x) { return std::min(1.0, f.lid(x, s, true) + f.lid(x, s, false)); };
-    set(nm("eyeLookIn", s).c_str(), [=, &f](const V3& x, int) { return f.eye_rotation(x, s, Y, -sx * look * lids(x)); });
-    set(nm("eyeLookOut", s).c_str(), [=, &f](const V3& x, int) { return f.eye_rotation(x, s, Y, sx * look * lids(x)); });
+    set(nm("eyeLookIn", s).c_str(), [=, &f](const V3& x, int) -> V3 { return f.eye_rotation(x, s, Y, -sx * look * lids(x)); });
+    set(nm("eyeLookOut", s).c_str(), [=, &f](const V3& x, int) -> V3 { return f.eye_rotation(x, s, Y, sx * look * lids(x)); });
 
     // Mouth corners.
     const V3 c = f.corner[s];
     const int side = s == 0 ? 1 : -1;
-    set(nm("mouthSmile", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("mouthSmile", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return (V3(sx * 5.0, 6.0, -4.0) * ellipsoid_bump(x, c, V3(22, 24, 24)) +
               V3(0, 2.5, 1.0) * ellipsoid_bump(x, f.cheek[s], V3(18, 18, 18))) * side_weight(x.x(), side);
     });
-    set(nm("mouthFrown", s).c_str(), [=](const V3& x, int) {
+    set(nm("mouthFrown", s).c_str(), [=](const V3& x, int) -> V3 {
       return V3(sx * 1.0, -6.0, -1.0) * ellipsoid_bump(x, c, V3(18, 20, 20)) * side_weight(x.x(), side);
     });
-    set(nm("mouthDimple", s).c_str(), [=](const V3& x, int) {
+    set(nm("mouthDimple", s).c_str(), [=](const V3& x, int) -> V3 {
       return V3(sx * 2.5, 0.5, -3.0) * ellipsoid_bump(x, c, V3(15, 15, 15)) * side_weight(x.x(), side);
     });
-    set(nm("mouthStretch", s).c_str(), [=](const V3& x, int) {
+    set(nm("mouthStretch", s).c_str(), [=](const V3& x, int) -> V3 {
       return V3(sx * 6.0, -3.0, -2.0) * ellipsoid_bump(x, c, V3(22, 22, 22)) * side_weight(x.x(), side);
     });
-    set(nm("mouthPress", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("mouthPress", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return V3(sx * 0.5, 0, -2.5) * f.mouth(x, 2.0, 14.0, 16.0) * side_weight(x.x(), side);
     });
-    set(nm("mouthLowerDown", s).c_str(), [=, &f](const V3& x, int v) {
+    set(nm("mouthLowerDown", s).c_str(), [=, &f](const V3& x, int v) -> V3 {
       return V3(0, -5.0, 1.0) * f.jaw(v) * f.mouth(x, 0.0, 20.0, 22.0) * side_weight(x.x(), side, 10.0);
     });
-    set(nm("mouthUpperUp", s).c_str(), [=, &f](const V3& x, int v) {
+    set(nm("mouthUpperUp", s).c_str(), [=, &f](const V3& x, int v) -> V3 {
       return V3(0, 5.0, 1.0) * (1.0 - f.jaw(v)) * f.mouth(x, 0.0, 20.0, 22.0) * side_weight(x.x(), side, 10.0);
     });
-    set(nm("noseSneer", s).c_str(), [=, &f](const V3& x, int) {
+    set(nm("noseSneer", s).c_str(), [=, &f](const V3& x, int) -> V3 {
       return V3(0, 3.0, 0.5) * ellipsoid_bump(x, f.nostril[s] + V3(sx * 4.0, 3.0, -3.0), V3(14, 16, 14)) *
              side_weight(x.x(), side, 3.0);
     });
   }
 
-  set("browInnerUp", [&](const V3& x, int) {
+  set("browInnerUp", [&](const V3& x, int) -> V3 {
     const double b = std::min(1.0, ellipsoid_bump(x, f.brow_inner[0], V3(16, 18, 18)) +
                                        ellipsoid_bump(x, f.brow_inner[1], V3(16, 18, 18)));
     return V3(0, 5.0, 0.5) * b;
   });
-  set("cheekPuff", [&](const V3& x, int) {
+  set("cheekPuff", [&](const V3& x, int) -> V3 {
     V3 d = V3::Zero();
     for (int s = 0; s < 2; ++s)
       d += V3(sgn(s) * 6.0, 0, 2.5) * ellipsoid_bump(x, 0.5 * (f.corner[s] + f.cheek[s]), V3(22, 24, 24));
@@ -295,7 +313,7 @@ void build_template_blendshapes(HeadModel& model) {
   const Eigen::Matrix3d R_open = rotation(model.jaw_axis, f.jaw_open_sign * kJawOpenRadians);
   auto open = [&, R_open, p](const V3& x, int v) -> V3 { return f.jaw(v) * (R_open * (x - p) + p - x); };
   set("jawOpen", open);
-  set("jawForward", [&](const V3&, int v) { return V3(0, 0, kJawForwardMm) * f.jaw(v); });
+  set("jawForward", [&](const V3&, int v) -> V3 { return V3(0, 0, kJawForwardMm) * f.jaw(v); });
   const Eigen::Matrix3d R_left = rotation(Y, kJawSideRadians), R_right = rotation(Y, -kJawSideRadians);
   set("jawLeft", [&, R_left, p](const V3& x, int v) -> V3 { return f.jaw(v) * (R_left * (x - p) + p - x); });
   set("jawRight", [&, R_right, p](const V3& x, int v) -> V3 { return f.jaw(v) * (R_right * (x - p) + p - x); });
@@ -304,21 +322,21 @@ void build_template_blendshapes(HeadModel& model) {
   // into the upper one (as in ARKit): validate it together with jawOpen.
   set("mouthClose", [&, open](const V3& x, int v) -> V3 { return -open(x, v) * f.mouth(x, 8.0, 22.0, 25.0, 0.5); });
 
-  set("mouthFunnel", [&](const V3& x, int v) {
+  set("mouthFunnel", [&](const V3& x, int v) -> V3 {
     const double w = f.jaw(v);
     return V3(-0.15 * x.x(), 1.5 * (1 - w) - 1.5 * w, 5.0) * f.mouth(x);
   });
-  set("mouthPucker", [&](const V3& x, int) { return V3(-0.3 * x.x(), 0, 8.0) * f.mouth(x); });
-  set("mouthLeft", [&](const V3& x, int) { return V3(6.0, 0, 0) * f.mouth(x, 15.0, 25.0, 25.0); });
-  set("mouthRight", [&](const V3& x, int) { return V3(-6.0, 0, 0) * f.mouth(x, 15.0, 25.0, 25.0); });
-  set("mouthRollLower", [&](const V3& x, int v) { return V3(0, -1.0, -4.0) * f.jaw(v) * f.mouth(x, 5.0, 12.0, 15.0); });
-  set("mouthRollUpper", [&](const V3& x, int v) { return V3(0, 1.0, -4.0) * (1 - f.jaw(v)) * f.mouth(x, 5.0, 12.0, 15.0); });
-  set("mouthShrugLower", [&](const V3& x, int v) {
+  set("mouthPucker", [&](const V3& x, int) -> V3 { return V3(-0.3 * x.x(), 0, 8.0) * f.mouth(x); });
+  set("mouthLeft", [&](const V3& x, int) -> V3 { return V3(6.0, 0, 0) * f.mouth(x, 15.0, 25.0, 25.0); });
+  set("mouthRight", [&](const V3& x, int) -> V3 { return V3(-6.0, 0, 0) * f.mouth(x, 15.0, 25.0, 25.0); });
+  set("mouthRollLower", [&](const V3& x, int v) -> V3 { return V3(0, -1.0, -4.0) * f.jaw(v) * f.mouth(x, 5.0, 12.0, 15.0); });
+  set("mouthRollUpper", [&](const V3& x, int v) -> V3 { return V3(0, 1.0, -4.0) * (1 - f.jaw(v)) * f.mouth(x, 5.0, 12.0, 15.0); });
+  set("mouthShrugLower", [&](const V3& x, int v) -> V3 {
     return V3(0, 3.0, 2.0) * ellipsoid_bump(x, f.chin, V3(22, 18, 20)) + V3(0, 0, 2.5) * f.jaw(v) * f.mouth(x, 5.0, 12.0, 15.0);
   });
-  set("mouthShrugUpper", [&](const V3& x, int v) { return V3(0, 2.5, 1.5) * (1 - f.jaw(v)) * f.mouth(x, 5.0, 12.0, 15.0); });
+  set("mouthShrugUpper", [&](const V3& x, int v) -> V3 { return V3(0, 2.5, 1.5) * (1 - f.jaw(v)) * f.mouth(x, 5.0, 12.0, 15.0); });
   // No tongue in the skin: tongueOut parts the lips (lower lip down and forward).
-  set("tongueOut", [&](const V3& x, int v) { return V3(0, -3.0, 1.0) * f.jaw(v) * f.mouth(x, 0.0, 14.0, 16.0); });
+  set("tongueOut", [&](const V3& x, int v) -> V3 { return V3(0, -3.0, 1.0) * f.jaw(v) * f.mouth(x, 0.0, 14.0, 16.0); });
 
   Blendshapes& b = model.blendshapes;
   b.names.assign(arkit_names().begin(), arkit_names().end());

@@ -89,53 +89,53 @@ RowMatX3d identity_mode_field(const HeadModel& tmpl, int mode) {
   const double nose_hw = 0.5 * std::abs(nostril_L.x() - nostril_R.x());
 
   std::function<V3(const V3&)> D;
-  if (name == "head_width") D = [&](const V3& x) { return V3(sigma * x.x() / half.x(), 0, 0); };
-  else if (name == "head_length") D = [&](const V3& x) { return V3(0, 0, sigma * (x.z() - centre.z()) / half.z()); };
-  else if (name == "head_height") D = [&](const V3& x) { return V3(0, sigma * (x.y() - centre.y()) / half.y(), 0); };
+  if (name == "head_width") D = [&](const V3& x) -> V3 { return V3(sigma * x.x() / half.x(), 0, 0); };
+  else if (name == "head_length") D = [&](const V3& x) -> V3 { return V3(0, 0, sigma * (x.z() - centre.z()) / half.z()); };
+  else if (name == "head_height") D = [&](const V3& x) -> V3 { return V3(0, sigma * (x.y() - centre.y()) / half.y(), 0); };
   else if (name == "jaw_width")
-    D = [&](const V3& x) {
+    D = [&](const V3& x) -> V3 {
       const double lower = 1.0 - smoothstep(stomion.y() - 10.0, subnasale.y(), x.y());
       return V3(sigma * x.x() / jaw_hw * lower, 0, 0);
     };
   else if (name == "chin_protrusion")
-    D = [&](const V3& x) { return V3(0, 0, sigma) * ellipsoid_bump(x, 0.5 * (chin + menton), V3(32, 26, 32)); };
+    D = [&](const V3& x) -> V3 { return V3(0, 0, sigma) * ellipsoid_bump(x, 0.5 * (chin + menton), V3(32, 26, 32)); };
   else if (name == "nose_length")
-    D = [&](const V3& x) { return V3(0, -0.4, 0.92) * sigma * ellipsoid_bump(x, nose_tip, V3(18, 22, 20)); };
+    D = [&](const V3& x) -> V3 { return V3(0, -0.4, 0.92) * sigma * ellipsoid_bump(x, nose_tip, V3(18, 22, 20)); };
   else if (name == "nose_width")
-    D = [&](const V3& x) {
+    D = [&](const V3& x) -> V3 {
       return V3(sigma * x.x() / nose_hw, 0, 0) * ellipsoid_bump(x, 0.5 * (nostril_L + nostril_R), V3(24, 18, 18));
     };
   else if (name == "cheekbone_prominence")
-    D = [&](const V3& x) {
+    D = [&](const V3& x) -> V3 {
       V3 d = V3::Zero();
       for (int s = 0; s < 2; ++s)
         d += V3((s == 0 ? 1 : -1) * 0.7, 0, 0.7) * sigma * ellipsoid_bump(x, 0.5 * (cheek[s] + zygion[s]), V3(22, 20, 22));
       return d;
     };
   else if (name == "forehead_slope")
-    D = [&](const V3& x) {
+    D = [&](const V3& x) -> V3 {
       return V3(0, 0, sigma) * smoothstep(glabella.y(), glabella.y() + 70.0, x.y()) *
              smoothstep(centre.z(), centre.z() + 50.0, x.z());
     };
   else if (name == "lip_fullness")
-    D = [&](const V3& x) { return V3(0, 0, sigma) * ellipsoid_plateau(x, stomion, V3(mouth_hw + 8, 16, 16), 0.35); };
+    D = [&](const V3& x) -> V3 { return V3(0, 0, sigma) * ellipsoid_plateau(x, stomion, V3(mouth_hw + 8, 16, 16), 0.35); };
   else if (name == "soft_tissue_thickness")
-    D = [&](const V3& x) {
+    D = [&](const V3& x) -> V3 {
       V3 radial(x.x(), 0, x.z() - centre.z());
       radial.normalize();
       const V3 lower_face(0, 0.5 * (stomion.y() + glabella.y()) - 15.0, centre.z() + 0.6 * half.z());
       return sigma * radial * ellipsoid_bump(x, lower_face, V3(90, 70, 80));
     };
   else if (name == "eye_spacing")
-    D = [&](const V3& x) {
+    D = [&](const V3& x) -> V3 {
       V3 d = V3::Zero();
       for (int s = 0; s < 2; ++s) d += V3((s == 0 ? 1 : -1) * sigma, 0, 0) * ellipsoid_bump(x, eye[s], V3(22, 20, 24));
       return d;
     };
   else if (name == "lower_face_height")
-    D = [&](const V3& x) { return V3(0, -sigma, 0) * (1.0 - smoothstep(menton.y(), subnasale.y(), x.y())); };
+    D = [&](const V3& x) -> V3 { return V3(0, -sigma, 0) * (1.0 - smoothstep(menton.y(), subnasale.y(), x.y())); };
   else if (name == "mouth_width")
-    D = [&](const V3& x) {
+    D = [&](const V3& x) -> V3 {
       return V3(sigma * x.x() / mouth_hw, 0, 0) * ellipsoid_plateau(x, stomion, V3(mouth_hw + 10, 18, 20), 0.3);
     };
   else throw std::logic_error("identity mode without a field: " + name);

@@ -101,12 +101,26 @@ TEST(Blendshapes, SmileLiftsTheCornerBlinkClosesTheLid) {
   EXPECT_GT(c.y(), 3.0);
   EXPECT_GT(c.x(), 0.0);
   EXPECT_LT(delta("mouthSmileLeft").row(lm(m, "mouth_corner_R")).norm(), 1e-9);
-  for (const char* side : {"L", "R"}) {
-    const int u = lm(m, std::string("upper_lid_") + side), l = lm(m, std::string("lower_lid_") + side);
-    const double before = (m.skin.V.row(u) - m.skin.V.row(l)).norm();
-    const char* blink = side[0] == 'L' ? "eyeBlinkLeft" : "eyeBlinkRight";
-    const double after = (m.skin.V.row(u) + delta(blink).row(u) - m.skin.V.row(l) - delta(blink).row(l)).norm();
-    EXPECT_LT(after, 0.35 * before) << blink;
+  // Blink: the opening of each eye (the gap in angle about the eyeball centre between the lid
+  // margins, over the pupil column of skin vertices) shrinks to under a quarter.
+  const auto eyes = lhm::eyeball_centres(m);
+  auto gap = [&](const RowMatX3d& V, const V3& e) {
+    double up = 1e9, lo = -1e9;
+    for (Eigen::Index v = 0; v < V.rows(); ++v) {
+      const V3 r = V.row(v).transpose() - e;
+      if (std::abs(r.x()) > 3.0 || r.z() <= 0 || r.norm() > 30.0) continue;
+      const double psi = std::atan2(r.y(), r.z());
+      if (psi > 0) up = std::min(up, psi);
+      else lo = std::max(lo, psi);
+    }
+    return up - lo;
+  };
+  for (int s = 0; s < 2; ++s) {
+    const RowMatX3d closed = m.skin.V + delta(s == 0 ? "eyeBlinkLeft" : "eyeBlinkRight");
+    const double before = gap(m.skin.V, eyes[s]), after = gap(closed, eyes[s]);
+    EXPECT_GT(before, 0.2);
+    EXPECT_LT(after, 0.25 * before) << "eye " << s;
+    EXPECT_GT(after, 0.0) << "lids must not cross";
   }
 }
 
