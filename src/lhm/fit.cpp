@@ -14,8 +14,9 @@
 //               spreads these corrections smoothly over skull and muscles (zero at anchors far
 //               from every landmark, e.g. the back of the cranium).
 //  3. clearance every skull and muscle vertex closer than the required thickness to the skin
-//               (or outside it) is pushed inward to that thickness; verified with CGAL
-//               (surfaces_intersect) and repeated with a larger margin if needed.
+//               (or outside it) is pushed inward to that thickness; verified face by face
+//               (a Lipschitz bound proves most faces clear, CGAL's exact triangle test on the
+//               skin's AABB tree decides the rest) and repeated with a larger margin if needed.
 //  4. rebuild   wraps (build_wraps), tets (template's layer count), embedding.
 //  5. rig       blendshape deltas transferred by the warp's Jacobian: D'_v = Jf(S_v) D_v.
 #include <algorithm>
@@ -102,35 +103,81 @@ Json place_skull(HeadModel& m) {
   return report;
 }
 
-/// Step 3: push vertices of `part` that are within `thickness` of the skin (or outside it)
-/// inward to `thickness`. Returns the number of vertices moved.
-int push_inside(TriMesh& part, const SurfaceQuery& skin, double thickness) {
-  int moved = 0;
-  const RowMatX3d N = vertex_normals(part);
-  for (int v = 0; v < part.num_vertices(); ++v) {
-    const V3 x = part.V.row(v).transpose();
+/// Signed clearance of points P (#P by 3) to the closed skin: distance to the skin, positive
+/// inside, negative outside; optionally the closest skin points (#P by 3).
+/// Sign: when the closest point c lies strictly inside skin face f (barycentric coordinates
+/// all > 1e-6), the segment from p to c crosses no other face, so p is inside iff
+/// (p - c) . n_f < 0 (n_f the outward face normal). Otherwise (c on an edge or vertex, where a
+/// single face normal can mislead) CGAL's exact ray-based side test decides.
+Eigen::VectorXd signed_clearance(const RowMatX3d& P, const TriMesh& skin, const SurfaceQuery& q,
+                                 RowMatX3d* closest = nullptr) {
+  Eigen::VectorXd d(P.rows());
+  if (closest) closest->resize(P.rows(), 3);
+  for (Eigen::Index v = 0; v < P.rows(); ++v) {
+    const V3 x = P.row(v).transpose();
     V3 c;
-    const double d = skin.distance(x, &c);
-    const bool inside = skin.inside(x);
-    if (inside && d >= thickness) continue;
-    V3 inward = inside ? V3(x - c) : V3(c - x);
-    if (inward.norm() < 1e-9) inward = -N.row(v).transpose();
+    int f = -1;
+    const double dist = q.distance(x, &c, &f);
+    if (closest) closest->row(v) = c.transpose();
+    const V3 a = skin.V.row(skin.F(f, 0)).transpose(), b = skin.V.row(skin.F(f, 1)).transpose(),
+             e = skin.V.row(skin.F(f, 2)).transpose();
+    const V3 n = (b - a).cross(e - a);
+    const double area2 = n.squaredNorm();
+    // Barycentric coordinates of c in (a, b, e).
+    const double la = (b - c).cross(e - c).dot(n) / area2, lb = (e - c).cross(a - c).dot(n) / area2;
+    const double le = 1.0 - la - lb;
+    const double side = (x - c).dot(n);
+    bool inside;
+    if (std::min({la, lb, le}) > 1e-6 && std::abs(side) > 1e-9 * std::sqrt(area2) * std::max(dist, 1e-9)) inside = side < 0;
+    else inside = q.inside(x);
+    d(v) = inside ? dist : -dist;
+  }
+  return d;
+}
+
+/// Step 3: push vertices of `part` whose signed clearance (see signed_clearance) is below
+/// `thickness` to the point at `thickness` inside the skin along the closest-point direction.
+/// Returns the number of vertices moved.
+int push_inside(TriMesh& part, const TriMesh& skin, const SurfaceQuery& q, double thickness) {
+  RowMatX3d C;
+  const Eigen::VectorXd d = signed_clearance(part.V, skin, q, &C);
+  int moved = 0;
+  RowMatX3d N;
+  for (int v = 0; v < part.num_vertices(); ++v) {
+    if (d(v) >= thickness) continue;
+    const V3 x = part.V.row(v).transpose(), c = C.row(v).transpose();
+    V3 inward = d(v) > 0 ? V3(x - c) : V3(c - x);
+    if (inward.norm() < 1e-9) {
+      if (N.rows() == 0) N = vertex_normals(part);
+      inward = -N.row(v).transpose();
+    }
     part.V.row(v) = (c + thickness * inward.normalized()).transpose();
     ++moved;
   }
   return moved;
 }
 
-/// Minimum, over vertices of `part` inside the skin, of their distance to the skin (mm);
-/// negative when some vertex is outside.
-double min_clearance(const TriMesh& part, const SurfaceQuery& skin) {
-  double lo = 1e300;
-  for (int v = 0; v < part.num_vertices(); ++v) {
-    const V3 x = part.V.row(v).transpose();
-    const double d = skin.distance(x);
-    lo = std::min(lo, skin.inside(x) ? d : -d);
+/// Whether some face of `part` may touch the skin. Cheap proof of clearance first: the
+/// distance to the skin is 1-Lipschitz, so every point p of face (v0, v1, v2) has
+///   dist(p) >= d_i - max_j |v_j - v_i|   for each vertex i with clearance d_i > 0,
+/// and the segment v_i -> p stays inside; faces where this bound is positive are clear. Only
+/// the remaining faces get CGAL's exact triangle-surface intersection test (skin AABB tree).
+bool part_touches_skin(const TriMesh& part, const Eigen::VectorXd& clearance, const SurfaceQuery& q) {
+  if (clearance.size() && clearance.minCoeff() < 0) return true;  // a vertex outside the skin
+  for (int f = 0; f < part.num_faces(); ++f) {
+    double bound = -1.0;
+    for (int i = 0; i < 3; ++i) {
+      const int vi = part.F(f, i);
+      double reach = 0;
+      for (int j = 1; j < 3; ++j) reach = std::max(reach, (part.V.row(part.F(f, (i + j) % 3)) - part.V.row(vi)).norm());
+      bound = std::max(bound, clearance(vi) - reach);
+    }
+    if (bound > 0) continue;
+    if (q.intersects_triangle(part.V.row(part.F(f, 0)).transpose(), part.V.row(part.F(f, 1)).transpose(),
+                              part.V.row(part.F(f, 2)).transpose()))
+      return true;
   }
-  return lo;
+  return false;
 }
 
 }  // namespace
@@ -183,18 +230,28 @@ HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::strin
   {
     const SurfaceQuery q(m.skin);
     const SurfaceQuery q0(tmpl.skin);
-    const double need_skull = std::min(options.min_thickness_mm, std::max(0.2, min_clearance(tmpl.skull, q0)));
-    const double need_muscle = std::min(options.min_thickness_mm, std::max(0.2, min_clearance(tmpl.muscles, q0)));
+    auto min_of = [](const Eigen::VectorXd& d) { return d.size() ? d.minCoeff() : 1e300; };
+    const double need_skull =
+        std::min(options.min_thickness_mm, std::max(0.2, min_of(signed_clearance(tmpl.skull.V, tmpl.skin, q0))));
+    const double need_muscle =
+        std::min(options.min_thickness_mm, std::max(0.2, min_of(signed_clearance(tmpl.muscles.V, tmpl.skin, q0))));
+    lap("clearance_template");
     int moved_skull = 0, moved_muscle = 0, rounds = 0;
-    for (double margin = 1.0; rounds < 4; margin *= 1.5, ++rounds) {
-      moved_skull += push_inside(m.skull, q, need_skull * margin);
-      moved_muscle += push_inside(m.muscles, q, need_muscle * margin);
-      if (!surfaces_intersect(m.skin, m.skull) && !surfaces_intersect(m.skin, m.muscles)) break;
+    bool touches = true;
+    Eigen::VectorXd d_skull, d_muscle;
+    for (double margin = 1.0; touches && rounds < 4; margin *= 1.5) {
+      moved_skull += push_inside(m.skull, m.skin, q, need_skull * margin);
+      moved_muscle += push_inside(m.muscles, m.skin, q, need_muscle * margin);
+      d_skull = signed_clearance(m.skull.V, m.skin, q);
+      d_muscle = signed_clearance(m.muscles.V, m.skin, q);
+      ++rounds;
+      touches = part_touches_skin(m.skull, d_skull, q) || part_touches_skin(m.muscles, d_muscle, q);
     }
+    if (touches) log::info("fit %s: skull or muscles still touch the skin after %d rounds", name.c_str(), rounds);
     info["clearance"] = {{"skull_required_mm", need_skull}, {"muscle_required_mm", need_muscle},
                          {"skull_vertices_moved", moved_skull}, {"muscle_vertices_moved", moved_muscle},
-                         {"rounds", rounds + 1}, {"skull_min_mm", min_clearance(m.skull, q)},
-                         {"muscles_min_mm", min_clearance(m.muscles, q)}};
+                         {"rounds", rounds}, {"touches_skin", touches}, {"skull_min_mm", min_of(d_skull)},
+                         {"muscles_min_mm", min_of(d_muscle)}};
     // Landmark skull points: nearest point of the final skull.
     const SurfaceQuery qs(m.skull);
     for (Landmark& l : m.landmarks) {

@@ -84,6 +84,14 @@ RowMatX3d identity_mode_field(const HeadModel& tmpl, int mode) {
   const std::array<V3, 2> eye = tmpl.eyes.num_vertices() ? eyeball_centres(tmpl)
                                                           : std::array<V3, 2>{L("eye_centre_L"), L("eye_centre_R")};
   const V3 stomion(0, 0.5 * (upper_lip.y() + lower_lip.y()), 0.5 * (upper_lip.z() + lower_lip.z()));
+  // Cheekbone centre: the skin vertex nearest the cheek-zygion midpoint (the midpoint itself
+  // lies ~20 mm under the skin, where a 22 mm bump barely reached the surface).
+  std::array<V3, 2> cheekbone;
+  for (int s = 0; s < 2; ++s) {
+    Eigen::Index i;
+    (S.V.rowwise() - 0.5 * (cheek[s] + zygion[s]).transpose()).rowwise().squaredNorm().minCoeff(&i);
+    cheekbone[s] = S.V.row(i).transpose();
+  }
   const double mouth_hw = 0.5 * std::abs(corner_L.x() - corner_R.x());
   const double jaw_hw = 0.5 * std::abs(jaw_L.x() - jaw_R.x());
   const double nose_hw = 0.5 * std::abs(nostril_L.x() - nostril_R.x());
@@ -103,13 +111,15 @@ RowMatX3d identity_mode_field(const HeadModel& tmpl, int mode) {
     D = [&](const V3& x) -> V3 { return V3(0, -0.4, 0.92) * sigma * ellipsoid_bump(x, nose_tip, V3(18, 22, 20)); };
   else if (name == "nose_width")
     D = [&](const V3& x) -> V3 {
-      return V3(sigma * x.x() / nose_hw, 0, 0) * ellipsoid_bump(x, 0.5 * (nostril_L + nostril_R), V3(24, 18, 18));
+      // Plateau over the alae (a bump centred between them fell to ~0.3 at the alae).
+      return V3(sigma * x.x() / nose_hw, 0, 0) *
+             ellipsoid_plateau(x, 0.5 * (nostril_L + nostril_R), V3(nose_hw + 10, 20, 20), 0.5);
     };
   else if (name == "cheekbone_prominence")
     D = [&](const V3& x) -> V3 {
       V3 d = V3::Zero();
       for (int s = 0; s < 2; ++s)
-        d += V3((s == 0 ? 1 : -1) * 0.7, 0, 0.7) * sigma * ellipsoid_bump(x, 0.5 * (cheek[s] + zygion[s]), V3(22, 20, 22));
+        d += V3((s == 0 ? 1 : -1) * 0.7, 0, 0.7) * sigma * ellipsoid_bump(x, cheekbone[s], V3(22, 20, 22));
       return d;
     };
   else if (name == "forehead_slope")
@@ -129,7 +139,9 @@ RowMatX3d identity_mode_field(const HeadModel& tmpl, int mode) {
   else if (name == "eye_spacing")
     D = [&](const V3& x) -> V3 {
       V3 d = V3::Zero();
-      for (int s = 0; s < 2; ++s) d += V3((s == 0 ? 1 : -1) * sigma, 0, 0) * ellipsoid_bump(x, eye[s], V3(22, 20, 24));
+      // Plateau: the lids lie ~1.1 eyeball radii from the centre, where a bump had fallen to ~0.1.
+      for (int s = 0; s < 2; ++s)
+        d += V3((s == 0 ? 1 : -1) * sigma, 0, 0) * ellipsoid_plateau(x, eye[s], V3(24, 24, 26), 0.55);
       return d;
     };
   else if (name == "lower_face_height")
