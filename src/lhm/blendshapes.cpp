@@ -188,12 +188,13 @@ struct FaceFrame {
     return harmonic_field(m.skin, fixed, val);
   }
 
-  /// Jaw weight tapered at the mouth corners: w' = (1 - t) w + t / 2, t a plateau around each
-  /// corner (1 within 40% of its semi-axes). Inside the plateau both lips take the same weight
-  /// 1/2, so the corner moves as one piece; outside it w' = w.
-  double corner_jaw_weight(const V3& x, int v) const {
-    double t = 0;
-    for (int s = 0; s < 2; ++s) t = std::max(t, ellipsoid_plateau(x, corner[s], V3(12.0, 9.0, 12.0), 0.4));
+  /// Jaw weight for the side motions, continuous across the mouth slit:
+  ///   w' = (1 - t) w + t / 2,   t = mouth plateau (1 within half its semi-axes).
+  /// A closed mouth shifted sideways keeps its lips together (the lower lip drags the upper),
+  /// so over the lips both take the weight 1/2; w's jump across the slit would shear the
+  /// touching lips through each other. Outside the mouth region w' = w.
+  double side_jaw_weight(const V3& x, int v) const {
+    const double t = mouth(x, 10.0, 22.0, 25.0, 0.5);
     return (1.0 - t) * jaw(v) + 0.5 * t;
   }
 
@@ -323,12 +324,11 @@ void build_template_blendshapes(HeadModel& model) {
   auto open = [&, R_open, p](const V3& x, int v) -> V3 { return f.jaw(v) * (R_open * (x - p) + p - x); };
   set("jawOpen", open);
   set("jawForward", [&](const V3&, int v) -> V3 { return V3(0, 0, kJawForwardMm) * f.jaw(v); });
-  // Side motions shear the lips along the slit; where the slit closes to zero width at the
-  // corners the jump of the jaw weight across it would tear the skin into itself, so there the
-  // weight is tapered to a value continuous in space (corner_jaw_weight).
+  // Side motions would shear the touching lips along the slit (jump of the jaw weight across
+  // it) through each other: over the lips they use side_jaw_weight, continuous in space.
   const Eigen::Matrix3d R_left = rotation(Y, kJawSideRadians), R_right = rotation(Y, -kJawSideRadians);
-  set("jawLeft", [&, R_left, p](const V3& x, int v) -> V3 { return f.corner_jaw_weight(x, v) * (R_left * (x - p) + p - x); });
-  set("jawRight", [&, R_right, p](const V3& x, int v) -> V3 { return f.corner_jaw_weight(x, v) * (R_right * (x - p) + p - x); });
+  set("jawLeft", [&, R_left, p](const V3& x, int v) -> V3 { return f.side_jaw_weight(x, v) * (R_left * (x - p) + p - x); });
+  set("jawRight", [&, R_right, p](const V3& x, int v) -> V3 { return f.side_jaw_weight(x, v) * (R_right * (x - p) + p - x); });
   // mouthClose is ARKit's lip closure *relative to jawOpen*: it undoes jawOpen on the lips, so
   // jawOpen = mouthClose = 1 gives an open jaw with closed lips. Alone it presses the lower lip
   // into the upper one (as in ARKit): validate it together with jawOpen.

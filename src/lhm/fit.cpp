@@ -135,15 +135,16 @@ Eigen::VectorXd signed_clearance(const RowMatX3d& P, const TriMesh& skin, const 
   return d;
 }
 
-/// Step 3: push vertices of `part` whose signed clearance (see signed_clearance) is below
-/// `thickness` to the point at `thickness` inside the skin along the closest-point direction.
+/// Step 3: push vertices v of `part` whose signed clearance (see signed_clearance) is below
+/// need(v) to the point at need(v) inside the skin along the closest-point direction.
 /// Returns the number of vertices moved.
-int push_inside(TriMesh& part, const TriMesh& skin, const SurfaceQuery& q, double thickness) {
+int push_inside(TriMesh& part, const TriMesh& skin, const SurfaceQuery& q, const Eigen::VectorXd& need) {
   RowMatX3d C;
   const Eigen::VectorXd d = signed_clearance(part.V, skin, q, &C);
   int moved = 0;
   RowMatX3d N;
   for (int v = 0; v < part.num_vertices(); ++v) {
+    const double thickness = need(v);
     if (d(v) >= thickness) continue;
     const V3 x = part.V.row(v).transpose(), c = C.row(v).transpose();
     V3 inward = d(v) > 0 ? V3(x - c) : V3(c - x);
@@ -157,27 +158,34 @@ int push_inside(TriMesh& part, const TriMesh& skin, const SurfaceQuery& q, doubl
   return moved;
 }
 
-/// Whether some face of `part` may touch the skin. Cheap proof of clearance first: the
+/// Number of faces of `part` that touch the skin (or have a vertex outside it); raises their
+/// vertices' required clearance in `need` (#P) for the next push. Cheap proof of clearance first: the
 /// distance to the skin is 1-Lipschitz, so every point p of face (v0, v1, v2) has
 ///   dist(p) >= d_i - max_j |v_j - v_i|   for each vertex i with clearance d_i > 0,
 /// and the segment v_i -> p stays inside; faces where this bound is positive are clear. Only
 /// the remaining faces get CGAL's exact triangle-surface intersection test (skin AABB tree).
-bool part_touches_skin(const TriMesh& part, const Eigen::VectorXd& clearance, const SurfaceQuery& q) {
-  if (clearance.size() && clearance.minCoeff() < 0) return true;  // a vertex outside the skin
+int touching_faces(const TriMesh& part, const Eigen::VectorXd& clearance, const SurfaceQuery& q,
+                   Eigen::VectorXd* need) {
+  int touching = 0;
   for (int f = 0; f < part.num_faces(); ++f) {
-    double bound = -1.0;
+    double bound = -1.0, reach_max = 0;
     for (int i = 0; i < 3; ++i) {
       const int vi = part.F(f, i);
       double reach = 0;
       for (int j = 1; j < 3; ++j) reach = std::max(reach, (part.V.row(part.F(f, (i + j) % 3)) - part.V.row(vi)).norm());
       bound = std::max(bound, clearance(vi) - reach);
+      reach_max = std::max(reach_max, reach);
     }
     if (bound > 0) continue;
-    if (q.intersects_triangle(part.V.row(part.F(f, 0)).transpose(), part.V.row(part.F(f, 1)).transpose(),
-                              part.V.row(part.F(f, 2)).transpose()))
-      return true;
+    const bool outside = clearance(part.F(f, 0)) < 0 || clearance(part.F(f, 1)) < 0 || clearance(part.F(f, 2)) < 0;
+    if (!outside && !q.intersects_triangle(part.V.row(part.F(f, 0)).transpose(), part.V.row(part.F(f, 1)).transpose(),
+                                           part.V.row(part.F(f, 2)).transpose()))
+      continue;
+    ++touching;
+    // Next round: clearance beyond the face's reach, which the bound then proves clear.
+    for (int i = 0; i < 3; ++i) (*need)(part.F(f, i)) = std::max((*need)(part.F(f, i)), 1.05 * reach_max);
   }
-  return false;
+  return touching;
 }
 
 }  // namespace
@@ -236,18 +244,20 @@ HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::strin
     const double need_muscle =
         std::min(options.min_thickness_mm, std::max(0.2, min_of(signed_clearance(tmpl.muscles.V, tmpl.skin, q0))));
     lap("clearance_template");
-    int moved_skull = 0, moved_muscle = 0, rounds = 0;
-    bool touches = true;
+    int moved_skull = 0, moved_muscle = 0, rounds = 0, touching = 1;
     Eigen::VectorXd d_skull, d_muscle;
-    for (double margin = 1.0; touches && rounds < 4; margin *= 1.5) {
-      moved_skull += push_inside(m.skull, m.skin, q, need_skull * margin);
-      moved_muscle += push_inside(m.muscles, m.skin, q, need_muscle * margin);
+    Eigen::VectorXd need_s = Eigen::VectorXd::Constant(m.skull.num_vertices(), need_skull);
+    Eigen::VectorXd need_m = Eigen::VectorXd::Constant(m.muscles.num_vertices(), need_muscle);
+    while (touching > 0 && rounds < 6) {
+      moved_skull += push_inside(m.skull, m.skin, q, need_s);
+      moved_muscle += push_inside(m.muscles, m.skin, q, need_m);
       d_skull = signed_clearance(m.skull.V, m.skin, q);
       d_muscle = signed_clearance(m.muscles.V, m.skin, q);
       ++rounds;
-      touches = part_touches_skin(m.skull, d_skull, q) || part_touches_skin(m.muscles, d_muscle, q);
+      touching = touching_faces(m.skull, d_skull, q, &need_s) + touching_faces(m.muscles, d_muscle, q, &need_m);
     }
-    if (touches) log::info("fit %s: skull or muscles still touch the skin after %d rounds", name.c_str(), rounds);
+    const bool touches = touching > 0;
+    if (touches) log::info("fit %s: %d skull or muscle faces still touch the skin after %d rounds", name.c_str(), touching, rounds);
     info["clearance"] = {{"skull_required_mm", need_skull}, {"muscle_required_mm", need_muscle},
                          {"skull_vertices_moved", moved_skull}, {"muscle_vertices_moved", moved_muscle},
                          {"rounds", rounds}, {"touches_skin", touches}, {"skull_min_mm", min_of(d_skull)},

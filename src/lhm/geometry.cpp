@@ -64,6 +64,15 @@ int count_self_intersections(const TriMesh& mesh) {
   return static_cast<int>(pairs.size());
 }
 
+std::vector<std::pair<int, int>> self_intersecting_faces(const TriMesh& mesh) {
+  const Mesh m = to_surface_mesh(mesh);
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  PMP::self_intersections(faces(m), m, std::back_inserter(pairs));
+  std::vector<std::pair<int, int>> out;
+  for (const auto& [f, g] : pairs) out.emplace_back(static_cast<int>(f.idx()), static_cast<int>(g.idx()));
+  return out;
+}
+
 bool surfaces_intersect(const TriMesh& a, const TriMesh& b) {
   const Mesh ma = to_surface_mesh(a), mb = to_surface_mesh(b);
   // Surfaces only: a mesh strictly inside the other does not count.

@@ -1,4 +1,5 @@
 #pragma once
+#include <vector>
 // Geometric queries on triangle meshes, backed by CGAL (AABB trees, exact predicates,
 // Polygon_mesh_processing). All CGAL code lives in geometry.cpp: include this header, not CGAL.
 #include <cstdint>
@@ -12,6 +13,8 @@ namespace softdeca::lhm {
 /// Number of pairs of faces of `mesh` that intersect (CGAL PMP self_intersections; faces sharing
 /// a vertex or edge only through that element do not count).
 int count_self_intersections(const TriMesh& mesh);
+/// The intersecting face pairs (indices into mesh.F) behind count_self_intersections.
+std::vector<std::pair<int, int>> self_intersecting_faces(const TriMesh& mesh);
 
 /// Whether any face of `a` intersects any face of `b` (CGAL PMP do_intersect on the surfaces).
 bool surfaces_intersect(const TriMesh& a, const TriMesh& b);

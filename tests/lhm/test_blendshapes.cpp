@@ -134,3 +134,4 @@ TEST(Blendshapes, LinearRigSumsWeightedDeltas) {
   EXPECT_LT((x - expect).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_LT((lhm::linear_rig(m, {}) - m.skin.V).cwiseAbs().maxCoeff(), 0.0 + 1e-300);
 }
+
