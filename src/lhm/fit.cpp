@@ -135,13 +135,13 @@ Eigen::VectorXd signed_clearance(const RowMatX3d& P, const TriMesh& skin, const 
   return d;
 }
 
-/// Step 3: push vertices v of `part` whose signed clearance (see signed_clearance) is below
-/// need(v) to the point at need(v) inside the skin along the closest-point direction.
-/// Returns the number of vertices moved.
-int push_inside(TriMesh& part, const TriMesh& skin, const SurfaceQuery& q, const Eigen::VectorXd& need) {
-  RowMatX3d C;
-  const Eigen::VectorXd d = signed_clearance(part.V, skin, q, &C);
-  int moved = 0;
+/// Step 3: push vertices v of `part` whose signed clearance d(v) (see signed_clearance; C the
+/// closest skin points) is below need(v) to the point at need(v) inside the skin along the
+/// closest-point direction, then refresh d and C of the moved vertices only (the skin is fixed,
+/// so the others keep theirs). Returns the number of vertices moved.
+int push_inside(TriMesh& part, const TriMesh& skin, const SurfaceQuery& q, const Eigen::VectorXd& need,
+                Eigen::VectorXd& d, RowMatX3d& C) {
+  std::vector<int> moved;
   RowMatX3d N;
   for (int v = 0; v < part.num_vertices(); ++v) {
     const double thickness = need(v);
@@ -153,9 +153,13 @@ int push_inside(TriMesh& part, const TriMesh& skin, const SurfaceQuery& q, const
       inward = -N.row(v).transpose();
     }
     part.V.row(v) = (c + thickness * inward.normalized()).transpose();
-    ++moved;
+    moved.push_back(v);
   }
-  return moved;
+  RowMatX3d P(moved.size(), 3), Cm;
+  for (std::size_t i = 0; i < moved.size(); ++i) P.row(i) = part.V.row(moved[i]);
+  const Eigen::VectorXd dm = signed_clearance(P, skin, q, &Cm);
+  for (std::size_t i = 0; i < moved.size(); ++i) d(moved[i]) = dm(i), C.row(moved[i]) = Cm.row(i);
+  return static_cast<int>(moved.size());
 }
 
 /// Number of faces of `part` that touch the skin (or have a vertex outside it); raises their
@@ -182,8 +186,10 @@ int touching_faces(const TriMesh& part, const Eigen::VectorXd& clearance, const 
                                            part.V.row(part.F(f, 2)).transpose()))
       continue;
     ++touching;
-    // Next round: clearance beyond the face's reach, which the bound then proves clear.
-    for (int i = 0; i < 3; ++i) (*need)(part.F(f, i)) = std::max((*need)(part.F(f, i)), 1.05 * reach_max);
+    // Next round: clearance beyond the face's reach, which the bound then proves clear -
+    // capped at 3 mm: longer faces (coarse muscle tubes chording through the curved skin)
+    // would be pushed deep into the head; they stay reported as touching.
+    for (int i = 0; i < 3; ++i) (*need)(part.F(f, i)) = std::max((*need)(part.F(f, i)), std::min(1.05 * reach_max, 3.0));
   }
   return touching;
 }
@@ -248,11 +254,12 @@ HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::strin
     Eigen::VectorXd d_skull, d_muscle;
     Eigen::VectorXd need_s = Eigen::VectorXd::Constant(m.skull.num_vertices(), need_skull);
     Eigen::VectorXd need_m = Eigen::VectorXd::Constant(m.muscles.num_vertices(), need_muscle);
-    while (touching > 0 && rounds < 6) {
-      moved_skull += push_inside(m.skull, m.skin, q, need_s);
-      moved_muscle += push_inside(m.muscles, m.skin, q, need_m);
-      d_skull = signed_clearance(m.skull.V, m.skin, q);
-      d_muscle = signed_clearance(m.muscles.V, m.skin, q);
+    RowMatX3d c_skull, c_muscle;
+    d_skull = signed_clearance(m.skull.V, m.skin, q, &c_skull);
+    d_muscle = signed_clearance(m.muscles.V, m.skin, q, &c_muscle);
+    while (touching > 0 && rounds < 4) {
+      moved_skull += push_inside(m.skull, m.skin, q, need_s, d_skull, c_skull);
+      moved_muscle += push_inside(m.muscles, m.skin, q, need_m, d_muscle, c_muscle);
       ++rounds;
       touching = touching_faces(m.skull, d_skull, q, &need_s) + touching_faces(m.muscles, d_muscle, q, &need_m);
     }

@@ -103,3 +103,4 @@ TEST(Fit, FiveIdentitiesIncludingThreeSigmaPassTheChecks) {
     EXPECT_LT(m.blendshapes.deltas[lhm::arkit_index("jawOpen")](chin, 1), -10.0) << name;
   }
 }
+
