@@ -14,8 +14,9 @@
 //               spreads these corrections smoothly over skull and muscles (zero at anchors far
 //               from every landmark, e.g. the back of the cranium).
 //  3. clearance every skull and muscle vertex closer than the required thickness to the skin
-//               (or outside it) is pushed inward to that thickness; verified with CGAL
-//               (surfaces_intersect) and repeated with a larger margin if needed.
+//               (or outside it) is pushed inward to that thickness; verified face by face
+//               (a Lipschitz bound proves most faces clear, CGAL's exact triangle test on the
+//               skin's AABB tree decides the rest) and repeated with a larger margin if needed.
 //  4. rebuild   wraps (build_wraps), tets (template's layer count), embedding.
 //  5. rig       blendshape deltas transferred by the warp's Jacobian: D'_v = Jf(S_v) D_v.
 #include <algorithm>
@@ -102,35 +103,95 @@ Json place_skull(HeadModel& m) {
   return report;
 }
 
-/// Step 3: push vertices of `part` that are within `thickness` of the skin (or outside it)
-/// inward to `thickness`. Returns the number of vertices moved.
-int push_inside(TriMesh& part, const SurfaceQuery& skin, double thickness) {
-  int moved = 0;
-  const RowMatX3d N = vertex_normals(part);
-  for (int v = 0; v < part.num_vertices(); ++v) {
-    const V3 x = part.V.row(v).transpose();
+/// Signed clearance of points P (#P by 3) to the closed skin: distance to the skin, positive
+/// inside, negative outside; optionally the closest skin points (#P by 3).
+/// Sign: when the closest point c lies strictly inside skin face f (barycentric coordinates
+/// all > 1e-6), the segment from p to c crosses no other face, so p is inside iff
+/// (p - c) . n_f < 0 (n_f the outward face normal). Otherwise (c on an edge or vertex, where a
+/// single face normal can mislead) CGAL's exact ray-based side test decides.
+Eigen::VectorXd signed_clearance(const RowMatX3d& P, const TriMesh& skin, const SurfaceQuery& q,
+                                 RowMatX3d* closest = nullptr) {
+  Eigen::VectorXd d(P.rows());
+  if (closest) closest->resize(P.rows(), 3);
+  for (Eigen::Index v = 0; v < P.rows(); ++v) {
+    const V3 x = P.row(v).transpose();
     V3 c;
-    const double d = skin.distance(x, &c);
-    const bool inside = skin.inside(x);
-    if (inside && d >= thickness) continue;
-    V3 inward = inside ? V3(x - c) : V3(c - x);
-    if (inward.norm() < 1e-9) inward = -N.row(v).transpose();
-    part.V.row(v) = (c + thickness * inward.normalized()).transpose();
-    ++moved;
+    int f = -1;
+    const double dist = q.distance(x, &c, &f);
+    if (closest) closest->row(v) = c.transpose();
+    const V3 a = skin.V.row(skin.F(f, 0)).transpose(), b = skin.V.row(skin.F(f, 1)).transpose(),
+             e = skin.V.row(skin.F(f, 2)).transpose();
+    const V3 n = (b - a).cross(e - a);
+    const double area2 = n.squaredNorm();
+    // Barycentric coordinates of c in (a, b, e).
+    const double la = (b - c).cross(e - c).dot(n) / area2, lb = (e - c).cross(a - c).dot(n) / area2;
+    const double le = 1.0 - la - lb;
+    const double side = (x - c).dot(n);
+    bool inside;
+    if (std::min({la, lb, le}) > 1e-6 && std::abs(side) > 1e-9 * std::sqrt(area2) * std::max(dist, 1e-9)) inside = side < 0;
+    else inside = q.inside(x);
+    d(v) = inside ? dist : -dist;
   }
-  return moved;
+  return d;
 }
 
-/// Minimum, over vertices of `part` inside the skin, of their distance to the skin (mm);
-/// negative when some vertex is outside.
-double min_clearance(const TriMesh& part, const SurfaceQuery& skin) {
-  double lo = 1e300;
+/// Step 3: push vertices v of `part` whose signed clearance d(v) (see signed_clearance; C the
+/// closest skin points) is below need(v) to the point at need(v) inside the skin along the
+/// closest-point direction, then refresh d and C of the moved vertices only (the skin is fixed,
+/// so the others keep theirs). Returns the number of vertices moved.
+int push_inside(TriMesh& part, const TriMesh& skin, const SurfaceQuery& q, const Eigen::VectorXd& need,
+                Eigen::VectorXd& d, RowMatX3d& C) {
+  std::vector<int> moved;
+  RowMatX3d N;
   for (int v = 0; v < part.num_vertices(); ++v) {
-    const V3 x = part.V.row(v).transpose();
-    const double d = skin.distance(x);
-    lo = std::min(lo, skin.inside(x) ? d : -d);
+    const double thickness = need(v);
+    if (d(v) >= thickness) continue;
+    const V3 x = part.V.row(v).transpose(), c = C.row(v).transpose();
+    V3 inward = d(v) > 0 ? V3(x - c) : V3(c - x);
+    if (inward.norm() < 1e-9) {
+      if (N.rows() == 0) N = vertex_normals(part);
+      inward = -N.row(v).transpose();
+    }
+    part.V.row(v) = (c + thickness * inward.normalized()).transpose();
+    moved.push_back(v);
   }
-  return lo;
+  RowMatX3d P(moved.size(), 3), Cm;
+  for (std::size_t i = 0; i < moved.size(); ++i) P.row(i) = part.V.row(moved[i]);
+  const Eigen::VectorXd dm = signed_clearance(P, skin, q, &Cm);
+  for (std::size_t i = 0; i < moved.size(); ++i) d(moved[i]) = dm(i), C.row(moved[i]) = Cm.row(i);
+  return static_cast<int>(moved.size());
+}
+
+/// Number of faces of `part` that touch the skin (or have a vertex outside it); raises their
+/// vertices' required clearance in `need` (#P) for the next push. Cheap proof of clearance first: the
+/// distance to the skin is 1-Lipschitz, so every point p of face (v0, v1, v2) has
+///   dist(p) >= d_i - max_j |v_j - v_i|   for each vertex i with clearance d_i > 0,
+/// and the segment v_i -> p stays inside; faces where this bound is positive are clear. Only
+/// the remaining faces get CGAL's exact triangle-surface intersection test (skin AABB tree).
+int touching_faces(const TriMesh& part, const Eigen::VectorXd& clearance, const SurfaceQuery& q,
+                   Eigen::VectorXd* need) {
+  int touching = 0;
+  for (int f = 0; f < part.num_faces(); ++f) {
+    double bound = -1.0, reach_max = 0;
+    for (int i = 0; i < 3; ++i) {
+      const int vi = part.F(f, i);
+      double reach = 0;
+      for (int j = 1; j < 3; ++j) reach = std::max(reach, (part.V.row(part.F(f, (i + j) % 3)) - part.V.row(vi)).norm());
+      bound = std::max(bound, clearance(vi) - reach);
+      reach_max = std::max(reach_max, reach);
+    }
+    if (bound > 0) continue;
+    const bool outside = clearance(part.F(f, 0)) < 0 || clearance(part.F(f, 1)) < 0 || clearance(part.F(f, 2)) < 0;
+    if (!outside && !q.intersects_triangle(part.V.row(part.F(f, 0)).transpose(), part.V.row(part.F(f, 1)).transpose(),
+                                           part.V.row(part.F(f, 2)).transpose()))
+      continue;
+    ++touching;
+    // Next round: clearance beyond the face's reach, which the bound then proves clear -
+    // capped at 3 mm: longer faces (coarse muscle tubes chording through the curved skin)
+    // would be pushed deep into the head; they stay reported as touching.
+    for (int i = 0; i < 3; ++i) (*need)(part.F(f, i)) = std::max((*need)(part.F(f, i)), std::min(1.05 * reach_max, 3.0));
+  }
+  return touching;
 }
 
 }  // namespace
@@ -183,18 +244,31 @@ HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::strin
   {
     const SurfaceQuery q(m.skin);
     const SurfaceQuery q0(tmpl.skin);
-    const double need_skull = std::min(options.min_thickness_mm, std::max(0.2, min_clearance(tmpl.skull, q0)));
-    const double need_muscle = std::min(options.min_thickness_mm, std::max(0.2, min_clearance(tmpl.muscles, q0)));
-    int moved_skull = 0, moved_muscle = 0, rounds = 0;
-    for (double margin = 1.0; rounds < 4; margin *= 1.5, ++rounds) {
-      moved_skull += push_inside(m.skull, q, need_skull * margin);
-      moved_muscle += push_inside(m.muscles, q, need_muscle * margin);
-      if (!surfaces_intersect(m.skin, m.skull) && !surfaces_intersect(m.skin, m.muscles)) break;
+    auto min_of = [](const Eigen::VectorXd& d) { return d.size() ? d.minCoeff() : 1e300; };
+    const double need_skull =
+        std::min(options.min_thickness_mm, std::max(0.2, min_of(signed_clearance(tmpl.skull.V, tmpl.skin, q0))));
+    const double need_muscle =
+        std::min(options.min_thickness_mm, std::max(0.2, min_of(signed_clearance(tmpl.muscles.V, tmpl.skin, q0))));
+    lap("clearance_template");
+    int moved_skull = 0, moved_muscle = 0, rounds = 0, touching = 1;
+    Eigen::VectorXd d_skull, d_muscle;
+    Eigen::VectorXd need_s = Eigen::VectorXd::Constant(m.skull.num_vertices(), need_skull);
+    Eigen::VectorXd need_m = Eigen::VectorXd::Constant(m.muscles.num_vertices(), need_muscle);
+    RowMatX3d c_skull, c_muscle;
+    d_skull = signed_clearance(m.skull.V, m.skin, q, &c_skull);
+    d_muscle = signed_clearance(m.muscles.V, m.skin, q, &c_muscle);
+    while (touching > 0 && rounds < 4) {
+      moved_skull += push_inside(m.skull, m.skin, q, need_s, d_skull, c_skull);
+      moved_muscle += push_inside(m.muscles, m.skin, q, need_m, d_muscle, c_muscle);
+      ++rounds;
+      touching = touching_faces(m.skull, d_skull, q, &need_s) + touching_faces(m.muscles, d_muscle, q, &need_m);
     }
+    const bool touches = touching > 0;
+    if (touches) log::info("fit %s: %d skull or muscle faces still touch the skin after %d rounds", name.c_str(), touching, rounds);
     info["clearance"] = {{"skull_required_mm", need_skull}, {"muscle_required_mm", need_muscle},
                          {"skull_vertices_moved", moved_skull}, {"muscle_vertices_moved", moved_muscle},
-                         {"rounds", rounds + 1}, {"skull_min_mm", min_clearance(m.skull, q)},
-                         {"muscles_min_mm", min_clearance(m.muscles, q)}};
+                         {"rounds", rounds}, {"touches_skin", touches}, {"skull_min_mm", min_of(d_skull)},
+                         {"muscles_min_mm", min_of(d_muscle)}};
     // Landmark skull points: nearest point of the final skull.
     const SurfaceQuery qs(m.skull);
     for (Landmark& l : m.landmarks) {
