@@ -10,7 +10,7 @@ set(_rig_data ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(_rig_out ${PROJECT_BINARY_DIR}/test_out/rig)
 function(rig_bad_input name out regex)
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:softdeca> "-DARGS=${ARGN}" "-DOUT=${out}"
-    "-DREGEX=${regex}" -P ${CMAKE_CURRENT_SOURCE_DIR}/run_bad_input.cmake)
+    "-DREGEX=${regex}" -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_bad_input.cmake)
   set_tests_properties(${name} PROPERTIES LABELS "cli;fault" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 600)
 endfunction()
 rig_bad_input(cli_fit_nan ${_rig_out}/nan "nan_skin.obj" fit --skin ${_rig_data}/nan_skin.obj --out ${_rig_out}/nan)
