@@ -144,17 +144,40 @@ TEST(TemplateGeometry, MusclesClosedInsideSkin) {
     const TriMesh tube = sub_mesh(h.muscles, m.first_face, m.num_faces);
     EXPECT_NO_THROW(validate_closed_manifold(tube, m.name));
     EXPECT_GT(enclosed_volume(tube), 0.0) << m.name;
-    EXPECT_EQ(lhm::count_self_intersections(tube), 0) << m.name;
     EXPECT_GT((m.insertion - m.origin).norm(), 5.0) << m.name;
     const Eigen::Vector3d f = lhm::muscle_fibre_direction(h, i, tube.V.row(0));
     EXPECT_NEAR(f.norm(), 1.0, 1e-9);
     if (m.side != 0) EXPECT_EQ(m.side > 0, m.origin.x() > 0) << m.name;
   }
   EXPECT_EQ(faces, h.muscles.num_faces());
-  EXPECT_FALSE(lhm::surfaces_intersect(h.muscles, h.skin));
   const lhm::SurfaceQuery skin(h.skin);
   for (int v = 0; v < h.muscles.num_vertices(); ++v)
     ASSERT_TRUE(skin.inside(h.muscles.V.row(v))) << v;
+}
+
+// Every muscle tube is free of self-intersections (no folds where the sweep bends or a sheet
+// follows a concave skin region).
+TEST(TemplateGeometry, MusclesFreeOfIntersections) {
+  const HeadModel& h = model();
+  for (const auto& m : h.muscle_table)
+    EXPECT_EQ(lhm::count_self_intersections(sub_mesh(h.muscles, m.first_face, m.num_faces)), 0)
+        << m.name;
+}
+
+// Strictly inside the skin: no muscle face crosses the skin surface (vertices inside is not
+// enough: a face may span a skin fold or cavity), and each vertex keeps a clearance.
+TEST(TemplateGeometry, MuscleFacesDoNotCrossSkin) {
+  const HeadModel& h = model();
+  const lhm::SurfaceQuery skin(h.skin);
+  for (const auto& m : h.muscle_table) {
+    const TriMesh tube = sub_mesh(h.muscles, m.first_face, m.num_faces);
+    EXPECT_FALSE(lhm::surfaces_intersect(tube, h.skin)) << m.name;
+    double clearance = 1e300;
+    for (int v = 0; v < tube.num_vertices(); ++v)
+      clearance = std::min(clearance, -skin.signed_distance(tube.V.row(v)));
+    EXPECT_GT(clearance, 0.9) << m.name;  // the template keeps >= 1 mm
+  }
+  EXPECT_FALSE(lhm::surfaces_intersect(h.muscles, h.skin));
 }
 
 TEST(TemplateGeometry, LandmarksAndTissueDepths) {
