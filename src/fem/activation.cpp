@@ -65,7 +65,7 @@ Eigen::Matrix3d ActivationData::blend(Eigen::Index m, const std::array<double, 5
 
 Json ActivationData::to_json() const {
   Json j;
-  j["muscle_tets"] = muscle_tets.size();
+  j["actuated_tets"] = actuated_tets.size();
   j["model_hash"] = model_hash;
   j["from_cache"] = from_cache;
   j["seconds"] = seconds;
@@ -115,8 +115,10 @@ Mat to_petsc(const Eigen::SparseMatrix<double, Eigen::RowMajor>& A) {
 std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
                                                  const std::vector<RowMatX3d>& skin_disp,
                                                  const std::vector<RowMatX3d>& skull_disp,
-                                                 const ActivationOptions& options) {
+                                                 const ActivationOptions& options,
+                                                 const SkullConstraints* skull) {
   ensure_petsc_initialized();
+  const Eigen::VectorXi& node_class = skull ? skull->node_class : model.tets.node_class;
   const RowMatX3d& X = model.tets.mesh.V;
   const RowMatX4i& T = model.tets.mesh.T;
   const int N = static_cast<int>(X.rows());
@@ -153,7 +155,7 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
   // Free / prescribed split.
   std::vector<int> free_index(N, -1), free_nodes;
   for (int i = 0; i < N; ++i)
-    if (model.tets.node_class[i] == lhm::kFreeNode) {
+    if (node_class[i] == lhm::kFreeNode) {
       free_index[i] = static_cast<int>(free_nodes.size());
       free_nodes.push_back(i);
     }
@@ -220,8 +222,10 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
 
 // ---- per-tet stretches --------------------------------------------------------------------
 
-ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options) {
+ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options,
+                                  const SkullConstraints* skull_in) {
   Timer timer;
+  const SkullConstraints skull = skull_in ? *skull_in : build_skull_constraints(model);
   const auto& bs = model.blendshapes;
   if (bs.deltas.size() != 52)
     throw InputError("model", "blendshapes", "expected 52 blendshape deltas, found " +
@@ -229,25 +233,26 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
   const RowMatX3d& X = model.tets.mesh.V;
   const int N = static_cast<int>(X.rows());
 
-  // Skull-wrap motion per shape: zero, except the mandible for the four jaw shapes.
+  // Skull-wrap motion per shape: zero, except the jaw nodes for the four jaw shapes.
   std::vector<RowMatX3d> skull_disp(52, RowMatX3d::Zero(N, 3));
   for (int i : {kJawOpenIndex, kJawLeftIndex, kJawRightIndex, kJawForwardIndex}) {
     std::array<double, 52> w{};
     w[i] = 1.0;
-    skull_disp[i] = prescribe_skull_nodes(X, model.tets.node_class, jaw_motion(model, w)) - X;
+    skull_disp[i] = skull_displacements(model, skull, w);
   }
-  const std::vector<RowMatX3d> u = extend_skin_displacements(model, bs.deltas, skull_disp, options);
+  const std::vector<RowMatX3d> u = extend_skin_displacements(model, bs.deltas, skull_disp, options, &skull);
 
+  // Every muscle-layer tet is actuated (see activation.hpp: the muscle tubes alone hit too few tets).
   ActivationData data;
   std::vector<int> mt;
-  for (Eigen::Index e = 0; e < model.tets.muscle.size(); ++e)
-    if (model.tets.muscle[e] >= 0) mt.push_back(static_cast<int>(e));
-  data.muscle_tets = Eigen::Map<Eigen::VectorXi>(mt.data(), static_cast<Eigen::Index>(mt.size()));
-  const Eigen::Index M = data.muscle_tets.size();
+  for (Eigen::Index e = 0; e < model.tets.region.size(); ++e)
+    if (model.tets.region[e] == lhm::kMuscleLayer) mt.push_back(static_cast<int>(e));
+  data.actuated_tets = Eigen::Map<Eigen::VectorXi>(mt.data(), static_cast<Eigen::Index>(mt.size()));
+  const Eigen::Index M = data.actuated_tets.size();
   data.log_stretch.assign(52, RowMatX6d::Zero(M, 6));
   const RowMatX4i& T = model.tets.mesh.T;
   for (Eigen::Index m = 0; m < M; ++m) {
-    const Eigen::RowVector4i t = T.row(data.muscle_tets[m]);
+    const Eigen::RowVector4i t = T.row(data.actuated_tets[m]);
     Eigen::Matrix3d Dm;
     for (int a = 0; a < 3; ++a) Dm.col(a) = (X.row(t[a + 1]) - X.row(t[0])).transpose();
     const Eigen::Matrix3d Dm_inv = Dm.inverse();
@@ -265,7 +270,7 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
       data.max_log_stretch = std::max(data.max_log_stretch, norm);
     }
   }
-  data.model_hash = activation_model_hash(model);
+  data.model_hash = activation_model_hash(model, skull);
   data.seconds = timer.seconds();
   return data;
 }
@@ -293,7 +298,7 @@ std::filesystem::path& cache_file_setting() {
 }
 }  // namespace
 
-std::string activation_model_hash(const lhm::HeadModel& model) {
+std::string activation_model_hash(const lhm::HeadModel& model, const SkullConstraints& skull) {
   Fnv1a f;
   const int versions[2] = {lhm::kTemplateVersion, kActivationVersion};
   f.bytes(versions, sizeof versions);
@@ -301,6 +306,9 @@ std::string activation_model_hash(const lhm::HeadModel& model) {
   f.eigen(model.tets.mesh.T);
   f.eigen(model.tets.node_class);
   f.eigen(model.tets.muscle);
+  f.eigen(model.tets.region);
+  f.eigen(skull.node_class);
+  f.eigen(skull.jaw_fraction);
   f.eigen(model.embedding.tet);
   f.eigen(model.embedding.bary);
   for (const auto& d : model.blendshapes.deltas) f.eigen(d);
@@ -322,8 +330,8 @@ void save_activation(const ActivationData& data, const std::filesystem::path& fi
     h5::write_attr(f, "inverted_tets", static_cast<long long>(data.inverted_tets));
     h5::write_attr(f, "clamped_stretches", static_cast<long long>(data.clamped_stretches));
     h5::write_attr(f, "max_log_stretch", data.max_log_stretch);
-    const Eigen::Index M = data.muscle_tets.size();
-    h5::write_matrix(f, "muscle_tets", data.muscle_tets.data(), static_cast<hsize_t>(M), 1);
+    const Eigen::Index M = data.actuated_tets.size();
+    h5::write_matrix(f, "actuated_tets", data.actuated_tets.data(), static_cast<hsize_t>(M), 1);
     // log_stretch: [52 * M, 6], shape-major (rows i*M .. i*M+M-1 are blendshape i).
     RowMatX6d all(52 * M, 6);
     for (int i = 0; i < 52; ++i) all.middleRows(i * M, M) = data.log_stretch[i];
@@ -345,10 +353,10 @@ std::optional<ActivationData> load_activation(const std::filesystem::path& file,
     d.inverted_tets = static_cast<int>(h5::read_attr_int(f, "inverted_tets", fs));
     d.clamped_stretches = static_cast<int>(h5::read_attr_int(f, "clamped_stretches", fs));
     d.max_log_stretch = h5::read_attr_double(f, "max_log_stretch", fs);
-    const auto mt = h5::read_matrix_i(f, "muscle_tets", fs);
-    d.muscle_tets = Eigen::Map<const Eigen::VectorXi>(mt.data(), mt.size());
+    const auto mt = h5::read_matrix_i(f, "actuated_tets", fs);
+    d.actuated_tets = Eigen::Map<const Eigen::VectorXi>(mt.data(), mt.size());
     const auto all = h5::read_matrix_d(f, "log_stretch", fs);
-    const Eigen::Index M = d.muscle_tets.size();
+    const Eigen::Index M = d.actuated_tets.size();
     if (all.rows() != 52 * M || all.cols() != 6) return std::nullopt;
     d.log_stretch.resize(52);
     for (int i = 0; i < 52; ++i) d.log_stretch[i] = all.middleRows(i * M, M);
@@ -361,15 +369,17 @@ std::optional<ActivationData> load_activation(const std::filesystem::path& file,
 
 ActivationData load_or_compute_activation(const lhm::HeadModel& model,
                                           const std::filesystem::path& cache_file,
-                                          const ActivationOptions& options) {
+                                          const ActivationOptions& options,
+                                          const SkullConstraints* skull_in) {
+  const SkullConstraints skull = skull_in ? *skull_in : build_skull_constraints(model);
   if (!cache_file.empty()) {
-    if (auto cached = load_activation(cache_file, activation_model_hash(model))) {
+    if (auto cached = load_activation(cache_file, activation_model_hash(model, skull))) {
       log::info("activation: loaded %s", cache_file.c_str());
       return *cached;
     }
   }
-  ActivationData d = compute_activation(model, options);
-  log::info("activation: %d muscle tets x 52 shapes in %.2f s", static_cast<int>(d.muscle_tets.size()),
+  ActivationData d = compute_activation(model, options, &skull);
+  log::info("activation: %d actuated tets x 52 shapes in %.2f s", static_cast<int>(d.actuated_tets.size()),
             d.seconds);
   if (!cache_file.empty()) {
     try {

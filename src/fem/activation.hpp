@@ -5,14 +5,20 @@
 //    extended to tet-node displacements u (#N by 3) minimising the harmonic (P1 Laplacian) energy
 //    with the embedded skin as a soft least-squares constraint and the skull wrap as a hard one:
 //        min_u  sum_e V_e |grad u|_e^2 + alpha sum_s |sum_k b_sk u_{t_s k} - D_i,s|^2
-//        u = 0 on cranium nodes,  u = jaw motion of shape i - X on mandible nodes
+//        u = 0 on fixed skull-wrap nodes,  u = (share of the) jaw motion of shape i on jaw nodes
+//    (the FEM's own Dirichlet set, fem/skull_constraints.hpp: seam blend, unsupported nodes free)
 //    alpha = skin_weight * trace(L) / trace(B^T B) (so skin_weight is dimensionless). The three
 //    axes decouple: one scalar SPD system (free nodes), factored once (PETSc KSP, default
 //    preonly + Cholesky, options prefix "activation_"), 156 right-hand sides.
-// 2. Per muscle tet e (tets with a muscle id) and blendshape i: F_ie = I + grad u_i, polar stretch
+// 2. Per actuated tet e and blendshape i: F_ie = I + grad u_i, polar stretch
 //    S_ie = sqrt(F^T F) with eigenvalues clamped to [min_stretch, max_stretch], stored as
 //    log S_ie (6 numbers: xx, yy, zz, xy, yz, xz).
 // 3. Blending: A_e(w) = exp(sum_i w_i log S_ie), symmetric positive definite by construction.
+//
+// Actuated tets = EVERY muscle-layer tet (region kMuscleLayer, between skull wrap and muscle wrap),
+// not only the tets carrying a muscle id: the muscle tubes are thin and hit only ~800 of 61,440
+// tets of the level-4 template, too few to move the face (the smile barely moved the skin). The
+// muscle id stays an anatomical tag for later per-muscle effects (paralysis, local materials).
 #include <Eigen/Core>
 #include <array>
 #include <filesystem>
@@ -22,12 +28,13 @@
 
 #include "core/mesh.hpp"
 #include "core/summary.hpp"
+#include "fem/skull_constraints.hpp"
 #include "lhm/head_model.hpp"
 
 namespace softdeca::fem {
 
 /// Version of the activation algorithm and of activation.h5's layout (part of the cache key).
-inline constexpr int kActivationVersion = 1;
+inline constexpr int kActivationVersion = 2;  // 2: all muscle-layer tets, skull constraints
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
@@ -45,7 +52,7 @@ struct ActivationOptions {
 };
 
 struct ActivationData {
-  Eigen::VectorXi muscle_tets;          ///< #M tet indices carrying a muscle id
+  Eigen::VectorXi actuated_tets;        ///< #M actuated tet indices: every muscle-layer tet
   std::vector<RowMatX6d> log_stretch;   ///< 52 entries, each #M by 6
   std::string model_hash;               ///< content hash of the model inputs (cache key)
   double seconds = 0.0;                 ///< precompute wall time (0 when loaded from the cache)
@@ -54,7 +61,7 @@ struct ActivationData {
   int clamped_stretches = 0;            ///< (tet, shape) pairs whose stretch was clamped
   double max_log_stretch = 0.0;         ///< max Frobenius norm of log S over all tets and shapes
 
-  /// Activation of muscle tet m (index into muscle_tets): exp(sum_i w_i log S_im).
+  /// Activation of actuated tet m (index into actuated_tets): exp(sum_i w_i log S_im).
   Eigen::Matrix3d blend(Eigen::Index m, const std::array<double, 52>& weights) const;
   Json to_json() const;
 };
@@ -62,18 +69,22 @@ struct ActivationData {
 /// Harmonic extension of skin displacements into the tet volume (step 1 above).
 ///   skin_disp   K entries, each #S by 3 (skin vertex displacements)
 ///   skull_disp  K entries, each #N by 3 (used on non-free nodes only)
+///   skull       Dirichlet classes (nullptr: the model's node_class)
 ///   returns     K entries, each #N by 3 node displacements
 std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
                                                  const std::vector<RowMatX3d>& skin_disp,
                                                  const std::vector<RowMatX3d>& skull_disp,
-                                                 const ActivationOptions& options = {});
+                                                 const ActivationOptions& options = {},
+                                                 const SkullConstraints* skull = nullptr);
 
 /// Steps 1-2 for the model's 52 blendshapes (PETSC_COMM_SELF: every rank computes its own copy).
-ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options = {});
+/// `skull`: the FEM's skull constraints (nullptr: build_skull_constraints with default options).
+ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options = {},
+                                  const SkullConstraints* skull = nullptr);
 
 /// Hex content hash of what the activation depends on (tets, labels, embedding, blendshapes, jaw,
-/// template and activation versions).
-std::string activation_model_hash(const lhm::HeadModel& model);
+/// skull constraints, template and activation versions).
+std::string activation_model_hash(const lhm::HeadModel& model, const SkullConstraints& skull);
 
 void save_activation(const ActivationData& data, const std::filesystem::path& file);
 /// Loads `file` if it exists and its hash equals `hash`; otherwise std::nullopt.
@@ -83,7 +94,8 @@ std::optional<ActivationData> load_activation(const std::filesystem::path& file,
 /// written there (when cache_file is non-empty).
 ActivationData load_or_compute_activation(const lhm::HeadModel& model,
                                           const std::filesystem::path& cache_file,
-                                          const ActivationOptions& options = {});
+                                          const ActivationOptions& options = {},
+                                          const SkullConstraints* skull = nullptr);
 
 /// Process-wide default cache file for HeadSimulator (empty: no cache). The simulate command sets
 /// it to HEAD_DIR/activation.h5 for a head folder; the sweep may set it per identity.

@@ -539,4 +539,13 @@ double Assembler::min_det_F(Vec u) {
   return global;
 }
 
+int Assembler::inverted_tets(Vec u) {
+  localize(u);
+  int local = 0, global = 0;
+  for (int lt = 0; lt < num_local_tets(); ++lt)
+    if (!(p1_deformation_gradient(shapes_[lt], element_positions(lt)).determinant() > 0.0)) ++local;
+  MPI_Allreduce(&local, &global, 1, MPI_INT, MPI_SUM, comm_);
+  return global;
+}
+
 }  // namespace softdeca::fem

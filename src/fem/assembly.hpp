@@ -74,6 +74,8 @@ class Assembler {
   void tet_fields(Vec u, std::vector<double>* det_F, std::vector<double>* psi);
   /// min over tets of det F (all ranks).
   double min_det_F(Vec u);
+  /// Number of tets with det F <= 0 (or non-finite) at u (collective).
+  int inverted_tets(Vec u);
 
   const AssemblyTimes& times() const { return times_; }
   int num_local_tets() const { return static_cast<int>(my_tets_.size()); }

@@ -65,7 +65,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   const std::string file = path.string();
   HeadScene sc;
   sc.file = path;
-  check_keys(t, {"kind", "head", "materials", "weights", "frames", "effects", "solver"}, file, "");
+  check_keys(t, {"kind", "head", "materials", "weights", "frames", "effects", "solver", "skull"}, file, "");
 
   // [head]
   const toml::table* head = table_at(t, "head", file, "head");
@@ -156,6 +156,17 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
       sc.project_psd = p->value<bool>().value();
     }
   }
+  // [skull]: how the skull wrap is constrained (fem/skull_constraints.hpp).
+  if (const toml::table* s = table_at(t, "skull", file, "skull")) {
+    check_keys(*s, {"seam_band", "max_bone_distance"}, file, "skull.");
+    sc.skull.seam_band = get_number(*s, "seam_band", sc.skull.seam_band, file, "skull.seam_band");
+    sc.skull.max_bone_distance =
+        get_number(*s, "max_bone_distance", sc.skull.max_bone_distance, file, "skull.max_bone_distance");
+    if (!(sc.skull.seam_band >= 0 && sc.skull.seam_band <= 20))
+      throw InputError(file, "skull.seam_band", "expected 0 <= seam_band <= 20 (skull-wrap edge lengths)");
+    if (!(sc.skull.max_bone_distance >= 0 && std::isfinite(sc.skull.max_bone_distance)))
+      throw InputError(file, "skull.max_bone_distance", "expected a finite number >= 0 (mm; 0 = off)");
+  }
   return sc;
 }
 
@@ -218,8 +229,8 @@ double percent_change(double now, double rest) { return rest != 0.0 ? 100.0 * (n
 double linear_fat_volume(const HeadSolver& solver, const RowMatX3d& linear, const std::array<double, 52>& w) {
   const lhm::HeadModel& h = solver.head();
   const RowMatX3d& X = h.tets.mesh.V;
-  const RowMatX3d skull = prescribe_skull_nodes(X, h.tets.node_class, jaw_motion(h, w)) - X;
-  const auto u = extend_skin_displacements(h, {linear - h.skin.V}, {skull});
+  const RowMatX3d skull = skull_displacements(h, solver.skull(), w);
+  const auto u = extend_skin_displacements(h, {linear - h.skin.V}, {skull}, {}, &solver.skull());
   return solver.fat_volume(X + u[0]);
 }
 
@@ -240,7 +251,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   const lhm::HeadModel model = obtain_head(sc, head_info);
   summary["head"] = head_info;
 
-  HeadSolver solver(model, sc.effects, comm, scene_file.string());
+  HeadSolver solver(model, sc.effects, comm, scene_file.string(), sc.skull);
   solver.set_project_psd(sc.project_psd);
   log::info("head: %d nodes, %d tets; effects built in %.2f s", model.tets.mesh.num_nodes(),
             model.tets.mesh.num_tets(), solver.build_seconds());
@@ -248,7 +259,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   const double rest_fat = solver.fat_volume(model.tets.mesh.V);
   const double rest_skin = enclosed_volume(model.skin);
   Json frames = Json::array();
-  bool all_converged = true;
+  bool all_converged = true, all_valid = true;
   int newton = 0, cutbacks = 0, load_steps = 0;
   double residual = 0.0, min_det = INFINITY, assembly = 0.0, linear_solve = 0.0, solve_seconds = 0.0;
   std::string reason;
@@ -266,6 +277,12 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     j["inverted_tets"] = std::count_if(det_F.begin(), det_F.end(), [](double d) { return !(d > 0.0); });
     const bool finite = r.skin.allFinite() && X.allFinite();
     if (!finite) j["converged"] = false;
+    // valid: converged AND usable (no inverted tet, finite); a converged but invalid frame is a failure.
+    const bool valid = j["converged"].get<bool>() && finite && j["inverted_tets"].get<long long>() == 0;
+    j["valid"] = valid;
+    if (j["converged"].get<bool>() && !valid)
+      log::warn("frame %s: converged but NOT valid (%lld inverted tets, min det F %.3g)", f.name.c_str(),
+                j["inverted_tets"].get<long long>(), r.stats.min_det_F);
     j["fat_volume_change_percent"] = percent_change(solver.fat_volume(X), rest_fat);
     j["linear_fat_volume_change_percent"] = percent_change(linear_fat_volume(solver, r.linear, f.weights), rest_fat);
     TriMesh skin = model.skin, lin = model.skin;
@@ -280,8 +297,8 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     j["mean_distance_to_linear_mm"] = to_lin.mean();
     j["max_distance_to_linear_mm"] = to_lin.maxCoeff();
     j["mean_distance_rest_to_linear_mm"] = rest_to_lin.mean();
-    log::info("frame %s: %s, %d Newton its, %d cutbacks, min det F %.3g, %.2f s", f.name.c_str(),
-              r.stats.snes_reason.c_str(), r.stats.newton_iterations, r.stats.cutbacks, r.stats.min_det_F,
+    log::info("frame %s: %s%s, %d Newton its, %d cutbacks, min det F %.3g, %.2f s", f.name.c_str(),
+              r.stats.snes_reason.c_str(), valid ? "" : " (INVALID)", r.stats.newton_iterations, r.stats.cutbacks, r.stats.min_det_F,
               r.stats.seconds);
     if (rank == 0) {
       write_obj(staged->path("skin_" + f.name + ".obj"), skin);
@@ -296,6 +313,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
                 {{"displacement", 3, std::vector<double>(U.data(), U.data() + U.size())}});
     }
     all_converged = all_converged && j["converged"].get<bool>();
+    all_valid = all_valid && valid;
     newton += r.stats.newton_iterations;
     cutbacks += r.stats.cutbacks;
     load_steps += r.stats.load_steps;
@@ -309,6 +327,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   }
   // Top level: the whole run (sums / extremes over frames; per-frame figures of the last frame).
   summary["converged"] = all_converged;
+  summary["valid"] = all_valid;
   summary["newton_iterations"] = newton;
   summary["load_steps"] = load_steps;
   summary["cutbacks"] = cutbacks;
@@ -333,7 +352,8 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     write_json_atomic(staged->path("summary.json"), summary);
     staged->commit();
   }
-  return all_converged ? kExitOk : kExitFailure;
+  if (all_converged && !all_valid) log::warn("converged, but some frames have inverted tets: exit code 1");
+  return all_converged && all_valid ? kExitOk : kExitFailure;
 }
 
 }  // namespace softdeca::fem

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "fem/sample_api.hpp"
+#include "fem/skull_constraints.hpp"
 #include "lhm/pipeline.hpp"
 
 namespace softdeca::fem {
@@ -31,6 +32,7 @@ struct HeadScene {
   std::vector<std::string> effects{"elasticity", "muscles", "jaw"};
   SolveControls controls;
   bool project_psd = false;
+  SkullConstraintOptions skull;           ///< [skull]: seam_band, max_bone_distance
 };
 
 /// Parses and validates a head scene (no model is built yet). InputError on bad input.

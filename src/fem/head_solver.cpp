@@ -45,7 +45,7 @@ void validate_head(const lhm::HeadModel& h) {
 }  // namespace
 
 HeadSolver::HeadSolver(const lhm::HeadModel& model, const std::vector<std::string>& effects, MPI_Comm comm,
-                       const std::string& source) {
+                       const std::string& source, const SkullConstraintOptions& skull) {
   Timer timer;
   auto fx = make_effects(effects, source);  // bad names fail before any work
   validate_head(model);
@@ -59,9 +59,10 @@ HeadSolver::HeadSolver(const lhm::HeadModel& model, const std::vector<std::strin
   }
   I.model.mesh = I.head.tets.mesh;
   const int N = I.model.mesh.num_nodes();
+  I.problem.skull = build_skull_constraints(I.head, skull, source);
   DirichletSet cranium{"cranium", {}}, mandible{"mandible", {}};
   for (int n = 0; n < N; ++n) {
-    const int c = I.head.tets.node_class[n];
+    const int c = I.problem.skull.node_class[n];
     if (c == lhm::kFreeNode) continue;
     (c == lhm::kMandibleNode ? I.problem.mandible_nodes : I.problem.cranium_nodes).push_back(n);
     auto& set = c == lhm::kMandibleNode ? mandible : cranium;
@@ -131,6 +132,7 @@ RowMatX3d HeadSolver::skin_from_nodes(const RowMatX3d& X) const {
 }
 
 const lhm::HeadModel& HeadSolver::head() const { return impl_->head; }
+const SkullConstraints& HeadSolver::skull() const { return impl_->problem.skull; }
 const std::vector<std::string>& HeadSolver::effect_names() const { return impl_->names; }
 double HeadSolver::build_seconds() const { return impl_->build_seconds; }
 
@@ -138,6 +140,7 @@ Json HeadSolver::report() const {
   Json j;
   j["effects"] = impl_->names;
   j["build_seconds"] = impl_->build_seconds;
+  j["skull"] = impl_->problem.skull.to_json();
   for (const auto& e : impl_->effects) {
     Json r = e.second->report();
     if (!r.empty()) j[e.first] = r;

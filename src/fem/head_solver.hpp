@@ -4,7 +4,8 @@
 //
 // Energy (DESIGN.md §4): fat tets  V Psi_fat(F);  muscle-layer tets without a muscle id
 // V Psi_muscle(F);  tets with a muscle id  det(A) V Psi_muscle,k_m(F A^-1) (effect "muscles");
-// skull-wrap nodes Dirichlet: cranium fixed, mandible rigid (effect "jaw"). Solved by fem-core's
+// skull-wrap nodes Dirichlet: cranium fixed, mandible rigid (effect "jaw"), blended across the
+// seam, unsupported wrap nodes free (skull_constraints.hpp). Solved by fem-core's
 // NonlinearSolver (SNES newtonls + continuation): activation and jaw ramp with s in [0, 1].
 #include <mpi.h>
 
@@ -14,6 +15,7 @@
 
 #include "core/summary.hpp"
 #include "fem/sample_api.hpp"
+#include "fem/skull_constraints.hpp"
 #include "lhm/head_model.hpp"
 
 namespace softdeca::fem {
@@ -21,8 +23,9 @@ namespace softdeca::fem {
 class HeadSolver {
  public:
   /// `effects`: names from effect_registry(); InputError(source, "effects") on unknown ones.
+  /// `skull`: how the skull wrap is constrained (seam blend, freed nodes; skull_constraints.hpp).
   HeadSolver(const lhm::HeadModel& model, const std::vector<std::string>& effects, MPI_Comm comm,
-             const std::string& source = "effects");
+             const std::string& source = "effects", const SkullConstraintOptions& skull = {});
   ~HeadSolver();
   HeadSolver(const HeadSolver&) = delete;
   HeadSolver& operator=(const HeadSolver&) = delete;
@@ -47,6 +50,8 @@ class HeadSolver {
   RowMatX3d skin_from_nodes(const RowMatX3d& X) const;
 
   const lhm::HeadModel& head() const;
+  /// The effective skull-wrap constraints (Dirichlet classes and jaw shares).
+  const SkullConstraints& skull() const;
   const std::vector<std::string>& effect_names() const;
   /// Per-effect reports (activation figures, ...), and the build time of the simulator (s).
   Json report() const;

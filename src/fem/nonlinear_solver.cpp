@@ -202,6 +202,13 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
   if (assembler_->gradient(u_, g)) VecNorm(g, NORM_2, &stats.residual_norm);
   VecDestroy(&g);
   stats.min_det_F = assembler_->min_det_F(u_);
+  stats.inverted_tets = assembler_->inverted_tets(u_);
+  // Converged to an equilibrium of the discrete energy is not enough: inverted elements make the
+  // state physically invalid (stable neo-Hookean has finite energy at det F <= 0).
+  stats.valid = stats.converged && stats.inverted_tets == 0 && std::isfinite(stats.residual_norm);
+  if (stats.converged && !stats.valid)
+    log::warn("converged, but the state is not valid: %d inverted tets (min det F %.3g)", stats.inverted_tets,
+              stats.min_det_F);
   stats.assembly_seconds = assembler_->times().assembly - assembly0;
   stats.seconds = total.seconds();
   return stats;

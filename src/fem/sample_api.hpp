@@ -38,6 +38,8 @@ struct SolveStats {
   std::string snes_reason;       ///< PETSc's SNESConvergedReason name of the last solve
   double residual_norm = 0.0;
   double min_det_F = 0.0;
+  int inverted_tets = 0;          ///< tets with det F <= 0 in the returned state
+  bool valid = false;             ///< converged, finite, and no inverted tet (the result is usable)
   double seconds = 0.0;
   double assembly_seconds = 0.0, linear_solve_seconds = 0.0;
   Json to_json() const;

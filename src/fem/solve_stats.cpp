@@ -14,6 +14,8 @@ Json SolveStats::to_json() const {
   j["snes_reason"] = snes_reason;
   j["residual_norm"] = residual_norm;
   j["min_det_F"] = min_det_F;
+  j["inverted_tets"] = inverted_tets;
+  j["valid"] = valid;
   j["wall_seconds"] = seconds;
   j["wall_seconds_split"] = {{"assembly", assembly_seconds},
                              {"linear_solve", linear_solve_seconds},

@@ -1,6 +1,6 @@
-# Head FEM on the real template (small level) and head scenes through the CLI.
+# Head FEM on the real template (level 4, one layer per tissue) and head scenes through the CLI.
 softdeca_add_test(NAME fem_head_template SOURCES test_head_template.cpp LIBS softdeca_fem LABELS unit pipeline
-  TIMEOUT 600)
+  TIMEOUT 300)
 softdeca_add_cli_test(NAME cli_simulate_head_bad_effect
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bad_effect.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_bad_effect
   EXIT 2 REGEX "unknown effect 'gravityy'.*elasticity, muscles, jaw")

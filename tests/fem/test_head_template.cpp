@@ -1,8 +1,11 @@
-// The head FEM on the real template at a small resolution (level 2, one layer per tissue):
-// rest state, jawOpen = 0.3 and mouthSmileLeft = 1 through the sweep's interface (HeadSimulator).
+// The head FEM on the real template: level 4 (the coarsest level whose wraps fit this head: at
+// levels 2-3 most skin vertices lie outside the tets and no tet carries a muscle), one layer per
+// tissue. The template and the solver (activation data included) are built once per program.
+// Rest state, mouthSmileLeft = 1 and jawOpen = 0.3 through HeadSolver.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <memory>
 #include <string>
 
 #include "fem/activation.hpp"
@@ -16,60 +19,86 @@ using namespace softdeca::fem;
 
 namespace {
 
-const lhm::HeadModel& small_head() {
-  static const lhm::HeadModel model = [] {
-    lhm::TemplateOptions o;
-    o.level = 2;
-    o.layers = 1;
-    return lhm::build_template(o);
-  }();
-  return model;
-}
-
 std::array<double, 52> weights(const char* text) { return lhm::parse_weights(text, "test"); }
 
 double mean_distance(const RowMatX3d& a, const RowMatX3d& b) { return (a - b).rowwise().norm().mean(); }
 
+int landmark_vertex(const lhm::HeadModel& m, const std::string& name) {
+  for (const auto& l : m.landmarks)
+    if (l.name == name) return l.skin_vertex;
+  return -1;
+}
+
 class HeadTemplate : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { petsc_ = new PetscSession(); }
-  static void TearDownTestSuite() { delete petsc_; }
+  static void SetUpTestSuite() {
+    petsc_ = new PetscSession();
+    lhm::TemplateOptions o;
+    o.level = 4;
+    o.layers = 1;
+    model_ = new lhm::HeadModel(lhm::build_template(o));
+    solver_ = new HeadSolver(*model_, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  }
+  static void TearDownTestSuite() {
+    delete solver_;
+    delete model_;
+    delete petsc_;
+  }
+  static void expect_valid(const SampleResult& r) {
+    EXPECT_TRUE(r.stats.converged) << r.stats.snes_reason;
+    EXPECT_TRUE(r.stats.valid);
+    EXPECT_GT(r.stats.min_det_F, 0.0);
+    EXPECT_EQ(r.stats.inverted_tets, 0);
+    EXPECT_TRUE(r.skin.allFinite());
+  }
   static PetscSession* petsc_;
+  static lhm::HeadModel* model_;
+  static HeadSolver* solver_;
 };
 PetscSession* HeadTemplate::petsc_ = nullptr;
+lhm::HeadModel* HeadTemplate::model_ = nullptr;
+HeadSolver* HeadTemplate::solver_ = nullptr;
 
 }  // namespace
 
-TEST_F(HeadTemplate, RestStateAndActivationAtZeroWeights) {
-  const lhm::HeadModel& m = small_head();
-  const ActivationData act = compute_activation(m);
-  ASSERT_GT(act.muscle_tets.size(), 0);
-  const std::array<double, 52> zero{};
-  for (Eigen::Index e = 0; e < act.muscle_tets.size(); ++e)
-    ASSERT_EQ((act.blend(e, zero) - Eigen::Matrix3d::Identity()).norm(), 0.0);
-  HeadSolver s(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
-  const SampleResult r = s.solve(HeadMaterials{}, zero);
-  EXPECT_TRUE(r.stats.converged);
+TEST_F(HeadTemplate, EveryMuscleLayerTetIsActuated) {
+  const lhm::HeadModel& m = *model_;
+  const Json r = solver_->report();
+  const long long muscle_layer = (m.tets.region.array() == lhm::kMuscleLayer).count();
+  const long long with_id = (m.tets.muscle.array() >= 0).count();
+  ASSERT_GT(muscle_layer, 0);
+  EXPECT_EQ(r["muscles"]["actuated_tets"].get<long long>(), muscle_layer);
+  EXPECT_GT(muscle_layer, 4 * with_id);  // the muscle ids alone would actuate far fewer tets
+  // The seam between cranium and mandible is blended, not a hard cut.
+  EXPECT_GT(r["skull"]["blended_nodes"].get<int>(), 0);
+}
+
+TEST_F(HeadTemplate, RestStateIsExact) {
+  const lhm::HeadModel& m = *model_;
+  const SampleResult r = solver_->solve(HeadMaterials{}, std::array<double, 52>{});
+  expect_valid(r);
   EXPECT_LT(r.stats.residual_norm, 1e-12);
   EXPECT_LT((r.skin - m.skin.V).cwiseAbs().maxCoeff(), 1e-9);  // mm: round-off
   EXPECT_EQ((r.linear - m.skin.V).cwiseAbs().maxCoeff(), 0.0);
 }
 
-TEST_F(HeadTemplate, JawOpenAndSmileConvergeTowardTheLinearRig) {
-  const lhm::HeadModel& m = small_head();
-  HeadSimulator sim(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
-  for (const char* text : {"jawOpen=0.3", "mouthSmileLeft=1"}) {
-    SCOPED_TRACE(text);
-    const SampleResult r = sim.solve(HeadMaterials{}, weights(text));
-    EXPECT_TRUE(r.stats.converged) << r.stats.snes_reason;
-    EXPECT_GT(r.stats.min_det_F, 0.0);
-    EXPECT_TRUE(r.skin.allFinite());
-    const double moved = (r.skin - m.skin.V).rowwise().norm().maxCoeff();
-    EXPECT_GT(moved, 0.5);  // mm: the face did move
-    if (std::string(text).rfind("mouthSmile", 0) == 0) {  // the muscles pull toward the rig's smile
-      const double rest_to_linear = mean_distance(m.skin.V, r.linear);
-      const double sim_to_linear = mean_distance(r.skin, r.linear);
-      EXPECT_LT(sim_to_linear, rest_to_linear) << "the simulated skin should move toward the linear rig";
-    }
-  }
+TEST_F(HeadTemplate, SmileMovesTheSkinTowardTheLinearRig) {
+  const lhm::HeadModel& m = *model_;
+  const SampleResult r = solver_->solve(HeadMaterials{}, weights("mouthSmileLeft=1"));
+  expect_valid(r);
+  const double rest_to_linear = mean_distance(m.skin.V, r.linear);
+  const double sim_to_linear = mean_distance(r.skin, r.linear);
+  ASSERT_GT(rest_to_linear, 0.1);  // mm: the rig's smile is not trivial
+  EXPECT_LT(sim_to_linear, 0.75 * rest_to_linear) << "rest to linear " << rest_to_linear;
+}
+
+TEST_F(HeadTemplate, JawOpenOpensTheMouth) {
+  const lhm::HeadModel& m = *model_;
+  const int lip = landmark_vertex(m, "lower_lip");
+  ASSERT_GE(lip, 0);
+  const SampleResult r = solver_->solve(HeadMaterials{}, weights("jawOpen=0.3"));
+  expect_valid(r);
+  const double down = m.skin.V(lip, 1) - r.skin(lip, 1);  // +Y is up
+  EXPECT_GT(down, 3.0) << "mm";
+  EXPECT_LT(down, 30.0) << "mm";
 }

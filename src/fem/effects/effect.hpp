@@ -21,6 +21,7 @@
 #include "core/summary.hpp"
 #include "fem/model.hpp"
 #include "fem/sample_api.hpp"
+#include "fem/skull_constraints.hpp"
 #include "lhm/head_model.hpp"
 
 namespace softdeca::fem {
@@ -30,8 +31,9 @@ struct HeadProblem {
   const lhm::HeadModel& head;
   ElasticModel& model;
   MPI_Comm comm;
-  std::vector<int> cranium_nodes;   ///< fixed skull-wrap nodes
-  std::vector<int> mandible_nodes;  ///< skull-wrap nodes on the mandible (rigid jaw motion)
+  SkullConstraints skull;           ///< effective Dirichlet classes and jaw shares (skull_constraints.hpp)
+  std::vector<int> cranium_nodes;   ///< fixed skull-wrap nodes (jaw share 0)
+  std::vector<int> mandible_nodes;  ///< skull-wrap nodes following (a share of) the jaw motion
   /// Material slots in model.materials / model.tet_material.
   static constexpr int kFatMaterial = 0, kMuscleMaterial = 1, kActuatedMaterial = 2;
 };

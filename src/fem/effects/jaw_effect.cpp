@@ -1,5 +1,7 @@
 // Effect "jaw": the mandible nodes of the skull wrap follow the rigid jaw motion of the jaw
-// weights (fem/jaw.hpp), ramped by the load parameter s. Without this effect they stay at rest.
+// weights (fem/jaw.hpp), ramped by the load parameter s; nodes in the band around the
+// cranium/mandible seam follow a share t of it (fem/skull_constraints.hpp), so the tets across the
+// seam are not torn. Without this effect they stay at rest.
 #include "fem/effects/effect.hpp"
 #include "fem/jaw.hpp"
 
@@ -10,12 +12,9 @@ class Jaw : public HeadEffect {
  public:
   void begin_sample(HeadProblem&, const SampleSetup& s) override { weights_ = s.weights; }
   void apply(double s, HeadProblem& p) override {
-    const RigidMotion motion = jaw_motion(p.head, weights_, s);
-    const RowMatX3d& X = p.model.mesh.V;
-    for (int n : p.mandible_nodes) {
-      const Eigen::Vector3d d = motion.apply(X.row(n).transpose()) - X.row(n).transpose();
-      p.model.prescribed_u.segment<3>(3 * n) = d;
-    }
+    if (!has_jaw_motion(weights_)) return;
+    const RowMatX3d u = skull_displacements(p.head, p.skull, weights_, s);
+    for (int n : p.mandible_nodes) p.model.prescribed_u.segment<3>(3 * n) = u.row(n).transpose();
   }
 
  private:

@@ -1,0 +1,126 @@
+#include "fem/skull_constraints.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "fem/jaw.hpp"
+
+namespace softdeca::fem {
+
+Json SkullConstraints::to_json() const {
+  Json j;
+  j["edge_length_mm"] = edge_length;
+  j["freed_nodes"] = freed_nodes;
+  j["blended_nodes"] = blended_nodes;
+  j["fixed_nodes"] = (node_class.array() == lhm::kCraniumNode).count();
+  j["jaw_nodes"] = (node_class.array() == lhm::kMandibleNode).count();
+  return j;
+}
+
+namespace {
+
+double mean_edge_length(const TriMesh& m) {
+  double sum = 0.0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) sum += (m.V.row(m.F(f, k)) - m.V.row(m.F(f, (k + 1) % 3))).norm();
+  return m.F.rows() ? sum / (3.0 * m.F.rows()) : 0.0;
+}
+
+/// Distance from each point of P (#P by 3) to the nearest row of Q (#Q by 3); +inf when Q is empty.
+Eigen::VectorXd nearest_distance(const RowMatX3d& P, const RowMatX3d& Q) {
+  Eigen::VectorXd d = Eigen::VectorXd::Constant(P.rows(), std::numeric_limits<double>::infinity());
+  for (Eigen::Index i = 0; i < P.rows(); ++i)
+    if (Q.rows()) d[i] = std::sqrt((Q.rowwise() - P.row(i)).rowwise().squaredNorm().minCoeff());
+  return d;
+}
+
+RowMatX3d rows_of(const RowMatX3d& X, const std::vector<int>& idx) {
+  RowMatX3d out(static_cast<Eigen::Index>(idx.size()), 3);
+  for (std::size_t k = 0; k < idx.size(); ++k) out.row(static_cast<Eigen::Index>(k)) = X.row(idx[k]);
+  return out;
+}
+
+double smoothstep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+}  // namespace
+
+SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const SkullConstraintOptions& o,
+                                         const std::string& source) {
+  if (!(o.seam_band >= 0.0) || !std::isfinite(o.seam_band))
+    throw InputError(source, "seam_band", "must be a finite number >= 0 (skull-wrap edge lengths)");
+  if (!(o.max_bone_distance >= 0.0) || !std::isfinite(o.max_bone_distance))
+    throw InputError(source, "max_bone_distance", "must be a finite number >= 0 (mm; 0 = off)");
+  const RowMatX3d& X = model.tets.mesh.V;
+  const Eigen::Index N = X.rows();
+  SkullConstraints c;
+  c.node_class = model.tets.node_class;
+  c.jaw_fraction = Eigen::VectorXd::Zero(N);
+  c.edge_length = mean_edge_length(model.skull_wrap);
+  std::vector<int> cranium, mandible;
+  for (Eigen::Index n = 0; n < N; ++n) {
+    if (c.node_class[n] == lhm::kCraniumNode) cranium.push_back(static_cast<int>(n));
+    if (c.node_class[n] == lhm::kMandibleNode) mandible.push_back(static_cast<int>(n));
+  }
+  // 2. wrap nodes not supported by bone become unknowns.
+  if (o.max_bone_distance > 0.0 && model.skull.V.rows()) {
+    std::vector<int> wrap = cranium;
+    wrap.insert(wrap.end(), mandible.begin(), mandible.end());
+    const Eigen::VectorXd d = nearest_distance(rows_of(X, wrap), model.skull.V);
+    for (std::size_t k = 0; k < wrap.size(); ++k)
+      if (d[static_cast<Eigen::Index>(k)] > o.max_bone_distance) {
+        c.node_class[wrap[k]] = lhm::kFreeNode;
+        ++c.freed_nodes;
+      }
+    auto still = [&](const std::vector<int>& v, int cls) {
+      std::vector<int> r;
+      for (int n : v)
+        if (c.node_class[n] == cls) r.push_back(n);
+      return r;
+    };
+    cranium = still(cranium, lhm::kCraniumNode);
+    mandible = still(mandible, lhm::kMandibleNode);
+  }
+  // 1. jaw share: 1 on the mandible, 0 on the cranium, smooth across the seam.
+  for (int n : mandible) c.jaw_fraction[n] = 1.0;
+  const double w = o.seam_band * c.edge_length;
+  if (w > 0.0 && !cranium.empty() && !mandible.empty()) {
+    const Eigen::VectorXd d_to_cranium = nearest_distance(rows_of(X, mandible), rows_of(X, cranium));
+    const Eigen::VectorXd d_to_mandible = nearest_distance(rows_of(X, cranium), rows_of(X, mandible));
+    const double h2 = 0.5 * c.edge_length;
+    for (std::size_t k = 0; k < mandible.size(); ++k)
+      c.jaw_fraction[mandible[k]] = smoothstep((d_to_cranium[static_cast<Eigen::Index>(k)] - h2 + w) / (2.0 * w));
+    for (std::size_t k = 0; k < cranium.size(); ++k)
+      c.jaw_fraction[cranium[k]] = smoothstep((-(d_to_mandible[static_cast<Eigen::Index>(k)] - h2) + w) / (2.0 * w));
+  }
+  // Nodes with a share of the jaw motion form the moving set; the rest of the wrap is fixed.
+  for (Eigen::Index n = 0; n < N; ++n) {
+    if (c.node_class[n] == lhm::kFreeNode) continue;
+    c.node_class[n] = c.jaw_fraction[n] > 0.0 ? lhm::kMandibleNode : lhm::kCraniumNode;
+    if (c.jaw_fraction[n] > 0.0 && c.jaw_fraction[n] < 1.0) ++c.blended_nodes;
+  }
+  return c;
+}
+
+RowMatX3d skull_displacements(const lhm::HeadModel& model, const SkullConstraints& c,
+                              const std::array<double, 52>& weights, double scale) {
+  const RowMatX3d& X = model.tets.mesh.V;
+  RowMatX3d u = RowMatX3d::Zero(X.rows(), 3);
+  if (!has_jaw_motion(weights)) return u;
+  const RigidMotion full = jaw_motion(model, weights, scale);
+  for (Eigen::Index n = 0; n < X.rows(); ++n) {
+    const double t = c.jaw_fraction[n];
+    if (c.node_class[n] != lhm::kMandibleNode || t <= 0.0) continue;
+    const RigidMotion m = t >= 1.0 ? full : jaw_motion(model, weights, scale * t);
+    u.row(n) = (m.apply(X.row(n).transpose()) - X.row(n).transpose()).transpose();
+  }
+  return u;
+}
+
+}  // namespace softdeca::fem

@@ -1,0 +1,47 @@
+#pragma once
+// The FEM's Dirichlet set on the skull wrap (DESIGN.md §4), built from the model's node classes
+// (lhm::TetLayers::node_class, i.e. skull_wrap_part) and geometry.
+//
+// Why not simply "cranium fixed, mandible rigid": the skull wrap bridges the upper and lower
+// teeth and lips at the mouth, so a hard cranium/mandible seam tears the tets across it apart when
+// the jaw rotates (jawOpen = 1 is 20 degrees): the demo scene ended with 48 inverted tets. Instead
+//   1. seam blend: every skull-wrap node follows a share t of the jaw motion, t = smoothstep of its
+//      signed distance to the seam over a band of half width h * seam_band (h = mean skull-wrap edge
+//      length):  s = +(d_cranium - h/2) on mandible nodes, -(d_mandible - h/2) on cranium nodes,
+//      t = smoothstep((s + w) / (2 w)), w = h * seam_band  (t = 1 on the mandible far from the seam,
+//      0 on the cranium far from it). The prescribed position is the jaw motion of weights t*s*w.
+//   2. unsupported nodes: skull-wrap nodes farther than max_bone_distance (mm) from every skull
+//      vertex (the wrap spanning the mouth gap, not on bone) become free nodes (kFreeNode).
+#include <Eigen/Core>
+#include <array>
+
+#include "core/mesh.hpp"
+#include "core/summary.hpp"
+#include "lhm/head_model.hpp"
+
+namespace softdeca::fem {
+
+struct SkullConstraintOptions {
+  double seam_band = 1.5;          ///< half width of the seam blend, in skull-wrap edge lengths (>= 0; 0: hard seam)
+  double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
+};
+
+struct SkullConstraints {
+  Eigen::VectorXi node_class;    ///< #N effective NodeClass (kFreeNode, kCraniumNode, kMandibleNode)
+  Eigen::VectorXd jaw_fraction;  ///< #N share t in [0, 1] of the jaw motion (0 on free and fixed nodes)
+  double edge_length = 0.0;      ///< mean skull-wrap edge length h (mm)
+  int freed_nodes = 0;           ///< wrap nodes made free (far from bone)
+  int blended_nodes = 0;         ///< wrap nodes with 0 < t < 1
+  Json to_json() const;
+};
+
+/// Throws InputError(source, "seam_band" / "max_bone_distance") on negative or non-finite options.
+SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const SkullConstraintOptions& options = {},
+                                         const std::string& source = "skull");
+
+/// Node displacements (#N by 3) of the constrained nodes for the jaw weights scaled by `scale`:
+/// node n moves by jaw_motion(weights, scale * t_n); zero rows on free and fixed nodes.
+RowMatX3d skull_displacements(const lhm::HeadModel& model, const SkullConstraints& c,
+                              const std::array<double, 52>& weights, double scale = 1.0);
+
+}  // namespace softdeca::fem
