@@ -260,7 +260,12 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
       Eigen::Matrix3d Ds = Dm;
       for (int a = 0; a < 3; ++a) Ds.col(a) += (u[i].row(t[a + 1]) - u[i].row(t[0])).transpose();
       const Eigen::Matrix3d F = Ds * Dm_inv;
-      if (F.determinant() <= 0.0) ++data.inverted_tets;
+      // An inverted extension (det F <= 0: the skin constraint could not be met smoothly, e.g. at
+      // the lips, whose vertices partly embed on the skull wrap) is no shape to target: rest shape.
+      if (!(F.determinant() > 0.0)) {
+        ++data.inverted_tets;
+        continue;
+      }
       bool clamped = false;
       const Eigen::Matrix3d S = polar_stretch(F, options.min_stretch, options.max_stretch, &clamped);
       if (clamped) ++data.clamped_stretches;

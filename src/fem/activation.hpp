@@ -34,7 +34,7 @@
 namespace softdeca::fem {
 
 /// Version of the activation algorithm and of activation.h5's layout (part of the cache key).
-inline constexpr int kActivationVersion = 2;  // 2: all muscle-layer tets, skull constraints
+inline constexpr int kActivationVersion = 3;  // 2: all muscle-layer tets, skull constraints; 3: inverted -> rest
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
@@ -57,7 +57,7 @@ struct ActivationData {
   std::string model_hash;               ///< content hash of the model inputs (cache key)
   double seconds = 0.0;                 ///< precompute wall time (0 when loaded from the cache)
   bool from_cache = false;
-  int inverted_tets = 0;                ///< (tet, shape) pairs whose extension had det F <= 0
+  int inverted_tets = 0;                ///< (tet, shape) pairs whose extension had det F <= 0 (target: rest shape)
   int clamped_stretches = 0;            ///< (tet, shape) pairs whose stretch was clamped
   double max_log_stretch = 0.0;         ///< max Frobenius norm of log S over all tets and shapes
 
