@@ -22,7 +22,7 @@
 namespace softdeca::fem {
 
 struct SkullConstraintOptions {
-  double seam_band = 1.5;          ///< half width of the seam blend, in skull-wrap edge lengths (>= 0; 0: hard seam)
+  double seam_band = 4.0;          ///< half width of the seam blend, in skull-wrap edge lengths (>= 0; 0: hard seam)
   double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
 };
 
