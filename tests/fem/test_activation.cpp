@@ -105,7 +105,7 @@ TEST(Activation, CacheRoundTripAndStaleness) {
   EXPECT_EQ(a.actuated_tets, b.actuated_tets);
   // A changed model is stale: recomputed.
   m.blendshapes.deltas[10](0, 0) += 1.0;
-  EXPECT_FALSE(load_activation(file, activation_model_hash(m)).has_value());
+  EXPECT_FALSE(load_activation(file, activation_model_hash(m, build_skull_constraints(m))).has_value());
   const ActivationData c = load_or_compute_activation(m, file);
   EXPECT_FALSE(c.from_cache);
   std::filesystem::remove_all(dir);
