@@ -268,7 +268,10 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
       }
       bool clamped = false;
       const Eigen::Matrix3d S = polar_stretch(F, options.min_stretch, options.max_stretch, &clamped);
-      if (clamped) ++data.clamped_stretches;
+      if (clamped) {  // stretch beyond [min, max]: as ill-conditioned as an inversion, rest shape
+        ++data.clamped_stretches;
+        continue;
+      }
       const Vec6 L = sym_log(S);
       data.log_stretch[i].row(m) = L.transpose();
       const double norm = std::sqrt(L.head<3>().squaredNorm() + 2.0 * L.tail<3>().squaredNorm());

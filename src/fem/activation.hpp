@@ -34,7 +34,7 @@
 namespace softdeca::fem {
 
 /// Version of the activation algorithm and of activation.h5's layout (part of the cache key).
-inline constexpr int kActivationVersion = 3;  // 2: all muscle-layer tets, skull constraints; 3: inverted -> rest
+inline constexpr int kActivationVersion = 4;  // 2: all muscle-layer tets, skull constraints; 3: inverted -> rest
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
