@@ -11,8 +11,9 @@
 //    axes decouple: one scalar SPD system (free nodes), factored once (PETSc KSP, default
 //    preonly + Cholesky, options prefix "activation_"), 156 right-hand sides.
 // 2. Per actuated tet e and blendshape i: F_ie = I + grad u_i, polar stretch
-//    S_ie = sqrt(F^T F) with eigenvalues clamped to [min_stretch, max_stretch], stored as
-//    log S_ie (6 numbers: xx, yy, zz, xy, yz, xz).
+//    S_ie = sqrt(F^T F), stored as log S_ie (6 numbers: xx, yy, zz, xy, yz, xz). Pairs whose
+//    extension is inverted (det F <= 0) or whose stretch leaves [min_stretch, max_stretch] are
+//    ill-conditioned (skin constraints the volume cannot meet, at the lips): log S = 0 (rest shape).
 // 3. Blending: A_e(w) = exp(sum_i w_i log S_ie), symmetric positive definite by construction.
 //
 // Actuated tets = EVERY muscle-layer tet (region kMuscleLayer, between skull wrap and muscle wrap),
@@ -34,7 +35,7 @@
 namespace softdeca::fem {
 
 /// Version of the activation algorithm and of activation.h5's layout (part of the cache key).
-inline constexpr int kActivationVersion = 4;  // 2: all muscle-layer tets, skull constraints; 3: inverted -> rest
+inline constexpr int kActivationVersion = 4;  // 2: all muscle-layer tets, skull constraints; 3/4: inverted/clamped -> rest
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
@@ -58,7 +59,7 @@ struct ActivationData {
   double seconds = 0.0;                 ///< precompute wall time (0 when loaded from the cache)
   bool from_cache = false;
   int inverted_tets = 0;                ///< (tet, shape) pairs whose extension had det F <= 0 (target: rest shape)
-  int clamped_stretches = 0;            ///< (tet, shape) pairs whose stretch was clamped
+  int clamped_stretches = 0;            ///< (tet, shape) pairs outside the stretch range (target: rest shape)
   double max_log_stretch = 0.0;         ///< max Frobenius norm of log S over all tets and shapes
 
   /// Activation of actuated tet m (index into actuated_tets): exp(sum_i w_i log S_im).
