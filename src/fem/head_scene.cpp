@@ -20,19 +20,6 @@
 namespace softdeca::fem {
 namespace {
 
-const toml::table* table_at(const toml::table& t, const char* key, const std::string& file, const std::string& field) {
-  const toml::node* n = t.get(key);
-  if (!n) return nullptr;
-  if (!n->is_table()) throw InputError(file, field, "expected a table");
-  return n->as_table();
-}
-std::string string_at(const toml::table& t, const char* key, const std::string& fallback, const std::string& file,
-                      const std::string& field) {
-  const toml::node* n = t.get(key);
-  if (!n) return fallback;
-  if (!n->is_string()) throw InputError(file, field, "expected a string");
-  return n->value<std::string>().value();
-}
 int int_at(const toml::table& t, const char* key, int fallback, int lo, int hi, const std::string& file,
            const std::string& field) {
   const toml::node* n = t.get(key);
@@ -68,16 +55,16 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   check_keys(t, {"kind", "head", "materials", "weights", "frames", "effects", "solver", "skull"}, file, "");
 
   // [head]
-  const toml::table* head = table_at(t, "head", file, "head");
+  const toml::table* head = get_table(t, "head", file, "head");
   if (!head) throw InputError(file, "head", "missing [head] table (model = \"template\" or a model folder)");
   check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache"}, file, "head.");
-  sc.head = string_at(*head, "model", "template", file, "head.model");
+  sc.head = get_string_or(*head, "model", "template", file, "head.model");
   sc.template_options.level = int_at(*head, "level", sc.template_options.level, 1, 6, file, "head.level");
   sc.template_options.layers = int_at(*head, "layers", sc.template_options.layers, 1, 8, file, "head.layers");
   sc.template_options.skin_edge_mm = get_number(*head, "skin_edge_mm", sc.template_options.skin_edge_mm, file, "head.skin_edge_mm");
   if (!(sc.template_options.skin_edge_mm >= 0.5 && sc.template_options.skin_edge_mm <= 20.0))
     throw InputError(file, "head.skin_edge_mm", "expected 0.5..20 mm");
-  sc.cache = string_at(*head, "cache", "", file, "head.cache");
+  sc.cache = get_string_or(*head, "cache", "", file, "head.cache");
   if (sc.head != "template") {
     if (!std::filesystem::exists(std::filesystem::path(sc.head) / "model.h5"))
       throw InputError(file, "head.model", "'" + sc.head + "' is neither \"template\" nor a folder with model.h5");
@@ -86,11 +73,11 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   }
 
   // [materials]
-  if (const toml::table* m = table_at(t, "materials", file, "materials")) {
+  if (const toml::table* m = get_table(t, "materials", file, "materials")) {
     check_keys(*m, {"fat", "muscle", "muscle_strength"}, file, "materials.");
-    if (const toml::table* f = table_at(*m, "fat", file, "materials.fat"))
+    if (const toml::table* f = get_table(*m, "fat", file, "materials.fat"))
       sc.materials.fat = parse_material(*f, sc.materials.fat, file, "materials.fat");
-    if (const toml::table* f = table_at(*m, "muscle", file, "materials.muscle"))
+    if (const toml::table* f = get_table(*m, "muscle", file, "materials.muscle"))
       sc.materials.muscle = parse_material(*f, sc.materials.muscle, file, "materials.muscle");
     sc.materials.muscle_strength = get_number(*m, "muscle_strength", 1.0, file, "materials.muscle_strength");
     if (!(sc.materials.muscle_strength > 0.0 && sc.materials.muscle_strength <= 100.0))
@@ -113,7 +100,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
       check_keys(*ft, {"name", "weights"}, file, field + ".");
       char def[32];
       std::snprintf(def, sizeof def, "frame_%03zu", i);
-      HeadFrame f{string_at(*ft, "name", def, file, field + ".name"), {}};
+      HeadFrame f{get_string_or(*ft, "name", def, file, field + ".name"), {}};
       for (char c : f.name)
         if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-'))
           throw InputError(file, field + ".name", "expected letters, digits, '_' or '-' (used in file names)");
@@ -139,7 +126,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   make_effects(sc.effects, file);  // unknown names fail here, before any work
 
   // [solver]
-  if (const toml::table* s = table_at(t, "solver", file, "solver")) {
+  if (const toml::table* s = get_table(t, "solver", file, "solver")) {
     check_keys(*s, {"initial_step", "min_step", "rtol", "atol", "max_newton", "project_psd"}, file, "solver.");
     SolveControls& c = sc.controls;
     c.initial_step = get_number(*s, "initial_step", c.initial_step, file, "solver.initial_step");
@@ -157,7 +144,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
     }
   }
   // [skull]: how the skull wrap is constrained (fem/skull_constraints.hpp).
-  if (const toml::table* s = table_at(t, "skull", file, "skull")) {
+  if (const toml::table* s = get_table(t, "skull", file, "skull")) {
     check_keys(*s, {"seam_band", "max_bone_distance"}, file, "skull.");
     sc.skull.seam_band = get_number(*s, "seam_band", sc.skull.seam_band, file, "skull.seam_band");
     sc.skull.max_bone_distance =

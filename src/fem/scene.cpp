@@ -114,7 +114,6 @@ MaterialParams parse_material(const toml::table& t, const MaterialParams& defaul
 
 // ---------------------------------------------------------------- kind = "mesh"
 
-namespace {
 const toml::table* get_table(const toml::table& t, const char* key, const std::string& file, const std::string& field) {
   const toml::node* n = t.get(key);
   if (!n) return nullptr;
@@ -126,6 +125,13 @@ std::string get_string(const toml::table& t, const char* key, const std::string&
   if (!n || !n->is_string()) throw InputError(file, field, "expected a string");
   return n->value<std::string>().value();
 }
+std::string get_string_or(const toml::table& t, const char* key, const std::string& fallback, const std::string& file,
+                          const std::string& field) {
+  if (!t.get(key)) return fallback;
+  return get_string(t, key, file, field);
+}
+
+namespace {
 std::string names_of(const std::map<std::string, BoundarySet>& sets) {
   std::string s;
   for (const auto& [k, v] : sets) s += (s.empty() ? "" : ", ") + k;

@@ -32,6 +32,14 @@ SceneRunner find_scene_runner(const std::string& kind, const std::filesystem::pa
 
 // ---- TOML helpers shared by scene parsers ----
 
+/// [key] as a table (nullptr if absent); InputError(file, field) if it is not a table.
+const toml::table* get_table(const toml::table& t, const char* key, const std::string& file, const std::string& field);
+/// key as a string; InputError(file, field) if absent or not a string.
+std::string get_string(const toml::table& t, const char* key, const std::string& file, const std::string& field);
+/// key as a string, `fallback` if absent; InputError(file, field) if not a string.
+std::string get_string_or(const toml::table& t, const char* key, const std::string& fallback, const std::string& file,
+                          const std::string& field);
+
 /// Throws InputError(file, prefix + key) for a key of `t` not in `allowed`.
 void check_keys(const toml::table& t, std::initializer_list<const char*> allowed, const std::string& file,
                 const std::string& prefix);
