@@ -136,7 +136,9 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
     double V = 0.0;
     const Eigen::RowVector4i t = T.row(e);
     const Eigen::Matrix<double, 4, 3> G = basis_gradients(X, t, &V);
-    const Eigen::Matrix4d Ke = V * G * G.transpose();
+    static const double fat_w = getenv("SD_FATW") ? atof(getenv("SD_FATW")) : 1.0;
+    const double kw = model.tets.region[e] == lhm::kFat ? fat_w : 1.0;
+    const Eigen::Matrix4d Ke = kw * V * G * G.transpose();
     for (int a = 0; a < 4; ++a)
       for (int b = 0; b < 4; ++b) lap.emplace_back(t[a], t[b], Ke(a, b));
   }
@@ -149,7 +151,7 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
   Eigen::SparseMatrix<double, Eigen::RowMajor> L(N, N), BtB(N, N);
   L.setFromTriplets(lap.begin(), lap.end());
   BtB.setFromTriplets(bb.begin(), bb.end());
-  const double alpha = options.skin_weight * L.diagonal().sum() / std::max(BtB.diagonal().sum(), 1e-300);
+  const double alpha = (getenv("SD_SKINW") ? atof(getenv("SD_SKINW")) : options.skin_weight) * L.diagonal().sum() / std::max(BtB.diagonal().sum(), 1e-300);
   const Eigen::SparseMatrix<double, Eigen::RowMajor> Q = L + alpha * BtB;
 
   // Free / prescribed split.
@@ -246,7 +248,7 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
   ActivationData data;
   std::vector<int> mt;
   for (Eigen::Index e = 0; e < model.tets.region.size(); ++e)
-    if (model.tets.region[e] == lhm::kMuscleLayer) mt.push_back(static_cast<int>(e));
+    if (model.tets.region[e] == lhm::kMuscleLayer || getenv("SD_ALL")) mt.push_back(static_cast<int>(e));
   data.actuated_tets = Eigen::Map<Eigen::VectorXi>(mt.data(), static_cast<Eigen::Index>(mt.size()));
   const Eigen::Index M = data.actuated_tets.size();
   data.log_stretch.assign(52, RowMatX6d::Zero(M, 6));
@@ -272,7 +274,8 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
         ++data.clamped_stretches;
         continue;
       }
-      const Vec6 L = sym_log(S);
+      static const double fatf = getenv("SD_FATF") ? atof(getenv("SD_FATF")) : 1.0;
+      const Vec6 L = sym_log(S) * (model.tets.region[data.actuated_tets[m]] == lhm::kFat ? fatf : 1.0);
       data.log_stretch[i].row(m) = L.transpose();
       const double norm = std::sqrt(L.head<3>().squaredNorm() + 2.0 * L.tail<3>().squaredNorm());
       data.max_log_stretch = std::max(data.max_log_stretch, norm);

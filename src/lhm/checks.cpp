@@ -3,6 +3,7 @@
 // (tissue depths outside the forensic ranges, poor tet quality) go to "warnings".
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <optional>
 #include <string>
@@ -126,6 +127,34 @@ Json nesting(const char* inner_name, const TriMesh& inner, const char* outer_nam
           {"inner_vertices_outside", outside}, {"ok", !cross && outside == 0}};
 }
 
+/// Bone outside the skull wrap (build_wraps keeps the skull wrap below the visible skin, so bone
+/// closer to the skin than the clearance pokes out): counts per part and the deepest point. A
+/// warning, not a problem: that bone counts as soft tissue in the FEM.
+Json skull_outside_wrap(const HeadModel& m, const SurfaceQuery& q_skull_wrap, std::vector<std::string>& warnings) {
+  static const char* kPart[] = {"cranium", "mandible", "upper_teeth", "lower_teeth"};
+  int count[4] = {0, 0, 0, 0}, total = 0;
+  double depth = 0.0;
+  for (int v = 0; v < m.skull.num_vertices(); ++v) {
+    const Eigen::Vector3d p = m.skull.V.row(v).transpose();
+    if (q_skull_wrap.inside(p)) continue;
+    const int part = v < m.skull_part.size() ? m.skull_part[v] : 0;
+    ++count[std::clamp(part, 0, 3)];
+    ++total;
+    depth = std::max(depth, q_skull_wrap.distance(p));
+  }
+  Json parts;
+  for (int k = 0; k < 4; ++k) parts[kPart[k]] = count[k];
+  if (total > 0) {
+    char text[200];
+    std::snprintf(text, sizeof text, "%d skull vertices outside skull_wrap (cranium %d, mandible %d, teeth %d), up to %.2f mm",
+                  total, count[0], count[1], count[2] + count[3], depth);
+    warnings.push_back(text);
+  }
+  return {{"vertices", total}, {"of", m.skull.num_vertices()}, {"by_part", parts}, {"max_depth_mm", depth},
+          {"why", "the skull wrap keeps below the visible skin (build_wraps skin clearance); bone closer to the "
+                  "skin than that is soft tissue for the FEM"}};
+}
+
 }  // namespace
 
 Json check_model(const HeadModel& m) {
@@ -212,7 +241,7 @@ Json check_model(const HeadModel& m) {
 
     const SurfaceQuery q_skin_wrap(m.skin_wrap), q_muscle_wrap(m.muscle_wrap), q_skull_wrap(m.skull_wrap);
     Json nest = Json::array();
-    nest.push_back(nesting("skull", m.skull, "skull_wrap", m.skull_wrap, q_skull_wrap, problems));
+    j["skull_outside_skull_wrap"] = skull_outside_wrap(m, q_skull_wrap, warnings);
     nest.push_back(nesting("skull_wrap", m.skull_wrap, "muscle_wrap", m.muscle_wrap, q_muscle_wrap, problems));
     if (m.muscles.num_faces() > 0)
       nest.push_back(nesting("muscles", m.muscles, "muscle_wrap", m.muscle_wrap, q_muscle_wrap, problems));

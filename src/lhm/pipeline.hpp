@@ -47,8 +47,11 @@ std::vector<LandmarkDepth> landmark_tissue_depths(const HeadModel& model);
 /// Shrink-wrapped icospheres of level `level` around skin, muscles and skull: fills skin_wrap,
 /// muscle_wrap, skull_wrap (same F), skull_wrap_part. Guarantees no self-intersections, strict
 /// nesting skull < skull_wrap < muscle_wrap < skin_wrap with at least `min_thickness_mm` between
-/// consecutive wraps, and skin inside skin_wrap.
-void build_wraps(HeadModel& model, int level, double min_thickness_mm = 1.0);
+/// consecutive wraps, and skin inside skin_wrap. The skull wrap stays at least
+/// `skin_clearance_mm` below the skin along the wrap rays (so every skin vertex lies in the tets);
+/// where bone comes closer to the skin than that, the bone pokes out of the skull wrap (reported
+/// by check_model as skull_outside_skull_wrap).
+void build_wraps(HeadModel& model, int level, double min_thickness_mm = 1.0, double skin_clearance_mm = 2.0);
 
 /// Tetrahedral layers between the wraps (fills model.tets), `layers` per tissue layer.
 void build_tet_layers(HeadModel& model, int layers);

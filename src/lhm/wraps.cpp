@@ -142,6 +142,64 @@ int push_out_intersections(Eigen::VectorXd& r, const TriMesh& mesh, const Surfac
   throw std::runtime_error("build_wraps: wrap still intersects its surface after 200 sweeps");
 }
 
+// Pull the wrap in below `skin`: every skin vertex q must lie at least `clearance` outside the
+// wrap along its ray from c (the wrap's radius along q - c at most |q - c| - clearance). A vertex
+// that does not pulls the three vertices of the wrap face its ray crosses in by the excess (the
+// face's radius along a ray is a weighted harmonic mean of its vertex radii, so moving all three
+// by the excess moves the crossing by at least that much), never below `floor` * r. Only those
+// three move (no 1-ring), so the wrap leaves the bone only next to the offending skin.
+// Radial wraps close over concavities (orbits, the mouth pocket, under the jaw) like a drum; this
+// puts the skin there back above the skull wrap, i.e. inside the tets. Returns the sweeps used.
+int pull_in_below(Eigen::VectorXd& r, const TriMesh& skin, const std::vector<int>& exposed,
+                  const RowMatX3d& D, const RowMatX3i& F, const V3& c,
+                  double clearance, double floor) {
+  const Eigen::VectorXd r_min = floor * r;
+  for (int sweep = 0; sweep < 50; ++sweep) {
+    const TriMesh w = radial_mesh(D, F, c, r);
+    const SurfaceQuery wq(w);
+    Eigen::VectorXd next = r;
+    bool any = false;
+    for (int v : exposed) {
+      const V3 q = V3(skin.V.row(v)) - c;
+      const double len = q.norm();
+      const double t = wq.ray_hit(c, q, false);  // wrap radius along q, in units of |q|
+      if (t < 0) continue;
+      const double excess = t * len - (len - clearance);
+      if (excess <= 0) continue;
+      Eigen::Vector3d p;
+      int face = 0;
+      wq.distance(c + t * q, &p, &face);
+      for (int k = 0; k < 3; ++k) {
+        const int i = F(face, k);
+        next(i) = std::max(r_min(i), std::min(next(i), r(i) - excess - 0.05));
+      }
+      any = true;
+    }
+    if (!any) return sweep;
+    if ((next - r).cwiseAbs().maxCoeff() < 1e-9) return sweep;  // held at the floor
+    r = next;
+  }
+  return 50;
+}
+
+// Skin vertices seen from outside: the ray along the outward vertex normal meets neither the skin
+// nor the eyes again. The rest lines the mouth pocket and the eye sockets (hidden behind lips,
+// lids and eyeballs), which the wraps do not follow.
+std::vector<int> exposed_skin_vertices(const HeadModel& model, const SurfaceQuery& skin) {
+  const RowMatX3d N = vertex_normals(model.skin);
+  std::unique_ptr<SurfaceQuery> eyes;
+  if (model.eyes.num_faces() > 0) eyes = std::make_unique<SurfaceQuery>(model.eyes);
+  std::vector<int> out;
+  for (int v = 0; v < model.skin.num_vertices(); ++v) {
+    const V3 n = N.row(v).transpose();
+    const V3 p = V3(model.skin.V.row(v)) + 1e-3 * n;
+    if (skin.ray_hit(p, n, false) >= 0) continue;
+    if (eyes && eyes->ray_hit(p, n, false) >= 0) continue;
+    out.push_back(v);
+  }
+  return out;
+}
+
 // Make `outer` at least `t` from `inner`: radially (r_out >= r_in + t) and in distance (every
 // vertex of each wrap at least t from the other wrap); violators push `outer` out.
 void enforce_gap(const Eigen::VectorXd& inner, Eigen::VectorXd& outer, double t,
@@ -198,7 +256,7 @@ V3 wrap_centre(const HeadModel& model, const SurfaceQuery& skull) {
 
 }  // namespace
 
-void build_wraps(HeadModel& model, int level, double min_thickness_mm) {
+void build_wraps(HeadModel& model, int level, double min_thickness_mm, double skin_clearance_mm) {
   if (model.skin.num_faces() == 0 || model.skull.num_faces() == 0)
     throw std::invalid_argument("build_wraps: model has no skin or skull");
   if (model.skull_part.size() != model.skull.num_vertices())
@@ -228,6 +286,11 @@ void build_wraps(HeadModel& model, int level, double min_thickness_mm) {
   Eigen::VectorXd rs = rs_cover.array() + kOffset;
   smooth_up(rs, Eigen::VectorXd(rs_cover.array() + kOffset), adj, 3);
   push_out_intersections(rs, model.skin, q_skin, D, F, adj, c, 0.3);
+
+  // Skull wrap below the skin (where the drum over a concavity covers skin); bone that the skin
+  // comes closer to than the clearance ends up outside the skull wrap (check_model reports it).
+  const std::vector<int> exposed = exposed_skin_vertices(model, q_skin);
+  pull_in_below(rb, model.skin, exposed, D, F, c, skin_clearance_mm, 0.3);
 
   // Muscle wrap: around the muscles where a direction meets one, else 40% of the way from the
   // skull wrap to the skin wrap; blended over a few rings, never below either requirement.

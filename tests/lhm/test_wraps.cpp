@@ -34,7 +34,7 @@ double min_radial_gap(const TriMesh& inner, const TriMesh& outer) {
   return g;
 }
 
-void check_wraps(const HeadModel& h, double t) {
+void check_wraps(const HeadModel& h, double t, bool level4) {
   const TriMesh* w[3] = {&h.skull_wrap, &h.muscle_wrap, &h.skin_wrap};
   for (const TriMesh* m : w) {
     EXPECT_EQ(m->F, h.skull_wrap.F);
@@ -61,12 +61,27 @@ void check_wraps(const HeadModel& h, double t) {
     EXPECT_GE(min_radial_gap(*w[k], *w[k + 1]), t);
   }
   // Surfaces inside their wraps.
-  EXPECT_FALSE(lhm::surfaces_intersect(h.skull, h.skull_wrap));
   EXPECT_FALSE(lhm::surfaces_intersect(h.skin, h.skin_wrap));
   EXPECT_FALSE(lhm::surfaces_intersect(h.muscles, h.muscle_wrap));
   const lhm::SurfaceQuery sw(h.skin_wrap), bw(h.skull_wrap), mw(h.muscle_wrap);
   for (int v = 0; v < h.skin.num_vertices(); v += 5) ASSERT_TRUE(sw.inside(h.skin.V.row(v)));
-  for (int v = 0; v < h.skull.num_vertices(); v += 5) ASSERT_TRUE(bw.inside(h.skull.V.row(v)));
+  // Skin inside the skull wrap only where it is hidden (eye sockets behind the eyeballs): a few
+  // percent, none of it on the lips.
+  int skin_in = 0;
+  for (int v = 0; v < h.skin.num_vertices(); ++v) skin_in += bw.inside(h.skin.V.row(v));
+  EXPECT_LT(skin_in, h.skin.num_vertices() / 20);
+  if (level4) {
+    // The skull wrap keeps below the visible skin, so a little bone next to thin skin (nose sides,
+    // orbit rims, the chin) may poke out: a few percent of the skull vertices, by up to ~1 cm at
+    // level 4 (6.3 mm with the default 3 mm skin). Level-3 wraps (8 degree faces) are too coarse
+    // for this (DESIGN: use level >= 4): there only the skin side is checked.
+    int bone_out = 0;
+    double bone_depth = 0.0;
+    for (int v = 0; v < h.skull.num_vertices(); ++v)
+      if (!bw.inside(h.skull.V.row(v))) ++bone_out, bone_depth = std::max(bone_depth, bw.distance(h.skull.V.row(v)));
+    EXPECT_LT(bone_out, h.skull.num_vertices() / 30);
+    EXPECT_LT(bone_depth, 12.0);
+  }
   for (int v = 0; v < h.muscles.num_vertices(); v += 5) ASSERT_TRUE(mw.inside(h.muscles.V.row(v)));
   // Parts: cranium and mandible only, both present.
   ASSERT_EQ(h.skull_wrap_part.size(), h.skull_wrap.num_vertices());
@@ -86,7 +101,7 @@ TEST(Wraps, TemplateLevel4) {
   lhm::build_wraps(h, 4, 1.0);
   EXPECT_EQ(h.skin_wrap.num_vertices(), 2562);
   EXPECT_EQ(h.level, 4);
-  check_wraps(h, 1.0);
+  check_wraps(h, 1.0, true);
 }
 
 TEST(Wraps, AnisotropicallyScaledHeads) {
@@ -94,7 +109,7 @@ TEST(Wraps, AnisotropicallyScaledHeads) {
     HeadModel h = geometry();
     for (TriMesh* m : {&h.skin, &h.skull, &h.muscles, &h.eyes}) scale(*m, s);
     lhm::build_wraps(h, 3, 1.5);
-    check_wraps(h, 1.5);
+    check_wraps(h, 1.5, false);
   }
 }
 
