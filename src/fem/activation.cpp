@@ -65,7 +65,7 @@ Eigen::Matrix3d ActivationData::blend(Eigen::Index m, const std::array<double, 5
 
 Json ActivationData::to_json() const {
   Json j;
-  j["actuated_tets"] = actuated_tets.size();
+  j["targeted_tets"] = targeted_tets.size();
   j["model_hash"] = model_hash;
   j["from_cache"] = from_cache;
   j["seconds"] = seconds;
@@ -136,9 +136,7 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
     double V = 0.0;
     const Eigen::RowVector4i t = T.row(e);
     const Eigen::Matrix<double, 4, 3> G = basis_gradients(X, t, &V);
-    static const double fat_w = getenv("SD_FATW") ? atof(getenv("SD_FATW")) : 1.0;
-    const double kw = model.tets.region[e] == lhm::kFat ? fat_w : 1.0;
-    const Eigen::Matrix4d Ke = kw * V * G * G.transpose();
+    const Eigen::Matrix4d Ke = V * G * G.transpose();
     for (int a = 0; a < 4; ++a)
       for (int b = 0; b < 4; ++b) lap.emplace_back(t[a], t[b], Ke(a, b));
   }
@@ -151,7 +149,7 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
   Eigen::SparseMatrix<double, Eigen::RowMajor> L(N, N), BtB(N, N);
   L.setFromTriplets(lap.begin(), lap.end());
   BtB.setFromTriplets(bb.begin(), bb.end());
-  const double alpha = (getenv("SD_SKINW") ? atof(getenv("SD_SKINW")) : options.skin_weight) * L.diagonal().sum() / std::max(BtB.diagonal().sum(), 1e-300);
+  const double alpha = options.skin_weight * L.diagonal().sum() / std::max(BtB.diagonal().sum(), 1e-300);
   const Eigen::SparseMatrix<double, Eigen::RowMajor> Q = L + alpha * BtB;
 
   // Free / prescribed split.
@@ -244,17 +242,15 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
   }
   const std::vector<RowMatX3d> u = extend_skin_displacements(model, bs.deltas, skull_disp, options, &skull);
 
-  // Every muscle-layer tet is actuated (see activation.hpp: the muscle tubes alone hit too few tets).
+  // Every soft-tissue tet gets a target (see activation.hpp); the muscles effect decides how
+  // strongly each region follows it.
   ActivationData data;
-  std::vector<int> mt;
-  for (Eigen::Index e = 0; e < model.tets.region.size(); ++e)
-    if (model.tets.region[e] == lhm::kMuscleLayer || getenv("SD_ALL")) mt.push_back(static_cast<int>(e));
-  data.actuated_tets = Eigen::Map<Eigen::VectorXi>(mt.data(), static_cast<Eigen::Index>(mt.size()));
-  const Eigen::Index M = data.actuated_tets.size();
+  data.targeted_tets = Eigen::VectorXi::LinSpaced(model.tets.mesh.T.rows(), 0, static_cast<int>(model.tets.mesh.T.rows()) - 1);
+  const Eigen::Index M = data.targeted_tets.size();
   data.log_stretch.assign(52, RowMatX6d::Zero(M, 6));
   const RowMatX4i& T = model.tets.mesh.T;
   for (Eigen::Index m = 0; m < M; ++m) {
-    const Eigen::RowVector4i t = T.row(data.actuated_tets[m]);
+    const Eigen::RowVector4i t = T.row(data.targeted_tets[m]);
     Eigen::Matrix3d Dm;
     for (int a = 0; a < 3; ++a) Dm.col(a) = (X.row(t[a + 1]) - X.row(t[0])).transpose();
     const Eigen::Matrix3d Dm_inv = Dm.inverse();
@@ -262,20 +258,19 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
       Eigen::Matrix3d Ds = Dm;
       for (int a = 0; a < 3; ++a) Ds.col(a) += (u[i].row(t[a + 1]) - u[i].row(t[0])).transpose();
       const Eigen::Matrix3d F = Ds * Dm_inv;
-      // An inverted extension (det F <= 0: the skin constraint could not be met smoothly, e.g. at
-      // the lips, whose vertices partly embed on the skull wrap) is no shape to target: rest shape.
+      // An inverted extension (det F <= 0: the skin constraint could not be met smoothly) is no
+      // shape to target: rest shape.
       if (!(F.determinant() > 0.0)) {
         ++data.inverted_tets;
         continue;
       }
       bool clamped = false;
       const Eigen::Matrix3d S = polar_stretch(F, options.min_stretch, options.max_stretch, &clamped);
-      if (clamped) {  // stretch beyond [min, max]: as ill-conditioned as an inversion, rest shape
-        ++data.clamped_stretches;
-        continue;
-      }
-      static const double fatf = getenv("SD_FATF") ? atof(getenv("SD_FATF")) : 1.0;
-      const Vec6 L = sym_log(S) * (model.tets.region[data.actuated_tets[m]] == lhm::kFat ? fatf : 1.0);
+      // Principal stretches beyond [min, max] (thin tissue under a large skin motion, at the
+      // mouth corners) are clamped to the range: the tet still pulls the right way. (Setting such
+      // pairs to the rest shape, activation v4, cost a third of the smile on the template.)
+      if (clamped) ++data.clamped_stretches;
+      const Vec6 L = sym_log(S);
       data.log_stretch[i].row(m) = L.transpose();
       const double norm = std::sqrt(L.head<3>().squaredNorm() + 2.0 * L.tail<3>().squaredNorm());
       data.max_log_stretch = std::max(data.max_log_stretch, norm);
@@ -341,8 +336,8 @@ void save_activation(const ActivationData& data, const std::filesystem::path& fi
     h5::write_attr(f, "inverted_tets", static_cast<long long>(data.inverted_tets));
     h5::write_attr(f, "clamped_stretches", static_cast<long long>(data.clamped_stretches));
     h5::write_attr(f, "max_log_stretch", data.max_log_stretch);
-    const Eigen::Index M = data.actuated_tets.size();
-    h5::write_matrix(f, "actuated_tets", data.actuated_tets.data(), static_cast<hsize_t>(M), 1);
+    const Eigen::Index M = data.targeted_tets.size();
+    h5::write_matrix(f, "targeted_tets", data.targeted_tets.data(), static_cast<hsize_t>(M), 1);
     // log_stretch: [52 * M, 6], shape-major (rows i*M .. i*M+M-1 are blendshape i).
     RowMatX6d all(52 * M, 6);
     for (int i = 0; i < 52; ++i) all.middleRows(i * M, M) = data.log_stretch[i];
@@ -364,10 +359,10 @@ std::optional<ActivationData> load_activation(const std::filesystem::path& file,
     d.inverted_tets = static_cast<int>(h5::read_attr_int(f, "inverted_tets", fs));
     d.clamped_stretches = static_cast<int>(h5::read_attr_int(f, "clamped_stretches", fs));
     d.max_log_stretch = h5::read_attr_double(f, "max_log_stretch", fs);
-    const auto mt = h5::read_matrix_i(f, "actuated_tets", fs);
-    d.actuated_tets = Eigen::Map<const Eigen::VectorXi>(mt.data(), mt.size());
+    const auto mt = h5::read_matrix_i(f, "targeted_tets", fs);
+    d.targeted_tets = Eigen::Map<const Eigen::VectorXi>(mt.data(), mt.size());
     const auto all = h5::read_matrix_d(f, "log_stretch", fs);
-    const Eigen::Index M = d.actuated_tets.size();
+    const Eigen::Index M = d.targeted_tets.size();
     if (all.rows() != 52 * M || all.cols() != 6) return std::nullopt;
     d.log_stretch.resize(52);
     for (int i = 0; i < 52; ++i) d.log_stretch[i] = all.middleRows(i * M, M);
@@ -390,7 +385,7 @@ ActivationData load_or_compute_activation(const lhm::HeadModel& model,
     }
   }
   ActivationData d = compute_activation(model, options, &skull);
-  log::info("activation: %d actuated tets x 52 shapes in %.2f s", static_cast<int>(d.actuated_tets.size()),
+  log::info("activation: %d targeted tets x 52 shapes in %.2f s", static_cast<int>(d.targeted_tets.size()),
             d.seconds);
   if (!cache_file.empty()) {
     try {

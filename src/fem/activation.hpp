@@ -10,16 +10,20 @@
 //    alpha = skin_weight * trace(L) / trace(B^T B) (so skin_weight is dimensionless). The three
 //    axes decouple: one scalar SPD system (free nodes), factored once (PETSc KSP, default
 //    preonly + Cholesky, options prefix "activation_"), 156 right-hand sides.
-// 2. Per actuated tet e and blendshape i: F_ie = I + grad u_i, polar stretch
-//    S_ie = sqrt(F^T F), stored as log S_ie (6 numbers: xx, yy, zz, xy, yz, xz). Pairs whose
-//    extension is inverted (det F <= 0) or whose stretch leaves [min_stretch, max_stretch] are
-//    ill-conditioned (skin constraints the volume cannot meet, at the lips): log S = 0 (rest shape).
+// 2. Per soft-tissue tet e and blendshape i: F_ie = I + grad u_i, polar stretch
+//    S_ie = sqrt(F^T F), stored as log S_ie (6 numbers: xx, yy, zz, xy, yz, xz). Principal
+//    stretches outside [min_stretch, max_stretch] are clamped to it; pairs whose extension is
+//    inverted (det F <= 0: skin constraints the volume cannot meet) get log S = 0 (rest shape).
 // 3. Blending: A_e(w) = exp(sum_i w_i log S_ie), symmetric positive definite by construction.
 //
-// Actuated tets = EVERY muscle-layer tet (region kMuscleLayer, between skull wrap and muscle wrap),
-// not only the tets carrying a muscle id: the muscle tubes are thin and hit only ~800 of 61,440
-// tets of the level-4 template, too few to move the face (the smile barely moved the skin). The
-// muscle id stays an anatomical tag for later per-muscle effects (paralysis, local materials).
+// Targeted tets = EVERY soft-tissue tet, fat and muscle layer. The "muscles" effect
+// (effects/muscles.cpp) actuates the muscle layer with the full target (stiffness k_m E_muscle)
+// and lets the fat follow a share `fat_targeting` of it (HeadMaterials; 1 = the whole tissue
+// targets the blendshape as in volumetric blendshapes, 0 = passive fat). Why not the muscle tubes
+// alone, or the muscle layer alone: the tubes hit ~800 of 61,440 tets of the level-4 template,
+// and with passive fat the skin, which lies in the fat, followed only 40-70 % of the rig's motion
+// on the sphere head even at k_m = 100 (docs/fem-head.md). The muscle id stays an anatomical tag
+// for per-muscle effects (paralysis, local materials).
 #include <Eigen/Core>
 #include <array>
 #include <filesystem>
@@ -35,7 +39,7 @@
 namespace softdeca::fem {
 
 /// Version of the activation algorithm and of activation.h5's layout (part of the cache key).
-inline constexpr int kActivationVersion = 4;  // 2: all muscle-layer tets, skull constraints; 3/4: inverted/clamped -> rest
+inline constexpr int kActivationVersion = 5;  // 2: all muscle-layer tets, skull constraints; 3/4: inverted/clamped -> rest; 5: every tet, clamped kept
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
@@ -53,16 +57,16 @@ struct ActivationOptions {
 };
 
 struct ActivationData {
-  Eigen::VectorXi actuated_tets;        ///< #M actuated tet indices: every muscle-layer tet
+  Eigen::VectorXi targeted_tets;        ///< #M targeted tet indices: every tet (fat and muscle layer)
   std::vector<RowMatX6d> log_stretch;   ///< 52 entries, each #M by 6
   std::string model_hash;               ///< content hash of the model inputs (cache key)
   double seconds = 0.0;                 ///< precompute wall time (0 when loaded from the cache)
   bool from_cache = false;
   int inverted_tets = 0;                ///< (tet, shape) pairs whose extension had det F <= 0 (target: rest shape)
-  int clamped_stretches = 0;            ///< (tet, shape) pairs outside the stretch range (target: rest shape)
+  int clamped_stretches = 0;            ///< (tet, shape) pairs with a stretch clamped to the range
   double max_log_stretch = 0.0;         ///< max Frobenius norm of log S over all tets and shapes
 
-  /// Activation of actuated tet m (index into actuated_tets): exp(sum_i w_i log S_im).
+  /// Activation of targeted tet m (index into targeted_tets): exp(sum_i w_i log S_im).
   Eigen::Matrix3d blend(Eigen::Index m, const std::array<double, 52>& weights) const;
   Json to_json() const;
 };

@@ -74,7 +74,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
 
   // [materials]
   if (const toml::table* m = get_table(t, "materials", file, "materials")) {
-    check_keys(*m, {"fat", "muscle", "muscle_strength"}, file, "materials.");
+    check_keys(*m, {"fat", "muscle", "muscle_strength", "fat_targeting"}, file, "materials.");
     if (const toml::table* f = get_table(*m, "fat", file, "materials.fat"))
       sc.materials.fat = parse_material(*f, sc.materials.fat, file, "materials.fat");
     if (const toml::table* f = get_table(*m, "muscle", file, "materials.muscle"))
@@ -82,6 +82,9 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
     sc.materials.muscle_strength = get_number(*m, "muscle_strength", 1.0, file, "materials.muscle_strength");
     if (!(sc.materials.muscle_strength > 0.0 && sc.materials.muscle_strength <= 100.0))
       throw InputError(file, "materials.muscle_strength", "expected 0 < muscle_strength <= 100");
+    sc.materials.fat_targeting = get_number(*m, "fat_targeting", 1.0, file, "materials.fat_targeting");
+    if (!(sc.materials.fat_targeting >= 0.0 && sc.materials.fat_targeting <= 1.0))
+      throw InputError(file, "materials.fat_targeting", "expected 0 <= fat_targeting <= 1");
   }
   validate_material_params(sc.materials.fat, file, "materials.fat");
   validate_material_params(sc.materials.muscle, file, "materials.muscle");

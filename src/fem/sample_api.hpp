@@ -27,6 +27,10 @@ struct HeadMaterials {
   MaterialParams fat;
   MaterialParams muscle;
   double muscle_strength = 1.0;  ///< k_m: scales the activation stiffness
+  /// Share of the blendshape's volumetric deformation the fat takes as its own rest-shape change
+  /// (effect "muscles"): 0 = passive fat dragged by the muscle layer, 1 = the whole soft tissue
+  /// targets the blendshape (volumetric blendshapes). In [0, 1].
+  double fat_targeting = 1.0;
 };
 
 /// Why/how a solve ended.

@@ -12,7 +12,7 @@ namespace softdeca::lhm {
 
 /// Version of the template generator and of model.h5's layout; bump on any change that alters
 /// the generated geometry or the file layout.
-inline constexpr int kTemplateVersion = 1;
+inline constexpr int kTemplateVersion = 2;  // 2: skull wrap kept below the visible skin
 
 /// Skull parts (per skull vertex and per skull-wrap node).
 enum SkullPart : int { kCranium = 0, kMandible = 1, kUpperTeeth = 2, kLowerTeeth = 3 };

@@ -317,7 +317,7 @@ void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   static const toml::table empty;
   const toml::table* t = get_table(c, root, "", p, false);
   if (!t) t = &empty;
-  check_keys(c, *t, p, {"sampling", "count", "points", "seed", "fat", "muscle", "muscle_strength"});
+  check_keys(c, *t, p, {"sampling", "count", "points", "seed", "fat", "muscle", "muscle_strength", "fat_targeting"});
   const std::string sampling = get_string(c, *t, p, "sampling", "sobol");
   if (sampling == "sobol") m.sampling = MaterialSampling::kSobol;
   else if (sampling == "lhs") m.sampling = MaterialSampling::kLatinHypercube;
@@ -343,6 +343,8 @@ void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   }
   m.params.push_back(parse_range(c, *t, p, "muscle_strength", "1", defaults.muscle_strength, 0, 1e6,
                                  false, false, "muscle_strength >= 0"));
+  m.params.push_back(parse_range(c, *t, p, "fat_targeting", "1", defaults.fat_targeting, 0, 1,
+                                 false, false, "0 <= fat_targeting <= 1"));
   int varied = 0;
   for (const auto& r : m.params) varied += r.varied();
   if (varied == 0 && m.count > 1)
@@ -500,6 +502,7 @@ std::vector<Sample> expand_samples(const SweepSpec& spec) {
         s.materials.muscle.poisson = s.params[4];
         s.materials.muscle.density = s.params[5];
         s.materials.muscle_strength = s.params[6];
+        s.materials.fat_targeting = s.params[7];
         Hasher h = scene;
         h.u64(spec.identities[i].key);
         for (double w : s.weights) h.f64(w);

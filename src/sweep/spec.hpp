@@ -51,8 +51,8 @@ struct MaterialSpec {
   int points = 2;         ///< grid: nodes per varied parameter
   std::uint64_t seed = 1; ///< sobol: digital shift (0 = none); lhs: permutations and jitter
   std::string fat_model = "stable-neo-hookean", muscle_model = "stable-neo-hookean";
-  /// Always these 7, in this order: fat.{youngs_kpa, poisson, density}, muscle.{youngs_kpa,
-  /// poisson, density}, muscle_strength. They are the columns of /samples/params.
+  /// Always these 8, in this order: fat.{youngs_kpa, poisson, density}, muscle.{youngs_kpa,
+  /// poisson, density}, muscle_strength, fat_targeting. They are the columns of /samples/params.
   std::vector<ParamRange> params;
 };
 

@@ -71,9 +71,9 @@ TEST(Activation, ZeroWeightsGiveIdentityAndStretchesMatchTheField) {
   G(0, 0) = 0.1;
   m.blendshapes.deltas[43] = m.skin.V * G.transpose();
   const ActivationData d = compute_activation(m);
-  ASSERT_EQ(d.actuated_tets.size(), m.tets.mesh.T.rows());
+  ASSERT_EQ(d.targeted_tets.size(), m.tets.mesh.T.rows());
   std::array<double, 52> zero{};
-  for (Eigen::Index e = 0; e < d.actuated_tets.size(); ++e)
+  for (Eigen::Index e = 0; e < d.targeted_tets.size(); ++e)
     EXPECT_EQ((d.blend(e, zero) - Eigen::Matrix3d::Identity()).norm(), 0.0);
   // Shapes with zero skin deltas and no jaw motion have log S = 0 exactly.
   EXPECT_EQ(d.log_stretch[0].norm(), 0.0);
@@ -102,7 +102,7 @@ TEST(Activation, CacheRoundTripAndStaleness) {
   const ActivationData b = load_or_compute_activation(m, file);
   EXPECT_TRUE(b.from_cache);
   for (int i = 0; i < 52; ++i) EXPECT_EQ((a.log_stretch[i] - b.log_stretch[i]).norm(), 0.0);
-  EXPECT_EQ(a.actuated_tets, b.actuated_tets);
+  EXPECT_EQ(a.targeted_tets, b.targeted_tets);
   // A changed model is stale: recomputed.
   m.blendshapes.deltas[10](0, 0) += 1.0;
   EXPECT_FALSE(load_activation(file, activation_model_hash(m, build_skull_constraints(m))).has_value());

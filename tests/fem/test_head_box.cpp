@@ -69,23 +69,38 @@ TEST(HeadSolver, MusclesMoveTheSkinTowardTheLinearRig) {
   HeadSolver s(m, {"elasticity", "muscles"}, MPI_COMM_SELF);
   std::array<double, 52> w{};
   w[43] = 1.0;
+  // Default (fat_targeting = 1): the whole tissue targets the shape, the skin follows the rig.
   HeadMaterials mat;
-  mat.muscle_strength = 4.0;
-  const SampleResult r = s.solve(mat, w);
-  ASSERT_TRUE(r.stats.converged) << r.stats.snes_reason;
-  EXPECT_GT(r.stats.min_det_F, 0.0);
-  EXPECT_TRUE(r.skin.allFinite());
-  const double rest_to_linear = mean_distance(m.skin.V, r.linear);
-  const double sim_to_linear = mean_distance(r.skin, r.linear);
+  const SampleResult full = s.solve(mat, w);
+  ASSERT_TRUE(full.stats.converged) << full.stats.snes_reason;
+  EXPECT_GT(full.stats.min_det_F, 0.0);
+  EXPECT_TRUE(full.skin.allFinite());
+  const double rest_to_linear = mean_distance(m.skin.V, full.linear);
   EXPECT_GT(rest_to_linear, 0.3);
-  EXPECT_LT(sim_to_linear, 0.8 * rest_to_linear);
+  EXPECT_LT(mean_distance(full.skin, full.linear), 0.2 * rest_to_linear);
   // The skin moved along +X (the smile direction), not elsewhere.
-  EXPECT_GT((r.skin - m.skin.V).col(0).mean(), 0.1);
-  // Stronger muscles reach further.
+  EXPECT_GT((full.skin - m.skin.V).col(0).mean(), 0.1);
+
+  // Passive fat (fat_targeting = 0): the muscle layer alone drags it; stronger muscles reach
+  // further, and a half-targeted fat lies between.
+  mat.fat_targeting = 0.0;
+  mat.muscle_strength = 4.0;
+  const SampleResult strong = s.solve(mat, w);
+  ASSERT_TRUE(strong.stats.converged) << strong.stats.snes_reason;
+  const double strong_to_linear = mean_distance(strong.skin, full.linear);
+  EXPECT_LT(strong_to_linear, 0.8 * rest_to_linear);
   mat.muscle_strength = 1.0;
   const SampleResult weak = s.solve(mat, w);
   ASSERT_TRUE(weak.stats.converged);
-  EXPECT_GT(mean_distance(weak.skin, r.linear), sim_to_linear);
+  EXPECT_GT(mean_distance(weak.skin, full.linear), strong_to_linear);
+  mat.fat_targeting = 0.5;
+  const SampleResult half = s.solve(mat, w);
+  ASSERT_TRUE(half.stats.converged);
+  EXPECT_LT(mean_distance(half.skin, full.linear), mean_distance(weak.skin, full.linear));
+  EXPECT_GT(mean_distance(half.skin, full.linear), mean_distance(full.skin, full.linear));
+  // Out of range: an input error naming the field.
+  mat.fat_targeting = 1.5;
+  EXPECT_THROW(s.solve(mat, w), InputError);
 }
 
 TEST(HeadSolver, JawNodesFollowTheRigidMotion) {

@@ -46,22 +46,28 @@ TEST(HeadSphere, RestJawAndSmile) {
     EXPECT_GT(r.stats.min_det_F, 0.0);
     EXPECT_TRUE(r.skin.allFinite());
     EXPECT_GT((r.skin - m.skin.V).rowwise().norm().maxCoeff(), 0.3);
-    // The jaw must bring the skin toward the rig; the smile does not yet (known open problem,
-    // DISABLED_SmileMovesTowardTheRig below).
-    if (std::string(text).rfind("jawOpen", 0) == 0)
-      EXPECT_LT(mean_distance(r.skin, r.linear), mean_distance(m.skin.V, r.linear));
+    // Both bring the skin toward the rig.
+    EXPECT_LT(mean_distance(r.skin, r.linear), mean_distance(m.skin.V, r.linear));
     std::printf("%s: %d Newton its, %d cutbacks, mean |sim - linear| %.3f mm, mean |rest - linear| %.3f mm\n", text,
                 r.stats.newton_iterations, r.stats.cutbacks, mean_distance(r.skin, r.linear),
                 mean_distance(m.skin.V, r.linear));
   }
 }
 
-// Known open problem (see the issue notes): with every muscle-layer tet actuated and the fat
-// passive, the smile's FEM skin ends slightly farther from the rig than the rest skin.
-TEST(HeadSphere, DISABLED_SmileMovesTowardTheRig) {
+// The smile through the whole soft tissue (fat_targeting = 1, the default): the FEM reaches the
+// rig up to the sphere's coarse tets; with passive fat it reaches less, stronger muscles more.
+TEST(HeadSphere, SmileMovesTowardTheRig) {
   PetscSession petsc;
   const lhm::HeadModel& m = head();
   HeadSolver s(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
-  const SampleResult r = s.solve(HeadMaterials{}, lhm::parse_weights("mouthSmileLeft=1", "test"));
-  EXPECT_LT(mean_distance(r.skin, r.linear), mean_distance(m.skin.V, r.linear));
+  const auto w = lhm::parse_weights("mouthSmileLeft=1", "test");
+  const SampleResult r = s.solve(HeadMaterials{}, w);
+  ASSERT_TRUE(r.stats.valid);
+  const double rest = mean_distance(m.skin.V, r.linear);
+  EXPECT_LT(mean_distance(r.skin, r.linear), 0.5 * rest);
+  HeadMaterials passive;
+  passive.fat_targeting = 0.0;
+  const SampleResult p = s.solve(passive, w);
+  ASSERT_TRUE(p.stats.valid);
+  EXPECT_GT(mean_distance(p.skin, p.linear), mean_distance(r.skin, r.linear));
 }

@@ -1,10 +1,11 @@
 // The head FEM on the real template: level 4 (the coarsest level whose wraps fit this head: at
-// levels 2-3 most skin vertices lie outside the tets and no tet carries a muscle), one layer per
-// tissue. The template and the solver (activation data included) are built once per program.
+// levels 2-3 most skin vertices lie outside the tets and no tet carries a muscle), two layers per
+// tissue (the default). The template and the solver (activation data included) are built once per program.
 // Rest state, mouthSmileLeft = 1 and jawOpen = 0.3 through HeadSolver.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -35,7 +36,7 @@ class HeadTemplate : public ::testing::Test {
     petsc_ = new PetscSession();
     lhm::TemplateOptions o;
     o.level = 4;
-    o.layers = 1;
+    o.layers = 2;  // the default: one layer per tissue halves the smile (tets too coarse radially)
     model_ = new lhm::HeadModel(lhm::build_template(o));
     solver_ = new HeadSolver(*model_, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
   }
@@ -61,13 +62,15 @@ HeadSolver* HeadTemplate::solver_ = nullptr;
 
 }  // namespace
 
-TEST_F(HeadTemplate, EveryMuscleLayerTetIsActuated) {
+TEST_F(HeadTemplate, EveryTetIsTargetedAndTheMuscleLayerActuated) {
   const lhm::HeadModel& m = *model_;
   const Json r = solver_->report();
   const long long muscle_layer = (m.tets.region.array() == lhm::kMuscleLayer).count();
   const long long with_id = (m.tets.muscle.array() >= 0).count();
   ASSERT_GT(muscle_layer, 0);
+  EXPECT_EQ(r["muscles"]["targeted_tets"].get<long long>(), m.tets.mesh.T.rows());
   EXPECT_EQ(r["muscles"]["actuated_tets"].get<long long>(), muscle_layer);
+  EXPECT_EQ(r["muscles"]["fat_tets"].get<long long>(), m.tets.mesh.T.rows() - muscle_layer);
   EXPECT_GT(muscle_layer, 4 * with_id);  // the muscle ids alone would actuate far fewer tets
   // The seam between cranium and mandible is blended, not a hard cut.
   EXPECT_GT(r["skull"]["blended_nodes"].get<int>(), 0);
@@ -82,18 +85,44 @@ TEST_F(HeadTemplate, RestStateIsExact) {
   EXPECT_EQ((r.linear - m.skin.V).cwiseAbs().maxCoeff(), 0.0);
 }
 
-// DISABLED: known open problem, not a tolerance to loosen. 442 of the 824 skin vertices the smile
-// moves lie outside every tet (mouth region) and are embedded on the fixed skull wrap, so the FEM
-// cannot move them; the LHM's wraps/embedding at the lips must be fixed first (see the issue
-// notes). Run with --gtest_also_run_disabled_tests to see the current figure.
-TEST_F(HeadTemplate, DISABLED_SmileMovesTheSkinTowardTheLinearRig) {
+// Share of the rig's motion the FEM skin reproduces: sum u.d / sum d.d over the vertices the rig
+// moves by at least 20 % of its largest offset (u = FEM displacement, d = rig offset).
+double rig_gain(const RowMatX3d& rest, const RowMatX3d& sim, const RowMatX3d& linear) {
+  const RowMatX3d d = linear - rest, u = sim - rest;
+  const double dmax = d.rowwise().norm().maxCoeff();
+  double ud = 0.0, dd = 0.0;
+  for (Eigen::Index v = 0; v < d.rows(); ++v)
+    if (d.row(v).norm() >= 0.2 * dmax) ud += u.row(v).dot(d.row(v)), dd += d.row(v).squaredNorm();
+  return dd > 0 ? ud / dd : 0.0;
+}
+
+// The smile: every visible skin vertex lies in the tets (the skull wrap keeps below the skin), so
+// the FEM skin follows the rig. What limits the share at level 4 is the tets' resolution (7.6 mm
+// edges against the mouth corner's ~1 cm motion, upper and lower lip in the same tets): the
+// volumetric extension itself reaches ~72 % (level 5: 83 %); the FEM ~69 % (level 5: 74 %).
+// With passive fat (fat_targeting = 0) the skin follows less.
+TEST_F(HeadTemplate, SmileMovesTheSkinTowardTheLinearRig) {
   const lhm::HeadModel& m = *model_;
   const SampleResult r = solver_->solve(HeadMaterials{}, weights("mouthSmileLeft=1"));
   expect_valid(r);
   const double rest_to_linear = mean_distance(m.skin.V, r.linear);
   const double sim_to_linear = mean_distance(r.skin, r.linear);
   ASSERT_GT(rest_to_linear, 0.1);  // mm: the rig's smile is not trivial
-  EXPECT_LT(sim_to_linear, 0.75 * rest_to_linear) << "rest to linear " << rest_to_linear;
+  EXPECT_LT(sim_to_linear, 0.6 * rest_to_linear) << "rest to linear " << rest_to_linear;
+  const double gain = rig_gain(m.skin.V, r.skin, r.linear);
+  EXPECT_GT(gain, 0.55);
+  EXPECT_LT(gain, 1.1);
+  std::printf("smile: %d Newton its, rig gain %.3f, mean |sim - linear| %.4f mm (rest %.4f)\n",
+              r.stats.newton_iterations, gain, sim_to_linear, rest_to_linear);
+
+  HeadMaterials passive;
+  passive.fat_targeting = 0.0;
+  const SampleResult p = solver_->solve(passive, weights("mouthSmileLeft=1"));
+  expect_valid(p);
+  const double passive_gain = rig_gain(m.skin.V, p.skin, p.linear);
+  EXPECT_LT(passive_gain, gain);
+  EXPECT_GT(passive_gain, 0.2);
+  std::printf("smile, passive fat: rig gain %.3f\n", passive_gain);
 }
 
 TEST_F(HeadTemplate, JawOpenOpensTheMouth) {

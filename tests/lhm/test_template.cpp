@@ -8,6 +8,7 @@
 
 #include "lhm/geometry.hpp"
 #include "lhm/pipeline.hpp"
+#include "lhm/tet_grid.hpp"
 #include "lhm/tet_layers.hpp"
 
 using namespace softdeca;
@@ -137,16 +138,19 @@ TEST(Template, MuscleTetsLieInsideTheirMuscle) {
         << "tet " << t << " muscle " << m.muscle_table[mu].name;
     ASSERT_NEAR(m.tets.fibre.row(t).norm(), 1.0, 1e-12);
   }
-  // A muscle without tets must lie wholly outside the muscle layer (then it is the wraps' doing:
-  // at level 4 buccinator and depressor_anguli_oris lie inside the skull wrap).
-  const lhm::SurfaceQuery skull_wrap(m.skull_wrap), muscle_wrap(m.muscle_wrap);
+  // A muscle without tets must have no part in a muscle-layer tet that no other muscle holds:
+  // it lies outside the muscle layer (inside the skull wrap) or shares its tets with an
+  // overlapping muscle (the buccinator under the orbicularis oris and the zygomatici at level 4).
+  const lhm::TetGrid grid(T);
   int without = 0;
   for (std::size_t i = 0; i < per_muscle.size(); ++i) {
     if (per_muscle[i] > 0) continue;
     ++without;
     for (int v = 0; v < surfaces[i].F.rows(); ++v) {
       const Eigen::Vector3d p = surfaces[i].V.row(surfaces[i].F(v, 0));
-      ASSERT_FALSE(muscle_wrap.inside(p) && !skull_wrap.inside(p)) << m.muscle_table[i].name << " has no tets";
+      const auto hit = grid.locate(p, 1e-9);
+      if (!hit || m.tets.region[hit->first] != lhm::kMuscleLayer) continue;
+      ASSERT_GE(m.tets.muscle[hit->first], 0) << m.muscle_table[i].name << " has no tets but lies in a free one";
     }
   }
   EXPECT_LT(without, static_cast<int>(per_muscle.size()) / 2);
