@@ -33,11 +33,13 @@ write_conf() {
   node=$(slurmd -C | head -n 1)
   mem=$(sed -n 's/.*RealMemory=\([0-9]*\).*/\1/p' <<< "$node")
   node=$(sed "s/RealMemory=[0-9]*/RealMemory=$((mem * 9 / 10))/; s/NodeName=[^ ]*/NodeName=$host/" <<< "$node")
+  # The controller runs as the invoking user, not "slurm": its state lives under the build
+  # folder, which the slurm user may not reach (a clone in a 0700 mktemp -d folder, for one).
   cat > "$conf" <<CONF
 # Written by jobs/slurm-local.sh for $host
 ClusterName=softdecalocal
 SlurmctldHost=$host(127.0.0.1)
-SlurmUser=slurm
+SlurmUser=$(id -un)
 SlurmdUser=root
 AuthType=auth/munge
 CredType=cred/munge
