@@ -95,14 +95,15 @@ const std::vector<std::string>& stats_columns() {
       "converged",       "newton_iterations", "load_steps",        "cutbacks",
       "residual_norm",   "min_det_F",         "solve_seconds",     "assembly_seconds",
       "linear_solve_seconds", "tries",        "initial_step",      "group",
-      "rank",            "wall_seconds"};
+      "rank",            "wall_seconds",      "inverted_tets",     "valid"};
   return c;
 }
 
 std::vector<double> stats_row(const fem::SolveStats& s, const RowInfo& info) {
   return {s.converged ? 1.0 : 0.0, double(s.newton_iterations), double(s.load_steps), double(s.cutbacks),
           s.residual_norm, s.min_det_F, s.seconds, s.assembly_seconds, s.linear_solve_seconds,
-          double(info.tries), info.initial_step, double(info.group), double(info.rank), info.wall_seconds};
+          double(info.tries), info.initial_step, double(info.group), double(info.rank), info.wall_seconds,
+          double(s.inverted_tets), s.valid ? 1.0 : 0.0};
 }
 
 long long ResultsInfo::count(RowStatus s) const {

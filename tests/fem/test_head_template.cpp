@@ -125,6 +125,26 @@ TEST_F(HeadTemplate, SmileMovesTheSkinTowardTheLinearRig) {
   std::printf("smile, passive fat: rig gain %.3f\n", passive_gain);
 }
 
+// A hard case: the jaw fully open (20 degrees) stretches the tets that bridge the lips and folds
+// the chin. Both materials stay numerically stable (converged, finite); the stable Neo-Hookean
+// (defined for inverted F) lets ~10 tets invert at the chin and under the jaw, the classic
+// Neo-Hookean's -mu ln J barrier keeps every tet positive (the energy line search backtracks
+// from non-finite energies).
+TEST_F(HeadTemplate, WideJawOpenStaysStable) {
+  const SampleResult stable = solver_->solve(HeadMaterials{}, weights("jawOpen=1"));
+  EXPECT_TRUE(stable.stats.converged) << stable.stats.snes_reason;
+  EXPECT_TRUE(stable.skin.allFinite());
+  EXPECT_LT(stable.stats.inverted_tets, 40);
+  HeadMaterials barrier;
+  barrier.fat.model = barrier.muscle.model = "neo-hookean";
+  const SampleResult nh = solver_->solve(barrier, weights("jawOpen=1"));
+  expect_valid(nh);
+  EXPECT_EQ(nh.stats.inverted_tets, 0);
+  std::printf("jawOpen=1: stable-neo-hookean %d Newton its, %d inverted tets (min det F %.3f); neo-hookean %d its, "
+              "min det F %.3f\n", stable.stats.newton_iterations, stable.stats.inverted_tets, stable.stats.min_det_F,
+              nh.stats.newton_iterations, nh.stats.min_det_F);
+}
+
 TEST_F(HeadTemplate, JawOpenOpensTheMouth) {
   const lhm::HeadModel& m = *model_;
   const int lip = landmark_vertex(m, "lower_lip");

@@ -96,6 +96,7 @@ class AnalyticEvaluator final : public SampleEvaluator {
     r.linear = std::move(lin);
     r.stats.residual_norm = 1e-9;
     r.stats.min_det_F = 1.0 / (1 + 0.1 * k);
+    r.stats.valid = true;  // no tets here: converged and finite is valid
     r.stats.seconds = t.seconds();
     return r;
   }
