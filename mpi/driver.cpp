@@ -26,6 +26,7 @@ void add_sweep_options(CLI::App& app, SweepOptions& o) {
   app.add_option("--out", o.out, "results file (HDF5), e.g. outputs/sweep/results.h5")->required();
   app.add_option("--ranks-per-sample", o.ranks_per_sample, "ranks solving one sample together (divides the rank count)");
   app.add_flag("--restart", o.restart, "continue FILE: run only rows not done (same spec required)");
+  app.add_flag("--retry-failed", o.retry_failed, "with --restart: run the failed rows again too");
   app.add_option("--checkpoint-every", o.checkpoint_every, "samples between flushes of the results file");
   app.add_option("--slice", o.slice, "i/n: run only the i-th of n row blocks (job arrays; join with softdeca merge)");
   app.add_option("--progress-seconds", o.progress_seconds, "seconds between progress lines on rank 0");
@@ -122,6 +123,7 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
   if (o.checkpoint_every < 1) throw InputError("", "--checkpoint-every", "expected >= 1");
   const auto [first_row, last_row] = slice_rows(o.slice, N);
   if (o.out.empty()) throw InputError("", "--out", "missing (expected FILE.h5)");
+  if (o.retry_failed && !o.restart) throw InputError("", "--retry-failed", "only with --restart (it re-runs failed rows of an existing file)");
 
   // ---- the output file: checked on rank 0 before anything expensive happens ----
   bool exists = false;
@@ -182,7 +184,8 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
                                                         std::to_string(layout.num_vertices) + ")");
     }
     for (long long r = first_row; r < last_row; ++r)
-      if (existing.status[r] == sweep::kPending) todo.push_back(r);
+      if (existing.status[r] == sweep::kPending || (o.retry_failed && existing.status[r] == sweep::kFailed))
+        todo.push_back(r);
   });
   long long T = static_cast<long long>(todo.size());
   MPI_Bcast(&T, 1, MPI_LONG_LONG, 0, world);
@@ -425,6 +428,8 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
     j["stopped_by_signal"] = signaled;
     j["exit_code"] = code;
     write_json_atomic(summary_path(o.out), j);
+    if (first_row == 0 && last_row == N)  // a whole run: also the folder's summary.json
+      write_json_atomic((fs::path(o.out).parent_path() / "summary.json").string(), j);
     log::info("sweep %s: %lld done, %lld failed, %lld pending in rows %lld..%lld; %.3g samples/s, HDF5 %.2f%% of "
               "wall time; summary %s", code == kExitOk ? "complete" : (code == kExitRequeue ? "interrupted (exit 75: requeue)" : "incomplete"),
               done, failed, pending, first_row, last_row, finished / std::max(loop_seconds, 1e-9),

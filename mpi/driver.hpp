@@ -24,6 +24,7 @@ struct SweepOptions {
   std::string out;
   int ranks_per_sample = 1;
   bool restart = false;
+  bool retry_failed = false;     ///< with restart: failed rows run again (they stay failed otherwise)
   int checkpoint_every = 32;     ///< samples between collective flushes
   std::string slice = "0/1";     ///< "i/n": run only the i-th of n contiguous row blocks
   double progress_seconds = 10;  ///< rank 0 reports at most this often
@@ -35,7 +36,8 @@ void add_sweep_options(CLI::App& app, SweepOptions& options);
 /// Rows [first, last) of slice "i/n" of `num_samples` rows. InputError on a malformed slice.
 std::pair<long long, long long> slice_rows(const std::string& slice, long long num_samples);
 
-/// Where the summary of results file `out` goes: FILE.h5 -> FILE.summary.json.
+/// Where the summary of results file `out` goes: FILE.h5 -> FILE.summary.json (job-array slices
+/// share a folder). A whole run (slice 0/1) also writes it to summary.json in that folder.
 std::string summary_path(const std::string& out);
 
 /// Run the sweep; collective over `world`. Returns the exit code (0 done, 75 interrupted with

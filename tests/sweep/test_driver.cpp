@@ -44,17 +44,19 @@ std::string shared_dir() {
 }
 
 int run(const std::string& out, int k, bool restart, sweep::testing::AnalyticOptions a = {},
-        const std::string& spec = kTiny, const std::string& slice = "0/1") {
+        const std::string& spec = kTiny, const std::string& slice = "0/1", bool retry_failed = false,
+        int fail_every = 11) {
   mpi::clear_stop();
   mpi::SweepOptions o;
   o.spec = spec;
   o.out = shared_dir() + "/" + out;
   o.ranks_per_sample = k;
   o.restart = restart;
+  o.retry_failed = retry_failed;
   o.checkpoint_every = 5;
   o.slice = slice;
   a.retry_every = 5;
-  a.fail_every = 11;
+  a.fail_every = fail_every;
   const int code = mpi::run_sweep(o, [&](const sweep::SweepSpec& s, MPI_Comm g) {
     return sweep::testing::make_analytic_evaluator(s, g, a);
   });
@@ -119,6 +121,35 @@ TEST(SweepDriver, CompleteRunRecordsFailuresAndRetries) {
   EXPECT_EQ(summary["status"]["done"].get<long long>(), info.num_samples - expect_failed);
   EXPECT_EQ(summary["failures"].size(), static_cast<std::size_t>(expect_failed));
   EXPECT_TRUE(fs::exists(shared_dir() + "/full.xmf"));
+}
+
+// Failed rows stay failed on a plain --restart; --retry-failed runs them again (here with an
+// evaluator that no longer fails them, as after a fix) and leaves the done rows as they were.
+TEST(SweepDriver, RetryFailedRerunsOnlyTheFailedRows) {
+  ASSERT_EQ(run("retry.h5", 1, false), kExitOk);
+  const std::string path = shared_dir() + "/retry.h5";
+  ASSERT_EQ(run("retry.h5", 1, true), kExitOk);
+  long long failed_before = 0;
+  if (world_rank() == 0) {
+    failed_before = sweep::inspect_results(path).count(sweep::kFailed);
+    EXPECT_GT(failed_before, 0);
+    EXPECT_EQ(read_json(mpi::summary_path(path))["todo_at_start"].get<long long>(), 0);
+  }
+  const std::vector<float> before = world_rank() == 0 ? read_f32("retry.h5", "samples/positions") : std::vector<float>{};
+  ASSERT_EQ(run("retry.h5", 1, true, {}, kTiny, "0/1", true, 0), kExitOk);
+  if (world_rank() != 0) return;
+  const auto info = sweep::inspect_results(path);
+  EXPECT_EQ(info.count(sweep::kFailed), 0);
+  EXPECT_EQ(info.count(sweep::kPending), 0);
+  EXPECT_EQ(read_json(mpi::summary_path(path))["todo_at_start"].get<long long>(), failed_before);
+  const std::vector<float> after = read_f32("retry.h5", "samples/positions");
+  ASSERT_EQ(before.size(), after.size());
+  const std::size_t per_row = after.size() / info.num_samples;
+  for (long long r = 0; r < info.num_samples; ++r)
+    if (r % 11 != 2)
+      EXPECT_EQ(0, std::memcmp(before.data() + r * per_row, after.data() + r * per_row, per_row * sizeof(float))) << "row " << r;
+  // The whole run also wrote the folder's summary.json.
+  EXPECT_TRUE(fs::exists(shared_dir() + "/summary.json"));
 }
 
 TEST(SweepDriver, GroupOfTwoRanksGivesTheSameRows) {
