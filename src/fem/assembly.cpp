@@ -312,6 +312,20 @@ bool Assembler::setup_csr_offsets() {
   return ok;
 }
 
+bool Assembler::constrained_element_tangent(int lt, ElementEval& ev) const {
+  const int t = my_tets_[lt];
+  if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
+                       model_.project_psd, ev))
+    return false;
+  for (int a = 0; a < 4; ++a)
+    for (int k = 0; k < 3; ++k)
+      if (constrained_[3 * model_.mesh.T(t, a) + k]) {
+        ev.hessian.row(3 * a + k).setZero();
+        ev.hessian.col(3 * a + k).setZero();
+      }
+  return ev.hessian.allFinite();
+}
+
 bool Assembler::hessian(Vec u, Mat H) {
   Timer timer;
   localize(u);
@@ -324,18 +338,10 @@ bool Assembler::hessian(Vec u, Mat H) {
     ElementEval ev;
     for (int lt = 0; lt < num_local_tets(); ++lt) {
       const int t = my_tets_[lt];
-      if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
-                           model_.project_psd, ev)) {
+      if (!constrained_element_tangent(lt, ev)) {
         ok = 0;
         continue;
       }
-      for (int a = 0; a < 4; ++a)
-        for (int k = 0; k < 3; ++k)
-          if (constrained_[3 * model_.mesh.T(t, a) + k]) {
-            ev.hessian.row(3 * a + k).setZero();
-            ev.hessian.col(3 * a + k).setZero();
-          }
-      if (!ev.hessian.allFinite()) ok = 0;
       const int* off = &csr_offsets_[16 * lt];
       for (int a = 0; a < 4; ++a) {
         const int pa = node_to_petsc_[model_.mesh.T(t, a)];
@@ -365,18 +371,10 @@ bool Assembler::hessian(Vec u, Mat H) {
   PetscInt idx[4];
   for (int lt = 0; lt < num_local_tets(); ++lt) {
     const int t = my_tets_[lt];
-    if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
-                         model_.project_psd, ev)) {
+    if (!constrained_element_tangent(lt, ev)) {
       ok = 0;
       continue;
     }
-    for (int a = 0; a < 4; ++a)
-      for (int k = 0; k < 3; ++k)
-        if (constrained_[3 * model_.mesh.T(t, a) + k]) {
-          ev.hessian.row(3 * a + k).setZero();
-          ev.hessian.col(3 * a + k).setZero();
-        }
-    if (!ev.hessian.allFinite()) ok = 0;
     // Insert with scalar indices in increasing order: AIJ's MatSetValues then walks each row
     // forward instead of searching it (about 2x faster than unsorted MatSetValuesBlocked).
     block_indices(model_.mesh, node_to_petsc_, t, idx);

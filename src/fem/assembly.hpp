@@ -106,6 +106,10 @@ class Assembler {
   // column 3 pb in row 3 pa's CSR pattern (the same for all 3 rows of a node), so later Hessians
   // add into the value array directly instead of searching rows in MatSetValues.
   bool setup_csr_offsets();
+  /// Tangent of local tet `lt` with the rows and columns of constrained dofs zeroed (their
+  /// equations u = prescribed live on the diagonal). False when the element is outside its
+  /// material's domain or its tangent is not finite.
+  bool constrained_element_tangent(int lt, ElementEval& ev) const;
   bool csr_ready_ = false;
   std::vector<int> csr_offsets_;      // 16 per my tet
   std::vector<PetscInt> csr_rowptr_;  // CSR row starts (copy)
