@@ -341,8 +341,8 @@ void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
     m.params.push_back(parse_range(c, *rt, rp, "poisson", "1", d.poisson, 0, 0.5, false, true, "0 <= nu < 0.5"));
     m.params.push_back(parse_range(c, *rt, rp, "density", "kg/m^3", d.density, 0, 1e6, true, false, "density > 0 kg/m^3"));
   }
-  m.params.push_back(parse_range(c, *t, p, "muscle_strength", "1", defaults.muscle_strength, 0, 1e6,
-                                 false, false, "muscle_strength >= 0"));
+  m.params.push_back(parse_range(c, *t, p, "muscle_strength", "1", defaults.muscle_strength, 0, 100,
+                                 true, false, "0 < muscle_strength <= 100 (as in head scenes)"));
   m.params.push_back(parse_range(c, *t, p, "fat_targeting", "1", defaults.fat_targeting, 0, 1,
                                  false, false, "0 <= fat_targeting <= 1"));
   int varied = 0;

@@ -7,3 +7,6 @@ softdeca_add_cli_test(NAME cli_simulate_head_bad_effect
 softdeca_add_cli_test(NAME cli_simulate_head_small
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/head_small.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_head_small
   EXIT 0 REGEX "frame smile: CONVERGED" LABELS pipeline)
+softdeca_add_cli_test(NAME cli_simulate_head_bad_fat_targeting
+  ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bad_fat_targeting.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_bad_fat_targeting
+  EXIT 2 REGEX "bad_fat_targeting.toml.*materials.fat_targeting.*0 <= fat_targeting <= 1")

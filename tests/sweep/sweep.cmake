@@ -34,7 +34,8 @@ softdeca_add_test(NAME sweep_driver SOURCES test_driver.cpp LIBS softdeca_mpi so
 
 # Bad input through the real program: exit code 2, nothing written.
 set(_specs ${CMAKE_CURRENT_LIST_DIR}/specs)
-foreach(_bad unknown-key empty-range min-gt-max zero-count bad-poisson unknown-shape bad-kind bad-csv-column)
+foreach(_bad unknown-key empty-range min-gt-max zero-count bad-poisson unknown-shape bad-kind bad-csv-column
+             fat-targeting zero-strength)
   sweep_cli_test(NAME sweep_bad_${_bad} ARGS sweep ${_specs}/bad-${_bad}.toml --out
     ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 EXIT 2 REGEX "(bad-${_bad}.toml|bad-column.csv): ")
 endforeach()
