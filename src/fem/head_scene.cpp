@@ -287,6 +287,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     j["mean_distance_to_linear_mm"] = to_lin.mean();
     j["max_distance_to_linear_mm"] = to_lin.maxCoeff();
     j["mean_distance_rest_to_linear_mm"] = rest_to_lin.mean();
+    j["rig_share"] = rig_share(model.skin.V, r.skin, r.linear);  // share of the rig's motion reproduced
     log::info("frame %s: %s%s, %d Newton its, %d cutbacks, min det F %.3g, %.2f s", f.name.c_str(),
               r.stats.snes_reason.c_str(), valid ? "" : " (INVALID)", r.stats.newton_iterations, r.stats.cutbacks, r.stats.min_det_F,
               r.stats.seconds);
@@ -326,7 +327,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   summary["min_det_F"] = min_det;
   for (const char* k : {"inverted_tets", "fat_volume_change_percent", "linear_fat_volume_change_percent", "skin_volume_change_percent",
                         "linear_skin_volume_change_percent", "max_displacement_mm", "mean_distance_to_linear_mm",
-                        "max_distance_to_linear_mm", "mean_distance_rest_to_linear_mm"})
+                        "max_distance_to_linear_mm", "mean_distance_rest_to_linear_mm", "rig_share"})
     summary[k] = frames.back()[k];
   summary["effects"] = solver.report();
   summary["frames"] = frames;

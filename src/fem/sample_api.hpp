@@ -55,6 +55,12 @@ struct SampleResult {
   SolveStats stats;
 };
 
+/// Share of the rig's motion the simulated skin reproduces:
+///   sum_v u_v . d_v / sum_v |d_v|^2,  u = sim - rest, d = linear - rest (all #S by 3),
+/// over the vertices the rig moves by at least `min_fraction` of its largest offset.
+/// 1 = the rig's motion exactly (along it), 0 = none; 0 when the rig does not move.
+double rig_share(const RowMatX3d& rest, const RowMatX3d& sim, const RowMatX3d& linear, double min_fraction = 0.2);
+
 /// Solver controls for one sample (retries shrink `initial_step`).
 struct SolveControls {
   double initial_step = 0.25;  ///< pseudo-time step of the load continuation (0, 1]

@@ -1,4 +1,4 @@
-// SolveStats -> summary.json fields.
+// SolveStats -> summary.json fields; rig_share.
 #include <algorithm>
 
 #include "fem/sample_api.hpp"
@@ -21,6 +21,16 @@ Json SolveStats::to_json() const {
                              {"linear_solve", linear_solve_seconds},
                              {"other", std::max(0.0, seconds - assembly_seconds - linear_solve_seconds)}};
   return j;
+}
+
+double rig_share(const RowMatX3d& rest, const RowMatX3d& sim, const RowMatX3d& linear, double min_fraction) {
+  const RowMatX3d d = linear - rest, u = sim - rest;
+  const Eigen::VectorXd len = d.rowwise().norm();
+  const double cut = min_fraction * (len.size() ? len.maxCoeff() : 0.0);
+  double ud = 0.0, dd = 0.0;
+  for (Eigen::Index v = 0; v < d.rows(); ++v)
+    if (len[v] > 0.0 && len[v] >= cut) ud += u.row(v).dot(d.row(v)), dd += d.row(v).squaredNorm();
+  return dd > 0.0 ? ud / dd : 0.0;
 }
 
 }  // namespace softdeca::fem

@@ -103,6 +103,17 @@ TEST(HeadSolver, MusclesMoveTheSkinTowardTheLinearRig) {
   EXPECT_THROW(s.solve(mat, w), InputError);
 }
 
+TEST(RigShare, HalfFullAndNone) {
+  RowMatX3d rest = RowMatX3d::Random(50, 3), d = RowMatX3d::Random(50, 3);
+  EXPECT_NEAR(rig_share(rest, rest + 0.5 * d, rest + d), 0.5, 1e-12);
+  EXPECT_NEAR(rig_share(rest, rest + d, rest + d), 1.0, 1e-12);
+  EXPECT_EQ(rig_share(rest, rest + d, rest), 0.0);  // the rig does not move
+  // Motion across the rig's offsets does not count.
+  RowMatX3d across = RowMatX3d::Zero(50, 3);
+  for (int v = 0; v < 50; ++v) across.row(v) = d.row(v).cross(Eigen::RowVector3d(0.3, -0.2, 0.9));
+  EXPECT_NEAR(rig_share(rest, rest + across, rest + d), 0.0, 1e-12);
+}
+
 TEST(HeadSolver, JawNodesFollowTheRigidMotion) {
   PetscSession petsc;
   const lhm::HeadModel m = smile_box();

@@ -85,17 +85,6 @@ TEST_F(HeadTemplate, RestStateIsExact) {
   EXPECT_EQ((r.linear - m.skin.V).cwiseAbs().maxCoeff(), 0.0);
 }
 
-// Share of the rig's motion the FEM skin reproduces: sum u.d / sum d.d over the vertices the rig
-// moves by at least 20 % of its largest offset (u = FEM displacement, d = rig offset).
-double rig_gain(const RowMatX3d& rest, const RowMatX3d& sim, const RowMatX3d& linear) {
-  const RowMatX3d d = linear - rest, u = sim - rest;
-  const double dmax = d.rowwise().norm().maxCoeff();
-  double ud = 0.0, dd = 0.0;
-  for (Eigen::Index v = 0; v < d.rows(); ++v)
-    if (d.row(v).norm() >= 0.2 * dmax) ud += u.row(v).dot(d.row(v)), dd += d.row(v).squaredNorm();
-  return dd > 0 ? ud / dd : 0.0;
-}
-
 // The smile: every visible skin vertex lies in the tets (the skull wrap keeps below the skin), so
 // the FEM skin follows the rig. What limits the share at level 4 is the tets' resolution (7.6 mm
 // edges against the mouth corner's ~1 cm motion, upper and lower lip in the same tets): the
@@ -109,7 +98,7 @@ TEST_F(HeadTemplate, SmileMovesTheSkinTowardTheLinearRig) {
   const double sim_to_linear = mean_distance(r.skin, r.linear);
   ASSERT_GT(rest_to_linear, 0.1);  // mm: the rig's smile is not trivial
   EXPECT_LT(sim_to_linear, 0.6 * rest_to_linear) << "rest to linear " << rest_to_linear;
-  const double gain = rig_gain(m.skin.V, r.skin, r.linear);
+  const double gain = rig_share(m.skin.V, r.skin, r.linear);
   EXPECT_GT(gain, 0.55);
   EXPECT_LT(gain, 1.1);
   std::printf("smile: %d Newton its, rig gain %.3f, mean |sim - linear| %.4f mm (rest %.4f)\n",
@@ -119,7 +108,7 @@ TEST_F(HeadTemplate, SmileMovesTheSkinTowardTheLinearRig) {
   passive.fat_targeting = 0.0;
   const SampleResult p = solver_->solve(passive, weights("mouthSmileLeft=1"));
   expect_valid(p);
-  const double passive_gain = rig_gain(m.skin.V, p.skin, p.linear);
+  const double passive_gain = rig_share(m.skin.V, p.skin, p.linear);
   EXPECT_LT(passive_gain, gain);
   EXPECT_GT(passive_gain, 0.2);
   std::printf("smile, passive fat: rig gain %.3f\n", passive_gain);
