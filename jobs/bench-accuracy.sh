@@ -8,6 +8,7 @@
 # motion reproduced, 1 = all of it), mean distance to the rig, min det F, valid. Writes
 # OUT/summary.json and OUT/table.md (OUT defaults to outputs/bench/accuracy).
 #   jobs/bench-accuracy.sh [OUT]      SOFTDECA_BENCH_RESOLUTIONS="4:1 4:2 5:1 5:2" (default)
+#                                     SOFTDECA_BENCH_MATERIAL=stable-neo-hookean (default) | neo-hookean
 # Needs a build (jobs/setup.sh). Timings are wall seconds on this machine, one frame at a time.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,6 +17,7 @@ exe="${SOFTDECA_BUILD_DIR:-$root/build}/src/cli/softdeca"
 [ -x "$exe" ] || { echo "bench-accuracy: $exe not built (run jobs/setup.sh)" >&2; exit 2; }
 out="$(realpath -m "${1:-$root/outputs/bench/accuracy}")"
 resolutions=${SOFTDECA_BENCH_RESOLUTIONS:-"4:1 4:2 5:1 5:2"}
+material=${SOFTDECA_BENCH_MATERIAL:-stable-neo-hookean}
 mkdir -p "$out"
 runs=()
 for res in $resolutions; do
@@ -32,6 +34,9 @@ kind = "head"
 effects = ["elasticity", "muscles", "jaw"]
 [head]
 model = "$run/template"
+[materials]
+fat = { model = "$material" }
+muscle = { model = "$material" }
 [[frames]]
 name = "smile"
 weights = "mouthSmileLeft=1"
@@ -47,9 +52,9 @@ SCENE
   echo "$template_ms" > "$run.template_ms"
   runs+=("$run")
 done
-/usr/bin/python3 - "$out" "${runs[@]}" <<'PY'
+/usr/bin/python3 - "$out" "$material" "${runs[@]}" <<'PY'
 import json, os, sys
-out, runs = sys.argv[1], sys.argv[2:]
+out, material, runs = sys.argv[1], sys.argv[2], sys.argv[3:]
 rows = []
 for run in runs:
     s = json.load(open(os.path.join(run, "simulate", "summary.json")))
@@ -64,7 +69,7 @@ for run in runs:
                      "min_det_F": f["min_det_F"], "inverted_tets": f["inverted_tets"], "valid": f["valid"],
                      "template_seconds": int(open(run + ".template_ms").read()) / 1000.0,
                      "activation_seconds": s["effects"]["muscles"]["seconds"]})
-json.dump({"command": "bench-accuracy", "rows": rows}, open(os.path.join(out, "summary.json"), "w"), indent=2)
+json.dump({"command": "bench-accuracy", "material": material, "rows": rows}, open(os.path.join(out, "summary.json"), "w"), indent=2)
 with open(os.path.join(out, "table.md"), "w") as md:
     md.write("| resolution | tets | frame | Newton its | solve s | rig share | mean dist to rig (mm) | rest to rig | min det F | valid |\n")
     md.write("|---|---|---|---|---|---|---|---|---|---|\n")
