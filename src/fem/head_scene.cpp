@@ -20,17 +20,6 @@
 namespace softdeca::fem {
 namespace {
 
-int int_at(const toml::table& t, const char* key, int fallback, int lo, int hi, const std::string& file,
-           const std::string& field) {
-  const toml::node* n = t.get(key);
-  if (!n) return fallback;
-  if (!n->is_integer()) throw InputError(file, field, "expected an integer");
-  const long long v = n->value<long long>().value();
-  if (v < lo || v > hi)
-    throw InputError(file, field, "got " + std::to_string(v) + ", expected " + std::to_string(lo) + ".." + std::to_string(hi));
-  return static_cast<int>(v);
-}
-
 /// Weights of one frame: a string "jawOpen=0.5, mouthSmileLeft=1" or a table {jawOpen = 0.5}.
 std::array<double, 52> parse_frame_weights(const toml::node& n, const std::string& file, const std::string& field) {
   if (n.is_string()) return lhm::parse_weights(n.value<std::string>().value(), file + ": " + field);
@@ -128,24 +117,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   }
   make_effects(sc.effects, file);  // unknown names fail here, before any work
 
-  // [solver]
-  if (const toml::table* s = get_table(t, "solver", file, "solver")) {
-    check_keys(*s, {"initial_step", "min_step", "rtol", "atol", "max_newton", "project_psd"}, file, "solver.");
-    SolveControls& c = sc.controls;
-    c.initial_step = get_number(*s, "initial_step", c.initial_step, file, "solver.initial_step");
-    c.min_step = get_number(*s, "min_step", c.min_step, file, "solver.min_step");
-    c.rtol = get_number(*s, "rtol", c.rtol, file, "solver.rtol");
-    c.atol = get_number(*s, "atol", c.atol, file, "solver.atol");
-    c.max_newton = int_at(*s, "max_newton", c.max_newton, 1, 1000, file, "solver.max_newton");
-    if (!(c.initial_step > 0 && c.initial_step <= 1)) throw InputError(file, "solver.initial_step", "expected 0 < initial_step <= 1");
-    if (!(c.min_step > 0 && c.min_step <= c.initial_step)) throw InputError(file, "solver.min_step", "expected 0 < min_step <= initial_step");
-    if (!(c.rtol > 0 && c.rtol < 1)) throw InputError(file, "solver.rtol", "expected 0 < rtol < 1");
-    if (!(c.atol > 0)) throw InputError(file, "solver.atol", "expected atol > 0");
-    if (const toml::node* p = s->get("project_psd")) {
-      if (!p->is_boolean()) throw InputError(file, "solver.project_psd", "expected true or false");
-      sc.project_psd = p->value<bool>().value();
-    }
-  }
+  parse_solver_table(t, file, sc.controls, sc.project_psd);  // [solver]
   // [skull]: how the skull wrap is constrained (fem/skull_constraints.hpp).
   if (const toml::table* s = get_table(t, "skull", file, "skull")) {
     check_keys(*s, {"seam_band", "max_bone_distance"}, file, "skull.");

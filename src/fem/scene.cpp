@@ -76,6 +76,36 @@ double get_number(const toml::table& t, const std::string& key, double fallback,
   return *v;
 }
 
+int int_at(const toml::table& t, const char* key, int fallback, int lo, int hi, const std::string& file,
+           const std::string& field) {
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  if (!n->is_integer()) throw InputError(file, field, "expected an integer");
+  const long long v = n->value<long long>().value();
+  if (v < lo || v > hi)
+    throw InputError(file, field, "got " + std::to_string(v) + ", expected " + std::to_string(lo) + ".." + std::to_string(hi));
+  return static_cast<int>(v);
+}
+
+void parse_solver_table(const toml::table& scene, const std::string& file, SolveControls& c, bool& project_psd) {
+  const toml::table* s = get_table(scene, "solver", file, "solver");
+  if (!s) return;
+  check_keys(*s, {"initial_step", "min_step", "rtol", "atol", "max_newton", "project_psd"}, file, "solver.");
+  c.initial_step = get_number(*s, "initial_step", c.initial_step, file, "solver.initial_step");
+  c.min_step = get_number(*s, "min_step", c.min_step, file, "solver.min_step");
+  c.rtol = get_number(*s, "rtol", c.rtol, file, "solver.rtol");
+  c.atol = get_number(*s, "atol", c.atol, file, "solver.atol");
+  c.max_newton = int_at(*s, "max_newton", c.max_newton, 1, 1000, file, "solver.max_newton");
+  if (!(c.initial_step > 0 && c.initial_step <= 1)) throw InputError(file, "solver.initial_step", "expected 0 < initial_step <= 1");
+  if (!(c.min_step > 0 && c.min_step <= c.initial_step)) throw InputError(file, "solver.min_step", "expected 0 < min_step <= initial_step");
+  if (!(c.rtol > 0 && c.rtol < 1)) throw InputError(file, "solver.rtol", "expected 0 < rtol < 1");
+  if (!(c.atol > 0)) throw InputError(file, "solver.atol", "expected atol > 0");
+  if (const toml::node* p = s->get("project_psd")) {
+    if (!p->is_boolean()) throw InputError(file, "solver.project_psd", "expected true or false");
+    project_psd = p->value<bool>().value();
+  }
+}
+
 Eigen::Vector3d get_vec3(const toml::table& t, const std::string& key, const std::string& file,
                          const std::string& field) {
   const toml::array* a = t.get_as<toml::array>(key);
@@ -261,24 +291,7 @@ MeshScene parse_mesh_scene(const toml::table& t, const std::filesystem::path& pa
       throw InputError(file, "gravity", "expected true/false or a table {acceleration = [x, y, z]} (mm/s^2)");
     }
   }
-  if (const toml::table* s = get_table(t, "solver", file, "solver")) {
-    check_keys(*s, {"initial_step", "min_step", "rtol", "atol", "max_newton", "project_psd"}, file, "solver.");
-    SolveControls& c = sc.controls;
-    c.initial_step = get_number(*s, "initial_step", c.initial_step, file, "solver.initial_step");
-    c.min_step = get_number(*s, "min_step", c.min_step, file, "solver.min_step");
-    c.rtol = get_number(*s, "rtol", c.rtol, file, "solver.rtol");
-    c.atol = get_number(*s, "atol", c.atol, file, "solver.atol");
-    c.max_newton = static_cast<int>(get_number(*s, "max_newton", c.max_newton, file, "solver.max_newton"));
-    if (!(c.initial_step > 0 && c.initial_step <= 1)) throw InputError(file, "solver.initial_step", "expected 0 < initial_step <= 1");
-    if (!(c.min_step > 0 && c.min_step <= c.initial_step)) throw InputError(file, "solver.min_step", "expected 0 < min_step <= initial_step");
-    if (!(c.rtol > 0 && c.rtol < 1)) throw InputError(file, "solver.rtol", "expected 0 < rtol < 1");
-    if (!(c.atol > 0)) throw InputError(file, "solver.atol", "expected atol > 0");
-    if (c.max_newton < 1) throw InputError(file, "solver.max_newton", "expected max_newton >= 1");
-    if (const toml::node* p = s->get("project_psd")) {
-      if (!p->is_boolean()) throw InputError(file, "solver.project_psd", "expected true or false");
-      sc.project_psd = p->value<bool>().value();
-    }
-  }
+  parse_solver_table(t, file, sc.controls, sc.project_psd);
   return sc;
 }
 

@@ -46,6 +46,12 @@ void check_keys(const toml::table& t, std::initializer_list<const char*> allowed
 /// A finite number at t[key] (int or float) or `fallback` when absent; InputError otherwise.
 double get_number(const toml::table& t, const std::string& key, double fallback, const std::string& file,
                   const std::string& field);
+/// An integer in [lo, hi] at t[key], or `fallback` when absent; InputError otherwise.
+int int_at(const toml::table& t, const char* key, int fallback, int lo, int hi, const std::string& file,
+           const std::string& field);
+/// The scene's optional [solver] table (initial_step, min_step, rtol, atol, max_newton 1..1000,
+/// project_psd) into `controls` / `project_psd`, validated; shared by every scene kind.
+void parse_solver_table(const toml::table& scene, const std::string& file, SolveControls& controls, bool& project_psd);
 /// A 3-vector of finite numbers at t[key]; InputError if absent/wrong.
 Eigen::Vector3d get_vec3(const toml::table& t, const std::string& key, const std::string& file,
                          const std::string& field);
