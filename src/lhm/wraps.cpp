@@ -12,6 +12,7 @@
 #include <memory>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "core/log.hpp"
@@ -271,21 +272,21 @@ void build_wraps(HeadModel& model, int level, double min_thickness_mm, double sk
   constexpr double kOffset = 0.5;  // clearance between a wrap and its surface (mm)
   const double edge_angle = std::acos(D.row(F(0, 0)).dot(D.row(F(0, 1))));
 
-  // Skull wrap.
-  const Eigen::VectorXd rb_cover = covering_radius(model.skull, q_skull, c, D, adj);
-  if (rb_cover.minCoeff() <= 0)
-    throw std::invalid_argument("build_wraps: a direction from the centre misses the skull");
-  Eigen::VectorXd rb = rb_cover.array() + kOffset;
-  smooth_up(rb, Eigen::VectorXd(rb_cover.array() + kOffset), adj, 3);
-  push_out_intersections(rb, model.skull, q_skull, D, F, adj, c, 0.3);
-
+  // Radii of a wrap around a closed surface that every direction meets: covering radius plus
+  // the offset, smoothed (never below that), pushed out of any intersection.
+  auto covering_wrap = [&](const TriMesh& surface, const SurfaceQuery& query, const char* name) {
+    const Eigen::VectorXd cover = covering_radius(surface, query, c, D, adj);
+    if (cover.minCoeff() <= 0)
+      throw std::invalid_argument(std::string("build_wraps: a direction from the centre misses the ") + name);
+    const Eigen::VectorXd r_min = cover.array() + kOffset;
+    Eigen::VectorXd r = r_min;
+    smooth_up(r, r_min, adj, 3);
+    push_out_intersections(r, surface, query, D, F, adj, c, 0.3);
+    return r;
+  };
+  Eigen::VectorXd rb = covering_wrap(model.skull, q_skull, "skull");
   // Skin wrap (before the muscle wrap, which sits between where there is no muscle).
-  const Eigen::VectorXd rs_cover = covering_radius(model.skin, q_skin, c, D, adj);
-  if (rs_cover.minCoeff() <= 0)
-    throw std::invalid_argument("build_wraps: a direction from the centre misses the skin");
-  Eigen::VectorXd rs = rs_cover.array() + kOffset;
-  smooth_up(rs, Eigen::VectorXd(rs_cover.array() + kOffset), adj, 3);
-  push_out_intersections(rs, model.skin, q_skin, D, F, adj, c, 0.3);
+  Eigen::VectorXd rs = covering_wrap(model.skin, q_skin, "skin");
 
   // Skull wrap below the skin (where the drum over a concavity covers skin); bone that the skin
   // comes closer to than the clearance ends up outside the skull wrap (check_model reports it).
