@@ -1,3 +1,11 @@
+// The sweep driver (mpi/driver.hpp). run_sweep reads top to bottom as its phases:
+//   plan_sweep          parse the spec, validate the options (every rank, no communication)
+//   check_output        rank 0: may --out be created / restarted?
+//   GroupLayout         COMM_WORLD split into rank groups, one evaluator each
+//   rows_to_run         rank 0 creates or verifies the results file; every rank gets the todo list
+//   prepare_identities  each identity built once into the cache, round robin over the groups
+//   SampleLoop          hand out rows, solve with retries, write rows, checkpoints, progress
+//   write_summary       gathered per-rank figures -> summary.json; the exit code
 #include "mpi/driver.hpp"
 
 #include <sys/resource.h>
@@ -5,6 +13,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 
@@ -30,6 +39,10 @@ void add_sweep_options(CLI::App& app, SweepOptions& o) {
   app.add_option("--checkpoint-every", o.checkpoint_every, "samples between flushes of the results file");
   app.add_option("--slice", o.slice, "i/n: run only the i-th of n row blocks (job arrays; join with softdeca merge)");
   app.add_option("--progress-seconds", o.progress_seconds, "seconds between progress lines on rank 0");
+  app.add_flag("--allow-failures", o.allow_failures, "exit 0 (not 3) when the run finished with failed rows");
+  app.add_option("--cache-dir", o.cache_dir,
+                 "identity cache folder (default: identity-cache beside the results file; 'none': off)");
+  app.add_flag("--reverse-order", o.reverse_order, "hand rows out last first (results are the same: a determinism check)");
 }
 
 std::pair<long long, long long> slice_rows(const std::string& slice, long long n) {
@@ -46,20 +59,15 @@ std::string summary_path(const std::string& out) {
   return (p.parent_path() / (p.stem().string() + ".summary.json")).string();
 }
 
+std::string identity_cache_dir(const SweepOptions& o) {
+  if (o.cache_dir == "none") return "";
+  if (!o.cache_dir.empty()) return o.cache_dir;
+  return (fs::path(o.out).parent_path() / "identity-cache").string();
+}
+
 namespace {
 
-/// Per-rank timings and counts, gathered on rank 0 for summary.json.
-struct RankFigures {
-  double samples = 0, failed = 0, abandoned = 0, identities = 0;
-  double compute_seconds = 0, prepare_seconds = 0, hdf5_seconds = 0, wait_seconds = 0;
-  double peak_rss_mb = 0, row_write_seconds = 0, open_close_seconds = 0;
-  static constexpr int kCount = 11;
-  void to(double* v) const {
-    double a[kCount] = {samples, failed, abandoned, identities, compute_seconds, prepare_seconds,
-                        hdf5_seconds, wait_seconds, peak_rss_mb, row_write_seconds, open_close_seconds};
-    std::copy(a, a + kCount, v);
-  }
-};
+// ---- small helpers ---------------------------------------------------------------------------
 
 double peak_rss_mb() {
   struct rusage ru = {};
@@ -93,7 +101,13 @@ void rank0_check(MPI_Comm world, F&& check) {
   throw std::runtime_error(message.empty() ? "(see rank 0)" : message);
 }
 
-bool all_finite(const RowMatX3d& m) { return m.size() > 0 && m.allFinite(); }
+/// A string from rank `root` of `comm` to all.
+void broadcast_string(std::string& s, int root, MPI_Comm comm) {
+  long long n = static_cast<long long>(s.size());
+  MPI_Bcast(&n, 1, MPI_LONG_LONG, root, comm);
+  s.resize(static_cast<std::size_t>(n));
+  if (n) MPI_Bcast(s.data(), static_cast<int>(n), MPI_CHAR, root, comm);
+}
 
 std::string format_eta(double s) {
   char buf[64];
@@ -104,336 +118,560 @@ std::string format_eta(double s) {
   return buf;
 }
 
-}  // namespace
+// ---- plan: the validated inputs of a run ---------------------------------------------------
 
-int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluator, MPI_Comm world) {
-  Timer wall;
-  int rank = 0, size = 1;
-  MPI_Comm_rank(world, &rank);
-  MPI_Comm_size(world, &size);
-  install_stop_signals();
+struct SweepPlan {
+  sweep::SweepSpec spec;
+  std::vector<sweep::Sample> samples;
+  long long first_row = 0, last_row = 0;  ///< this run's slice
+  std::string cache_dir;                  ///< identity cache ("" = off)
+  long long num_samples() const { return static_cast<long long>(samples.size()); }
+};
 
-  // ---- input: every rank parses the same spec to the same samples ----
-  const sweep::SweepSpec spec = sweep::parse_spec(o.spec);
-  const std::vector<sweep::Sample> samples = sweep::expand_samples(spec);
-  const long long N = static_cast<long long>(samples.size());
-  if (o.ranks_per_sample < 1 || size % o.ranks_per_sample != 0)
-    throw InputError("", "--ranks-per-sample", "must divide the rank count " + std::to_string(size) +
+/// Parses the spec and checks the options; the same on every rank, no communication.
+SweepPlan plan_sweep(const SweepOptions& o, int world_size) {
+  SweepPlan plan;
+  plan.spec = sweep::parse_spec(o.spec);
+  plan.samples = sweep::expand_samples(plan.spec);
+  if (o.ranks_per_sample < 1 || world_size % o.ranks_per_sample != 0)
+    throw InputError("", "--ranks-per-sample", "must divide the rank count " + std::to_string(world_size) +
                                                    " (got " + std::to_string(o.ranks_per_sample) + ")");
   if (o.checkpoint_every < 1) throw InputError("", "--checkpoint-every", "expected >= 1");
-  const auto [first_row, last_row] = slice_rows(o.slice, N);
+  if (!(o.progress_seconds >= 0)) throw InputError("", "--progress-seconds", "expected >= 0");
+  std::tie(plan.first_row, plan.last_row) = slice_rows(o.slice, plan.num_samples());
   if (o.out.empty()) throw InputError("", "--out", "missing (expected FILE.h5)");
-  if (o.retry_failed && !o.restart) throw InputError("", "--retry-failed", "only with --restart (it re-runs failed rows of an existing file)");
+  if (o.retry_failed && !o.restart)
+    throw InputError("", "--retry-failed", "only with --restart (it re-runs failed rows of an existing file)");
+  plan.cache_dir = identity_cache_dir(o);
+  return plan;
+}
 
-  // ---- the output file: checked on rank 0 before anything expensive happens ----
-  bool exists = false;
-  sweep::ResultsInfo existing;
+/// Rank 0: may `--out` be written? Returns (on every rank) whether it exists (a restart).
+/// InputError before anything is written when not.
+bool check_output(const SweepOptions& o, const SweepPlan& plan, MPI_Comm world) {
+  int exists = 0;
   rank0_check(world, [&] {
     const fs::path out(o.out);
     if (fs::is_directory(out)) throw InputError(o.out, "--out", "is a directory (expected a results file path, e.g. DIR/results.h5)");
     exists = fs::exists(out);
     if (exists && !o.restart)
       throw InputError(o.out, "--out", "exists; pass --restart to continue it (or choose another path)");
-    if (exists) {
-      existing = sweep::inspect_results(o.out);
-      if (existing.spec_hash != spec.hash)
-        throw InputError(o.out, "/meta/spec_hash", "is " + existing.spec_hash + " but " + o.spec + " hashes to " +
-                                                       spec.hash + ": the file belongs to another sweep spec; refusing to restart (file left untouched)");
-      if (existing.num_samples != N)
-        throw InputError(o.out, "/meta/num_samples", "differs from the spec's sample count");
-    } else if (out.has_parent_path()) {
-      fs::create_directories(out.parent_path());
-    }
+    if (!exists) return;
+    const sweep::ResultsInfo existing = sweep::inspect_results(o.out);
+    if (existing.spec_hash != plan.spec.hash)
+      throw InputError(o.out, "/meta/spec_hash", "is " + existing.spec_hash + " but " + o.spec + " hashes to " +
+                                                     plan.spec.hash + ": the file belongs to another sweep spec; refusing to restart (file left untouched)");
+    if (existing.num_samples != plan.num_samples())
+      throw InputError(o.out, "/meta/num_samples", "differs from the spec's sample count");
   });
-  int exists_flag = exists;
-  MPI_Bcast(&exists_flag, 1, MPI_INT, 0, world);
-  exists = exists_flag;
+  MPI_Bcast(&exists, 1, MPI_INT, 0, world);
+  return exists;
+}
 
-  // ---- rank groups and their evaluators ----
-  const int k = o.ranks_per_sample;
-  const int group = rank / k;
-  MPI_Comm group_comm = MPI_COMM_NULL;
-  MPI_Comm_split(world, group, rank, &group_comm);
-  int group_rank = 0;
-  MPI_Comm_rank(group_comm, &group_rank);
-  const bool leader = group_rank == 0;
-  log::info("sweep %s (hash %s): %lld samples (%zu identities x %zu expressions x %lld materials), rows %lld..%lld, "
-            "%d ranks in %d groups of %d", spec.name.c_str(), spec.hash.c_str(), N, spec.identities.size(),
-            spec.expressions.size(), N / std::max<long long>(1, (long long)(spec.identities.size() * spec.expressions.size())),
-            first_row, last_row, size, size / k, k);
+// ---- rank groups -----------------------------------------------------------------------------
 
-  RankFigures fig;
-  Timer t;
-  std::unique_ptr<sweep::SampleEvaluator> evaluator = make_evaluator(spec, group_comm);
-  const sweep::ResultsLayout layout = evaluator->layout();
-  fig.prepare_seconds += t.seconds();
+/// COMM_WORLD split into groups of k consecutive ranks; each solves one sample at a time.
+struct GroupLayout {
+  MPI_Comm comm = MPI_COMM_NULL;
+  int index = 0, count = 1, size = 1, rank = 0;
+  int world_rank = 0, world_size = 1;
+  bool leader() const { return rank == 0; }
+  GroupLayout(MPI_Comm world, int k) {
+    MPI_Comm_rank(world, &world_rank);
+    MPI_Comm_size(world, &world_size);
+    index = world_rank / k;
+    count = world_size / k;
+    size = k;
+    MPI_Comm_split(world, index, world_rank, &comm);
+    MPI_Comm_rank(comm, &rank);
+  }
+  ~GroupLayout() { MPI_Comm_free(&comm); }
+  GroupLayout(const GroupLayout&) = delete;
+  GroupLayout& operator=(const GroupLayout&) = delete;
+};
 
-  // ---- create or verify the file; the list of rows still to do ----
+// ---- per-rank figures for summary.json ------------------------------------------------------
+
+struct RankFigures {
+  double samples_written = 0, failed = 0, abandoned = 0;
+  double identities_prepared = 0, identities_loaded = 0;
+  double compute_seconds = 0, evaluator_setup_seconds = 0, identity_build_seconds = 0, identity_load_seconds = 0;
+  double hdf5_seconds = 0, hdf5_row_write_seconds = 0, hdf5_open_close_seconds = 0;
+  double checkpoint_wait_seconds = 0, prepare_wait_seconds = 0, peak_rss_mb = 0;
+
+  Json to_json() const {
+    return {{"samples_written", samples_written}, {"failed", failed}, {"abandoned", abandoned},
+            {"identities_prepared", identities_prepared}, {"identities_loaded", identities_loaded},
+            {"compute_seconds", compute_seconds}, {"evaluator_setup_seconds", evaluator_setup_seconds},
+            {"identity_build_seconds", identity_build_seconds}, {"identity_load_seconds", identity_load_seconds},
+            {"hdf5_seconds", hdf5_seconds}, {"hdf5_row_write_seconds", hdf5_row_write_seconds},
+            {"hdf5_open_close_seconds", hdf5_open_close_seconds},
+            {"checkpoint_wait_seconds", checkpoint_wait_seconds}, {"prepare_wait_seconds", prepare_wait_seconds},
+            {"peak_rss_mb", peak_rss_mb}};
+  }
+};
+
+/// Every rank's figures, on rank 0 (empty elsewhere), as JSON objects with "rank" and "group".
+Json gather_figures(const RankFigures& mine, const GroupLayout& g, MPI_Comm world) {
+  Json j = mine.to_json();
+  j["rank"] = g.world_rank;
+  j["group"] = g.index;
+  const std::string text = j.dump();
+  int n = static_cast<int>(text.size());
+  std::vector<int> sizes(g.world_size), offsets(g.world_size, 0);
+  MPI_Gather(&n, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, world);
+  for (int r = 1; r < g.world_size; ++r) offsets[r] = offsets[r - 1] + sizes[r - 1];
+  std::vector<char> all(g.world_rank == 0 ? offsets.back() + sizes.back() : 0);
+  MPI_Gatherv(text.data(), n, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0, world);
+  Json out = Json::array();
+  if (g.world_rank == 0)
+    for (int r = 0; r < g.world_size; ++r) out.push_back(Json::parse(std::string(all.data() + offsets[r], sizes[r])));
+  return out;
+}
+
+// ---- the results file ------------------------------------------------------------------------
+
+/// Rank 0 creates the results file (or checks the existing one); every rank returns the rows of
+/// this slice still to run (pending, or failed with --retry-failed), in the order to hand out.
+std::vector<long long> rows_to_run(const SweepOptions& o, const SweepPlan& plan, const sweep::ResultsLayout& layout,
+                                   bool exists, MPI_Comm world) {
   std::vector<long long> todo;
-  t.reset();
   rank0_check(world, [&] {
+    sweep::ResultsInfo info;
     if (!exists) {
-      sweep::create_results(o.out, spec, samples, layout);
-      const fs::path out(o.out);
-      fs::path xmf = out;
+      sweep::create_results(o.out, plan.spec, plan.samples, layout);
+      fs::path xmf(o.out);
       xmf.replace_extension(".xmf");
-      sweep::write_xdmf(xmf.string(), out.filename().string(), N, layout.num_vertices, layout.faces.rows());
-      existing = sweep::inspect_results(o.out);
-    } else if (existing.num_vertices != layout.num_vertices) {
-      throw InputError(o.out, "/meta/num_vertices", "differs from this build's skin (" +
-                                                        std::to_string(layout.num_vertices) + ")");
+      sweep::write_xdmf(xmf.string(), fs::path(o.out).filename().string(), plan.num_samples(), layout.num_vertices,
+                        layout.faces.rows());
+      info = sweep::inspect_results(o.out);
+    } else {
+      info = sweep::inspect_results(o.out);
+      if (info.num_vertices != layout.num_vertices)
+        throw InputError(o.out, "/meta/num_vertices", "differs from this build's skin (" +
+                                                          std::to_string(layout.num_vertices) + ")");
     }
-    for (long long r = first_row; r < last_row; ++r)
-      if (existing.status[r] == sweep::kPending || (o.retry_failed && existing.status[r] == sweep::kFailed))
-        todo.push_back(r);
+    for (long long r = plan.first_row; r < plan.last_row; ++r)
+      if (info.status[r] == sweep::kPending || (o.retry_failed && info.status[r] == sweep::kFailed)) todo.push_back(r);
+    if (o.reverse_order) std::reverse(todo.begin(), todo.end());
   });
   long long T = static_cast<long long>(todo.size());
   MPI_Bcast(&T, 1, MPI_LONG_LONG, 0, world);
   todo.resize(T);
   if (T) MPI_Bcast(todo.data(), static_cast<int>(T), MPI_LONG_LONG, 0, world);
-  if (exists) log::info("restart: %lld of %lld rows in this slice still to do", T, last_row - first_row);
+  return todo;
+}
 
-  Timer ot;
-  h5::Handle file = open_parallel(o.out, world, false);
-  std::unique_ptr<sweep::RowWriter> writer = std::make_unique<sweep::RowWriter>(file);
-  fig.open_close_seconds += ot.seconds();
-  fig.hdf5_seconds += t.seconds();
+// ---- identities --------------------------------------------------------------------------
 
-  // ---- the work loop ----
-  WorkQueue queue(world, T);
-  const long long C = o.checkpoint_every;
-  long long next_checkpoint = C;  // checkpoints at positions C, 2C, ... < T
+/// Per identity of the spec: "" when it is ready to use, else why its preparation failed.
+using IdentityErrors = std::vector<std::string>;
+
+/// Makes `identity` current on this group (all ranks of the group call it). Returns "" or the
+/// reason it failed (the same on every rank of the group).
+std::string prepare_on_group(sweep::SampleEvaluator& evaluator, const sweep::IdentitySpec& identity,
+                             const std::string& cache_dir, const GroupLayout& g) {
+  std::string error;
+  try {
+    evaluator.prepare_identity(identity, cache_dir);
+  } catch (const std::exception& e) {
+    error = std::string("identity ") + identity.name + ": " + e.what();
+  }
+  int ok = error.empty();
+  MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, g.comm);
+  if (!ok && error.empty()) error = "identity " + identity.name + ": preparation failed on another rank of the group";
+  return error;
+}
+
+/// The identities rows `todo` need, each built once: the i-th (in todo order) by group i % G,
+/// into the cache. Collective over `world`; returns every identity's outcome on every rank.
+/// Evaluators without an identity cache skip this (each group prepares what it meets).
+IdentityErrors prepare_identities(sweep::SampleEvaluator& evaluator, const SweepPlan& plan,
+                                  const std::vector<long long>& todo, const GroupLayout& g, MPI_Comm world,
+                                  RankFigures& fig) {
+  IdentityErrors errors(plan.spec.identities.size());
+  if (!evaluator.caches_identities() || plan.cache_dir.empty()) return errors;
+  std::vector<int> needed;
+  std::vector<char> seen(plan.spec.identities.size(), 0);
+  for (long long r : todo) {
+    const int id = plan.samples[r].identity;
+    if (!seen[id]) seen[id] = 1, needed.push_back(id);
+  }
+  for (std::size_t i = 0; i < needed.size(); ++i) {
+    if (static_cast<int>(i % g.count) != g.index) continue;
+    const auto& identity = plan.spec.identities[needed[i]];
+    Timer t;
+    errors[needed[i]] = prepare_on_group(evaluator, identity, plan.cache_dir, g);
+    fig.identity_build_seconds += t.seconds();
+    fig.identities_prepared += 1;
+    if (g.leader()) log::all("identity %s prepared into %s in %.1f s%s", identity.name.c_str(), plan.cache_dir.c_str(),
+                             t.seconds(), errors[needed[i]].empty() ? "" : " (FAILED)");
+  }
+  Timer w;
+  MPI_Barrier(world);
+  fig.prepare_wait_seconds += w.seconds();
+  // Share the outcomes: identity needed[i]'s is known on the leader of group i % G.
+  for (std::size_t i = 0; i < needed.size(); ++i)
+    broadcast_string(errors[needed[i]], static_cast<int>(i % g.count) * g.size, world);
+  return errors;
+}
+
+// ---- one sample: solve with retries ------------------------------------------------------
+
+enum class Outcome { kDone, kFailed, kAbandoned };
+
+struct SampleOutcome {
+  Outcome outcome = Outcome::kFailed;
+  fem::SampleResult result;
+  std::string reason;
+  int tries = 0;
+  double initial_step = 0;
+};
+
+fem::SolveControls first_try_controls(const sweep::SolverSpec& s) {
+  fem::SolveControls c;
+  c.initial_step = s.initial_step;
+  c.min_step = s.min_step;
+  c.rtol = s.rtol;
+  c.atol = s.atol;
+  c.max_newton = s.max_newton;
+  return c;
+}
+
+bool all_finite(const RowMatX3d& m) { return m.size() > 0 && m.allFinite(); }
+
+/// Solves `sample`, retrying with halved initial load steps (spec.solver.retries more tries,
+/// not below min_step); a stop signal between tries abandons the sample. The group's leader
+/// decides (the result lives there); every rank of the group returns the same outcome.
+SampleOutcome solve_with_retries(sweep::SampleEvaluator& evaluator, const sweep::Sample& sample,
+                                 const sweep::SolverSpec& solver, const GroupLayout& g) {
+  SampleOutcome out;
+  fem::SolveControls controls = first_try_controls(solver);
+  int verdict = 0;  // 0 try again, 1 done, 2 failed, 3 abandoned
+  while (verdict == 0) {
+    ++out.tries;
+    out.initial_step = controls.initial_step;
+    int ok = 1;
+    try {
+      out.result = evaluator.evaluate(sample, controls);
+    } catch (const std::exception& e) {
+      ok = 0;
+      out.reason = e.what();
+    }
+    if (g.leader()) {
+      const auto& st = out.result.stats;
+      if (ok && st.converged && all_finite(out.result.skin)) verdict = 1;
+      else if (ok && st.converged) out.reason = "non-finite positions";
+      else if (ok) out.reason = "not converged (" + (st.snes_reason.empty() ? std::string("no reason") : st.snes_reason) + ")";
+      if (verdict == 0) {
+        const bool more = out.tries <= solver.retries && controls.initial_step / 2 >= controls.min_step;
+        if (!more) verdict = 2;
+        else if (stop_signal()) verdict = 3;
+      }
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, g.comm);
+    MPI_Bcast(&verdict, 1, MPI_INT, 0, g.comm);
+    if (verdict == 0) controls.initial_step /= 2;
+  }
+  out.outcome = verdict == 1 ? Outcome::kDone : verdict == 2 ? Outcome::kFailed : Outcome::kAbandoned;
+  // A done row keeps the reason of an earlier failed try (why it needed retries), else SNES's.
+  if (out.outcome == Outcome::kDone && out.reason.empty()) out.reason = out.result.stats.snes_reason;
+  if (out.outcome == Outcome::kFailed && out.tries > 1)
+    out.reason = "after " + std::to_string(out.tries) + " tries: " + out.reason;
+  return out;
+}
+
+// ---- checkpoints -------------------------------------------------------------------------
+
+/// Collective flushes at positions C, 2C, ... < T of the work counter. A rank that draws position
+/// p first joins every checkpoint <= p, so all ranks flush equally often and a checkpoint covers
+/// every row handed out before it.
+class Checkpoints {
+ public:
+  Checkpoints(hid_t file, MPI_Comm world, long long every, long long total)
+      : file_(file), world_(world), every_(every), total_(total), next_(every) {}
+  void before_position(long long p, RankFigures& fig) {
+    while (next_ < total_ && next_ <= p) {
+      flush(fig);
+      next_ += every_;
+      ++count_;
+    }
+  }
+  /// The last flush (collective), after the loop.
+  void final(RankFigures& fig) { flush(fig); }
+  int count() const { return count_; }
+
+ private:
+  void flush(RankFigures& fig) {
+    // Waiting for the other groups to finish their current sample is load imbalance, not I/O.
+    Timer w;
+    MPI_Barrier(world_);
+    fig.checkpoint_wait_seconds += w.seconds();
+    Timer f;
+    h5::check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "checkpoint flush");
+    fig.hdf5_seconds += f.seconds();
+  }
+  hid_t file_;
+  MPI_Comm world_;
+  long long every_, total_, next_;
+  int count_ = 0;
+};
+
+// ---- the work loop -------------------------------------------------------------------------
+
+struct LoopTotals {
+  long long done = 0, failed = 0;
+  double seconds = 0;
   int checkpoints = 0;
-  int prepared_identity = -1;
-  bool identity_ok = false;
+};
+
+/// Hands out the rows of `todo` (dynamic: whichever group is free takes the next one), solves
+/// them, writes each done or failed row (group leaders), checkpoints, and reports progress on
+/// rank 0. Collective over `world`; returns this rank's counts.
+LoopTotals run_samples(sweep::SampleEvaluator& evaluator, const SweepPlan& plan, const std::vector<long long>& todo,
+                       const IdentityErrors& identity_errors, const SweepOptions& o, const GroupLayout& g,
+                       hid_t file, MPI_Comm world, RankFigures& fig) {
+  const long long T = static_cast<long long>(todo.size());
+  sweep::RowWriter writer(file);
+  WorkQueue queue(world, T);
+  Checkpoints checkpoints(file, world, o.checkpoint_every, T);
+  LoopTotals totals;
+  int current_identity = -1;
   std::string identity_error;
   Timer progress_timer;
-  long long run_done = 0, run_failed = 0;
   const Timer loop_timer;
-
   while (true) {
     long long p = 0;
-    if (leader) {
+    if (g.leader()) {
       if (stop_signal()) queue.stop();
       p = queue.next();
     }
-    MPI_Bcast(&p, 1, MPI_LONG_LONG, 0, group_comm);
-    while (next_checkpoint < T && next_checkpoint <= p) {
-      // Waiting for the other groups to finish their current sample is load imbalance, not I/O:
-      // time it separately from the flush itself.
-      Timer w;
-      MPI_Barrier(world);
-      fig.wait_seconds += w.seconds();
-      Timer f;
-      h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "checkpoint flush");
-      fig.hdf5_seconds += f.seconds();
-      next_checkpoint += C;
-      ++checkpoints;
-    }
+    MPI_Bcast(&p, 1, MPI_LONG_LONG, 0, g.comm);
+    checkpoints.before_position(p, fig);
     if (p >= T) break;
-    const sweep::Sample& sample = samples[todo[p]];
+    const sweep::Sample& sample = plan.samples[todo[p]];
 
-    if (sample.identity != prepared_identity) {
-      Timer pt;
-      int ok = 1;
-      identity_error.clear();
-      try {
-        evaluator->prepare_identity(spec.identities[sample.identity]);
-      } catch (const std::exception& e) {
-        ok = 0;
-        identity_error = std::string("identity ") + spec.identities[sample.identity].name + ": " + e.what();
-      }
-      MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, group_comm);
-      if (!ok && identity_error.empty()) identity_error = "identity preparation failed on another rank of the group";
-      if (!ok && leader) log::all("%s", identity_error.c_str());
-      identity_ok = ok;
-      prepared_identity = sample.identity;
-      fig.prepare_seconds += pt.seconds();
-      fig.identities += 1;
+    if (sample.identity != current_identity) {
+      Timer t;
+      identity_error = identity_errors[sample.identity];
+      if (identity_error.empty())
+        identity_error = prepare_on_group(evaluator, plan.spec.identities[sample.identity], plan.cache_dir, g);
+      if (!identity_error.empty() && g.leader()) log::all("%s", identity_error.c_str());
+      current_identity = sample.identity;
+      fig.identity_load_seconds += t.seconds();
+      fig.identities_loaded += 1;
     }
 
-    // Solve, retrying with halved load steps; the leader decides (results live on it).
     Timer st;
-    fem::SolveControls ctl;
-    ctl.initial_step = spec.solver.initial_step;
-    ctl.min_step = spec.solver.min_step;
-    ctl.rtol = spec.solver.rtol;
-    ctl.atol = spec.solver.atol;
-    ctl.max_newton = spec.solver.max_newton;
-    fem::SampleResult result;
-    std::string reason;
-    int tries = 0, outcome = 0;  // outcome: 1 done, 2 failed, 3 abandoned (stop signal)
-    if (!identity_ok) {
-      outcome = 2;
-      reason = identity_error;
+    SampleOutcome s;
+    if (identity_error.empty()) {
+      s = solve_with_retries(evaluator, sample, plan.spec.solver, g);
+    } else {
+      s.outcome = Outcome::kFailed;
+      s.reason = identity_error;
     }
-    while (outcome == 0) {
-      ++tries;
-      int ok = 1;
-      try {
-        result = evaluator->evaluate(sample, ctl);
-      } catch (const std::exception& e) {
-        ok = 0;
-        reason = e.what();
-      }
-      int verdict = 0;
-      if (leader) {
-        if (ok && result.stats.converged && all_finite(result.skin)) verdict = 1;
-        else if (ok && result.stats.converged) reason = "non-finite positions";
-        else if (ok) reason = "not converged (" + (result.stats.snes_reason.empty() ? std::string("no reason") : result.stats.snes_reason) + ")";
-        if (verdict == 0) {
-          const bool more = tries <= spec.solver.retries && ctl.initial_step / 2 >= ctl.min_step;
-          if (!more) verdict = 2;
-          else if (stop_signal()) verdict = 3;
-        }
-      }
-      MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, group_comm);
-      MPI_Bcast(&verdict, 1, MPI_INT, 0, group_comm);
-      if (verdict != 0) outcome = verdict;
-      else ctl.initial_step /= 2;
-    }
-    const double solve_seconds = st.seconds();
-    fig.compute_seconds += solve_seconds;
+    const double seconds = st.seconds();
+    fig.compute_seconds += seconds;
 
-    if (leader) {
-      if (outcome == 3) {
-        fig.abandoned += 1;  // stays pending: a restart runs it
-      } else {
-        sweep::RowInfo info;
-        info.tries = tries;
-        info.initial_step = ctl.initial_step;
-        info.group = group;
-        info.rank = rank;
-        info.wall_seconds = solve_seconds;
-        const bool done = outcome == 1;
-        if (done && reason.empty()) reason = result.stats.snes_reason;
-        if (!done && tries > 1) reason = "after " + std::to_string(tries) + " tries: " + reason;
-        Timer wt;
-        writer->write(sample.row, result.skin, result.linear, sweep::stats_row(result.stats, info), reason,
-                      done ? sweep::kDone : sweep::kFailed);
-        fig.hdf5_seconds += wt.seconds();
-        fig.row_write_seconds += wt.seconds();
-        queue.count_finished(!done);
-        fig.samples += 1;
-        fig.failed += !done;
-        run_done += done;
-        run_failed += !done;
-      }
+    if (g.leader() && s.outcome == Outcome::kAbandoned) fig.abandoned += 1;  // stays pending
+    if (g.leader() && s.outcome != Outcome::kAbandoned) {
+      sweep::RowInfo info;
+      info.tries = s.tries;
+      info.initial_step = s.initial_step;
+      info.group = g.index;
+      info.rank = g.world_rank;
+      info.wall_seconds = seconds;
+      const bool done = s.outcome == Outcome::kDone;
+      Timer wt;
+      writer.write(sample.row, s.result.skin, s.result.linear, sweep::stats_row(s.result.stats, info), s.reason,
+                   done ? sweep::kDone : sweep::kFailed);
+      fig.hdf5_seconds += wt.seconds();
+      fig.hdf5_row_write_seconds += wt.seconds();
+      queue.count_finished(!done);
+      fig.samples_written += 1;
+      fig.failed += !done;
+      totals.done += done;
+      totals.failed += !done;
     }
-    if (rank == 0 && progress_timer.seconds() >= o.progress_seconds) {
+    if (g.world_rank == 0 && progress_timer.seconds() >= o.progress_seconds) {
       progress_timer.reset();
       const auto pr = queue.progress();
-      const double elapsed = loop_timer.seconds();
-      const double rate = pr.finished / std::max(elapsed, 1e-9);
+      const double rate = pr.finished / std::max(loop_timer.seconds(), 1e-9);
       log::info("progress: %lld/%lld done (%lld failed), %.3g samples/s, ETA %s", (long long)pr.finished, T,
                 (long long)pr.failed, rate, format_eta((T - pr.finished) / rate).c_str());
     }
   }
+  checkpoints.final(fig);
+  totals.checkpoints = checkpoints.count();
+  totals.seconds = loop_timer.seconds();
+  return totals;  // the queue's window and the row writer's datasets close here (collective)
+}
 
-  // ---- final flush and close (collective), then the summary on rank 0 ----
-  Timer fw;
-  MPI_Barrier(world);
-  fig.wait_seconds += fw.seconds();
-  Timer ft;
-  h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "final flush");
+// ---- summary ---------------------------------------------------------------------------------
+
+/// Failed rows of the slice with their reasons (the first `limit`), read from the results file.
+Json failed_rows(const std::string& path, const sweep::ResultsInfo& info, long long first, long long last,
+                 std::size_t limit) {
+  Json failures = Json::array();
+  if (info.count(sweep::kFailed) == 0) return failures;
+  h5::Handle f = h5::open_file(path, false);
+  h5::Handle ds(H5Dopen2(f, "samples/reason", H5P_DEFAULT));
+  h5::Handle type(H5Dget_type(ds));
+  const std::size_t N = static_cast<std::size_t>(info.num_samples);
+  std::vector<char> text(N * sweep::kReasonLength);
+  if (N) h5::check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), "read /samples/reason");
+  for (long long r = first; r < last && failures.size() < limit; ++r)
+    if (info.status[r] == sweep::kFailed) {
+      const char* s = text.data() + r * sweep::kReasonLength;
+      failures.push_back({{"row", r}, {"reason", std::string(s, strnlen(s, sweep::kReasonLength))}});
+    }
+  return failures;
+}
+
+/// The exit code of a finished run from the slice's row counts (see driver.hpp).
+int exit_code(long long pending, long long failed, bool signaled, bool allow_failures) {
+  if (pending > 0) return signaled ? kExitRequeue : kExitFailure;
+  if (failed > 0 && !allow_failures) return kExitSamplesFailed;
+  return kExitOk;
+}
+
+struct RunFacts {
+  bool restart = false;
+  long long todo_at_start = 0;
+  LoopTotals totals;
+  double wall_seconds = 0;
+  bool signaled = false;
+  std::string evaluator;
+};
+
+/// Rank 0: summary.json of the run (beside the results file; also the folder's summary.json
+/// for a whole run). Returns the exit code.
+int write_summary(const SweepOptions& o, const SweepPlan& plan, const RunFacts& run, const Json& per_rank, int ranks) {
+  const sweep::ResultsInfo after = sweep::inspect_results(o.out);
+  long long pending = 0, done = 0, failed = 0;
+  for (long long r = plan.first_row; r < plan.last_row; ++r) {
+    pending += after.status[r] == sweep::kPending;
+    done += after.status[r] == sweep::kDone;
+    failed += after.status[r] == sweep::kFailed;
+  }
+  const int code = exit_code(pending, failed, run.signaled, o.allow_failures);
+  auto sum = [&](const char* key) {
+    double s = 0;
+    for (const auto& r : per_rank) s += r[key].get<double>();
+    return s;
+  };
+  double rss = 0;
+  for (const auto& r : per_rank) rss = std::max(rss, r["peak_rss_mb"].get<double>());
+  const double finished = sum("samples_written");
+  const double wall = run.wall_seconds;
+  Json j;
+  j["command"] = "sweep";
+  j["spec"] = o.spec;
+  j["spec_name"] = plan.spec.name;
+  j["spec_hash"] = plan.spec.hash;
+  j["out"] = o.out;
+  j["evaluator"] = run.evaluator;
+  j["ranks"] = ranks;
+  j["ranks_per_sample"] = o.ranks_per_sample;
+  j["groups"] = ranks / o.ranks_per_sample;
+  j["slice"] = o.slice;
+  j["rows"] = {plan.first_row, plan.last_row};
+  j["restart"] = run.restart;
+  j["identity_cache"] = plan.cache_dir;
+  j["samples_total"] = plan.num_samples();
+  j["samples_in_slice"] = plan.last_row - plan.first_row;
+  j["todo_at_start"] = run.todo_at_start;
+  j["finished_this_run"] = finished;
+  j["done_this_run"] = finished - sum("failed");
+  j["failed_this_run"] = sum("failed");
+  j["status"] = {{"done", done}, {"failed", failed}, {"pending", pending}};
+  j["checkpoints"] = run.totals.checkpoints;
+  j["wall_seconds"] = wall;
+  j["loop_seconds"] = run.totals.seconds;
+  j["samples_per_second"] = finished / std::max(run.totals.seconds, 1e-9);
+  // Where the time went, summed over ranks: evaluator set-up (e.g. the template), identity
+  // builds (fit + activation, once per identity), loads of prepared identities, solves, I/O.
+  j["evaluator_setup_seconds"] = sum("evaluator_setup_seconds");
+  j["identity_build_seconds"] = sum("identity_build_seconds");
+  j["identity_load_seconds"] = sum("identity_load_seconds");
+  j["identities_prepared"] = sum("identities_prepared");
+  j["prepare_wait_seconds"] = sum("prepare_wait_seconds");
+  j["compute_seconds"] = sum("compute_seconds");
+  j["hdf5_seconds"] = sum("hdf5_seconds");
+  j["hdf5_fraction"] = sum("hdf5_seconds") / std::max(wall * ranks, 1e-9);
+  j["checkpoint_wait_seconds"] = sum("checkpoint_wait_seconds");
+  j["peak_rss_mb_max"] = rss;
+  j["per_rank"] = per_rank;
+  j["failures"] = failed_rows(o.out, after, plan.first_row, plan.last_row, 200);
+  j["stopped_by_signal"] = run.signaled;
+  j["allow_failures"] = o.allow_failures;
+  j["exit_code"] = code;
+  write_json_atomic(summary_path(o.out), j);
+  if (plan.first_row == 0 && plan.last_row == plan.num_samples())  // a whole run: the folder's summary.json too
+    write_json_atomic((fs::path(o.out).parent_path() / "summary.json").string(), j);
+  const char* verdict = code == kExitOk ? (failed ? "complete (failures allowed)" : "complete")
+                        : code == kExitSamplesFailed ? "complete with failed samples (exit 3)"
+                        : code == kExitRequeue       ? "interrupted (exit 75: requeue)"
+                                                     : "incomplete";
+  log::info("sweep %s: %lld done, %lld failed, %lld pending in rows %lld..%lld; %.3g samples/s, HDF5 %.2f%% of "
+            "wall time; summary %s", verdict, done, failed, pending, plan.first_row, plan.last_row,
+            finished / std::max(run.totals.seconds, 1e-9), 100.0 * j["hdf5_fraction"].get<double>(),
+            summary_path(o.out).c_str());
+  return code;
+}
+
+}  // namespace
+
+int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluator, MPI_Comm world) {
+  Timer wall;
+  install_stop_signals();
+  int world_size = 1;
+  MPI_Comm_size(world, &world_size);
+  const SweepPlan plan = plan_sweep(o, world_size);
+  RunFacts run;
+  run.restart = check_output(o, plan, world);
+
+  const GroupLayout g(world, o.ranks_per_sample);
+  const auto& spec = plan.spec;
+  log::info("sweep %s (hash %s): %lld samples (%zu identities x %zu expressions x %lld materials), rows %lld..%lld, "
+            "%d ranks in %d groups of %d", spec.name.c_str(), spec.hash.c_str(), plan.num_samples(),
+            spec.identities.size(), spec.expressions.size(),
+            plan.num_samples() / std::max<long long>(1, (long long)(spec.identities.size() * spec.expressions.size())),
+            plan.first_row, plan.last_row, world_size, g.count, g.size);
+
+  RankFigures fig;
+  Timer t;
+  std::unique_ptr<sweep::SampleEvaluator> evaluator = make_evaluator(spec, g.comm);
+  const sweep::ResultsLayout layout = evaluator->layout();
+  run.evaluator = layout.evaluator;
+  fig.evaluator_setup_seconds = t.seconds();
+
+  t.reset();
+  const std::vector<long long> todo = rows_to_run(o, plan, layout, run.restart, world);
+  run.todo_at_start = static_cast<long long>(todo.size());
+  if (run.restart) log::info("restart: %lld of %lld rows in this slice still to do", run.todo_at_start, plan.last_row - plan.first_row);
+  Timer ot;
+  h5::Handle file = open_parallel(o.out, world, false);
+  fig.hdf5_open_close_seconds += ot.seconds();
+  fig.hdf5_seconds += t.seconds();
+
+  const IdentityErrors identity_errors = prepare_identities(*evaluator, plan, todo, g, world, fig);
+  run.totals = run_samples(*evaluator, plan, todo, identity_errors, o, g, file, world, fig);
+
   Timer ct;
-  writer.reset();
   file.reset();
-  fig.open_close_seconds += ct.seconds();
-  fig.hdf5_seconds += ft.seconds();
-  const double loop_seconds = loop_timer.seconds();
+  fig.hdf5_open_close_seconds += ct.seconds();
+  fig.hdf5_seconds += ct.seconds();
   int signaled = stop_signal();
   MPI_Allreduce(MPI_IN_PLACE, &signaled, 1, MPI_INT, MPI_MAX, world);
-  MPI_Comm_free(&group_comm);
-  // (WorkQueue's window is freed when `queue` leaves scope below; keep it alive until here.)
-
+  run.signaled = signaled;
   fig.peak_rss_mb = peak_rss_mb();
-  std::vector<double> mine(RankFigures::kCount), all(RankFigures::kCount * size);
-  fig.to(mine.data());
-  MPI_Gather(mine.data(), RankFigures::kCount, MPI_DOUBLE, all.data(), RankFigures::kCount, MPI_DOUBLE, 0, world);
+  const Json per_rank = gather_figures(fig, g, world);
 
   int code = kExitOk;
-  if (rank == 0) {
-    const sweep::ResultsInfo after = sweep::inspect_results(o.out);
-    long long pending = 0, done = 0, failed = 0;
-    for (long long r = first_row; r < last_row; ++r) {
-      pending += after.status[r] == sweep::kPending;
-      done += after.status[r] == sweep::kDone;
-      failed += after.status[r] == sweep::kFailed;
-    }
-    if (pending > 0) code = signaled ? kExitRequeue : kExitFailure;
-    const double wall_seconds = wall.seconds();
-    Json j;
-    j["command"] = "sweep";
-    j["spec"] = o.spec;
-    j["spec_name"] = spec.name;
-    j["spec_hash"] = spec.hash;
-    j["out"] = o.out;
-    j["evaluator"] = layout.evaluator;
-    j["ranks"] = size;
-    j["ranks_per_sample"] = k;
-    j["groups"] = size / k;
-    j["slice"] = o.slice;
-    j["rows"] = {first_row, last_row};
-    j["restart"] = exists;
-    j["samples_total"] = N;
-    j["samples_in_slice"] = last_row - first_row;
-    j["todo_at_start"] = T;
-    j["finished_this_run"] = run_done + run_failed;
-    double h5 = 0, compute = 0, prepare = 0, wait = 0, rss = 0, finished = 0, failed_run = 0;
-    Json per_rank = Json::array();
-    for (int r = 0; r < size; ++r) {
-      const double* v = &all[r * RankFigures::kCount];
-      finished += v[0];
-      failed_run += v[1];
-      compute += v[4];
-      prepare += v[5];
-      h5 += v[6];
-      wait += v[7];
-      rss = std::max(rss, v[8]);
-      per_rank.push_back({{"rank", r}, {"group", r / k}, {"samples_written", v[0]}, {"failed", v[1]},
-                          {"abandoned", v[2]}, {"identities_prepared", v[3]}, {"compute_seconds", v[4]},
-                          {"prepare_seconds", v[5]}, {"hdf5_seconds", v[6]}, {"checkpoint_wait_seconds", v[7]},
-                          {"hdf5_row_write_seconds", v[9]}, {"hdf5_open_close_seconds", v[10]},
-                          {"peak_rss_mb", v[8]}});
-    }
-    j["done_this_run"] = finished - failed_run;
-    j["failed_this_run"] = failed_run;
-    j["status"] = {{"done", done}, {"failed", failed}, {"pending", pending}};
-    j["checkpoints"] = checkpoints;
-    j["wall_seconds"] = wall_seconds;
-    j["loop_seconds"] = loop_seconds;
-    j["samples_per_second"] = finished / std::max(loop_seconds, 1e-9);
-    j["hdf5_seconds"] = h5;
-    j["hdf5_fraction"] = h5 / std::max(wall_seconds * size, 1e-9);
-    j["checkpoint_wait_seconds"] = wait;
-    j["compute_seconds"] = compute;
-    j["prepare_seconds"] = prepare;
-    j["peak_rss_mb_max"] = rss;
-    j["per_rank"] = per_rank;
-    // Failed rows with their reasons (first 200).
-    Json failures = Json::array();
-    if (failed > 0) {
-      h5::Handle f = h5::open_file(o.out, false);
-      h5::Handle ds(H5Dopen2(f, "samples/reason", H5P_DEFAULT));
-      h5::Handle type(H5Dget_type(ds));
-      std::vector<char> text(static_cast<std::size_t>(N) * sweep::kReasonLength);
-      if (N) H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data());
-      for (long long r = first_row; r < last_row && failures.size() < 200; ++r)
-        if (after.status[r] == sweep::kFailed)
-          failures.push_back({{"row", r}, {"reason", std::string(text.data() + r * sweep::kReasonLength,
-                                                                 strnlen(text.data() + r * sweep::kReasonLength, sweep::kReasonLength))}});
-    }
-    j["failures"] = failures;
-    j["stopped_by_signal"] = signaled;
-    j["exit_code"] = code;
-    write_json_atomic(summary_path(o.out), j);
-    if (first_row == 0 && last_row == N)  // a whole run: also the folder's summary.json
-      write_json_atomic((fs::path(o.out).parent_path() / "summary.json").string(), j);
-    log::info("sweep %s: %lld done, %lld failed, %lld pending in rows %lld..%lld; %.3g samples/s, HDF5 %.2f%% of "
-              "wall time; summary %s", code == kExitOk ? "complete" : (code == kExitRequeue ? "interrupted (exit 75: requeue)" : "incomplete"),
-              done, failed, pending, first_row, last_row, finished / std::max(loop_seconds, 1e-9),
-              100.0 * h5 / std::max(wall_seconds * size, 1e-9), summary_path(o.out).c_str());
+  if (g.world_rank == 0) {
+    run.wall_seconds = wall.seconds();
+    code = write_summary(o, plan, run, per_rank, world_size);
   }
   MPI_Bcast(&code, 1, MPI_INT, 0, world);
   return code;

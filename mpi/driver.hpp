@@ -9,6 +9,12 @@
 // <= p, so all ranks flush the same number of times and each checkpoint covers every row handed
 // out before it. SIGTERM/SIGUSR1 stop the counter: groups finish their current sample (or
 // abandon it between retries), flush, and the program exits 75.
+//
+// Identities: an evaluator whose identities are costly (the FEM: fit + activation) gets each
+// identity prepared once, before the samples, by one group (round robin), into the identity
+// cache folder; the groups then only load them. Exit codes: 0 every row of the slice done,
+// 3 finished with failed rows (0 with --allow-failures), 75 interrupted (requeue), 1 rows left
+// pending otherwise, 2 bad input (nothing written).
 #include <mpi.h>
 
 #include <string>
@@ -28,6 +34,11 @@ struct SweepOptions {
   int checkpoint_every = 32;     ///< samples between collective flushes
   std::string slice = "0/1";     ///< "i/n": run only the i-th of n contiguous row blocks
   double progress_seconds = 10;  ///< rank 0 reports at most this often
+  bool allow_failures = false;   ///< exit 0 (not 3) when the run finished with failed rows
+  /// Identity cache folder; "" = the default, `identity-cache` beside the results file; "none"
+  /// disables it (every group then prepares each identity it meets itself).
+  std::string cache_dir;
+  bool reverse_order = false;    ///< hand rows out last first (determinism checks)
 };
 
 /// Register the sweep's options on `app` (shared by `softdeca sweep` and test drivers).
@@ -40,8 +51,12 @@ std::pair<long long, long long> slice_rows(const std::string& slice, long long n
 /// share a folder). A whole run (slice 0/1) also writes it to summary.json in that folder.
 std::string summary_path(const std::string& out);
 
-/// Run the sweep; collective over `world`. Returns the exit code (0 done, 75 interrupted with
-/// rows left, 1 failure). Throws InputError (on every rank) for bad input before writing anything.
+/// The identity cache folder of a run: options.cache_dir, or DIR/identity-cache for --out
+/// DIR/FILE.h5; empty when disabled ("none").
+std::string identity_cache_dir(const SweepOptions& options);
+
+/// Run the sweep; collective over `world`. Returns the exit code (see above). Throws InputError
+/// (on every rank) for bad input before writing anything.
 int run_sweep(const SweepOptions& options, const sweep::EvaluatorFactory& make_evaluator,
               MPI_Comm world = MPI_COMM_WORLD);
 

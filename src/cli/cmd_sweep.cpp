@@ -1,7 +1,6 @@
 // softdeca sweep SPEC --out FILE.h5: the MPI-parallel identity x expression x material sweep
-// (mpi/driver.hpp). Run under mpirun/srun; --restart continues an interrupted run.
-#include <stdexcept>
-
+// (mpi/driver.hpp) with the production evaluator (LHM fit + head FEM). Run under mpirun/srun;
+// --restart continues an interrupted run.
 #include "cli/command.hpp"
 #include "mpi/driver.hpp"
 #include "sweep/evaluator.hpp"
@@ -10,16 +9,8 @@ namespace softdeca::cli {
 
 void register_sweep(Registrar& r) {
   static mpi::SweepOptions options;
-  CLI::App* sub = r.add("sweep", "run a sweep spec on all MPI ranks into one HDF5 results file", [] {
-#ifdef SOFTDECA_HAVE_FEM
-    return mpi::run_sweep(options, sweep::make_fem_evaluator);
-#else
-    return mpi::run_sweep(options, [](const sweep::SweepSpec&, MPI_Comm) -> std::unique_ptr<sweep::SampleEvaluator> {
-      throw std::runtime_error("this softdeca was built without the FEM (no fem::HeadSimulator implementation): "
-                               "cannot evaluate samples");
-    });
-#endif
-  });
+  CLI::App* sub = r.add("sweep", "run a sweep spec on all MPI ranks into one HDF5 results file",
+                        [] { return mpi::run_sweep(options, sweep::make_fem_evaluator); });
   mpi::add_sweep_options(*sub, options);
 }
 

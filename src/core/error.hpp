@@ -10,6 +10,7 @@ enum ExitCode : int {
   kExitOk = 0,
   kExitFailure = 1,   ///< a computation failed (recorded in summary.json)
   kExitBadInput = 2,  ///< bad input: message names the file, the field and the expected range
+  kExitSamplesFailed = 3,  ///< sweep finished, but some samples failed (recorded; --allow-failures: 0)
   kExitRequeue = 75,  ///< interrupted by SIGTERM/SIGUSR1 after a clean flush: requeue me (EX_TEMPFAIL)
 };
 

@@ -1,41 +1,5 @@
-# softdeca_sweep: sweep spec, sampling, results schema, checkpoints (no MPI scheduling: see mpi/).
+# softdeca_sweep: sweep spec, sampling, results schema, the production sample evaluator (LHM fit +
+# head FEM, fem_evaluator.cpp). No MPI scheduling here: see mpi/.
 file(GLOB SOFTDECA_SWEEP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM SOFTDECA_SWEEP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/fem_evaluator.cpp)
-
-# The production evaluator needs the LHM pipeline and fem::HeadSimulator implemented. Until those
-# stages have landed, build without it: `softdeca sweep` then validates its input and reports
-# that the FEM is missing.
-set(_impl_found TRUE)
-foreach(_need "fem;HeadSimulator::solve" "lhm;HeadModel fit_model" "lhm;HeadModel build_template" "lhm;TriMesh identity_skin")
-  list(GET _need 0 _stage)
-  list(GET _need 1 _symbol)
-  file(GLOB _srcs ${PROJECT_SOURCE_DIR}/src/${_stage}/*.cpp)
-  set(_hit FALSE)
-  foreach(_s IN LISTS _srcs)
-    file(STRINGS ${_s} _lines REGEX "${_symbol}")
-    if(_lines)
-      set(_hit TRUE)
-    endif()
-  endforeach()
-  if(NOT _hit)
-    set(_impl_found FALSE)
-  endif()
-endforeach()
-set(SOFTDECA_SWEEP_FEM_MODE AUTO CACHE STRING "FEM sample evaluator in softdeca sweep: AUTO (when the LHM/FEM sources exist), ON, OFF")
-if(SOFTDECA_SWEEP_FEM_MODE STREQUAL "AUTO")
-  set(SOFTDECA_SWEEP_FEM ${_impl_found})
-else()
-  set(SOFTDECA_SWEEP_FEM ${SOFTDECA_SWEEP_FEM_MODE})
-endif()
-set(SOFTDECA_SWEEP_FEM ${SOFTDECA_SWEEP_FEM} PARENT_SCOPE)
-if(SOFTDECA_SWEEP_FEM)
-  list(APPEND SOFTDECA_SWEEP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/fem_evaluator.cpp)
-else()
-  message(STATUS "softdeca sweep: LHM/FEM implementation not found; building without the FEM evaluator")
-endif()
-
 add_library(softdeca_sweep ${SOFTDECA_SWEEP_SOURCES})
-target_link_libraries(softdeca_sweep PUBLIC softdeca_core softdeca_fem PkgConfig::TOMLPP)
-if(SOFTDECA_SWEEP_FEM)
-  target_compile_definitions(softdeca_sweep PUBLIC SOFTDECA_HAVE_FEM=1)
-endif()
+target_link_libraries(softdeca_sweep PUBLIC softdeca_core softdeca_fem softdeca_lhm PkgConfig::TOMLPP)

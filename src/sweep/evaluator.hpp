@@ -5,6 +5,7 @@
 // analytic stand-in (tests/sweep/), never linked into the softdeca program.
 #include <mpi.h>
 
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -28,14 +29,21 @@ struct ResultsLayout {
 /// Every method is collective over the evaluator's group communicator (all ranks of the group
 /// call it with the same arguments); results are complete on the group's rank 0.
 /// Determinism contract: evaluate() depends only on (identity, sample, controls) and the group
-/// size, never on which group runs it or in which order samples arrive.
+/// size, never on which group runs it, in which order samples arrive, or whether the identity
+/// was built here or loaded from the cache.
 class SampleEvaluator {
  public:
   virtual ~SampleEvaluator() = default;
   virtual ResultsLayout layout() = 0;
-  /// Build (or fetch) what the samples of `identity` need. Throws on failure; the driver then
+  /// True when prepare_identity() is costly and caches its result in `cache_dir`: the driver
+  /// then prepares each identity once, on one group, before the samples run (the other groups
+  /// only load it).
+  virtual bool caches_identities() const { return false; }
+  /// Make `identity` the current one: build what its samples need or, when `cache_dir` is not
+  /// empty and holds a fresh entry for it, load that. A build writes the entry (write-then-rename,
+  /// so concurrent builders of one identity are harmless). Throws on failure; the driver then
   /// records that identity's samples as failed.
-  virtual void prepare_identity(const IdentitySpec& identity) = 0;
+  virtual void prepare_identity(const IdentitySpec& identity, const std::filesystem::path& cache_dir) = 0;
   /// One solve of the prepared identity. Reports non-convergence in stats (never throws for it).
   virtual fem::SampleResult evaluate(const Sample& sample, const fem::SolveControls& controls) = 0;
 };
@@ -43,8 +51,7 @@ class SampleEvaluator {
 /// Creates the evaluator of one rank group (collective over `group`).
 using EvaluatorFactory = std::function<std::unique_ptr<SampleEvaluator>(const SweepSpec&, MPI_Comm group)>;
 
-/// The production evaluator (LHM + FEM). Defined in fem_evaluator.cpp, which is compiled only
-/// when the FEM and LHM implementations are present (SOFTDECA_HAVE_FEM).
+/// The production evaluator (LHM fit + fem::HeadSimulator), fem_evaluator.cpp.
 std::unique_ptr<SampleEvaluator> make_fem_evaluator(const SweepSpec& spec, MPI_Comm group);
 
 }  // namespace softdeca::sweep

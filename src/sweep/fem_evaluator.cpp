@@ -1,20 +1,58 @@
 // The production SampleEvaluator: the layered head model of each identity (lhm) and its FEM
-// (fem::HeadSimulator on the rank group's communicator). Compiled only when the LHM and FEM
-// implementations exist (SOFTDECA_HAVE_FEM, see CMakeLists.txt).
+// (fem::HeadSimulator on the rank group's communicator).
+//
+// Identity cache: an identity's head model (template, or the template fitted to its skin) and its
+// activation data (the 52 volumetric extensions' log-stretches) cost seconds to minutes to build
+// and are the same for every sample of that identity. With a cache folder, each identity is built
+// once, into `CACHE/identity-<key>-L<level>-K<layers>-v<template version>/` (model.h5 and
+// activation.h5, each written to a temporary name and renamed), and every rank group loads it from
+// there. The model is always loaded from the file, also by the group that just built it, so a
+// sample's result cannot depend on which group built its identity.
+#include <unistd.h>
+
+#include <cstdio>
 #include <map>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/mesh_io.hpp"
+#include "fem/activation.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/evaluator.hpp"
+
+namespace fs = std::filesystem;
 
 namespace softdeca::sweep {
 namespace {
 
+/// Folder name of an identity's cache entry: the identity's key and everything else its model
+/// depends on (resolution, template generator version).
+std::string cache_entry_name(const IdentitySpec& id, int level, int layers) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "identity-%016llx-L%d-K%d-v%d", static_cast<unsigned long long>(id.key), level,
+                layers, lhm::kTemplateVersion);
+  return buf;
+}
+
+/// Saves `model` as DIR/model.h5, atomically: into a private temporary folder, renamed to DIR.
+/// A concurrent writer that got there first wins (its folder holds the same model).
+void save_model_entry(const lhm::HeadModel& model, const fs::path& dir) {
+  const fs::path tmp = dir.string() + ".tmp-" + std::to_string(::getpid());
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  lhm::save_model(model, tmp);
+  std::error_code ec;
+  fs::rename(tmp, dir, ec);
+  if (ec) {
+    fs::remove_all(tmp);
+    if (!fs::exists(dir / "model.h5")) throw std::runtime_error("cannot create identity cache " + dir.string() + ": " + ec.message());
+  }
+}
+
 class FemEvaluator final : public SampleEvaluator {
  public:
   FemEvaluator(const SweepSpec& spec, MPI_Comm group) : spec_(spec), group_(group) {
+    MPI_Comm_rank(group_, &group_rank_);
     lhm::TemplateOptions options;
     options.level = spec.level;
     options.layers = spec.layers;
@@ -32,26 +70,36 @@ class FemEvaluator final : public SampleEvaluator {
     return l;
   }
 
-  void prepare_identity(const IdentitySpec& id) override {
+  bool caches_identities() const override { return true; }
+
+  void prepare_identity(const IdentitySpec& id, const fs::path& cache_dir) override {
     sim_.reset();  // the simulator refers to model_
-    switch (id.kind) {
-      case IdentitySpec::Kind::kTemplate:
-        model_ = template_;
-        break;
-      case IdentitySpec::Kind::kProcedural: {
-        auto& coeffs = coefficients_[{id.seed, id.count}];
-        if (coeffs.empty()) coeffs = lhm::sample_identities(id.seed, id.count);
-        model_ = lhm::fit_model(template_, lhm::identity_skin(template_, coeffs.at(id.index)), id.name);
-        break;
+    if (cache_dir.empty()) {
+      model_ = build_model(id);
+      fem::set_activation_cache_file({});
+    } else {
+      const fs::path entry = cache_dir / cache_entry_name(id, spec_.level, spec_.layers);
+      int fresh = fs::exists(entry / "model.h5");
+      MPI_Bcast(&fresh, 1, MPI_INT, 0, group_);
+      if (!fresh) {
+        // Every rank of the group builds (deterministic), the group's rank 0 writes.
+        const lhm::HeadModel built = build_model(id);
+        int ok = 1;
+        std::string error;
+        if (group_rank_ == 0) {
+          try {
+            fs::create_directories(cache_dir);
+            save_model_entry(built, entry);
+          } catch (const std::exception& e) {
+            ok = 0;
+            error = e.what();
+          }
+        }
+        MPI_Bcast(&ok, 1, MPI_INT, 0, group_);
+        if (!ok) throw std::runtime_error(error.empty() ? "identity cache not written (see the group's rank 0)" : error);
       }
-      case IdentitySpec::Kind::kFile: {
-        TriMesh skin = read_surface(id.file);
-        if (skin.num_vertices() != template_.skin.num_vertices() || skin.F != template_.skin.F)
-          throw InputError(id.file.string(), "skin", "not in template topology (expected " +
-                                                         std::to_string(template_.skin.num_vertices()) + " vertices, same faces)");
-        model_ = lhm::fit_model(template_, skin, id.name);
-        break;
-      }
+      model_ = lhm::load_model(entry);
+      fem::set_activation_cache_file(entry / "activation.h5");
     }
     sim_ = std::make_unique<fem::HeadSimulator>(model_, spec_.effects, group_);
   }
@@ -62,8 +110,30 @@ class FemEvaluator final : public SampleEvaluator {
   }
 
  private:
+  /// The head model of `id`: the template, or the template fitted to the identity's skin.
+  lhm::HeadModel build_model(const IdentitySpec& id) {
+    switch (id.kind) {
+      case IdentitySpec::Kind::kTemplate:
+        return template_;
+      case IdentitySpec::Kind::kProcedural: {
+        auto& coeffs = coefficients_[{id.seed, id.count}];
+        if (coeffs.empty()) coeffs = lhm::sample_identities(id.seed, id.count);
+        return lhm::fit_model(template_, lhm::identity_skin(template_, coeffs.at(id.index)), id.name);
+      }
+      case IdentitySpec::Kind::kFile: {
+        TriMesh skin = read_surface(id.file);
+        if (skin.num_vertices() != template_.skin.num_vertices() || skin.F != template_.skin.F)
+          throw InputError(id.file.string(), "skin", "not in template topology (expected " +
+                                                         std::to_string(template_.skin.num_vertices()) + " vertices, same faces)");
+        return lhm::fit_model(template_, skin, id.name);
+      }
+    }
+    throw std::logic_error("unknown identity kind");
+  }
+
   const SweepSpec& spec_;
   MPI_Comm group_;
+  int group_rank_ = 0;
   lhm::HeadModel template_;
   lhm::HeadModel model_;
   std::unique_ptr<fem::HeadSimulator> sim_;

@@ -1,8 +1,12 @@
 #include "analytic_evaluator.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
+#include <fstream>
 #include <thread>
 
 #include "core/timer.hpp"
@@ -11,6 +15,8 @@
 
 namespace softdeca::sweep::testing {
 namespace {
+
+int g_identity_builds = 0;
 
 class AnalyticEvaluator final : public SampleEvaluator {
  public:
@@ -31,7 +37,21 @@ class AnalyticEvaluator final : public SampleEvaluator {
     return l;
   }
 
-  void prepare_identity(const IdentitySpec& id) override {
+  bool caches_identities() const override { return o_.cache_identities; }
+
+  void prepare_identity(const IdentitySpec& id, const std::filesystem::path& cache_dir) override {
+    if (o_.cache_identities && !cache_dir.empty() && rank_ == 0) {
+      char name[64];
+      std::snprintf(name, sizeof name, "analytic-%016llx", static_cast<unsigned long long>(id.key));
+      const std::filesystem::path marker = cache_dir / name;
+      if (!std::filesystem::exists(marker)) {
+        ++g_identity_builds;
+        std::filesystem::create_directories(cache_dir);
+        const std::filesystem::path tmp = marker.string() + ".tmp" + std::to_string(::getpid());
+        std::ofstream(tmp) << id.name << "\n";
+        std::filesystem::rename(tmp, marker);
+      }
+    }
     Stream rng(id.key);
     const double ax = 70 + 10 * rng.uniform(), ay = 95 + 10 * rng.uniform(), az = 85 + 10 * rng.uniform();
     base_ = sphere_.V;
@@ -110,6 +130,8 @@ class AnalyticEvaluator final : public SampleEvaluator {
 };
 
 }  // namespace
+
+int identity_builds() { return g_identity_builds; }
 
 std::unique_ptr<SampleEvaluator> make_analytic_evaluator(const SweepSpec& spec, MPI_Comm group,
                                                          const AnalyticOptions& options) {

@@ -13,7 +13,13 @@ struct AnalyticOptions {
   int retry_every = 0;        ///< rows with row % retry_every == 1 converge only at initial_step <= 1/16
   int fail_every = 0;         ///< rows with row % fail_every == 2 never converge
   int stop_after = -1;        ///< after this many evaluations on this rank, raise SIGUSR1 (tests)
+  /// Pretend identities are costly and cached: prepare_identity() "builds" (counted by
+  /// identity_builds()) only when CACHE/analytic-<key> is absent, then writes that marker.
+  bool cache_identities = false;
 };
+
+/// Identity builds of this process's analytic evaluators so far (with cache_identities).
+int identity_builds();
 
 /// Skin = icosphere of radius 90 mm at the spec's level, stretched per identity; "linear" =
 /// skin + sum_i w_i D_i(x) with smooth fields D_i; "positions" = a material-dependent nonlinear

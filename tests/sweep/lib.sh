@@ -10,7 +10,7 @@ source "$src/jobs/env.sh"
 rm -rf "$work"
 mkdir -p "$work"
 # Costs: 48 samples of at least 120 ms sleep + some compute on 2 ranks: about 3-4 s per run.
-knobs=(--sleep-ms 120 --cost-ms 5 --retry-every 5 --fail-every 11 --checkpoint-every 4 --progress-seconds 0.5)
+knobs=(--sleep-ms 120 --cost-ms 5 --retry-every 5 --fail-every 11 --checkpoint-every 4 --progress-seconds 0.5 --allow-failures)
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 

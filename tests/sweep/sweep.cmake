@@ -11,17 +11,8 @@ target_link_libraries(softdeca_analytic_evaluator PUBLIC softdeca_sweep softdeca
 add_executable(softdeca_sweep_analytic ${CMAKE_CURRENT_LIST_DIR}/sweep_analytic_main.cpp)
 target_link_libraries(softdeca_sweep_analytic PRIVATE softdeca_analytic_evaluator softdeca_mpi CLI11::CLI11)
 
-# The program the CLI tests run: softdeca itself once the LHM/FEM stages are in (it links only
-# then), before that a build of the same main.cpp/cmd_sweep.cpp/cmd_merge.cpp with only the
-# sweep commands.
-if(SOFTDECA_SWEEP_FEM)
-  set(SWEEP_CLI_EXE softdeca)
-else()
-  add_executable(softdeca_sweep_tools ${PROJECT_SOURCE_DIR}/src/cli/main.cpp ${CMAKE_CURRENT_LIST_DIR}/tool_commands.cpp
-    ${PROJECT_SOURCE_DIR}/src/cli/cmd_sweep.cpp ${PROJECT_SOURCE_DIR}/src/cli/cmd_merge.cpp)
-  target_link_libraries(softdeca_sweep_tools PRIVATE softdeca_mpi softdeca_sweep CLI11::CLI11 MPI::MPI_CXX)
-  set(SWEEP_CLI_EXE softdeca_sweep_tools)
-endif()
+# The CLI tests run softdeca itself.
+set(SWEEP_CLI_EXE softdeca)
 function(sweep_cli_test)
   cmake_parse_arguments(T "" "NAME;EXIT;REGEX" "ARGS" ${ARGN})
   add_test(NAME ${T_NAME} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${SWEEP_CLI_EXE}> "-DARGS=${T_ARGS}"

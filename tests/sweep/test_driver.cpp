@@ -1,6 +1,9 @@
 // The MPI sweep driver on 2 ranks with the analytic test evaluator: groups of 1 and 2 agree
-// bitwise, failures and retries are recorded, a signal-interrupted run restarts to the same
-// file, restarts from another spec are refused, and slices merge to the single-run file.
+// bitwise, failures and retries are recorded (and the exit code says so), a signal-interrupted
+// run restarts to the same file, restarts from another spec are refused, slices merge to the
+// single-run file, rows handed out in reverse give the same file, and cached identities are
+// built once over all groups. Every test makes what it compares against (reference()), so the
+// tests may run alone or in any order.
 #include <gtest/gtest.h>
 #include <mpi.h>
 #include <unistd.h>
@@ -43,11 +46,27 @@ std::string shared_dir() {
   return dir;
 }
 
+struct RemoveSharedDir : ::testing::Environment {
+  void TearDown() override {
+    if (world_rank() == 0) fs::remove_all(shared_dir());
+  }
+};
+[[maybe_unused]] ::testing::Environment* const g_cleanup = ::testing::AddGlobalTestEnvironment(new RemoveSharedDir);
+
+struct RunExtras {
+  bool allow_failures = true;  ///< the exit-code test turns this off
+  bool reverse_order = false;
+  std::string cache_dir = "none";
+};
+
 int run(const std::string& out, int k, bool restart, sweep::testing::AnalyticOptions a = {},
         const std::string& spec = kTiny, const std::string& slice = "0/1", bool retry_failed = false,
-        int fail_every = 11) {
+        int fail_every = 11, const RunExtras& extras = {}) {
   mpi::clear_stop();
   mpi::SweepOptions o;
+  o.allow_failures = extras.allow_failures;
+  o.reverse_order = extras.reverse_order;
+  o.cache_dir = extras.cache_dir;
   o.spec = spec;
   o.out = shared_dir() + "/" + out;
   o.ranks_per_sample = k;
@@ -86,6 +105,18 @@ void expect_same_results(const std::string& a, const std::string& b) {
   EXPECT_EQ(sweep::inspect_results(shared_dir() + "/" + a).status, sweep::inspect_results(shared_dir() + "/" + b).status);
 }
 
+/// "full.h5": the uninterrupted run on groups of 1 that the other tests compare against
+/// (made once, by whichever test needs it first; collective).
+const std::string& reference() {
+  static const std::string name = "full.h5";
+  static bool made = false;
+  if (!made) {
+    EXPECT_EQ(run(name, 1, false), kExitOk);
+    made = true;
+  }
+  return name;
+}
+
 std::string file_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -93,7 +124,7 @@ std::string file_bytes(const std::string& path) {
 }  // namespace
 
 TEST(SweepDriver, CompleteRunRecordsFailuresAndRetries) {
-  ASSERT_EQ(run("full.h5", 1, false), kExitOk);
+  reference();
   if (world_rank() != 0) return;
   const auto info = sweep::inspect_results(shared_dir() + "/full.h5");
   EXPECT_EQ(info.count(sweep::kPending), 0);
@@ -121,6 +152,52 @@ TEST(SweepDriver, CompleteRunRecordsFailuresAndRetries) {
   EXPECT_EQ(summary["status"]["done"].get<long long>(), info.num_samples - expect_failed);
   EXPECT_EQ(summary["failures"].size(), static_cast<std::size_t>(expect_failed));
   EXPECT_TRUE(fs::exists(shared_dir() + "/full.xmf"));
+  EXPECT_EQ(summary["exit_code"].get<int>(), kExitOk);  // failures allowed
+}
+
+// A run that finished with failed rows exits 3 unless failures are allowed; the summary says so.
+TEST(SweepDriver, FailedRowsGiveExitCodeThree) {
+  RunExtras strict;
+  strict.allow_failures = false;
+  EXPECT_EQ(run("strict.h5", 1, false, {}, kTiny, "0/1", false, 11, strict), kExitSamplesFailed);
+  if (world_rank() == 0)
+    EXPECT_EQ(read_json(mpi::summary_path(shared_dir() + "/strict.h5"))["exit_code"].get<int>(), kExitSamplesFailed);
+  // Without failing rows the same strict run exits 0.
+  EXPECT_EQ(run("strict-ok.h5", 1, false, {}, kTiny, "0/1", false, 0, strict), kExitOk);
+}
+
+// Rows handed out last first (other groups, other predecessors per process): the same file.
+TEST(SweepDriver, ReverseOrderGivesTheSameRows) {
+  RunExtras reversed;
+  reversed.reverse_order = true;
+  ASSERT_EQ(run("reverse.h5", 1, false, {}, kTiny, "0/1", false, 11, reversed), kExitOk);
+  expect_same_results(reference(), "reverse.h5");
+}
+
+// With an identity cache each identity is built once over all groups (here 2 groups, 2
+// identities), before the samples; the rows equal the uncached run's.
+TEST(SweepDriver, CachedIdentitiesAreBuiltOnceOverAllGroups) {
+  sweep::testing::AnalyticOptions a;
+  a.cache_identities = true;
+  RunExtras cached;
+  cached.cache_dir = shared_dir() + "/identity-cache";
+  const int before = sweep::testing::identity_builds();
+  ASSERT_EQ(run("cached.h5", 1, false, a, kTiny, "0/1", false, 11, cached), kExitOk);
+  int builds = sweep::testing::identity_builds() - before;
+  MPI_Allreduce(MPI_IN_PLACE, &builds, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+  EXPECT_EQ(builds, 2);
+  expect_same_results(reference(), "cached.h5");
+  if (world_rank() == 0) {
+    const Json s = read_json(mpi::summary_path(shared_dir() + "/cached.h5"));
+    EXPECT_EQ(s["identities_prepared"].get<double>(), 2.0);
+    for (const auto& r : s["per_rank"]) EXPECT_EQ(r["identities_prepared"].get<double>(), 1.0) << r.dump();
+  }
+  // A second run finds both in the cache and builds nothing.
+  const int again = sweep::testing::identity_builds();
+  ASSERT_EQ(run("cached2.h5", 1, false, a, kTiny, "0/1", false, 11, cached), kExitOk);
+  int rebuilt = sweep::testing::identity_builds() - again;
+  MPI_Allreduce(MPI_IN_PLACE, &rebuilt, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+  EXPECT_EQ(rebuilt, 0);
 }
 
 // Failed rows stay failed on a plain --restart; --retry-failed runs them again (here with an
@@ -154,7 +231,7 @@ TEST(SweepDriver, RetryFailedRerunsOnlyTheFailedRows) {
 
 TEST(SweepDriver, GroupOfTwoRanksGivesTheSameRows) {
   ASSERT_EQ(run("k2.h5", 2, false), kExitOk);
-  expect_same_results("full.h5", "k2.h5");
+  expect_same_results(reference(), "k2.h5");
 }
 
 TEST(SweepDriver, InterruptedRunRestartsToTheSameFile) {
@@ -170,7 +247,7 @@ TEST(SweepDriver, InterruptedRunRestartsToTheSameFile) {
     EXPECT_EQ(read_json(mpi::summary_path(shared_dir() + "/int.h5"))["exit_code"].get<int>(), kExitRequeue);
   }
   ASSERT_EQ(run("int.h5", 1, true), kExitOk);
-  expect_same_results("full.h5", "int.h5");
+  expect_same_results(reference(), "int.h5");
   if (world_rank() == 0) {
     const Json s = read_json(mpi::summary_path(shared_dir() + "/int.h5"));
     EXPECT_TRUE(s["restart"].get<bool>());
@@ -179,6 +256,7 @@ TEST(SweepDriver, InterruptedRunRestartsToTheSameFile) {
 }
 
 TEST(SweepDriver, RestartRefusesAnotherSpecAndExistingFiles) {
+  reference();
   const std::string other = shared_dir() + "/other.toml";
   if (world_rank() == 0) {
     std::string text = file_bytes(kTiny);
@@ -203,7 +281,5 @@ TEST(SweepDriver, SlicesMergeToTheSingleRun) {
     EXPECT_EQ(s0.count(sweep::kPending), s0.num_samples - s0.num_samples / 2);
     sweep::merge_results({shared_dir() + "/s0.h5", shared_dir() + "/s1.h5"}, shared_dir() + "/merged.h5");
   }
-  expect_same_results("full.h5", "merged.h5");
-  MPI_Barrier(MPI_COMM_WORLD);
-  if (world_rank() == 0) fs::remove_all(shared_dir());
+  expect_same_results(reference(), "merged.h5");
 }
