@@ -15,6 +15,8 @@ packages=(
   libmetis-dev libeigen3-dev libcgal-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libtinygltf-dev
   libgtest-dev libbenchmark-dev
+  # zlib and liblzma: compressed VTU meshes (ParaView, VTK and meshio write them by default).
+  zlib1g-dev liblzma-dev
   # A local Slurm for the `slurm` ctest (jobs/slurm-local.sh starts/stops the daemons by PID).
   slurmctld slurmd slurm-client munge
   # OpenBLAS as the system BLAS: MUMPS/PETSc dense kernels run 4-7x faster than with netlib BLAS.

@@ -4,12 +4,17 @@
 #include <CGAL/Simple_cartesian.h>
 
 #include <array>
+#include <climits>
 #include <cmath>
+#include <cstring>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <unordered_map>
 
 #include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/vtk_xml.hpp"
 
 namespace fs = std::filesystem;
 
@@ -121,8 +126,10 @@ void write_obj(const fs::path& path, const TriMesh& mesh, const std::vector<ObjG
   if (!out) throw std::runtime_error("write failed: " + path.string());
 }
 
-void write_vtu(const fs::path& path, const TetMesh& mesh, const std::vector<VtuField>& cell_fields,
-               const std::vector<VtuField>& point_fields) {
+namespace {
+
+void write_vtu_ascii(const fs::path& path, const TetMesh& mesh, const std::vector<VtuField>& cell_fields,
+                     const std::vector<VtuField>& point_fields) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error("cannot write " + path.string());
   out.precision(9);
@@ -162,84 +169,268 @@ void write_vtu(const fs::path& path, const TetMesh& mesh, const std::vector<VtuF
   if (!out) throw std::runtime_error("write failed: " + path.string());
 }
 
-namespace {
-// Extract the text between the opening tag that contains `needle` and the next "</DataArray>".
-bool data_array_text(const std::string& xml, std::size_t from, const std::string& needle,
-                     std::string* text, std::size_t* tag_pos) {
-  std::size_t p = xml.find(needle, from);
-  if (p == std::string::npos) return false;
-  std::size_t tag_start = xml.rfind('<', p);
-  std::size_t body = xml.find('>', p);
-  std::size_t end = xml.find("</DataArray>", body);
-  if (body == std::string::npos || end == std::string::npos) return false;
-  *text = xml.substr(body + 1, end - body - 1);
-  if (tag_pos) *tag_pos = tag_start;
-  return true;
+// Little-endian bytes of integers and doubles, whatever the host's byte order.
+void put_le(std::vector<std::uint8_t>& out, std::uint64_t bits, int bytes) {
+  for (int i = 0; i < bytes; ++i) out.push_back(static_cast<std::uint8_t>(bits >> (8 * i)));
 }
+void put_double(std::vector<std::uint8_t>& out, double x) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, 8);
+  put_le(out, bits, 8);
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '&') out += "&amp;";
+    else if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '"') out += "&quot;";
+    else out += c;
+  }
+  return out;
+}
+
+// One array of a binary VTU: the section it belongs to, its attributes and its bytes.
+struct BinaryArray {
+  const char* section;
+  std::string attributes;
+  std::vector<std::uint8_t> bytes;
+};
+
+std::vector<BinaryArray> binary_arrays(const TetMesh& mesh, const std::vector<VtuField>& cell_fields,
+                                       const std::vector<VtuField>& point_fields) {
+  std::vector<BinaryArray> arrays;
+  BinaryArray points{"Points", "type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"", {}};
+  for (int v = 0; v < mesh.num_nodes(); ++v)
+    for (int k = 0; k < 3; ++k) put_double(points.bytes, mesh.V(v, k));
+  arrays.push_back(std::move(points));
+  BinaryArray conn{"Cells", "type=\"Int32\" Name=\"connectivity\"", {}};
+  BinaryArray offsets{"Cells", "type=\"Int32\" Name=\"offsets\"", {}};
+  BinaryArray types{"Cells", "type=\"UInt8\" Name=\"types\"", {}};
+  for (int t = 0; t < mesh.num_tets(); ++t) {
+    for (int k = 0; k < 4; ++k) put_le(conn.bytes, static_cast<std::uint32_t>(mesh.T(t, k)), 4);
+    put_le(offsets.bytes, static_cast<std::uint32_t>(4 * (t + 1)), 4);
+    types.bytes.push_back(10);
+  }
+  arrays.push_back(std::move(conn));
+  arrays.push_back(std::move(offsets));
+  arrays.push_back(std::move(types));
+  auto add_fields = [&](const char* section, const std::vector<VtuField>& fields, int count) {
+    for (const auto& f : fields) {
+      if (static_cast<int>(f.values.size()) != f.components * count)
+        throw std::logic_error("VTU field " + f.name + " has the wrong size");
+      BinaryArray a{section,
+                    "type=\"Float64\" Name=\"" + xml_escape(f.name) + "\" NumberOfComponents=\"" +
+                        std::to_string(f.components) + "\"",
+                    {}};
+      for (double x : f.values) put_double(a.bytes, x);
+      arrays.push_back(std::move(a));
+    }
+  };
+  add_fields("CellData", cell_fields, mesh.num_tets());
+  add_fields("PointData", point_fields, mesh.num_nodes());
+  return arrays;
+}
+
+void write_vtu_binary(const fs::path& path, const TetMesh& mesh, const std::vector<VtuField>& cell_fields,
+                      const std::vector<VtuField>& point_fields, const VtuWriteOptions& opt) {
+  const std::string compressor = opt.compressor == VtuCompressor::zlib   ? "vtkZLibDataCompressor"
+                                 : opt.compressor == VtuCompressor::lzma ? "vtkLZMADataCompressor"
+                                                                         : "";
+  const int header_bytes = opt.header_uint64 ? 8 : 4;
+  const bool appended = opt.encoding != VtuEncoding::binary;
+  const bool base64 = opt.encoding != VtuEncoding::appended_raw;
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+  out << "<?xml version=\"1.0\"?>\n"
+      << "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\""
+      << (opt.header_uint64 ? "UInt64" : "UInt32") << '"';
+  if (!compressor.empty()) out << " compressor=\"" << compressor << '"';
+  out << ">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"" << mesh.num_nodes() << "\" NumberOfCells=\""
+      << mesh.num_tets() << "\">\n";
+  std::string stream;  // the appended data
+  const char* open_section = nullptr;
+  for (const BinaryArray& a : binary_arrays(mesh, cell_fields, point_fields)) {
+    if (open_section != a.section) {
+      if (open_section) out << "</" << open_section << ">\n";
+      open_section = a.section;
+      out << '<' << open_section << ">\n";
+    }
+    const vtk::EncodedArray e = vtk::encode_array(a.bytes, header_bytes, compressor, opt.block_size);
+    // VTK pads the base64 of the header and of the data separately.
+    auto as_base64 = [&] {
+      return vtk::encode_base64(e.header.data(), e.header.size()) + vtk::encode_base64(e.data.data(), e.data.size());
+    };
+    if (!appended) {
+      out << "<DataArray " << a.attributes << " format=\"binary\">\n" << as_base64() << "\n</DataArray>\n";
+      continue;
+    }
+    out << "<DataArray " << a.attributes << " format=\"appended\" offset=\"" << stream.size() << "\"/>\n";
+    if (base64) {
+      stream += as_base64();
+    } else {
+      stream.append(e.header.begin(), e.header.end());
+      stream.append(e.data.begin(), e.data.end());
+    }
+  }
+  if (open_section) out << "</" << open_section << ">\n";
+  out << "</Piece>\n</UnstructuredGrid>\n";
+  if (appended)
+    out << "<AppendedData encoding=\"" << (base64 ? "base64" : "raw") << "\">\n_" << stream << "\n</AppendedData>\n";
+  out << "</VTKFile>\n";
+  if (!out) throw std::runtime_error("write failed: " + path.string());
+}
+
 }  // namespace
 
-TetMesh read_vtu(const fs::path& path, std::map<std::string, std::vector<double>>* cell_fields) {
+void write_vtu(const fs::path& path, const TetMesh& mesh, const std::vector<VtuField>& cell_fields,
+               const std::vector<VtuField>& point_fields, const VtuWriteOptions& options) {
+  if (options.encoding == VtuEncoding::ascii) write_vtu_ascii(path, mesh, cell_fields, point_fields);
+  else write_vtu_binary(path, mesh, cell_fields, point_fields, options);
+}
+
+namespace {
+
+// NumberOfPoints / NumberOfCells: 0 .. INT_MAX (node and tet indices are int).
+int count_attribute(const vtk::XmlElement& e, const char* key, const std::string& file) {
+  const std::string* a = e.attribute(key);
+  if (!a) throw InputError(file, std::string("Piece.") + key, "missing (expected a count)");
+  std::istringstream is(*a);
+  long long n = -1;
+  std::string rest;
+  if (!(is >> n) || (is >> rest) || n < 0 || n > INT_MAX)
+    throw InputError(file, std::string("Piece.") + key, "'" + *a + "' (expected an integer in [0, 2^31-1])");
+  return static_cast<int>(n);
+}
+
+const vtk::XmlElement* named_array(const vtk::XmlElement* parent, const std::string& name) {
+  if (!parent) return nullptr;
+  for (const auto& c : parent->children) {
+    const std::string* n = c.attribute("Name");
+    if (c.name == "DataArray" && n && *n == name) return &c;
+  }
+  return nullptr;
+}
+
+bool numeric_type(const vtk::XmlElement& a) {
+  static const std::set<std::string> kNumeric = {"Int8",  "UInt8",  "Int16", "UInt16",  "Int32",
+                                                 "UInt32", "Int64", "UInt64", "Float32", "Float64"};
+  const std::string* t = a.attribute("type");
+  return t && kNumeric.count(*t);
+}
+
+void expect_count(std::size_t got, std::size_t want, const std::string& file, const std::string& field,
+                  const std::string& why) {
+  if (got != want)
+    throw InputError(file, field, "wrong size: " + std::to_string(got) + " values (expected " + why + " = " +
+                                      std::to_string(want) + ")");
+}
+
+}  // namespace
+
+TetMesh read_vtu(const fs::path& path, std::map<std::string, std::vector<double>>* cell_fields, VtuReadInfo* info) {
   const std::string file = path.string();
-  std::ifstream in(path);
-  if (!in) throw InputError(file, "", "file not found");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string xml = ss.str();
-  if (xml.find("UnstructuredGrid") == std::string::npos)
-    throw InputError(file, "", "not a VTU UnstructuredGrid file");
-  if (xml.find("format=\"binary\"") != std::string::npos ||
-      xml.find("format=\"appended\"") != std::string::npos)
-    throw InputError(file, "", "only ASCII VTU is supported (save as ASCII in ParaView)");
-  auto attr_int = [&](const char* name) {
-    std::size_t p = xml.find(name);
-    if (p == std::string::npos) throw InputError(file, name, "missing");
-    return std::stoi(xml.substr(xml.find('"', p) + 1));
-  };
-  const int np = attr_int("NumberOfPoints"), nc = attr_int("NumberOfCells");
+  if (!fs::exists(path)) throw InputError(file, "", "file not found");
+  const vtk::VtkXmlFile v = vtk::read_vtk_xml(file);
+  const std::string* type = v.root.attribute("type");
+  if (!type || *type != "UnstructuredGrid")
+    throw InputError(file, "VTKFile.type", "'" + (type ? *type : std::string()) + "' (expected UnstructuredGrid)");
+  const vtk::XmlElement* grid = v.root.child("UnstructuredGrid");
+  if (!grid) throw InputError(file, "UnstructuredGrid", "missing (expected <UnstructuredGrid> in <VTKFile>)");
+  const vtk::XmlElement* piece = nullptr;
+  int pieces = 0;
+  for (const auto& c : grid->children)
+    if (c.name == "Piece") piece = pieces++ ? piece : &c;
+  if (pieces != 1) throw InputError(file, "Piece", std::to_string(pieces) + " pieces (expected exactly one)");
+  const int np = count_attribute(*piece, "NumberOfPoints", file);
+  const int nc = count_attribute(*piece, "NumberOfCells", file);
+
+  // Points: #V by 3, any numeric type, finite.
+  const vtk::XmlElement* pts = piece->child("Points");
+  const vtk::XmlElement* pts_array = pts ? pts->child("DataArray") : nullptr;
+  if (!pts_array) throw InputError(file, "Points", "missing (expected <Points><DataArray .../></Points>)");
+  if (vtk::components_of(v, *pts_array, "Points") != 3)
+    throw InputError(file, "Points", "NumberOfComponents is not 3 (expected 3)");
+  const std::vector<double> xyz = vtk::read_reals(v, *pts_array, "Points");
+  expect_count(xyz.size(), 3 * static_cast<std::size_t>(np), file, "Points", "3 x NumberOfPoints");
   TetMesh m;
   m.V.resize(np, 3);
-  m.T.resize(nc, 4);
-  std::string text;
-  std::size_t points_pos = xml.find("<Points>");
-  if (points_pos == std::string::npos || !data_array_text(xml, points_pos, "DataArray", &text, nullptr))
-    throw InputError(file, "Points", "missing");
-  {
-    std::istringstream is(text);
-    for (int i = 0; i < np; ++i)
-      for (int k = 0; k < 3; ++k)
-        if (!(is >> m.V(i, k)) || !std::isfinite(m.V(i, k)))
-          throw InputError(file, "Points", "too few or non-finite coordinates");
+  for (int i = 0; i < np; ++i)
+    for (int k = 0; k < 3; ++k) {
+      m.V(i, k) = xyz[3 * i + k];
+      if (!std::isfinite(m.V(i, k)))
+        throw InputError(file, "Points", "point " + std::to_string(i) + " is NaN or infinite (expected finite)");
+    }
+
+  // Cells: types (#cells), offsets (end of each cell in connectivity; VTK 9 may add a leading 0).
+  const vtk::XmlElement* cells = piece->child("Cells");
+  auto cell_array = [&](const char* name) {
+    const vtk::XmlElement* a = named_array(cells, name);
+    if (!a) throw InputError(file, name, "missing (expected <DataArray Name=\"" + std::string(name) + "\"> in <Cells>)");
+    return vtk::read_integers(v, *a, name);
+  };
+  const std::vector<std::int64_t> types = cell_array("types");
+  expect_count(types.size(), nc, file, "types", "NumberOfCells");
+  std::vector<std::int64_t> offsets = cell_array("offsets");
+  if (offsets.size() == static_cast<std::size_t>(nc) + 1 && offsets[0] == 0) offsets.erase(offsets.begin());
+  expect_count(offsets.size(), nc, file, "offsets", "NumberOfCells");
+  const std::vector<std::int64_t> conn = cell_array("connectivity");
+
+  std::vector<int> kept;  // cell index of each tet
+  VtuReadInfo skipped;
+  std::int64_t begin = 0;
+  for (int c = 0; c < nc; ++c) {
+    const std::int64_t end = offsets[c];
+    if (end < begin || end > static_cast<std::int64_t>(conn.size()))
+      throw InputError(file, "offsets", "cell " + std::to_string(c) + " ends at " + std::to_string(end) +
+                                            " (expected non-decreasing offsets <= " + std::to_string(conn.size()) +
+                                            ", the connectivity size)");
+    if (types[c] == 10) {
+      if (end - begin != 4)
+        throw InputError(file, "cell " + std::to_string(c), "tetrahedron with " + std::to_string(end - begin) +
+                                                                " points (expected 4)");
+      for (std::int64_t k = begin; k < end; ++k)
+        if (conn[k] < 0 || conn[k] >= np)
+          throw InputError(file, "cell " + std::to_string(c),
+                           "connectivity refers to point " + std::to_string(conn[k]) + " (expected 0 <= index < " +
+                               std::to_string(np) + " = NumberOfPoints)");
+      kept.push_back(c);
+    } else {
+      skipped.skipped_cells++;
+      skipped.skipped_by_type[static_cast<int>(types[c])]++;
+    }
+    begin = end;
   }
-  if (!data_array_text(xml, 0, "Name=\"connectivity\"", &text, nullptr))
-    throw InputError(file, "connectivity", "missing");
-  {
-    std::istringstream is(text);
-    for (int t = 0; t < nc; ++t)
-      for (int k = 0; k < 4; ++k)
-        if (!(is >> m.T(t, k)) || m.T(t, k) < 0 || m.T(t, k) >= np)
-          throw InputError(file, "connectivity", "index missing or out of range");
+  if (kept.empty())
+    throw InputError(file, "types", "no tetrahedra among " + std::to_string(nc) + " cells (expected VTK type 10)");
+  m.T.resize(static_cast<int>(kept.size()), 4);
+  for (std::size_t t = 0; t < kept.size(); ++t) {
+    const std::int64_t first = kept[t] == 0 ? 0 : offsets[kept[t] - 1];
+    for (int k = 0; k < 4; ++k) m.T(static_cast<int>(t), k) = static_cast<int>(conn[first + k]);
   }
-  if (data_array_text(xml, 0, "Name=\"types\"", &text, nullptr)) {
-    std::istringstream is(text);
-    int type;
-    while (is >> type)
-      if (type != 10) throw InputError(file, "types", "only tetrahedra (VTK type 10) are supported");
+  if (skipped.skipped_cells > 0) {
+    std::string by_type;
+    for (const auto& [t, n] : skipped.skipped_by_type)
+      by_type += (by_type.empty() ? "" : ", ") + std::to_string(n) + " of VTK type " + std::to_string(t);
+    log::info("%s: kept %d tetrahedra, skipped %d other cells (%s)", file.c_str(), m.num_tets(),
+              skipped.skipped_cells, by_type.c_str());
   }
+  if (info) *info = skipped;
+
   if (cell_fields) {
-    std::size_t cd = xml.find("<CellData");
-    std::size_t cd_end = xml.find("</CellData>");
-    std::size_t pos = cd;
-    while (cd != std::string::npos && pos < cd_end) {
-      std::size_t tag_pos;
-      if (!data_array_text(xml, pos + 1, "<DataArray", &text, &tag_pos) || tag_pos > cd_end) break;
-      std::size_t name_p = xml.find("Name=\"", tag_pos);
-      std::string name = xml.substr(name_p + 6, xml.find('"', name_p + 6) - name_p - 6);
-      std::istringstream is(text);
-      std::vector<double> values;
-      double x;
-      while (is >> x) values.push_back(x);
-      if (static_cast<int>(values.size()) == nc) (*cell_fields)[name] = std::move(values);
-      pos = xml.find("</DataArray>", tag_pos);
+    if (const vtk::XmlElement* cd = piece->child("CellData")) {
+      for (const auto& a : cd->children) {
+        const std::string* name = a.attribute("Name");
+        if (a.name != "DataArray" || !name || !numeric_type(a)) continue;
+        const std::string field = "CellData." + *name;
+        if (vtk::components_of(v, a, field) != 1) continue;
+        const std::vector<double> values = vtk::read_reals(v, a, field);
+        expect_count(values.size(), nc, file, field, "NumberOfCells");
+        std::vector<double>& out = (*cell_fields)[*name];
+        out.resize(kept.size());
+        for (std::size_t t = 0; t < kept.size(); ++t) out[t] = values[kept[t]];
+      }
     }
   }
   return m;

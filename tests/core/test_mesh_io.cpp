@@ -1,12 +1,16 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "core/h5.hpp"
 #include "core/mesh_io.hpp"
 #include "core/summary.hpp"
+#include "core/vtk_xml.hpp"
 
 namespace fs = std::filesystem;
 using namespace softdeca;
@@ -89,6 +93,218 @@ TEST(MeshIo, VtuRoundTrip) {
   ASSERT_TRUE(fields.count("region"));
   EXPECT_EQ(fields["region"][0], 7.0);
   fs::remove_all(d);
+}
+
+namespace {
+// Two tets sharing a face, at coordinates with all 52 mantissa bits in use.
+TetMesh two_tets() {
+  TetMesh t;
+  t.V.resize(5, 3);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.1, 0.1);
+  t.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1;
+  for (int i = 0; i < 5; ++i)
+    for (int k = 0; k < 3; ++k) t.V(i, k) += jitter(rng);
+  t.T.resize(2, 4);
+  t.T << 0, 1, 2, 3, 1, 2, 3, 4;
+  return t;
+}
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+void spit(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+// The InputError read_vtu throws on `path`, or a failure when it reads.
+std::string vtu_error(const fs::path& path) {
+  try {
+    read_vtu(path);
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path.string());
+    return e.what();
+  }
+  ADD_FAILURE() << path << " was accepted";
+  return "";
+}
+const std::string kExternal = std::string(SOFTDECA_SOURCE_DIR) + "/../shared/data/external/";
+}  // namespace
+
+TEST(MeshIo, VtuEveryEncodingRoundTripsBitwise) {
+  const fs::path d = temp_dir("vtu_enc");
+  const TetMesh t = two_tets();
+  const std::vector<double> region = {3.0, 0.1 + 0.2};
+  struct Case {
+    VtuEncoding encoding;
+    VtuCompressor compressor;
+  };
+  const std::vector<Case> cases = {
+      {VtuEncoding::binary, VtuCompressor::none},          {VtuEncoding::binary, VtuCompressor::zlib},
+      {VtuEncoding::binary, VtuCompressor::lzma},          {VtuEncoding::appended_raw, VtuCompressor::none},
+      {VtuEncoding::appended_raw, VtuCompressor::zlib},    {VtuEncoding::appended_raw, VtuCompressor::lzma},
+      {VtuEncoding::appended_base64, VtuCompressor::none}, {VtuEncoding::appended_base64, VtuCompressor::zlib},
+      {VtuEncoding::appended_base64, VtuCompressor::lzma}};
+  int n = 0;
+  for (const Case& c : cases)
+    for (bool uint64 : {false, true})
+      for (std::size_t block : {std::size_t{32768}, std::size_t{40}}) {  // 40: several blocks per array
+        const fs::path f = d / ("t" + std::to_string(n++) + ".vtu");
+        SCOPED_TRACE(f.string());
+        write_vtu(f, t, {{"region", 1, region}}, {}, {c.encoding, c.compressor, uint64, block});
+        std::map<std::string, std::vector<double>> fields;
+        VtuReadInfo info;
+        const TetMesh r = read_vtu(f, &fields, &info);
+        ASSERT_EQ(r.V.rows(), t.V.rows());
+        EXPECT_EQ(std::memcmp(r.V.data(), t.V.data(), sizeof(double) * t.V.size()), 0);
+        EXPECT_EQ(r.T, t.T);
+        EXPECT_EQ(fields["region"], region);
+        EXPECT_EQ(info.skipped_cells, 0);
+      }
+  // ASCII stays the default; its 9 significant digits hold dyadic coordinates exactly.
+  TetMesh dyadic = t;
+  dyadic.V = (t.V * 64).array().round() / 64;
+  write_vtu(d / "a.vtu", dyadic);
+  EXPECT_EQ(slurp(d / "a.vtu").find("format=\"binary\""), std::string::npos);
+  EXPECT_EQ(read_vtu(d / "a.vtu").V, dyadic.V);
+  fs::remove_all(d);
+}
+
+TEST(MeshIo, VtuWithoutXmlLineMixedCellsAndInt64Arrays) {
+  const fs::path d = temp_dir("vtu_mixed");
+  // One tet, one triangle, one line; Int64 connectivity, UInt16 offsets, Int8 types; no <?xml.
+  spit(d / "m.vtu",
+       "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
+       "<UnstructuredGrid><Piece NumberOfPoints=\"4\" NumberOfCells=\"3\">\n"
+       "<CellData><DataArray type=\"Int32\" Name=\"gmsh:physical\" format=\"ascii\">5 6 7</DataArray>"
+       "<DataArray type=\"Float32\" Name=\"vec\" NumberOfComponents=\"3\" format=\"ascii\">"
+       "0 0 0 0 0 0 0 0 0</DataArray></CellData>\n"
+       "<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">\n"
+       "0 0 0  1 0 0  0 1 0  0 0 1</DataArray></Points>\n"
+       "<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1 2  3 0 1 2  3 1 2 0</DataArray>\n"
+       "<DataArray type=\"UInt16\" Name=\"offsets\" format=\"ascii\">3 7 9</DataArray>\n"
+       "<DataArray type=\"Int8\" Name=\"types\" format=\"ascii\">5 10 3</DataArray></Cells>\n"
+       "</Piece></UnstructuredGrid></VTKFile>\n");
+  std::map<std::string, std::vector<double>> fields;
+  VtuReadInfo info;
+  const TetMesh m = read_vtu(d / "m.vtu", &fields, &info);
+  ASSERT_EQ(m.num_tets(), 1);
+  EXPECT_EQ(m.T, (RowMatX4i(1, 4) << 3, 0, 1, 2).finished());
+  EXPECT_EQ(info.skipped_cells, 2);
+  EXPECT_EQ(info.skipped_by_type, (std::map<int, int>{{3, 1}, {5, 1}}));
+  EXPECT_EQ(fields["gmsh:physical"], std::vector<double>{6.0});
+  EXPECT_FALSE(fields.count("vec"));  // three components: not a cell field of read_vtu
+  fs::remove_all(d);
+}
+
+TEST(MeshIo, MalformedVtuIsInputError) {
+  const fs::path d = temp_dir("vtu_bad");
+  const TetMesh t = two_tets();
+  write_vtu(d / "raw.vtu", t, {}, {}, {VtuEncoding::appended_raw, VtuCompressor::zlib});
+  write_vtu(d / "b64.vtu", t, {}, {}, {VtuEncoding::binary, VtuCompressor::none});
+  write_vtu(d / "ascii.vtu", t);
+  const std::string raw = slurp(d / "raw.vtu"), b64 = slurp(d / "b64.vtu"), ascii = slurp(d / "ascii.vtu");
+
+  // Truncated: the appended data ends inside the points.
+  const std::size_t data = raw.find('_', raw.find("<AppendedData")) + 1;
+  spit(d / "truncated.vtu", raw.substr(0, data + 30));
+  EXPECT_NE(vtu_error(d / "truncated.vtu").find("truncated"), std::string::npos);
+
+  // Corrupt zlib: the first compressed block (points, after a 4-word header) loses its 0x78 magic.
+  std::string corrupt = raw;
+  ASSERT_EQ(static_cast<unsigned char>(corrupt[data + 16]), 0x78);
+  corrupt[data + 16] = 0;
+  spit(d / "corrupt.vtu", corrupt);
+  EXPECT_NE(vtu_error(d / "corrupt.vtu").find("zlib failed"), std::string::npos);
+
+  // Bad base64 inside the Points array.
+  std::string bad64 = b64;
+  const std::size_t pts = bad64.find('\n', bad64.find("Name=\"Points\"")) + 5;
+  bad64[pts] = '*';
+  spit(d / "bad64.vtu", bad64);
+  EXPECT_NE(vtu_error(d / "bad64.vtu").find("expected A-Z a-z 0-9 + / ="), std::string::npos);
+
+  // Bad magic: not XML, and XML that is not a VTKFile.
+  spit(d / "magic.vtu", "PK\x03\x04 not a vtu");
+  vtu_error(d / "magic.vtu");
+  spit(d / "root.vtu", "<?xml version=\"1.0\"?><Mesh/>");
+  EXPECT_NE(vtu_error(d / "root.vtu").find("expected <VTKFile>"), std::string::npos);
+
+  // Unknown compressor.
+  std::string lz4 = raw;
+  lz4.replace(lz4.find("vtkZLibDataCompressor"), 21, "vtkLZ4DataCompressor");
+  spit(d / "lz4.vtu", lz4);
+  EXPECT_NE(vtu_error(d / "lz4.vtu").find("VTKFile.compressor"), std::string::npos);
+
+  // Wrong sizes: one point more than the arrays hold.
+  std::string more = ascii;
+  more.replace(more.find("NumberOfPoints=\"5\""), 18, "NumberOfPoints=\"6\"");
+  spit(d / "sizes.vtu", more);
+  EXPECT_NE(vtu_error(d / "sizes.vtu").find("Points: wrong size: 15 values (expected 3 x NumberOfPoints = 18)"),
+            std::string::npos);
+
+  // Out-of-range connectivity.
+  TetMesh far = t;
+  far.T(1, 3) = 5;
+  write_vtu(d / "far.vtu", far);
+  EXPECT_NE(vtu_error(d / "far.vtu").find("cell 1: connectivity refers to point 5 (expected 0 <= index < 5"),
+            std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(MeshIo, Base64DecoderTakesSeparatelyPaddedRuns) {
+  // "ab" and "c" encoded on their own ("YWI=" "Yw==") decode to "abc", as VTK writes header and
+  // data; one run "YWJj" gives the same.
+  const auto two = vtk::decode_base64("YWI=Yw==", "f", "x");
+  const auto one = vtk::decode_base64("YW Jj\n", "f", "x");
+  EXPECT_EQ(std::string(two.begin(), two.end()), "abc");
+  EXPECT_EQ(std::string(one.begin(), one.end()), "abc");
+  EXPECT_THROW(vtk::decode_base64("YWJ", "f", "x"), InputError);
+  EXPECT_THROW(vtk::decode_base64("Y=Jj", "f", "x"), InputError);
+  const std::uint8_t bytes[] = {0, 1, 2, 250, 251};
+  for (std::size_t n = 0; n <= 5; ++n) {
+    const auto back = vtk::decode_base64(vtk::encode_base64(bytes, n), "f", "x");
+    EXPECT_EQ(back, std::vector<std::uint8_t>(bytes, bytes + n));
+  }
+}
+
+namespace {
+// Signs of the tets' volumes: (positive, negative, zero).
+std::array<int, 3> orientation_counts(const TetMesh& m) {
+  std::array<int, 3> c{0, 0, 0};
+  for (int t = 0; t < m.num_tets(); ++t) {
+    const double v = tet_signed_volume(m.V.row(m.T(t, 0)), m.V.row(m.T(t, 1)), m.V.row(m.T(t, 2)), m.V.row(m.T(t, 3)));
+    c[v > 0 ? 0 : v < 0 ? 1 : 2]++;
+  }
+  return c;
+}
+}  // namespace
+
+TEST(MeshIo, ReadsOpenSnLzmaAppendedVtu) {
+  const fs::path f = kExternal + "opensn_gmsh_all_tets_lzma_appended.vtu";
+  if (!fs::exists(f)) GTEST_SKIP() << f << " is absent (shared/data/external not beside the repo)";
+  std::map<std::string, std::vector<double>> fields;
+  VtuReadInfo info;
+  const TetMesh m = read_vtu(f, &fields, &info);
+  EXPECT_EQ(m.num_nodes(), 2566);
+  EXPECT_EQ(m.num_tets(), 11512);
+  EXPECT_EQ(info.skipped_cells, 2674 + 168 + 8);
+  EXPECT_EQ(info.skipped_by_type, (std::map<int, int>{{1, 8}, {3, 168}, {5, 2674}}));
+  ASSERT_TRUE(fields.count("BlockID"));
+  EXPECT_EQ(fields["BlockID"].size(), 11512u);
+  EXPECT_EQ(orientation_counts(m), (std::array<int, 3>{11512, 0, 0}));
+}
+
+TEST(MeshIo, ReadsMeshioZlibBase64Vtu) {
+  const fs::path f = kExternal + "simfempy_mesh_tets_zlib_base64.vtu";
+  if (!fs::exists(f)) GTEST_SKIP() << f << " is absent (shared/data/external not beside the repo)";
+  VtuReadInfo info;
+  const TetMesh m = read_vtu(f, nullptr, &info);
+  EXPECT_EQ(m.num_nodes(), 2604);
+  EXPECT_EQ(m.num_tets(), 10154);
+  EXPECT_EQ(info.skipped_cells, 0);
+  const auto c = orientation_counts(m);
+  EXPECT_EQ(c[2], 0);  // no flat tet; read_vtu keeps the file's orientation
+  EXPECT_EQ(c[0] + c[1], 10154);
 }
 
 TEST(StagedOutput, NothingWrittenUnlessCommitted) {
