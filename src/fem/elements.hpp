@@ -1,6 +1,5 @@
 #pragma once
-// Element kernels. P1 (linear) tetrahedra are implemented; the ElementType tag and the
-// per-type node count keep the rest of the code ready for P2 (10-node) tets.
+// Element kernels: P1 (linear, 4-node) tetrahedra, the only element type.
 //
 // P1 tet with reference nodes X0..X3 and current nodes x0..x3:
 //   Dm = [X1-X0, X2-X0, X3-X0],  Ds = [x1-x0, x2-x0, x3-x0],  F = Ds Dm^-1,  V = det(Dm)/6
@@ -17,9 +16,6 @@
 #include "fem/material.hpp"
 
 namespace softdeca::fem {
-
-enum class ElementType { P1Tet /*, P2Tet (later) */ };
-constexpr int nodes_per_element(ElementType t) { return t == ElementType::P1Tet ? 4 : 10; }
 
 using Vec12 = Eigen::Matrix<double, 12, 1>;
 using Mat12 = Eigen::Matrix<double, 12, 12>;

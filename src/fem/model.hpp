@@ -25,7 +25,6 @@ struct DirichletSet {
 };
 
 struct ElasticModel {
-  ElementType element = ElementType::P1Tet;
   TetMesh mesh;                          ///< reference configuration X (mm); T positively oriented
   std::vector<MaterialPtr> materials;    ///< distinct materials
   std::vector<int> tet_material;         ///< #T, index into `materials`

@@ -1,20 +1,26 @@
 #pragma once
-// Muscle actuation by shape targeting (DESIGN.md §4): the activation A (symmetric positive
-// definite, from activation.hpp) changes a muscle tet's rest shape, the multiplicative split
+// The actuated energy density of shape targeting, written out as its own kernel: the activation
+// A (symmetric positive definite, from activation.hpp) changes a tet's rest shape, the
+// multiplicative split
 //
-//     Psi_act(F; A) = det(A) * Psi_muscle(F A^-1)
+//     Psi_act(F; A) = det(A) * Psi(F A^-1)
 //
 // so an actuated tet is at rest (zero stress) exactly when F = R A for a rotation R. With
 // G = F A^-1 and vec() column-major (vec(F)[i + 3 j] = F(i, j)):
 //     vec(G)        = M vec(F),                  M = A^-T (x) I3   (Kronecker product)
 //     dPsi_act/dF   = det(A) P(G) A^-T           (first Piola-Kirchhoff stress of the split)
 //     d2Psi_act/dF2 = det(A) M^T dP/dG(G) M
-// Equivalently the tet is a passive tet with rest edge matrix A Dm and volume det(A) V.
+// Equivalently the tet is a passive tet with rest edge matrix A Dm and volume det(A) V. The
+// assembler uses that form (ElasticModel::rest_transform, p1_shape_transformed in elements.hpp);
+// this kernel states the split explicitly (tests/fem/test_muscle_term.cpp checks it against a
+// passive tet with rest edges A Dm and volume det(A) V).
 //
-// Muscle strength k_m: the passive density handed in is the muscle-layer material with its
-// Young's modulus multiplied by k_m (both Lame parameters scale by k_m, nu unchanged); the
-// HeadSimulator does that for every tet that carries a muscle id. k_m therefore sets how hard an
-// actuated muscle pulls against the passive fat and muscle layer; A alone sets its target shape.
+// Which tets get which A and Psi (effects/muscles.cpp, effects/elasticity.cpp): every tet is
+// targeted. Muscle-layer tets get A_e(w) = exp(sum_i w_i log S_ie) with the muscle material at
+// Young's modulus k_m E (muscle strength; both Lame parameters scale by k_m, nu unchanged); fat
+// tets get A_e(w)^f = exp(f sum_i w_i log S_ie), f = materials.fat_targeting in [0, 1], with
+// their own passive fat material. k_m sets how hard the muscle layer pulls against the fat; A
+// alone sets the target shape.
 #include <Eigen/Core>
 #include <functional>
 

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <map>
 #include <random>
+#include <string>
 
 #include "core/error.hpp"
 #include "fem/elements.hpp"
@@ -35,10 +37,14 @@ struct Case {
   bool invert;
 };
 
-void check_material(const Material& m, const Mat3& F) {
+// Checks P and dP/dF at F; false (and a test failure) when the material refused F.
+bool check_material(const Material& m, const Mat3& F) {
   const double h = 1e-6;
   MaterialEval e;
-  ASSERT_TRUE(m.evaluate(F, kAll, e));
+  if (!m.evaluate(F, kAll, e)) {
+    ADD_FAILURE() << "evaluate refused F =\n" << F;
+    return false;
+  }
   Mat3 P_fd;
   Mat9 T_fd;
   for (int d = 0; d < 9; ++d) {
@@ -51,6 +57,7 @@ void check_material(const Material& m, const Mat3& F) {
   EXPECT_LT(rel((e.P - P_fd).norm(), e.P.norm()), 1e-6) << "F =\n" << F;
   EXPECT_LT(rel((e.dPdF - T_fd).norm(), e.dPdF.norm()), 1e-6) << "F =\n" << F;
   EXPECT_LT((e.dPdF - e.dPdF.transpose()).norm(), 1e-10 * std::max(1.0, e.dPdF.norm()));
+  return true;
 }
 
 }  // namespace
@@ -87,6 +94,7 @@ TEST(Materials, StableNeoHookeanMatchesLinearElasticityAtRest) {
 
 TEST(Materials, GradientAndTangentMatchFiniteDifferences) {
   std::mt19937 rng(7);
+  std::map<std::string, int> checked;  // F the material evaluated and that were checked
   const std::vector<Case> regular = {{0.8, 1.25, false}, {0.3, 3.0, false}, {0.02, 0.2, false}};  // incl. near-inverted
   for (const auto& name : material_names()) {
     for (double nu : {0.3, 0.45, -0.2}) {
@@ -96,9 +104,14 @@ TEST(Materials, GradientAndTangentMatchFiniteDifferences) {
       for (const auto& c : cases)
         for (int i = 0; i < 20; ++i) {
           SCOPED_TRACE(name + " nu=" + std::to_string(nu));
-          check_material(*m, random_F(rng, c.lo, c.hi, c.invert));
+          if (check_material(*m, random_F(rng, c.lo, c.hi, c.invert))) ++checked[name];
         }
     }
+  }
+  // Every material evaluated every F of its cases (3 regular ones, +2 inverted ones where defined).
+  for (const auto& name : material_names()) {
+    const bool inverted = test::material(name)->defined_for_inverted();
+    EXPECT_EQ(checked[name], 3 * 20 * (inverted ? 5 : 3)) << name;
   }
 }
 
@@ -135,9 +148,12 @@ TEST(Materials, InvalidParametersThrowInputError) {
 TEST(Elements, GradientAndHessianMatchFiniteDifferences) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> U(-1, 1);
+  constexpr int kTrials = 30;
   for (const auto& name : material_names()) {
+    SCOPED_TRACE(name);
     auto m = test::material(name, 1000.0, 0.4);
-    for (int trial = 0; trial < 30; ++trial) {
+    int ran = 0;  // trials whose element was inside the material's domain and got checked
+    for (int trial = 0; trial < kTrials; ++trial) {
       Mat34 X;
       X << 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1;
       X += 0.2 * Mat34::NullaryExpr([&] { return U(rng); });
@@ -149,7 +165,14 @@ TEST(Elements, GradientAndHessianMatchFiniteDifferences) {
       Mat34 x = F * X;
       x += 0.05 * Mat34::NullaryExpr([&] { return U(rng); });
       ElementEval ev;
-      if (!p1_element_eval(*m, shape, x, kAll, false, ev)) continue;  // neo-Hookean noise inversion
+      if (!p1_element_eval(*m, shape, x, kAll, false, ev)) {
+        // Only a material undefined for inverted F may refuse, and only an element the noise
+        // inverted; anything else is a failed evaluation.
+        EXPECT_FALSE(m->defined_for_inverted()) << "trial " << trial;
+        EXPECT_LE(p1_deformation_gradient(shape, x).determinant(), 0.0) << "trial " << trial;
+        continue;
+      }
+      ++ran;
       const double h = 1e-6;
       Vec12 g_fd;
       Mat12 H_fd;
@@ -158,8 +181,8 @@ TEST(Elements, GradientAndHessianMatchFiniteDifferences) {
         xp.data()[d] += h;
         xm.data()[d] -= h;
         ElementEval ep, em;
-        p1_element_eval(*m, shape, xp, kEnergy | kStress, false, ep);
-        p1_element_eval(*m, shape, xm, kEnergy | kStress, false, em);
+        ASSERT_TRUE(p1_element_eval(*m, shape, xp, kEnergy | kStress, false, ep)) << "trial " << trial;
+        ASSERT_TRUE(p1_element_eval(*m, shape, xm, kEnergy | kStress, false, em)) << "trial " << trial;
         g_fd[d] = (ep.energy - em.energy) / (2 * h);
         H_fd.col(d) = (ep.gradient - em.gradient) / (2 * h);
       }
@@ -170,10 +193,14 @@ TEST(Elements, GradientAndHessianMatchFiniteDifferences) {
                  ev.gradient.segment<3>(9)).norm(), 1e-10 * std::max(1.0, ev.gradient.norm()));
       // PSD projection gives a PSD Hessian.
       ElementEval pp;
-      p1_element_eval(*m, shape, x, kTangent, true, pp);
+      ASSERT_TRUE(p1_element_eval(*m, shape, x, kTangent, true, pp)) << "trial " << trial;
       Eigen::SelfAdjointEigenSolver<Mat12> eig(pp.hessian);
       EXPECT_GT(eig.eigenvalues().minCoeff(), -1e-9 * std::max(1.0, pp.hessian.norm()));
     }
+    // A material defined for inverted F never refuses; the other may lose only the few trials
+    // the noise inverted (none with this seed: 30 of 30 ran).
+    if (m->defined_for_inverted()) EXPECT_EQ(ran, kTrials);
+    else EXPECT_GE(ran, kTrials - 3);
   }
 }
 
