@@ -1,5 +1,6 @@
 // HeadSolver on a box stand-in head: effect names, rest state, muscle-driven motion toward the
-// linear rig, rigid jaw, cached activation.
+// linear rig, rig_share, rigid jaw and the jaw convention. (The activation cache is tested in
+// test_activation.cpp.)
 #include <gtest/gtest.h>
 #include <mpi.h>
 

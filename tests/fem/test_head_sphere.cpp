@@ -1,5 +1,6 @@
 // HeadSimulator on a spherical layered head built by the real LHM stages (prism split, muscle
-// labels, embedding): rest state, jawOpen = 0.3, mouthSmileLeft = 1, and the activation cache.
+// labels, embedding): rest state, jawOpen = 0.3, mouthSmileLeft = 1, the smile toward the rig with
+// and without fat targeting. (The activation cache is tested in test_activation.cpp.)
 #include <string>
 #include <gtest/gtest.h>
 #include <mpi.h>
