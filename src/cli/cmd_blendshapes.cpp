@@ -21,7 +21,7 @@ void register_blendshapes(Registrar& r) {
       throw InputError((std::filesystem::path(model_dir) / "model.h5").string(), "blendshapes",
                        "has " + std::to_string(model.blendshapes.deltas.size()) + " shapes, expected the 52 ARKit shapes");
     const std::filesystem::path dir = out_path.has_parent_path() ? out_path.parent_path() : std::filesystem::path(".");
-    StagedOutput staged(dir);
+    StagedOutput staged(dir, StagedOutput::Mode::kFilesInFolder);  // --out is a file: keep its neighbours
     TriMesh skin = model.skin;
     skin.V = lhm::linear_rig(model, weights);
     write_obj(staged.path(out_path.filename().string()), skin);
