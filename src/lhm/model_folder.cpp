@@ -1,8 +1,11 @@
 // write_model_folder(): the files of a model folder (see model_folder.hpp).
 #include "lhm/model_folder.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <numeric>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -61,6 +64,24 @@ void write_model_folder(const HeadModel& model, const std::filesystem::path& dir
   write_obj(dir / "skull_wrap.obj", model.skull_wrap);
   write_tets_vtu(dir / "tets.vtu", model.tets);
   write_rig_glb(dir / "skin.glb", model.skin, model.blendshapes);
+}
+
+void replace_model(const HeadModel& model, const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  // Staged inside DIR: same file system, so the rename below is atomic.
+  std::random_device rd;
+  const fs::path staging = dir / (".staging-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000));
+  struct RemoveStaging {
+    const fs::path& path;
+    ~RemoveStaging() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  } cleanup{staging};
+  fs::create_directories(staging);
+  save_model(model, staging);
+  fs::rename(staging / "model.h5", dir / "model.h5");
 }
 
 }  // namespace softdeca::lhm

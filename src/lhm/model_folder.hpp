@@ -13,4 +13,12 @@ namespace softdeca::lhm {
 /// Write every file above into `dir` (an existing folder, usually a StagedOutput staging folder).
 void write_model_folder(const HeadModel& model, const std::filesystem::path& dir);
 
+/// Save `model` as DIR/model.h5 by write-then-rename (DIR created if missing), for caches that
+/// are rewritten in place (the head scene's template cache): the file is written into a hidden
+/// staging folder inside DIR, then renamed over DIR/model.h5. A reader never sees a half-written
+/// model, a writer killed midway leaves the previous one (and a `.staging-*` folder), and of
+/// concurrent writers the last rename wins, each leaving a complete file. Other files in DIR
+/// (e.g. activation.h5, keyed by the model's hash) are kept.
+void replace_model(const HeadModel& model, const std::filesystem::path& dir);
+
 }  // namespace softdeca::lhm
