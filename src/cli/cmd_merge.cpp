@@ -1,5 +1,7 @@
 // softdeca merge A.h5 B.h5 ... --out ALL.h5: join results files of one spec (job-array slices,
 // partial runs) into one file equal to a single run's. Also: softdeca sweep-status FILE.
+// Both work on rank 0 only (serial HDF5); under mpirun the other ranks wait for its outcome, and
+// an error on rank 0 reaches every rank (mpi::rank0_check), so all exit with its code.
 #include <mpi.h>
 
 #include <cstdio>
@@ -10,6 +12,7 @@
 #include "core/log.hpp"
 #include "core/summary.hpp"
 #include "mpi/driver.hpp"
+#include "mpi/rank0.hpp"
 #include "sweep/results.hpp"
 
 namespace fs = std::filesystem;
@@ -20,10 +23,7 @@ void register_merge(Registrar& r) {
   static std::vector<std::string> inputs;
   static std::string out;
   CLI::App* sub = r.add("merge", "join sweep results files of one spec into one", [] {
-    int rank = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    int code = kExitOk;
-    if (rank == 0) {
+    mpi::rank0_check(MPI_COMM_WORLD, [] {
       if (fs::is_directory(out)) throw InputError(out, "--out", "is a directory (expected FILE.h5)");
       if (fs::path(out).has_parent_path()) fs::create_directories(fs::path(out).parent_path());
       const sweep::ResultsInfo m = sweep::merge_results(inputs, out);
@@ -47,9 +47,8 @@ void register_merge(Registrar& r) {
       write_json_atomic(mpi::summary_path(out), j);
       log::info("merged %zu files into %s: %lld done, %lld failed, %lld pending", inputs.size(), out.c_str(),
                 m.count(sweep::kDone), m.count(sweep::kFailed), m.count(sweep::kPending));
-    }
-    MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD);
-    return code;
+    });
+    return kExitOk;
   });
   sub->add_option("inputs", inputs, "results files (same spec)")->required();
   sub->add_option("--out", out, "merged results file (must not exist)")->required();
@@ -57,10 +56,8 @@ void register_merge(Registrar& r) {
   static std::string status_file, same_as;
   static bool done_only = false;
   CLI::App* st = r.add("sweep-status", "print the row counts of a sweep results file as JSON", [] {
-    int rank = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     int code = kExitOk;
-    if (rank == 0) {
+    mpi::rank0_check(MPI_COMM_WORLD, [&code] {
       const sweep::ResultsInfo info = sweep::inspect_results(status_file);
       Json j;
       j["file"] = status_file;
@@ -77,7 +74,7 @@ void register_merge(Registrar& r) {
         code = diff.empty() ? kExitOk : kExitFailure;
       }
       std::printf("%s\n", j.dump().c_str());
-    }
+    });
     MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD);
     return code;
   });

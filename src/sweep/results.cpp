@@ -380,6 +380,14 @@ ResultsInfo merge_results(const std::vector<std::string>& inputs, const std::str
       throw InputError(inputs[k], "/meta", "sample or vertex count differs from " + inputs[0]);
   }
   const std::string tmp = output + ".merging." + std::to_string(::getpid());
+  // Removes the temporary file on every way out but the final rename (which consumes it).
+  struct RemoveTemporary {
+    const std::string& path;
+    ~RemoveTemporary() {
+      std::error_code ec;
+      fs::remove(path, ec);
+    }
+  } cleanup{tmp};
   ResultsInfo merged = infos[0];
   {
     // The first input gives the layout (H5Ocopy keeps chunking, fill values and attributes).
