@@ -3,6 +3,7 @@
 
 #include "cli/command.hpp"
 #include "cli/model_source.hpp"
+#include "cli/option_ranges.hpp"
 #include "core/error.hpp"
 #include "core/mesh_io.hpp"
 #include "core/summary.hpp"
@@ -38,12 +39,13 @@ void check_template_topology(const TriMesh& skin, const lhm::HeadModel& tmpl, co
 void register_fit(Registrar& r) {
   static std::string skin_file, out, tmpl_dir, name;
   static lhm::FitOptions opt;
-  static int level = 4;
+  static int level = lhm::TemplateOptions{}.level;
   CLI::App* sub = r.add("fit", "fit the layered head model to a skin in template topology (OBJ or PLY)", [] {
-    if (opt.max_centres < 10 || opt.max_centres > 5000)
-      throw InputError("", "--centres", "got " + std::to_string(opt.max_centres) + ", expected 10..5000");
-    if (!(opt.min_thickness_mm > 0 && opt.min_thickness_mm <= 5))
-      throw InputError("", "--min-thickness", "got " + std::to_string(opt.min_thickness_mm) + ", expected (0, 5] mm");
+    // Every numeric option first (exit 2 before any work; --level was once checked only deep in
+    // build_template, by a std::invalid_argument, so a bad level exited 1).
+    check_option(fem::scene_parameter("head", "level"), level, "--level");
+    check_option(fit_centres_option(), opt.max_centres, "--centres");
+    check_option(fit_min_thickness_option(), opt.min_thickness_mm, "--min-thickness");
     if (!std::filesystem::exists(skin_file)) throw InputError(skin_file, "", "file not found");
     const TriMesh skin = read_fit_skin(skin_file);
     StagedOutput staged(out);
@@ -82,10 +84,16 @@ void register_fit(Registrar& r) {
   sub->add_option("--skin", skin_file, "skin surface in template topology (.obj or .ply)")->required();
   sub->add_option("--out", out, "output model folder")->required();
   sub->add_option("--template", tmpl_dir, "template model folder (default: build the template in memory)");
-  sub->add_option("--level", level, "wrap level of the in-memory template, 1..6")->capture_default_str();
+  sub->add_option("--level", level,
+                  "wrap level of the in-memory template, " + fem::scene_parameter("head", "level").range_text())
+      ->capture_default_str();
   sub->add_option("--name", name, "identity name (default: the skin file's stem)");
-  sub->add_option("--centres", opt.max_centres, "RBF centres, 10..5000")->capture_default_str();
-  sub->add_option("--min-thickness", opt.min_thickness_mm, "minimum layer thickness (mm)")->capture_default_str();
+  sub->add_option("--centres", opt.max_centres,
+                  fit_centres_option().help + ", " + fit_centres_option().range_text())
+      ->capture_default_str();
+  sub->add_option("--min-thickness", opt.min_thickness_mm,
+                  fit_min_thickness_option().help + ", " + fit_min_thickness_option().range_text())
+      ->capture_default_str();
 }
 
 }  // namespace softdeca::cli

@@ -4,6 +4,7 @@
 
 #include "cli/command.hpp"
 #include "cli/model_source.hpp"
+#include "cli/option_ranges.hpp"
 #include "core/error.hpp"
 #include "core/mesh_io.hpp"
 #include "core/summary.hpp"
@@ -14,11 +15,11 @@ namespace softdeca::cli {
 
 void register_identity(Registrar& r) {
   static std::uint64_t seed = 0;
-  static int count = 1, level = 4;
+  static int count = 1, level = lhm::TemplateOptions{}.level;
   static std::string out, model_dir;
   CLI::App* sub = r.add("identity", "sample identities (skins in template topology) from the identity space", [] {
-    if (count < 1 || count > 10000) throw InputError("", "--count", "got " + std::to_string(count) + ", expected 1..10000");
-    if (level < 1 || level > 6) throw InputError("", "--level", "got " + std::to_string(level) + ", expected 1..6");
+    check_option(identity_count_option(), count, "--count");  // every numeric option before any work
+    check_option(fem::scene_parameter("head", "level"), level, "--level");
     StagedOutput staged(out);
     const lhm::HeadModel tmpl = template_model(model_dir, level);
     const auto coeffs = lhm::sample_identities(seed, count);
@@ -56,9 +57,13 @@ void register_identity(Registrar& r) {
     return all_ok ? kExitOk : kExitFailure;
   });
   sub->add_option("--seed", seed, "random seed (std::mt19937_64)")->capture_default_str();
-  sub->add_option("--count", count, "number of identities, 1..10000")->capture_default_str();
+  sub->add_option("--count", count,
+                  "number of identities, " + identity_count_option().range_text())
+      ->capture_default_str();
   sub->add_option("--model", model_dir, "template model folder (default: build the template in memory)");
-  sub->add_option("--level", level, "wrap level of the in-memory template, 1..6")->capture_default_str();
+  sub->add_option("--level", level,
+                  "wrap level of the in-memory template, " + fem::scene_parameter("head", "level").range_text())
+      ->capture_default_str();
   sub->add_option("--out", out, "output folder")->required();
 }
 

@@ -1,4 +1,5 @@
-// softdeca info: versions of softdeca and of the libraries it was built with.
+// softdeca info: versions of softdeca and of the libraries it was built with; with --parameters
+// the declared keys of scene files and sweep specs (unit, default, range, help).
 #include <hdf5.h>
 #include <mpi.h>
 
@@ -6,12 +7,15 @@
 
 #include "cli/command.hpp"
 #include "core/summary.hpp"
+#include "fem/parameters.hpp"
 #include "lhm/head_model.hpp"
+#include "sweep/spec.hpp"
 
 namespace softdeca::cli {
 
 void register_info(Registrar& r) {
   static std::string out;
+  static bool parameters = false;
   CLI::App* sub = r.add("info", "print the build configuration (versions of softdeca and its libraries)", [] {
     unsigned maj, min, rel;
     H5get_libversion(&maj, &min, &rel);
@@ -23,7 +27,20 @@ void register_info(Registrar& r) {
     j["template_version"] = lhm::kTemplateVersion;
     j["hdf5"] = std::to_string(maj) + "." + std::to_string(min) + "." + std::to_string(rel);
     j["mpi"] = std::string(mpi_version, mpi_version + std::strlen(mpi_version));
-    std::printf("%s\n", j.dump(2).c_str());
+    if (parameters) {
+      // MATERIAL = [material] / [materials.REGION] (mesh scenes), [materials.fat] / [materials.muscle].
+      std::printf("Scene files (softdeca simulate; MATERIAL = [material], [materials.REGION], [materials.fat], "
+                  "[materials.muscle]):\n%s\nSweep specs (softdeca sweep; numbers under [materials] may be "
+                  "[min, max] ranges, both ends checked):\n%s",
+                  fem::parameter_table_text(fem::scene_parameters()).c_str(),
+                  fem::parameter_table_text(sweep::spec_parameters()).c_str());
+      Json scene = Json::array(), spec = Json::array();
+      for (const auto& p : fem::scene_parameters()) scene.push_back(p.to_json());
+      for (const auto& p : sweep::spec_parameters()) spec.push_back(p.to_json());
+      j["parameters"] = {{"scene", scene}, {"sweep_spec", spec}};
+    } else {
+      std::printf("%s\n", j.dump(2).c_str());
+    }
     if (!out.empty()) {
       StagedOutput staged(out);
       write_json_atomic(staged.path("summary.json"), j);
@@ -32,6 +49,7 @@ void register_info(Registrar& r) {
     return 0;
   });
   sub->add_option("--out", out, "folder for summary.json");
+  sub->add_flag("--parameters", parameters, "print every scene and sweep-spec key: unit, default, range, help");
 }
 
 }  // namespace softdeca::cli

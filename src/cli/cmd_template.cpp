@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli/command.hpp"
+#include "cli/option_ranges.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/mesh_io.hpp"
@@ -20,12 +21,10 @@ void register_template(Registrar& r) {
   static lhm::TemplateOptions opt;
   static std::string out;
   CLI::App* sub = r.add("template", "build the procedural template head model (skin, skull, muscles, wraps, tets)", [] {
-    if (opt.level < 1 || opt.level > 6)
-      throw InputError("", "--level", "got " + std::to_string(opt.level) + ", expected 1..6");
-    if (opt.layers < 1 || opt.layers > 8)
-      throw InputError("", "--layers", "got " + std::to_string(opt.layers) + ", expected 1..8");
-    if (!(opt.skin_edge_mm >= 0.5 && opt.skin_edge_mm <= 20.0))
-      throw InputError("", "--skin-edge", "got " + std::to_string(opt.skin_edge_mm) + ", expected 0.5..20 mm");
+    // The ranges of a head scene's [head] keys (fem/parameters.cpp), before any work.
+    check_option(fem::scene_parameter("head", "level"), opt.level, "--level");
+    check_option(fem::scene_parameter("head", "layers"), opt.layers, "--layers");
+    check_option(fem::scene_parameter("head", "skin_edge_mm"), opt.skin_edge_mm, "--skin-edge");
     StagedOutput staged(out);
     Json timings;
     lhm::HeadModel model = lhm::build_template(opt, &timings);
@@ -50,9 +49,15 @@ void register_template(Registrar& r) {
     log::info("template: %s (%s)", ok ? "ok" : "NOT ok", out.c_str());
     return ok ? kExitOk : kExitFailure;
   });
-  sub->add_option("--level", opt.level, "icosphere level of the wraps, 1..6 (4: 2562 vertices)")->capture_default_str();
-  sub->add_option("--layers", opt.layers, "radial tet layers per tissue layer, 1..8")->capture_default_str();
-  sub->add_option("--skin-edge", opt.skin_edge_mm, "target skin edge length (mm)")->capture_default_str();
+  sub->add_option("--level", opt.level,
+                  "icosphere level of the wraps (4: 2562 vertices), " + fem::scene_parameter("head", "level").range_text())
+      ->capture_default_str();
+  sub->add_option("--layers", opt.layers,
+                  "radial tet layers per tissue layer, " + fem::scene_parameter("head", "layers").range_text())
+      ->capture_default_str();
+  sub->add_option("--skin-edge", opt.skin_edge_mm,
+                  "target skin edge length, " + fem::scene_parameter("head", "skin_edge_mm").range_text())
+      ->capture_default_str();
   sub->add_option("--out", out, "output folder")->required();
 }
 

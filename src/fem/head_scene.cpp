@@ -16,6 +16,7 @@
 #include "fem/head_solver.hpp"
 #include "fem/jaw.hpp"
 #include "fem/scene.hpp"
+#include "lhm/model_folder.hpp"
 
 namespace softdeca::fem {
 namespace {
@@ -48,11 +49,14 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   if (!head) throw InputError(file, "head", "missing [head] table (model = \"template\" or a model folder)");
   check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache"}, file, "head.");
   sc.head = get_string_or(*head, "model", "template", file, "head.model");
-  sc.template_options.level = int_at(*head, "level", sc.template_options.level, 1, 6, file, "head.level");
-  sc.template_options.layers = int_at(*head, "layers", sc.template_options.layers, 1, 8, file, "head.layers");
-  sc.template_options.skin_edge_mm = get_number(*head, "skin_edge_mm", sc.template_options.skin_edge_mm, file, "head.skin_edge_mm");
-  if (!(sc.template_options.skin_edge_mm >= 0.5 && sc.template_options.skin_edge_mm <= 20.0))
-    throw InputError(file, "head.skin_edge_mm", "expected 0.5..20 mm");
+  // Declared keys (fem/parameters.cpp): range-checked, defaults from the structs.
+  auto read = [&](const toml::table& in, const char* table, const char* key, double fallback) {
+    return param_at(in, scene_parameter(table, key), fallback, file, std::string(table) + "." + key);
+  };
+  lhm::TemplateOptions& opt = sc.template_options;
+  opt.level = static_cast<int>(read(*head, "head", "level", opt.level));
+  opt.layers = static_cast<int>(read(*head, "head", "layers", opt.layers));
+  opt.skin_edge_mm = read(*head, "head", "skin_edge_mm", opt.skin_edge_mm);
   sc.cache = get_string_or(*head, "cache", "", file, "head.cache");
   if (sc.head != "template") {
     if (!std::filesystem::exists(std::filesystem::path(sc.head) / "model.h5"))
@@ -68,12 +72,8 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
       sc.materials.fat = parse_material(*f, sc.materials.fat, file, "materials.fat");
     if (const toml::table* f = get_table(*m, "muscle", file, "materials.muscle"))
       sc.materials.muscle = parse_material(*f, sc.materials.muscle, file, "materials.muscle");
-    sc.materials.muscle_strength = get_number(*m, "muscle_strength", 1.0, file, "materials.muscle_strength");
-    if (!(sc.materials.muscle_strength > 0.0 && sc.materials.muscle_strength <= 100.0))
-      throw InputError(file, "materials.muscle_strength", "expected 0 < muscle_strength <= 100");
-    sc.materials.fat_targeting = get_number(*m, "fat_targeting", 1.0, file, "materials.fat_targeting");
-    if (!(sc.materials.fat_targeting >= 0.0 && sc.materials.fat_targeting <= 1.0))
-      throw InputError(file, "materials.fat_targeting", "expected 0 <= fat_targeting <= 1");
+    sc.materials.muscle_strength = read(*m, "materials", "muscle_strength", sc.materials.muscle_strength);
+    sc.materials.fat_targeting = read(*m, "materials", "fat_targeting", sc.materials.fat_targeting);
   }
   validate_material_params(sc.materials.fat, file, "materials.fat");
   validate_material_params(sc.materials.muscle, file, "materials.muscle");
@@ -115,19 +115,14 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
       sc.effects.push_back(n.value<std::string>().value());
     }
   }
-  make_effects(sc.effects, file);  // unknown names fail here, before any work
+  validate_effect_names(sc.effects, file);  // unknown names fail here, before any work
 
   parse_solver_table(t, file, sc.controls, sc.project_psd);  // [solver]
   // [skull]: how the skull wrap is constrained (fem/skull_constraints.hpp).
   if (const toml::table* s = get_table(t, "skull", file, "skull")) {
     check_keys(*s, {"seam_band", "max_bone_distance"}, file, "skull.");
-    sc.skull.seam_band = get_number(*s, "seam_band", sc.skull.seam_band, file, "skull.seam_band");
-    sc.skull.max_bone_distance =
-        get_number(*s, "max_bone_distance", sc.skull.max_bone_distance, file, "skull.max_bone_distance");
-    if (!(sc.skull.seam_band >= 0 && sc.skull.seam_band <= 20))
-      throw InputError(file, "skull.seam_band", "expected 0 <= seam_band <= 20 (skull-wrap edge lengths)");
-    if (!(sc.skull.max_bone_distance >= 0 && std::isfinite(sc.skull.max_bone_distance)))
-      throw InputError(file, "skull.max_bone_distance", "expected a finite number >= 0 (mm; 0 = off)");
+    sc.skull.seam_band = read(*s, "skull", "seam_band", sc.skull.seam_band);
+    sc.skull.max_bone_distance = read(*s, "skull", "max_bone_distance", sc.skull.max_bone_distance);
   }
   return sc;
 }
@@ -158,10 +153,8 @@ lhm::HeadModel obtain_head(const HeadScene& sc, Json& info) {
       log::info("head: building the template (level %d, %d layers)", sc.template_options.level,
                 sc.template_options.layers);
       model = lhm::build_template(sc.template_options);
-      if (!sc.cache.empty()) {
-        std::filesystem::create_directories(sc.cache);
-        lhm::save_model(model, sc.cache);
-      }
+      // Write-then-rename: readers and concurrently writing ranks never see a half-written file.
+      if (!sc.cache.empty()) lhm::replace_model(model, sc.cache);
     }
     info["source"] = loaded ? "template cache" : "template built";
     set_activation_cache_file(sc.cache.empty() ? std::filesystem::path() : sc.cache / "activation.h5");
@@ -224,7 +217,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   bool all_converged = true, all_valid = true;
   int newton = 0, cutbacks = 0, load_steps = 0;
   double residual = 0.0, min_det = INFINITY, assembly = 0.0, linear_solve = 0.0, solve_seconds = 0.0;
-  std::string reason;
+  std::string reason, first_invalid;
   for (const HeadFrame& f : sc.frames) {
     log::info("frame %s: solving", f.name.c_str());
     const SampleResult r = solver.solve(sc.materials, f.weights, sc.controls);
@@ -236,12 +229,17 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     j["weights"] = nonzero_weights(f.weights);
     const Json stats = r.stats.to_json();  // keep alive: items() refers into it
     for (const auto& [k, v] : stats.items()) j[k] = v;
-    j["inverted_tets"] = std::count_if(det_F.begin(), det_F.end(), [](double d) { return !(d > 0.0); });
+    const long long inverted = count_inverted(det_F);
+    j["inverted_tets"] = inverted;
     const bool finite = r.skin.allFinite() && X.allFinite();
     if (!finite) j["converged"] = false;
-    // valid: converged AND usable (no inverted tet, finite); a converged but invalid frame is a failure.
-    const bool valid = j["converged"].get<bool>() && finite && j["inverted_tets"].get<long long>() == 0;
+    // One validity rule for every scene kind (state_is_valid): a converged but invalid frame is a failure.
+    const bool valid = state_is_valid(j["converged"].get<bool>(), finite, inverted);
     j["valid"] = valid;
+    if (!valid) {
+      j["invalid_reason"] = invalid_reason(j["converged"].get<bool>(), finite, inverted);
+      if (first_invalid.empty()) first_invalid = "frame " + f.name + ": " + j["invalid_reason"].get<std::string>();
+    }
     if (j["converged"].get<bool>() && !valid)
       log::warn("frame %s: converged but NOT valid (%lld inverted tets, min det F %.3g)", f.name.c_str(),
                 j["inverted_tets"].get<long long>(), r.stats.min_det_F);
@@ -291,6 +289,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   // Top level: the whole run (sums / extremes over frames; per-frame figures of the last frame).
   summary["converged"] = all_converged;
   summary["valid"] = all_valid;
+  if (!all_valid) summary["invalid_reason"] = first_invalid;
   summary["newton_iterations"] = newton;
   summary["load_steps"] = load_steps;
   summary["cutbacks"] = cutbacks;

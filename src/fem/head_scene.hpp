@@ -11,6 +11,7 @@
 #include <toml++/toml.h>
 #include <vector>
 
+#include "fem/effects/effect.hpp"
 #include "fem/sample_api.hpp"
 #include "fem/skull_constraints.hpp"
 #include "lhm/pipeline.hpp"
@@ -29,7 +30,7 @@ struct HeadScene {
   std::filesystem::path cache;            ///< template cache folder (model.h5, activation.h5); may be empty
   HeadMaterials materials;
   std::vector<HeadFrame> frames;
-  std::vector<std::string> effects{"elasticity", "muscles", "jaw"};
+  std::vector<std::string> effects = default_effect_names();
   SolveControls controls;
   bool project_psd = false;
   SkullConstraintOptions skull;           ///< [skull]: seam_band, max_bone_distance

@@ -1,6 +1,7 @@
 // Scene kind dispatch, TOML helpers, and the plain-mesh scene (kind = "mesh").
 #include "fem/scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -76,34 +77,40 @@ double get_number(const toml::table& t, const std::string& key, double fallback,
   return *v;
 }
 
-int int_at(const toml::table& t, const char* key, int fallback, int lo, int hi, const std::string& file,
-           const std::string& field) {
-  const toml::node* n = t.get(key);
+double param_at(const toml::table& t, const Param& p, double fallback, const std::string& file,
+                const std::string& field, double hi_value) {
+  const toml::node* n = t.get(p.key);
   if (!n) return fallback;
-  if (!n->is_integer()) throw InputError(file, field, "expected an integer");
-  const long long v = n->value<long long>().value();
-  if (v < lo || v > hi)
-    throw InputError(file, field, "got " + std::to_string(v) + ", expected " + std::to_string(lo) + ".." + std::to_string(hi));
-  return static_cast<int>(v);
+  double v = 0.0;
+  if (p.type == ParamType::kFlag) {
+    if (!n->is_boolean()) throw InputError(file, field, "expected true or false");
+    v = n->value<bool>().value() ? 1.0 : 0.0;
+  } else if (p.type == ParamType::kInteger) {
+    if (!n->is_integer()) throw InputError(file, field, "expected an integer (" + p.range_text() + ")");
+    v = static_cast<double>(n->value<long long>().value());
+  } else {
+    if (!(n->is_integer() || n->is_floating_point()))
+      throw InputError(file, field, "expected a number (" + p.range_text() + ")");
+    v = n->value<double>().value();
+  }
+  return p.check(v, hi_value, file, field);
 }
 
 void parse_solver_table(const toml::table& scene, const std::string& file, SolveControls& c, bool& project_psd) {
   const toml::table* s = get_table(scene, "solver", file, "solver");
   if (!s) return;
   check_keys(*s, {"initial_step", "min_step", "rtol", "atol", "max_newton", "project_psd"}, file, "solver.");
-  c.initial_step = get_number(*s, "initial_step", c.initial_step, file, "solver.initial_step");
-  c.min_step = get_number(*s, "min_step", c.min_step, file, "solver.min_step");
-  c.rtol = get_number(*s, "rtol", c.rtol, file, "solver.rtol");
-  c.atol = get_number(*s, "atol", c.atol, file, "solver.atol");
-  c.max_newton = int_at(*s, "max_newton", c.max_newton, 1, 1000, file, "solver.max_newton");
-  if (!(c.initial_step > 0 && c.initial_step <= 1)) throw InputError(file, "solver.initial_step", "expected 0 < initial_step <= 1");
-  if (!(c.min_step > 0 && c.min_step <= c.initial_step)) throw InputError(file, "solver.min_step", "expected 0 < min_step <= initial_step");
-  if (!(c.rtol > 0 && c.rtol < 1)) throw InputError(file, "solver.rtol", "expected 0 < rtol < 1");
-  if (!(c.atol > 0)) throw InputError(file, "solver.atol", "expected atol > 0");
-  if (const toml::node* p = s->get("project_psd")) {
-    if (!p->is_boolean()) throw InputError(file, "solver.project_psd", "expected true or false");
-    project_psd = p->value<bool>().value();
-  }
+  auto read = [&](const char* key, double fallback, double hi_value = 0.0) {
+    return param_at(*s, scene_parameter("solver", key), fallback, file, std::string("solver.") + key, hi_value);
+  };
+  c.initial_step = read("initial_step", c.initial_step);
+  c.min_step = read("min_step", c.min_step, c.initial_step);
+  // A default min_step must fit below a given initial_step too.
+  scene_parameter("solver", "min_step").check(c.min_step, c.initial_step, file, "solver.min_step");
+  c.rtol = read("rtol", c.rtol);
+  c.atol = read("atol", c.atol);
+  c.max_newton = static_cast<int>(read("max_newton", c.max_newton));
+  project_psd = read("project_psd", project_psd ? 1.0 : 0.0) != 0.0;
 }
 
 Eigen::Vector3d get_vec3(const toml::table& t, const std::string& key, const std::string& file,
@@ -128,16 +135,10 @@ MaterialParams parse_material(const toml::table& t, const MaterialParams& defaul
     if (!m->is_string()) throw InputError(file, field + ".model", "expected a string");
     p.model = m->value<std::string>().value();
   }
-  // NaN must reach the validator (which names the range), so read numbers without the finite check.
-  auto num = [&](const char* key, double fallback) {
-    const toml::node* n = t.get(key);
-    if (!n) return fallback;
-    if (!(n->is_integer() || n->is_floating_point())) throw InputError(file, field + "." + key, "expected a number");
-    return n->value<double>().value();
-  };
-  p.youngs_kpa = num("youngs_kpa", p.youngs_kpa);
-  p.poisson = num("poisson", p.poisson);
-  p.density = num("density", p.density);
+  // Numbers go through the declared ranges (NaN included); validate_material_params checks the model.
+  p.youngs_kpa = param_at(t, scene_parameter("MATERIAL", "youngs_kpa"), p.youngs_kpa, file, field + ".youngs_kpa");
+  p.poisson = param_at(t, scene_parameter("MATERIAL", "poisson"), p.poisson, file, field + ".poisson");
+  p.density = param_at(t, scene_parameter("MATERIAL", "density"), p.density, file, field + ".density");
   validate_material_params(p, file, field);
   return p;
 }
@@ -319,6 +320,21 @@ ElasticModel build_model(const MeshScene& sc, ScaledLoads* loads) {
   return m;
 }
 
+bool state_is_valid(bool converged, bool finite, long long inverted_tets) {
+  return converged && finite && inverted_tets == 0;
+}
+
+std::string invalid_reason(bool converged, bool finite, long long inverted_tets) {
+  if (!converged) return "not converged";
+  if (!finite) return "non-finite values";
+  if (inverted_tets > 0) return std::to_string(inverted_tets) + " inverted tets (det F <= 0)";
+  return "";
+}
+
+long long count_inverted(const std::vector<double>& det_F) {
+  return std::count_if(det_F.begin(), det_F.end(), [](double d) { return !(d > 0.0); });
+}
+
 int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_file,
                    const std::filesystem::path& out_dir, MPI_Comm comm) {
   const MeshScene sc = parse_mesh_scene(table, scene_file);  // all input errors before any output
@@ -336,6 +352,12 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
   const auto reactions = solver.assembler().reactions(solver.displacement());
   log::info("simulate: %s after %d Newton iterations, %d load steps, %d cutbacks", stats.snes_reason.c_str(),
             stats.newton_iterations, stats.load_steps, stats.cutbacks);
+  // One validity rule for every scene kind (state_is_valid): converged, finite, no inverted tet.
+  const bool finite = u.allFinite();
+  const bool converged = stats.converged && finite;
+  const long long inverted = count_inverted(detF);
+  const bool valid = state_is_valid(converged, finite, inverted);
+  const std::string why = invalid_reason(converged, finite, inverted);
   if (rank == 0) {
     StagedOutput staged(out_dir);
     TetMesh deformed = model.mesh;
@@ -352,6 +374,10 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
     j["ranks"] = [&] { int s = 1; MPI_Comm_size(comm, &s); return s; }();
     const Json sj = stats.to_json();
     for (const auto& [k, v] : sj.items()) j[k] = v;
+    j["converged"] = converged;
+    j["inverted_tets"] = inverted;
+    j["valid"] = valid;
+    if (!valid) j["invalid_reason"] = why;
     double max_u = 0;
     for (int i = 0; i < model.mesh.num_nodes(); ++i) max_u = std::max(max_u, u.segment<3>(3 * i).norm());
     j["max_displacement_mm"] = max_u;
@@ -361,7 +387,8 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
     write_json_atomic(staged.path("summary.json"), j);
     staged.commit();
   }
-  return stats.converged ? 0 : 1;
+  if (converged && !valid) log::warn("simulate: converged, but NOT valid (%s): exit code 1", why.c_str());
+  return valid ? kExitOk : kExitFailure;
 }
 
 }  // namespace softdeca::fem

@@ -15,6 +15,7 @@
 
 #include "fem/fem_mesh.hpp"
 #include "fem/model.hpp"
+#include "fem/parameters.hpp"
 #include "fem/sample_api.hpp"
 
 namespace softdeca::fem {
@@ -46,16 +47,20 @@ void check_keys(const toml::table& t, std::initializer_list<const char*> allowed
 /// A finite number at t[key] (int or float) or `fallback` when absent; InputError otherwise.
 double get_number(const toml::table& t, const std::string& key, double fallback, const std::string& file,
                   const std::string& field);
-/// An integer in [lo, hi] at t[key], or `fallback` when absent; InputError otherwise.
-int int_at(const toml::table& t, const char* key, int fallback, int lo, int hi, const std::string& file,
-           const std::string& field);
-/// The scene's optional [solver] table (initial_step, min_step, rtol, atol, max_newton 1..1000,
-/// project_psd) into `controls` / `project_psd`, validated; shared by every scene kind.
+/// The value of the declared key `p` (fem/parameters.hpp) at t[p.key], or `fallback` when absent:
+/// a number (an integer for kInteger, true/false as 1/0 for kFlag) inside p's range, with
+/// `hi_value` as the upper bound when p.hi_key is set. InputError(file, field, "got V, expected
+/// RANGE") otherwise; NaN and inf reach the range check, so their message names the range too.
+double param_at(const toml::table& t, const Param& p, double fallback, const std::string& file,
+                const std::string& field, double hi_value = 0.0);
+/// The scene's optional [solver] table (the declared solver.* keys: initial_step, min_step, rtol,
+/// atol, max_newton, project_psd) into `controls` / `project_psd`; shared by every scene kind.
 void parse_solver_table(const toml::table& scene, const std::string& file, SolveControls& controls, bool& project_psd);
 /// A 3-vector of finite numbers at t[key]; InputError if absent/wrong.
 Eigen::Vector3d get_vec3(const toml::table& t, const std::string& key, const std::string& file,
                          const std::string& field);
-/// Material parameters from a table with keys model, youngs_kpa, poisson, density (validated).
+/// Material parameters from a table with the declared MATERIAL keys model, youngs_kpa, poisson,
+/// density (validated against their declared ranges).
 MaterialParams parse_material(const toml::table& t, const MaterialParams& defaults, const std::string& file,
                               const std::string& field);
 
@@ -88,8 +93,18 @@ MeshScene parse_mesh_scene(const toml::table& scene, const std::filesystem::path
 /// The model and its load path (prescribed displacements and forces at s = 1) of a mesh scene.
 ElasticModel build_model(const MeshScene& scene, ScaledLoads* loads);
 
+/// The validity rule of every scene kind: a state is valid when the solve converged, every value
+/// is finite and no tet is inverted (det F <= 0). A converged but invalid state is a failed run
+/// (exit code 1); its outputs are still written, and summary.json says valid = false and why.
+bool state_is_valid(bool converged, bool finite, long long inverted_tets);
+/// Tets with det F <= 0 (or NaN) in `det_F` (#T per-tet determinants).
+long long count_inverted(const std::vector<double>& det_F);
+/// Why a state is not valid ("" when it is): "not converged", "non-finite values", "N inverted tets".
+std::string invalid_reason(bool converged, bool finite, long long inverted_tets);
+
 /// SceneRunner for kind = "mesh": writes deformed.vtu (per-tet det_F, energy_density, region;
-/// per-node displacement) and summary.json.
+/// per-node displacement) and summary.json (with valid, inverted_tets, invalid_reason). Exit
+/// code 0 only for a valid state (state_is_valid), 1 otherwise.
 int run_mesh_scene(const toml::table& scene, const std::filesystem::path& scene_file,
                    const std::filesystem::path& out_dir, MPI_Comm comm);
 

@@ -7,8 +7,10 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include "core/error.hpp"
+#include "fem/effects/effect.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/hash.hpp"
 #include "sweep/sampling.hpp"
@@ -271,41 +273,49 @@ void parse_expressions(const Ctx& c, const toml::table& root, SweepSpec& spec) {
 
 // ---- materials ----
 
-ParamRange parse_range(const Ctx& c, const toml::table& t, const std::string& p,
-                       const std::string& key, const std::string& unit, double fallback,
-                       double lo, double hi, bool lo_open, bool hi_open, const std::string& expected) {
+/// A number as written (NaN and inf included): the declared range, not this reader, rejects them,
+/// so a spec and a scene answer the same value with the same message.
+double raw_number(const Ctx& c, const toml::node& n, const std::string& key) {
+  if (!(n.is_floating_point() || n.is_integer())) c.fail(key, "expected a number");
+  return *n.value<double>();
+}
+
+/// A material parameter: a number (fixed), [min, max] or {min, max, scale}. The fixed value and
+/// both ends of a range must lie in the declared range `decl` (fem/parameters.hpp).
+ParamRange parse_range(const Ctx& c, const toml::table& t, const std::string& p, const fem::Param& decl,
+                       double fallback) {
+  const std::string& key = decl.key;
   ParamRange r;
   r.name = join(p == "materials" ? "" : p.substr(std::string("materials.").size()), key);
-  r.unit = unit;
+  r.unit = decl.unit.empty() ? "1" : decl.unit;  // "1": dimensionless (results column unit)
   r.min = r.max = fallback;
   const std::string k = join(p, key);
   if (const toml::node* n = t.get(key)) {
     if (n->is_array()) {
       const auto& a = *n->as_array();
       if (a.size() != 2) c.fail(k, "expected [min, max] (two numbers) or a number");
-      r.min = number(c, a[0], k);
-      r.max = number(c, a[1], k);
+      r.min = raw_number(c, a[0], k);
+      r.max = raw_number(c, a[1], k);
     } else if (n->is_table()) {
       const auto& rt = *n->as_table();
       check_keys(c, rt, k, {"min", "max", "scale"});
       if (!rt.get("min") || !rt.get("max")) c.fail(k, "expected {min, max[, scale]}");
-      r.min = get_number(c, rt, k, "min", 0);
-      r.max = get_number(c, rt, k, "max", 0);
+      r.min = raw_number(c, *rt.get("min"), join(k, "min"));
+      r.max = raw_number(c, *rt.get("max"), join(k, "max"));
       const std::string scale = get_string(c, rt, k, "scale", "linear");
       if (scale != "linear" && scale != "log") c.fail(join(k, "scale"), "expected \"linear\" or \"log\"");
       r.log_scale = scale == "log";
     } else {
-      r.min = r.max = number(c, *n, k);
       if (!(n->is_floating_point() || n->is_integer())) c.fail(k, "expected a number or [min, max]");
+      r.min = r.max = raw_number(c, *n, k);
     }
+    decl.check(r.min, c.file, k);
+    decl.check(r.max, c.file, k);
     if (r.min > r.max) c.fail(k, "min > max (expected [min, max] with min < max)");
     if ((n->is_array() || n->is_table()) && r.min == r.max)
       c.fail(k, "empty range (min == max; give a single number for a fixed value)");
   }
-  auto inside = [&](double v) {
-    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  };
-  if (!inside(r.min) || !inside(r.max)) c.fail(k, "out of range (expected " + expected + ")");
+  decl.check(r.min, c.file, k);  // a default too (a bug in the declarations otherwise)
   if (r.log_scale && r.min <= 0) c.fail(k, "log scale needs min > 0");
   return r;
 }
@@ -336,15 +346,15 @@ void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
     const toml::table* rt = get_table(c, *t, p, region, false);
     if (!rt) rt = &empty;
     check_keys(c, *rt, rp, {"model", "youngs_kpa", "poisson", "density"});
-    (std::string(region) == "fat" ? m.fat_model : m.muscle_model) = get_string(c, *rt, rp, "model", d.model);
-    m.params.push_back(parse_range(c, *rt, rp, "youngs_kpa", "kPa", d.youngs_kpa, 0, 1e9, true, false, "E > 0 kPa"));
-    m.params.push_back(parse_range(c, *rt, rp, "poisson", "1", d.poisson, 0, 0.5, false, true, "0 <= nu < 0.5"));
-    m.params.push_back(parse_range(c, *rt, rp, "density", "kg/m^3", d.density, 0, 1e6, true, false, "density > 0 kg/m^3"));
+    const std::string model = get_string(c, *rt, rp, "model", d.model);
+    fem::scene_parameter("MATERIAL", "model").check_name(model, c.file, join(rp, "model"));
+    (std::string(region) == "fat" ? m.fat_model : m.muscle_model) = model;
+    m.params.push_back(parse_range(c, *rt, rp, spec_parameter("MATERIAL", "youngs_kpa"), d.youngs_kpa));
+    m.params.push_back(parse_range(c, *rt, rp, spec_parameter("MATERIAL", "poisson"), d.poisson));
+    m.params.push_back(parse_range(c, *rt, rp, spec_parameter("MATERIAL", "density"), d.density));
   }
-  m.params.push_back(parse_range(c, *t, p, "muscle_strength", "1", defaults.muscle_strength, 0, 100,
-                                 true, false, "0 < muscle_strength <= 100 (as in head scenes)"));
-  m.params.push_back(parse_range(c, *t, p, "fat_targeting", "1", defaults.fat_targeting, 0, 1,
-                                 false, false, "0 <= fat_targeting <= 1"));
+  m.params.push_back(parse_range(c, *t, p, spec_parameter("materials", "muscle_strength"), defaults.muscle_strength));
+  m.params.push_back(parse_range(c, *t, p, spec_parameter("materials", "fat_targeting"), defaults.fat_targeting));
   int varied = 0;
   for (const auto& r : m.params) varied += r.varied();
   if (varied == 0 && m.count > 1)
@@ -353,28 +363,40 @@ void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
 
 // ---- the rest ----
 
+/// A declared integer or real key of the spec (spec_parameters()), range-checked; `fallback` if absent.
+double declared(const Ctx& c, const toml::table& t, const std::string& table, const std::string& key,
+                double fallback, double hi_value = 0.0) {
+  const fem::Param& decl = spec_parameter(table, key);
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  const std::string k = join(table, key);
+  if (decl.type == fem::ParamType::kInteger && !n->is_integer())
+    c.fail(k, "expected an integer (" + decl.range_text() + ")");
+  return decl.check(raw_number(c, *n, k), hi_value, c.file, k);
+}
+
 void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   spec.name = get_string(c, root, "", "name", c.file.empty() ? "sweep" : fs::path(c.file).stem().string());
-  spec.effects = get_strings(c, root, "", "effects");
+  // Absent: every registered effect (as head scenes); given: checked now, so a typo fails here
+  // instead of marking every row of an identity failed.
+  spec.effects = root.get("effects") ? get_strings(c, root, "", "effects") : fem::default_effect_names();
+  fem::validate_effect_names(spec.effects, c.file);
   if (const toml::table* r = get_table(c, root, "", "resolution", false)) {
     check_keys(c, *r, "resolution", {"level", "layers"});
-    spec.level = static_cast<int>(get_int(c, *r, "resolution", "level", spec.level, 1, 6));
-    spec.layers = static_cast<int>(get_int(c, *r, "resolution", "layers", spec.layers, 1, 8));
+    spec.level = static_cast<int>(declared(c, *r, "resolution", "level", spec.level));
+    spec.layers = static_cast<int>(declared(c, *r, "resolution", "layers", spec.layers));
   }
   if (const toml::table* s = get_table(c, root, "", "solver", false)) {
     const std::string p = "solver";
     SolverSpec& v = spec.solver;
     check_keys(c, *s, p, {"initial_step", "min_step", "retries", "rtol", "atol", "max_newton"});
-    v.initial_step = get_number(c, *s, p, "initial_step", v.initial_step);
-    if (!(v.initial_step > 0 && v.initial_step <= 1)) c.fail(join(p, "initial_step"), "expected 0 < initial_step <= 1");
-    v.min_step = get_number(c, *s, p, "min_step", v.min_step);
-    if (!(v.min_step > 0 && v.min_step <= v.initial_step)) c.fail(join(p, "min_step"), "expected 0 < min_step <= initial_step");
-    v.retries = static_cast<int>(get_int(c, *s, p, "retries", v.retries, 0, 20));
-    v.rtol = get_number(c, *s, p, "rtol", v.rtol);
-    v.atol = get_number(c, *s, p, "atol", v.atol);
-    if (!(v.rtol > 0 && v.rtol < 1)) c.fail(join(p, "rtol"), "expected 0 < rtol < 1");
-    if (!(v.atol > 0)) c.fail(join(p, "atol"), "expected atol > 0");
-    v.max_newton = static_cast<int>(get_int(c, *s, p, "max_newton", v.max_newton, 1, 10000));
+    v.initial_step = declared(c, *s, p, "initial_step", v.initial_step);
+    v.min_step = declared(c, *s, p, "min_step", v.min_step, v.initial_step);
+    spec_parameter(p, "min_step").check(v.min_step, v.initial_step, c.file, "solver.min_step");  // a default too
+    v.retries = static_cast<int>(declared(c, *s, p, "retries", v.retries));
+    v.rtol = declared(c, *s, p, "rtol", v.rtol);
+    v.atol = declared(c, *s, p, "atol", v.atol);
+    v.max_newton = static_cast<int>(declared(c, *s, p, "max_newton", v.max_newton));
   }
 }
 
@@ -419,6 +441,29 @@ Json canonicalise(const SweepSpec& s) {
 }
 
 }  // namespace
+
+const std::vector<fem::Param>& spec_parameters() {
+  static const std::vector<fem::Param> table = [] {
+    const SweepSpec spec;
+    const SolverSpec solver;
+    std::vector<fem::Param> p;
+    for (const fem::Param& q : fem::scene_parameters())
+      if (q.used_in.find("sweep") != std::string::npos) p.push_back(q.renamed(q.table, q.default_value, "sweep"));
+    p.push_back(fem::integer_param("solver", "retries", solver.retries, 0, 20, "sweep",
+                                   "further tries of a failed sample, each halving initial_step"));
+    // The resolution of the sweep's heads: the ranges of a head scene's [head] keys.
+    p.push_back(fem::scene_parameter("head", "level").renamed("resolution", spec.level, "sweep"));
+    p.push_back(fem::scene_parameter("head", "layers").renamed("resolution", spec.layers, "sweep"));
+    return p;
+  }();
+  return table;
+}
+
+const fem::Param& spec_parameter(const std::string& table, const std::string& key) {
+  for (const fem::Param& p : spec_parameters())
+    if (p.table == table && p.key == key) return p;
+  throw std::logic_error("spec_parameter: " + table + "." + key + " is not declared in sweep/spec.cpp");
+}
 
 double ParamRange::at(double u) const {
   if (!varied()) return min;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/summary.hpp"
+#include "fem/parameters.hpp"
 #include "fem/sample_api.hpp"
 
 namespace softdeca::sweep {
@@ -56,12 +57,13 @@ struct MaterialSpec {
   std::vector<ParamRange> params;
 };
 
+/// The sweep's solver controls: SolveControls' fields and defaults, plus retries.
 struct SolverSpec {
-  double initial_step = 0.25;  ///< SolveControls.initial_step of the first try
-  double min_step = 1.0 / 256;
-  int retries = 3;             ///< further tries, each halving initial_step
-  double rtol = 1e-8, atol = 1e-10;
-  int max_newton = 50;
+  double initial_step = fem::SolveControls{}.initial_step;  ///< of the first try
+  double min_step = fem::SolveControls{}.min_step;
+  int retries = 3;                                          ///< further tries, each halving initial_step
+  double rtol = fem::SolveControls{}.rtol, atol = fem::SolveControls{}.atol;
+  int max_newton = fem::SolveControls{}.max_newton;
 };
 
 struct SweepSpec {
@@ -71,7 +73,7 @@ struct SweepSpec {
   std::vector<IdentitySpec> identities;
   std::vector<ExpressionSpec> expressions;
   MaterialSpec materials;
-  std::vector<std::string> effects;  ///< passed to the FEM (its registry rejects unknown names)
+  std::vector<std::string> effects;  ///< checked by the FEM's registry at parse time; absent: all registered
   int level = 3, layers = 1;         ///< resolution: wrap icosphere level, tet layers per tissue
   SolverSpec solver;
   Json canonical;    ///< resolved spec (defaults filled, CSV frames inlined), sorted keys
@@ -89,6 +91,13 @@ struct Sample {
   std::uint64_t id = 0;        ///< hash of identity key, weights, materials, effects, resolution
   std::uint64_t seed = 0;      ///< splitmix64(id): for anything random inside the solve
 };
+
+/// The declared keys of a sweep spec (the scene keys it shares, fem/parameters.hpp, with the
+/// sweep's defaults, plus solver.retries and resolution.level/layers); printed by
+/// `softdeca info --parameters`. Fixed values and both ends of [min, max] are checked against them.
+const std::vector<fem::Param>& spec_parameters();
+/// The declared key `table`.`key` of spec_parameters(); std::logic_error if none (a bug).
+const fem::Param& spec_parameter(const std::string& table, const std::string& key);
 
 /// Parse and validate a spec file. Relative paths inside it (identity files, CSVs) resolve
 /// against the spec's folder.

@@ -67,8 +67,15 @@ struct EffectEntry {
 /// All known effects, in application order.
 const std::vector<EffectEntry>& effect_registry();
 
-/// Effects for `names` (in registry order, duplicates ignored). Throws InputError(source,
-/// "effects", ...) for an unknown name (listing the known ones) or when "elasticity" is missing.
+/// Checks an effect list without building anything: InputError(source, "effects", ...) for an
+/// unknown name (listing the known ones) or when "elasticity" is missing. Scene and sweep spec
+/// parsers call it, so a typo fails before any work.
+void validate_effect_names(const std::vector<std::string>& names, const std::string& source);
+
+/// The effects a head scene or sweep spec gets when it lists none: every registered effect.
+std::vector<std::string> default_effect_names();
+
+/// Effects for `names` (in registry order, duplicates ignored), after validate_effect_names.
 std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> make_effects(
     const std::vector<std::string>& names, const std::string& source);
 

@@ -15,8 +15,7 @@ const std::vector<EffectEntry>& effect_registry() {
   return entries;
 }
 
-std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> make_effects(
-    const std::vector<std::string>& names, const std::string& source) {
+void validate_effect_names(const std::vector<std::string>& names, const std::string& source) {
   const auto& reg = effect_registry();
   std::string known;
   for (const auto& e : reg) known += (known.empty() ? "" : ", ") + std::string(e.name);
@@ -25,8 +24,19 @@ std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> make_effects(
       throw InputError(source, "effects", "unknown effect '" + n + "' (known: " + known + ")");
   if (std::find(names.begin(), names.end(), "elasticity") == names.end())
     throw InputError(source, "effects", "'elasticity' must be listed (known: " + known + ")");
+}
+
+std::vector<std::string> default_effect_names() {
+  std::vector<std::string> names;
+  for (const auto& e : effect_registry()) names.emplace_back(e.name);
+  return names;
+}
+
+std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> make_effects(
+    const std::vector<std::string>& names, const std::string& source) {
+  validate_effect_names(names, source);
   std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> out;
-  for (const auto& e : reg)
+  for (const auto& e : effect_registry())
     if (std::find(names.begin(), names.end(), e.name) != names.end()) out.emplace_back(e.name, e.make());
   return out;
 }

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "fem/parameters.hpp"
 #include "fem/units.hpp"
 
 namespace softdeca::fem {
@@ -28,11 +29,6 @@ Lame lame_from_young_poisson(double E, double nu) {
 }
 
 namespace {
-std::string fmt(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 const MaterialEntry* find_entry(const std::string& name) {
   for (const auto& e : material_registry())
     if (name == e.name) return &e;
@@ -42,17 +38,11 @@ const MaterialEntry* find_entry(const std::string& name) {
 
 void validate_material_params(const MaterialParams& p, const std::string& source,
                               const std::string& prefix) {
-  if (!find_entry(p.model)) {
-    std::string known;
-    for (const auto& n : material_names()) known += (known.empty() ? "" : ", ") + n;
-    throw InputError(source, prefix + ".model", "unknown material '" + p.model + "' (expected one of: " + known + ")");
-  }
-  if (!std::isfinite(p.youngs_kpa) || p.youngs_kpa <= 0.0)
-    throw InputError(source, prefix + ".youngs_kpa", "E = " + fmt(p.youngs_kpa) + " kPa (expected a finite E > 0)");
-  if (!std::isfinite(p.poisson) || p.poisson <= -1.0 || p.poisson >= 0.5)
-    throw InputError(source, prefix + ".poisson", "nu = " + fmt(p.poisson) + " (expected -1 < nu < 0.5)");
-  if (!std::isfinite(p.density) || p.density <= 0.0)
-    throw InputError(source, prefix + ".density", "density = " + fmt(p.density) + " kg/m^3 (expected a finite density > 0)");
+  // Names and ranges declared once in fem/parameters.cpp (the same text in scenes, sweeps and here).
+  scene_parameter("MATERIAL", "model").check_name(p.model, source, prefix + ".model");
+  scene_parameter("MATERIAL", "youngs_kpa").check(p.youngs_kpa, source, prefix + ".youngs_kpa");
+  scene_parameter("MATERIAL", "poisson").check(p.poisson, source, prefix + ".poisson");
+  scene_parameter("MATERIAL", "density").check(p.density, source, prefix + ".density");
 }
 
 MaterialPtr make_material(const MaterialParams& p, const std::string& source, const std::string& prefix) {

@@ -1,0 +1,220 @@
+// The declared scene keys (one line each) and the range checks every parser shares.
+#include "fem/parameters.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/error.hpp"
+#include "fem/material.hpp"
+#include "fem/sample_api.hpp"
+#include "fem/scene.hpp"
+#include "fem/skull_constraints.hpp"
+#include "lhm/pipeline.hpp"
+
+namespace softdeca::fem {
+
+std::string format_number(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  if (v == std::round(v) && std::fabs(v) < 1e15) {  // integers without an exponent: 1000, not 1e+03
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  for (int digits = 1; digits <= 17; ++digits) {  // shortest text that reads back exactly
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+std::string Param::full_key() const { return table.empty() ? key : table + "." + key; }
+
+bool Param::contains(double v, double hi_value) const {
+  if (type == ParamType::kFlag) return v == 0.0 || v == 1.0;
+  if (!std::isfinite(v)) return false;
+  if (type == ParamType::kInteger && v != std::round(v)) return false;
+  const double top = hi_key.empty() ? hi : hi_value;
+  const bool above_lo = lo_open ? v > lo : v >= lo;
+  const bool below_hi = hi_open && hi_key.empty() ? v < top : v <= top;
+  return above_lo && below_hi;
+}
+
+std::string Param::range_text() const {
+  if (type == ParamType::kFlag) return "true or false";
+  if (type == ParamType::kName) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    return "one of: " + list;
+  }
+  if (type == ParamType::kInteger && std::isfinite(lo) && std::isfinite(hi))  // closed integer range
+    return key + " in " + format_number(lo) + ".." + format_number(hi);
+  const std::string lo_op = lo_open ? " < " : " <= ";
+  const std::string hi_op = hi_open && hi_key.empty() ? " < " : " <= ";
+  const std::string suffix = unit.empty() ? "" : " " + unit;
+  const std::string top = hi_key.empty() ? format_number(hi) : hi_key;
+  const bool has_lo = std::isfinite(lo), has_hi = !hi_key.empty() || std::isfinite(hi);
+  std::string text;
+  if (has_lo && has_hi) text = format_number(lo) + lo_op + key + hi_op + top;
+  else if (has_lo) text = key + (lo_open ? " > " : " >= ") + format_number(lo);
+  else if (has_hi) text = key + hi_op + top;
+  else text = "a finite " + key;
+  return text + suffix;
+}
+
+std::string Param::default_text() const {
+  if (type == ParamType::kName) return default_name;
+  if (type == ParamType::kFlag) return default_value != 0.0 ? "true" : "false";
+  return format_number(default_value);
+}
+
+double Param::check(double v, const std::string& file, const std::string& field) const {
+  return check(v, hi, file, field);
+}
+
+double Param::check(double v, double hi_value, const std::string& file, const std::string& field) const {
+  if (!contains(v, hi_value)) {
+    std::string got = "got " + format_number(v);
+    if (!hi_key.empty()) got += " (" + hi_key + " = " + format_number(hi_value) + ")";
+    throw InputError(file, field, got + ", expected " + range_text());
+  }
+  return v;
+}
+
+const std::string& Param::check_name(const std::string& name, const std::string& file,
+                                     const std::string& field) const {
+  if (std::find(names.begin(), names.end(), name) == names.end())
+    throw InputError(file, field, "got '" + name + "', expected " + range_text());
+  return name;
+}
+
+Param Param::renamed(const std::string& new_table, double new_default, const std::string& new_used_in) const {
+  Param p = *this;
+  p.table = new_table;
+  p.default_value = new_default;
+  p.used_in = new_used_in;
+  return p;
+}
+
+Json Param::to_json() const {
+  const char* types[] = {"real", "integer", "flag", "name"};
+  return {{"key", full_key()}, {"type", types[static_cast<int>(type)]}, {"unit", unit},
+          {"default", default_text()}, {"range", range_text()}, {"used_in", used_in}, {"help", help}};
+}
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+Param real_param(const std::string& table, const std::string& key, const std::string& unit, double def, double lo,
+                 bool lo_open, double hi, bool hi_open, const std::string& used_in, const std::string& help) {
+  Param p;
+  p.table = table, p.key = key, p.unit = unit, p.default_value = def;
+  p.lo = lo, p.lo_open = lo_open, p.hi = hi, p.hi_open = hi_open;
+  p.used_in = used_in, p.help = help;
+  return p;
+}
+
+Param integer_param(const std::string& table, const std::string& key, int def, int lo, int hi,
+                    const std::string& used_in, const std::string& help) {
+  Param p = real_param(table, key, "", def, lo, false, hi, false, used_in, help);
+  p.type = ParamType::kInteger;
+  return p;
+}
+
+namespace {
+Param flag(const char* table, const char* key, bool def, const char* used_in, const char* help) {
+  Param p = real_param(table, key, "", def ? 1.0 : 0.0, 0, false, 1, false, used_in, help);
+  p.type = ParamType::kFlag;
+  return p;
+}
+Param name(const char* table, const char* key, const std::string& def, std::vector<std::string> names,
+           const char* used_in, const char* help) {
+  Param p = real_param(table, key, "", 0, -kInf, true, kInf, true, used_in, help);
+  p.type = ParamType::kName;
+  p.default_name = def;
+  p.names = std::move(names);
+  return p;
+}
+const auto& real = real_param;
+const auto& integer = integer_param;
+}  // namespace
+
+const std::vector<Param>& scene_parameters() {
+  static const std::vector<Param> table = [] {
+    const MaterialParams m;
+    const HeadMaterials h;
+    const SolveControls s;
+    const lhm::TemplateOptions t;
+    const SkullConstraintOptions k;
+    const char* all = "mesh, head, sweep";
+    // MATERIAL = [material] and [materials.REGION] (mesh scenes), [materials.fat] and
+    // [materials.muscle] (head scenes, sweep specs).
+    std::vector<Param> p = {
+        name("MATERIAL", "model", m.model, material_names(), all, "registered hyperelastic material"),
+        real("MATERIAL", "youngs_kpa", "kPa", m.youngs_kpa, 0, true, kInf, true, all, "Young's modulus E"),
+        real("MATERIAL", "poisson", "", m.poisson, -1, true, 0.5, true, all,
+             "Poisson's ratio nu (0.5 would be incompressible: lambda infinite)"),
+        real("MATERIAL", "density", "kg/m^3", m.density, 0, true, kInf, true, all, "mass density (gravity)"),
+        real("materials", "muscle_strength", "", h.muscle_strength, 0, true, 100, false, "head, sweep",
+             "k_m: scales the muscle activation stiffness"),
+        real("materials", "fat_targeting", "", h.fat_targeting, 0, false, 1, false, "head, sweep",
+             "share of the blendshape's volume change the fat targets (0 passive, 1 volumetric blendshape)"),
+        real("solver", "initial_step", "", s.initial_step, 0, true, 1, false, all,
+             "first pseudo-time step of the load continuation"),
+        real("solver", "min_step", "", s.min_step, 0, true, 1, false, all,
+             "smallest step before the solve is recorded as failed"),
+        real("solver", "rtol", "", s.rtol, 0, true, 1, true, all, "SNES relative tolerance"),
+        real("solver", "atol", "", s.atol, 0, false, kInf, true, all,
+             "absolute residual tolerance (its scale: SolveControls in fem/sample_api.hpp)"),
+        integer("solver", "max_newton", s.max_newton, 1, 1000, all, "Newton iterations per load step"),
+        flag("solver", "project_psd", MeshScene{}.project_psd, "mesh, head",
+             "project every element Hessian to positive semi-definite"),
+        integer("head", "level", t.level, 1, 6, "head", "icosphere level of the wraps (4: 2562 vertices)"),
+        integer("head", "layers", t.layers, 1, 8, "head", "radial tet layers per tissue layer"),
+        real("head", "skin_edge_mm", "mm", t.skin_edge_mm, 0.5, false, 20, false, "head",
+             "target edge length of the detailed skin"),
+        real("skull", "seam_band", "", k.seam_band, 0, false, 20, false, "head",
+             "half width of the cranium/mandible seam blend (skull-wrap edge lengths; 0 hard seam)"),
+        real("skull", "max_bone_distance", "mm", k.max_bone_distance, 0, false, kInf, true, "head",
+             "wrap nodes farther from every skull vertex are freed (0 off)"),
+    };
+    for (Param& q : p)
+      if (q.full_key() == "solver.min_step") q.hi_key = "initial_step";
+    return p;
+  }();
+  return table;
+}
+
+const Param& scene_parameter(const std::string& table, const std::string& key) {
+  for (const Param& p : scene_parameters())
+    if (p.table == table && p.key == key) return p;
+  throw std::logic_error("scene_parameter: " + table + "." + key + " is not declared in fem/parameters.cpp");
+}
+
+std::string parameter_table_text(const std::vector<Param>& params) {
+  const char* heads[] = {"key", "unit", "default", "range", "used in", "help"};
+  std::vector<std::array<std::string, 6>> rows;
+  rows.push_back({heads[0], heads[1], heads[2], heads[3], heads[4], heads[5]});
+  for (const Param& p : params)
+    rows.push_back({p.full_key(), p.unit.empty() ? "-" : p.unit, p.default_text(), p.range_text(), p.used_in, p.help});
+  std::array<std::size_t, 6> width{};
+  for (const auto& r : rows)
+    for (int c = 0; c < 6; ++c) width[c] = std::max(width[c], r[c].size());
+  std::ostringstream out;
+  for (const auto& r : rows) {
+    for (int c = 0; c < 6; ++c) {
+      out << r[c];
+      if (c < 5) out << std::string(width[c] - r[c].size() + 2, ' ');
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace softdeca::fem
