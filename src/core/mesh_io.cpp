@@ -329,6 +329,96 @@ void expect_count(std::size_t got, std::size_t want, const std::string& file, co
 
 }  // namespace
 
+namespace {
+
+// Points: #V by 3, any numeric type, finite.
+RowMatX3d read_points(const vtk::VtkXmlFile& v, const vtk::XmlElement& piece, int np) {
+  const vtk::XmlElement* pts = piece.child("Points");
+  const vtk::XmlElement* array = pts ? pts->child("DataArray") : nullptr;
+  if (!array) throw InputError(v.file, "Points", "missing (expected <Points><DataArray .../></Points>)");
+  if (vtk::components_of(v, *array, "Points") != 3)
+    throw InputError(v.file, "Points", "NumberOfComponents is not 3 (expected 3)");
+  const std::vector<double> xyz = vtk::read_reals(v, *array, "Points");
+  expect_count(xyz.size(), 3 * static_cast<std::size_t>(np), v.file, "Points", "3 x NumberOfPoints");
+  RowMatX3d V(np, 3);
+  for (int i = 0; i < np; ++i)
+    for (int k = 0; k < 3; ++k) {
+      V(i, k) = xyz[3 * i + k];
+      if (!std::isfinite(V(i, k)))
+        throw InputError(v.file, "Points", "point " + std::to_string(i) + " is NaN or infinite (expected finite)");
+    }
+  return V;
+}
+
+// The tets among the cells, in file order: T (#T by 4) and, per tet, its cell index (`kept`).
+// Cell c spans connectivity[offsets[c-1], offsets[c]) (VTK 9 may add a leading 0 to offsets).
+RowMatX4i read_tets(const vtk::VtkXmlFile& v, const vtk::XmlElement& piece, int np, int nc, std::vector<int>* kept,
+                    VtuReadInfo* skipped) {
+  const vtk::XmlElement* cells = piece.child("Cells");
+  auto cell_array = [&](const char* name) {
+    const vtk::XmlElement* a = named_array(cells, name);
+    if (!a) throw InputError(v.file, name, "missing (expected <DataArray Name=\"" + std::string(name) + "\"> in <Cells>)");
+    return vtk::read_integers(v, *a, name);
+  };
+  const std::vector<std::int64_t> types = cell_array("types");
+  expect_count(types.size(), nc, v.file, "types", "NumberOfCells");
+  std::vector<std::int64_t> offsets = cell_array("offsets");
+  if (offsets.size() == static_cast<std::size_t>(nc) + 1 && offsets[0] == 0) offsets.erase(offsets.begin());
+  expect_count(offsets.size(), nc, v.file, "offsets", "NumberOfCells");
+  const std::vector<std::int64_t> conn = cell_array("connectivity");
+
+  std::vector<std::int64_t> firsts;  // first connectivity entry of each kept tet
+  std::int64_t begin = 0;
+  for (int c = 0; c < nc; ++c) {
+    const std::int64_t end = offsets[c];
+    if (end < begin || end > static_cast<std::int64_t>(conn.size()))
+      throw InputError(v.file, "offsets", "cell " + std::to_string(c) + " ends at " + std::to_string(end) +
+                                              " (expected non-decreasing offsets <= " + std::to_string(conn.size()) +
+                                              ", the connectivity size)");
+    if (types[c] == 10) {
+      const std::string cell = "cell " + std::to_string(c);
+      if (end - begin != 4)
+        throw InputError(v.file, cell, "tetrahedron with " + std::to_string(end - begin) + " points (expected 4)");
+      for (std::int64_t k = begin; k < end; ++k)
+        if (conn[k] < 0 || conn[k] >= np)
+          throw InputError(v.file, cell, "connectivity refers to point " + std::to_string(conn[k]) +
+                                             " (expected 0 <= index < " + std::to_string(np) + " = NumberOfPoints)");
+      kept->push_back(c);
+      firsts.push_back(begin);
+    } else {
+      skipped->skipped_cells++;
+      skipped->skipped_by_type[static_cast<int>(types[c])]++;
+    }
+    begin = end;
+  }
+  if (kept->empty())
+    throw InputError(v.file, "types", "no tetrahedra among " + std::to_string(nc) + " cells (expected VTK type 10)");
+  RowMatX4i T(static_cast<int>(kept->size()), 4);
+  for (int t = 0; t < T.rows(); ++t)
+    for (int k = 0; k < 4; ++k) T(t, k) = static_cast<int>(conn[firsts[t] + k]);
+  return T;
+}
+
+// One-component numeric CellData arrays, restricted to the kept cells.
+void read_cell_fields(const vtk::VtkXmlFile& v, const vtk::XmlElement& piece, int nc, const std::vector<int>& kept,
+                      std::map<std::string, std::vector<double>>* fields) {
+  const vtk::XmlElement* cd = piece.child("CellData");
+  if (!cd) return;
+  for (const auto& a : cd->children) {
+    const std::string* name = a.attribute("Name");
+    if (a.name != "DataArray" || !name || !numeric_type(a)) continue;
+    const std::string field = "CellData." + *name;
+    if (vtk::components_of(v, a, field) != 1) continue;
+    const std::vector<double> values = vtk::read_reals(v, a, field);
+    expect_count(values.size(), nc, v.file, field, "NumberOfCells");
+    std::vector<double>& out = (*fields)[*name];
+    out.resize(kept.size());
+    for (std::size_t t = 0; t < kept.size(); ++t) out[t] = values[kept[t]];
+  }
+}
+
+}  // namespace
+
 TetMesh read_vtu(const fs::path& path, std::map<std::string, std::vector<double>>* cell_fields, VtuReadInfo* info) {
   const std::string file = path.string();
   if (!fs::exists(path)) throw InputError(file, "", "file not found");
@@ -346,69 +436,11 @@ TetMesh read_vtu(const fs::path& path, std::map<std::string, std::vector<double>
   const int np = count_attribute(*piece, "NumberOfPoints", file);
   const int nc = count_attribute(*piece, "NumberOfCells", file);
 
-  // Points: #V by 3, any numeric type, finite.
-  const vtk::XmlElement* pts = piece->child("Points");
-  const vtk::XmlElement* pts_array = pts ? pts->child("DataArray") : nullptr;
-  if (!pts_array) throw InputError(file, "Points", "missing (expected <Points><DataArray .../></Points>)");
-  if (vtk::components_of(v, *pts_array, "Points") != 3)
-    throw InputError(file, "Points", "NumberOfComponents is not 3 (expected 3)");
-  const std::vector<double> xyz = vtk::read_reals(v, *pts_array, "Points");
-  expect_count(xyz.size(), 3 * static_cast<std::size_t>(np), file, "Points", "3 x NumberOfPoints");
   TetMesh m;
-  m.V.resize(np, 3);
-  for (int i = 0; i < np; ++i)
-    for (int k = 0; k < 3; ++k) {
-      m.V(i, k) = xyz[3 * i + k];
-      if (!std::isfinite(m.V(i, k)))
-        throw InputError(file, "Points", "point " + std::to_string(i) + " is NaN or infinite (expected finite)");
-    }
-
-  // Cells: types (#cells), offsets (end of each cell in connectivity; VTK 9 may add a leading 0).
-  const vtk::XmlElement* cells = piece->child("Cells");
-  auto cell_array = [&](const char* name) {
-    const vtk::XmlElement* a = named_array(cells, name);
-    if (!a) throw InputError(file, name, "missing (expected <DataArray Name=\"" + std::string(name) + "\"> in <Cells>)");
-    return vtk::read_integers(v, *a, name);
-  };
-  const std::vector<std::int64_t> types = cell_array("types");
-  expect_count(types.size(), nc, file, "types", "NumberOfCells");
-  std::vector<std::int64_t> offsets = cell_array("offsets");
-  if (offsets.size() == static_cast<std::size_t>(nc) + 1 && offsets[0] == 0) offsets.erase(offsets.begin());
-  expect_count(offsets.size(), nc, file, "offsets", "NumberOfCells");
-  const std::vector<std::int64_t> conn = cell_array("connectivity");
-
-  std::vector<int> kept;  // cell index of each tet
+  m.V = read_points(v, *piece, np);
+  std::vector<int> kept;
   VtuReadInfo skipped;
-  std::int64_t begin = 0;
-  for (int c = 0; c < nc; ++c) {
-    const std::int64_t end = offsets[c];
-    if (end < begin || end > static_cast<std::int64_t>(conn.size()))
-      throw InputError(file, "offsets", "cell " + std::to_string(c) + " ends at " + std::to_string(end) +
-                                            " (expected non-decreasing offsets <= " + std::to_string(conn.size()) +
-                                            ", the connectivity size)");
-    if (types[c] == 10) {
-      if (end - begin != 4)
-        throw InputError(file, "cell " + std::to_string(c), "tetrahedron with " + std::to_string(end - begin) +
-                                                                " points (expected 4)");
-      for (std::int64_t k = begin; k < end; ++k)
-        if (conn[k] < 0 || conn[k] >= np)
-          throw InputError(file, "cell " + std::to_string(c),
-                           "connectivity refers to point " + std::to_string(conn[k]) + " (expected 0 <= index < " +
-                               std::to_string(np) + " = NumberOfPoints)");
-      kept.push_back(c);
-    } else {
-      skipped.skipped_cells++;
-      skipped.skipped_by_type[static_cast<int>(types[c])]++;
-    }
-    begin = end;
-  }
-  if (kept.empty())
-    throw InputError(file, "types", "no tetrahedra among " + std::to_string(nc) + " cells (expected VTK type 10)");
-  m.T.resize(static_cast<int>(kept.size()), 4);
-  for (std::size_t t = 0; t < kept.size(); ++t) {
-    const std::int64_t first = kept[t] == 0 ? 0 : offsets[kept[t] - 1];
-    for (int k = 0; k < 4; ++k) m.T(static_cast<int>(t), k) = static_cast<int>(conn[first + k]);
-  }
+  m.T = read_tets(v, *piece, np, nc, &kept, &skipped);
   if (skipped.skipped_cells > 0) {
     std::string by_type;
     for (const auto& [t, n] : skipped.skipped_by_type)
@@ -417,22 +449,7 @@ TetMesh read_vtu(const fs::path& path, std::map<std::string, std::vector<double>
               skipped.skipped_cells, by_type.c_str());
   }
   if (info) *info = skipped;
-
-  if (cell_fields) {
-    if (const vtk::XmlElement* cd = piece->child("CellData")) {
-      for (const auto& a : cd->children) {
-        const std::string* name = a.attribute("Name");
-        if (a.name != "DataArray" || !name || !numeric_type(a)) continue;
-        const std::string field = "CellData." + *name;
-        if (vtk::components_of(v, a, field) != 1) continue;
-        const std::vector<double> values = vtk::read_reals(v, a, field);
-        expect_count(values.size(), nc, file, field, "NumberOfCells");
-        std::vector<double>& out = (*cell_fields)[*name];
-        out.resize(kept.size());
-        for (std::size_t t = 0; t < kept.size(); ++t) out[t] = values[kept[t]];
-      }
-    }
-  }
+  if (cell_fields) read_cell_fields(v, *piece, nc, kept, cell_fields);
   return m;
 }
 

@@ -1,9 +1,12 @@
-// Box generator, boundary extraction, Gmsh (2.2 / 4.1 ASCII) and VTU readers.
+// Box generator, boundary extraction, Gmsh (2.2 ASCII, 4.1 ASCII and binary) and VTU readers.
 #include "fem/fem_mesh.hpp"
 
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -215,71 +218,133 @@ void read_v2(std::istream& in, GmshData& g, const std::string& file) {
   }
 }
 
-void read_v4(std::istream& in, GmshData& g, const std::string& file) {
+// The numbers of a Gmsh 4.1 section, ASCII or binary. Binary 4.1 stores each field with the
+// C type the format names: int (4 bytes), size_t (data-size bytes, 8 on 64-bit) and double,
+// in the byte order of the writer (the int 1 after the header tells which).
+class MshNumbers {
+ public:
+  MshNumbers(std::istream& in, const std::string& file, bool binary, bool swap, int size_bytes)
+      : in_(in), file_(file), binary_(binary), swap_(swap), size_bytes_(size_bytes) {}
+
+  int integer(const char* what) {
+    if (!binary_) return ascii<int>(what);
+    return static_cast<int>(static_cast<std::int32_t>(bytes(4, what)));
+  }
+  long size(const char* what) {
+    if (!binary_) return ascii<long>(what);
+    const std::uint64_t x = bytes(size_bytes_, what);
+    if (x > static_cast<std::uint64_t>(LONG_MAX)) fail(what, "size " + std::to_string(x) + " (expected < 2^63)");
+    return static_cast<long>(x);
+  }
+  double real(const char* what) {
+    if (!binary_) return ascii<double>(what);
+    const std::uint64_t bits = bytes(8, what);
+    double d;
+    std::memcpy(&d, &bits, 8);
+    return d;
+  }
+  // A count that must fit the bytes left in the file (guards allocations on corrupt input).
+  long count(const char* what, std::uintmax_t file_size) {
+    const long n = size(what);
+    if (n < 0 || static_cast<std::uintmax_t>(n) > file_size)
+      fail(what, "count " + std::to_string(n) + " (expected 0 <= count <= file size " + std::to_string(file_size) + ")");
+    return n;
+  }
+  // After a section name, binary data starts past the one newline that ends the name's line.
+  void start_section() {
+    if (binary_ && in_.get() != '\n') fail("section", "no newline after the section name (expected binary data next)");
+  }
+  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
+    throw InputError(file_, field, what);
+  }
+
+ private:
+  template <typename T>
+  T ascii(const char* what) {
+    T x{};
+    if (!(in_ >> x)) fail(what, "truncated or not a number (expected a Gmsh 4.1 " + std::string(what) + ")");
+    return x;
+  }
+  std::uint64_t bytes(int n, const char* what) {
+    unsigned char b[8];
+    if (!in_.read(reinterpret_cast<char*>(b), n))
+      fail(what, "file ends inside binary data (expected " + std::to_string(n) + " more bytes)");
+    std::uint64_t x = 0;
+    for (int i = 0; i < n; ++i) x |= static_cast<std::uint64_t>(b[swap_ ? n - 1 - i : i]) << (8 * i);
+    return x;
+  }
+  std::istream& in_;
+  const std::string& file_;
+  bool binary_, swap_;
+  int size_bytes_;
+};
+
+// $Entities, $Nodes and $Elements of Gmsh 4.1, ASCII or binary (same fields, same order).
+void read_v4(std::istream& in, GmshData& g, const std::string& file, MshNumbers& num, std::uintmax_t file_size) {
   std::map<std::pair<int, int>, int> entity_physical;  // (dim, entity) -> first physical tag
   std::string tok;
   while (in >> tok) {
     if (tok == "$PhysicalNames") {
       read_physical_names(in, g);
     } else if (tok == "$Entities") {
+      num.start_section();
       long count[4];
-      in >> count[0] >> count[1] >> count[2] >> count[3];
+      for (long& c : count) c = num.count("$Entities", file_size);
       for (int dim = 0; dim < 4; ++dim)
         for (long e = 0; e < count[dim]; ++e) {
-          int tag;
-          double box[6];
-          in >> tag;
+          const int tag = num.integer("$Entities tag");
           const int nbox = dim == 0 ? 3 : 6;
-          for (int i = 0; i < nbox; ++i) in >> box[i];
-          long nphys;
-          in >> nphys;
+          for (int i = 0; i < nbox; ++i) num.real("$Entities bounding box");
+          const long nphys = num.count("$Entities physical tags", file_size);
           for (long i = 0; i < nphys; ++i) {
-            int p;
-            in >> p;
+            const int p = num.integer("$Entities physical tag");
             if (i == 0) entity_physical[{dim, tag}] = std::abs(p);
           }
           if (dim > 0) {
-            long nb;
-            in >> nb;
-            for (long i = 0; i < nb; ++i) {
-              long b;
-              in >> b;
-            }
+            const long nb = num.count("$Entities bounding entities", file_size);
+            for (long i = 0; i < nb; ++i) num.integer("$Entities bounding entity");
           }
         }
     } else if (tok == "$Nodes") {
-      long blocks, n, lo, hi;
-      in >> blocks >> n >> lo >> hi;
+      num.start_section();
+      const long blocks = num.count("$Nodes", file_size);
+      num.size("$Nodes");  // total nodes
+      num.size("$Nodes");  // min tag
+      num.size("$Nodes");  // max tag
       for (long b = 0; b < blocks; ++b) {
-        int edim, etag, parametric;
-        long nb;
-        in >> edim >> etag >> parametric >> nb;
+        num.integer("$Nodes entity dim");
+        num.integer("$Nodes entity tag");
+        const int parametric = num.integer("$Nodes parametric");
+        const long nb = num.count("$Nodes block size", file_size);
         if (parametric) bad(file, "parametric Gmsh nodes are not supported");
         std::vector<long> ids(nb);
-        for (auto& id : ids) in >> id;
+        for (auto& id : ids) id = num.size("$Nodes node tag");
         for (long i = 0; i < nb; ++i) {
           Eigen::Vector3d p;
-          in >> p.x() >> p.y() >> p.z();
+          for (int k = 0; k < 3; ++k) p[k] = num.real("$Nodes coordinate");
           g.node_index[ids[i]] = static_cast<int>(g.nodes.size());
           g.nodes.push_back(p);
         }
       }
     } else if (tok == "$Elements") {
-      long blocks, n, lo, hi;
-      in >> blocks >> n >> lo >> hi;
+      num.start_section();
+      const long blocks = num.count("$Elements", file_size);
+      num.size("$Elements");  // total elements
+      num.size("$Elements");  // min tag
+      num.size("$Elements");  // max tag
       for (long b = 0; b < blocks; ++b) {
-        int edim, etag, type;
-        long nb;
-        in >> edim >> etag >> type >> nb;
+        const int edim = num.integer("$Elements entity dim");
+        const int etag = num.integer("$Elements entity tag");
+        const int type = num.integer("$Elements element type");
+        const long nb = num.count("$Elements block size", file_size);
         const int nn = nodes_of_type(type);
         if (nn < 0) bad(file, "unsupported Gmsh element type " + std::to_string(type));
         auto it = entity_physical.find({edim, etag});
         const int phys = it == entity_physical.end() ? 0 : it->second;
         std::vector<long> nodes(nn);
         for (long e = 0; e < nb; ++e) {
-          long id;
-          in >> id;
-          for (auto& v : nodes) in >> v;
+          num.size("$Elements element tag");
+          for (auto& v : nodes) v = num.size("$Elements node tag");
           add_element(g, file, type, phys, nodes);
         }
       }
@@ -290,17 +355,35 @@ void read_v4(std::istream& in, GmshData& g, const std::string& file) {
 
 FemMesh read_msh(const std::filesystem::path& path) {
   const std::string file = path.string();
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(file, "mesh", "cannot open mesh file");
   std::string tok, version;
   int binary = 0, dsize = 0;
   in >> tok >> version >> binary >> dsize;
   if (tok != "$MeshFormat") bad(file, "not a Gmsh .msh file (no $MeshFormat)");
-  if (binary != 0) bad(file, "binary .msh (expected ASCII; save with Mesh.Binary=0)");
   GmshData g;
-  if (version.rfind("2", 0) == 0) read_v2(in, g, file);
-  else if (version.rfind("4.1", 0) == 0) read_v4(in, g, file);
-  else bad(file, "Gmsh format version " + version + " (expected 2.2 or 4.1)");
+  const bool v2 = version.rfind("2", 0) == 0, v41 = version.rfind("4.1", 0) == 0;
+  if (!v2 && !v41) bad(file, "Gmsh format version " + version + " (expected 2.2 or 4.1)");
+  bool swap = false;
+  if (binary != 0) {
+    if (!v41) bad(file, "binary Gmsh " + version + " (expected ASCII 2.2, or 4.1 ASCII or binary)");
+    if (dsize != 4 && dsize != 8)
+      throw InputError(file, "$MeshFormat", "data size " + std::to_string(dsize) + " (expected 8, or 4)");
+    // The int 1 written in the writer's byte order: 01 00 00 00 read here means same order.
+    unsigned char one[4];
+    if (in.get() != '\n' || !in.read(reinterpret_cast<char*>(one), 4))
+      throw InputError(file, "$MeshFormat", "file ends before the binary one (expected int 1 after '4.1 1 8')");
+    const bool same = one[0] == 1 && one[1] == 0 && one[2] == 0 && one[3] == 0;
+    swap = one[0] == 0 && one[1] == 0 && one[2] == 0 && one[3] == 1;
+    if (!same && !swap)
+      throw InputError(file, "$MeshFormat", "endianness marker is not the int 1 (expected 01 00 00 00 or 00 00 00 01)");
+  }
+  if (v2) {
+    read_v2(in, g, file);
+  } else {
+    MshNumbers num(in, file, binary != 0, swap, dsize);
+    read_v4(in, g, file, num, std::filesystem::file_size(path));
+  }
   if (g.tets.empty()) bad(file, "no linear tetrahedra (type 4)");
 
   FemMesh out;

@@ -1,6 +1,6 @@
 #pragma once
 // Tet meshes with named regions and boundary sets, as the general solver reads them:
-// Gmsh .msh (ASCII v2.2 and v4.1) and VTU readers, and a box generator for tests.
+// Gmsh .msh (v2.2 ASCII, v4.1 ASCII and binary) and VTU readers, and a box generator for tests.
 #include <Eigen/Core>
 
 #include <filesystem>
@@ -33,9 +33,11 @@ struct FemMesh {
 FemMesh box_mesh(const Eigen::Vector3d& size, const Eigen::Vector3i& cells, double perturb = 0.0,
                  unsigned seed = 1);
 
-/// Reads .msh (Gmsh ASCII 2.2 or 4.1: linear tets; physical volumes -> regions, physical
-/// surfaces -> sets with faces, physical points/curves -> node sets) or .vtu (core read_vtu; an
-/// integer cell field "region" or "gmsh:physical" gives regions). Throws InputError(path, ...).
+/// Reads .msh (Gmsh 2.2 ASCII, 4.1 ASCII or 4.1 binary in either byte order: linear tets;
+/// physical volumes -> regions, physical surfaces -> sets with faces, physical points/curves ->
+/// node sets) or .vtu (core read_vtu: every VTK encoding and compressor, non-tet cells skipped;
+/// an integer cell field "region" or "gmsh:physical" gives regions). Tets come out positively
+/// oriented (orient_tets). Throws InputError(path, ...).
 FemMesh read_fem_mesh(const std::filesystem::path& path);
 
 /// Boundary triangles of a tet mesh (faces used by one tet), outward oriented. #F by 3.
