@@ -93,12 +93,12 @@ Eigen::Matrix<double, 4, 3> basis_gradients(const RowMatX3d& X, const Eigen::Row
 }
 
 /// PETSc SeqAIJ copy of an Eigen row-major sparse matrix.
-Mat to_petsc(const Eigen::SparseMatrix<double, Eigen::RowMajor>& A) {
+MatHandle to_petsc(const Eigen::SparseMatrix<double, Eigen::RowMajor>& A) {
   const PetscInt n = static_cast<PetscInt>(A.rows());
   std::vector<PetscInt> nnz(n);
   for (PetscInt r = 0; r < n; ++r) nnz[r] = static_cast<PetscInt>(A.outerIndexPtr()[r + 1] - A.outerIndexPtr()[r]);
-  Mat M;
-  SOFTDECA_PETSC(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz.data(), &M));
+  MatHandle M;
+  SOFTDECA_PETSC(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz.data(), M.out()));
   for (PetscInt r = 0; r < n; ++r) {
     const int b = A.outerIndexPtr()[r], e = A.outerIndexPtr()[r + 1];
     std::vector<PetscInt> cols(A.innerIndexPtr() + b, A.innerIndexPtr() + e);
@@ -169,9 +169,9 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
   Eigen::SparseMatrix<double, Eigen::RowMajor> Qff(nf, nf);
   Qff.setFromTriplets(qff.begin(), qff.end());
 
-  Mat A = to_petsc(Qff);
-  KSP ksp;
-  SOFTDECA_PETSC(KSPCreate(PETSC_COMM_SELF, &ksp));
+  const MatHandle A = to_petsc(Qff);
+  KSPHandle ksp;
+  SOFTDECA_PETSC(KSPCreate(PETSC_COMM_SELF, ksp.out()));
   SOFTDECA_PETSC(KSPSetOptionsPrefix(ksp, "activation_"));
   SOFTDECA_PETSC(KSPSetOperators(ksp, A, A));
   SOFTDECA_PETSC(KSPSetType(ksp, KSPPREONLY));
@@ -180,8 +180,8 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
   SOFTDECA_PETSC(PCSetType(pc, PCCHOLESKY));
   SOFTDECA_PETSC(KSPSetFromOptions(ksp));
   SOFTDECA_PETSC(KSPSetUp(ksp));
-  Vec rhs, sol;
-  SOFTDECA_PETSC(MatCreateVecs(A, &sol, &rhs));
+  VecHandle rhs, sol;
+  SOFTDECA_PETSC(MatCreateVecs(A, sol.out(), rhs.out()));
 
   std::vector<RowMatX3d> out(skin_disp.size());
   for (std::size_t k = 0; k < skin_disp.size(); ++k) {
@@ -213,10 +213,6 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
       SOFTDECA_PETSC(VecRestoreArrayRead(sol, &x));
     }
   }
-  VecDestroy(&rhs);
-  VecDestroy(&sol);
-  KSPDestroy(&ksp);
-  MatDestroy(&A);
   return out;
 }
 

@@ -13,8 +13,18 @@
 namespace softdeca::fem {
 namespace {
 
-void check(PetscErrorCode ierr, const char* what) {
-  if (ierr) throw std::runtime_error(std::string("PETSc error in ") + what);
+// Mean element stiffness (N/mm): mean over tets of (|lambda| + 2 mu) V^(1/3), in model tet order.
+double mean_element_stiffness(const ElasticModel& model) {
+  const TetMesh& m = model.mesh;
+  const int nT = m.num_tets();
+  double sum = 0.0;
+  for (int t = 0; t < nT; ++t) {
+    const Lame l = model.materials[model.tet_material[t]]->lame();
+    const double V = std::abs(tet_signed_volume(m.V.row(m.T(t, 0)), m.V.row(m.T(t, 1)), m.V.row(m.T(t, 2)),
+                                                m.V.row(m.T(t, 3))));
+    sum += (std::abs(l.lambda) + 2.0 * l.mu) * std::cbrt(V);
+  }
+  return nT ? sum / nT : 1.0;
 }
 
 // METIS dual-graph partition of the tets (neighbours share a face). Rank 0 computes, all receive.
@@ -38,6 +48,35 @@ std::vector<int> partition_tets(const TetMesh& mesh, int parts, MPI_Comm comm, i
   }
   MPI_Bcast(part.data(), nT, MPI_INT, 0, comm);
   return part;
+}
+
+// PETSc block indices of a tet's nodes.
+inline void block_indices(const TetMesh& m, const std::vector<int>& to_petsc, int t, PetscInt idx[4]) {
+  for (int a = 0; a < 4; ++a) idx[a] = to_petsc[m.T(t, a)];
+}
+
+// Element loops run material code, which may throw. A throw must neither leave a PETSc object
+// half-assembled nor leave the other ranks waiting in a collective: the loop stops and returns
+// the message, the caller completes its assembly, and collective_ok() throws on every rank.
+template <class Loop>
+std::string run_elements(Loop&& loop) {
+  try {
+    loop();
+  } catch (const std::exception& e) {
+    return *e.what() ? e.what() : "exception without a message";
+  } catch (...) {
+    return "unknown exception";
+  }
+  return {};
+}
+
+// True if every rank is ok, false if some rank was outside a material's domain; throws (on every
+// rank, with the message where there is one) if some rank caught an exception.
+bool collective_ok(bool ok, const std::string& error, MPI_Comm comm) {
+  int local = error.empty() ? (ok ? 1 : 0) : -1, all = 0;
+  MPI_Allreduce(&local, &all, 1, MPI_INT, MPI_MIN, comm);
+  if (all < 0) throw std::runtime_error(error.empty() ? "assembly: exception on another rank" : error);
+  return all == 1;
 }
 
 }  // namespace
@@ -92,15 +131,9 @@ Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), 
   for (int n = 0; n < nV; ++n)
     if (orphan[n]) constrained_[3 * n] = constrained_[3 * n + 1] = constrained_[3 * n + 2] = 1;
 
-  // Diagonal for constrained rows: a typical element stiffness (lambda + 2 mu) h, for conditioning.
-  double sum = 0.0;
-  for (int t = 0; t < nT; ++t) {
-    const Lame l = model.materials[model.tet_material[t]]->lame();
-    const double V = std::abs(tet_signed_volume(m.V.row(m.T(t, 0)), m.V.row(m.T(t, 1)), m.V.row(m.T(t, 2)),
-                                                m.V.row(m.T(t, 3))));
-    sum += (std::abs(l.lambda) + 2.0 * l.mu) * std::cbrt(V);
-  }
-  dirichlet_diagonal_ = nT ? sum / nT : 1.0;
+  // Diagonal for constrained rows: a typical element stiffness (lambda + 2 mu) h, for conditioning
+  // (materials at construction; fixed afterwards so every solve sees the same matrix pattern).
+  dirichlet_diagonal_ = mean_element_stiffness(model);
 
   // Matrix: block size 3, preallocated from the node graph (rows = owned nodes).
   const int nown = owned_end_ - owned_begin_;
@@ -120,65 +153,65 @@ Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), 
     dnnz[i] = static_cast<PetscInt>(std::count_if(a.begin(), a.end(), [&](int p) { return p >= owned_begin_ && p < owned_end_; }));
     onnz[i] = static_cast<PetscInt>(a.size()) - dnnz[i];
   }
-  check(MatCreate(comm_, &H_), "MatCreate");
-  check(MatSetSizes(H_, 3 * nown, 3 * nown, PETSC_DETERMINE, PETSC_DETERMINE), "MatSetSizes");
-  check(MatSetBlockSize(H_, 3), "MatSetBlockSize");
-  check(MatSetType(H_, MATAIJ), "MatSetType");
-  check(MatSetFromOptions(H_), "MatSetFromOptions");  // -mat_type baij / sbaij allowed
-  check(MatXAIJSetPreallocation(H_, 3, dnnz.data(), onnz.data(), dnnz.data(), onnz.data()), "preallocation");
+  SOFTDECA_PETSC(MatCreate(comm_, H_.out()));
+  SOFTDECA_PETSC(MatSetSizes(H_, 3 * nown, 3 * nown, PETSC_DETERMINE, PETSC_DETERMINE));
+  SOFTDECA_PETSC(MatSetBlockSize(H_, 3));
+  SOFTDECA_PETSC(MatSetType(H_, MATAIJ));
+  SOFTDECA_PETSC(MatSetFromOptions(H_));  // -mat_type baij / sbaij allowed
+  SOFTDECA_PETSC(MatXAIJSetPreallocation(H_, 3, dnnz.data(), onnz.data(), dnnz.data(), onnz.data()));
   PetscBool is_sbaij = PETSC_FALSE;
-  PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(H_), &is_sbaij, MATSBAIJ, MATSEQSBAIJ, MATMPISBAIJ, "");
-  if (is_sbaij) MatSetOption(H_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE);
-  MatSetOption(H_, MAT_ROW_ORIENTED, PETSC_FALSE);  // Eigen blocks are column-major
-  MatSetOption(H_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE);
-  MatSetOption(H_, MAT_SYMMETRIC, PETSC_TRUE);
-  MatSetOption(H_, MAT_SYMMETRY_ETERNAL, PETSC_TRUE);
+  SOFTDECA_PETSC(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(H_.get()), &is_sbaij, MATSBAIJ, MATSEQSBAIJ,
+                                           MATMPISBAIJ, ""));
+  if (is_sbaij) SOFTDECA_PETSC(MatSetOption(H_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE));
+  SOFTDECA_PETSC(MatSetOption(H_, MAT_ROW_ORIENTED, PETSC_FALSE));  // Eigen blocks are column-major
+  SOFTDECA_PETSC(MatSetOption(H_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+  SOFTDECA_PETSC(MatSetOption(H_, MAT_SYMMETRIC, PETSC_TRUE));
+  SOFTDECA_PETSC(MatSetOption(H_, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
+  assemble_pattern();
 
   // Near-null space: rigid-body modes of the reference coordinates (for GAMG).
-  Vec coords = create_vector();
+  const VecHandle coords = create_vector();
   {
     PetscScalar* c = nullptr;
-    VecGetArray(coords, &c);
+    SOFTDECA_PETSC(VecGetArray(coords, &c));
     for (int p = owned_begin_; p < owned_end_; ++p)
       for (int k = 0; k < 3; ++k) c[3 * (p - owned_begin_) + k] = m.V(petsc_to_node_[p], k);
-    VecRestoreArray(coords, &c);
-    MatNullSpace nsp = nullptr;
-    check(MatNullSpaceCreateRigidBody(coords, &nsp), "MatNullSpaceCreateRigidBody");
-    MatSetNearNullSpace(H_, nsp);
-    MatNullSpaceDestroy(&nsp);
+    SOFTDECA_PETSC(VecRestoreArray(coords, &c));
+    MatNullSpaceHandle nsp;
+    SOFTDECA_PETSC(MatNullSpaceCreateRigidBody(coords, nsp.out()));
+    SOFTDECA_PETSC(MatSetNearNullSpace(H_, nsp));  // the matrix keeps its own reference
   }
 
   // Scatter global u -> positions of my local nodes.
   std::vector<PetscInt> idx(local_nodes_.size());
   for (size_t i = 0; i < local_nodes_.size(); ++i) idx[i] = node_to_petsc_[local_nodes_[i]];
-  IS is = nullptr;
-  check(ISCreateBlock(PETSC_COMM_SELF, 3, static_cast<PetscInt>(idx.size()), idx.data(), PETSC_COPY_VALUES, &is), "ISCreateBlock");
-  check(VecCreateSeq(PETSC_COMM_SELF, 3 * static_cast<PetscInt>(local_nodes_.size()), &u_local_), "VecCreateSeq");
-  check(VecScatterCreate(coords, is, u_local_, nullptr, &to_local_), "VecScatterCreate");
-  ISDestroy(&is);
-  VecDestroy(&coords);
+  ISHandle is;
+  SOFTDECA_PETSC(ISCreateBlock(PETSC_COMM_SELF, 3, static_cast<PetscInt>(idx.size()), idx.data(), PETSC_COPY_VALUES,
+                               is.out()));
+  SOFTDECA_PETSC(VecCreateSeq(PETSC_COMM_SELF, 3 * static_cast<PetscInt>(local_nodes_.size()), u_local_.out()));
+  SOFTDECA_PETSC(VecScatterCreate(coords, is, u_local_, nullptr, to_local_.out()));
   x_local_.resize(3 * local_nodes_.size());
 }
 
-Assembler::~Assembler() {
-  VecScatterDestroy(&to_local_);
-  VecDestroy(&u_local_);
-  MatDestroy(&H_);
-}
-
-Vec Assembler::create_vector() const {
-  Vec v = nullptr;
-  VecCreateMPI(comm_, 3 * (owned_end_ - owned_begin_), PETSC_DETERMINE, &v);
-  VecSetBlockSize(v, 3);
-  VecSet(v, 0.0);
+VecHandle Assembler::create_vector() const {
+  VecHandle v;
+  SOFTDECA_PETSC(VecCreateMPI(comm_, 3 * (owned_end_ - owned_begin_), PETSC_DETERMINE, v.out()));
+  SOFTDECA_PETSC(VecSetBlockSize(v, 3));
+  SOFTDECA_PETSC(VecSet(v, 0.0));
   return v;
 }
 
+double Assembler::force_scale() const {
+  const TetMesh& m = model_.mesh;
+  const double L = m.num_nodes() ? (m.V.colwise().maxCoeff() - m.V.colwise().minCoeff()).norm() : 1.0;
+  return mean_element_stiffness(model_) * L;
+}
+
 void Assembler::localize(Vec u) {
-  VecScatterBegin(to_local_, u, u_local_, INSERT_VALUES, SCATTER_FORWARD);
-  VecScatterEnd(to_local_, u, u_local_, INSERT_VALUES, SCATTER_FORWARD);
+  SOFTDECA_PETSC(VecScatterBegin(to_local_, u, u_local_, INSERT_VALUES, SCATTER_FORWARD));
+  SOFTDECA_PETSC(VecScatterEnd(to_local_, u, u_local_, INSERT_VALUES, SCATTER_FORWARD));
   const PetscScalar* a = nullptr;
-  VecGetArrayRead(u_local_, &a);
+  SOFTDECA_PETSC(VecGetArrayRead(u_local_, &a));
   const bool have_prescribed = model_.prescribed_u.size() == model_.num_dofs();
   for (size_t i = 0; i < local_nodes_.size(); ++i) {
     const int n = local_nodes_[i];
@@ -188,7 +221,7 @@ void Assembler::localize(Vec u) {
       x_local_[3 * i + k] = model_.mesh.V(n, k) + ud;
     }
   }
-  VecRestoreArrayRead(u_local_, &a);
+  SOFTDECA_PETSC(VecRestoreArrayRead(u_local_, &a));
 }
 
 Mat34 Assembler::element_positions(int lt) const {
@@ -208,11 +241,13 @@ bool Assembler::energy(Vec u, double* E) {
   localize(u);
   double local = 0.0;
   ElementEval ev;
-  for (int lt = 0; lt < num_local_tets(); ++lt) {
-    const int t = my_tets_[lt];
-    p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kEnergy, false, ev);
-    local += ev.energy;
-  }
+  const std::string error = run_elements([&] {
+    for (int lt = 0; lt < num_local_tets(); ++lt) {
+      const int t = my_tets_[lt];
+      p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kEnergy, false, ev);
+      local += ev.energy;
+    }
+  });
   if (model_.external_force.size() == model_.num_dofs()) {
     for (int p = owned_begin_; p < owned_end_; ++p) {
       const int n = petsc_to_node_[p];
@@ -221,41 +256,42 @@ bool Assembler::energy(Vec u, double* E) {
         local -= model_.external_force[3 * n + k] * (x_local_[3 * li + k] - model_.mesh.V(n, k));
     }
   }
-  MPI_Allreduce(&local, E, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  // One reduction for the energy and the number of ranks that caught an exception.
+  const double mine[2] = {local, error.empty() ? 0.0 : 1.0};
+  double all[2] = {0.0, 0.0};
+  MPI_Allreduce(mine, all, 2, MPI_DOUBLE, MPI_SUM, comm_);
   times_.assembly += timer.seconds();
+  if (all[1] > 0.0) throw std::runtime_error(error.empty() ? "assembly: exception on another rank" : error);
+  *E = all[0];
   return std::isfinite(*E);
 }
-
-namespace {
-// PETSc block indices of a tet's nodes.
-inline void block_indices(const TetMesh& m, const std::vector<int>& to_petsc, int t, PetscInt idx[4]) {
-  for (int a = 0; a < 4; ++a) idx[a] = to_petsc[m.T(t, a)];
-}
-}  // namespace
 
 bool Assembler::gradient(Vec u, Vec g) {
   Timer timer;
   localize(u);
-  VecZeroEntries(g);
+  SOFTDECA_PETSC(VecZeroEntries(g));
   int ok = 1;
   ElementEval ev;
   PetscInt idx[4];
-  for (int lt = 0; lt < num_local_tets(); ++lt) {
-    const int t = my_tets_[lt];
-    if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kStress, false, ev)) {
-      ok = 0;
-      continue;
+  const std::string error = run_elements([&] {
+    for (int lt = 0; lt < num_local_tets(); ++lt) {
+      const int t = my_tets_[lt];
+      if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kStress, false,
+                           ev)) {
+        ok = 0;
+        continue;
+      }
+      for (int a = 0; a < 4; ++a)
+        for (int k = 0; k < 3; ++k)
+          if (constrained_[3 * model_.mesh.T(t, a) + k]) ev.gradient[3 * a + k] = 0.0;
+      block_indices(model_.mesh, node_to_petsc_, t, idx);
+      SOFTDECA_PETSC(VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES));
     }
-    for (int a = 0; a < 4; ++a)
-      for (int k = 0; k < 3; ++k)
-        if (constrained_[3 * model_.mesh.T(t, a) + k]) ev.gradient[3 * a + k] = 0.0;
-    block_indices(model_.mesh, node_to_petsc_, t, idx);
-    VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES);
-  }
-  VecAssemblyBegin(g);
-  VecAssemblyEnd(g);
+  });
+  SOFTDECA_PETSC(VecAssemblyBegin(g));
+  SOFTDECA_PETSC(VecAssemblyEnd(g));
   PetscScalar* a = nullptr;
-  VecGetArray(g, &a);
+  SOFTDECA_PETSC(VecGetArray(g, &a));
   const bool have_f = model_.external_force.size() == model_.num_dofs();
   for (int p = owned_begin_; p < owned_end_; ++p) {
     const int n = petsc_to_node_[p];
@@ -266,21 +302,19 @@ bool Assembler::gradient(Vec u, Vec g) {
       if (!std::isfinite(gi)) ok = 0;
     }
   }
-  VecRestoreArray(g, &a);
-  int all_ok = 0;
-  MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
+  SOFTDECA_PETSC(VecRestoreArray(g, &a));
   times_.assembly += timer.seconds();
-  return all_ok == 1;
+  return collective_ok(ok == 1, error, comm_);
 }
 
 bool Assembler::setup_csr_offsets() {
   PetscBool seqaij = PETSC_FALSE;
-  PetscObjectTypeCompare(reinterpret_cast<PetscObject>(H_), MATSEQAIJ, &seqaij);
+  SOFTDECA_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(H_.get()), MATSEQAIJ, &seqaij));
   if (!seqaij) return false;
   PetscInt n = 0;
   const PetscInt *ia = nullptr, *ja = nullptr;
   PetscBool done = PETSC_FALSE;
-  MatGetRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done);
+  SOFTDECA_PETSC(MatGetRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done));
   if (!done) return false;
   csr_rowptr_.assign(ia, ia + n + 1);
   auto find = [&](PetscInt row, PetscInt col) -> int {
@@ -308,7 +342,7 @@ bool Assembler::setup_csr_offsets() {
         ok = ok && off >= 0;
         constrained_diag_.push_back(static_cast<int>(ia[3 * p + k]) + off);
       }
-  MatRestoreRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done);
+  SOFTDECA_PETSC(MatRestoreRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done));
   return ok;
 }
 
@@ -326,145 +360,157 @@ bool Assembler::constrained_element_tangent(int lt, ElementEval& ev) const {
   return ev.hessian.allFinite();
 }
 
+void Assembler::insert_element(Mat H, int lt, const Mat12& Ke) {
+  // Insert with scalar indices in increasing order: AIJ's MatSetValues then walks each row
+  // forward instead of searching it (about 2x faster than unsorted MatSetValuesBlocked).
+  PetscInt idx[4];
+  block_indices(model_.mesh, node_to_petsc_, my_tets_[lt], idx);
+  int order[4] = {0, 1, 2, 3};
+  std::sort(order, order + 4, [&](int a, int b) { return idx[a] < idx[b]; });
+  PetscInt dofs[12];
+  for (int a = 0; a < 4; ++a)
+    for (int k = 0; k < 3; ++k) dofs[3 * a + k] = 3 * idx[order[a]] + k;
+  Mat12 sorted;
+  for (int b = 0; b < 4; ++b)
+    for (int a = 0; a < 4; ++a) sorted.block<3, 3>(3 * a, 3 * b) = Ke.block<3, 3>(3 * order[a], 3 * order[b]);
+  SOFTDECA_PETSC(MatSetValues(H, 12, dofs, 12, dofs, sorted.data(), ADD_VALUES));
+}
+
+void Assembler::assemble_pattern() {
+  // Zeros in every element block and on every owned diagonal (orphan nodes have no element).
+  const Mat12 zero = Mat12::Zero();
+  for (int lt = 0; lt < num_local_tets(); ++lt) insert_element(H_, lt, zero);
+  for (int i = 3 * owned_begin_; i < 3 * owned_end_; ++i) SOFTDECA_PETSC(MatSetValue(H_, i, i, 0.0, ADD_VALUES));
+  SOFTDECA_PETSC(MatAssemblyBegin(H_, MAT_FINAL_ASSEMBLY));
+  SOFTDECA_PETSC(MatAssemblyEnd(H_, MAT_FINAL_ASSEMBLY));
+  csr_ready_ = setup_csr_offsets();
+}
+
 bool Assembler::hessian(Vec u, Mat H) {
   Timer timer;
   localize(u);
+  int ok = 1;
+  ElementEval ev;
+  std::string error;
   if (H == H_ && csr_ready_) {
-    // Fast path (sequential AIJ, structure fixed since the first assembly).
-    int ok = 1;
+    // Fast path (sequential AIJ): add into the value array through the per-tet CSR offsets.
     PetscScalar* v = nullptr;
-    MatSeqAIJGetArray(H_, &v);
+    SOFTDECA_PETSC(MatSeqAIJGetArray(H_, &v));
     std::fill(v, v + csr_rowptr_.back(), 0.0);
-    ElementEval ev;
-    for (int lt = 0; lt < num_local_tets(); ++lt) {
-      const int t = my_tets_[lt];
-      if (!constrained_element_tangent(lt, ev)) {
-        ok = 0;
-        continue;
-      }
-      const int* off = &csr_offsets_[16 * lt];
-      for (int a = 0; a < 4; ++a) {
-        const int pa = node_to_petsc_[model_.mesh.T(t, a)];
-        for (int k = 0; k < 3; ++k) {
-          PetscScalar* row = v + csr_rowptr_[3 * pa + k];
-          for (int b = 0; b < 4; ++b) {
-            PetscScalar* dst = row + off[4 * a + b];
-            dst[0] += ev.hessian(3 * a + k, 3 * b);
-            dst[1] += ev.hessian(3 * a + k, 3 * b + 1);
-            dst[2] += ev.hessian(3 * a + k, 3 * b + 2);
+    error = run_elements([&] {
+      for (int lt = 0; lt < num_local_tets(); ++lt) {
+        const int t = my_tets_[lt];
+        if (!constrained_element_tangent(lt, ev)) {
+          ok = 0;
+          continue;
+        }
+        const int* off = &csr_offsets_[16 * lt];
+        for (int a = 0; a < 4; ++a) {
+          const int pa = node_to_petsc_[model_.mesh.T(t, a)];
+          for (int k = 0; k < 3; ++k) {
+            PetscScalar* row = v + csr_rowptr_[3 * pa + k];
+            for (int b = 0; b < 4; ++b) {
+              PetscScalar* dst = row + off[4 * a + b];
+              dst[0] += ev.hessian(3 * a + k, 3 * b);
+              dst[1] += ev.hessian(3 * a + k, 3 * b + 1);
+              dst[2] += ev.hessian(3 * a + k, 3 * b + 2);
+            }
           }
         }
       }
-    }
+    });
     for (int pos : constrained_diag_) v[pos] += dirichlet_diagonal_;
-    MatSeqAIJRestoreArray(H_, &v);
-    MatAssemblyBegin(H_, MAT_FINAL_ASSEMBLY);
-    MatAssemblyEnd(H_, MAT_FINAL_ASSEMBLY);
-    int all_ok = 0;
-    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
-    times_.assembly += timer.seconds();
-    return all_ok == 1;
+    SOFTDECA_PETSC(MatSeqAIJRestoreArray(H_, &v));
+  } else {
+    SOFTDECA_PETSC(MatZeroEntries(H));
+    error = run_elements([&] {
+      for (int lt = 0; lt < num_local_tets(); ++lt) {
+        if (!constrained_element_tangent(lt, ev)) {
+          ok = 0;
+          continue;
+        }
+        insert_element(H, lt, ev.hessian);
+      }
+    });
+    for (int p = owned_begin_; p < owned_end_; ++p)
+      for (int k = 0; k < 3; ++k)
+        if (constrained_[3 * petsc_to_node_[p] + k])
+          SOFTDECA_PETSC(MatSetValue(H, 3 * p + k, 3 * p + k, dirichlet_diagonal_, ADD_VALUES));
   }
-  MatZeroEntries(H);
-  int ok = 1;
-  ElementEval ev;
-  PetscInt idx[4];
-  for (int lt = 0; lt < num_local_tets(); ++lt) {
-    const int t = my_tets_[lt];
-    if (!constrained_element_tangent(lt, ev)) {
-      ok = 0;
-      continue;
-    }
-    // Insert with scalar indices in increasing order: AIJ's MatSetValues then walks each row
-    // forward instead of searching it (about 2x faster than unsorted MatSetValuesBlocked).
-    block_indices(model_.mesh, node_to_petsc_, t, idx);
-    int order[4] = {0, 1, 2, 3};
-    std::sort(order, order + 4, [&](int a, int b) { return idx[a] < idx[b]; });
-    PetscInt dofs[12];
-    for (int a = 0; a < 4; ++a)
-      for (int k = 0; k < 3; ++k) dofs[3 * a + k] = 3 * idx[order[a]] + k;
-    Mat12 sorted;
-    for (int b = 0; b < 4; ++b)
-      for (int a = 0; a < 4; ++a) sorted.block<3, 3>(3 * a, 3 * b) = ev.hessian.block<3, 3>(3 * order[a], 3 * order[b]);
-    MatSetValues(H, 12, dofs, 12, dofs, sorted.data(), ADD_VALUES);
-  }
-  for (int p = owned_begin_; p < owned_end_; ++p)
-    for (int k = 0; k < 3; ++k)
-      if (constrained_[3 * petsc_to_node_[p] + k]) MatSetValue(H, 3 * p + k, 3 * p + k, dirichlet_diagonal_, ADD_VALUES);
-  MatAssemblyBegin(H, MAT_FINAL_ASSEMBLY);
-  MatAssemblyEnd(H, MAT_FINAL_ASSEMBLY);
-  if (H == H_ && !csr_ready_) csr_ready_ = setup_csr_offsets();
-  int all_ok = 0;
-  MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
+  SOFTDECA_PETSC(MatAssemblyBegin(H, MAT_FINAL_ASSEMBLY));
+  SOFTDECA_PETSC(MatAssemblyEnd(H, MAT_FINAL_ASSEMBLY));
   times_.assembly += timer.seconds();
-  return all_ok == 1;
+  return collective_ok(ok == 1, error, comm_);
 }
 
 bool Assembler::dirichlet_coupling(Vec u, const Eigen::VectorXd& delta, Vec out) {
   Timer timer;
   localize(u);
-  VecZeroEntries(out);
+  SOFTDECA_PETSC(VecZeroEntries(out));
   int ok = 1;
   ElementEval ev;
   PetscInt idx[4];
-  for (int lt = 0; lt < num_local_tets(); ++lt) {
-    const int t = my_tets_[lt];
-    Vec12 d = Vec12::Zero();
-    bool any = false;
-    for (int a = 0; a < 4; ++a)
-      for (int k = 0; k < 3; ++k) {
-        const int dof = 3 * model_.mesh.T(t, a) + k;
-        if (constrained_[dof] && delta[dof] != 0.0) d[3 * a + k] = delta[dof], any = true;
+  const std::string error = run_elements([&] {
+    for (int lt = 0; lt < num_local_tets(); ++lt) {
+      const int t = my_tets_[lt];
+      Vec12 d = Vec12::Zero();
+      bool any = false;
+      for (int a = 0; a < 4; ++a)
+        for (int k = 0; k < 3; ++k) {
+          const int dof = 3 * model_.mesh.T(t, a) + k;
+          if (constrained_[dof] && delta[dof] != 0.0) d[3 * a + k] = delta[dof], any = true;
+        }
+      if (!any) continue;
+      if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
+                           model_.project_psd, ev)) {
+        ok = 0;
+        continue;
       }
-    if (!any) continue;
-    if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
-                         model_.project_psd, ev)) {
-      ok = 0;
-      continue;
+      Vec12 r = ev.hessian * d;
+      for (int a = 0; a < 4; ++a)
+        for (int k = 0; k < 3; ++k)
+          if (constrained_[3 * model_.mesh.T(t, a) + k]) r[3 * a + k] = 0.0;
+      block_indices(model_.mesh, node_to_petsc_, t, idx);
+      SOFTDECA_PETSC(VecSetValuesBlocked(out, 4, idx, r.data(), ADD_VALUES));
     }
-    Vec12 r = ev.hessian * d;
-    for (int a = 0; a < 4; ++a)
-      for (int k = 0; k < 3; ++k)
-        if (constrained_[3 * model_.mesh.T(t, a) + k]) r[3 * a + k] = 0.0;
-    block_indices(model_.mesh, node_to_petsc_, t, idx);
-    VecSetValuesBlocked(out, 4, idx, r.data(), ADD_VALUES);
-  }
-  VecAssemblyBegin(out);
-  VecAssemblyEnd(out);
-  int all_ok = 0;
-  MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm_);
+  });
+  SOFTDECA_PETSC(VecAssemblyBegin(out));
+  SOFTDECA_PETSC(VecAssemblyEnd(out));
   times_.assembly += timer.seconds();
-  return all_ok == 1;
+  return collective_ok(ok == 1, error, comm_);
 }
 
 void Assembler::apply_dirichlet(Vec u) const {
   if (model_.prescribed_u.size() != model_.num_dofs()) return;
   PetscScalar* a = nullptr;
-  VecGetArray(u, &a);
+  SOFTDECA_PETSC(VecGetArray(u, &a));
   for (int p = owned_begin_; p < owned_end_; ++p)
     for (int k = 0; k < 3; ++k) {
       const int d = 3 * petsc_to_node_[p] + k;
       if (constrained_[d]) a[3 * (p - owned_begin_) + k] = model_.prescribed_u[d];
     }
-  VecRestoreArray(u, &a);
+  SOFTDECA_PETSC(VecRestoreArray(u, &a));
 }
 
 std::map<std::string, Eigen::Vector3d> Assembler::reactions(Vec u) {
   localize(u);
   // Full (unconstrained) gradient, summed per set over the DOFs each rank owns.
-  Vec g = create_vector();
+  const VecHandle g = create_vector();
   ElementEval ev;
   PetscInt idx[4];
-  for (int lt = 0; lt < num_local_tets(); ++lt) {
-    const int t = my_tets_[lt];
-    p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kStress, false, ev);
-    block_indices(model_.mesh, node_to_petsc_, t, idx);
-    VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES);
-  }
-  VecAssemblyBegin(g);
-  VecAssemblyEnd(g);
+  const std::string error = run_elements([&] {
+    for (int lt = 0; lt < num_local_tets(); ++lt) {
+      const int t = my_tets_[lt];
+      p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kStress, false, ev);
+      block_indices(model_.mesh, node_to_petsc_, t, idx);
+      SOFTDECA_PETSC(VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES));
+    }
+  });
+  SOFTDECA_PETSC(VecAssemblyBegin(g));
+  SOFTDECA_PETSC(VecAssemblyEnd(g));
+  collective_ok(true, error, comm_);
   const PetscScalar* a = nullptr;
-  VecGetArrayRead(g, &a);
+  SOFTDECA_PETSC(VecGetArrayRead(g, &a));
   const bool have_f = model_.external_force.size() == model_.num_dofs();
   std::map<std::string, Eigen::Vector3d> out;
   for (const auto& set : model_.dirichlet) {
@@ -477,19 +523,18 @@ std::map<std::string, Eigen::Vector3d> Assembler::reactions(Vec u) {
     MPI_Allreduce(local.data(), total.data(), 3, MPI_DOUBLE, MPI_SUM, comm_);
     out[set.name] = total;
   }
-  VecRestoreArrayRead(g, &a);
-  VecDestroy(&g);
+  SOFTDECA_PETSC(VecRestoreArrayRead(g, &a));
   return out;
 }
 
 Eigen::VectorXd Assembler::gather(Vec u) const {
-  VecScatter sc = nullptr;
-  Vec all = nullptr;
-  VecScatterCreateToAll(u, &sc, &all);
-  VecScatterBegin(sc, u, all, INSERT_VALUES, SCATTER_FORWARD);
-  VecScatterEnd(sc, u, all, INSERT_VALUES, SCATTER_FORWARD);
+  VecScatterHandle sc;
+  VecHandle all;
+  SOFTDECA_PETSC(VecScatterCreateToAll(u, sc.out(), all.out()));
+  SOFTDECA_PETSC(VecScatterBegin(sc, u, all, INSERT_VALUES, SCATTER_FORWARD));
+  SOFTDECA_PETSC(VecScatterEnd(sc, u, all, INSERT_VALUES, SCATTER_FORWARD));
   const PetscScalar* a = nullptr;
-  VecGetArrayRead(all, &a);
+  SOFTDECA_PETSC(VecGetArrayRead(all, &a));
   const int nV = model_.mesh.num_nodes();
   const bool have_prescribed = model_.prescribed_u.size() == model_.num_dofs();
   Eigen::VectorXd out(3 * nV);
@@ -498,18 +543,16 @@ Eigen::VectorXd Assembler::gather(Vec u) const {
       const int d = 3 * n + k;
       out[d] = constrained_[d] ? (have_prescribed ? model_.prescribed_u[d] : 0.0) : a[3 * node_to_petsc_[n] + k];
     }
-  VecRestoreArrayRead(all, &a);
-  VecScatterDestroy(&sc);
-  VecDestroy(&all);
+  SOFTDECA_PETSC(VecRestoreArrayRead(all, &a));
   return out;
 }
 
 void Assembler::scatter(const Eigen::VectorXd& values, Vec u) const {
   PetscScalar* a = nullptr;
-  VecGetArray(u, &a);
+  SOFTDECA_PETSC(VecGetArray(u, &a));
   for (int p = owned_begin_; p < owned_end_; ++p)
     for (int k = 0; k < 3; ++k) a[3 * (p - owned_begin_) + k] = values[3 * petsc_to_node_[p] + k];
-  VecRestoreArray(u, &a);
+  SOFTDECA_PETSC(VecRestoreArray(u, &a));
 }
 
 void Assembler::tet_fields(Vec u, std::vector<double>* det_F, std::vector<double>* psi) {
@@ -517,13 +560,16 @@ void Assembler::tet_fields(Vec u, std::vector<double>* det_F, std::vector<double
   const int nT = model_.mesh.num_tets();
   std::vector<double> d(nT, 0.0), e(nT, 0.0);
   ElementEval ev;
-  for (int lt = 0; lt < num_local_tets(); ++lt) {
-    const int t = my_tets_[lt];
-    const TetShape s = shape(lt);
-    p1_element_eval(*model_.materials[model_.tet_material[t]], s, element_positions(lt), kEnergy, false, ev);
-    d[t] = p1_deformation_gradient(shapes_[lt], element_positions(lt)).determinant();  // physical F
-    e[t] = ev.energy / shapes_[lt].volume;  // per reference volume
-  }
+  const std::string error = run_elements([&] {
+    for (int lt = 0; lt < num_local_tets(); ++lt) {
+      const int t = my_tets_[lt];
+      const TetShape s = shape(lt);
+      p1_element_eval(*model_.materials[model_.tet_material[t]], s, element_positions(lt), kEnergy, false, ev);
+      d[t] = p1_deformation_gradient(shapes_[lt], element_positions(lt)).determinant();  // physical F
+      e[t] = ev.energy / shapes_[lt].volume;  // per reference volume
+    }
+  });
+  collective_ok(true, error, comm_);
   if (det_F) det_F->assign(nT, 0.0), MPI_Allreduce(d.data(), det_F->data(), nT, MPI_DOUBLE, MPI_SUM, comm_);
   if (psi) psi->assign(nT, 0.0), MPI_Allreduce(e.data(), psi->data(), nT, MPI_DOUBLE, MPI_SUM, comm_);
 }

@@ -13,8 +13,6 @@
 // among its tets; nodes are renumbered so each rank owns a contiguous block. Each rank assembles
 // its own tets with MatSetValuesBlocked / VecSetValuesBlocked (ADD_VALUES).
 #include <mpi.h>
-#include <petscmat.h>
-#include <petscvec.h>
 
 #include <Eigen/Core>
 #include <map>
@@ -22,6 +20,7 @@
 #include <vector>
 
 #include "fem/model.hpp"
+#include "fem/petsc_util.hpp"
 
 namespace softdeca::fem {
 
@@ -32,18 +31,25 @@ struct AssemblyTimes {
 
 class Assembler {
  public:
-  /// Builds the layout, preallocates the matrix (once) and the near-null space. `model` must
+  /// Builds the layout, the matrix (its nonzero pattern assembled once, with zeros) and the
+  /// near-null space. `model` must
   /// outlive the assembler; its loads may change between calls, its mesh and DOF sets may not.
   Assembler(const ElasticModel& model, MPI_Comm comm);
-  ~Assembler();
   Assembler(const Assembler&) = delete;
   Assembler& operator=(const Assembler&) = delete;
 
   MPI_Comm comm() const { return comm_; }
-  /// A new vector with the DOF layout (caller VecDestroy's it).
-  Vec create_vector() const;
+  /// A new zero vector with the DOF layout (owned by the returned handle).
+  VecHandle create_vector() const;
   /// The preallocated Hessian matrix (owned here; reused by every Hessian call).
   Mat matrix() const { return H_; }
+
+  /// Characteristic force of the current model (N): k L, the mean element stiffness
+  /// k = mean over tets of (|lambda| + 2 mu) V^(1/3) (N/mm, current materials, rest shapes) times
+  /// the diagonal L of the mesh's bounding box (mm). A residual of size atol k L is what a typical
+  /// element stiffness turns into a displacement of atol L (the solver's absolute tolerance).
+  /// Computed from the whole model on every rank (the same for any number of ranks).
+  double force_scale() const;
 
   /// E(u). Returns false if non-finite (outside a material's domain).
   bool energy(Vec u, double* E);
@@ -98,13 +104,19 @@ class Assembler {
   std::vector<char> constrained_;         // per model DOF
   Eigen::VectorXd x_local_;               // 3 * #local_nodes current positions
   double dirichlet_diagonal_ = 1.0;
-  Vec u_local_ = nullptr;                 // sequential, 3 * #local_nodes
-  VecScatter to_local_ = nullptr;
-  Mat H_ = nullptr;
+  VecHandle u_local_;                     // sequential, 3 * #local_nodes
+  VecScatterHandle to_local_;
+  MatHandle H_;
   AssemblyTimes times_;
-  // Sequential AIJ fast path: after the first assembly, per tet and node pair (a, b) the index of
-  // column 3 pb in row 3 pa's CSR pattern (the same for all 3 rows of a node), so later Hessians
-  // add into the value array directly instead of searching rows in MatSetValues.
+  // The nonzero pattern (every element block, every owned diagonal) inserted as zeros in the
+  // constructor: later assemblies only add values, so neither an element outside its material's
+  // domain nor an exception can shrink it, and on one rank every Hessian takes the fast path.
+  void assemble_pattern();
+  /// Adds element matrix Ke (12 by 12, node-major) of local tet `lt` into H with MatSetValues.
+  void insert_element(Mat H, int lt, const Mat12& Ke);
+  // Sequential AIJ fast path: per tet and node pair (a, b) the index of column 3 pb in row 3 pa's
+  // CSR pattern (the same for all 3 rows of a node), so Hessians add into the value array
+  // directly instead of searching rows in MatSetValues (the same sums in the same order).
   bool setup_csr_offsets();
   /// Tangent of local tet `lt` with the rows and columns of constrained dofs zeroed (their
   /// equations u = prescribed live on the diagonal). False when the element is outside its

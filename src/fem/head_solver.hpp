@@ -2,11 +2,15 @@
 // The head FEM behind HeadSimulator (sample_api.hpp), with the extra outputs the simulate command
 // writes (node positions, per-tet fields, volumes). One identity, many samples.
 //
-// Energy (DESIGN.md §4): fat tets  V Psi_fat(F);  muscle-layer tets without a muscle id
-// V Psi_muscle(F);  tets with a muscle id  det(A) V Psi_muscle,k_m(F A^-1) (effect "muscles");
-// skull-wrap nodes Dirichlet: cranium fixed, mandible rigid (effect "jaw"), blended across the
-// seam, unsupported wrap nodes free (skull_constraints.hpp). Solved by fem-core's
-// NonlinearSolver (SNES newtonls + continuation): activation and jaw ramp with s in [0, 1].
+// Energy (DESIGN.md §4), with the effects "elasticity" and "muscles": every muscle-layer tet
+// det(A_e) V Psi_muscle,k_m(F A_e^-1) (muscle material, E scaled by k_m, the muscle id plays no
+// part), every fat tet det(A_f) V Psi_fat(F A_f^-1), with the shape targets
+// A_e = exp(s sum_i w_i log S_ie) and A_f = exp(f s sum_i w_i log S_ie), f = fat_targeting
+// (effects/muscles.cpp, fem/activation.hpp); without "muscles" A = I and muscle-layer tets use
+// Psi_muscle unscaled. Skull-wrap nodes Dirichlet: cranium fixed, mandible rigid (effect "jaw"),
+// blended across the seam, unsupported wrap nodes free (skull_constraints.hpp). Solved by
+// fem-core's NonlinearSolver (SNES newtonls + continuation): activation and jaw ramp with s in
+// [0, 1]. Each solve() is independent of the samples solved before it (nonlinear_solver.hpp).
 #include <mpi.h>
 
 #include <memory>

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "core/log.hpp"
 #include "core/timer.hpp"
@@ -13,50 +14,66 @@ namespace softdeca::fem {
 
 struct SolverContext {
   Assembler* assembler;
+  std::string error;  ///< message of the last C++ exception a callback caught (empty: none)
 };
 
 namespace {
 using Ctx = SolverContext;
 
-PetscErrorCode objective_cb(SNES, Vec u, PetscReal* E, void* ctx) {
-  double e = 0.0;
-  const bool ok = static_cast<Ctx*>(ctx)->assembler->energy(u, &e);
-  *E = ok ? e : PETSC_INFINITY;  // bt backtracks on an infinite objective
-  return 0;
-}
-PetscErrorCode function_cb(SNES snes, Vec u, Vec g, void* ctx) {
-  if (!static_cast<Ctx*>(ctx)->assembler->gradient(u, g)) SNESSetFunctionDomainError(snes);
-  return 0;
-}
-PetscErrorCode jacobian_cb(SNES snes, Vec u, Mat H, Mat P, void* ctx) {
-  if (!static_cast<Ctx*>(ctx)->assembler->hessian(u, P)) SNESSetJacobianDomainError(snes);
-  (void)H;
-  return 0;
+// The SNES callbacks. They run inside PETSc's C frames, which a C++ exception must not cross:
+// each catches everything, logs it, keeps the message in the context and returns PETSC_ERR_LIB
+// (SNESSolve then returns that error; run_snes turns it into a failed step). Outside a material's
+// domain is not an error: +inf objective (bt backtracks) or a SNES domain error.
+PetscErrorCode callback_failed(Ctx* ctx, const char* callback, const char* what) {
+  ctx->error = std::string(callback) + ": " + what;
+  log::error("SNES %s callback: %s", callback, what);
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_LIB, "%s", ctx->error.c_str());
 }
 
-void check(PetscErrorCode ierr, const char* what) {
-  if (ierr) throw std::runtime_error(std::string("PETSc error in ") + what);
+PetscErrorCode objective_cb(SNES, Vec u, PetscReal* E, void* p) {
+  PetscFunctionBeginUser;
+  Ctx* ctx = static_cast<Ctx*>(p);
+  try {
+    double e = 0.0;
+    *E = ctx->assembler->energy(u, &e) ? e : PETSC_INFINITY;
+  } catch (const std::exception& e) {
+    return callback_failed(ctx, "objective", e.what());
+  } catch (...) {
+    return callback_failed(ctx, "objective", "unknown exception");
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode function_cb(SNES snes, Vec u, Vec g, void* p) {
+  PetscFunctionBeginUser;
+  Ctx* ctx = static_cast<Ctx*>(p);
+  try {
+    if (!ctx->assembler->gradient(u, g)) PetscCall(SNESSetFunctionDomainError(snes));
+  } catch (const std::exception& e) {
+    return callback_failed(ctx, "function", e.what());
+  } catch (...) {
+    return callback_failed(ctx, "function", "unknown exception");
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode jacobian_cb(SNES snes, Vec u, Mat /*H*/, Mat P, void* p) {
+  PetscFunctionBeginUser;
+  Ctx* ctx = static_cast<Ctx*>(p);
+  try {
+    if (!ctx->assembler->hessian(u, P)) PetscCall(SNESSetJacobianDomainError(snes));
+  } catch (const std::exception& e) {
+    return callback_failed(ctx, "Jacobian", e.what());
+  } catch (...) {
+    return callback_failed(ctx, "Jacobian", "unknown exception");
+  }
+  PetscFunctionReturn(0);
 }
 
 bool user_set(const char* name) {
   PetscBool set = PETSC_FALSE;
-  PetscOptionsHasName(nullptr, nullptr, name, &set);
+  SOFTDECA_PETSC(PetscOptionsHasName(nullptr, nullptr, name, &set));
   return set;
-}
-
-SNES make_snes(MPI_Comm comm, Assembler& a, Vec r, Ctx* ctx, SNESType type) {
-  SNES snes = nullptr;
-  check(SNESCreate(comm, &snes), "SNESCreate");
-  SNESSetType(snes, SNESNEWTONLS);
-  SNESSetObjective(snes, objective_cb, ctx);
-  SNESSetFunction(snes, r, function_cb, ctx);
-  SNESSetJacobian(snes, a.matrix(), a.matrix(), jacobian_cb, ctx);
-  SNESLineSearch ls = nullptr;
-  SNESGetLineSearch(snes, &ls);
-  SNESLineSearchSetType(ls, SNESLINESEARCHBT);
-  check(SNESSetFromOptions(snes), "SNESSetFromOptions");
-  if (std::string(type) != SNESNEWTONLS) SNESSetType(snes, type);  // the retry is always newtontr
-  return snes;
 }
 
 }  // namespace
@@ -79,66 +96,89 @@ NonlinearSolver::NonlinearSolver(ElasticModel& model, MPI_Comm comm) : model_(mo
   u_ = assembler_->create_vector();
   r_ = assembler_->create_vector();
   u_start_ = assembler_->create_vector();
-  ctx_ = std::make_unique<Ctx>(Ctx{assembler_.get()});
-  snes_ = make_snes(comm_, *assembler_, r_, ctx_.get(), SNESNEWTONLS);
+  ctx_ = std::make_unique<Ctx>(Ctx{assembler_.get(), {}});
 }
 
-NonlinearSolver::~NonlinearSolver() {
-  SNESDestroy(&snes_);
-  SNESDestroy(&snes_tr_);
-  VecDestroy(&u_);
-  VecDestroy(&r_);
-  VecDestroy(&u_start_);
+NonlinearSolver::~NonlinearSolver() = default;
+
+SNESHandle NonlinearSolver::make_snes(const char* type) const {
+  SNESHandle snes;
+  SOFTDECA_PETSC(SNESCreate(comm_, snes.out()));
+  SOFTDECA_PETSC(SNESSetType(snes, SNESNEWTONLS));
+  SOFTDECA_PETSC(SNESSetObjective(snes, objective_cb, ctx_.get()));
+  SOFTDECA_PETSC(SNESSetFunction(snes, r_, function_cb, ctx_.get()));
+  SOFTDECA_PETSC(SNESSetJacobian(snes, assembler_->matrix(), assembler_->matrix(), jacobian_cb, ctx_.get()));
+  SNESLineSearch ls = nullptr;
+  SOFTDECA_PETSC(SNESGetLineSearch(snes, &ls));
+  SOFTDECA_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHBT));
+  SOFTDECA_PETSC(SNESSetFromOptions(snes));
+  if (std::string(type) != SNESNEWTONLS) SOFTDECA_PETSC(SNESSetType(snes, type));  // the retry: newtontr
+  return snes;
 }
 
-void NonlinearSolver::reset() { VecSet(u_, 0.0); }
+void NonlinearSolver::reset() { SOFTDECA_PETSC(VecSet(u_, 0.0)); }
 
-bool NonlinearSolver::run_snes(SNES snes, const SolveControls& c, SolveStats& stats) {
+bool NonlinearSolver::run_snes(SNESHandle& snes, const char* type, const SolveControls& c, SolveStats& stats) {
+  if (!snes) snes = make_snes(type);
   if (!user_set("-snes_rtol") && !user_set("-snes_atol") && !user_set("-snes_max_it"))
-    SNESSetTolerances(snes, c.atol, c.rtol, PETSC_DEFAULT, c.max_newton, 1000000);
+    SOFTDECA_PETSC(SNESSetTolerances(snes, abs_tol_, c.rtol, PETSC_DEFAULT, c.max_newton, 1000000));
   assembler_->apply_dirichlet(u_);
   const double assembly_before = assembler_->times().assembly;
+  ctx_->error.clear();
   Timer timer;
-  const PetscErrorCode ierr = SNESSolve(snes, nullptr, u_);
+  const PetscErrorCode ierr = SNESSolve(snes, nullptr, u_);  // an error is a failed step, not a throw
   const double inside = timer.seconds();
   const double assembly = assembler_->times().assembly - assembly_before;
   stats.linear_solve_seconds += std::max(0.0, inside - assembly);
   PetscInt its = 0;
-  SNESGetIterationNumber(snes, &its);
+  SOFTDECA_PETSC(SNESGetIterationNumber(snes, &its));
   stats.newton_iterations += static_cast<int>(its);
   last_iterations_ = static_cast<int>(its);
+  if (ierr != 0) {
+    const std::string why = ctx_->error.empty() ? petsc_error_text(ierr, "SNESSolve") : ctx_->error;
+    stats.snes_reason = "PETSC_ERROR (" + why + ")";
+    stats.residual_norm = NAN;
+    snes.reset();  // left mid-iteration: the next try gets a new one
+    return false;
+  }
   SNESConvergedReason reason = SNES_CONVERGED_ITERATING;
-  SNESGetConvergedReason(snes, &reason);
+  SOFTDECA_PETSC(SNESGetConvergedReason(snes, &reason));
   stats.snes_reason = SNESConvergedReasons[reason];
   PetscReal fnorm = 0.0;
-  SNESGetFunctionNorm(snes, &fnorm);
+  SOFTDECA_PETSC(SNESGetFunctionNorm(snes, &fnorm));
   stats.residual_norm = fnorm;
-  return ierr == 0 && reason > 0;
+  return reason > 0;
 }
 
 void NonlinearSolver::predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats) {
   Assembler& a = *assembler_;
-  Eigen::VectorXd new_prescribed = model_.prescribed_u;
+  const Eigen::VectorXd new_prescribed = model_.prescribed_u;
   Eigen::VectorXd delta = Eigen::VectorXd::Zero(model_.num_dofs());
   if (old_prescribed.size() == new_prescribed.size()) delta = new_prescribed - old_prescribed;
   else if (new_prescribed.size() == model_.num_dofs()) delta = new_prescribed;
   // Linearise at the previous state (old Dirichlet values), with the new forces / rest shapes.
   if (old_prescribed.size() == model_.num_dofs()) model_.prescribed_u = old_prescribed;
   else model_.prescribed_u = Eigen::VectorXd::Zero(model_.num_dofs());
-  Vec rhs = a.create_vector(), coupling = a.create_vector(), du = a.create_vector();
+  const VecHandle rhs = a.create_vector(), coupling = a.create_vector(), du = a.create_vector();
   const double assembly_before = a.times().assembly;
   Timer timer;
-  bool ok = a.gradient(u_, rhs) && a.dirichlet_coupling(u_, delta, coupling) && a.hessian(u_, a.matrix());
+  bool ok = false;
+  try {
+    ok = a.gradient(u_, rhs) && a.dirichlet_coupling(u_, delta, coupling) && a.hessian(u_, a.matrix());
+  } catch (...) {
+    model_.prescribed_u = new_prescribed;
+    throw;
+  }
   model_.prescribed_u = new_prescribed;
   if (ok) {
-    VecAXPY(rhs, 1.0, coupling);
-    VecScale(rhs, -1.0);
+    SOFTDECA_PETSC(VecAXPY(rhs, 1.0, coupling));
+    SOFTDECA_PETSC(VecScale(rhs, -1.0));
     KSP ksp = nullptr;
-    SNESGetKSP(snes_, &ksp);
-    KSPSetOperators(ksp, a.matrix(), a.matrix());
-    KSPSolve(ksp, rhs, du);
+    SOFTDECA_PETSC(SNESGetKSP(snes_, &ksp));
+    SOFTDECA_PETSC(KSPSetOperators(ksp, a.matrix(), a.matrix()));
+    SOFTDECA_PETSC(KSPSolve(ksp, rhs, du));
     KSPConvergedReason reason;
-    KSPGetConvergedReason(ksp, &reason);
+    SOFTDECA_PETSC(KSPGetConvergedReason(ksp, &reason));
     ok = reason > 0;
   }
   if (ok) {
@@ -147,20 +187,16 @@ void NonlinearSolver::predict(const Eigen::VectorXd& old_prescribed, SolveStats&
     a.apply_dirichlet(u_);
     double E0 = 0.0;
     const bool start_finite = a.energy(u_, &E0);
-    Vec trial = a.create_vector();
+    const VecHandle trial = a.create_vector();
     bool accepted = false;
     for (double alpha = 1.0; alpha >= 0.125 && !accepted; alpha *= 0.5) {
-      VecWAXPY(trial, alpha, du, u_);
+      SOFTDECA_PETSC(VecWAXPY(trial, alpha, du, u_));
       double E = 0.0;
       accepted = a.energy(trial, &E) && (!start_finite || E < E0);
     }
-    if (accepted) VecCopy(trial, u_);
-    VecDestroy(&trial);
+    if (accepted) SOFTDECA_PETSC(VecCopy(trial, u_));
   }
   stats.linear_solve_seconds += std::max(0.0, timer.seconds() - (a.times().assembly - assembly_before));
-  VecDestroy(&rhs);
-  VecDestroy(&coupling);
-  VecDestroy(&du);
 }
 
 SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls& controls,
@@ -168,33 +204,49 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
   Timer total;
   SolveStats stats;
   const double assembly0 = assembler_->times().assembly;
+  // Nothing of an earlier solve may reach this one: the loads of the start state (not those the
+  // last solve ended with: the first predictor step lifts their difference), a new SNES with a
+  // new KSP and PC (GAMG hierarchy, Chebyshev eigenvalue estimates and their random start
+  // vectors), the absolute tolerance from the current materials.
+  load(0.0, model_);
+  last_iterations_ = 0;
+  abs_tol_ = controls.atol * assembler_->force_scale();
+  snes_ = make_snes(SNESNEWTONLS);
+  snes_tr_.reset();
   double s = 0.0, ds = std::clamp(controls.initial_step, controls.min_step, 1.0);
   bool failed = false;
   while (s < 1.0 && !failed) {
     double s_try = std::min(1.0, s + ds);
     if (1.0 - s_try < 1e-12) s_try = 1.0;
-    VecCopy(u_, u_start_);
+    SOFTDECA_PETSC(VecCopy(u_, u_start_));
     const Eigen::VectorXd old_prescribed = model_.prescribed_u;
     load(s_try, model_);
-    if (options.predictor) predict(old_prescribed, stats);
-    bool ok = run_snes(snes_, controls, stats);
+    if (options.predictor) {
+      if (!snes_) snes_ = make_snes(SNESNEWTONLS);  // its KSP solves the predictor
+      try {
+        predict(old_prescribed, stats);
+      } catch (const std::exception& e) {
+        log::warn("load step s=%.4g: predictor failed (%s); solving without it", s_try, e.what());
+        SOFTDECA_PETSC(VecCopy(u_start_, u_));
+      }
+    }
+    bool ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
     // Retries from the last converged state: (1) newtonls with PSD-projected element tangents
     // (an indefinite Hessian is the usual reason CG fails inside Newton under compression or
     // large rotation), (2) newtontr, also projected.
     const bool projected = model_.project_psd;
     if (!ok && options.retry_with_psd_projection && !projected) {
       log::info("load step s=%.4g: %s; retrying with PSD-projected tangents", s_try, stats.snes_reason.c_str());
-      VecCopy(u_start_, u_);
+      SOFTDECA_PETSC(VecCopy(u_start_, u_));
       model_.project_psd = true;
-      ok = run_snes(snes_, controls, stats);
+      ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
       model_.project_psd = projected;
     }
     if (!ok && options.retry_trust_region) {
       log::info("load step s=%.4g: %s; retrying with newtontr", s_try, stats.snes_reason.c_str());
-      if (!snes_tr_) snes_tr_ = make_snes(comm_, *assembler_, r_, ctx_.get(), SNESNEWTONTR);
-      VecCopy(u_start_, u_);
+      SOFTDECA_PETSC(VecCopy(u_start_, u_));
       model_.project_psd = options.retry_with_psd_projection || projected;
-      ok = run_snes(snes_tr_, controls, stats);
+      ok = run_snes(snes_tr_, SNESNEWTONTR, controls, stats);
       model_.project_psd = projected;
     }
     if (ok) {
@@ -203,19 +255,26 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
       if (last_iterations_ <= options.easy_newton_iterations) ds = std::min(1.0, ds * options.growth);
       continue;
     }
-    VecCopy(u_start_, u_);
+    SOFTDECA_PETSC(VecCopy(u_start_, u_));
     load(s, model_);  // back to the loads of the last converged state
     ++stats.cutbacks;
     ds *= 0.5;
     log::info("load step s=%.4g failed (%s): cutting the step to %.4g", s_try, stats.snes_reason.c_str(), ds);
     if (ds < controls.min_step) failed = true;
   }
+  snes_.reset();
+  snes_tr_.reset();
   if (failed) load(s, model_);  // the loads the returned state is in equilibrium with
   stats.converged = !failed;
   assembler_->apply_dirichlet(u_);
-  Vec g = assembler_->create_vector();
-  if (assembler_->gradient(u_, g)) VecNorm(g, NORM_2, &stats.residual_norm);
-  VecDestroy(&g);
+  try {
+    const VecHandle g = assembler_->create_vector();
+    stats.residual_norm = NAN;
+    if (assembler_->gradient(u_, g)) SOFTDECA_PETSC(VecNorm(g, NORM_2, &stats.residual_norm));
+  } catch (const std::exception& e) {
+    log::warn("residual of the returned state: %s", e.what());
+    stats.residual_norm = NAN;
+  }
   stats.min_det_F = assembler_->min_det_F(u_);
   stats.inverted_tets = assembler_->inverted_tets(u_);
   // Converged to an equilibrium of the discrete energy is not enough: inverted elements make the

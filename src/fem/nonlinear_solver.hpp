@@ -8,11 +8,23 @@
 // controls.min_step, then the solve stops and reports failure). After an easy step (at most
 // `easy_newton_iterations` Newton iterations) the step grows by `growth` (capped at 1 - s).
 //
+// Tolerances: SNES stops a load step when ||g||_2 < max(atol k L, rtol ||g_0||_2), g_0 the step's
+// first residual and k L the model's force scale (Assembler::force_scale(): mean element
+// stiffness times bounding-box diagonal), so atol is a displacement relative to the part's size
+// (SolveControls). Unless -snes_rtol / -snes_atol / -snes_max_it are given.
+//
+// Every solve() is independent of the ones before it (a sample's result depends only on the
+// sample): it builds its own SNES (with its KSP and PC) and destroys it at the end, and starts
+// from the loads at s = 0.
+//
+// A C++ exception inside a SNES callback (assembler, material) does not cross PETSc's C frames:
+// the callback logs it and returns PETSC_ERR_LIB, SNESSolve returns the error and the step counts
+// as failed (snes_reason "PETSC_ERROR (message)"), so the continuation retries and cuts back.
+//
 // KSP/PC come from the options database (no prefix: -ksp_type, -pc_type, ...). Project default
 // (set only where the user did not): CG + GAMG with the rigid-body near-null space, see
 // docs/fem.md for the measurements behind it.
 #include <mpi.h>
-#include <petscsnes.h>
 
 #include <map>
 #include <memory>
@@ -20,6 +32,7 @@
 
 #include "fem/assembly.hpp"
 #include "fem/model.hpp"
+#include "fem/petsc_util.hpp"
 #include "fem/sample_api.hpp"
 
 namespace softdeca::fem {
@@ -45,8 +58,9 @@ class NonlinearSolver {
   NonlinearSolver(const NonlinearSolver&) = delete;
   NonlinearSolver& operator=(const NonlinearSolver&) = delete;
 
-  /// Continuation from s = 0 (the current displacement as start, see reset()) to s = 1.
-  /// Never throws for non-convergence: stats.converged = false and snes_reason say why.
+  /// Continuation from s = 0 (the current displacement as start, see reset(); load(0, model) is
+  /// applied first) to s = 1. Never throws for non-convergence or for an exception inside the
+  /// SNES callbacks: stats.converged = false and snes_reason say why.
   SolveStats solve(const LoadFunction& load, const SolveControls& controls = {},
                    const ContinuationOptions& options = {});
 
@@ -57,17 +71,21 @@ class NonlinearSolver {
   /// assembler().gather(displacement())).
   Vec displacement() const { return u_; }
   Assembler& assembler() { return *assembler_; }
-  SNES snes() const { return snes_; }
 
  private:
-  bool run_snes(SNES snes, const SolveControls& controls, SolveStats& stats);
+  /// One SNESSolve from u_ with `snes` (made as `type` if empty; destroyed after a PETSc error).
+  /// True if it converged.
+  bool run_snes(SNESHandle& snes, const char* type, const SolveControls& controls, SolveStats& stats);
   void predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats);
+  SNESHandle make_snes(const char* type) const;
   ElasticModel& model_;
   MPI_Comm comm_;
   std::unique_ptr<Assembler> assembler_;
   std::unique_ptr<SolverContext> ctx_;
-  SNES snes_ = nullptr, snes_tr_ = nullptr;  // newtonls, and the newtontr retry (made on demand)
-  Vec u_ = nullptr, r_ = nullptr, u_start_ = nullptr;
+  // Per solve(): newtonls, and the newtontr retry (made on demand); destroyed at its end.
+  SNESHandle snes_, snes_tr_;
+  VecHandle u_, r_, u_start_;
+  double abs_tol_ = 0.0;  // SNES absolute tolerance of this solve (N): atol * force scale
   int last_iterations_ = 0;
 };
 

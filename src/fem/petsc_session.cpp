@@ -1,15 +1,13 @@
 // PETSc initialisation from an option list.
 #include "fem/petsc_session.hpp"
 
-#include <petscsys.h>
-
-#include <stdexcept>
+#include "fem/petsc_util.hpp"
 
 namespace softdeca::fem {
 
 PetscSession::PetscSession(const std::vector<std::string>& options) {
   PetscBool initialized = PETSC_FALSE;
-  PetscInitialized(&initialized);
+  SOFTDECA_PETSC(PetscInitialized(&initialized));
   if (initialized) return;
   // PETSc keeps pointers to argv (PetscGetArgs): keep the strings alive for the process.
   static std::vector<std::string> storage;
@@ -21,18 +19,18 @@ PetscSession::PetscSession(const std::vector<std::string>& options) {
   argv_storage.push_back(nullptr);
   int argc = static_cast<int>(storage.size());
   char** argv = argv_storage.data();
-  if (PetscInitialize(&argc, &argv, nullptr, nullptr) != 0) throw std::runtime_error("PetscInitialize failed");
+  SOFTDECA_PETSC(PetscInitialize(&argc, &argv, nullptr, nullptr));
   owns_ = true;
 }
 
 PetscSession::~PetscSession() {
-  if (owns_) PetscFinalize();
+  if (owns_) (void)PetscFinalize();  // a destructor cannot report it; PETSc has printed the error
 }
 
 void set_default_option(const std::string& name, const std::string& value) {
   PetscBool set = PETSC_FALSE;
-  PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set);
-  if (!set) PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str());
+  SOFTDECA_PETSC(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
+  if (!set) SOFTDECA_PETSC(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
 }
 
 }  // namespace softdeca::fem

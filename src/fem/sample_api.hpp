@@ -62,10 +62,20 @@ struct SampleResult {
 double rig_share(const RowMatX3d& rest, const RowMatX3d& sim, const RowMatX3d& linear, double min_fraction = 0.2);
 
 /// Solver controls for one sample (retries shrink `initial_step`).
+///
+/// A load step has converged when the residual (net nodal force, N) ||g||_2 falls below
+/// rtol ||g_0||_2 (g_0: the step's first residual) or below atol k L, where k L is the model's
+/// force scale: k = mean over tets of (|lambda| + 2 mu) V^(1/3) (a typical element stiffness,
+/// N/mm, from the sample's materials) and L the diagonal of the mesh's bounding box (mm). A
+/// residual atol k L is what a typical element stiffness turns into a displacement of atol L,
+/// so atol is dimensionless: a displacement relative to the part's size; the tolerance scales
+/// with the part's size and stiffness, not with its load (sphere test head, default materials:
+/// k L = 51 N, so atol = 1e-10 stops at 5e-9 N). docs/fem.md, "Solve".
 struct SolveControls {
   double initial_step = 0.25;  ///< pseudo-time step of the load continuation (0, 1]
   double min_step = 1.0 / 256;
-  double rtol = 1e-8, atol = 1e-10;
+  double rtol = 1e-8;          ///< relative to each load step's first residual, (0, 1)
+  double atol = 1e-10;         ///< relative to the force scale k L (see above), > 0
   int max_newton = 50;
 };
 

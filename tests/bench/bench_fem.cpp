@@ -68,13 +68,12 @@ void BM_AssembleHessian(benchmark::State& state) {
   ScaledLoads loads;
   ElasticModel m = bar_model(static_cast<int>(state.range(0)), &loads);
   Assembler a(m, PETSC_COMM_SELF);
-  Vec u = a.create_vector();
+  const VecHandle u = a.create_vector();
   VecSet(u, 0.01);
   for (auto _ : state) a.hessian(u, a.matrix());
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(m.mesh.num_tets()));
   state.counters["tets"] = m.mesh.num_tets();
   state.counters["dofs"] = m.num_dofs();
-  VecDestroy(&u);
 }
 BENCHMARK(BM_AssembleHessian)->Arg(8)->Arg(12)->ArgName("n")->Unit(benchmark::kMillisecond);
 

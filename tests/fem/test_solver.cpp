@@ -45,12 +45,11 @@ TEST(Solver, RestStateHasZeroResidualAndDisplacement) {
     ElasticModel model = test::model_of(fm, test::material(name, 10.0, 0.45));
     test::constrain(model, fm, "xmin", -1);
     NonlinearSolver solver(model, PETSC_COMM_WORLD);
-    Vec g = solver.assembler().create_vector();
+    const VecHandle g = solver.assembler().create_vector();
     ASSERT_TRUE(solver.assembler().gradient(solver.displacement(), g));
     PetscReal norm = 1;
     VecNorm(g, NORM_2, &norm);
     EXPECT_LT(norm, 1e-14) << name;
-    VecDestroy(&g);
     const SolveStats st = solver.solve(ScaledLoads{Eigen::VectorXd::Zero(model.num_dofs()), {}}, tight());
     EXPECT_TRUE(st.converged);
     EXPECT_LT(solver.assembler().gather(solver.displacement()).cwiseAbs().maxCoeff(), 1e-14);
@@ -228,8 +227,8 @@ TEST(Assembly, HessianMatchesFiniteDifferenceOfGradientOnBothPaths) {
   test::constrain(model, fm, "xmin", -1);
   test::constrain(model, fm, "xmax", 1);
   Assembler a(model, PETSC_COMM_WORLD);
-  Vec u = a.create_vector(), v = a.create_vector(), up = a.create_vector(), um = a.create_vector();
-  Vec gp = a.create_vector(), gm = a.create_vector(), Hv = a.create_vector();
+  VecHandle u = a.create_vector(), v = a.create_vector(), up = a.create_vector(), um = a.create_vector();
+  VecHandle gp = a.create_vector(), gm = a.create_vector(), Hv = a.create_vector();
   PetscRandom rnd;
   PetscRandomCreate(PETSC_COMM_WORLD, &rnd);
   PetscRandomSetInterval(rnd, -0.1, 0.1);
@@ -245,7 +244,7 @@ TEST(Assembly, HessianMatchesFiniteDifferenceOfGradientOnBothPaths) {
   PetscReal ref = 0;
   VecNorm(gp, NORM_2, &ref);
   // Zero v at constrained DOFs: H has identity there, the gradient difference 0.
-  Vec mask = a.create_vector(), zero = a.create_vector();
+  VecHandle mask = a.create_vector();
   a.gradient(up, mask);  // any vector; build the mask from apply_dirichlet instead:
   VecSet(mask, 1.0);
   model.prescribed_u = Eigen::VectorXd::Zero(model.num_dofs());
@@ -259,6 +258,5 @@ TEST(Assembly, HessianMatchesFiniteDifferenceOfGradientOnBothPaths) {
     VecNorm(Hv, NORM_2, &err);
     EXPECT_LT(err / ref, 1e-6) << "pass " << pass;
   }
-  for (Vec* w : {&u, &v, &up, &um, &gp, &gm, &Hv, &mask, &zero}) VecDestroy(w);
   PetscRandomDestroy(&rnd);
 }
