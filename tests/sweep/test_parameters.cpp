@@ -80,6 +80,17 @@ TEST(Parameters, RangeTextStatesTheBounds) {
   EXPECT_TRUE(fem::scene_parameter("MATERIAL", "poisson").contains(-0.5));
 }
 
+TEST(Parameters, ThePrintedTableListsEveryKey) {
+  // What `softdeca info --parameters` prints: every declared key with its range and default.
+  const std::string scene = fem::parameter_table_text(fem::scene_parameters());
+  for (const auto& p : fem::scene_parameters()) {
+    EXPECT_NE(scene.find(p.full_key()), std::string::npos) << p.full_key();
+    EXPECT_NE(scene.find(p.range_text()), std::string::npos) << p.full_key();
+  }
+  const std::string spec = fem::parameter_table_text(sweep::spec_parameters());
+  for (const auto& p : sweep::spec_parameters()) EXPECT_NE(spec.find(p.full_key()), std::string::npos) << p.full_key();
+}
+
 // ---- the same value through a mesh scene, a head scene and a sweep spec ----
 
 const std::string kMesh = R"(
