@@ -156,7 +156,10 @@ bool check_output(const SweepOptions& o, const SweepPlan& plan, MPI_Comm world) 
     exists = fs::exists(out);
     if (exists && !o.restart)
       throw InputError(o.out, "--out", "exists; pass --restart to continue it (or choose another path)");
-    if (!exists) return;
+    if (!exists) {
+      if (out.has_parent_path()) fs::create_directories(out.parent_path());
+      return;
+    }
     const sweep::ResultsInfo existing = sweep::inspect_results(o.out);
     if (existing.spec_hash != plan.spec.hash)
       throw InputError(o.out, "/meta/spec_hash", "is " + existing.spec_hash + " but " + o.spec + " hashes to " +

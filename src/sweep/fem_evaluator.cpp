@@ -17,6 +17,7 @@
 #include "core/log.hpp"
 #include "core/mesh_io.hpp"
 #include "fem/activation.hpp"
+#include "fem/petsc_util.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/evaluator.hpp"
 
@@ -53,6 +54,10 @@ class FemEvaluator final : public SampleEvaluator {
  public:
   FemEvaluator(const SweepSpec& spec, MPI_Comm group) : spec_(spec), group_(group) {
     MPI_Comm_rank(group_, &group_rank_);
+    // PetscInitialize is collective over COMM_WORLD: do it here, where every rank of the run
+    // constructs its evaluator at once, not lazily in the first HeadSimulator (groups build
+    // those at different times and would deadlock).
+    fem::ensure_petsc_initialized();
     lhm::TemplateOptions options;
     options.level = spec.level;
     options.layers = spec.layers;

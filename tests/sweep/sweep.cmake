@@ -38,10 +38,13 @@ sweep_cli_test(NAME sweep_demo_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inpu
   --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "is a directory")
 
 # Shell-level tests of the driver through the analytic program (and softdeca merge/sweep-status).
-foreach(_t fault_kill signal_restart slurm_jobs)
+foreach(_t fault_kill signal_restart slurm_jobs fem_restart)
   if(_t STREQUAL "slurm_jobs")
     set(_labels "slurm")
     set(_timeout 900)
+  elseif(_t STREQUAL "fem_restart")
+    set(_labels "fault;mpi;pipeline")
+    set(_timeout 600)
   else()
     set(_labels "fault;mpi")
     set(_timeout 300)
