@@ -2,7 +2,9 @@
 // Head scenes (kind = "head") of `softdeca simulate`: a head (template or fitted identity folder),
 // materials, frames of blendshape weights, effects, solver controls. Documented in
 // inputs/scenes/demo.toml. Outputs per frame: skin_NAME.obj, linear_NAME.obj, tets_NAME.vtu
-// (per-tet det_F, energy_density, region, muscle; per-node displacement); summary.json.
+// (per-tet det_F, energy_density, region, muscle; per-node displacement); summary.json (per frame
+// and overall: converged, valid, inverted_tets, invalid_reason). Scalar keys are the declared ones
+// of fem/parameters.hpp; exit code 1 unless every frame is valid (state_is_valid, scene.hpp).
 #include <mpi.h>
 
 #include <array>
