@@ -1,6 +1,7 @@
 // Identity space (valid skins at +-3 sigma) and fitting the LHM to identities (check_model ok).
 #include <gtest/gtest.h>
 
+#include "core/error.hpp"
 #include "core/mesh_io.hpp"
 #include "lhm/geometry.hpp"
 #include "lhm/pipeline.hpp"
@@ -64,14 +65,60 @@ TEST(Identity, ThreeSigmaSkinsStayValid) {
     }
 }
 
+namespace {
+// Largest vertex distance between two meshes of one topology (mm).
+double max_move(const TriMesh& a, const TriMesh& b) {
+  EXPECT_EQ(a.num_vertices(), b.num_vertices());
+  return a.num_vertices() == b.num_vertices() ? (a.V - b.V).rowwise().norm().maxCoeff() : 1e300;
+}
+}  // namespace
+
+// fit_model on the template's own skin: the warp is the identity, so the anatomy changes only by
+// the skull placement, which pulls the template's landmark depths halfway to the published means
+// (e.g. subnasale 22.4 -> 18.5 mm): skull, muscles and wraps move by at most the largest of those
+// corrections plus 0.5 mm (RBF overshoot between landmarks; measured 4.18 mm for 3.96 mm at
+// level 2), and the skin itself is unchanged.
 TEST(Fit, IdenticalSkinGivesTheTemplateAnatomyBack) {
   const auto& t = tmpl();
-  // A few hundred centres (a dense solve on all ~25k skin vertices would take hours).
-  RowMatX3d C(500, 3);
-  const std::vector<int> pick = lhm::farthest_point_sample(t.skin.V, 500);
-  for (int i = 0; i < 500; ++i) C.row(i) = t.skin.V.row(pick[i]);
-  const lhm::RbfWarp warp(C, C);
-  EXPECT_LT((warp.apply(t.skull.V) - t.skull.V).cwiseAbs().maxCoeff(), 1e-9);
+  Json report;
+  const lhm::HeadModel m = lhm::fit_model(t, t.skin, "self", {}, &report);
+  EXPECT_TRUE(m.skin.V == t.skin.V);
+  EXPECT_LT(report["fit"]["rbf_centre_residual_mm"].get<double>(), 1e-6);
+  // The warp is the identity: the depth the placement starts from is the template's own.
+  const lhm::SurfaceQuery bone(t.skull);
+  double correction = 0;
+  for (const Json& e : report["fit"]["skull_placement"]) {
+    const std::string name = e["landmark"].get<std::string>();
+    int v = -1;
+    for (const auto& l : t.landmarks)
+      if (l.name == name) v = l.skin_vertex;
+    ASSERT_GE(v, 0) << "the template has no landmark " << name;
+    EXPECT_NEAR(e["warped_depth_mm"].get<double>(), bone.distance(t.skin.V.row(v).transpose()), 1e-6) << name;
+    correction = std::max(correction, std::abs(e["warped_depth_mm"].get<double>() - e["target_depth_mm"].get<double>()));
+  }
+  ASSERT_GT(report["fit"]["skull_placement"].size(), 5u);
+  const double tolerance = correction + 0.5;
+  EXPECT_LT(max_move(m.skull, t.skull), tolerance);
+  EXPECT_LT(max_move(m.muscles, t.muscles), tolerance);
+  EXPECT_LT(max_move(m.skull_wrap, t.skull_wrap), tolerance);
+  EXPECT_LT(max_move(m.muscle_wrap, t.muscle_wrap), tolerance);
+  EXPECT_LT(max_move(m.skin_wrap, t.skin_wrap), tolerance);
+  EXPECT_TRUE(m.skull.F == t.skull.F && m.muscles.F == t.muscles.F && m.skin_wrap.F == t.skin_wrap.F);
+}
+
+TEST(Fit, MissingLandmarkVertexIsAnInputErrorNamingIt) {
+  lhm::HeadModel t = tmpl();
+  ASSERT_FALSE(t.landmarks.empty());
+  t.landmarks.back().skin_vertex = -1;
+  const std::string name = t.landmarks.back().name;
+  try {
+    lhm::fit_model(t, t.skin, "broken");
+    FAIL() << "fit_model accepted landmark " << name << " without a skin vertex";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'" + name + "'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("landmarks/skin_vertex"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(lhm::landmark_tissue_depths(t), InputError);
 }
 
 TEST(Fit, FiveIdentitiesIncludingThreeSigmaPassTheChecks) {
@@ -94,24 +141,34 @@ TEST(Fit, FiveIdentitiesIncludingThreeSigmaPassTheChecks) {
     const Json report = lhm::check_model(m);
     EXPECT_TRUE(report["ok"].get<bool>()) << name << ": " << report["problems"].dump();
     EXPECT_FALSE(lhm::surfaces_intersect(m.skin, m.skull)) << name;
-    // Muscle faces still touch the skin after some fits (fit summary: clearance.touches_skin);
-    // known open problem, checked by DISABLED_FittedMusclesClearTheSkin below.
+    EXPECT_FALSE(lhm::surfaces_intersect(m.skin, m.muscles)) << name;
     ASSERT_EQ(m.blendshapes.deltas.size(), 52u);
     // The transferred jaw still opens downward at the chin.
     int chin = -1;
     for (const auto& l : m.landmarks)
       if (l.name == "chin") chin = l.skin_vertex;
+    ASSERT_GE(chin, 0) << name << ": no chin landmark";
+    ASSERT_LT(chin, m.skin.num_vertices()) << name;
     EXPECT_LT(m.blendshapes.deltas[lhm::arkit_index("jawOpen")](chin, 1), -10.0) << name;
   }
 }
 
 
-// Known open problem (see the issue notes): after the RBF warp a few long muscle faces near the
-// nose and upper lip cut through the fitted skin although all their vertices are inside it.
-TEST(Fit, DISABLED_FittedMusclesClearTheSkin) {
+// The fitted muscles stay inside the skin without touching it (CGAL's exact surface test, and
+// every vertex at the required clearance): was a known gap, long nasalis faces chording under the
+// subnasale crease after the skull placement carried the muscles 1-4 mm toward the skin.
+TEST(Fit, FittedMusclesClearTheSkin) {
   const lhm::HeadModel& t = tmpl();
   for (const auto& c : lhm::sample_identities(11, 2)) {
-    const lhm::HeadModel m = lhm::fit_model(t, lhm::identity_skin(t, c), "random");
+    Json report;
+    const lhm::HeadModel m = lhm::fit_model(t, lhm::identity_skin(t, c), "random", {}, &report);
     EXPECT_FALSE(lhm::surfaces_intersect(m.skin, m.muscles));
+    EXPECT_FALSE(report["fit"]["clearance"]["touches_skin"].get<bool>());
+    const lhm::SurfaceQuery skin(m.skin);
+    int outside = 0;
+    for (int v = 0; v < m.muscles.num_vertices(); ++v) outside += !skin.inside(m.muscles.V.row(v).transpose());
+    EXPECT_EQ(outside, 0);
+    EXPECT_GE(report["fit"]["clearance"]["muscles_min_mm"].get<double>(),
+              report["fit"]["clearance"]["muscle_required_mm"].get<double>() - 1e-9);
   }
 }
