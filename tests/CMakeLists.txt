@@ -1,4 +1,13 @@
-# Test suite. Labels: unit, verification, stability, mpi, fault, slurm, pipeline.
+# Test suite. Labels (select with ctest -L; a test may carry several):
+#   unit          one piece, fast (under ~10 s on the 2-core build machine; no whole stage)
+#   verification  against analytic, finite-difference or 1-rank reference answers
+#   pipeline      slow: more than ~10 s, or a whole stage end to end (template, rig, fit, head FEM,
+#                 example scenes); never also `unit`
+#   mpi           runs under mpiexec on 2 ranks (added by RANKS 2)
+#   cli           runs the softdeca program (added by softdeca_add_cli_test)
+#   fault         kill -9, signals, corrupted files, bad input (exit 2, nothing written)
+#   sweep         the sweep's command-line tests
+#   slurm         batch jobs on a local Slurm
 #
 # softdeca_add_test(NAME name SOURCES a.cpp ... [LIBS lib ...] [LABELS l ...] [RANKS n]
 #                   [TIMEOUT s])
@@ -33,16 +42,43 @@ function(softdeca_add_test)
     TIMEOUT ${T_TIMEOUT} ENVIRONMENT "${SOFTDECA_MPI_ENV}")
 endfunction()
 
-# Command-line tests: run `softdeca ARGS...` and check its exit code (and optionally a regex).
-# softdeca_add_cli_test(NAME n ARGS ... [EXIT code] [REGEX r] [LABELS l])
+# Command-line tests: run `softdeca ARGS...` through run_cli.cmake and check its exit code, and
+# optionally its output, what it wrote and its summary.json.
+# softdeca_add_cli_test(NAME n ARGS ... [EXIT code] [REGEX r] [LABELS l ...]
+#                       [NO_OUTPUT path ...] [UNCHANGED path ...] [FRESH path ...]
+#                       [SUMMARY file SUMMARY_CHECKS "key.path=value" "key.path>x" ...])
+#   REGEX      must match stdout+stderr; programs echo paths, so require the field and the
+#              expected range, not a file name from ARGS.
+#   NO_OUTPUT  paths removed before the run that must not exist after it (nor staging beside them).
+#   UNCHANGED  files/folders hashed before and after the run: must be identical (absent stays
+#              absent). With EXIT 2 and neither given, the --out argument is checked UNCHANGED, so
+#              every bad-input test checks that nothing was written. EXIT 2 adds the label fault.
+#   FRESH      paths removed before the run (e.g. the --out folder whose summary.json is checked).
+#   SUMMARY    a summary.json checked after the run (run_cli.cmake: "=", ">" and "<" checks).
 function(softdeca_add_cli_test)
-  cmake_parse_arguments(T "" "NAME;EXIT;REGEX" "ARGS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "NAME;EXIT;REGEX;SUMMARY" "ARGS;LABELS;NO_OUTPUT;UNCHANGED;FRESH;SUMMARY_CHECKS" ${ARGN})
   if(NOT DEFINED T_EXIT)
     set(T_EXIT 0)
   endif()
+  if(T_EXIT EQUAL 2)
+    list(APPEND T_LABELS fault)
+  endif()
+  if(T_EXIT EQUAL 2 AND NOT T_NO_OUTPUT AND NOT T_UNCHANGED)
+    list(FIND T_ARGS "--out" _at)
+    if(_at GREATER -1)
+      math(EXPR _at "${_at} + 1")
+      list(LENGTH T_ARGS _n)
+      if(_at LESS _n)
+        list(GET T_ARGS ${_at} T_UNCHANGED)
+      endif()
+    endif()
+  endif()
   add_test(NAME ${T_NAME} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:softdeca> "-DARGS=${T_ARGS}"
-    -DEXPECT_EXIT=${T_EXIT} "-DREGEX=${T_REGEX}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
-  set_tests_properties(${T_NAME} PROPERTIES LABELS "cli;${T_LABELS}" ENVIRONMENT "${SOFTDECA_MPI_ENV}"
+    -DEXPECT_EXIT=${T_EXIT} "-DREGEX=${T_REGEX}" "-DNO_OUTPUT=${T_NO_OUTPUT}" "-DUNCHANGED=${T_UNCHANGED}"
+    "-DFRESH=${T_FRESH}" "-DSUMMARY=${T_SUMMARY}" "-DSUMMARY_CHECKS=${T_SUMMARY_CHECKS}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
+  set(_labels cli ${T_LABELS})
+  list(REMOVE_DUPLICATES _labels)
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "${_labels}" ENVIRONMENT "${SOFTDECA_MPI_ENV}"
     TIMEOUT 600)
 endfunction()
 

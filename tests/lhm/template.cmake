@@ -1,1 +1,1 @@
-softdeca_add_test(NAME lhm_template SOURCES test_template.cpp LIBS softdeca_lhm LABELS unit pipeline)
+softdeca_add_test(NAME lhm_template SOURCES test_template.cpp LIBS softdeca_lhm LABELS pipeline)

@@ -132,6 +132,7 @@ TEST(Blendshapes, LinearRigSumsWeightedDeltas) {
   const RowMatX3d x = lhm::linear_rig(m, w);
   const RowMatX3d expect = m.skin.V + 0.6 * delta("jawOpen") + delta("mouthSmileLeft");
   EXPECT_LT((x - expect).cwiseAbs().maxCoeff(), 1e-12);
-  EXPECT_LT((lhm::linear_rig(m, {}) - m.skin.V).cwiseAbs().maxCoeff(), 0.0 + 1e-300);
+  // All weights zero: no delta is added, so the result is the rest skin bit for bit.
+  EXPECT_TRUE(lhm::linear_rig(m, {}) == m.skin.V);
 }
 
