@@ -22,6 +22,7 @@
 #include "core/summary.hpp"
 #include "core/timer.hpp"
 #include "mpi/parallel_h5.hpp"
+#include "mpi/rank0.hpp"
 #include "mpi/signals.hpp"
 #include "mpi/work_queue.hpp"
 #include "sweep/results.hpp"
@@ -73,32 +74,6 @@ double peak_rss_mb() {
   struct rusage ru = {};
   getrusage(RUSAGE_SELF, &ru);
   return ru.ru_maxrss / 1024.0;  // Linux: kilobytes
-}
-
-/// Rank 0 checks something and every rank learns the outcome: the same InputError everywhere
-/// (message printed once, by rank 0).
-template <class F>
-void rank0_check(MPI_Comm world, F&& check) {
-  int rank = 0;
-  MPI_Comm_rank(world, &rank);
-  int code = 0;  // 0 ok, 2 input error, 1 other error
-  std::string message;
-  if (rank == 0) {
-    try {
-      check();
-    } catch (const InputError& e) {
-      code = 2;
-      message = e.what();
-    } catch (const std::exception& e) {
-      code = 1;
-      message = e.what();
-    }
-  }
-  MPI_Bcast(&code, 1, MPI_INT, 0, world);
-  if (code == 0) return;
-  if (rank != 0) message.clear();  // printed by rank 0 only
-  if (code == 2) throw InputError("", "", message.empty() ? "(see rank 0)" : message);
-  throw std::runtime_error(message.empty() ? "(see rank 0)" : message);
 }
 
 /// A string from rank `root` of `comm` to all.
