@@ -216,6 +216,15 @@ TEST(MeshIo, MalformedVtuIsInputError) {
   spit(d / "corrupt.vtu", corrupt);
   EXPECT_NE(vtu_error(d / "corrupt.vtu").find("zlib failed"), std::string::npos);
 
+  // Corrupt LZMA: the first block loses its .xz magic (FD 37 7A 58 5A 00), header 4 UInt64 words.
+  write_vtu(d / "xz.vtu", t, {}, {}, {VtuEncoding::appended_raw, VtuCompressor::lzma, true});
+  std::string xz = slurp(d / "xz.vtu");
+  const std::size_t xz_data = xz.find('_', xz.find("<AppendedData")) + 1;
+  ASSERT_EQ(static_cast<unsigned char>(xz[xz_data + 32]), 0xFD);
+  xz[xz_data + 32] = 0;
+  spit(d / "xz.vtu", xz);
+  EXPECT_NE(vtu_error(d / "xz.vtu").find("Points: compressed block 0: LZMA failed"), std::string::npos);
+
   // Bad base64 inside the Points array.
   std::string bad64 = b64;
   const std::size_t pts = bad64.find('\n', bad64.find("Name=\"Points\"")) + 5;
@@ -248,6 +257,44 @@ TEST(MeshIo, MalformedVtuIsInputError) {
   write_vtu(d / "far.vtu", far);
   EXPECT_NE(vtu_error(d / "far.vtu").find("cell 1: connectivity refers to point 5 (expected 0 <= index < 5"),
             std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(MeshIo, BigEndianBinaryVtu) {
+  // Built by hand: every header word and value most significant byte first.
+  const fs::path d = temp_dir("vtu_be");
+  const TetMesh t = two_tets();
+  auto be = [](std::vector<std::uint8_t>& out, std::uint64_t bits, int n) {
+    for (int i = n - 1; i >= 0; --i) out.push_back(static_cast<std::uint8_t>(bits >> (8 * i)));
+  };
+  auto array = [&](const std::string& attrs, const std::vector<std::uint8_t>& data) {
+    std::vector<std::uint8_t> header;
+    be(header, data.size(), 8);  // header_type UInt64
+    return "<DataArray " + attrs + " format=\"binary\">" + vtk::encode_base64(header.data(), header.size()) +
+           vtk::encode_base64(data.data(), data.size()) + "</DataArray>\n";
+  };
+  std::vector<std::uint8_t> xyz, conn, offsets, types;
+  for (int i = 0; i < t.num_nodes(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      std::uint64_t bits;
+      std::memcpy(&bits, &t.V(i, k), 8);
+      be(xyz, bits, 8);
+    }
+  for (int e = 0; e < t.num_tets(); ++e) {
+    for (int k = 0; k < 4; ++k) be(conn, t.T(e, k), 2);
+    be(offsets, 4 * (e + 1), 4);
+    be(types, 10, 2);
+  }
+  spit(d / "be.vtu", "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"BigEndian\" header_type=\"UInt64\">"
+                     "<UnstructuredGrid><Piece NumberOfPoints=\"5\" NumberOfCells=\"2\"><Points>" +
+                         array("type=\"Float64\" NumberOfComponents=\"3\"", xyz) + "</Points><Cells>" +
+                         array("type=\"UInt16\" Name=\"connectivity\"", conn) +
+                         array("type=\"Int32\" Name=\"offsets\"", offsets) +
+                         array("type=\"Int16\" Name=\"types\"", types) +
+                         "</Cells></Piece></UnstructuredGrid></VTKFile>");
+  const TetMesh r = read_vtu(d / "be.vtu");
+  EXPECT_EQ(r.V, t.V);
+  EXPECT_EQ(r.T, t.T);
   fs::remove_all(d);
 }
 
