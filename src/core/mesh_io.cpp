@@ -250,10 +250,10 @@ void write_vtu_binary(const fs::path& path, const TetMesh& mesh, const std::vect
   out << ">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"" << mesh.num_nodes() << "\" NumberOfCells=\""
       << mesh.num_tets() << "\">\n";
   std::string stream;  // the appended data
-  const char* open_section = nullptr;
+  std::string open_section;  // the section element the last array went into
   for (const BinaryArray& a : binary_arrays(mesh, cell_fields, point_fields)) {
     if (open_section != a.section) {
-      if (open_section) out << "</" << open_section << ">\n";
+      if (!open_section.empty()) out << "</" << open_section << ">\n";
       open_section = a.section;
       out << '<' << open_section << ">\n";
     }
@@ -274,7 +274,7 @@ void write_vtu_binary(const fs::path& path, const TetMesh& mesh, const std::vect
       stream.append(e.data.begin(), e.data.end());
     }
   }
-  if (open_section) out << "</" << open_section << ">\n";
+  if (!open_section.empty()) out << "</" << open_section << ">\n";
   out << "</Piece>\n</UnstructuredGrid>\n";
   if (appended)
     out << "<AppendedData encoding=\"" << (base64 ? "base64" : "raw") << "\">\n_" << stream << "\n</AppendedData>\n";

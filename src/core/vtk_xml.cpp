@@ -202,7 +202,8 @@ class Scanner {
       rest = rest.substr(0, n);
     }
     v_.has_appended = true;
-    v_.appended = rest;
+    v_.appended_begin = p_;
+    v_.appended_size = rest.size();
     stopped_ = true;
   }
 
@@ -359,20 +360,20 @@ std::vector<std::uint8_t> binary_bytes(const VtkXmlFile& v, const XmlElement& a,
   const std::string* off = a.attribute("offset");
   if (!off) throw InputError(v.file, field, "appended array without offset (expected offset=\"N\")");
   const std::uint64_t offset = parse_count(*off, v.file, field + ".offset");
-  if (offset > v.appended.size())
+  if (offset > v.appended().size())
     throw InputError(v.file, field, "offset " + std::to_string(offset) + " beyond the " +
-                                        std::to_string(v.appended.size()) + " appended bytes (expected inside)");
+                                        std::to_string(v.appended().size()) + " appended bytes (expected inside)");
   if (v.appended_encoding == "raw") {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(v.appended.data()) + offset;
-    return unpack(v, field, p, v.appended.size() - offset, false);
+    const auto* p = reinterpret_cast<const std::uint8_t*>(v.appended().data()) + offset;
+    return unpack(v, field, p, v.appended().size() - offset, false);
   }
   // base64: this array's run ends where the next one starts.
   std::vector<std::uint64_t> offsets;
   collect_appended_offsets(v, v.root, &offsets);
-  std::uint64_t end = v.appended.size();
+  std::uint64_t end = v.appended().size();
   for (std::uint64_t o : offsets)
     if (o > offset && o < end) end = o;
-  const std::vector<std::uint8_t> raw = decode_base64(v.appended.substr(offset, end - offset), v.file, field);
+  const std::vector<std::uint8_t> raw = decode_base64(v.appended().substr(offset, end - offset), v.file, field);
   return unpack(v, field, raw.data(), raw.size(), true);
 }
 
@@ -527,6 +528,7 @@ std::vector<std::int64_t> read_integers(const VtkXmlFile& v, const XmlElement& a
   return read_values<std::int64_t>(
       v, a, field,
       [](const ScalarType& t, std::uint64_t bits) -> std::int64_t {
+        // A UInt64 above INT64_MAX becomes -1: out of range for every count and index.
         if (!t.is_signed) return bits > static_cast<std::uint64_t>(INT64_MAX) ? -1 : static_cast<std::int64_t>(bits);
         const int shift = 64 - 8 * t.bytes;
         return static_cast<std::int64_t>(bits << shift) >> shift;

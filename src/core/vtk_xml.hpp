@@ -32,15 +32,16 @@ struct XmlElement {
   const XmlElement* child(const std::string& tag) const;
 };
 
-/// A parsed VTK XML file. `appended` holds the bytes after the '_' of <AppendedData> up to the
+/// A parsed VTK XML file. appended() is the bytes after the '_' of <AppendedData> up to the
 /// end of the file (raw) or the base64 text up to the first character that is not base64.
 struct VtkXmlFile {
   std::string file;  ///< path, for error messages
   XmlElement root;   ///< the <VTKFile> element
   bool has_appended = false;
   std::string appended_encoding;  ///< "raw" or "base64"
-  std::string_view appended;
-  std::string bytes;  ///< the whole file; `appended` points into it
+  std::size_t appended_begin = 0, appended_size = 0;  ///< where appended() lies in `bytes`
+  std::string bytes;                                  ///< the whole file
+  std::string_view appended() const { return std::string_view(bytes).substr(appended_begin, appended_size); }
   bool big_endian = false;
   int header_bytes = 4;     ///< 4 (UInt32) or 8 (UInt64)
   std::string compressor;   ///< "" or vtkZLibDataCompressor / vtkLZMADataCompressor
