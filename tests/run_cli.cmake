@@ -2,7 +2,8 @@
 #   EXPECT_EXIT   the exit code (required);
 #   REGEX         if set, stdout+stderr must match it;
 #   NO_OUTPUT     if set, a ;-list of paths removed before the run that must not exist after it
-#                 (bad input writes nothing), nor any hidden staging folder beside them;
+#                 (bad input writes nothing), nor any staging folder or temporary beside them
+#                 (.NAME* or NAME.*);
 #   UNCHANGED     if set, a ;-list of files or folders whose contents (relative names + SHA-256 of
 #                 every file) must be the same after the run as before (nothing lost); a path
 #                 missing before must be missing after;
@@ -67,9 +68,10 @@ foreach(p IN LISTS NO_OUTPUT)
   endif()
   get_filename_component(_dir "${p}" DIRECTORY)
   get_filename_component(_name "${p}" NAME)
-  file(GLOB _staged LIST_DIRECTORIES true "${_dir}/.${_name}*")
+  # Staging folders (.NAME.staging-*) and temporaries (NAME.creating.PID, NAME.merging.PID, ...).
+  file(GLOB _staged LIST_DIRECTORIES true "${_dir}/.${_name}*" "${_dir}/${_name}.*")
   if(_staged)
-    message(FATAL_ERROR "staging left behind: ${_staged}")
+    message(FATAL_ERROR "staging or temporary left behind: ${_staged}")
   endif()
 endforeach()
 set(_i 0)

@@ -14,9 +14,9 @@ target_link_libraries(softdeca_sweep_analytic PRIVATE softdeca_analytic_evaluato
 # The CLI tests run softdeca itself.
 set(SWEEP_CLI_EXE softdeca)
 function(sweep_cli_test)
-  cmake_parse_arguments(T "" "NAME;EXIT;REGEX" "ARGS" ${ARGN})
+  cmake_parse_arguments(T "" "NAME;EXIT;REGEX" "ARGS;NO_OUTPUT" ${ARGN})
   add_test(NAME ${T_NAME} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${SWEEP_CLI_EXE}> "-DARGS=${T_ARGS}"
-    -DEXPECT_EXIT=${T_EXIT} "-DREGEX=${T_REGEX}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
+    -DEXPECT_EXIT=${T_EXIT} "-DREGEX=${T_REGEX}" "-DNO_OUTPUT=${T_NO_OUTPUT}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
   set_tests_properties(${T_NAME} PROPERTIES LABELS "cli;sweep" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 120)
 endfunction()
 
@@ -28,14 +28,16 @@ set(_specs ${CMAKE_CURRENT_LIST_DIR}/specs)
 foreach(_bad unknown-key empty-range min-gt-max zero-count bad-poisson unknown-shape bad-kind bad-csv-column
              fat-targeting zero-strength)
   sweep_cli_test(NAME sweep_bad_${_bad} ARGS sweep ${_specs}/bad-${_bad}.toml --out
-    ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 EXIT 2 REGEX "(bad-${_bad}.toml|bad-column.csv): ")
+    ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 EXIT 2 REGEX "(bad-${_bad}\\.toml|bad-column\\.csv): [A-Za-z0-9_.]+(\\[[0-9]+\\][A-Za-z0-9_.]*)?: "
+    NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.summary.json)
 endforeach()
 sweep_cli_test(NAME sweep_out_is_directory ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/tiny.toml
-  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "is a directory")
+  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "--out: is a directory \\(expected")
 sweep_cli_test(NAME sweep_bad_slice ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/tiny.toml
-  --out ${CMAKE_CURRENT_BINARY_DIR}/slice.h5 --slice 3/2 EXIT 2 REGEX "--slice")
+  --out ${CMAKE_CURRENT_BINARY_DIR}/slice.h5 --slice 3/2 EXIT 2 REGEX "--slice: expected i/n"
+  NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/slice.h5 ${CMAKE_CURRENT_BINARY_DIR}/slice.summary.json)
 sweep_cli_test(NAME sweep_demo_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/demo.toml
-  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "is a directory")
+  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "--out: is a directory \\(expected")
 
 # Shell-level tests of the driver through the analytic program (and softdeca merge/sweep-status).
 foreach(_t fault_kill signal_restart slurm_jobs fem_restart)
