@@ -1,6 +1,6 @@
 # model.h5 validation: every dataset range-checked on load (corrupted copies of a small template),
 # and `softdeca simulate` of a head scene on a corrupted model folder exits 2 naming the dataset.
-softdeca_add_test(NAME lhm_model_io SOURCES test_model_io.cpp LIBS softdeca_lhm LABELS unit fault TIMEOUT 600)
+softdeca_add_test(NAME lhm_model_io SOURCES test_model_io.cpp LIBS softdeca_lhm LABELS pipeline fault TIMEOUT 600)
 set_tests_properties(lhm_model_io PROPERTIES FIXTURES_SETUP lhm_model_io_cli)
 set(_mio ${PROJECT_BINARY_DIR}/tests/lhm/model_io_cli)
 add_test(NAME lhm_model_io_cli_simulate COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:softdeca>
