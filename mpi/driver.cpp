@@ -3,8 +3,8 @@
 //   check_output        rank 0: may --out be created / restarted?
 //   GroupLayout         COMM_WORLD split into rank groups, one evaluator each
 //   rows_to_run         rank 0 creates or verifies the results file; every rank gets the todo list
-//   prepare_identities  each identity built once into the cache, round robin over the groups
-//   SampleLoop          hand out rows, solve with retries, write rows, checkpoints, progress
+//   run_samples         hand out rows, solve with retries, write rows, checkpoints, progress;
+//                       IdentityPreparer builds each identity once over all groups, on demand
 //   write_summary       gathered per-rank figures -> summary.json; the exit code
 #include "mpi/driver.hpp"
 
@@ -12,15 +12,18 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <sstream>
+#include <thread>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/summary.hpp"
 #include "core/timer.hpp"
+#include "mpi/identity_board.hpp"
 #include "mpi/parallel_h5.hpp"
 #include "mpi/rank0.hpp"
 #include "mpi/signals.hpp"
@@ -209,11 +212,20 @@ Json gather_figures(const RankFigures& mine, const GroupLayout& g, MPI_Comm worl
 
 // ---- the results file ------------------------------------------------------------------------
 
+struct RunRows {
+  std::vector<long long> todo;      ///< rows to run, in the order to hand out
+  std::vector<char> identity_done;  ///< per identity: its /identities row is written
+  bool has_identities = false;      ///< the file has /identities (format >= 2)
+};
+
 /// Rank 0 creates the results file (or checks the existing one); every rank returns the rows of
-/// this slice still to run (pending, or failed with --retry-failed), in the order to hand out.
-std::vector<long long> rows_to_run(const SweepOptions& o, const SweepPlan& plan, const sweep::ResultsLayout& layout,
-                                   bool exists, MPI_Comm world) {
+/// this slice still to run (pending, or failed with --retry-failed) and which identities the
+/// file already records.
+RunRows rows_to_run(const SweepOptions& o, const SweepPlan& plan, const sweep::ResultsLayout& layout, bool exists,
+                    MPI_Comm world) {
   std::vector<long long> todo;
+  int has_identities = 0;
+  std::vector<char> identity_done(plan.spec.identities.size(), 0);
   rank0_check(world, [&] {
     sweep::ResultsInfo info;
     if (!exists) {
@@ -232,18 +244,25 @@ std::vector<long long> rows_to_run(const SweepOptions& o, const SweepPlan& plan,
     for (long long r = plan.first_row; r < plan.last_row; ++r)
       if (info.status[r] == sweep::kPending || (o.retry_failed && info.status[r] == sweep::kFailed)) todo.push_back(r);
     if (o.reverse_order) std::reverse(todo.begin(), todo.end());
+    has_identities = info.format_version >= 2 && info.identity_status.size() == identity_done.size();
+    if (has_identities)
+      for (std::size_t i = 0; i < identity_done.size(); ++i) identity_done[i] = info.identity_status[i] == 1;
   });
+  RunRows rows;
   long long T = static_cast<long long>(todo.size());
   MPI_Bcast(&T, 1, MPI_LONG_LONG, 0, world);
   todo.resize(T);
   if (T) MPI_Bcast(todo.data(), static_cast<int>(T), MPI_LONG_LONG, 0, world);
-  return todo;
+  MPI_Bcast(&has_identities, 1, MPI_INT, 0, world);
+  if (!identity_done.empty()) MPI_Bcast(identity_done.data(), static_cast<int>(identity_done.size()), MPI_CHAR, 0, world);
+  rows.todo = std::move(todo);
+  rows.has_identities = has_identities;
+  rows.identity_done = std::move(identity_done);
+  return rows;
 }
 
-// ---- identities --------------------------------------------------------------------------
 
-/// Per identity of the spec: "" when it is ready to use, else why its preparation failed.
-using IdentityErrors = std::vector<std::string>;
+// ---- identities --------------------------------------------------------------------------
 
 /// Makes `identity` current on this group (all ranks of the group call it). Returns "" or the
 /// reason it failed (the same on every rank of the group).
@@ -261,38 +280,112 @@ std::string prepare_on_group(sweep::SampleEvaluator& evaluator, const sweep::Ide
   return error;
 }
 
-/// The identities rows `todo` need, each built once: the i-th (in todo order) by group i % G,
-/// into the cache. Collective over `world`; returns every identity's outcome on every rank.
-/// Evaluators without an identity cache skip this (each group prepares what it meets).
-IdentityErrors prepare_identities(sweep::SampleEvaluator& evaluator, const SweepPlan& plan,
-                                  const std::vector<long long>& todo, const GroupLayout& g, MPI_Comm world,
-                                  RankFigures& fig) {
-  IdentityErrors errors(plan.spec.identities.size());
-  if (!evaluator.caches_identities() || plan.cache_dir.empty()) return errors;
-  std::vector<int> needed;
-  std::vector<char> seen(plan.spec.identities.size(), 0);
-  for (long long r : todo) {
-    const int id = plan.samples[r].identity;
-    if (!seen[id]) seen[id] = 1, needed.push_back(id);
+/// Makes the identity of the next sample current on a group. With an identity cache and an
+/// evaluator that uses it, every identity is built once over all groups (IdentityBoard): the
+/// group that claims it builds it into the cache, the others load it; a group that finds its
+/// identity being built elsewhere builds another one the run still needs meanwhile, so
+/// preparations overlap each other and the solves. Without a cache, each group prepares every
+/// identity it meets. Construction and destruction are collective over the world.
+class IdentityPreparer {
+ public:
+  IdentityPreparer(sweep::SampleEvaluator& evaluator, const SweepPlan& plan, RunRows& rows,
+                   sweep::IdentityWriter* writer, const GroupLayout& g, MPI_Comm world, RankFigures& fig)
+      : evaluator_(evaluator), plan_(plan), rows_(rows), writer_(writer), g_(g), fig_(fig),
+        shared_(evaluator.caches_identities() && !plan.cache_dir.empty()),
+        board_(world, static_cast<int>(plan.spec.identities.size())) {
+    std::vector<char> seen(plan.spec.identities.size(), 0);
+    for (long long r : rows.todo) {
+      const int id = plan.samples[r].identity;
+      if (!seen[id]) seen[id] = 1, needed_.push_back(id);
+    }
   }
-  for (std::size_t i = 0; i < needed.size(); ++i) {
-    if (static_cast<int>(i % g.count) != g.index) continue;
-    const auto& identity = plan.spec.identities[needed[i]];
+
+  /// Collective over the group; returns "" or why `identity` cannot be used.
+  std::string make_current(int identity) {
+    if (!shared_) {
+      const std::string error = prepare_on_group(evaluator_, spec(identity), plan_.cache_dir, g_);
+      if (error.empty()) record(identity);
+      return error;
+    }
+    enum Action : int { kLoad, kBuild, kBuildOther, kWait, kRebuildFailed };
+    Timer waited;
+    while (true) {
+      int action = kWait, other = -1;
+      if (g_.leader()) {
+        const IdentityBoard::State st = board_.state(identity);
+        if (st == IdentityBoard::kReady) action = kLoad;
+        else if (st == IdentityBoard::kFailed) action = kRebuildFailed;
+        else if (st == IdentityBoard::kUnclaimed && board_.claim(identity)) action = kBuild;
+        else if ((other = claim_another(identity)) >= 0) action = kBuildOther;
+      }
+      MPI_Bcast(&action, 1, MPI_INT, 0, g_.comm);
+      MPI_Bcast(&other, 1, MPI_INT, 0, g_.comm);
+      if (action == kLoad) {
+        Timer t;
+        const std::string error = prepare_on_group(evaluator_, spec(identity), plan_.cache_dir, g_);
+        fig_.identity_load_seconds += t.seconds();
+        fig_.identities_loaded += 1;
+        return error;
+      }
+      if (action == kBuild) return build(identity);
+      if (action == kRebuildFailed)  // its builder failed: fail here too, with the reason
+        return prepare_on_group(evaluator_, spec(identity), plan_.cache_dir, g_);
+      if (action == kBuildOther) {
+        build(other);
+        continue;
+      }
+      fig_.prepare_wait_seconds += waited.seconds();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      waited.reset();
+    }
+  }
+
+ private:
+  const sweep::IdentitySpec& spec(int identity) const { return plan_.spec.identities[identity]; }
+
+  /// Leader: claims the first identity the run needs, other than `busy`, that nobody claimed.
+  int claim_another(int busy) {
+    for (int id : needed_)
+      if (id != busy && board_.state(id) == IdentityBoard::kUnclaimed && board_.claim(id)) return id;
+    return -1;
+  }
+
+  /// Builds `identity` into the cache on this group, records it, tells the board.
+  std::string build(int identity) {
     Timer t;
-    errors[needed[i]] = prepare_on_group(evaluator, identity, plan.cache_dir, g);
-    fig.identity_build_seconds += t.seconds();
-    fig.identities_prepared += 1;
-    if (g.leader()) log::all("identity %s prepared into %s in %.1f s%s", identity.name.c_str(), plan.cache_dir.c_str(),
-                             t.seconds(), errors[needed[i]].empty() ? "" : " (FAILED)");
+    const std::string error = prepare_on_group(evaluator_, spec(identity), plan_.cache_dir, g_);
+    if (error.empty()) record(identity);
+    if (g_.leader()) {
+      board_.finish(identity, error.empty() ? IdentityBoard::kReady : IdentityBoard::kFailed);
+      log::all("identity %s %s in %.1f s (cache %s)", spec(identity).name.c_str(),
+               error.empty() ? "prepared" : "FAILED", t.seconds(), plan_.cache_dir.c_str());
+    }
+    fig_.identity_build_seconds += t.seconds();
+    fig_.identities_prepared += 1;
+    return error;
   }
-  Timer w;
-  MPI_Barrier(world);
-  fig.prepare_wait_seconds += w.seconds();
-  // Share the outcomes: identity needed[i]'s is known on the leader of group i % G.
-  for (std::size_t i = 0; i < needed.size(); ++i)
-    broadcast_string(errors[needed[i]], static_cast<int>(i % g.count) * g.size, world);
-  return errors;
-}
+
+  /// Records the current identity's rig in /identities once (by the group's leader), unless the
+  /// file already has it (another group may write the same row too: same bytes, harmless).
+  void record(int identity) {
+    if (!writer_ || rows_.identity_done[identity]) return;
+    rows_.identity_done[identity] = 1;
+    if (!g_.leader()) return;
+    Timer t;
+    writer_->write(identity, evaluator_.identity_rig());
+    fig_.hdf5_seconds += t.seconds();
+  }
+
+  sweep::SampleEvaluator& evaluator_;
+  const SweepPlan& plan_;
+  RunRows& rows_;
+  sweep::IdentityWriter* writer_;
+  const GroupLayout& g_;
+  RankFigures& fig_;
+  bool shared_;
+  IdentityBoard board_;
+  std::vector<int> needed_;  ///< identities of the rows to run, in order of first need
+};
 
 // ---- one sample: solve with retries ------------------------------------------------------
 
@@ -406,13 +499,15 @@ struct LoopTotals {
 /// Hands out the rows of `todo` (dynamic: whichever group is free takes the next one), solves
 /// them, writes each done or failed row (group leaders), checkpoints, and reports progress on
 /// rank 0. Collective over `world`; returns this rank's counts.
-LoopTotals run_samples(sweep::SampleEvaluator& evaluator, const SweepPlan& plan, const std::vector<long long>& todo,
-                       const IdentityErrors& identity_errors, const SweepOptions& o, const GroupLayout& g,
+LoopTotals run_samples(sweep::SampleEvaluator& evaluator, const SweepPlan& plan, RunRows& rows,
+                       sweep::IdentityWriter* identity_writer, const SweepOptions& o, const GroupLayout& g,
                        hid_t file, MPI_Comm world, RankFigures& fig) {
+  const std::vector<long long>& todo = rows.todo;
   const long long T = static_cast<long long>(todo.size());
   sweep::RowWriter writer(file);
   WorkQueue queue(world, T);
   Checkpoints checkpoints(file, world, o.checkpoint_every, T);
+  IdentityPreparer identities(evaluator, plan, rows, identity_writer, g, world, fig);
   LoopTotals totals;
   int current_identity = -1;
   std::string identity_error;
@@ -430,14 +525,9 @@ LoopTotals run_samples(sweep::SampleEvaluator& evaluator, const SweepPlan& plan,
     const sweep::Sample& sample = plan.samples[todo[p]];
 
     if (sample.identity != current_identity) {
-      Timer t;
-      identity_error = identity_errors[sample.identity];
-      if (identity_error.empty())
-        identity_error = prepare_on_group(evaluator, plan.spec.identities[sample.identity], plan.cache_dir, g);
+      identity_error = identities.make_current(sample.identity);
       if (!identity_error.empty() && g.leader()) log::all("%s", identity_error.c_str());
       current_identity = sample.identity;
-      fig.identity_load_seconds += t.seconds();
-      fig.identities_loaded += 1;
     }
 
     Timer st;
@@ -625,18 +715,19 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
   fig.evaluator_setup_seconds = t.seconds();
 
   t.reset();
-  const std::vector<long long> todo = rows_to_run(o, plan, layout, run.restart, world);
-  run.todo_at_start = static_cast<long long>(todo.size());
+  RunRows rows = rows_to_run(o, plan, layout, run.restart, world);
+  run.todo_at_start = static_cast<long long>(rows.todo.size());
   if (run.restart) log::info("restart: %lld of %lld rows in this slice still to do", run.todo_at_start, plan.last_row - plan.first_row);
   Timer ot;
   h5::Handle file = open_parallel(o.out, world, false);
   fig.hdf5_open_close_seconds += ot.seconds();
   fig.hdf5_seconds += t.seconds();
 
-  const IdentityErrors identity_errors = prepare_identities(*evaluator, plan, todo, g, world, fig);
-  run.totals = run_samples(*evaluator, plan, todo, identity_errors, o, g, file, world, fig);
+  auto identity_writer = rows.has_identities ? std::make_unique<sweep::IdentityWriter>(file) : nullptr;
+  run.totals = run_samples(*evaluator, plan, rows, identity_writer.get(), o, g, file, world, fig);
 
   Timer ct;
+  identity_writer.reset();  // collective: closes its datasets
   file.reset();
   fig.hdf5_open_close_seconds += ct.seconds();
   fig.hdf5_seconds += ct.seconds();

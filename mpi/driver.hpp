@@ -11,8 +11,9 @@
 // abandon it between retries), flush, and the program exits 75.
 //
 // Identities: an evaluator whose identities are costly (the FEM: fit + activation) gets each
-// identity prepared once, before the samples, by one group (round robin), into the identity
-// cache folder; the groups then only load them. Exit codes: 0 every row of the slice done,
+// identity built once over all groups, into the identity cache folder, by the first group that
+// needs it (mpi/identity_board.hpp); the others load it, and a group that would wait for an
+// identity being built elsewhere builds the next one the run needs meanwhile. Exit codes: 0 every row of the slice done,
 // 3 finished with failed rows (0 with --allow-failures), 75 interrupted (requeue), 1 rows left
 // pending otherwise, 2 bad input (nothing written).
 #include <mpi.h>

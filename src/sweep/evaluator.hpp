@@ -24,6 +24,15 @@ struct ResultsLayout {
   std::vector<std::string> blendshape_names; ///< 52 ARKit names, Apple's order
   int template_version = 0;
   std::string evaluator;                     ///< e.g. "fem" (recorded in /meta)
+  std::vector<std::string> identity_code_names;  ///< C coefficient names of /identities/code
+};
+
+/// An identity's linear rig as the results file records it (/identities): what a learner needs
+/// to compute linear(w) and an identity descriptor without re-running anything.
+struct IdentityRig {
+  RowMatX3d neutral;              ///< V by 3 neutral skin (mm, template topology)
+  std::vector<RowMatX3d> deltas;  ///< 52 entries, each V by 3 (mm), Apple's order
+  Eigen::VectorXd code;           ///< C identity-space coefficients; empty when it has none
 };
 
 /// Every method is collective over the evaluator's group communicator (all ranks of the group
@@ -44,6 +53,8 @@ class SampleEvaluator {
   /// so concurrent builders of one identity are harmless). Throws on failure; the driver then
   /// records that identity's samples as failed.
   virtual void prepare_identity(const IdentitySpec& identity, const std::filesystem::path& cache_dir) = 0;
+  /// The current identity's rig (after prepare_identity); complete on the group's rank 0.
+  virtual IdentityRig identity_rig() = 0;
   /// One solve of the prepared identity. Reports non-convergence in stats (never throws for it).
   virtual fem::SampleResult evaluate(const Sample& sample, const fem::SolveControls& controls) = 0;
 };

@@ -72,6 +72,7 @@ class FemEvaluator final : public SampleEvaluator {
     l.blendshape_names.assign(lhm::arkit_names().begin(), lhm::arkit_names().end());
     l.template_version = lhm::kTemplateVersion;
     l.evaluator = "fem";
+    l.identity_code_names = lhm::identity_mode_names();
     return l;
   }
 
@@ -79,6 +80,7 @@ class FemEvaluator final : public SampleEvaluator {
 
   void prepare_identity(const IdentitySpec& id, const fs::path& cache_dir) override {
     sim_.reset();  // the simulator refers to model_
+    code_ = identity_code(id);
     if (cache_dir.empty()) {
       model_ = build_model(id);
       fem::set_activation_cache_file({});
@@ -109,22 +111,46 @@ class FemEvaluator final : public SampleEvaluator {
     sim_ = std::make_unique<fem::HeadSimulator>(model_, spec_.effects, group_);
   }
 
+  IdentityRig identity_rig() override {
+    if (!sim_) throw std::logic_error("identity_rig() before prepare_identity()");
+    IdentityRig rig;
+    rig.neutral = model_.skin.V;
+    rig.deltas = model_.blendshapes.deltas;
+    rig.code = code_;
+    return rig;
+  }
+
   fem::SampleResult evaluate(const Sample& sample, const fem::SolveControls& controls) override {
     if (!sim_) throw std::logic_error("evaluate() before prepare_identity()");
     return sim_->solve(sample.materials, sample.weights, controls);
   }
 
  private:
+  /// Identity-space coefficients of `id` (procedural identities; the template is all zeros;
+  /// a file identity has none).
+  Eigen::VectorXd identity_code(const IdentitySpec& id) {
+    const Eigen::Index C = static_cast<Eigen::Index>(lhm::identity_mode_names().size());
+    switch (id.kind) {
+      case IdentitySpec::Kind::kTemplate:
+        return Eigen::VectorXd::Zero(C);
+      case IdentitySpec::Kind::kProcedural: {
+        auto& coeffs = coefficients_[{id.seed, id.count}];
+        if (coeffs.empty()) coeffs = lhm::sample_identities(id.seed, id.count);
+        return coeffs.at(id.index);
+      }
+      case IdentitySpec::Kind::kFile:
+        return {};
+    }
+    return {};
+  }
+
   /// The head model of `id`: the template, or the template fitted to the identity's skin.
   lhm::HeadModel build_model(const IdentitySpec& id) {
     switch (id.kind) {
       case IdentitySpec::Kind::kTemplate:
         return template_;
-      case IdentitySpec::Kind::kProcedural: {
-        auto& coeffs = coefficients_[{id.seed, id.count}];
-        if (coeffs.empty()) coeffs = lhm::sample_identities(id.seed, id.count);
-        return lhm::fit_model(template_, lhm::identity_skin(template_, coeffs.at(id.index)), id.name);
-      }
+      case IdentitySpec::Kind::kProcedural:
+        return lhm::fit_model(template_, lhm::identity_skin(template_, identity_code(id)), id.name);
       case IdentitySpec::Kind::kFile: {
         TriMesh skin = read_surface(id.file);
         if (skin.num_vertices() != template_.skin.num_vertices() || skin.F != template_.skin.F)
@@ -141,6 +167,7 @@ class FemEvaluator final : public SampleEvaluator {
   int group_rank_ = 0;
   lhm::HeadModel template_;
   lhm::HeadModel model_;
+  Eigen::VectorXd code_;
   std::unique_ptr<fem::HeadSimulator> sim_;
   std::map<std::pair<std::uint64_t, int>, std::vector<Eigen::VectorXd>> coefficients_;
 };

@@ -174,6 +174,15 @@ void create_results(const std::string& path, const SweepSpec& spec, const std::v
     create_dataset(g, "stats", H5T_IEEE_F64LE, {N, stats_columns().size()}, {kSmallChunkRows, stats_columns().size()}, true);
     create_dataset(g, "reason", reason_type(), {N}, {kSmallChunkRows}, true);
     create_dataset(g, "status", H5T_STD_I8LE, {N}, {kSmallChunkRows}, true);
+
+    // /identities: one row per identity of the spec, written once when it is prepared.
+    h5::Handle ig = h5::ensure_group(f, "identities");
+    const hsize_t I = spec.identities.size(), C = layout.identity_code_names.size();
+    h5::write_strings(ig, "code_names", layout.identity_code_names);
+    create_dataset(ig, "neutral", H5T_IEEE_F32LE, {I, V, 3}, {1, V, 3}, false);
+    create_dataset(ig, "deltas", H5T_IEEE_F32LE, {I, 52, V, 3}, {1, 52, V, 3}, false);
+    create_dataset(ig, "code", H5T_IEEE_F64LE, {I, C}, {1, C}, false);
+    create_dataset(ig, "status", H5T_STD_I8LE, {I}, {I}, true);
     h5::check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush " + tmp);
   }
   fs::rename(tmp, path);
@@ -197,9 +206,10 @@ ResultsInfo inspect_results(const std::string& path) {
     if (h5::read_attr_string(meta, "format", path) != kResultsFormat)
       throw InputError(path, "/meta/format", std::string("expected '") + kResultsFormat + "'");
     const long long version = h5::read_attr_int(meta, "format_version", path);
-    if (version != kResultsFormatVersion)
-      throw InputError(path, "/meta/format_version", "is " + std::to_string(version) + " (this softdeca reads " +
+    if (version < 1 || version > kResultsFormatVersion)
+      throw InputError(path, "/meta/format_version", "is " + std::to_string(version) + " (this softdeca reads 1.." +
                                                          std::to_string(kResultsFormatVersion) + ")");
+    info.format_version = version;
     info.spec_hash = h5::read_attr_string(meta, "spec_hash", path);
     info.num_samples = h5::read_attr_int(meta, "num_samples", path);
     info.num_vertices = static_cast<int>(h5::read_attr_int(meta, "num_vertices", path));
@@ -232,7 +242,73 @@ ResultsInfo inspect_results(const std::string& path) {
   for (auto s : info.status)
     if (s != kPending && s != kDone && s != kFailed)
       throw InputError(path, "/samples/status", "holds values other than 0, 1, 2 (corrupted?)");
+  if (info.format_version >= 2) {
+    h5::Handle ids = open_dataset(f, "identities/status", path);
+    h5::Handle isp(H5Dget_space(ids));
+    hsize_t ni = 0;
+    if (H5Sget_simple_extent_ndims(isp) != 1) throw InputError(path, "/identities/status", "expected 1-D");
+    H5Sget_simple_extent_dims(isp, &ni, nullptr);
+    info.identity_status.resize(ni);
+    if (ni && H5Dread(ids, H5T_NATIVE_INT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, info.identity_status.data()) < 0)
+      throw InputError(path, "/identities/status", "read failed (truncated or corrupted?); left untouched");
+    for (auto s : info.identity_status)
+      if (s != 0 && s != 1) throw InputError(path, "/identities/status", "holds values other than 0, 1 (corrupted?)");
+  }
   return info;
+}
+
+IdentityWriter::IdentityWriter(hid_t file) {
+  neutral_ = h5::Handle(h5::check_id(H5Dopen2(file, "identities/neutral", H5P_DEFAULT), "open /identities/neutral"));
+  deltas_ = h5::Handle(h5::check_id(H5Dopen2(file, "identities/deltas", H5P_DEFAULT), "open /identities/deltas"));
+  code_ = h5::Handle(h5::check_id(H5Dopen2(file, "identities/code", H5P_DEFAULT), "open /identities/code"));
+  status_ = h5::Handle(h5::check_id(H5Dopen2(file, "identities/status", H5P_DEFAULT), "open /identities/status"));
+  h5::Handle space(H5Dget_space(neutral_));
+  hsize_t dims[3] = {0, 0, 0};
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  num_vertices_ = static_cast<int>(dims[1]);
+  h5::Handle cspace(H5Dget_space(code_));
+  hsize_t cdims[2] = {0, 0};
+  H5Sget_simple_extent_dims(cspace, cdims, nullptr);
+  code_size_ = static_cast<int>(cdims[1]);
+}
+
+void IdentityWriter::write(int identity, const IdentityRig& rig) {
+  const std::size_t n = static_cast<std::size_t>(num_vertices_) * 3;
+  if (rig.neutral.rows() != num_vertices_ || rig.deltas.size() != 52)
+    throw std::logic_error("identity rig has " + std::to_string(rig.neutral.rows()) + " vertices and " +
+                           std::to_string(rig.deltas.size()) + " shapes; the file expects " +
+                           std::to_string(num_vertices_) + " and 52");
+  std::vector<float> neutral(n), deltas(52 * n);
+  for (std::size_t k = 0; k < n; ++k) neutral[k] = static_cast<float>(rig.neutral.data()[k]);
+  for (std::size_t i = 0; i < 52; ++i) {
+    if (rig.deltas[i].rows() != num_vertices_) throw std::logic_error("identity rig delta of the wrong size");
+    for (std::size_t k = 0; k < n; ++k) deltas[i * n + k] = static_cast<float>(rig.deltas[i].data()[k]);
+  }
+  // No code (an identity from a file): NaN, as documented.
+  std::vector<double> code(static_cast<std::size_t>(code_size_), std::nan(""));
+  if (rig.code.size() == code_size_) std::copy(rig.code.data(), rig.code.data() + code_size_, code.begin());
+  write_row(neutral_, identity, H5T_NATIVE_FLOAT, neutral.data(), "/identities/neutral");
+  write_row(deltas_, identity, H5T_NATIVE_FLOAT, deltas.data(), "/identities/deltas");
+  if (code_size_ > 0) write_row(code_, identity, H5T_NATIVE_DOUBLE, code.data(), "/identities/code");
+  const std::int8_t written = 1;
+  write_row(status_, identity, H5T_NATIVE_INT8, &written, "/identities/status");
+}
+
+void IdentityWriter::copy_from(hid_t src, int identity) {
+  const std::size_t n = static_cast<std::size_t>(num_vertices_) * 3;
+  std::vector<float> neutral(n), deltas(52 * n);
+  std::vector<double> code(static_cast<std::size_t>(code_size_));
+  std::int8_t written = 0;
+  h5::Handle ne(H5Dopen2(src, "identities/neutral", H5P_DEFAULT)), de(H5Dopen2(src, "identities/deltas", H5P_DEFAULT)),
+      co(H5Dopen2(src, "identities/code", H5P_DEFAULT)), st(H5Dopen2(src, "identities/status", H5P_DEFAULT));
+  read_row(ne, identity, H5T_NATIVE_FLOAT, neutral.data(), "/identities/neutral");
+  read_row(de, identity, H5T_NATIVE_FLOAT, deltas.data(), "/identities/deltas");
+  if (code_size_ > 0) read_row(co, identity, H5T_NATIVE_DOUBLE, code.data(), "/identities/code");
+  read_row(st, identity, H5T_NATIVE_INT8, &written, "/identities/status");
+  write_row(neutral_, identity, H5T_NATIVE_FLOAT, neutral.data(), "/identities/neutral");
+  write_row(deltas_, identity, H5T_NATIVE_FLOAT, deltas.data(), "/identities/deltas");
+  if (code_size_ > 0) write_row(code_, identity, H5T_NATIVE_DOUBLE, code.data(), "/identities/code");
+  write_row(status_, identity, H5T_NATIVE_INT8, &written, "/identities/status");
 }
 
 RowWriter::RowWriter(hid_t file) {
@@ -395,11 +471,21 @@ ResultsInfo merge_results(const std::vector<std::string>& inputs, const std::str
     h5::Handle out = h5::create_file(tmp);
     h5::check(H5Ocopy(first, "meta", out, "meta", H5P_DEFAULT, H5P_DEFAULT), "copy /meta");
     h5::check(H5Ocopy(first, "samples", out, "samples", H5P_DEFAULT, H5P_DEFAULT), "copy /samples");
+    const bool identities = merged.format_version >= 2;
+    if (identities) h5::check(H5Ocopy(first, "identities", out, "identities", H5P_DEFAULT, H5P_DEFAULT), "copy /identities");
     RowWriter writer(out);
     const std::size_t n = static_cast<std::size_t>(merged.num_vertices) * 3;
     std::vector<float> a(n), b(n);
     for (std::size_t k = 1; k < inputs.size(); ++k) {
       h5::Handle src = h5::open_file(inputs[k], false);
+      if (identities && infos[k].format_version >= 2) {
+        IdentityWriter identity_writer(out);
+        for (std::size_t i = 0; i < merged.identity_status.size() && i < infos[k].identity_status.size(); ++i)
+          if (merged.identity_status[i] == 0 && infos[k].identity_status[i] == 1) {
+            identity_writer.copy_from(src, static_cast<int>(i));
+            merged.identity_status[i] = 1;
+          }
+      }
       h5::Handle sp(H5Dopen2(src, "samples/positions", H5P_DEFAULT)), op(H5Dopen2(out, "samples/positions", H5P_DEFAULT));
       for (long long row = 0; row < merged.num_samples; ++row) {
         const auto s = infos[k].status[row];

@@ -19,7 +19,9 @@
 namespace softdeca::sweep {
 
 inline constexpr const char* kResultsFormat = "softdeca-sweep-results";
-inline constexpr long long kResultsFormatVersion = 1;
+/// 2: adds /identities (each identity's neutral skin, 52 deltas and identity-space code).
+/// Readers accept 1 and 2; this softdeca writes 2.
+inline constexpr long long kResultsFormatVersion = 2;
 inline constexpr std::size_t kReasonLength = 128;  ///< bytes of /samples/reason entries
 
 /// /samples/status values.
@@ -47,9 +49,12 @@ void create_results(const std::string& path, const SweepSpec& spec, const std::v
 /// Header and status column of an existing results file.
 struct ResultsInfo {
   std::string spec_hash;
+  long long format_version = 0;
   long long num_samples = 0;
   int num_vertices = 0;
   std::vector<std::int8_t> status;
+  /// /identities/status per identity (1 written, 0 not yet); empty for a version-1 file.
+  std::vector<std::int8_t> identity_status;
   long long count(RowStatus s) const;
 };
 /// Open read-only and validate (is a softdeca results file, not truncated, readable status).
@@ -72,6 +77,20 @@ class RowWriter {
   h5::Handle positions_, linear_, stats_, reason_, status_;
   int num_vertices_ = 0;
   std::size_t num_stats_ = 0;
+};
+
+/// Writes /identities rows (format 2): neutral, deltas and code of identity `i`, then its status.
+/// Independent I/O like RowWriter (one rank per identity).
+class IdentityWriter {
+ public:
+  explicit IdentityWriter(hid_t file);
+  void write(int identity, const IdentityRig& rig);
+  /// Copy identity `i` of `src` (a format-2 file of the same spec) into this file.
+  void copy_from(hid_t src, int identity);
+
+ private:
+  h5::Handle neutral_, deltas_, code_, status_;
+  int num_vertices_ = 0, code_size_ = 0;
 };
 
 /// ParaView/VisIt sidecar: an XDMF temporal collection with one triangle grid per sample whose

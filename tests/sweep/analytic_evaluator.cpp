@@ -60,6 +60,25 @@ class AnalyticEvaluator final : public SampleEvaluator {
     base_.col(2) *= az;
   }
 
+  /// Shape i's smooth offset field at x (the identity's "blendshape" i).
+  static Eigen::RowVector3d offset(const Eigen::RowVector3d& x, int i) {
+    const double phase = 0.37 * i;
+    return {std::sin(x(1) / 20 + phase), std::cos(x(0) / 25 - phase), std::sin(x(2) / 30 + 2 * phase)};
+  }
+  RowMatX3d field(int i) const {
+    RowMatX3d d(base_.rows(), 3);
+    for (Eigen::Index v = 0; v < base_.rows(); ++v) d.row(v) = offset(base_.row(v), i);
+    return d;
+  }
+
+  IdentityRig identity_rig() override {
+    IdentityRig rig;
+    rig.neutral = base_;
+    rig.deltas.reserve(52);
+    for (int i = 0; i < 52; ++i) rig.deltas.push_back(field(i));
+    return rig;
+  }
+
   fem::SampleResult evaluate(const Sample& s, const fem::SolveControls& c) override {
     Timer t;
     ++evaluations_;
@@ -88,13 +107,8 @@ class AnalyticEvaluator final : public SampleEvaluator {
     for (int v = first; v < last; ++v) {
       const Eigen::RowVector3d x = base_.row(v);
       Eigen::RowVector3d d = Eigen::RowVector3d::Zero();
-      for (int i = 0; i < 52; ++i) {
-        const double w = s.weights[i];
-        if (w == 0) continue;
-        const double phase = 0.37 * i;
-        d += w * Eigen::RowVector3d(std::sin(x(1) / 20 + phase), std::cos(x(0) / 25 - phase),
-                                    std::sin(x(2) / 30 + 2 * phase));
-      }
+      for (int i = 0; i < 52; ++i)
+        if (s.weights[i] != 0) d += s.weights[i] * offset(x, i);
       lin.row(v) = x + d;
       // "Physics": stiffer tissue moves less, strength scales the activation, nu swells.
       double g = k / (1 + 0.05 * E + 0.01 * Em);

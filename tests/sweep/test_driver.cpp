@@ -153,6 +153,28 @@ TEST(SweepDriver, CompleteRunRecordsFailuresAndRetries) {
   EXPECT_EQ(summary["failures"].size(), static_cast<std::size_t>(expect_failed));
   EXPECT_TRUE(fs::exists(shared_dir() + "/full.xmf"));
   EXPECT_EQ(summary["exit_code"].get<int>(), kExitOk);  // failures allowed
+  // Format 2: every identity's rig is recorded, and linear(w) = neutral + sum_s w_s deltas_s
+  // reproduces /samples/linear of a done row.
+  EXPECT_EQ(info.format_version, 2);
+  EXPECT_EQ(info.identity_status, std::vector<std::int8_t>(2, 1));
+  const auto neutral = read_f32("full.h5", "identities/neutral");
+  const auto deltas = read_f32("full.h5", "identities/deltas");
+  const auto linear = read_f32("full.h5", "samples/linear");
+  const auto weights = h5::read_matrix_d(f, "samples/weights", "");
+  const auto identity = h5::read_matrix_i(f, "samples/identity", "");
+  const std::size_t n = neutral.size() / 2;
+  ASSERT_EQ(deltas.size(), 2 * 52 * n);
+  for (long long r : {3LL, 30LL}) {
+    ASSERT_EQ(info.status[r], sweep::kDone);
+    const std::size_t id = static_cast<std::size_t>(identity(r, 0));
+    double worst = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      double x = neutral[id * n + k];
+      for (int sh = 0; sh < 52; ++sh) x += weights(r, sh) * deltas[(id * 52 + sh) * n + k];
+      worst = std::max(worst, std::abs(x - linear[r * n + k]));
+    }
+    EXPECT_LT(worst, 1e-3) << "row " << r;  // float32 storage of neutral and deltas
+  }
 }
 
 // A run that finished with failed rows exits 3 unless failures are allowed; the summary says so.
@@ -175,7 +197,7 @@ TEST(SweepDriver, ReverseOrderGivesTheSameRows) {
 }
 
 // With an identity cache each identity is built once over all groups (here 2 groups, 2
-// identities), before the samples; the rows equal the uncached run's.
+// identities); the rows equal the uncached run's.
 TEST(SweepDriver, CachedIdentitiesAreBuiltOnceOverAllGroups) {
   sweep::testing::AnalyticOptions a;
   a.cache_identities = true;
@@ -190,7 +212,6 @@ TEST(SweepDriver, CachedIdentitiesAreBuiltOnceOverAllGroups) {
   if (world_rank() == 0) {
     const Json s = read_json(mpi::summary_path(shared_dir() + "/cached.h5"));
     EXPECT_EQ(s["identities_prepared"].get<double>(), 2.0);
-    for (const auto& r : s["per_rank"]) EXPECT_EQ(r["identities_prepared"].get<double>(), 1.0) << r.dump();
   }
   // A second run finds both in the cache and builds nothing.
   const int again = sweep::testing::identity_builds();
@@ -282,4 +303,6 @@ TEST(SweepDriver, SlicesMergeToTheSingleRun) {
     sweep::merge_results({shared_dir() + "/s0.h5", shared_dir() + "/s1.h5"}, shared_dir() + "/merged.h5");
   }
   expect_same_results(reference(), "merged.h5");
+  if (world_rank() == 0)  // the identities come along (each slice recorded those it met)
+    EXPECT_EQ(sweep::inspect_results(shared_dir() + "/merged.h5").identity_status, std::vector<std::int8_t>(2, 1));
 }
