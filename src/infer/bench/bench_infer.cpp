@@ -1,0 +1,148 @@
+// Per-frame cost of the inference library at the default skin's size (V = 24,837), K = 32, rig
+// deltas 3.5 % non-zero (synthetic: the library cannot read the simulator's files).
+//   bench_infer [--benchmark_out=infer.json --benchmark_out_format=json]
+// Compare ratios within one run: evaluate / rig alone (sparse) is the figure of merit.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include "../tests/synthetic_model.hpp"
+#include "softdeca/infer/rig.hpp"
+
+using namespace softdeca::infer;
+
+namespace {
+
+// support: share of vertices where the correction basis is non-zero (1 = dense basis);
+// window: share of vertices each basis vector spans (1 = all).
+std::shared_ptr<const Model> model_with(double support, double window, CorrectionKernel kernel) {
+  testing::SyntheticSpec spec;
+  spec.V = 24837;
+  spec.K = 32;
+  spec.d_id = 16;
+  spec.d_mat = 8;
+  spec.hyper_hidden = 64;
+  spec.main_hidden = 64;
+  spec.rig_density = 0.035;
+  spec.corr_support = support;
+  spec.corr_window = window;
+  return Model::from_file(testing::synthetic_model(spec), "synthetic", kernel);
+}
+
+// The dense basis (the worst case), a basis zero outside 25 % of the vertices, and bases whose
+// every vector spans its own 10 % or 5 % of the vertices.
+const std::shared_ptr<const Model>& dense_model() {
+  static const auto m = model_with(1.0, 1.0, CorrectionKernel::automatic);
+  return m;
+}
+const std::shared_ptr<const Model>& local_model() {
+  static const auto m = model_with(0.25, 1.0, CorrectionKernel::automatic);
+  return m;
+}
+const std::shared_ptr<const Model>& window_model() {
+  static const auto m = model_with(1.0, 0.1, CorrectionKernel::automatic);
+  return m;
+}
+const std::shared_ptr<const Model>& window5_model() {
+  static const auto m = model_with(1.0, 0.05, CorrectionKernel::automatic);
+  return m;
+}
+const std::shared_ptr<const Model>& window_model_dense_kernel() {
+  static const auto m = model_with(1.0, 0.1, CorrectionKernel::dense);
+  return m;
+}
+
+std::vector<float> frame_weights() {
+  testing::Random rnd(1);
+  std::vector<float> w(52);
+  for (auto& x : w) x = rnd.uniform(0.0f, 1.0f);  // every shape active: the worst case
+  return w;
+}
+
+void BM_Evaluate(benchmark::State& state, const std::shared_ptr<const Model>& (*which)()) {
+  Context ctx(which());
+  const auto w = frame_weights();
+  for (auto _ : state) benchmark::DoNotOptimize(ctx.evaluate(w));
+  state.counters["V"] = double(ctx.model().num_vertices());
+  state.counters["support"] = double(ctx.model().correction_support().size()) / ctx.model().num_vertices();
+  state.counters["density"] = ctx.model().correction_density();
+  state.counters["kernel"] = double(int(ctx.model().correction_kernel()));
+}
+BENCHMARK_CAPTURE(BM_Evaluate, dense_correction, dense_model)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Evaluate, support_25pct, local_model)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Evaluate, windows_10pct_sparse, window_model)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Evaluate, windows_5pct_sparse, window5_model)->Unit(benchmark::kMillisecond);
+
+void BM_RigSparse(benchmark::State& state) {
+  Context ctx(dense_model());
+  const auto w = frame_weights();
+  std::vector<float> out(3 * ctx.model().num_vertices());
+  for (auto _ : state) {
+    ctx.linear_rig_sparse(w.data(), out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["density"] = ctx.rig_density();
+}
+BENCHMARK(BM_RigSparse)->Unit(benchmark::kMillisecond);
+
+// x = N0 + D^T w with the deltas as one dense 3V by 52 column-major matrix (a GEMV).
+void BM_RigDense(benchmark::State& state) {
+  const ModelFile& f = dense_model()->file();
+  const Eigen::Map<const Eigen::MatrixXf> D(f.rig_deltas.data(), f.rig_deltas.cols(), f.rig_deltas.rows());
+  const auto wv = frame_weights();
+  const Eigen::Map<const Eigen::VectorXf> w(wv.data(), 52);
+  Eigen::VectorXf out(D.rows());
+  for (auto _ : state) {
+    out = f.rig_neutral;
+    out.noalias() += D * w;
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(BM_RigDense)->Unit(benchmark::kMillisecond);
+
+void BM_Correction(benchmark::State& state, const std::shared_ptr<const Model>& (*which)()) {
+  Context ctx(which());
+  const auto w = frame_weights();
+  std::vector<float> out(3 * ctx.model().num_vertices(), 0.0f);
+  for (auto _ : state) {
+    ctx.add_correction(ctx.correction_coefficients(w.data()), out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK_CAPTURE(BM_Correction, dense, dense_model)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Correction, support_25pct, local_model)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Correction, windows_10pct_sparse, window_model)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Correction, windows_10pct_dense_kernel, window_model_dense_kernel)->Unit(benchmark::kMillisecond);
+
+void BM_SetIdentity(benchmark::State& state) {
+  Context ctx(dense_model());
+  const ModelFile& f = dense_model()->file();
+  for (auto _ : state) ctx.set_identity(f.rig_neutral, f.rig_deltas);
+}
+BENCHMARK(BM_SetIdentity)->Unit(benchmark::kMillisecond);
+
+void BM_SetMaterial(benchmark::State& state) {
+  Context ctx(dense_model());
+  std::vector<double> p(ctx.material());
+  for (auto _ : state) {
+    p[0] += 1e-3;
+    ctx.set_material(p);
+  }
+}
+BENCHMARK(BM_SetMaterial)->Unit(benchmark::kMillisecond);
+
+void BM_Load(benchmark::State& state) {
+  const std::string path = "/tmp/bench_infer_model.sdm";
+  dense_model()->file().write(path);
+  for (auto _ : state) benchmark::DoNotOptimize(Model::load(path));
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  std::fseek(f, 0, SEEK_END);
+  state.counters["file_MB"] = double(std::ftell(f)) / 1e6;
+  std::fclose(f);
+  std::remove(path.c_str());
+}
+BENCHMARK(BM_Load)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,63 @@
+// softdeca-animate on the real Live Link Face take (skipped when the shared data is absent).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "synthetic_model.hpp"
+
+namespace fs = std::filesystem;
+
+#ifdef SOFTDECA_ANIMATE_EXE
+namespace {
+
+int run(const std::string& args, const fs::path& log) {
+  const int rc = std::system((std::string(SOFTDECA_ANIMATE_EXE) + " " + args + " > " + log.string() + " 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace
+
+TEST(InferAnimate, LiveLinkFaceTakeToObjFrames) {
+  const fs::path csv = fs::path(SOFTDECA_INFER_SOURCE_DIR) / "../../../shared/data/external/MySlate_3_Jason_Millers_iPhone.csv";
+  if (!fs::exists(csv)) GTEST_SKIP() << "absent: " << csv;
+  const fs::path dir = fs::temp_directory_path() / ("softdeca_infer_animate_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  softdeca::infer::testing::synthetic_model(softdeca::infer::testing::SyntheticSpec{}).write((dir / "m.sdm").string());
+
+  ASSERT_EQ(run((dir / "m.sdm").string() + " " + csv.string() + " --out " + (dir / "obj").string() +
+                    " --stride 100 --frames 3", dir / "log"), 0) << slurp(dir / "log");
+  const std::string log = slurp(dir / "log");
+  EXPECT_NE(log.find("9 head/eye rotation columns ignored"), std::string::npos) << log;
+  EXPECT_NE(log.find("3 frames, 500 vertices: evaluate"), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(dir / "obj/frame_000002.obj"));
+  EXPECT_FALSE(fs::exists(dir / "obj/frame_000003.obj"));
+  const std::string obj = slurp(dir / "obj/frame_000000.obj");
+  EXPECT_EQ(std::count(obj.begin(), obj.end(), 'v'), 500);
+  EXPECT_EQ(std::count(obj.begin(), obj.end(), 'f'), 500);
+
+  // a weight out of 0..1 is bad input naming line and column
+  std::string take = slurp(csv);
+  const auto second_line = take.find('\n') + 1;
+  const auto third_cell = take.find(',', take.find(',', second_line) + 1) + 1;
+  take.replace(third_cell, take.find(',', third_cell) - third_cell, "1.5");
+  std::ofstream(dir / "bad.csv") << take;
+  EXPECT_EQ(run((dir / "m.sdm").string() + " " + (dir / "bad.csv").string() + " --out " + (dir / "bad").string(),
+                dir / "log2"), 2);
+  EXPECT_NE(slurp(dir / "log2").find("line 2, column 3 (EyeBlinkLeft): weight 1.5 (expected 0..1)"), std::string::npos)
+      << slurp(dir / "log2");
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  fs::remove_all(dir);
+}
+#endif
