@@ -25,7 +25,7 @@
 #include "core/timer.hpp"
 #include "mpi/identity_board.hpp"
 #include "mpi/parallel_h5.hpp"
-#include "mpi/rank0.hpp"
+#include "core/rank0.hpp"
 #include "mpi/signals.hpp"
 #include "mpi/work_queue.hpp"
 #include "sweep/results.hpp"

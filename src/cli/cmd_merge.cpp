@@ -1,7 +1,7 @@
 // softdeca merge A.h5 B.h5 ... --out ALL.h5: join results files of one spec (job-array slices,
 // partial runs) into one file equal to a single run's. Also: softdeca sweep-status FILE.
 // Both work on rank 0 only (serial HDF5); under mpirun the other ranks wait for its outcome, and
-// an error on rank 0 reaches every rank (mpi::rank0_check), so all exit with its code.
+// an error on rank 0 reaches every rank (rank0_check), so all exit with its code.
 #include <mpi.h>
 
 #include <cstdio>
@@ -12,7 +12,7 @@
 #include "core/log.hpp"
 #include "core/summary.hpp"
 #include "mpi/driver.hpp"
-#include "mpi/rank0.hpp"
+#include "core/rank0.hpp"
 #include "sweep/results.hpp"
 
 namespace fs = std::filesystem;
@@ -23,7 +23,7 @@ void register_merge(Registrar& r) {
   static std::vector<std::string> inputs;
   static std::string out;
   CLI::App* sub = r.add("merge", "join sweep results files of one spec into one", [] {
-    mpi::rank0_check(MPI_COMM_WORLD, [] {
+    rank0_check(MPI_COMM_WORLD, [] {
       if (fs::is_directory(out)) throw InputError(out, "--out", "is a directory (expected FILE.h5)");
       if (fs::path(out).has_parent_path()) fs::create_directories(fs::path(out).parent_path());
       const sweep::ResultsInfo m = sweep::merge_results(inputs, out);
@@ -57,7 +57,7 @@ void register_merge(Registrar& r) {
   static bool done_only = false;
   CLI::App* st = r.add("sweep-status", "print the row counts of a sweep results file as JSON", [] {
     int code = kExitOk;
-    mpi::rank0_check(MPI_COMM_WORLD, [&code] {
+    rank0_check(MPI_COMM_WORLD, [&code] {
       const sweep::ResultsInfo info = sweep::inspect_results(status_file);
       Json j;
       j["file"] = status_file;

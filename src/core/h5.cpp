@@ -192,8 +192,12 @@ std::vector<std::string> read_strings(hid_t loc, const std::string& name, const 
   if (!exists(loc, name)) throw InputError(file, name, "dataset missing");
   Handle ds(H5Dopen2(loc, name.c_str(), H5P_DEFAULT));
   Handle space(H5Dget_space(ds));
+  // One dimension only: the dims query below writes one entry per dimension.
+  if (H5Sget_simple_extent_ndims(space) != 1) throw InputError(file, name, "expected a 1-D list of strings");
   hsize_t n = 0;
   H5Sget_simple_extent_dims(space, &n, nullptr);
+  Handle file_type(H5Dget_type(ds));
+  if (H5Tget_class(file_type) != H5T_STRING) throw InputError(file, name, "expected strings");
   Handle type(H5Tcopy(H5T_C_S1));
   H5Tset_size(type, H5T_VARIABLE);
   std::vector<char*> ptrs(n, nullptr);

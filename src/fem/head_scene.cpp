@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/mesh_io.hpp"
+#include "core/rank0.hpp"
 #include "core/summary.hpp"
 #include "core/timer.hpp"
 #include "fem/activation.hpp"
@@ -197,8 +198,8 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   const HeadScene sc = parse_head_scene(table, scene_file);  // every input error before any work
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  std::optional<StagedOutput> staged;  // rank 0 writes
-  if (rank == 0) staged.emplace(out_dir);
+  std::optional<StagedOutput> staged;  // rank 0 writes; a bad --out reaches every rank
+  rank0_check(comm, [&] { staged.emplace(out_dir); });
   Json summary;
   summary["kind"] = "head";
   summary["scene"] = scene_file.string();

@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/mesh_io.hpp"
+#include "core/rank0.hpp"
 #include "core/summary.hpp"
 #include "fem/head_scene.hpp"
 #include "fem/nonlinear_solver.hpp"
@@ -342,6 +344,10 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
   ElasticModel model = build_model(sc, &loads);
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
+  // The output folder is checked (and staged) before the solve: a bad --out costs no computation
+  // and reaches every rank.
+  std::optional<StagedOutput> staged;
+  rank0_check(comm, [&] { staged.emplace(out_dir); });
   log::info("simulate: %d nodes, %d tets, %zu Dirichlet sets", model.mesh.num_nodes(), model.mesh.num_tets(),
             model.dirichlet.size());
   NonlinearSolver solver(model, comm);
@@ -359,11 +365,10 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
   const bool valid = state_is_valid(converged, finite, inverted);
   const std::string why = invalid_reason(converged, finite, inverted);
   if (rank == 0) {
-    StagedOutput staged(out_dir);
     TetMesh deformed = model.mesh;
     for (int i = 0; i < deformed.num_nodes(); ++i) deformed.V.row(i) += u.segment<3>(3 * i).transpose();
     std::vector<double> region(sc.mesh.region.begin(), sc.mesh.region.end());
-    write_vtu(staged.path("deformed.vtu"), deformed,
+    write_vtu(staged->path("deformed.vtu"), deformed,
               {{"det_F", 1, detF}, {"energy_density", 1, psi}, {"region", 1, region}},
               {{"displacement", 3, std::vector<double>(u.data(), u.data() + u.size())}});
     Json j;
@@ -384,8 +389,8 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
     Json r = Json::object();
     for (const auto& [name, f] : reactions) r[name] = {f.x(), f.y(), f.z()};
     j["reaction_force_N"] = r;
-    write_json_atomic(staged.path("summary.json"), j);
-    staged.commit();
+    write_json_atomic(staged->path("summary.json"), j);
+    staged->commit();
   }
   if (converged && !valid) log::warn("simulate: converged, but NOT valid (%s): exit code 1", why.c_str());
   return valid ? kExitOk : kExitFailure;

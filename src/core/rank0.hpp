@@ -9,7 +9,7 @@
 
 #include "core/error.hpp"
 
-namespace softdeca::mpi {
+namespace softdeca {
 
 /// Runs `work` on rank 0 and broadcasts the outcome; collective over `comm`. If it threw, every
 /// rank throws: InputError (exit 2) for an InputError, std::runtime_error (exit 1) for any other
@@ -39,4 +39,4 @@ void rank0_check(MPI_Comm comm, F&& work) {
   throw std::runtime_error("(see rank 0)");
 }
 
-}  // namespace softdeca::mpi
+}  // namespace softdeca
