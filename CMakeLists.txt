@@ -51,6 +51,8 @@ add_subdirectory(src/lhm)
 add_subdirectory(src/fem)
 add_subdirectory(src/sweep)
 add_subdirectory(mpi)
+add_subdirectory(src/infer)  # Eigen only, no simulator target; its tests: labels infer, unit
+add_subdirectory(src/train)
 add_subdirectory(src/cli)
 
 if(SOFTDECA_BUILD_TESTS)

@@ -22,6 +22,8 @@ packages=(
   # OpenBLAS as the system BLAS: MUMPS/PETSc dense kernels run 4-7x faster than with netlib BLAS.
   # This changes the BLAS of every program on the machine (Debian alternatives).
   libopenblas0-pthread
+  # Training (src/train: libtorch, CPU) and the eval chart (jobs/plot_eval.py).
+  libtorch-dev python3-matplotlib
 )
 
 missing=()

@@ -11,6 +11,8 @@ void register_blendshapes(Registrar& r);
 void register_simulate(Registrar& r);
 void register_sweep(Registrar& r);
 void register_merge(Registrar& r);
+void register_train(Registrar& r);
+void register_eval(Registrar& r);
 
 void register_all(Registrar& r) {
   register_info(r);
@@ -21,6 +23,8 @@ void register_all(Registrar& r) {
   register_simulate(r);
   register_sweep(r);
   register_merge(r);
+  register_train(r);
+  register_eval(r);
 }
 
 }  // namespace softdeca::cli

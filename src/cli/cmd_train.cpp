@@ -1,0 +1,41 @@
+// softdeca train: the hypernetwork (and its MLP baseline) from sweep results; writes MODEL_DIR
+// with model.sdm, summary.json and training_curve.csv (docs/training.md).
+#include <string>
+#include <vector>
+
+#include "cli/command.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/summary.hpp"
+#include "train/config.hpp"
+#include "train/dataset.hpp"
+#include "train/trainer.hpp"
+
+namespace softdeca::cli {
+
+void register_train(Registrar& r) {
+  static std::vector<std::string> inputs;
+  static std::string out, config;
+  CLI::App* sub = r.add("train", "train the hypernetwork on sweep results (writes MODEL_DIR/model.sdm)", [] {
+    const train::TrainConfig cfg = train::read_train_config(config);
+    const train::Dataset ds = train::load_results(inputs);
+    StagedOutput staged(out);
+    std::string created_by = "softdeca train";
+    for (const auto& f : inputs) created_by += " " + f;
+    if (!config.empty()) created_by += " --config " + config;
+    train::TrainResult result = train::train_model(ds, cfg, created_by);
+    result.summary["config"] = config.empty() ? Json(nullptr) : Json(config);
+    train::write_model_dir(result, staged.staging());
+    staged.commit();
+    const auto& val = result.summary["errors_mm"]["validation"];
+    log::info("train: validation mean error %.4f mm (hypernet), %.4f mm (baseline), %.4f mm (linear rig) -> %s",
+              val["hypernet"]["mean_mm"].get<double>(), val["baseline"]["mean_mm"].get<double>(),
+              val["linear"]["mean_mm"].get<double>(), out.c_str());
+    return kExitOk;
+  });
+  sub->add_option("results", inputs, "sweep results files (.h5) of one template topology")->required();
+  sub->add_option("--out", out, "model folder (model.sdm, summary.json, training_curve.csv)")->required();
+  sub->add_option("--config", config, "training options (TOML; keys in docs/training.md)");
+}
+
+}  // namespace softdeca::cli

@@ -1,0 +1,56 @@
+#pragma once
+// Vertex error figures, face regions, coloured error meshes (PLY) and the evaluation of a model
+// file on rows of a data set. Torch-free.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/summary.hpp"
+#include "train/dataset.hpp"
+#include "train/model_file.hpp"
+
+namespace softdeca::train {
+
+/// mean, 95th percentile (nearest rank) and max of a set of per-vertex errors (mm).
+struct ErrorStats {
+  double mean = 0, p95 = 0, max = 0;
+  long long count = 0;
+  Json json() const;
+};
+ErrorStats error_stats(std::vector<double> errors);
+
+/// Per-vertex Euclidean errors |x_v - y_v| of two flattened 3V position vectors (mm).
+template <class A, class B>
+void vertex_errors(const A& x, const B& y, std::vector<double>& out) {
+  for (Eigen::Index v = 0; v < x.size() / 3; ++v) {
+    const double dx = double(x(3 * v)) - double(y(3 * v)), dy = double(x(3 * v + 1)) - double(y(3 * v + 1)),
+                 dz = double(x(3 * v + 2)) - double(y(3 * v + 2));
+    out.push_back(std::sqrt(dx * dx + dy * dy + dz * dz));
+  }
+}
+
+/// Face regions by position bands of the neutral skin (template axes: x left-right, y up, z to
+/// the front), with u = (y - y_min) / (y_max - y_min), s = |x - x_mid| / (x half width) and the
+/// front = z above the middle of the z range:
+///   neck u < 0.2;  back (not front, u >= 0.2);  chin 0.2 <= u < 0.3;  mouth 0.3 <= u < 0.42, s < 0.35;
+///   nose 0.42 <= u < 0.58, s < 0.15;  cheeks 0.3 <= u < 0.58 otherwise;  eyes 0.58 <= u < 0.7;
+///   forehead u >= 0.7.
+/// An approximation for the report (the results file carries no landmark regions).
+const std::vector<std::string>& region_names();
+std::vector<int> vertex_regions(const Eigen::VectorXf& neutral);  ///< V region indices
+
+/// ASCII PLY of the mesh with per-vertex colours (blue 0 -> red at `colour_max` mm and above)
+/// and the error as a float property `error_mm`.
+void write_error_ply(const std::filesystem::path& path, const Eigen::VectorXf& positions, const MatX3i& faces,
+                     const std::vector<double>& vertex_error, double colour_max);
+
+/// Evaluates `model` on `rows` of `ds` against the FEM positions, next to the linear rig: per
+/// row theta = H([z_id(neutral of the row's identity), z_mat(params)]), c = f_theta(w),
+/// x = linear + corr_mean + sum_k c_k corr_basis_k. Writes into `dir`: errors_model.ply,
+/// errors_linear.ply (neutral of the first evaluated identity coloured by the mean error over
+/// rows), regions.csv; runs jobs/plot_eval.py for errors.png when python3 with matplotlib is
+/// there. Returns the figures (overall, per region, the PNG's status).
+Json evaluate_rows(const SdmModel& model, const Dataset& ds, const std::vector<long long>& rows,
+                   const std::filesystem::path& dir);
+
+}  // namespace softdeca::train

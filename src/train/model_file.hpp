@@ -1,0 +1,73 @@
+#pragma once
+// The inference model file (.sdm, format version 1; byte layout in docs/training.md and the
+// inference library's docs): the trainer's own writer, a validating reader and a reference
+// evaluation in double precision (what `softdeca eval` and the tests run). Torch-free.
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "train/dataset.hpp"
+
+namespace softdeca::train {
+
+/// Activation codes of the file.
+enum class Activation : std::uint32_t { identity = 0, relu = 1, tanh = 2, silu = 3 };
+Activation activation_from_name(const std::string& name);  ///< "identity", "relu", "tanh", "silu"
+const char* activation_name(Activation a);
+
+/// y = act(W x + b).   W  out by in,  b  out
+struct DenseLayer {
+  Activation activation = Activation::identity;
+  MatXf W;
+  Eigen::VectorXf b;
+};
+/// A layer of the per-frame network (its W and b come from theta).
+struct LayerShape {
+  std::uint32_t in = 0, out = 0;
+  Activation activation = Activation::identity;
+};
+
+/// Everything a model file holds; "3V" vectors are flattened V by 3.
+struct SdmModel {
+  std::string meta_json;         ///< META: UTF-8 JSON object
+  std::uint32_t num_vertices = 0;
+  MatX3i faces;                  ///< F by 3
+  Eigen::VectorXf rig_neutral;   ///< 3V
+  MatXf rig_deltas;              ///< 52 by 3V
+  Eigen::VectorXf idpca_mean;    ///< 3V
+  MatXf idpca_basis;             ///< D_id by 3V
+  Eigen::VectorXf idpca_scale;   ///< D_id
+  Eigen::VectorXd matnorm_offset, matnorm_scale;  ///< D_mat each
+  Eigen::VectorXf corr_mean;     ///< 3V
+  MatXf corr_basis;              ///< K by 3V
+  std::vector<DenseLayer> hyper; ///< z (D_id + D_mat) -> theta
+  std::vector<LayerShape> main;  ///< w (52) -> c (K)
+
+  std::uint32_t d_id() const { return static_cast<std::uint32_t>(idpca_basis.rows()); }
+  std::uint32_t d_mat() const { return static_cast<std::uint32_t>(matnorm_offset.size()); }
+  std::uint32_t k() const { return static_cast<std::uint32_t>(corr_basis.rows()); }
+  std::size_t theta_size() const;
+  /// Throws std::runtime_error naming section and field if sizes or values are inconsistent.
+  void validate(const std::string& where) const;
+};
+
+/// Writes `m` (validated first) to `path` (little-endian, PATH.tmp renamed when complete).
+void write_sdm(const std::string& path, const SdmModel& m);
+/// Reads and validates; InputError(path, section/field, ...) on anything wrong.
+SdmModel read_sdm(const std::string& path);
+
+/// Reference evaluation of a model (double arithmetic on the file's float values).
+///   z_id   D_id  from a neutral (3V):  z_k = ((x - mean) . basis_k) / scale_k
+///   z_mat  D_mat from parameters p:    z_j = (p_j - offset_j) / scale_j
+///   theta  = H([z_id, z_mat]);  c = f_theta(w)  (K);  d = corr_mean + sum_k c_k corr_basis_k
+Eigen::VectorXd identity_code(const SdmModel& m, const Eigen::VectorXf& neutral);
+Eigen::VectorXd material_code(const SdmModel& m, const Eigen::VectorXd& params);
+Eigen::VectorXd hyper_theta(const SdmModel& m, const Eigen::VectorXd& z);
+Eigen::VectorXd main_coefficients(const SdmModel& m, const Eigen::VectorXd& theta, const Eigen::VectorXd& w);
+Eigen::VectorXd correction(const SdmModel& m, const Eigen::VectorXd& c);  ///< 3V
+/// act(x) elementwise.
+Eigen::VectorXd activate(Activation a, Eigen::VectorXd x);
+
+}  // namespace softdeca::train

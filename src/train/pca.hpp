@@ -1,0 +1,28 @@
+#pragma once
+// Principal component analysis of a few long rows (n rows of d = 3V columns, n << d) through the
+// n by n Gram matrix. Torch-free.
+#include <Eigen/Core>
+
+namespace softdeca::train {
+
+/// mean, basis and variances of the leading components.
+///   mean       d
+///   basis      k by d, orthonormal rows (principal directions)
+///   variances  k eigenvalues of the covariance (divided by n), descending
+struct Pca {
+  Eigen::VectorXd mean;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> basis;
+  Eigen::VectorXd variances;
+  double total_variance = 0;  ///< trace of the covariance (all components)
+  double explained() const { return total_variance > 0 ? variances.sum() / total_variance : 1.0; }
+};
+
+/// PCA of the rows of X (n by d). With Xc = X - 1 mean^T and the Gram matrix G = Xc Xc^T
+/// (n by n) = U Lambda U^T, the principal directions are b_k = Xc^T u_k / sqrt(lambda_k) and the
+/// covariance eigenvalues lambda_k / n. Keeps the smallest k whose variances reach
+/// `variance_fraction` of the total, at most `max_components`, and never components with
+/// lambda_k <= 1e-10 lambda_max (numerical null space). max_components = 0 gives k = 0.
+Pca pca_gram(const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& X,
+             int max_components, double variance_fraction);
+
+}  // namespace softdeca::train

@@ -1,0 +1,304 @@
+// softdeca train: from usable rows to a model file (see trainer.hpp and docs/training.md).
+#include "train/trainer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/timer.hpp"
+#include "train/metrics.hpp"
+#include "train/pca.hpp"
+
+namespace softdeca::train {
+namespace {
+
+std::string config_name(const TrainConfig& cfg) { return cfg.file.empty() ? "--config (defaults)" : cfg.file; }
+
+/// "last" / "none" / index -> index or -1.
+int resolve_holdout(const std::string& choice, int count, int last_needs, const TrainConfig& cfg,
+                    const std::string& key, const std::string& what, std::string& note) {
+  if (choice == "none") return -1;
+  if (choice == "last") {
+    if (count >= last_needs) return count - 1;
+    note += (note.empty() ? "" : "; ") + std::string("only ") + std::to_string(count) + " " + what +
+            (count == 1 ? "" : "s") + ": no " + what + " held out";
+    return -1;
+  }
+  const int k = std::stoi(choice);
+  if (k >= count)
+    throw InputError(config_name(cfg), key, "index " + choice + " out of range (expected < " + std::to_string(count) +
+                     " " + what + "s in the data)");
+  return k;
+}
+
+/// Per-row descriptors z = [z_id, z_mat] from the model's IDPCA and MATNORM (file precision).
+MatXd descriptors(const SdmModel& m, const Dataset& ds, const std::vector<long long>& rows) {
+  const Eigen::Index d_id = m.idpca_basis.rows(), d_mat = m.matnorm_offset.size();
+  std::vector<Eigen::VectorXd> z_id(ds.identities.size());
+  MatXd z(rows.size(), d_id + d_mat);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const int i = ds.identity[rows[k]];
+    if (z_id[i].size() != d_id || d_id == 0) z_id[i] = identity_code(m, ds.identities[i].neutral);
+    z.row(k).head(d_id) = z_id[i].transpose();
+    z.row(k).tail(d_mat) = material_code(m, ds.materials.row(ds.material[rows[k]]).transpose()).transpose();
+  }
+  return z;
+}
+
+/// Exact coefficients of the corrections d = x_FEM - linear on the stored CORR rows:
+///   c_k = (d - mean) . B_k / (B_k . B_k)
+MatXd target_coefficients(const SdmModel& m, const Dataset& ds, const std::vector<long long>& rows) {
+  const Eigen::MatrixXd B = m.corr_basis.cast<double>();
+  const Eigen::VectorXd norms = B.rowwise().squaredNorm();
+  MatXd c(rows.size(), B.rows());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const Eigen::VectorXd d = (ds.positions.row(rows[k]).cast<double>() - ds.linear.row(rows[k]).cast<double>()).transpose() -
+                              m.corr_mean.cast<double>();
+    c.row(k) = (B * d).cwiseQuotient(norms).transpose();
+  }
+  return c;
+}
+
+/// Vertex errors of x = linear + corr_mean + sum_k c_k B_k against the FEM for `rows`.
+ErrorStats reconstruction_errors(const SdmModel& m, const Dataset& ds, const std::vector<long long>& rows,
+                                 const MatXd& c) {
+  std::vector<double> e;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const Eigen::VectorXd x = ds.linear.row(rows[k]).transpose().cast<double>() + correction(m, c.row(k).transpose());
+    vertex_errors(x, ds.positions.row(rows[k]), e);
+  }
+  return error_stats(std::move(e));
+}
+
+ErrorStats linear_errors(const Dataset& ds, const std::vector<long long>& rows) {
+  std::vector<double> e;
+  for (long long r : rows) vertex_errors(ds.linear.row(r), ds.positions.row(r), e);
+  return error_stats(std::move(e));
+}
+
+Json layers_json(const std::vector<int>& sizes, Activation a) {
+  return {{"sizes", sizes}, {"activation", activation_name(a)}};
+}
+
+}  // namespace
+
+Split make_split(const Dataset& ds, const TrainConfig& cfg) {
+  Split s;
+  s.holdout_identity = resolve_holdout(cfg.holdout_identity, int(ds.identities.size()), 3, cfg,
+                                       "split.holdout_identity", "identity", s.note);
+  s.holdout_material = resolve_holdout(cfg.holdout_material, int(ds.materials.rows()), 2, cfg,
+                                       "split.holdout_material", "material", s.note);
+  for (long long r = 0; r < ds.rows(); ++r) {
+    const bool out = ds.identity[r] == s.holdout_identity || ds.material[r] == s.holdout_material;
+    (out ? s.held_out : s.train).push_back(r);
+  }
+  if (s.train.empty())
+    throw InputError(config_name(cfg), "split", "no training row left after the holdouts (expected more identities or materials)");
+  if (s.held_out.empty()) {
+    s.validation_is_training = true;
+    s.note += (s.note.empty() ? "" : "; ") + std::string("nothing held out: validation on the training rows");
+  }
+  return s;
+}
+
+TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::string& created_by) {
+  Timer total;
+  Json timings;
+  TrainResult R;
+  R.split = make_split(ds, cfg);
+  const Split& split = R.split;
+  const std::vector<long long>& val_rows = split.validation_is_training ? split.train : split.held_out;
+  SdmModel& m = R.model;
+  const int V = ds.num_vertices, n3 = ds.vertices3();
+  m.num_vertices = V;
+  m.faces = ds.faces;
+
+  // Identity descriptor: PCA of the training identities' neutral skins.
+  Timer timer;
+  std::set<int> train_ids;
+  std::set<int> train_mats;
+  for (long long r : split.train) { train_ids.insert(ds.identity[r]); train_mats.insert(ds.material[r]); }
+  MatXd neutrals(train_ids.size(), n3);
+  {
+    int k = 0;
+    for (int i : train_ids) neutrals.row(k++) = ds.identities[i].neutral.cast<double>().transpose();
+  }
+  const int d_id_cap = std::min<int>(int(train_ids.size()) - 1, cfg.identity_components);
+  const Pca id_pca = pca_gram(neutrals, d_id_cap, 1.0);
+  m.idpca_mean = id_pca.mean.cast<float>();
+  m.idpca_basis = id_pca.basis.cast<float>();
+  m.idpca_scale = id_pca.variances.cwiseSqrt().cast<float>();
+
+  // Material descriptor: z_j = (p_j - mean_j) / std_j over the training materials; a parameter
+  // that does not vary gets scale |mean_j| (or 1 for 0), so z stays dimensionless.
+  const Eigen::Index P = ds.materials.cols();
+  MatXd mats(train_mats.size(), P);
+  {
+    int k = 0;
+    for (int j : train_mats) mats.row(k++) = ds.materials.row(j);
+  }
+  m.matnorm_offset = mats.colwise().mean().transpose();
+  m.matnorm_scale.resize(P);
+  for (Eigen::Index j = 0; j < P; ++j) {
+    const double sd = std::sqrt((mats.col(j).array() - m.matnorm_offset(j)).square().mean());
+    const double mean = std::abs(m.matnorm_offset(j));
+    m.matnorm_scale(j) = sd > 1e-9 * (mean + 1) ? sd : (mean > 0 ? mean : 1.0);
+  }
+
+  // Correction basis: PCA of d = x_FEM - linear over the training rows, stored scaled by s
+  // (the RMS coefficient) so that the networks predict coefficients of order 1.
+  MatXd D(split.train.size(), n3);
+  for (std::size_t k = 0; k < split.train.size(); ++k)
+    D.row(k) = ds.positions.row(split.train[k]).cast<double>() - ds.linear.row(split.train[k]).cast<double>();
+  const Pca corr_pca = pca_gram(D, cfg.max_components, cfg.correction_variance);
+  D.resize(0, 0);
+  const int K = static_cast<int>(corr_pca.basis.rows());
+  if (K == 0)
+    throw InputError(ds.files[0], "/samples/positions",
+                     "the corrections x_FEM - linear do not vary over the training rows (expected FEM results)");
+  const double s = std::sqrt(corr_pca.variances.mean());
+  m.corr_mean = corr_pca.mean.cast<float>();
+  m.corr_basis = (s * corr_pca.basis).cast<float>();
+  timings["pca"] = timer.seconds();
+  log::info("train: K = %d correction components (%.4f %% of the variance), D_id = %ld, D_mat = %ld", K,
+            100 * corr_pca.explained(), static_cast<long>(m.idpca_basis.rows()), static_cast<long>(P));
+
+  // Network inputs and targets.
+  R.train_data = {descriptors(m, ds, split.train), ds.weights(split.train, Eigen::all), target_coefficients(m, ds, split.train)};
+  R.val_data = {descriptors(m, ds, val_rows), ds.weights(val_rows, Eigen::all), target_coefficients(m, ds, val_rows)};
+  NetOptions opt = cfg.net;
+  opt.loss_to_mm2 = s * s * K / V;
+
+  const auto progress = [](const std::string& net, int epoch, int epochs, double tr, double va, double secs) {
+    const double eta = secs / epoch * (epochs - epoch);
+    log::info("train: %-8s epoch %5d/%d  train %.4f mm  val %.4f mm  (%.1f s, ETA <= %.0f s)", net.c_str(), epoch,
+              epochs, tr, va, secs, eta);
+  };
+  R.hypernet = train_hypernet(R.train_data, R.val_data, opt, progress);
+  R.baseline = train_baseline(R.train_data, R.val_data, opt, progress);
+  timings["hypernet"] = R.hypernet.seconds;
+  timings["baseline"] = R.baseline.seconds;
+
+  // The model file's networks.
+  m.hyper = R.hypernet.layers;
+  m.main = R.hypernet.main;
+  // RIG: the mean training identity.
+  m.rig_neutral = Eigen::VectorXf::Zero(n3);
+  m.rig_deltas = MatXf::Zero(52, n3);
+  for (int i : train_ids) {
+    m.rig_neutral += ds.identities[i].neutral / float(train_ids.size());
+    m.rig_deltas += ds.identities[i].deltas / float(train_ids.size());
+  }
+
+  // Errors (mm) on the training and validation rows.
+  timer.reset();
+  auto figures = [&](const std::vector<long long>& rows, const NetData& data) {
+    return Json{{"hypernet", reconstruction_errors(m, ds, rows, torch_predict_hypernet(R.hypernet, data.z, data.w)).json()},
+                {"baseline", reconstruction_errors(m, ds, rows, torch_predict_baseline(R.baseline, data.z, data.w)).json()},
+                {"pca_projection", reconstruction_errors(m, ds, rows, data.c).json()},
+                {"linear", linear_errors(ds, rows).json()}};
+  };
+  Json errors = {{"train", figures(split.train, R.train_data)}, {"validation", figures(val_rows, R.val_data)}};
+  timings["errors"] = timer.seconds();
+  timings["total"] = total.seconds();
+
+  // Summary.
+  Json split_json;
+  split_json["holdout_identities"] = Json::array();
+  if (split.holdout_identity >= 0) split_json["holdout_identities"].push_back(ds.identities[split.holdout_identity].name);
+  split_json["holdout_materials"] = Json::array();
+  if (split.holdout_material >= 0) {
+    std::vector<double> p(ds.materials.row(split.holdout_material).data(),
+                          ds.materials.row(split.holdout_material).data() + P);
+    split_json["holdout_materials"].push_back(p);
+  }
+  split_json["train_rows"] = split.train.size();
+  split_json["held_out_rows"] = split.held_out.size();
+  split_json["validation_is_training"] = split.validation_is_training;
+  split_json["note"] = split.note;
+  Json identities = Json::array();
+  for (const auto& id : ds.identities) identities.push_back({{"name", id.name}, {"rig_source", id.source}});
+
+  Json& S = R.summary;
+  S["ok"] = true;
+  S["files"] = ds.files;
+  S["dataset"] = {{"rows_in_files", ds.rows_in_files}, {"usable_rows", ds.rows()}, {"rows_not_done", ds.rows_not_done},
+                  {"rows_not_valid", ds.rows_not_valid}, {"vertices", V}, {"identities", identities},
+                  {"materials", ds.materials.rows()}};
+  S["split"] = split_json;
+  S["sizes"] = {{"K", K},
+                {"correction_explained_variance", corr_pca.explained()},
+                {"correction_variance_target", cfg.correction_variance},
+                {"correction_coefficient_scale_mm", s},
+                {"D_id", m.idpca_basis.rows()},
+                {"identity_explained_variance", id_pca.explained()},
+                {"D_mat", P},
+                {"material_names", ds.param_names},
+                {"theta", m.theta_size()},
+                {"hypernet_parameters", R.hypernet.parameters},
+                {"baseline_parameters", R.baseline.parameters},
+                {"hypernet", layers_json([&] { std::vector<int> v{int(m.hyper.front().W.cols())};
+                                               for (const auto& l : m.hyper) v.push_back(int(l.W.rows()));
+                                               return v; }(), cfg.net.hyper_activation)},
+                {"main", layers_json([&] { std::vector<int> v{52};
+                                           for (const auto& l : m.main) v.push_back(int(l.out));
+                                           return v; }(), cfg.net.main_activation)},
+                {"baseline", layers_json([&] { std::vector<int> v{int(m.hyper.front().W.cols()) + 52};
+                                               for (const auto& l : R.baseline.layers) v.push_back(int(l.W.rows()));
+                                               return v; }(), cfg.net.baseline_activation)}};
+  S["training"] = {{"epochs_max", cfg.net.epochs}, {"patience", cfg.net.patience},
+                   {"learning_rate", cfg.net.learning_rate}, {"batch_size", cfg.net.batch_size},
+                   {"seed", cfg.net.seed}, {"threads", cfg.net.threads},
+                   {"hypernet_epochs", R.hypernet.curve.size()}, {"hypernet_best_epoch", R.hypernet.best_epoch},
+                   {"baseline_epochs", R.baseline.curve.size()}, {"baseline_best_epoch", R.baseline.best_epoch}};
+  S["errors_mm"] = errors;
+  S["hypernet_beats_baseline"] =
+      errors["validation"]["hypernet"]["mean_mm"].get<double>() < errors["validation"]["baseline"]["mean_mm"].get<double>();
+  S["timings_s"] = timings;
+
+  Json meta = {{"blendshape_names", ds.blendshape_names}, {"units", "mm"}, {"material_names", ds.param_names},
+               {"training", {{"K", K}, {"explained_variance", corr_pca.explained()}, {"split", split_json},
+                             {"validation_errors_mm", errors["validation"]["hypernet"]}}},
+               {"created_by", created_by}};
+  m.meta_json = meta.dump();
+  return R;
+}
+
+void write_model_dir(const TrainResult& r, const std::filesystem::path& dir) {
+  write_sdm((dir / "model.sdm").string(), r.model);
+  std::ofstream csv(dir / "training_curve.csv");
+  csv << "epoch,hypernet_train_rms_mm,hypernet_val_rms_mm,baseline_train_rms_mm,baseline_val_rms_mm\n";
+  const std::size_t n = std::max(r.hypernet.curve.size(), r.baseline.curve.size());
+  for (std::size_t e = 0; e < n; ++e) {
+    csv << e + 1;
+    for (const auto* c : {&r.hypernet.curve, &r.baseline.curve}) {
+      if (e < c->size()) csv << ',' << (*c)[e].train_rms_mm << ',' << (*c)[e].val_rms_mm;
+      else csv << ",,";
+    }
+    csv << '\n';
+  }
+  csv.close();
+  if (!csv) throw std::runtime_error("cannot write " + (dir / "training_curve.csv").string());
+  write_json_atomic(dir / "summary.json", r.summary);
+}
+
+std::vector<long long> held_out_rows(const Dataset& ds, const Json& summary) {
+  std::set<std::string> ids;
+  for (const auto& n : summary.at("split").at("holdout_identities")) ids.insert(n.get<std::string>());
+  std::vector<std::vector<double>> mats;
+  for (const auto& p : summary.at("split").at("holdout_materials")) mats.push_back(p.get<std::vector<double>>());
+  std::vector<long long> rows;
+  for (long long r = 0; r < ds.rows(); ++r) {
+    const Eigen::VectorXd p = ds.materials.row(ds.material[r]).transpose();
+    const std::vector<double> pv(p.data(), p.data() + p.size());
+    const bool out = ids.count(ds.identities[ds.identity[r]].name) > 0 ||
+                     std::find(mats.begin(), mats.end(), pv) != mats.end();
+    if (out) rows.push_back(r);
+  }
+  return rows;
+}
+
+}  // namespace softdeca::train

@@ -1,0 +1,283 @@
+// softdeca train on a tiny synthetic results file written through the sweep's results writer
+// (create_results + RowWriter): 3 identities x 6 expressions x 3 materials, V = 48. The
+// "FEM" positions are linear(w) plus a smooth nonlinear correction that depends on the
+// weights, the identity and the fat stiffness, so the networks have something to learn.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "sweep/results.hpp"
+#include "train/config.hpp"
+#include "train/dataset.hpp"
+#include "train/metrics.hpp"
+#include "train/model_file.hpp"
+#include "train/trainer.hpp"
+
+using namespace softdeca;
+using softdeca::train::MatXd;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kGrid = 8;                  // kGrid x (kGrid - 2) vertices on a curved sheet
+constexpr int kV = kGrid * (kGrid - 2);   // 48
+
+const char* kSpec = R"(name = "train-tiny"
+effects = ["elasticity"]
+[identities]
+template = true
+procedural = { count = 2, seed = 7 }
+[[expressions]]
+kind = "neutral"
+[[expressions]]
+kind = "random"
+count = 5
+seed = 11
+active = 6
+max_weight = 0.9
+[materials]
+sampling = "sobol"
+count = 3
+seed = 5
+[materials.fat]
+model = "neo-hookean"
+youngs_kpa = { min = 2.0, max = 10.0, scale = "log" }
+poisson = 0.45
+)";
+
+/// The synthetic rig of identity i: a curved sheet (x, y, z) with identity-dependent bulges,
+/// and 52 random deltas of up to 2 mm.
+train::IdentityData synthetic_rig(int i) {
+  train::IdentityData id;
+  id.neutral.resize(3 * kV);
+  for (int a = 0; a < kGrid; ++a)
+    for (int b = 0; b < kGrid - 2; ++b) {
+      const int v = a * (kGrid - 2) + b;
+      const double x = 20.0 * a, y = 25.0 * b;
+      id.neutral.segment<3>(3 * v) << x, y, 10.0 * std::sin(0.3 * a) + 3.0 * i * std::cos(0.5 * b) + 2.0 * i;
+    }
+  std::mt19937 rng(100 + i);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  id.deltas.resize(52, 3 * kV);
+  for (Eigen::Index k = 0; k < id.deltas.size(); ++k) id.deltas.data()[k] = u(rng);
+  return id;
+}
+
+/// The "FEM" correction: quadratic in the weights, scaled by identity and fat stiffness.
+Eigen::VectorXd synthetic_correction(int i, const std::array<double, 52>& w, double fat_kpa) {
+  Eigen::VectorXd d(3 * kV);
+  const double soft = 1.0 / std::sqrt(fat_kpa);
+  for (int v = 0; v < kV; ++v) {
+    const double phase = 0.4 * v;
+    d(3 * v) = soft * (3.0 * w[0] * w[0] * std::sin(phase) + 2.0 * w[1] * w[2]);
+    d(3 * v + 1) = soft * (2.5 * w[3] * w[4] * std::cos(phase) + 0.5 * i * w[5]);
+    d(3 * v + 2) = soft * (1.5 * (w[6] + w[7]) * (w[6] + w[7]) + 0.3 * i * std::sin(phase) * w[8]);
+  }
+  return d;
+}
+
+std::string tiny_path() { return (fs::temp_directory_path() / ("softdeca_train_tiny_" + std::to_string(::getpid()) + ".h5")).string(); }
+
+/// Writes the tiny results file; `done` = false leaves every row pending, `rigs` = false leaves
+/// /identities unwritten (the reader then reconstructs the rigs from /samples/linear).
+void write_tiny_results(const std::string& path, bool done, bool rigs = true) {
+  const sweep::SweepSpec spec = sweep::parse_spec_text(kSpec, fs::temp_directory_path() / "train-tiny.toml");
+  const std::vector<sweep::Sample> samples = sweep::expand_samples(spec);
+  sweep::ResultsLayout layout;
+  layout.num_vertices = kV;
+  layout.faces.resize(2 * (kGrid - 1) * (kGrid - 3), 3);
+  int f = 0;
+  for (int a = 0; a + 1 < kGrid; ++a)
+    for (int b = 0; b + 1 < kGrid - 2; ++b) {
+      const int v = a * (kGrid - 2) + b;
+      layout.faces.row(f++) << v, v + kGrid - 2, v + 1;
+      layout.faces.row(f++) << v + 1, v + kGrid - 2, v + kGrid - 1;
+    }
+  for (int s = 0; s < 52; ++s) layout.blendshape_names.push_back("shape" + std::to_string(s));
+  layout.evaluator = "train-test";
+  sweep::create_results(path, spec, samples, layout);
+  if (!done) return;
+  h5::Handle file = h5::open_file(path, true);
+  if (rigs) {
+    sweep::IdentityWriter ids(file);
+    for (int i = 0; i < 3; ++i) {
+      const train::IdentityData d = synthetic_rig(i);
+      sweep::IdentityRig rig;
+      rig.neutral = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>(d.neutral.data(), kV, 3).cast<double>();
+      for (int k = 0; k < 52; ++k)
+        rig.deltas.push_back(Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>(d.deltas.row(k).data(), kV, 3).cast<double>());
+      ids.write(i, rig);
+    }
+  }
+  sweep::RowWriter writer(file);
+  const auto& cols = sweep::stats_columns();
+  std::vector<double> stats(cols.size(), 0.0);
+  stats[std::find(cols.begin(), cols.end(), "valid") - cols.begin()] = 1.0;
+  stats[std::find(cols.begin(), cols.end(), "converged") - cols.begin()] = 1.0;
+  for (const auto& s : samples) {
+    const train::IdentityData rig = synthetic_rig(s.identity);
+    Eigen::VectorXd lin = rig.neutral.cast<double>();
+    for (int k = 0; k < 52; ++k) lin += s.weights[k] * rig.deltas.row(k).transpose().cast<double>();
+    const Eigen::VectorXd x = lin + synthetic_correction(s.identity, s.weights, s.params[0]);
+    const RowMatX3d L = Eigen::Map<const RowMatX3d>(lin.data(), kV, 3);
+    const RowMatX3d X = Eigen::Map<const RowMatX3d>(x.data(), kV, 3);
+    writer.write(s.row, X, L, stats, "CONVERGED", sweep::kDone);
+  }
+}
+
+train::TrainConfig tiny_config(int epochs, unsigned long long seed) {
+  train::TrainConfig cfg;
+  cfg.net.epochs = epochs;
+  cfg.net.patience = epochs;
+  cfg.net.seed = seed;
+  cfg.net.learning_rate = 3e-3;
+  cfg.net.log_every = 100000;
+  return cfg;
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct TrainTiny : ::testing::Test {
+  static std::string path;
+  static train::Dataset* ds;
+  static void SetUpTestSuite() {
+    path = tiny_path();
+    write_tiny_results(path, true);
+    ds = new train::Dataset(train::load_results({path}));
+  }
+  static void TearDownTestSuite() {
+    delete ds;
+    fs::remove(path);
+  }
+  fs::path dir = fs::temp_directory_path() / ("softdeca_train_test_" + std::to_string(::getpid()));
+  void SetUp() override { fs::create_directories(dir); }
+  void TearDown() override { fs::remove_all(dir); }
+};
+std::string TrainTiny::path;
+train::Dataset* TrainTiny::ds = nullptr;
+
+}  // namespace
+
+TEST_F(TrainTiny, ReadsTheRowsAndTheRigs) {
+  EXPECT_EQ(ds->rows(), 3 * 6 * 3);
+  ASSERT_EQ(ds->identities.size(), 3u);
+  EXPECT_EQ(ds->materials.rows(), 3);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(ds->identities[i].source, "/identities");
+    EXPECT_EQ(ds->identities[i].neutral, synthetic_rig(i).neutral);
+    EXPECT_EQ(ds->identities[i].deltas, synthetic_rig(i).deltas);
+  }
+}
+
+TEST(TrainInput, RigsWithoutIdentitiesComeFromTheLinearRows) {
+  const std::string path = tiny_path() + ".norigs.h5";
+  write_tiny_results(path, true, false);
+  const train::Dataset ds = train::load_results({path});
+  fs::remove(path);
+  ASSERT_EQ(ds.identities.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NE(ds.identities[i].source, "/identities");
+    // The neutral is the zero-weight row's linear skin; the deltas reproduce every linear row.
+    EXPECT_LT((ds.identities[i].neutral - synthetic_rig(i).neutral).cwiseAbs().maxCoeff(), 1e-4);
+  }
+  for (long long r = 0; r < ds.rows(); ++r) {
+    const auto& id = ds.identities[ds.identity[r]];
+    const Eigen::VectorXd lin = id.neutral.cast<double>() + id.deltas.cast<double>().transpose() * ds.weights.row(r).transpose();
+    EXPECT_LT((lin - ds.linear.row(r).transpose().cast<double>()).cwiseAbs().maxCoeff(), 1e-3) << "row " << r;
+  }
+}
+
+TEST_F(TrainTiny, SplitHoldsOutTheLastIdentityAndMaterial) {
+  const train::Split s = train::make_split(*ds, tiny_config(1, 1));
+  EXPECT_EQ(s.holdout_identity, 2);
+  EXPECT_EQ(s.holdout_material, 2);
+  EXPECT_EQ(s.train.size(), 2u * 6 * 2);
+  EXPECT_EQ(s.held_out.size(), 54u - 24u);
+  train::TrainConfig cfg = tiny_config(1, 1);
+  cfg.holdout_identity = "7";
+  EXPECT_THROW(train::make_split(*ds, cfg), InputError);
+}
+
+TEST_F(TrainTiny, TrainingLossFalls) {
+  const train::TrainResult r = train::train_model(*ds, tiny_config(300, 1), "test");
+  for (const auto* net : {&r.hypernet, &r.baseline}) {
+    ASSERT_EQ(net->curve.size(), 300u);
+    EXPECT_LT(net->curve.back().train_rms_mm, 0.3 * net->curve.front().train_rms_mm);
+  }
+  EXPECT_GE(r.model.k(), 1u);
+  EXPECT_LT(r.summary["errors_mm"]["train"]["hypernet"]["mean_mm"].get<double>(),
+            r.summary["errors_mm"]["train"]["linear"]["mean_mm"].get<double>());
+}
+
+TEST_F(TrainTiny, SameSeedSameModelFileBitwise) {
+  const std::string a = (dir / "a.sdm").string(), b = (dir / "b.sdm").string(), c = (dir / "c.sdm").string();
+  train::write_sdm(a, train::train_model(*ds, tiny_config(40, 3), "test").model);
+  train::write_sdm(b, train::train_model(*ds, tiny_config(40, 3), "test").model);
+  train::write_sdm(c, train::train_model(*ds, tiny_config(40, 4), "test").model);
+  EXPECT_EQ(file_bytes(a), file_bytes(b));
+  EXPECT_NE(file_bytes(a), file_bytes(c));
+}
+
+// The model file read back and evaluated (reference evaluation of the format) equals the
+// trainer's libtorch prediction x = linear + corr_mean + U c for the same rows to 1e-5 mm.
+TEST_F(TrainTiny, ExportedModelEqualsTorchPrediction) {
+  const train::TrainResult r = train::train_model(*ds, tiny_config(100, 2), "test");
+  const std::string file = (dir / "model.sdm").string();
+  train::write_sdm(file, r.model);
+  const train::SdmModel m = train::read_sdm(file);
+  const auto& rows = r.split.held_out;
+  const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.val_data.z, r.val_data.w);
+  const Eigen::MatrixXd U = m.corr_basis.cast<double>().transpose();
+  double worst = 0;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const long long row = rows[k];
+    const Eigen::VectorXd lin = ds->linear.row(row).transpose().cast<double>();
+    const Eigen::VectorXd x_torch = lin + m.corr_mean.cast<double>() + U * c_torch.row(k).transpose();
+    Eigen::VectorXd z(m.d_id() + m.d_mat());
+    z << train::identity_code(m, ds->identities[ds->identity[row]].neutral),
+        train::material_code(m, ds->materials.row(ds->material[row]).transpose());
+    const Eigen::VectorXd c = train::main_coefficients(m, train::hyper_theta(m, z), ds->weights.row(row).transpose());
+    const Eigen::VectorXd x_file = lin + train::correction(m, c);
+    worst = std::max(worst, (x_file - x_torch).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-5) << "max |x_file - x_torch| = " << worst << " mm";
+  // The evaluation writes its figures, meshes and CSV.
+  const Json e = train::evaluate_rows(m, *ds, rows, dir);
+  EXPECT_EQ(e["rows"].get<long long>(), static_cast<long long>(rows.size()));
+  EXPECT_TRUE(fs::exists(dir / "errors_model.ply"));
+  EXPECT_TRUE(fs::exists(dir / "regions.csv"));
+}
+
+TEST(TrainInput, NoUsableRowIsAnInputError) {
+  const std::string path = tiny_path() + ".pending.h5";
+  write_tiny_results(path, false);
+  EXPECT_THROW(train::load_results({path}), InputError);
+  fs::remove(path);
+  EXPECT_THROW(train::load_results({path}), InputError);
+}
+
+TEST(TrainInput, ConfigKeysAreChecked) {
+  const fs::path p = fs::temp_directory_path() / ("softdeca_train_cfg_" + std::to_string(::getpid()) + ".toml");
+  auto with = [&](const std::string& text) {
+    std::ofstream(p) << text;
+    return p.string();
+  };
+  EXPECT_EQ(train::read_train_config(with("[train]\nepochs = 7\n[split]\nholdout_material = \"none\"\n")).net.epochs, 7);
+  EXPECT_THROW(train::read_train_config(with("[train]\nepoch = 7\n")), InputError);
+  EXPECT_THROW(train::read_train_config(with("[train]\nepochs = 0\n")), InputError);
+  EXPECT_THROW(train::read_train_config(with("[pca]\ncorrection_variance = 1.5\n")), InputError);
+  EXPECT_THROW(train::read_train_config(with("[hypernet]\nactivation = \"gelu\"\n")), InputError);
+  EXPECT_THROW(train::read_train_config(with("[split]\nholdout_identity = \"first\"\n")), InputError);
+  fs::remove(p);
+}
