@@ -287,11 +287,15 @@ void IdentityWriter::write(int identity, const IdentityRig& rig) {
   // No code (an identity from a file): NaN, as documented.
   std::vector<double> code(static_cast<std::size_t>(code_size_), std::nan(""));
   if (rig.code.size() == code_size_) std::copy(rig.code.data(), rig.code.data() + code_size_, code.begin());
-  write_row(neutral_, identity, H5T_NATIVE_FLOAT, neutral.data(), "/identities/neutral");
-  write_row(deltas_, identity, H5T_NATIVE_FLOAT, deltas.data(), "/identities/deltas");
-  if (code_size_ > 0) write_row(code_, identity, H5T_NATIVE_DOUBLE, code.data(), "/identities/code");
-  const std::int8_t written = 1;
-  write_row(status_, identity, H5T_NATIVE_INT8, &written, "/identities/status");
+  write_rows(identity, neutral.data(), deltas.data(), code.data(), 1);
+}
+
+void IdentityWriter::write_rows(int identity, const float* neutral, const float* deltas, const double* code,
+                                std::int8_t status) {
+  write_row(neutral_, identity, H5T_NATIVE_FLOAT, neutral, "/identities/neutral");
+  write_row(deltas_, identity, H5T_NATIVE_FLOAT, deltas, "/identities/deltas");
+  if (code_size_ > 0) write_row(code_, identity, H5T_NATIVE_DOUBLE, code, "/identities/code");
+  write_row(status_, identity, H5T_NATIVE_INT8, &status, "/identities/status");  // last
 }
 
 void IdentityWriter::copy_from(hid_t src, int identity) {
@@ -305,10 +309,7 @@ void IdentityWriter::copy_from(hid_t src, int identity) {
   read_row(de, identity, H5T_NATIVE_FLOAT, deltas.data(), "/identities/deltas");
   if (code_size_ > 0) read_row(co, identity, H5T_NATIVE_DOUBLE, code.data(), "/identities/code");
   read_row(st, identity, H5T_NATIVE_INT8, &written, "/identities/status");
-  write_row(neutral_, identity, H5T_NATIVE_FLOAT, neutral.data(), "/identities/neutral");
-  write_row(deltas_, identity, H5T_NATIVE_FLOAT, deltas.data(), "/identities/deltas");
-  if (code_size_ > 0) write_row(code_, identity, H5T_NATIVE_DOUBLE, code.data(), "/identities/code");
-  write_row(status_, identity, H5T_NATIVE_INT8, &written, "/identities/status");
+  write_rows(identity, neutral.data(), deltas.data(), code.data(), written);
 }
 
 RowWriter::RowWriter(hid_t file) {

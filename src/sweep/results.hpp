@@ -89,6 +89,8 @@ class IdentityWriter {
   void copy_from(hid_t src, int identity);
 
  private:
+  /// neutral V*3, deltas 52*V*3, code C values; status last.
+  void write_rows(int identity, const float* neutral, const float* deltas, const double* code, std::int8_t status);
   h5::Handle neutral_, deltas_, code_, status_;
   int num_vertices_ = 0, code_size_ = 0;
 };
