@@ -23,7 +23,14 @@ constexpr char kRigMagic[8] = {'S', 'D', 'R', 'I', 'G', '\0', '\0', '\0'};
 const char* const kRequiredTags[] = {"META", "TOPO", "RIG", "IDPCA", "MATNORM", "CORR", "HYPER", "MAIN"};
 
 // ---------------------------------------------------------------------------------------------
-// Byte encoding
+// Byte encoding: little-endian; on a little-endian host arrays are copied as they are.
+
+bool host_is_little_endian() {
+  const std::uint32_t one = 1;
+  unsigned char first;
+  std::memcpy(&first, &one, 1);
+  return first == 1;
+}
 
 class Writer {
  public:
@@ -31,9 +38,11 @@ class Writer {
   void u32(std::uint32_t x) { for (int k = 0; k < 4; ++k) out_ += char((x >> (8 * k)) & 0xFF); }
   void u64(std::uint64_t x) { for (int k = 0; k < 8; ++k) out_ += char((x >> (8 * k)) & 0xFF); }
   void f32(const float* p, std::size_t n) {
+    if (host_is_little_endian()) return bytes(reinterpret_cast<const char*>(p), 4 * n);
     for (std::size_t i = 0; i < n; ++i) { std::uint32_t u; std::memcpy(&u, p + i, 4); u32(u); }
   }
   void f64(const double* p, std::size_t n) {
+    if (host_is_little_endian()) return bytes(reinterpret_cast<const char*>(p), 8 * n);
     for (std::size_t i = 0; i < n; ++i) { std::uint64_t u; std::memcpy(&u, p + i, 8); u64(u); }
   }
   std::size_t size() const { return out_.size(); }
@@ -74,6 +83,11 @@ class Reader {
   }
   void f32(float* out, std::uint64_t n, const std::string& field) {
     need(n * 4, field);
+    if (host_is_little_endian()) {
+      std::memcpy(out, p_ + i_, std::size_t(4 * n));
+      i_ += std::size_t(4 * n);
+      return;
+    }
     for (std::uint64_t k = 0; k < n; ++k) {
       const std::uint32_t u = u32(field);
       std::memcpy(out + k, &u, 4);
@@ -81,6 +95,11 @@ class Reader {
   }
   void f64(double* out, std::uint64_t n, const std::string& field) {
     need(n * 8, field);
+    if (host_is_little_endian()) {
+      std::memcpy(out, p_ + i_, std::size_t(8 * n));
+      i_ += std::size_t(8 * n);
+      return;
+    }
     for (std::uint64_t k = 0; k < n; ++k) {
       const std::uint64_t u = u64(field);
       std::memcpy(out + k, &u, 8);
@@ -117,11 +136,14 @@ class Reader {
 };
 
 std::string read_whole_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw Error(path, "", "", "cannot open the file for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw Error(path, "", "", "cannot read the file's size");
+  std::string bytes(std::size_t(size), '\0');
+  in.seekg(0);
+  if (!in.read(bytes.data(), size)) throw Error(path, "", "", "read failed");
+  return bytes;
 }
 
 void write_whole_file(const std::string& path, const std::string& bytes) {

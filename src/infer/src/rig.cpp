@@ -76,12 +76,16 @@ void VertexRowColumns::add_to(const float* coef, float* out) const {
 // Model
 
 std::shared_ptr<const Model> Model::load(const std::string& path, CorrectionKernel kernel) {
-  return from_file(ModelFile::read(path), path, kernel);
+  return make(ModelFile::read(path), path, kernel);  // read() has validated it
 }
 
 std::shared_ptr<const Model> Model::from_file(ModelFile file, const std::string& source,
                                               CorrectionKernel kernel) {
   file.validate(source);
+  return make(std::move(file), source, kernel);
+}
+
+std::shared_ptr<const Model> Model::make(ModelFile file, const std::string& source, CorrectionKernel kernel) {
   std::shared_ptr<Model> m(new Model());
   m->file_ = std::move(file);
   m->source_ = source;

@@ -92,6 +92,7 @@ class Model {
 
  private:
   Model() = default;
+  static std::shared_ptr<const Model> make(ModelFile file, const std::string& source, CorrectionKernel kernel);
   void precompute(CorrectionKernel kernel);
 
   ModelFile file_;
