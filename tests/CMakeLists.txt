@@ -8,6 +8,7 @@
 #   fault         kill -9, signals, corrupted files, bad input (exit 2, nothing written)
 #   sweep         the sweep's command-line tests
 #   slurm         batch jobs on a local Slurm
+#   infer         the inference library's own tests (src/infer/tests)
 #
 # softdeca_add_test(NAME name SOURCES a.cpp ... [LIBS lib ...] [LABELS l ...] [RANKS n]
 #                   [TIMEOUT s])
