@@ -1,7 +1,9 @@
 # softdeca inference library: loads a trained model (.sdm) and evaluates the corrected blendshape
 # rig per frame. Depends on Eigen only; builds on its own
 #   cmake -S src/infer -B build-infer && cmake --build build-infer
-# or as part of the softdeca superbuild (add_subdirectory(src/infer)).
+# or as part of the softdeca superbuild (add_subdirectory(src/infer)), where its tests follow
+# SOFTDECA_BUILD_TESTS.
+# Benchmark (not run by ctest): bench_infer --benchmark_out=infer.json --benchmark_out_format=json
 cmake_minimum_required(VERSION 3.20)
 project(softdeca_infer VERSION 0.1.0 LANGUAGES C CXX)
 
@@ -11,7 +13,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-if(PROJECT_IS_TOP_LEVEL)
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)  # configured on its own
   set(_infer_default_tests ON)
 else()
   set(_infer_default_tests ${SOFTDECA_BUILD_TESTS})

@@ -34,6 +34,7 @@ struct SyntheticSpec {
   double rig_density = 0.2;      ///< share of (shape, vertex) delta rows that are non-zero
   double corr_support = 1.0;     ///< share of vertices where the correction is non-zero
   double corr_window = 1.0;      ///< share of vertices (one window each) a basis vector spans
+  Activation hyper_hidden_act = Activation::silu, main_hidden_act = Activation::tanh;
   unsigned seed = 7;
 };
 
@@ -107,10 +108,10 @@ inline ModelFile synthetic_model(const SyntheticSpec& spec) {
       if ((v - start + V) % V >= window) m.corr_basis.block(k, 3 * v, 1, 3).setZero();
   }
 
-  m.main = {{52, spec.main_hidden, Activation::tanh}, {spec.main_hidden, spec.K, Activation::identity}};
+  m.main = {{52, spec.main_hidden, spec.main_hidden_act}, {spec.main_hidden, spec.K, Activation::identity}};
   const Eigen::Index theta = Eigen::Index(m.theta_size());
   const Eigen::Index z = spec.d_id + spec.d_mat;
-  m.hyper.push_back({Activation::silu, rnd.matrix(spec.hyper_hidden, z, 0.5f), rnd.vector(spec.hyper_hidden, -0.1f, 0.1f)});
+  m.hyper.push_back({spec.hyper_hidden_act, rnd.matrix(spec.hyper_hidden, z, 0.5f), rnd.vector(spec.hyper_hidden, -0.1f, 0.1f)});
   m.hyper.push_back({Activation::identity, rnd.matrix(theta, spec.hyper_hidden, 0.3f), rnd.vector(theta, -0.1f, 0.1f)});
   return m;
 }

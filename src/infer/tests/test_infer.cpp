@@ -306,6 +306,21 @@ TEST(InferRig, EvaluateMatchesTheReference) {
   EXPECT_NEAR(ctx.rig_density(), 0.05, 0.01);
 }
 
+TEST(InferRig, EveryActivationMatchesTheReference) {
+  for (auto [h, f] : {std::pair{Activation::relu, Activation::relu}, std::pair{Activation::tanh, Activation::silu},
+                      std::pair{Activation::identity, Activation::identity}}) {
+    SyntheticSpec spec;
+    spec.hyper_hidden_act = h;
+    spec.main_hidden_act = f;
+    const ModelFile m = synthetic_model(spec);
+    Context ctx(Model::from_file(m));
+    Random rnd(17);
+    const auto w = random_weights(rnd);
+    EXPECT_LT(max_error(ctx.evaluate(w), reference_positions(m, m.rig_neutral, m.rig_deltas, offsets(m), w)), 1e-5)
+        << "activations " << int(h) << " " << int(f);
+  }
+}
+
 TEST(InferRig, EveryCorrectionKernelMatchesTheReference) {
   SyntheticSpec local;
   local.corr_support = 0.2;  // zero outside 20 % of the vertices: the support kernel
