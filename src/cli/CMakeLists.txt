@@ -2,5 +2,5 @@
 file(GLOB SOFTDECA_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_executable(softdeca main.cpp commands.cpp ${SOFTDECA_CMD_SOURCES})
 target_link_libraries(softdeca PRIVATE softdeca_core softdeca_lhm softdeca_fem softdeca_sweep
-  softdeca_mpi softdeca_train CLI11::CLI11 MPI::MPI_CXX)
+  softdeca_mpi softdeca_train softdeca::infer CLI11::CLI11 MPI::MPI_CXX)
 install(TARGETS softdeca RUNTIME DESTINATION bin)

@@ -8,6 +8,7 @@ void register_template(Registrar& r);
 void register_identity(Registrar& r);
 void register_fit(Registrar& r);
 void register_blendshapes(Registrar& r);
+void register_export_rig(Registrar& r);
 void register_simulate(Registrar& r);
 void register_sweep(Registrar& r);
 void register_merge(Registrar& r);
@@ -20,6 +21,7 @@ void register_all(Registrar& r) {
   register_identity(r);
   register_fit(r);
   register_blendshapes(r);
+  register_export_rig(r);
   register_simulate(r);
   register_sweep(r);
   register_merge(r);
