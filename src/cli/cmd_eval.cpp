@@ -10,7 +10,6 @@
 #include "core/timer.hpp"
 #include "train/dataset.hpp"
 #include "train/metrics.hpp"
-#include "train/model_file.hpp"
 #include "train/trainer.hpp"
 
 namespace softdeca::cli {
@@ -23,12 +22,12 @@ void register_eval(Registrar& r) {
     if (rows_choice != "held-out" && rows_choice != "all")
       throw InputError("", "--rows", "'" + rows_choice + "' (expected held-out or all)");
     const fs::path model_path = fs::is_directory(model_arg) ? fs::path(model_arg) / "model.sdm" : fs::path(model_arg);
-    const train::SdmModel model = train::read_sdm(model_path.string());
+    const auto model = train::load_model(model_path.string());
     const train::Dataset ds = train::load_results({results});
-    if (ds.num_vertices != int(model.num_vertices))
+    if (ds.num_vertices != int(model->num_vertices()))
       throw InputError(results, "/meta/num_vertices", std::to_string(ds.num_vertices) + " (expected the model's " +
-                       std::to_string(model.num_vertices) + ")");
-    if (ds.materials.cols() != model.matnorm_offset.size())
+                       std::to_string(model->num_vertices()) + ")");
+    if (std::size_t(ds.materials.cols()) != model->num_materials())
       throw InputError(results, "/meta/param_names", "count differs from the model's D_mat");
     std::vector<long long> rows;
     if (rows_choice == "all") {
@@ -43,9 +42,9 @@ void register_eval(Registrar& r) {
     }
     StagedOutput staged(out);
     log::info("eval: %zu rows of %s", rows.size(), results.c_str());
-    Json summary = train::evaluate_rows(model, ds, rows, staged.staging());
-    Json head = {{"ok", true}, {"model", model_path.string()}, {"results", results}, {"rows_choice", rows_choice}};
-    summary.insert(summary.begin(), head.begin(), head.end());
+    Json summary = {{"ok", true}, {"model", model_path.string()}, {"results", results}, {"rows_choice", rows_choice}};
+    const Json figures = train::evaluate_rows(model, ds, rows, staged.staging());
+    for (const auto& [key, value] : figures.items()) summary[key] = value;
     summary["timings_s"] = {{"total", timer.seconds()}};
     write_json_atomic(staged.path("summary.json"), summary);
     staged.commit();

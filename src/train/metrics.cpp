@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 
+#include "core/error.hpp"
 #include "core/log.hpp"
 
 namespace softdeca::train {
@@ -80,7 +81,16 @@ void write_error_ply(const std::filesystem::path& path, const Eigen::VectorXf& x
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
-Json evaluate_rows(const SdmModel& model, const Dataset& ds, const std::vector<long long>& rows,
+std::shared_ptr<const softdeca::infer::Model> load_model(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path, "", "no such file (expected a .sdm model file)");
+  try {
+    return softdeca::infer::Model::load(path);
+  } catch (const softdeca::infer::Error& e) {
+    throw InputError("", "", e.what());  // names the file, section and field
+  }
+}
+
+Json evaluate_rows(const std::shared_ptr<const softdeca::infer::Model>& model, const Dataset& ds, const std::vector<long long>& rows,
                    const std::filesystem::path& dir) {
   const int V = ds.num_vertices;
   const std::vector<int> region = vertex_regions(ds.identities[ds.identity[rows.front()]].neutral);
@@ -88,19 +98,22 @@ Json evaluate_rows(const SdmModel& model, const Dataset& ds, const std::vector<l
   std::vector<std::vector<double>> model_err(names.size()), linear_err(names.size());
   std::vector<double> all_model, all_linear, row_model, row_linear;
   std::vector<double> vertex_model(V, 0.0), vertex_linear(V, 0.0);
-  std::map<std::pair<int, int>, Eigen::VectorXd> theta_of;  // (identity, material) -> theta
+  softdeca::infer::Context ctx(model);
+  int identity = -1, material = -1;
+  std::vector<float> w(52);
   for (long long r : rows) {
-    const auto key = std::make_pair(ds.identity[r], ds.material[r]);
-    auto it = theta_of.find(key);
-    if (it == theta_of.end()) {
-      const Eigen::VectorXd zi = identity_code(model, ds.identities[key.first].neutral);
-      const Eigen::VectorXd zm = material_code(model, ds.materials.row(key.second).transpose());
-      Eigen::VectorXd z(zi.size() + zm.size());
-      z << zi, zm;
-      it = theta_of.emplace(key, hyper_theta(model, z)).first;
+    // The hypernetwork runs once per identity or material change.
+    if (ds.identity[r] != identity) {
+      identity = ds.identity[r];
+      ctx.set_identity(ds.identities[identity].neutral, ds.identities[identity].deltas);
     }
-    const Eigen::VectorXd c = main_coefficients(model, it->second, ds.weights.row(r).transpose());
-    const Eigen::VectorXd x = ds.linear.row(r).transpose().cast<double>() + correction(model, c);
+    if (ds.material[r] != material) {
+      material = ds.material[r];
+      const Eigen::VectorXd p = ds.materials.row(material).transpose();
+      ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
+    }
+    for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds.weights(r, s));
+    const Eigen::Map<const Eigen::VectorXf> x(ctx.evaluate(w), 3 * V);
     row_model.clear();
     row_linear.clear();
     vertex_errors(x, ds.positions.row(r), row_model);

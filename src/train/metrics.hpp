@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/summary.hpp"
+#include "softdeca/infer/rig.hpp"
 #include "train/dataset.hpp"
 #include "train/model_file.hpp"
 
@@ -44,13 +45,17 @@ std::vector<int> vertex_regions(const Eigen::VectorXf& neutral);  ///< V region 
 void write_error_ply(const std::filesystem::path& path, const Eigen::VectorXf& positions, const MatX3i& faces,
                      const std::vector<double>& vertex_error, double colour_max);
 
-/// Evaluates `model` on `rows` of `ds` against the FEM positions, next to the linear rig: per
-/// row theta = H([z_id(neutral of the row's identity), z_mat(params)]), c = f_theta(w),
-/// x = linear + corr_mean + sum_k c_k corr_basis_k. Writes into `dir`: errors_model.ply,
+/// Loads a model file with the inference library; InputError (naming file, section and field)
+/// when it is missing or invalid.
+std::shared_ptr<const softdeca::infer::Model> load_model(const std::string& path);
+
+/// Evaluates `model` with the inference library (Context: set_identity with the row identity's
+/// neutral and deltas, set_material with its parameters, evaluate(w)) on `rows` of `ds` against
+/// the FEM positions, next to the linear rig (/samples/linear). Writes into `dir`: errors_model.ply,
 /// errors_linear.ply (neutral of the first evaluated identity coloured by the mean error over
 /// rows), regions.csv; runs jobs/plot_eval.py for errors.png when python3 with matplotlib is
 /// there. Returns the figures (overall, per region, the PNG's status).
-Json evaluate_rows(const SdmModel& model, const Dataset& ds, const std::vector<long long>& rows,
+Json evaluate_rows(const std::shared_ptr<const softdeca::infer::Model>& model, const Dataset& ds, const std::vector<long long>& rows,
                    const std::filesystem::path& dir);
 
 }  // namespace softdeca::train

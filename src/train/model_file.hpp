@@ -1,7 +1,8 @@
 #pragma once
-// The inference model file (.sdm, format version 1; byte layout in docs/training.md and the
-// inference library's docs): the trainer's own writer, a validating reader and a reference
-// evaluation in double precision (what `softdeca eval` and the tests run). Torch-free.
+// The inference model file (.sdm, format version 1; byte layout in docs/inference-model-format.md):
+// the trainer's in-memory model, written and read through the inference library
+// (softdeca::infer::ModelFile), and the descriptor and correction formulas in double precision
+// that the trainer uses on the file's float values. Torch-free.
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -49,25 +50,19 @@ struct SdmModel {
   std::uint32_t d_mat() const { return static_cast<std::uint32_t>(matnorm_offset.size()); }
   std::uint32_t k() const { return static_cast<std::uint32_t>(corr_basis.rows()); }
   std::size_t theta_size() const;
-  /// Throws std::runtime_error naming section and field if sizes or values are inconsistent.
-  void validate(const std::string& where) const;
 };
 
-/// Writes `m` (validated first) to `path` (little-endian, PATH.tmp renamed when complete).
+/// Writes `m` (validated first) with softdeca::infer::ModelFile::write (PATH.tmp renamed when complete).
 void write_sdm(const std::string& path, const SdmModel& m);
-/// Reads and validates; InputError(path, section/field, ...) on anything wrong.
+/// Reads and validates with softdeca::infer::ModelFile::read; InputError naming file, section and field.
 SdmModel read_sdm(const std::string& path);
 
-/// Reference evaluation of a model (double arithmetic on the file's float values).
+/// The trainer's side of the evaluation (double arithmetic on the file's float values):
 ///   z_id   D_id  from a neutral (3V):  z_k = ((x - mean) . basis_k) / scale_k
 ///   z_mat  D_mat from parameters p:    z_j = (p_j - offset_j) / scale_j
-///   theta  = H([z_id, z_mat]);  c = f_theta(w)  (K);  d = corr_mean + sum_k c_k corr_basis_k
+///   d = corr_mean + sum_k c_k corr_basis_k  (3V)
 Eigen::VectorXd identity_code(const SdmModel& m, const Eigen::VectorXf& neutral);
 Eigen::VectorXd material_code(const SdmModel& m, const Eigen::VectorXd& params);
-Eigen::VectorXd hyper_theta(const SdmModel& m, const Eigen::VectorXd& z);
-Eigen::VectorXd main_coefficients(const SdmModel& m, const Eigen::VectorXd& theta, const Eigen::VectorXd& w);
-Eigen::VectorXd correction(const SdmModel& m, const Eigen::VectorXd& c);  ///< 3V
-/// act(x) elementwise.
-Eigen::VectorXd activate(Activation a, Eigen::VectorXd x);
+Eigen::VectorXd correction(const SdmModel& m, const Eigen::VectorXd& c);
 
 }  // namespace softdeca::train

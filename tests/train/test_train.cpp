@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -229,32 +230,48 @@ TEST_F(TrainTiny, SameSeedSameModelFileBitwise) {
   EXPECT_NE(file_bytes(a), file_bytes(c));
 }
 
-// The model file read back and evaluated (reference evaluation of the format) equals the
-// trainer's libtorch prediction x = linear + corr_mean + U c for the same rows to 1e-5 mm.
-TEST_F(TrainTiny, ExportedModelEqualsTorchPrediction) {
+// The model file evaluated by the inference library (softdeca::infer::Context) equals the
+// trainer's libtorch prediction x = linear + corr_mean + U c for the same rows: the correction
+// to 1e-5 mm; the whole positions (the library sums the rig in float32 at coordinates of up to
+// 140 mm, float32 spacing 1.5e-5 mm there) to 1e-4 mm.
+TEST_F(TrainTiny, LibraryOutputEqualsTorchPrediction) {
   const train::TrainResult r = train::train_model(*ds, tiny_config(100, 2), "test");
   const std::string file = (dir / "model.sdm").string();
   train::write_sdm(file, r.model);
-  const train::SdmModel m = train::read_sdm(file);
+  const auto model = train::load_model(file);
+  infer::Context ctx(model);
   const auto& rows = r.split.held_out;
   const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.val_data.z, r.val_data.w);
-  const Eigen::MatrixXd U = m.corr_basis.cast<double>().transpose();
-  double worst = 0;
+  const Eigen::MatrixXd U = r.model.corr_basis.cast<double>().transpose();
+  const int n3 = 3 * kV;
+  double worst_correction = 0, worst_positions = 0;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const long long row = rows[k];
-    const Eigen::VectorXd lin = ds->linear.row(row).transpose().cast<double>();
-    const Eigen::VectorXd x_torch = lin + m.corr_mean.cast<double>() + U * c_torch.row(k).transpose();
-    Eigen::VectorXd z(m.d_id() + m.d_mat());
-    z << train::identity_code(m, ds->identities[ds->identity[row]].neutral),
-        train::material_code(m, ds->materials.row(ds->material[row]).transpose());
-    const Eigen::VectorXd c = train::main_coefficients(m, train::hyper_theta(m, z), ds->weights.row(row).transpose());
-    const Eigen::VectorXd x_file = lin + train::correction(m, c);
-    worst = std::max(worst, (x_file - x_torch).cwiseAbs().maxCoeff());
+    const auto& id = ds->identities[ds->identity[row]];
+    ctx.set_identity(id.neutral, id.deltas);
+    const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
+    ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
+    std::vector<float> w(52);
+    for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
+    // Trainer: the rig in double, the correction from libtorch's coefficients.
+    const Eigen::VectorXd corr_torch = r.model.corr_mean.cast<double>() + U * c_torch.row(k).transpose();
+    Eigen::VectorXd rig = id.neutral.cast<double>();
+    for (int s = 0; s < 52; ++s) rig += double(w[s]) * id.deltas.row(s).transpose().cast<double>();
+    // Library: the correction alone (U c + mean), then the whole evaluation.
+    const float* c = ctx.correction_coefficients(w.data());
+    Eigen::VectorXf corr_lib = r.model.corr_mean;
+    ctx.add_correction(c, corr_lib.data());
+    worst_correction = std::max(worst_correction, (corr_lib.cast<double>() - corr_torch).cwiseAbs().maxCoeff());
+    const Eigen::Map<const Eigen::VectorXf> x(ctx.evaluate(w), n3);
+    worst_positions = std::max(worst_positions, (x.cast<double>() - (rig + corr_torch)).cwiseAbs().maxCoeff());
   }
-  EXPECT_LT(worst, 1e-5) << "max |x_file - x_torch| = " << worst << " mm";
+  EXPECT_LT(worst_correction, 1e-5) << "max |correction_library - correction_torch| = " << worst_correction << " mm";
+  EXPECT_LT(worst_positions, 1e-4) << "max |x_library - x_torch| = " << worst_positions << " mm";
+  std::printf("library vs torch: correction %.3g mm, positions %.3g mm\n", worst_correction, worst_positions);
   // The evaluation writes its figures, meshes and CSV.
-  const Json e = train::evaluate_rows(m, *ds, rows, dir);
+  const Json e = train::evaluate_rows(model, *ds, rows, dir);
   EXPECT_EQ(e["rows"].get<long long>(), static_cast<long long>(rows.size()));
+  EXPECT_LT(e["model"]["mean_mm"].get<double>(), e["linear"]["mean_mm"].get<double>());
   EXPECT_TRUE(fs::exists(dir / "errors_model.ply"));
   EXPECT_TRUE(fs::exists(dir / "regions.csv"));
 }
