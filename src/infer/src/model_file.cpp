@@ -117,7 +117,9 @@ class Reader {
     f32(v.data(), n, field);
   }
   void matrix(MatrixXfR& m, std::uint64_t rows, std::uint64_t cols, const std::string& field) {
-    need(rows * cols * 4, field);
+    if (rows != 0 && cols > left() / 4 / rows)  // rows * cols * 4 > left(), without overflow
+      fail(field, "payload too short for " + std::to_string(rows) + " by " + std::to_string(cols) +
+                      " floats: has " + std::to_string(left()) + " bytes (section size mismatch or truncated file)");
     m.resize(Eigen::Index(rows), Eigen::Index(cols));
     f32(m.data(), rows * cols, field);
   }

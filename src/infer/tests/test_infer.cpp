@@ -261,6 +261,26 @@ TEST_F(InferFile, SectionSizeMismatchIsAnError) {
   expect_error(b, "MAIN", "missing");
 }
 
+TEST_F(InferFile, CorruptBytesGiveTheLibrarysErrorOrAValidModel) {
+  // Any byte of the file replaced: the reader either throws Error or returns a model that
+  // passes validation; it never crashes nor throws anything else.
+  Random rnd(99);
+  int errors = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::string b = bytes;
+    const std::size_t at = trial < 150 ? rnd.below(400) : rnd.below(std::uint32_t(b.size()));  // headers often
+    b[at] = char(rnd.below(256));
+    const std::string bad = (dir / "corrupt.sdm").string();
+    write_bytes(bad, b);
+    try {
+      Model::load(bad);
+    } catch (const Error&) {
+      ++errors;
+    }
+  }
+  EXPECT_GT(errors, 50);
+}
+
 TEST_F(InferFile, InconsistentSizesAreErrors) {
   ModelFile m = file;
   m.main.back().out = m.k() + 1;
