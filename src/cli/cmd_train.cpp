@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/summary.hpp"
+#include "core/timer.hpp"
 #include "train/config.hpp"
 #include "train/dataset.hpp"
 #include "train/trainer.hpp"
@@ -18,13 +19,16 @@ void register_train(Registrar& r) {
   static std::string out, config;
   CLI::App* sub = r.add("train", "train the hypernetwork on sweep results (writes MODEL_DIR/model.sdm)", [] {
     const train::TrainConfig cfg = train::read_train_config(config);
+    Timer timer;
     const train::Dataset ds = train::load_results(inputs);
+    const double load_seconds = timer.seconds();
     StagedOutput staged(out);
     std::string created_by = "softdeca train";
     for (const auto& f : inputs) created_by += " " + f;
     if (!config.empty()) created_by += " --config " + config;
     train::TrainResult result = train::train_model(ds, cfg, created_by);
     result.summary["config"] = config.empty() ? Json(nullptr) : Json(config);
+    result.summary["timings_s"]["load"] = load_seconds;
     train::write_model_dir(result, staged.staging());
     staged.commit();
     const auto& val = result.summary["errors_mm"]["validation"];

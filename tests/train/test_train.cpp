@@ -276,6 +276,16 @@ TEST_F(TrainTiny, LibraryOutputEqualsTorchPrediction) {
   EXPECT_TRUE(fs::exists(dir / "regions.csv"));
 }
 
+// The tiny file for the CLI tests train_cli_* (fixture train_tiny; tests/train/cli.cmake), and
+// one whose rows are all pending (no usable row: exit 2).
+TEST(TrainInput, WritesTheCliFiles) {
+  const fs::path dir = fs::path(SOFTDECA_BINARY_DIR) / "tests" / "train";
+  fs::create_directories(dir);
+  write_tiny_results((dir / "tiny.h5").string(), true);
+  write_tiny_results((dir / "tiny_pending.h5").string(), false);
+  EXPECT_EQ(train::load_results({(dir / "tiny.h5").string()}).rows(), 54);
+}
+
 TEST(TrainInput, NoUsableRowIsAnInputError) {
   const std::string path = tiny_path() + ".pending.h5";
   write_tiny_results(path, false);
