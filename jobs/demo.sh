@@ -3,7 +3,10 @@
 #   1. the template head (level 4, 2 layers per tissue) with its checks;
 #   2. two identities from the procedural identity space, the LHM fitted to both;
 #   3. the demo scene (template smiling, jaw half open) through the head FEM;
-#   4. the demo sweep on 2 MPI ranks into one parallel HDF5 file.
+#   4. the demo sweep on 2 MPI ranks into one parallel HDF5 file;
+#   5. a small hypernetwork trained on that sweep, and its errors against the FEM (softdeca eval);
+#   6. a Live Link Face take animated through the inference library (softdeca-animate) on the
+#      template's rig exported with softdeca export-rig.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/jobs/setup.sh"
@@ -43,4 +46,16 @@ figures "$out/simulate/summary.json"
 echo "== 4. demo sweep on 2 ranks"
 mkdir -p "$out/sweep"
 "$root/jobs/sweep-local.sh" "$root/inputs/sweeps/demo.toml" "$out/sweep/demo.h5" 2
+
+echo "== 5. hypernetwork trained on the demo sweep, evaluated against the FEM"
+"$exe" train "$out/sweep/demo.h5" --out "$out/model"
+"$exe" eval "$out/model" "$out/sweep/demo.h5" --out "$out/eval"
+figures "$out/eval/summary.json"
+
+echo "== 6. a Live Link Face take through the inference library"
+take="$root/../shared/data/external/MySlate_3_Jason_Millers_iPhone.csv"
+[ -f "$take" ] || take="$root/inputs/expressions/smile-blink.csv"
+"$exe" export-rig "$out/template" --out "$out/rig/template.sdrig"
+"${SOFTDECA_BUILD_DIR:-$root/build}/src/infer/softdeca-animate" "$out/model/model.sdm" "$take" \
+  --rig "$out/rig/template.sdrig" --out "$out/animate" --stride 4 --frames 40
 echo "outputs in $out"
