@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "results_fixture.hpp"
 #include "sweep/results.hpp"
 
 using namespace softdeca;
@@ -18,24 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kTiny = fs::path(SOFTDECA_SOURCE_DIR) / "inputs" / "sweeps" / "tiny.toml";
+const fs::path kTiny = sweep::testing::kTinySpec;
 
-struct MergeErrors : ::testing::Test {
-  fs::path dir = fs::temp_directory_path() / ("softdeca_merge_errors_" + std::to_string(::getpid()));
-  SweepSpec spec = parse_spec(kTiny);
-  std::vector<Sample> samples = expand_samples(spec);
-  ResultsLayout layout;
-  void SetUp() override {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    layout.num_vertices = 4;
-    layout.faces.resize(4, 3);
-    layout.faces << 0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2;
-    for (int i = 0; i < 52; ++i) layout.blendshape_names.push_back("s" + std::to_string(i));
-    layout.evaluator = "unit-test";
-  }
-  void TearDown() override { fs::remove_all(dir); }
-  std::string path(const std::string& name) const { return (dir / name).string(); }
+struct MergeErrors : sweep::testing::TinyResults {
 
   /// A results file with rows 0..rows-1 done, positions offset by `offset`.
   void write_done_rows(const std::string& file, int rows, double offset) {

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "results_fixture.hpp"
 #include "sweep/results.hpp"
 
 using namespace softdeca;
@@ -13,23 +14,9 @@ using namespace softdeca::sweep;
 namespace fs = std::filesystem;
 
 namespace {
-const fs::path kTiny = fs::path(SOFTDECA_SOURCE_DIR) / "inputs" / "sweeps" / "tiny.toml";
+const fs::path kTiny = sweep::testing::kTinySpec;
 
-struct Fixture : ::testing::Test {
-  fs::path dir = fs::temp_directory_path() / ("softdeca_results_" + std::to_string(::getpid()));
-  SweepSpec spec = parse_spec(kTiny);
-  std::vector<Sample> samples = expand_samples(spec);
-  ResultsLayout layout;
-  void SetUp() override {
-    fs::create_directories(dir);
-    layout.num_vertices = 4;
-    layout.faces.resize(4, 3);
-    layout.faces << 0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2;
-    for (int i = 0; i < 52; ++i) layout.blendshape_names.push_back("s" + std::to_string(i));
-    layout.evaluator = "unit-test";
-  }
-  void TearDown() override { fs::remove_all(dir); }
-  std::string path(const std::string& name) const { return (dir / name).string(); }
+struct Fixture : sweep::testing::TinyResults {
   RowMatX3d row_value(int row) const {
     RowMatX3d m(4, 3);
     for (int k = 0; k < 12; ++k) m.data()[k] = row + 0.25 * k;
