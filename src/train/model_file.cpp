@@ -59,8 +59,8 @@ inf::ModelFile to_library(const SdmModel& m) {
   f.matnorm_scale = m.matnorm_scale;
   f.corr_mean = m.corr_mean;
   f.corr_basis = m.corr_basis;
-  for (const auto& l : m.hyper) f.hyper.push_back({static_cast<inf::Activation>(l.activation), l.W, l.b});
-  for (const auto& l : m.main) f.main.push_back({l.in, l.out, static_cast<inf::Activation>(l.activation)});
+  for (const auto& l : m.hyper) f.hyper.push_back({l.activation, l.W, l.b});
+  f.main = m.main;
   return f;
 }
 
@@ -80,8 +80,8 @@ SdmModel from_library(const inf::ModelFile& f) {
   m.matnorm_scale = f.matnorm_scale;
   m.corr_mean = f.corr_mean;
   m.corr_basis = f.corr_basis;
-  for (const auto& l : f.hyper) m.hyper.push_back({static_cast<Activation>(l.activation), l.W, l.b});
-  for (const auto& l : f.main) m.main.push_back({l.in, l.out, static_cast<Activation>(l.activation)});
+  for (const auto& l : f.hyper) m.hyper.push_back({l.activation, l.W, l.b});
+  m.main = f.main;
   return m;
 }
 

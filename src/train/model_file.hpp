@@ -9,12 +9,14 @@
 #include <string>
 #include <vector>
 
+#include "softdeca/infer/model_file.hpp"
 #include "train/dataset.hpp"
 
 namespace softdeca::train {
 
-/// Activation codes of the file.
-enum class Activation : std::uint32_t { identity = 0, relu = 1, tanh = 2, silu = 3 };
+/// Activation codes and per-frame layer shapes are the file's own (the inference library's).
+using Activation = infer::Activation;
+using LayerShape = infer::LayerShape;
 Activation activation_from_name(const std::string& name);  ///< "identity", "relu", "tanh", "silu"
 const char* activation_name(Activation a);
 
@@ -23,11 +25,6 @@ struct DenseLayer {
   Activation activation = Activation::identity;
   MatXf W;
   Eigen::VectorXf b;
-};
-/// A layer of the per-frame network (its W and b come from theta).
-struct LayerShape {
-  std::uint32_t in = 0, out = 0;
-  Activation activation = Activation::identity;
 };
 
 /// Everything a model file holds; "3V" vectors are flattened V by 3.
