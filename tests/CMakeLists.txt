@@ -9,6 +9,10 @@
 #   sweep         the sweep's command-line tests
 #   slurm         batch jobs on a local Slurm
 #   infer         the inference library's own tests (src/infer/tests)
+#   badinput      malformed input files: exit 2, the file and field named, earlier results kept
+#                 byte for byte (tests/badinput; every EXIT 2 command-line test carries it too)
+#   stability     hard cases of the head FEM stay numerically stable (fem/stability.hpp, quick set at
+#                 small resolution; the full set is `softdeca study stability`, docs/stability.md)
 #
 # softdeca_add_test(NAME name SOURCES a.cpp ... [LIBS lib ...] [LABELS l ...] [RANKS n]
 #                   [TIMEOUT s])
@@ -62,7 +66,7 @@ function(softdeca_add_cli_test)
     set(T_EXIT 0)
   endif()
   if(T_EXIT EQUAL 2)
-    list(APPEND T_LABELS fault)
+    list(APPEND T_LABELS fault badinput)
   endif()
   if(T_EXIT EQUAL 2 AND NOT T_NO_OUTPUT AND NOT T_UNCHANGED)
     list(FIND T_ARGS "--out" _at)
@@ -89,3 +93,4 @@ add_subdirectory(fem)
 add_subdirectory(sweep)
 add_subdirectory(mpi)
 add_subdirectory(train)
+add_subdirectory(badinput)

@@ -155,6 +155,16 @@ int dim_of_type(int type) {
   }
 }
 
+/// Every section ends with its $End marker (a misspelt or missing one means the section's counts
+/// and its data disagree, or the file was cut): reads the next token and checks it.
+void expect_section_end(std::istream& in, const std::string& file, const std::string& section) {
+  std::string end;
+  in >> end;
+  const std::string want = "$End" + section.substr(1);
+  if (end != want)
+    throw InputError(file, section, "'" + (end.empty() ? std::string("end of file") : end) + "' after the section's data (expected " + want + ")");
+}
+
 void add_element(GmshData& g, const std::string& file, int type, int physical, const std::vector<long>& nodes) {
   if (type == 4) {
     g.tets.push_back({nodes[0], nodes[1], nodes[2], nodes[3]});
@@ -188,6 +198,7 @@ void read_v2(std::istream& in, GmshData& g, const std::string& file) {
   while (in >> tok) {
     if (tok == "$PhysicalNames") {
       read_physical_names(in, g);
+      expect_section_end(in, file, tok);
     } else if (tok == "$Nodes") {
       long n = 0;
       in >> n;
@@ -198,6 +209,8 @@ void read_v2(std::istream& in, GmshData& g, const std::string& file) {
         g.node_index[id] = static_cast<int>(g.nodes.size());
         g.nodes.push_back(p);
       }
+      if (!in) bad(file, "truncated or malformed Gmsh 2 file");
+      expect_section_end(in, file, tok);
     } else if (tok == "$Elements") {
       long n = 0;
       in >> n;
@@ -213,6 +226,8 @@ void read_v2(std::istream& in, GmshData& g, const std::string& file) {
         for (auto& v : nodes) in >> v;
         add_element(g, file, type, ntags > 0 ? tags[0] : 0, nodes);
       }
+      if (!in) bad(file, "truncated or malformed Gmsh 2 file");
+      expect_section_end(in, file, tok);
     }
     if (!in) bad(file, "truncated or malformed Gmsh 2 file");
   }
@@ -286,6 +301,7 @@ void read_v4(std::istream& in, GmshData& g, const std::string& file, MshNumbers&
   while (in >> tok) {
     if (tok == "$PhysicalNames") {
       read_physical_names(in, g);
+      expect_section_end(in, file, tok);
     } else if (tok == "$Entities") {
       num.start_section();
       long count[4];
@@ -305,6 +321,7 @@ void read_v4(std::istream& in, GmshData& g, const std::string& file, MshNumbers&
             for (long i = 0; i < nb; ++i) num.integer("$Entities bounding entity");
           }
         }
+      expect_section_end(in, file, tok);
     } else if (tok == "$Nodes") {
       num.start_section();
       const long blocks = num.count("$Nodes", file_size);
@@ -326,6 +343,7 @@ void read_v4(std::istream& in, GmshData& g, const std::string& file, MshNumbers&
           g.nodes.push_back(p);
         }
       }
+      expect_section_end(in, file, tok);
     } else if (tok == "$Elements") {
       num.start_section();
       const long blocks = num.count("$Elements", file_size);
@@ -348,6 +366,7 @@ void read_v4(std::istream& in, GmshData& g, const std::string& file, MshNumbers&
           add_element(g, file, type, phys, nodes);
         }
       }
+      expect_section_end(in, file, tok);
     }
     if (!in) bad(file, "truncated or malformed Gmsh 4 file");
   }

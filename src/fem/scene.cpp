@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/toml_error.hpp"
 #include "core/log.hpp"
 #include "core/mesh_io.hpp"
 #include "core/rank0.hpp"
@@ -33,9 +34,7 @@ toml::table load_scene(const std::filesystem::path& file) {
   try {
     return toml::parse_file(file.string());
   } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << e.source().begin.line << ":" << e.source().begin.column;
-    throw InputError(file.string(), where.str(), std::string(e.description()));
+    throw toml_syntax_error(file.string(), e);
   }
 }
 

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/error.hpp"
+#include "core/toml_error.hpp"
 #include "fem/effects/effect.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/hash.hpp"
@@ -477,9 +478,7 @@ SweepSpec parse_spec_text(const std::string& text, const fs::path& file) {
   try {
     root = toml::parse(text, file.string());
   } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << "line " << e.source().begin.line << ", column " << e.source().begin.column;
-    throw InputError(c.file, where.str(), std::string("TOML syntax: ") + std::string(e.description()));
+    throw toml_syntax_error(c.file, e);
   }
   check_keys(c, root, "", {"name", "identities", "expressions", "materials", "effects", "resolution", "solver"});
   SweepSpec spec;

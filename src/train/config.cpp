@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/toml_error.hpp"
 
 namespace softdeca::train {
 namespace {
@@ -152,7 +153,7 @@ TrainConfig read_train_config(const std::string& path) {
   try {
     root = toml::parse_file(path);
   } catch (const toml::parse_error& e) {
-    throw InputError(path, "", std::string("not valid TOML: ") + std::string(e.description()));
+    throw toml_syntax_error(path, e);
   }
   for (const auto& [table_key, node] : root) {
     const std::string table(table_key.str());

@@ -8,6 +8,6 @@ foreach(_scene ${PROJECT_SOURCE_DIR}/inputs/scenes/bar_stretch.toml ${PROJECT_SO
     "-DARGS=${MPIEXEC_NUMPROC_FLAG};2;${MPIEXEC_PREFLAGS};$<TARGET_FILE:softdeca>;simulate;${_scene};--out;${PROJECT_SOURCE_DIR}/inputs/scenes"
     -DEXPECT_EXIT=2 "-DREGEX=inputs/scenes: --out: is a folder with files but no summary.json"
     -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
-  set_tests_properties(fem_simulate_bad_out_mpi_${_name} PROPERTIES LABELS "cli;mpi;fault" PROCESSORS 2 TIMEOUT 60
+  set_tests_properties(fem_simulate_bad_out_mpi_${_name} PROPERTIES LABELS "cli;mpi;fault;badinput" PROCESSORS 2 TIMEOUT 60
     ENVIRONMENT "${SOFTDECA_MPI_ENV}")
 endforeach()

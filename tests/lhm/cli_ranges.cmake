@@ -5,7 +5,7 @@ function(cli_range_test name regex)
   set(_out ${CMAKE_CURRENT_BINARY_DIR}/${name}_out)
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:softdeca> "-DARGS=${ARGN};--out;${_out}"
     -DEXPECT_EXIT=2 "-DREGEX=${regex}" "-DNO_OUTPUT=${_out}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
-  set_tests_properties(${name} PROPERTIES LABELS "cli;fault" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 120)
+  set_tests_properties(${name} PROPERTIES LABELS "cli;fault;badinput" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 120)
 endfunction()
 # fit checks its options before it reads the skin (which does not exist here).
 set(_skin ${CMAKE_CURRENT_BINARY_DIR}/no_such_skin.obj)

@@ -13,7 +13,7 @@ set(_rig_out ${PROJECT_BINARY_DIR}/test_out/rig)
 function(rig_bad_input name out regex)
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:softdeca> "-DARGS=${ARGN}" "-DOUT=${out}"
     "-DREGEX=${regex}" -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_bad_input.cmake)
-  set_tests_properties(${name} PROPERTIES LABELS "cli;fault" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 600)
+  set_tests_properties(${name} PROPERTIES LABELS "cli;fault;badinput" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 600)
 endfunction()
 rig_bad_input(cli_fit_nan ${_rig_out}/nan "nan_skin\\.obj: [^\n]*\\(expected " fit --skin ${_rig_data}/nan_skin.obj --out ${_rig_out}/nan)
 rig_bad_input(cli_fit_open ${_rig_out}/open "open_skin\\.obj: [^\n]*(manifold|boundary|closed|border)[^\n]*\\(expected " fit --skin ${_rig_data}/open_skin.obj --out ${_rig_out}/open)

@@ -11,7 +11,7 @@ function(merge_mpi_test name regex out)
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DEXE=${MPIEXEC_EXECUTABLE}
     "-DARGS=${MPIEXEC_NUMPROC_FLAG};2;${MPIEXEC_PREFLAGS};$<TARGET_FILE:${_merge_exe}>;${ARGN}" "-DOUT=${out}"
     "-DREGEX=${regex}" -P ${PROJECT_SOURCE_DIR}/tests/lhm/scripts/run_bad_input.cmake)
-  set_tests_properties(${name} PROPERTIES LABELS "cli;mpi;fault" PROCESSORS 2 TIMEOUT 60
+  set_tests_properties(${name} PROPERTIES LABELS "cli;mpi;fault;badinput" PROCESSORS 2 TIMEOUT 60
     ENVIRONMENT "${SOFTDECA_MPI_ENV}")
 endfunction()
 merge_mpi_test(sweep_merge_missing_mpi "missing\\.h5" ${_me}/x.h5 merge ${_me}/missing.h5 --out ${_me}/x.h5)

@@ -9,7 +9,7 @@ function(params_cli_test)
   set(_exe softdeca)  # softdeca_sweep_tools and SOFTDECA_SWEEP_FEM are gone: softdeca always has the FEM
   add_test(NAME ${T_NAME} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${_exe}> "-DARGS=${T_ARGS}"
     -DEXPECT_EXIT=${T_EXIT} "-DREGEX=${T_REGEX}" "-DNO_OUTPUT=${T_OUT}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
-  set_tests_properties(${T_NAME} PROPERTIES LABELS "cli;sweep;fault" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 120)
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "cli;sweep;fault;badinput" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 120)
 endfunction()
 
 params_cli_test(NAME sweep_bad_unknown_effect

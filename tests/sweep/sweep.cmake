@@ -17,7 +17,11 @@ function(sweep_cli_test)
   cmake_parse_arguments(T "" "NAME;EXIT;REGEX" "ARGS;NO_OUTPUT" ${ARGN})
   add_test(NAME ${T_NAME} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${SWEEP_CLI_EXE}> "-DARGS=${T_ARGS}"
     -DEXPECT_EXIT=${T_EXIT} "-DREGEX=${T_REGEX}" "-DNO_OUTPUT=${T_NO_OUTPUT}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
-  set_tests_properties(${T_NAME} PROPERTIES LABELS "cli;sweep;fault" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 120)
+  set(_labels cli sweep fault)
+  if(T_EXIT EQUAL 2)
+    list(APPEND _labels badinput)
+  endif()
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "${_labels}" ENVIRONMENT "${SOFTDECA_MPI_ENV}" TIMEOUT 120)
 endfunction()
 
 softdeca_add_test(NAME sweep_driver SOURCES test_driver.cpp LIBS softdeca_mpi softdeca_analytic_evaluator
