@@ -23,6 +23,12 @@
 //               move the part away from the skin around them, 0.5 mm a round.
 //  4. rebuild   wraps (build_wraps), tets (template's layer count), embedding.
 //  5. rig       blendshape deltas transferred by the warp's Jacobian: D'_v = Jf(S_v) D_v.
+//
+// fit_model_to() is the same path for a skin of another topology (softdeca import): the warp
+// goes to the template skin registered onto that skin (FitTarget::warp_target), steps 2-4 use
+// the skin itself (landmarks on its vertices), the rig's own eyeballs may replace the warped
+// ones, and step 5 is skipped (the rig brings its own blendshapes). fit_model() calls it with
+// the new skin as its own warp target.
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -32,6 +38,7 @@
 #include "core/timer.hpp"
 #include "lhm/forensic.hpp"
 #include "lhm/geometry.hpp"
+#include "lhm/import.hpp"
 #include "lhm/pipeline.hpp"
 #include "lhm/rbf.hpp"
 #include "lhm/rig.hpp"
@@ -299,6 +306,25 @@ HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::strin
     throw std::invalid_argument("fit_model: skin has " + std::to_string(skin.num_vertices()) +
                                 " vertices, the template " + std::to_string(tmpl.skin.num_vertices()));
   check_landmark_vertices(tmpl);
+  // A skin in template topology is its own warp target; landmarks keep their vertices.
+  FitTarget target;
+  target.skin = tmpl.skin;
+  target.skin.V = skin.V;
+  target.warp_target = skin.V;
+  for (const Landmark& l : tmpl.landmarks) target.landmark_vertices.push_back(l.skin_vertex);
+  target.transfer_blendshapes = true;
+  return fit_model_to(tmpl, target, name, options, report);
+}
+
+HeadModel fit_model_to(const HeadModel& tmpl, const FitTarget& target, const std::string& name,
+                       const FitOptions& options, Json* report) {
+  if (target.warp_target.rows() != tmpl.skin.num_vertices())
+    throw std::invalid_argument("fit_model_to: warp target has " + std::to_string(target.warp_target.rows()) +
+                                " rows, the template skin " + std::to_string(tmpl.skin.num_vertices()));
+  if (target.landmark_vertices.size() != tmpl.landmarks.size())
+    throw std::invalid_argument("fit_model_to: one target vertex per template landmark expected");
+  check_landmark_vertices(tmpl);
+  const RowMatX3d& warped_skin = target.warp_target;
   Json times = Json::object(), info = Json::object();
   Timer timer;
   auto lap = [&](const char* stage) {
@@ -309,13 +335,14 @@ HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::strin
 
   HeadModel m = tmpl;
   m.identity = name;
-  m.skin.V = skin.V;
+  m.skin = target.skin;
+  for (std::size_t i = 0; i < m.landmarks.size(); ++i) m.landmarks[i].skin_vertex = target.landmark_vertices[i];
 
   // 1. warp
   std::vector<int> seeds;
   for (const Landmark& l : tmpl.landmarks) seeds.push_back(l.skin_vertex);
   const std::vector<int> centres = farthest_point_sample(tmpl.skin.V, options.max_centres, seeds);
-  const RbfWarp warp(rows(tmpl.skin.V, centres), rows(skin.V, centres));
+  const RbfWarp warp(rows(tmpl.skin.V, centres), rows(warped_skin, centres));
   info["rbf_centres"] = warp.num_centres();
   info["rbf_centre_residual_mm"] = warp.centre_residual();
   lap("rbf_solve");
@@ -327,7 +354,8 @@ HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::strin
   }
   m.jaw_axis = (warp.jacobian(tmpl.jaw_pivot) * tmpl.jaw_axis).normalized();
   m.jaw_pivot = warp.apply(tmpl.jaw_pivot);
-  warp_eyes(m.eyes, warp);
+  if (target.eyes.num_vertices() > 0) m.eyes = target.eyes;
+  else warp_eyes(m.eyes, warp);
   lap("warp");
 
   // 2. skull placement from depth statistics (the skin is final: one query for steps 2 and 3)
@@ -402,7 +430,8 @@ HeadModel fit_model(const HeadModel& tmpl, const TriMesh& skin, const std::strin
   lap("embedding");
 
   // 5. rig transfer: D'_v = Jf(S_v) D_v
-  if (tmpl.blendshapes.deltas.size() == tmpl.blendshapes.names.size() && !tmpl.blendshapes.deltas.empty()) {
+  if (target.transfer_blendshapes && tmpl.blendshapes.deltas.size() == tmpl.blendshapes.names.size() &&
+      !tmpl.blendshapes.deltas.empty()) {
     const int n = tmpl.skin.num_vertices();
     for (auto& D : m.blendshapes.deltas) D.setZero();
     for (int v = 0; v < n; ++v) {

@@ -189,4 +189,85 @@ GltfRig read_rig_gltf(const std::filesystem::path& path) {
   return rig;
 }
 
+std::vector<GltfMesh> read_gltf_meshes(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  tinygltf::Model m;
+  tinygltf::TinyGLTF gltf;
+  std::string err, warn;
+  const bool ok = path.extension() == ".gltf" ? gltf.LoadASCIIFromFile(&m, &err, &warn, file)
+                                              : gltf.LoadBinaryFromFile(&m, &err, &warn, file);
+  if (!ok) throw InputError(file, "", "cannot read glTF: " + (err.empty() ? std::string("unknown error") : err));
+  std::vector<GltfMesh> out;
+  for (std::size_t k = 0; k < m.meshes.size(); ++k) {
+    const auto& mesh = m.meshes[k];
+    const std::string where = "meshes[" + std::to_string(k) + "]";
+    GltfMesh g;
+    g.name = mesh.name;
+    for (const auto& node : m.nodes)
+      if (g.name.empty() && node.mesh == static_cast<int>(k)) g.name = node.name;
+    if (g.name.empty()) g.name = "mesh_" + std::to_string(k);
+    std::vector<std::string> names;
+    if (mesh.extras.Has("targetNames") && mesh.extras.Get("targetNames").IsArray()) {
+      const auto& arr = mesh.extras.Get("targetNames");
+      for (std::size_t i = 0; i < arr.ArrayLen(); ++i)
+        names.push_back(arr.Get(static_cast<int>(i)).IsString() ? arr.Get(static_cast<int>(i)).Get<std::string>() : "");
+    }
+    std::vector<Eigen::MatrixXd> Vs, Fs;
+    std::vector<std::vector<Eigen::MatrixXd>> Ds;
+    for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
+      const auto& prim = mesh.primitives[pi];
+      const std::string pw = where + ".primitives[" + std::to_string(pi) + "]";
+      if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;  // points, lines: not a surface
+      const auto pos = prim.attributes.find("POSITION");
+      if (pos == prim.attributes.end()) throw InputError(file, pw, "no POSITION attribute");
+      Vs.push_back(read_accessor(m, pos->second, 3, file, pw + ".POSITION"));
+      if (!Vs.back().allFinite()) throw InputError(file, pw + ".POSITION", "non-finite coordinates (expected finite numbers)");
+      const Eigen::Index nv = Vs.back().rows();
+      if (prim.indices >= 0) {
+        Fs.push_back(read_accessor(m, prim.indices, 1, file, pw + ".indices"));
+      } else {
+        Fs.emplace_back(nv, 1);
+        for (Eigen::Index i = 0; i < nv; ++i) Fs.back()(i, 0) = static_cast<double>(i);
+      }
+      if (Fs.back().rows() % 3) throw InputError(file, pw + ".indices", "index count is not a multiple of 3");
+      if (Fs.back().size() && (Fs.back().maxCoeff() >= static_cast<double>(nv) || Fs.back().minCoeff() < 0))
+        throw InputError(file, pw + ".indices", "vertex index out of range (expected 0.." + std::to_string(nv - 1) + ")");
+      if (!Ds.empty() && prim.targets.size() != Ds.front().size())
+        throw InputError(file, pw + ".targets", "primitives of one mesh have different morph-target counts");
+      Ds.emplace_back();
+      for (std::size_t t = 0; t < prim.targets.size(); ++t) {
+        const std::string tw = pw + ".targets[" + std::to_string(t) + "]";
+        const auto tp = prim.targets[t].find("POSITION");
+        if (tp == prim.targets[t].end()) {
+          Ds.back().push_back(Eigen::MatrixXd::Zero(nv, 3));
+          continue;
+        }
+        Ds.back().push_back(read_accessor(m, tp->second, 3, file, tw + ".POSITION"));
+        if (Ds.back().back().rows() != nv) throw InputError(file, tw, "vertex count differs from POSITION");
+        if (!Ds.back().back().allFinite()) throw InputError(file, tw, "non-finite offsets (expected finite numbers)");
+      }
+    }
+    if (Vs.empty()) continue;
+    Eigen::Index nv = 0, nf = 0;
+    for (std::size_t i = 0; i < Vs.size(); ++i) nv += Vs[i].rows(), nf += Fs[i].rows() / 3;
+    g.V.resize(nv, 3);
+    g.F.resize(nf, 3);
+    const std::size_t nt = Ds.front().size();
+    g.deltas.assign(nt, RowMatX3d(nv, 3));
+    Eigen::Index ov = 0, of = 0;
+    for (std::size_t i = 0; i < Vs.size(); ++i) {
+      g.V.middleRows(ov, Vs[i].rows()) = Vs[i];
+      for (std::size_t t = 0; t < nt; ++t) g.deltas[t].middleRows(ov, Vs[i].rows()) = Ds[i][t];
+      for (Eigen::Index j = 0; j < Fs[i].rows(); ++j) g.F(of + j / 3, j % 3) = static_cast<int>(Fs[i](j, 0)) + static_cast<int>(ov);
+      ov += Vs[i].rows();
+      of += Fs[i].rows() / 3;
+    }
+    for (std::size_t t = 0; t < nt; ++t)
+      g.target_names.push_back(t < names.size() && !names[t].empty() ? names[t] : "target_" + std::to_string(t));
+    out.push_back(std::move(g));
+  }
+  if (out.empty()) throw InputError(file, "meshes", "no triangle mesh (expected at least one mesh with triangles)");
+  return out;
+}
+
 }  // namespace softdeca::lhm

@@ -24,4 +24,19 @@ struct GltfRig {
 /// unreadable files, missing POSITION, non-triangle primitives or malformed accessors.
 GltfRig read_rig_gltf(const std::filesystem::path& path);
 
+/// One mesh of a glTF file as written (file units, no node transforms): its triangle primitives
+/// joined, one delta per morph target (names from mesh.extras.targetNames, else "target_i").
+///   V #V by 3, F #F by 3, deltas[t] #V by 3
+struct GltfMesh {
+  std::string name;  ///< mesh.name, else the name of the first node using it, else "mesh_i"
+  RowMatX3d V;
+  RowMatX3i F;
+  std::vector<std::string> target_names;
+  std::vector<RowMatX3d> deltas;
+};
+/// Every mesh of a .glb/.gltf. InputError naming the file and the field on unreadable files,
+/// non-triangle primitives, malformed accessors, non-finite values, primitives of one mesh with
+/// different morph-target counts.
+std::vector<GltfMesh> read_gltf_meshes(const std::filesystem::path& path);
+
 }  // namespace softdeca::lhm
