@@ -12,6 +12,9 @@ struct TrainConfig {
   std::string file;                 ///< the TOML file ("" = defaults)
   double correction_variance = 0.999;  ///< K: fewest correction components reaching this variance share
   int max_components = 64;          ///< cap on K
+  /// The correction basis lives on the fewest vertices carrying this share of the centred
+  /// corrections' energy (zero elsewhere, so the inference library's support kernel applies); 1: all.
+  double correction_support = 0.9999;
   int identity_components = 16;     ///< cap on D_id (also <= training identities - 1)
   std::string holdout_identity = "last";  ///< "last" (when >= 3 identities), "none" or an index
   std::string holdout_material = "last";  ///< "last" (when >= 2 materials), "none" or an index

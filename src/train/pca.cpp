@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
+#include <vector>
 
 namespace softdeca::train {
 
@@ -40,6 +42,32 @@ Pca pca_gram(const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::
     pca.variances(j) = lambda(j) / n;
   }
   return pca;
+}
+
+CorrectionSupport restrict_to_support(Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& X,
+                                      double energy_share) {
+  CorrectionSupport out;
+  out.mean = X.colwise().mean().transpose();
+  X.rowwise() -= out.mean.transpose();
+  const Eigen::Index V = X.cols() / 3;
+  Eigen::VectorXd energy(V);
+  for (Eigen::Index v = 0; v < V; ++v) energy(v) = X.middleCols(3 * v, 3).squaredNorm();
+  const double total = energy.sum();
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(V));
+  std::iota(order.begin(), order.end(), Eigen::Index(0));
+  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return energy(a) > energy(b); });
+  double kept = 0;
+  std::size_t n = 0;
+  if (energy_share >= 1.0 || !(total > 0)) {
+    n = order.size();
+    kept = total;
+  } else {
+    while (n < order.size() && kept < energy_share * total) kept += energy(order[n++]);
+  }
+  for (std::size_t i = n; i < order.size(); ++i) X.middleCols(3 * order[i], 3).setZero();
+  out.vertices = static_cast<long>(n);
+  out.energy_dropped = total > 0 ? std::max(0.0, 1.0 - kept / total) : 0.0;
+  return out;
 }
 
 }  // namespace softdeca::train

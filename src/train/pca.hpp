@@ -25,4 +25,23 @@ struct Pca {
 Pca pca_gram(const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& X,
              int max_components, double variance_fraction);
 
+/// What restrict_to_support kept.
+///   mean            d (= 3V) column means of X before centring
+///   vertices        number of vertices in the support
+///   energy_dropped  share of the centred energy sum |X - 1 mean^T|^2 outside the support
+struct CorrectionSupport {
+  Eigen::VectorXd mean;
+  long vertices = 0;
+  double energy_dropped = 0;
+};
+
+/// Centres X (n by 3V, vertex-major xyz columns) in place and sets to exactly zero the columns of
+/// every vertex outside its support: the fewest vertices, by descending energy
+/// e_v = sum_rows |x_v - mean_v|^2, whose energies reach `energy_share` of the total (1: every
+/// vertex). A PCA of the result has basis vectors that are exactly zero off the support, which is
+/// what lets the inference library evaluate U c over the support only. The mean is returned, not
+/// restricted.
+CorrectionSupport restrict_to_support(Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& X,
+                                      double energy_share);
+
 }  // namespace softdeca::train

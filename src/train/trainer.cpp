@@ -153,7 +153,9 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
   MatXd D(split.train.size(), n3);
   for (std::size_t k = 0; k < split.train.size(); ++k)
     D.row(k) = ds.positions.row(split.train[k]).cast<double>() - ds.linear.row(split.train[k]).cast<double>();
-  const Pca corr_pca = pca_gram(D, cfg.max_components, cfg.correction_variance);
+  const CorrectionSupport support = restrict_to_support(D, cfg.correction_support);
+  Pca corr_pca = pca_gram(D, cfg.max_components, cfg.correction_variance);
+  corr_pca.mean = support.mean;  // the mean stays dense: it is added once per identity, not per frame
   D.resize(0, 0);
   const int K = static_cast<int>(corr_pca.basis.rows());
   if (K == 0)
@@ -233,6 +235,9 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
                 {"correction_explained_variance", corr_pca.explained()},
                 {"correction_variance_target", cfg.correction_variance},
                 {"correction_coefficient_scale_mm", s},
+                {"correction_support_vertices", support.vertices},
+                {"correction_support_target", cfg.correction_support},
+                {"correction_energy_outside_support", support.energy_dropped},
                 {"D_id", m.idpca_basis.rows()},
                 {"identity_explained_variance", id_pca.explained()},
                 {"D_mat", P},

@@ -18,6 +18,7 @@
 #include "train/dataset.hpp"
 #include "train/metrics.hpp"
 #include "train/model_file.hpp"
+#include "train/pca.hpp"
 #include "train/trainer.hpp"
 
 using namespace softdeca;
@@ -219,6 +220,48 @@ TEST_F(TrainTiny, TrainingLossFalls) {
   EXPECT_GE(r.model.k(), 1u);
   EXPECT_LT(r.summary["errors_mm"]["train"]["hypernet"]["mean_mm"].get<double>(),
             r.summary["errors_mm"]["train"]["linear"]["mean_mm"].get<double>());
+}
+
+// The support: vertices by descending centred energy until the share is reached; exactly zero
+// columns elsewhere (so the PCA basis is exactly zero there); the mean untouched.
+TEST(TrainSupport, KeepsTheFewestVerticesReachingTheEnergyShare) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  const int rows = 20, V = 10;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> X(rows, 3 * V);
+  // Vertex v varies with standard deviation 10^-v: vertices 0, 1 carry all but ~1e-4 of the energy.
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < 3 * V; ++c) X(r, c) = 7.0 + std::pow(10.0, -(c / 3)) * n01(rng);
+  const Eigen::VectorXd mean = X.colwise().mean().transpose();
+  auto Y = X;
+  const train::CorrectionSupport s = train::restrict_to_support(Y, 0.999);
+  EXPECT_EQ(s.vertices, 2);
+  EXPECT_GT(s.energy_dropped, 0.0);
+  EXPECT_LT(s.energy_dropped, 1e-3);
+  EXPECT_TRUE(s.mean.isApprox(mean, 1e-14));
+  EXPECT_TRUE((Y.rightCols(3 * (V - 2)).array() == 0.0).all());
+  EXPECT_NEAR(Y.leftCols(6).colwise().sum().cwiseAbs().maxCoeff(), 0.0, 1e-12);  // centred
+  const train::Pca p = train::pca_gram(Y, 4, 1.0);
+  EXPECT_TRUE((p.basis.rightCols(3 * (V - 2)).array() == 0.0).all());
+
+  auto Z = X;
+  const train::CorrectionSupport all = train::restrict_to_support(Z, 1.0);
+  EXPECT_EQ(all.vertices, V);
+  EXPECT_EQ(all.energy_dropped, 0.0);
+}
+
+// The trained model's basis is zero exactly off the support that summary.json reports.
+TEST_F(TrainTiny, CorrectionBasisLivesOnTheReportedSupport) {
+  train::TrainConfig cfg = tiny_config(5, 1);
+  cfg.correction_support = 0.99;
+  const train::TrainResult r = train::train_model(*ds, cfg, "test");
+  const auto& B = r.model.corr_basis;  // K by 3V
+  long used = 0;
+  for (Eigen::Index v = 0; v < B.cols() / 3; ++v) used += B.middleCols(3 * v, 3).cwiseAbs().maxCoeff() > 0 ? 1 : 0;
+  const long reported = r.summary["sizes"]["correction_support_vertices"].get<long>();
+  EXPECT_EQ(used, reported);
+  EXPECT_LT(reported, kV);
+  EXPECT_LE(r.summary["sizes"]["correction_energy_outside_support"].get<double>(), 0.01 + 1e-12);
 }
 
 TEST_F(TrainTiny, SameSeedSameModelFileBitwise) {
