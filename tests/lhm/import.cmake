@@ -23,6 +23,8 @@ import_bad_input(cli_import_bad_units "--units: got 'inch', expected m, cm or mm
   ${_imp_bad}/sphere.glb --units inch --out ${_imp_out}/bad_out)
 import_bad_input(cli_import_wrong_units "sphere\\.glb: --units: [^\n]*mm tall[^\n]*\\(expected 100\\.\\.800 mm"
   ${_imp_bad}/sphere.glb --units mm --out ${_imp_out}/bad_out)
+import_bad_input(cli_import_unknown_landmark "lm_unknown\\.json: tip_of_the_nose: unknown landmark \\(expected one of: forehead, "
+  ${_imp_bad}/sphere.glb --landmarks ${_imp_bad}/lm_unknown.json --level 1 --out ${_imp_out}/bad_out)
 import_bad_input(cli_import_missing "no_such\\.glb: [^\n]*not found" ${_imp_bad}/no_such.glb --out ${_imp_out}/bad_out)
 
 # ---- the ICT-FaceKit rig (../shared/data/external; absent: not registered, said at configure) ----
@@ -49,6 +51,11 @@ if(EXISTS ${_ict})
       "frames.1.inverted_tets=0"
     LABELS pipeline)
   set_tests_properties(cli_import_ict_simulate PROPERTIES FIXTURES_REQUIRED import_ict)
+  # The linear rig of the imported model: the rig's own shapes, in its vertex order.
+  softdeca_add_cli_test(NAME cli_import_ict_blendshapes ARGS blendshapes --model ${_imp_ict}
+    --weights "jawOpen=0.5,mouthSmile_L=1" --out ${_imp_out}/ict_bs/smile.obj FRESH ${_imp_out}/ict_bs
+    SUMMARY ${_imp_out}/ict_bs/summary.json SUMMARY_CHECKS "ok=true" "max_displacement_mm>10" LABELS pipeline)
+  set_tests_properties(cli_import_ict_blendshapes PROPERTIES FIXTURES_REQUIRED import_ict)
 else()
   message(STATUS "cli_import_ict not registered: ${_ict} is absent")
 endif()

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "core/error.hpp"
 #include "core/mesh_io.hpp"
@@ -148,12 +149,62 @@ TEST(Import, RegistrationFollowsAScaledBumpyCopy) {
   EXPECT_EQ(x.rows(), src.num_vertices());
 }
 
+namespace {
+const lhm::HeadModel& small_template() {
+  static const lhm::HeadModel m = [] {
+    lhm::TemplateOptions opt;
+    opt.level = 2;
+    opt.layers = 1;
+    return lhm::build_template(opt);
+  }();
+  return m;
+}
+const std::filesystem::path kOut = std::filesystem::path(SOFTDECA_BINARY_DIR) / "test_out/import";
+}  // namespace
+
+TEST(Import, ObjFolderRigInCentimetres) {
+  const std::filesystem::path dir = kOut / "obj_rig";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const TriMesh neutral = sphere(10.0);  // cm: 200 mm tall
+  write_obj(dir / "neutral.obj", neutral);
+  TriMesh shape = neutral;
+  shape.V.col(1).array() -= 0.5;
+  write_obj(dir / "jawOpen.obj", shape);
+  write_obj(dir / "eyeBlink_L.obj", shape);
+  write_obj(dir / "notAShape.obj", shape);
+  const lhm::SourceRig rig = lhm::read_source_rig(dir);
+  EXPECT_EQ(rig.format, "obj-folder");
+  lhm::ImportOptions o;
+  o.units = "cm";
+  const lhm::PreparedRig p = lhm::prepare_rig(rig, o);
+  EXPECT_NEAR(bbox_extent(p.skin.V).y(), 200.0, 1e-4);
+  EXPECT_EQ(p.report["shapes"]["mapped"], 2);
+  EXPECT_EQ(p.report["shapes"]["unknown_ignored"], Json::array({"notAShape"}));
+  EXPECT_NEAR(p.blendshapes.deltas[lhm::arkit_index("jawOpen")](0, 1), -5.0, 1e-4);  // 0.5 cm
+  EXPECT_THROW(lhm::prepare_rig(rig, {}), InputError);  // mm by default: 20 mm tall
+  write_obj(dir / "mouthClose.obj", sphere(10.0, Eigen::Vector3d::Zero(), 2));
+  EXPECT_THROW(lhm::read_source_rig(dir), InputError);  // vertex count differs
+}
+
+TEST(Import, LandmarkFileNamesAndRanges) {
+  std::filesystem::create_directories(kOut);
+  const auto write = [&](const char* name, const char* text) {
+    std::ofstream(kOut / name) << text;
+    return kOut / name;
+  };
+  const auto good = lhm::read_landmark_file(write("lm_good.json", R"({"nose_tip": 4841, "chin": 8})"), small_template(), 14062);
+  ASSERT_EQ(good.size(), 2u);
+  EXPECT_EQ(good[0].first, "nose_tip");
+  EXPECT_EQ(good[0].second, 4841);
+  EXPECT_THROW(lhm::read_landmark_file(write("lm_name.json", R"({"nosetip": 1})"), small_template(), 100), InputError);
+  EXPECT_THROW(lhm::read_landmark_file(write("lm_range.json", R"({"chin": 100})"), small_template(), 100), InputError);
+  EXPECT_THROW(lhm::read_landmark_file(write("lm_array.json", R"([1, 2])"), small_template(), 100), InputError);
+}
+
 TEST(Import, RoundTripOfTheTemplatesOwnSkinGlb) {
-  lhm::TemplateOptions opt;
-  opt.level = 2;
-  opt.layers = 1;
-  const lhm::HeadModel tmpl = lhm::build_template(opt);
-  const std::filesystem::path dir = std::filesystem::path(SOFTDECA_BINARY_DIR) / "test_out/import/round_trip";
+  const lhm::HeadModel& tmpl = small_template();
+  const std::filesystem::path dir = kOut / "round_trip";
   std::filesystem::create_directories(dir);
   lhm::write_rig_glb(dir / "skin.glb", tmpl.skin, tmpl.blendshapes);
   const lhm::PreparedRig rig = lhm::prepare_rig(lhm::read_source_rig(dir / "skin.glb"), {});

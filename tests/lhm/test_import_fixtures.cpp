@@ -4,9 +4,11 @@
 //   nan.glb         the sphere with one NaN coordinate and 52 targets
 //   tiny.glb        an octahedron (6 vertices) with 52 targets
 //   sphere.glb      a valid sphere with 52 targets (for an unknown --skin-mesh)
+//   lm_unknown.json a landmark file naming a landmark the template does not have
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "lhm/gltf.hpp"
 #include "lhm/icosphere.hpp"
@@ -46,5 +48,6 @@ TEST(ImportFixtures, WriteBadRigs) {
   oct.F << 0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5;
   lhm::write_rig_glb(kDir / "tiny.glb", oct, shapes(oct));
   lhm::write_rig_glb(kDir / "sphere.glb", s, shapes(s));
-  for (const char* f : {"no_targets.glb", "nan.glb", "tiny.glb", "sphere.glb"}) EXPECT_TRUE(std::filesystem::exists(kDir / f)) << f;
+  std::ofstream(kDir / "lm_unknown.json") << R"({"nose_tip": 10, "tip_of_the_nose": 11})";
+  for (const char* f : {"no_targets.glb", "nan.glb", "tiny.glb", "sphere.glb", "lm_unknown.json"}) EXPECT_TRUE(std::filesystem::exists(kDir / f)) << f;
 }
