@@ -1,0 +1,74 @@
+// Hard cases stay numerically stable (label stability; docs/stability.md): the quick set of
+// fem/stability.hpp on the template at level 3, one layer per tissue (the smallest template
+// with tets under the whole face), default material. Each case: converged with min det F > 0,
+// finite values and an energy below the rest state's, or a recorded graceful failure (status
+// and reason). The template and the solver (activation data included) are built once.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <cstdio>
+
+#include "fem/head_solver.hpp"
+#include "fem/petsc_session.hpp"
+#include "fem/stability.hpp"
+#include "lhm/pipeline.hpp"
+
+using namespace softdeca;
+using namespace softdeca::fem;
+
+namespace {
+
+class Stability : public ::testing::TestWithParam<StabilityCase> {
+ protected:
+  static void SetUpTestSuite() {
+    petsc_ = new PetscSession();
+    lhm::TemplateOptions o;
+    o.level = 3;
+    o.layers = 1;
+    model_ = new lhm::HeadModel(lhm::build_template(o));
+    solver_ = new HeadSolver(*model_, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  }
+  static void TearDownTestSuite() {
+    delete solver_;
+    delete model_;
+    delete petsc_;
+  }
+  static PetscSession* petsc_;
+  static lhm::HeadModel* model_;
+  static HeadSolver* solver_;
+};
+PetscSession* Stability::petsc_ = nullptr;
+lhm::HeadModel* Stability::model_ = nullptr;
+HeadSolver* Stability::solver_ = nullptr;
+
+}  // namespace
+
+TEST_P(Stability, ConvergesValidOrFailsGracefully) {
+  const StabilityOutcome o = run_stability_case(*solver_, GetParam());
+  std::printf("%-22s %-7s %3d Newton, %d load steps, %d cutbacks, min det F %.3g, %lld inverted, E %.4g -> %.4g, %.1f s %s\n",
+              o.name.c_str(), o.status.c_str(), o.newton_iterations, o.load_steps, o.cutbacks, o.min_det_F,
+              o.inverted_tets, o.energy_rest, o.energy_solution, o.seconds, o.reason.c_str());
+  std::string why;
+  EXPECT_TRUE(stability_ok(o, &why)) << why;
+  EXPECT_FALSE(o.status.empty());
+  if (o.converged) {
+    EXPECT_TRUE(o.valid) << o.reason;
+    EXPECT_GT(o.min_det_F, 0.0);
+    EXPECT_EQ(o.inverted_tets, 0);
+    EXPECT_TRUE(o.finite);
+    EXPECT_LE(o.energy_solution, o.energy_rest);
+    EXPECT_GT(o.energy_rest, 0.0);  // every case loads the head: the rest state is not a minimum
+  } else {
+    EXPECT_FALSE(o.valid);
+    EXPECT_EQ(o.status, "failed");
+    EXPECT_FALSE(o.reason.empty());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Quick, Stability, ::testing::ValuesIn(quick_stability_cases()),
+                         [](const ::testing::TestParamInfo<StabilityCase>& i) {
+                           std::string n = i.param.name;
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });

@@ -1,0 +1,87 @@
+// Shape targets (docs/fem-head.md, "Shape targeting"): every stored target stretch lies in the
+// tissue-plausible range [0.5, 2], a (tet, shape) pair whose extension inverts takes its
+// neighbours' log-stretch instead of the rest shape, and isochoric targets (det A = 1) change
+// the tissue's volume less than the volumetric extension's own targets.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "fem/activation.hpp"
+#include "fem/head_solver.hpp"
+#include "fem/petsc_session.hpp"
+#include "lhm/pipeline.hpp"
+
+using namespace softdeca;
+using namespace softdeca::fem;
+
+#include "box_head.hpp"
+#include "sphere_head.hpp"
+
+namespace {
+
+Eigen::Matrix3d unpack(const Eigen::Matrix<double, 1, 6>& v) {
+  Eigen::Matrix3d M;
+  M << v[0], v[3], v[5], v[3], v[1], v[4], v[5], v[4], v[2];
+  return M;
+}
+
+double soft_tissue_volume(const lhm::HeadModel& m, const RowMatX3d& X) {
+  const auto& T = m.tets.mesh.T;
+  double v = 0.0;
+  for (Eigen::Index e = 0; e < T.rows(); ++e)
+    v += tet_signed_volume(X.row(T(e, 0)), X.row(T(e, 1)), X.row(T(e, 2)), X.row(T(e, 3)));
+  return v;
+}
+
+}  // namespace
+
+TEST(Targets, StretchesStayInTheRangeAndInvertedPairsAreFilled) {
+  lhm::HeadModel m = test::box_model(4, 5.0, false);
+  // Shape 10 stretches the skin threefold along z (beyond max_stretch 2); shape 11 drags one
+  // skin point 40 mm through the box, which inverts the extension around it.
+  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
+  G(2, 2) = 2.0;
+  m.blendshapes.deltas[10] = m.skin.V * G.transpose();
+  m.blendshapes.deltas[11] = RowMatX3d::Zero(m.skin.V.rows(), 3);
+  m.blendshapes.deltas[11](0, 2) = -40.0;
+  const ActivationOptions range;
+  const ActivationData d = compute_activation(m, range);
+  EXPECT_GT(d.clamped_stretches, 0);
+  ASSERT_GT(d.inverted_tets, 0) << "the dragged point no longer inverts the extension: the test needs a harder shape";
+  EXPECT_EQ(d.filled_pairs, d.inverted_tets);  // every tet of the box is reachable from a valid one
+  const double lo = std::log(range.min_stretch), hi = std::log(range.max_stretch);
+  for (int i : {10, 11})
+    for (Eigen::Index e = 0; e < d.log_stretch[i].rows(); ++e) {
+      const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(unpack(d.log_stretch[i].row(e))).eigenvalues();
+      EXPECT_GE(ev.minCoeff(), lo - 1e-12) << "shape " << i << " tet " << e;
+      EXPECT_LE(ev.maxCoeff(), hi + 1e-12) << "shape " << i << " tet " << e;
+    }
+  // The filled pairs are no holes: no tet of the dragged shape is left at the rest shape.
+  int at_rest = 0;
+  for (Eigen::Index e = 0; e < d.log_stretch[11].rows(); ++e) at_rest += d.log_stretch[11].row(e).isZero(0.0);
+  EXPECT_EQ(at_rest, 0);
+}
+
+TEST(Targets, IsochoricTargetsChangeTheVolumeLess) {
+  PetscSession petsc;
+  const lhm::HeadModel m = test::sphere_head(2, 1);
+  HeadSolver s(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  const auto w = lhm::parse_weights("mouthSmileLeft=1, jawOpen=0.3", "test");
+  const double rest = soft_tissue_volume(m, m.tets.mesh.V), rest_fat = s.fat_volume(m.tets.mesh.V);
+  double dv[2], dv_fat[2];
+  for (int iso = 0; iso < 2; ++iso) {
+    HeadMaterials mat;
+    mat.isochoric_muscle = mat.isochoric_fat = iso == 1;
+    const SampleResult r = s.solve(mat, w);
+    ASSERT_TRUE(r.stats.valid) << r.stats.snes_reason;
+    const RowMatX3d X = s.node_positions();
+    dv[iso] = soft_tissue_volume(m, X) / rest - 1.0;
+    dv_fat[iso] = s.fat_volume(X) / rest_fat - 1.0;
+  }
+  std::printf("soft-tissue volume change: volumetric targets %.4f %%, isochoric %.4f %%; fat %.4f %% vs %.4f %%\n",
+              100 * dv[0], 100 * dv[1], 100 * dv_fat[0], 100 * dv_fat[1]);
+  EXPECT_LT(std::abs(dv[1]), std::abs(dv[0]));
+  EXPECT_LT(std::abs(dv_fat[1]), std::abs(dv_fat[0]));
+}
