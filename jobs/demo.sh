@@ -7,6 +7,8 @@
 #   5. a small hypernetwork trained on that sweep, and its errors against the FEM (softdeca eval);
 #   6. a Live Link Face take animated through the inference library (softdeca-animate) on the
 #      template's rig exported with softdeca export-rig.
+# Optional: jobs/demo.sh OUT RIG.glb adds
+#   7. the rig imported (softdeca import, docs/import.md) and smiling / half opening its jaw.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/jobs/setup.sh"
@@ -58,4 +60,26 @@ take="$root/../shared/data/external/MySlate_3_Jason_Millers_iPhone.csv"
 "$exe" export-rig "$out/template" --out "$out/rig/template.sdrig"
 "${SOFTDECA_BUILD_DIR:-$root/build}/src/infer/softdeca-animate" "$out/model/model.sdm" "$take" \
   --rig "$out/rig/template.sdrig" --out "$out/animate" --stride 4 --frames 40
+if [ -n "${2:-}" ]; then
+  echo "== 7. rig $2 imported, a smile and jawOpen=0.5 through the head FEM"
+  "$exe" import "$2" --out "$out/import"
+  figures "$out/import/summary.json"
+  cat >"$out/import_scene.toml" <<TOML
+kind = "head"
+effects = ["elasticity", "muscles", "jaw"]
+[[frames]]
+name = "smile"
+weights = "mouthSmileLeft=1, mouthSmileRight=1"
+[[frames]]
+name = "jaw_half_open"
+weights = "jawOpen=0.5"
+[head]
+model = "$out/import"
+[materials]
+fat = { model = "stable-neo-hookean", youngs_kpa = 5.0, poisson = 0.45, density = 1000.0 }
+muscle = { model = "stable-neo-hookean", youngs_kpa = 15.0, poisson = 0.45, density = 1060.0 }
+TOML
+  "$exe" simulate "$out/import_scene.toml" --out "$out/import_simulate" -snes_converged_reason
+  figures "$out/import_simulate/summary.json"
+fi
 echo "outputs in $out"

@@ -182,6 +182,25 @@ RowMatX3d register_surface(const TriMesh& source, const TriMesh& target, const s
               options.iterations, lambda, used, n, now.mean, now.max);
   }
   const Distances end = distances(x, q);
+  // The matched vertices: those whose closest point passes the distance and normal tests (the
+  // rest, e.g. a mouth cavity or eye openings the target has not, follow by smoothness only).
+  {
+    cur.V = x;
+    const RowMatX3d N = vertex_normals(cur);
+    int matched = 0;
+    double sum = 0, max = 0;
+    for (int i = 0; i < n; ++i) {
+      V3 c;
+      int f = -1;
+      const double d = q.distance(x.row(i).transpose(), &c, &f);
+      if (d > options.max_distance_mm || N.row(i).dot(target_normals.row(f)) < options.min_normal_dot) continue;
+      ++matched, sum += d, max = std::max(max, d);
+    }
+    rep["matched_vertices"] = matched;
+    rep["matched_share"] = n ? static_cast<double>(matched) / n : 0.0;
+    rep["final_matched_mean_distance_mm"] = matched ? sum / matched : 0.0;
+    rep["final_matched_max_distance_mm"] = max;
+  }
   rep["iterations"] = its;
   rep["final_mean_distance_mm"] = end.mean;
   rep["final_p95_distance_mm"] = end.p95;
