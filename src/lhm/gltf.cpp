@@ -5,6 +5,7 @@
 #define TINYGLTF_NO_EXTERNAL_IMAGE
 #include <tiny_gltf.h>
 
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -87,7 +88,10 @@ Eigen::MatrixXd read_accessor(const tinygltf::Model& m, int index, int comps, co
 
 }  // namespace
 
-void write_rig_glb(const std::filesystem::path& path, const TriMesh& skin, const Blendshapes& rig) {
+namespace {
+
+/// The skin as one mesh/primitive/node with `rig`'s morph targets (names in extras.targetNames).
+tinygltf::Model rig_model(const TriMesh& skin, const Blendshapes& rig) {
   if (rig.names.size() != rig.deltas.size()) throw std::logic_error("write_rig_glb: names and deltas differ in count");
   tinygltf::Model m;
   m.asset.version = "2.0";
@@ -130,11 +134,70 @@ void write_rig_glb(const std::filesystem::path& path, const TriMesh& skin, const
   scene.nodes.push_back(0);
   m.scenes.push_back(scene);
   m.defaultScene = 0;
+  return m;
+}
 
+void write_glb(tinygltf::Model& m, const std::filesystem::path& path) {
   tinygltf::TinyGLTF gltf;
   if (!gltf.WriteGltfSceneToFile(&m, path.string(), /*embedImages=*/false, /*embedBuffers=*/true,
                                  /*prettyPrint=*/false, /*writeBinary=*/true))
     throw std::runtime_error("cannot write glTF file " + path.string());
+}
+
+}  // namespace
+
+void write_rig_glb(const std::filesystem::path& path, const TriMesh& skin, const Blendshapes& rig) {
+  tinygltf::Model m = rig_model(skin, rig);
+  write_glb(m, path);
+}
+
+void write_animation_glb(const std::filesystem::path& path, const TriMesh& skin, const std::vector<RowMatX3d>& frames,
+                         const std::vector<double>& times) {
+  if (frames.size() != times.size() || frames.empty())
+    throw std::logic_error("write_animation_glb: one time per frame, at least one frame");
+  Blendshapes targets;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (frames[i].rows() != skin.V.rows()) throw std::logic_error("write_animation_glb: frame has the wrong vertex count");
+    if (i > 0 && !(times[i] > times[i - 1])) throw std::logic_error("write_animation_glb: times must increase");
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06zu", i);
+    targets.names.emplace_back(name);
+    targets.deltas.push_back(frames[i] - skin.V);
+  }
+  tinygltf::Model m = rig_model(skin, targets);
+
+  // Sampler: input = the frame times, output = #frames x #targets weights (one-hot per key).
+  const std::size_t n = frames.size();
+  std::vector<float> t(times.begin(), times.end()), w(n * n, 0.0f);
+  for (std::size_t i = 0; i < n; ++i) w[i * n + i] = 1.0f;
+  tinygltf::Accessor input;
+  input.bufferView = add_view(m, t.data(), sizeof(float) * t.size(), 0);
+  input.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+  input.type = TINYGLTF_TYPE_SCALAR;
+  input.count = n;
+  input.minValues = {t.front()};
+  input.maxValues = {t.back()};
+  m.accessors.push_back(input);
+  tinygltf::Accessor output;
+  output.bufferView = add_view(m, w.data(), sizeof(float) * w.size(), 0);
+  output.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+  output.type = TINYGLTF_TYPE_SCALAR;
+  output.count = w.size();
+  m.accessors.push_back(output);
+  tinygltf::Animation anim;
+  anim.name = "sequence";
+  tinygltf::AnimationSampler sampler;
+  sampler.input = static_cast<int>(m.accessors.size()) - 2;
+  sampler.output = static_cast<int>(m.accessors.size()) - 1;
+  sampler.interpolation = "STEP";
+  anim.samplers.push_back(sampler);
+  tinygltf::AnimationChannel channel;
+  channel.sampler = 0;
+  channel.target_node = 0;
+  channel.target_path = "weights";
+  anim.channels.push_back(channel);
+  m.animations.push_back(anim);
+  write_glb(m, path);
 }
 
 GltfRig read_rig_gltf(const std::filesystem::path& path) {

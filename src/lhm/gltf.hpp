@@ -15,6 +15,15 @@ namespace softdeca::lhm {
 /// Throws std::runtime_error when tinygltf cannot write the file.
 void write_rig_glb(const std::filesystem::path& path, const TriMesh& skin, const Blendshapes& rig);
 
+/// Write an animation of `skin` as a .glb that glTF viewers and engines play: one morph target
+/// per frame (frame positions - skin.V, mm), all weights 0 at rest, and one animation "sequence"
+/// whose sampler steps the weights from frame to frame (STEP interpolation: at times[i] target i
+/// has weight 1, every other 0). Target names frame_000000 ... in mesh.extras.targetNames.
+///   frames  #frames entries, each #V by 3 (mm);  times  #frames increasing seconds
+/// Throws std::logic_error on inconsistent sizes, std::runtime_error when the file cannot be written.
+void write_animation_glb(const std::filesystem::path& path, const TriMesh& skin, const std::vector<RowMatX3d>& frames,
+                         const std::vector<double>& times);
+
 /// A skin with its morph targets read from a .glb/.gltf, converted to mm.
 struct GltfRig {
   TriMesh mesh;                       ///< V #V by 3 (mm), F #F by 3

@@ -12,6 +12,8 @@
 #include "core/error.hpp"
 #include "core/toml_error.hpp"
 #include "fem/effects/effect.hpp"
+#include "fem/effects/settings.hpp"
+#include "lhm/live_link.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/hash.hpp"
 #include "sweep/sampling.hpp"
@@ -560,69 +562,18 @@ std::vector<Sample> expand_samples(const SweepSpec& spec) {
 
 // ---- Live Link Face CSV ----
 
-namespace {
-std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream ss(line);
-  while (std::getline(ss, cell, ',')) {
-    while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
-    while (!cell.empty() && cell.front() == ' ') cell.erase(cell.begin());
-    out.push_back(cell);
-  }
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-bool is_rotation_column(const std::string& name) {
-  static const std::set<std::string> rot = {"HeadYaw", "HeadPitch", "HeadRoll", "LeftEyeYaw",
-                                            "LeftEyePitch", "LeftEyeRoll", "RightEyeYaw",
-                                            "RightEyePitch", "RightEyeRoll"};
-  return rot.count(name) > 0;
-}
-}  // namespace
-
 std::vector<ExpressionSpec> read_live_link_csv(const fs::path& path, int stride, int max_frames) {
-  std::ifstream in(path);
-  const std::string file = path.string();
-  if (!in) throw InputError(file, "", "cannot open Live Link Face CSV");
-  std::string line;
-  if (!std::getline(in, line)) throw InputError(file, "header", "empty file (expected Timecode,BlendShapeCount,...)");
-  if (line.size() >= 3 && static_cast<unsigned char>(line[0]) == 0xEF) line = line.substr(3);  // UTF-8 BOM
-  const auto header = split_csv_line(line);
-  if (header.size() < 3 || header[0] != "Timecode" || header[1] != "BlendShapeCount")
-    throw InputError(file, "header", "expected Live Link Face columns Timecode,BlendShapeCount,EyeBlinkLeft,...");
-  std::vector<int> column_shape(header.size(), -1);
-  for (std::size_t k = 2; k < header.size(); ++k) {
-    if (is_rotation_column(header[k])) continue;
-    const int s = lhm::arkit_index(header[k]);
-    if (s < 0) throw InputError(file, "header", "unknown column '" + header[k] + "' (expected ARKit blendshape names)");
-    column_shape[k] = s;
-  }
+  lhm::LiveLinkOptions o;
+  o.stride = stride;
+  o.frames = max_frames;
+  const lhm::LiveLinkTake take = lhm::read_live_link_take(path, o);
   std::vector<ExpressionSpec> frames;
   const std::string stem = path.stem().string();
-  for (int row = 0; std::getline(in, line); ++row) {
-    if (line.empty() || line == "\r") continue;
-    if (row % stride != 0) continue;
-    const auto cells = split_csv_line(line);
-    const std::string where = "line " + std::to_string(row + 2);
-    if (cells.size() != header.size())
-      throw InputError(file, where, "has " + std::to_string(cells.size()) + " cells (expected " +
-                                        std::to_string(header.size()) + ")");
+  for (std::size_t i = 0; i < take.weights.size(); ++i) {
     ExpressionSpec e;
-    e.name = stem + "#" + std::to_string(row);
-    for (std::size_t k = 2; k < cells.size(); ++k) {
-      if (column_shape[k] < 0) continue;
-      char* end = nullptr;
-      double w = std::strtod(cells[k].c_str(), &end);
-      if (cells[k].empty() || *end != '\0' || !std::isfinite(w))
-        throw InputError(file, where + ", " + header[k], "not a number: '" + cells[k] + "'");
-      // Live Link Face rounds to a few digits and may overshoot slightly: clamp tiny excursions.
-      if (w < -1e-3 || w > 1 + 1e-3)
-        throw InputError(file, where + ", " + header[k], "weight outside 0..1 (" + cells[k] + ")");
-      e.weights[column_shape[k]] = std::min(1.0, std::max(0.0, w));
-    }
+    e.name = stem + "#" + std::to_string(take.rows[i]);
+    e.weights = take.weights[i];
     frames.push_back(e);
-    if (max_frames > 0 && static_cast<int>(frames.size()) >= max_frames) break;
   }
   return frames;
 }

@@ -78,7 +78,7 @@ endforeach()
 # ---- sweep specs, Live Link Face takes, results files for restart ----------------------------
 set(_res ${_prev}/results.h5)
 foreach(_case
-    "take_non_numeric@MySlate_3_Jason_Millers_iPhone.csv@take_non_numeric\\.csv: line 4, JawOpen: not a number: '0\\.3x'"
+    "take_non_numeric@MySlate_3_Jason_Millers_iPhone.csv@take_non_numeric\\.csv: line 4, column [0-9]+ \\(JawOpen\\): not a number: '0\\.3x'"
     "take_unknown_column@MySlate_3_Jason_Millers_iPhone.csv@take_unknown_column\\.csv: [^\n]*JawOpening"
     "take_short_row@MySlate_3_Jason_Millers_iPhone.csv@take_short_row\\.csv: line 6[^\n]*20"
     "missing_csv@@no_such_take\\.csv: [^\n]*(not exist|cannot open)"

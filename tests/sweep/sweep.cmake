@@ -32,7 +32,7 @@ set(_specs ${CMAKE_CURRENT_LIST_DIR}/specs)
 foreach(_bad unknown-key empty-range min-gt-max zero-count bad-poisson unknown-shape bad-kind bad-csv-column
              fat-targeting zero-strength)
   sweep_cli_test(NAME sweep_bad_${_bad} ARGS sweep ${_specs}/bad-${_bad}.toml --out
-    ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 EXIT 2 REGEX "(bad-${_bad}\\.toml|bad-column\\.csv): [A-Za-z0-9_.]+(\\[[0-9]+\\][A-Za-z0-9_.]*)?: "
+    ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 EXIT 2 REGEX "(bad-${_bad}\\.toml|bad-column\\.csv): ([A-Za-z0-9_.]+(\\[[0-9]+\\][A-Za-z0-9_.]*)?|line [0-9]+, column [0-9]+): "
     NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.summary.json)
 endforeach()
 sweep_cli_test(NAME sweep_out_is_directory ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/tiny.toml
