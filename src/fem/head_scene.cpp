@@ -14,6 +14,7 @@
 #include "core/timer.hpp"
 #include "fem/activation.hpp"
 #include "fem/effects/effect.hpp"
+#include "fem/effects/settings.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/jaw.hpp"
 #include "fem/scene.hpp"
@@ -43,7 +44,9 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   const std::string file = path.string();
   HeadScene sc;
   sc.file = path;
-  check_keys(t, {"kind", "head", "materials", "weights", "frames", "effects", "solver", "skull"}, file, "");
+  check_keys(t, {"kind", "head", "materials", "weights", "frames", "effects", "solver", "skull", "gravity", "paralysis",
+                 "weight_change", "local_materials"},
+             file, "");
 
   // [head]
   const toml::table* head = get_table(t, "head", file, "head");
@@ -117,6 +120,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
     }
   }
   validate_effect_names(sc.effects, file);  // unknown names fail here, before any work
+  parse_effect_tables(t, sc.effects, path, sc.materials);  // [gravity], [paralysis], ... (effects/settings.hpp)
 
   parse_solver_table(t, file, sc.controls, sc.project_psd);  // [solver]
   // [skull]: how the skull wrap is constrained (fem/skull_constraints.hpp).

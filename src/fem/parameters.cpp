@@ -183,6 +183,21 @@ const std::vector<Param>& scene_parameters() {
              "half width of the cranium/mandible seam blend (skull-wrap edge lengths; 0 hard seam)"),
         real("skull", "max_bone_distance", "mm", k.max_bone_distance, 0, false, kInf, true, "head",
              "wrap nodes farther from every skull vertex are freed (0 off)"),
+        // Optional head effects (src/fem/effects/; docs/fem-head.md, "Effects").
+        real("gravity", "g", "g", 1.0, 0, false, 20, false, "head",
+             "magnitude of gravity along gravity.direction, in units of 9.81 m/s^2 (reference: 1 g along -Y)"),
+        name("paralysis", "side", h.paralysis.side, {"none", "left", "right", "both"}, "head",
+             "paralysed side (left = subject's left, +X)"),
+        real("paralysis", "level", "", h.paralysis.level, 0, false, 1, false, "head",
+             "share of the activation removed from the paralysed tets (1 = none left)"),
+        real("weight_change", "fat_volume_factor", "", h.weight_change.fat_volume_factor, 0.7, false, 1.5, false,
+             "head", "rest volume factor of every fat tet"),
+        real("weight_change.regions", "REGION", "", 1.0, 0.7, false, 1.5, false, "head",
+             "rest volume factor of the fat tets of a face region (multiplies fat_volume_factor)"),
+        real("local_materials.youngs", "REGION", "", 1.0, 0.01, false, 100, false, "head",
+             "multiplier of E in a face region (also each per-vertex map value)"),
+        real("local_materials.strength", "REGION", "", 1.0, 0.01, false, 100, false, "head",
+             "multiplier of the muscle strength k_m in a face region (also each per-vertex map value)"),
     };
     for (Param& q : p)
       if (q.full_key() == "solver.min_step") q.hi_key = "initial_step";

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,41 @@ struct MaterialParams {
   double density = 1000.0;
 };
 
+/// Settings of effect "gravity" (effects/gravity.cpp). The captured neutral is under the
+/// reference gravity (upright, 1 g along -Y); the effect applies the change g - g_ref.
+struct GravitySettings {
+  std::array<double, 3> acceleration{0.0, -9810.0, 0.0};  ///< g (mm/s^2); default = the reference
+};
+
+/// Settings of effect "paralysis" (effects/paralysis.cpp): the shape targets of the paralysed
+/// tets are scaled by 1 - level.
+struct ParalysisSettings {
+  std::string side = "none";         ///< "none", "left" (subject's left, +X), "right" (-X), "both"
+  std::vector<std::string> muscles;  ///< muscle names or groups of HeadModel::muscle_table
+  double level = 1.0;                ///< in [0, 1]: 0 = unaffected, 1 = no activation at all
+  std::string source = "paralysis";  ///< where the settings were read (error messages)
+};
+
+/// Settings of effect "weight-change" (effects/weight_change.cpp): fat rest volume factors.
+struct WeightChangeSettings {
+  double fat_volume_factor = 1.0;              ///< every fat tet, in [0.7, 1.5]
+  std::map<std::string, double> region_factor; ///< face region -> factor (multiplies), in [0.7, 1.5]
+};
+
+/// Settings of effect "local-materials" (effects/local_materials.cpp): multipliers of Young's
+/// modulus E (every tet) and of the muscle strength k_m (actuated tets) per face region
+/// (effects/face_regions.hpp) and per skin vertex; region and vertex factors multiply.
+struct LocalMaterialSettings {
+  std::map<std::string, double> youngs_factor, strength_factor;  ///< face region -> multiplier
+  /// Per skin vertex multipliers: each empty or #skin vertices. Shared (a sweep's samples all
+  /// point at one copy).
+  struct VertexMaps {
+    std::vector<double> youngs, strength;
+  };
+  std::shared_ptr<const VertexMaps> maps;  ///< null = none
+  std::string map_file;                    ///< where the maps were read ("" = none)
+};
+
 /// Materials of a head: per region, optionally per named local region later.
 struct HeadMaterials {
   MaterialParams fat;
@@ -31,6 +67,11 @@ struct HeadMaterials {
   /// (effect "muscles"): 0 = passive fat dragged by the muscle layer, 1 = the whole soft tissue
   /// targets the blendshape (volumetric blendshapes). In [0, 1].
   double fat_targeting = 1.0;
+  // Settings of the optional effects; each is read only by its effect, when the scene lists it.
+  GravitySettings gravity;
+  ParalysisSettings paralysis;
+  WeightChangeSettings weight_change;
+  LocalMaterialSettings local_materials;
 };
 
 /// Why/how a solve ended.

@@ -13,6 +13,7 @@
 #include "core/toml_error.hpp"
 #include "fem/effects/effect.hpp"
 #include "fem/effects/settings.hpp"
+#include "fem/effects/settings.hpp"
 #include "lhm/live_link.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/hash.hpp"
@@ -380,10 +381,12 @@ double declared(const Ctx& c, const toml::table& t, const std::string& table, co
 
 void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   spec.name = get_string(c, root, "", "name", c.file.empty() ? "sweep" : fs::path(c.file).stem().string());
-  // Absent: every registered effect (as head scenes); given: checked now, so a typo fails here
+  // Absent: fem::default_effect_names() (as head scenes); given: checked now, so a typo fails here
   // instead of marking every row of an identity failed.
   spec.effects = root.get("effects") ? get_strings(c, root, "", "effects") : fem::default_effect_names();
   fem::validate_effect_names(spec.effects, c.file);
+  // [gravity], [paralysis], ...: fixed settings of the optional effects (fem/effects/settings.hpp).
+  fem::parse_effect_tables(root, spec.effects, fs::path(c.file), spec.effect_settings);
   if (const toml::table* r = get_table(c, root, "", "resolution", false)) {
     check_keys(c, *r, "resolution", {"level", "layers"});
     spec.level = static_cast<int>(declared(c, *r, "resolution", "level", spec.level));
@@ -436,6 +439,8 @@ Json canonicalise(const SweepSpec& s) {
   m["params"] = ps;
   j["materials"] = m;
   j["effects"] = s.effects;
+  // Only where they differ from the defaults, so the hashes of earlier specs stay as they were.
+  if (const Json fx = fem::effect_settings_json(s.effect_settings, s.effects); !fx.empty()) j["effect_settings"] = fx;
   j["resolution"] = {{"level", s.level}, {"layers", s.layers}};
   j["solver"] = {{"initial_step", s.solver.initial_step}, {"min_step", s.solver.min_step},
                  {"retries", s.solver.retries}, {"rtol", s.solver.rtol}, {"atol", s.solver.atol},
@@ -482,7 +487,8 @@ SweepSpec parse_spec_text(const std::string& text, const fs::path& file) {
   } catch (const toml::parse_error& e) {
     throw toml_syntax_error(c.file, e);
   }
-  check_keys(c, root, "", {"name", "identities", "expressions", "materials", "effects", "resolution", "solver"});
+  check_keys(c, root, "", {"name", "identities", "expressions", "materials", "effects", "resolution", "solver",
+                           "gravity", "paralysis", "weight_change", "local_materials"});
   SweepSpec spec;
   spec.file = file;
   spec.text = text;
@@ -527,6 +533,7 @@ std::vector<Sample> expand_samples(const SweepSpec& spec) {
   Hasher scene;
   for (const auto& e : spec.effects) scene.str(e);
   scene.u64(spec.level).u64(spec.layers).str(spec.materials.fat_model).str(spec.materials.muscle_model);
+  if (const Json fx = fem::effect_settings_json(spec.effect_settings, spec.effects); !fx.empty()) scene.str(fx.dump());
   std::vector<Sample> out;
   out.reserve(static_cast<std::size_t>(I) * E * M);
   for (int i = 0; i < I; ++i)
@@ -549,6 +556,7 @@ std::vector<Sample> expand_samples(const SweepSpec& spec) {
         s.materials.muscle.density = s.params[5];
         s.materials.muscle_strength = s.params[6];
         s.materials.fat_targeting = s.params[7];
+        fem::copy_effect_settings(spec.effect_settings, s.materials);
         Hasher h = scene;
         h.u64(spec.identities[i].key);
         for (double w : s.weights) h.f64(w);

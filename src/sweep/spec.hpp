@@ -73,7 +73,10 @@ struct SweepSpec {
   std::vector<IdentitySpec> identities;
   std::vector<ExpressionSpec> expressions;
   MaterialSpec materials;
-  std::vector<std::string> effects;  ///< checked by the FEM's registry at parse time; absent: all registered
+  std::vector<std::string> effects;  ///< checked by the FEM's registry at parse time; absent: elasticity, muscles, jaw
+  /// Settings of the optional effects ([gravity], [paralysis], [weight_change], [local_materials];
+  /// fem/effects/settings.hpp), the same for every sample; only these fields of it are used.
+  fem::HeadMaterials effect_settings;
   int level = 3, layers = 1;         ///< resolution: wrap icosphere level, tet layers per tissue
   SolverSpec solver;
   Json canonical;    ///< resolved spec (defaults filled, CSV frames inlined), sorted keys

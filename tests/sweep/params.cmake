@@ -15,7 +15,7 @@ endfunction()
 params_cli_test(NAME sweep_bad_unknown_effect
   ARGS sweep ${CMAKE_CURRENT_LIST_DIR}/specs/bad-unknown-effect.toml --out ${CMAKE_CURRENT_BINARY_DIR}/bad-unknown-effect.h5
   OUT ${CMAKE_CURRENT_BINARY_DIR}/bad-unknown-effect.h5
-  EXIT 2 REGEX "bad-unknown-effect.toml: effects: unknown effect 'muscels' \\(known: elasticity, muscles, jaw\\)")
+  EXIT 2 REGEX "bad-unknown-effect.toml: effects: unknown effect 'muscels' \\(known: elasticity, muscles, jaw, [^)]*\\)")
 
 # The table itself: softdeca info --parameters lists each key with default and range.
 softdeca_add_cli_test(NAME cli_info_parameters ARGS info --parameters

@@ -34,6 +34,9 @@ struct HeadProblem {
   SkullConstraints skull;           ///< effective Dirichlet classes and jaw shares (skull_constraints.hpp)
   std::vector<int> cranium_nodes;   ///< fixed skull-wrap nodes (jaw share 0)
   std::vector<int> mandible_nodes;  ///< skull-wrap nodes following (a share of) the jaw motion
+  /// Empty, or #T factors on each tet's shape target (effect "paralysis" writes it in
+  /// begin_sample, effect "muscles" scales its log-stretch by it in apply).
+  std::vector<double> activation_scale;
   /// Material slots in model.materials / model.tet_material.
   static constexpr int kFatMaterial = 0, kMuscleMaterial = 1, kActuatedMaterial = 2;
 };
@@ -68,20 +71,32 @@ struct EffectEntry {
 const std::vector<EffectEntry>& effect_registry();
 
 /// Checks an effect list without building anything: InputError(source, "effects", ...) for an
-/// unknown name (listing the known ones) or when "elasticity" is missing. Scene and sweep spec
-/// parsers call it, so a typo fails before any work.
+/// unknown name (listing the known ones), when "elasticity" is missing, or for "paralysis"
+/// without "muscles" (nothing to paralyse). Scene and sweep spec parsers call it, so a typo
+/// fails before any work.
 void validate_effect_names(const std::vector<std::string>& names, const std::string& source);
 
-/// The effects a head scene or sweep spec gets when it lists none: every registered effect.
+/// The effects a head scene or sweep spec gets when it lists none: elasticity, muscles, jaw (the
+/// optional effects gravity, paralysis, weight-change, local-materials only when listed).
 std::vector<std::string> default_effect_names();
 
 /// Effects for `names` (in registry order, duplicates ignored), after validate_effect_names.
+/// Each comes wrapped in a timer: its report() gains "seconds" {build, frames (begin_sample plus
+/// every apply of one solve, per solve), total}.
 std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> make_effects(
     const std::vector<std::string>& names, const std::string& source);
+
+/// The gravity the captured neutral hangs under (mm/s^2): upright, 1 g along -Y. Effect
+/// "gravity" applies the change from it.
+Eigen::Vector3d reference_gravity();
 
 // Factories (one per file in src/fem/effects/).
 std::unique_ptr<HeadEffect> make_elasticity_effect();
 std::unique_ptr<HeadEffect> make_muscles_effect();
 std::unique_ptr<HeadEffect> make_jaw_effect();
+std::unique_ptr<HeadEffect> make_local_materials_effect();
+std::unique_ptr<HeadEffect> make_weight_change_effect();
+std::unique_ptr<HeadEffect> make_paralysis_effect();
+std::unique_ptr<HeadEffect> make_gravity_effect();
 
 }  // namespace softdeca::fem

@@ -46,7 +46,8 @@ class Muscles : public HeadEffect {
   // Multiplies A_e into the rest transform (identity unless another effect wrote one).
   void apply(double s, HeadProblem& p) override {
     for (Eigen::Index m = 0; m < blended_log_.rows(); ++m) {
-      const Vec6 L = s * blended_log_.row(m).transpose();
+      const double a = p.activation_scale.empty() ? 1.0 : p.activation_scale[data_.targeted_tets[m]];  // "paralysis"
+      const Vec6 L = s * a * blended_log_.row(m).transpose();
       if (L.isZero(0.0)) continue;
       Mat3& A = p.model.rest_transform[data_.targeted_tets[m]];
       A = sym_exp(L) * A;

@@ -1,0 +1,178 @@
+// The optional head effects (src/fem/effects/), unit checks: the gravity potential against finite
+// differences on the sphere test head, the scene tables' checks, per-vertex map files. Their
+// physics on the template: test_effects_template.cpp.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <random>
+
+#include "core/error.hpp"
+#include "fem/activation.hpp"
+#include "fem/assembly.hpp"
+#include "fem/effects/effect.hpp"
+#include "fem/effects/face_regions.hpp"
+#include "fem/effects/settings.hpp"
+#include "fem/head_solver.hpp"
+#include "fem/petsc_session.hpp"
+#include "fem/units.hpp"
+#include "sweep/spec.hpp"
+#include "lhm/pipeline.hpp"
+#include "sphere_head.hpp"
+
+using namespace softdeca;
+using namespace softdeca::fem;
+
+namespace {
+
+// ---- gravity's potential against finite differences (sphere head, no template needed) ----
+
+TEST(EffectGravity, PotentialMatchesFiniteDifferencesAndTheLumpedWeight) {
+  PetscSession petsc;
+  const lhm::HeadModel head = test::sphere_head(2, 1);
+  ElasticModel model;
+  model.mesh = head.tets.mesh;
+  HeadProblem p{head, model, MPI_COMM_SELF, {}, {}, {}, {}};
+  DirichletSet fixed{"skull", {}};
+  for (int n = 0; n < model.mesh.num_nodes(); ++n)
+    if (head.tets.node_class[n] != lhm::kFreeNode)
+      for (int k = 0; k < 3; ++k) fixed.dofs.push_back(3 * n + k);
+  model.dirichlet = {fixed};
+  model.prescribed_u = Eigen::VectorXd::Zero(model.num_dofs());
+  auto elasticity = make_elasticity_effect();
+  auto gravity = make_gravity_effect();
+  elasticity->build(p);
+  gravity->build(p);
+  HeadMaterials mat;
+  mat.gravity.acceleration = {3000.0, -500.0, -9810.0};  // any direction
+  const std::array<double, 52> w{};
+  const SampleSetup setup{mat, w};
+  elasticity->begin_sample(p, setup);
+  gravity->begin_sample(p, setup);
+  gravity->apply(0.7, p);
+  ASSERT_EQ(model.external_force.size(), model.num_dofs());
+  // Lumped: the nodal forces sum to 0.7 M (g - g_ref), M the soft tissue's mass.
+  double mass = 0.0;
+  for (int e = 0; e < model.mesh.num_tets(); ++e) {
+    const auto& T = model.mesh.T;
+    const double rho = units::tonne_per_mm3_from_kg_per_m3(head.tets.region[e] == lhm::kFat ? mat.fat.density : mat.muscle.density);
+    mass += rho * tet_signed_volume(model.mesh.V.row(T(e, 0)), model.mesh.V.row(T(e, 1)), model.mesh.V.row(T(e, 2)),
+                                    model.mesh.V.row(T(e, 3)));
+  }
+  const Eigen::Vector3d dg = Eigen::Vector3d(3000.0, -500.0, -9810.0) - reference_gravity();
+  Eigen::Vector3d total = Eigen::Vector3d::Zero();
+  for (int n = 0; n < model.mesh.num_nodes(); ++n) total += model.external_force.segment<3>(3 * n);
+  EXPECT_LT((total - 0.7 * mass * dg).norm(), 1e-12 * (mass * dg.norm()));
+
+  Assembler a(model, MPI_COMM_SELF);
+  const int n = model.num_dofs();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-0.2, 0.2);
+  Eigen::VectorXd u(n), v(n);
+  for (int i = 0; i < n; ++i) u[i] = U(rng), v[i] = U(rng);
+  for (int d : fixed.dofs) u[d] = 0.0, v[d] = 0.0;  // constrained: prescribed 0, no variation
+  VecHandle x = a.create_vector(), g = a.create_vector(), xp = a.create_vector(), xm = a.create_vector();
+  VecHandle gp = a.create_vector(), gm = a.create_vector(), Hv = a.create_vector(), vv = a.create_vector();
+  a.scatter(u, x);
+  a.scatter(v, vv);
+  const double h = 1e-5;
+  a.scatter(u + h * v, xp);
+  a.scatter(u - h * v, xm);
+  double E = 0, Ep = 0, Em = 0;
+  ASSERT_TRUE(a.energy(x, &E));
+  ASSERT_TRUE(a.energy(xp, &Ep));
+  ASSERT_TRUE(a.energy(xm, &Em));
+  ASSERT_TRUE(a.gradient(x, g));
+  const Eigen::VectorXd grad = a.gather(g);
+  const double fd = (Ep - Em) / (2 * h), exact = grad.dot(v);
+  EXPECT_NEAR(fd, exact, 1e-6 * std::abs(exact) + 1e-12);
+  // The term itself: E(u) with gravity minus E(u) without it is -f . u exactly.
+  const Eigen::VectorXd f = model.external_force;
+  model.external_force.setZero();
+  double E0 = 0;
+  ASSERT_TRUE(a.energy(x, &E0));
+  EXPECT_NEAR(E - E0, -f.dot(u), 1e-10 * std::abs(f.dot(u)));
+  model.external_force = f;
+  // Hessian: gravity adds nothing, so H v equals the finite difference of the gradient.
+  ASSERT_TRUE(a.gradient(xp, gp));
+  ASSERT_TRUE(a.gradient(xm, gm));
+  ASSERT_TRUE(a.hessian(x, a.matrix()));
+  MatMult(a.matrix(), vv, Hv);
+  const Eigen::VectorXd Hfd = (a.gather(gp) - a.gather(gm)) / (2 * h);
+  Eigen::VectorXd Hx = a.gather(Hv);
+  for (int d : fixed.dofs) Hx[d] = 0.0;
+  EXPECT_LT((Hx - Hfd).norm(), 1e-6 * Hfd.norm());
+}
+
+TEST(EffectSettings, NamesAndRangesAreCheckedOnParse) {
+  auto parse = [](const std::string& text, std::vector<std::string> effects) {
+    HeadMaterials m;
+    parse_effect_tables(toml::parse(text), effects, "scene.toml", m);
+    return m;
+  };
+  const std::vector<std::string> all = {"elasticity", "muscles", "gravity", "paralysis", "weight-change", "local-materials"};
+  HeadMaterials m = parse("[gravity]\ndirection = [0, 0, -2]\ng = 3\n", all);
+  EXPECT_NEAR(m.gravity.acceleration[2], -3 * units::kStandardGravity, 1e-9);
+  EXPECT_THROW(parse("[gravity]\ndirection = [0, nan, -1]\n", all), InputError);
+  EXPECT_THROW(parse("[gravity]\ndirection = [0, 0, 0]\n", all), InputError);
+  EXPECT_THROW(parse("[gravity]\ng = 1\n", {"elasticity"}), InputError);  // effect not listed
+  EXPECT_THROW(parse("[paralysis]\nside = \"up\"\n", all), InputError);
+  EXPECT_THROW(parse("[paralysis]\nside = \"left\"\nlevel = 1.5\n", all), InputError);
+  EXPECT_THROW(parse("[weight_change]\nfat_volume_factor = 2\n", all), InputError);
+  EXPECT_THROW(parse("[weight_change]\nregions = { cheeks = 1.2 }\n", all), InputError);
+  EXPECT_THROW(parse("[local_materials]\nyoungs = { lips = 0 }\n", all), InputError);
+  EXPECT_THROW(parse("[local_materials]\nstrength = { lips = 2 }\n", {"elasticity", "local-materials"}), InputError);
+  m = parse("[weight_change]\nfat_volume_factor = 1.2\nregions = { cheek_left = 1.1 }\n", all);
+  EXPECT_EQ(m.weight_change.region_factor.at("cheek_left"), 1.1);
+  EXPECT_THROW(validate_effect_names({"elasticity", "paralysis"}, "scene"), InputError);  // needs muscles
+}
+
+TEST(EffectSettings, PerVertexMapsReportLineAndColumn) {
+  const auto dir = std::filesystem::path(SOFTDECA_BINARY_DIR) / "tests" / "fem" / "effects_maps";
+  std::filesystem::create_directories(dir);
+  auto write = [&](const char* name, const char* text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  LocalMaterialSettings s;
+  read_local_material_maps(write("ok.csv", "youngs_factor,strength_factor\n1,2\n0.5, 1\n"), s);
+  ASSERT_TRUE(s.maps);
+  EXPECT_EQ(s.maps->youngs, (std::vector<double>{1, 0.5}));
+  EXPECT_EQ(s.maps->strength, (std::vector<double>{2, 1}));
+  try {
+    read_local_material_maps(write("bad.csv", "youngs_factor\n1\nx\n"), s);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "line 3 column 1");
+  }
+  EXPECT_THROW(read_local_material_maps(write("col.csv", "stiffness\n1\n"), s), InputError);
+  EXPECT_THROW(read_local_material_maps(write("empty.csv", "youngs_factor\n"), s), InputError);
+}
+
+}  // namespace
+
+// The sweep spec takes the same tables: every sample carries them, and they enter the spec hash
+// and the sample ids only when set (earlier specs keep their hashes).
+TEST(EffectSettings, SweepSpecCarriesTheSettingsIntoEverySample) {
+  const std::string base = "name = \"t\"\neffects = [\"elasticity\", \"weight-change\", \"gravity\"]\n"
+                           "[identities]\ntemplate = true\n[[expressions]]\nkind = \"neutral\"\n";
+  const sweep::SweepSpec plain = sweep::parse_spec_text(base, "spec.toml");
+  const sweep::SweepSpec grown = sweep::parse_spec_text(
+      base + "[weight_change]\nfat_volume_factor = 1.2\n[gravity]\ndirection = [0, 0, -1]\n", "spec.toml");
+  EXPECT_FALSE(plain.canonical.contains("effect_settings"));
+  EXPECT_EQ(grown.canonical["effect_settings"]["weight_change"]["fat_volume_factor"].get<double>(), 1.2);
+  EXPECT_NE(plain.hash, grown.hash);
+  const auto samples = sweep::expand_samples(grown);
+  ASSERT_FALSE(samples.empty());
+  EXPECT_EQ(samples[0].materials.weight_change.fat_volume_factor, 1.2);
+  EXPECT_NEAR(samples[0].materials.gravity.acceleration[2], -units::kStandardGravity, 1e-9);
+  EXPECT_NE(samples[0].id, sweep::expand_samples(plain)[0].id);
+  // Re-parsing the same text (a restart) gives the same hash and ids.
+  const sweep::SweepSpec again = sweep::parse_spec_text(grown.text, "spec.toml");
+  EXPECT_EQ(again.hash, grown.hash);
+  EXPECT_EQ(sweep::expand_samples(again)[0].id, samples[0].id);
+  EXPECT_THROW(sweep::parse_spec_text(base + "[weight_change]\nfat_volume_factor = 0.5\n", "spec.toml"), InputError);
+}
