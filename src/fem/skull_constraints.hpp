@@ -22,7 +22,7 @@
 namespace softdeca::fem {
 
 struct SkullConstraintOptions {
-  double seam_band = 4.0;          ///< half width of the seam blend, in skull-wrap edge lengths (>= 0; 0: hard seam)
+  double seam_band = 6.0;          ///< half width of the seam blend, in skull-wrap edge lengths (>= 0; 0: hard seam; 4 until issue 9 inverted 6 tets at jawOpen = 1, L4-K2)
   double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
 };
 
