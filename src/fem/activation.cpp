@@ -4,9 +4,14 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <map>
+#include <mutex>
+#include <stdexcept>
 #include <unistd.h>
 
 #include "core/error.hpp"
@@ -63,6 +68,14 @@ Eigen::Matrix3d ActivationData::blend(Eigen::Index m, const std::array<double, 5
   return sym_exp(L);
 }
 
+RowMatX3d ActivationData::blend_extensions(const std::array<double, 52>& w) const {
+  if (!node_extension || node_extension->size() != 52) throw std::logic_error("activation data without node extensions");
+  RowMatX3d u = RowMatX3d::Zero((*node_extension)[0].rows(), 3);
+  for (std::size_t i = 0; i < 52; ++i)
+    if (w[i] != 0.0) u += w[i] * (*node_extension)[i];
+  return u;
+}
+
 Json ActivationData::to_json() const {
   Json j;
   j["targeted_tets"] = targeted_tets.size();
@@ -71,6 +84,7 @@ Json ActivationData::to_json() const {
   j["seconds"] = seconds;
   j["inverted_tets"] = inverted_tets;
   j["clamped_stretches"] = clamped_stretches;
+  j["filled_pairs"] = filled_pairs;
   j["max_log_stretch"] = max_log_stretch;
   return j;
 }
@@ -218,6 +232,97 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
 
 // ---- per-tet stretches --------------------------------------------------------------------
 
+namespace {
+
+/// Face neighbours of every tet (up to 4 tet indices; -1 where the face is on the boundary).
+std::vector<std::array<int, 4>> tet_face_neighbours(const RowMatX4i& T) {
+  struct Face {
+    std::array<int, 3> v;
+    int tet;
+  };
+  std::vector<Face> faces;
+  faces.reserve(static_cast<std::size_t>(T.rows()) * 4);
+  for (Eigen::Index e = 0; e < T.rows(); ++e)
+    for (int k = 0; k < 4; ++k) {
+      std::array<int, 3> v{T(e, (k + 1) % 4), T(e, (k + 2) % 4), T(e, (k + 3) % 4)};
+      std::sort(v.begin(), v.end());
+      faces.push_back({v, static_cast<int>(e)});
+    }
+  std::sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) { return a.v < b.v; });
+  std::vector<std::array<int, 4>> nb(static_cast<std::size_t>(T.rows()), {-1, -1, -1, -1});
+  auto add = [&nb](int e, int other) {
+    for (int& slot : nb[static_cast<std::size_t>(e)])
+      if (slot < 0) {
+        slot = other;
+        return;
+      }
+  };
+  for (std::size_t f = 0; f + 1 < faces.size(); ++f)
+    if (faces[f].v == faces[f + 1].v) {
+      add(faces[f].tet, faces[f + 1].tet);
+      add(faces[f + 1].tet, faces[f].tet);
+      ++f;
+    }
+  return nb;
+}
+
+/// Fills the rows of L whose `known` flag is 0 from their face neighbours, front by front:
+/// each round, an unknown tet with known neighbours takes the mean of their log-stretches (a
+/// log-Euclidean mean: its eigenvalues stay inside the neighbours' range), then counts as known.
+/// Tets no known tet can reach keep their row. Returns the number of rows filled.
+int fill_from_neighbours(RowMatX6d& L, std::vector<char> known, const std::vector<std::array<int, 4>>& nb) {
+  int filled = 0;
+  std::vector<int> front;
+  for (;;) {
+    front.clear();
+    for (std::size_t e = 0; e < known.size(); ++e) {
+      if (known[e]) continue;
+      Vec6 sum = Vec6::Zero();
+      int count = 0;
+      for (int n : nb[e])
+        if (n >= 0 && known[static_cast<std::size_t>(n)]) {
+          sum += L.row(n).transpose();
+          ++count;
+        }
+      if (count == 0) continue;
+      L.row(static_cast<Eigen::Index>(e)) = (sum / count).transpose();
+      front.push_back(static_cast<int>(e));
+    }
+    if (front.empty()) return filled;
+    for (int e : front) known[static_cast<std::size_t>(e)] = 1;
+    filled += static_cast<int>(front.size());
+  }
+}
+
+}  // namespace
+
+namespace {
+
+/// find_node_extensions' table: model hash -> the extensions some live ActivationData holds.
+struct ExtensionRegistry {
+  std::mutex mutex;
+  std::map<std::string, std::weak_ptr<const NodeExtensions>> by_hash;
+};
+ExtensionRegistry& extension_registry() {
+  static ExtensionRegistry r;
+  return r;
+}
+void register_node_extensions(const ActivationData& d) {
+  if (!d.node_extension) return;
+  ExtensionRegistry& r = extension_registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
+  r.by_hash[d.model_hash] = d.node_extension;
+}
+
+}  // namespace
+
+std::shared_ptr<const NodeExtensions> find_node_extensions(const std::string& model_hash) {
+  ExtensionRegistry& r = extension_registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
+  const auto it = r.by_hash.find(model_hash);
+  return it == r.by_hash.end() ? nullptr : it->second.lock();
+}
+
 ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options,
                                   const SkullConstraints* skull_in) {
   Timer timer;
@@ -226,6 +331,8 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
   if (bs.deltas.size() != 52)
     throw InputError("model", "blendshapes", "expected 52 blendshape deltas, found " +
                                                  std::to_string(bs.deltas.size()));
+  if (!(options.min_stretch > 0.0 && options.min_stretch < 1.0 && options.max_stretch > 1.0))
+    throw InputError("activation", "min_stretch", "expected 0 < min_stretch < 1 < max_stretch");
   const RowMatX3d& X = model.tets.mesh.V;
   const int N = static_cast<int>(X.rows());
 
@@ -236,7 +343,7 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
     w[i] = 1.0;
     skull_disp[i] = skull_displacements(model, skull, w);
   }
-  const std::vector<RowMatX3d> u = extend_skin_displacements(model, bs.deltas, skull_disp, options, &skull);
+  std::vector<RowMatX3d> u = extend_skin_displacements(model, bs.deltas, skull_disp, options, &skull);
 
   // Every soft-tissue tet gets a target (see activation.hpp); the muscles effect decides how
   // strongly each region follows it.
@@ -245,6 +352,8 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
   const Eigen::Index M = data.targeted_tets.size();
   data.log_stretch.assign(52, RowMatX6d::Zero(M, 6));
   const RowMatX4i& T = model.tets.mesh.T;
+  // valid[i][m]: the extension of shape i is not inverted in tet m.
+  std::vector<std::vector<char>> valid(52, std::vector<char>(static_cast<std::size_t>(M), 1));
   for (Eigen::Index m = 0; m < M; ++m) {
     const Eigen::RowVector4i t = T.row(data.targeted_tets[m]);
     Eigen::Matrix3d Dm;
@@ -255,24 +364,34 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
       for (int a = 0; a < 3; ++a) Ds.col(a) += (u[i].row(t[a + 1]) - u[i].row(t[0])).transpose();
       const Eigen::Matrix3d F = Ds * Dm_inv;
       // An inverted extension (det F <= 0: the skin constraint could not be met smoothly) is no
-      // shape to target: rest shape.
+      // shape to target: filled from the neighbours below.
       if (!(F.determinant() > 0.0)) {
         ++data.inverted_tets;
+        valid[i][static_cast<std::size_t>(m)] = 0;
         continue;
       }
       bool clamped = false;
       const Eigen::Matrix3d S = polar_stretch(F, options.min_stretch, options.max_stretch, &clamped);
-      // Principal stretches beyond [min, max] (thin tissue under a large skin motion, at the
-      // mouth corners) are clamped to the range: the tet still pulls the right way. (Setting such
-      // pairs to the rest shape, activation v4, cost a third of the smile on the template.)
+      // Principal stretches beyond the tissue-plausible [min, max] (thin tissue under a large
+      // skin motion, at the mouth corners) are clamped to the range: the tet still pulls the
+      // right way. (Setting such pairs to the rest shape, activation v4, cost a third of the
+      // smile on the template.)
       if (clamped) ++data.clamped_stretches;
-      const Vec6 L = sym_log(S);
-      data.log_stretch[i].row(m) = L.transpose();
-      const double norm = std::sqrt(L.head<3>().squaredNorm() + 2.0 * L.tail<3>().squaredNorm());
-      data.max_log_stretch = std::max(data.max_log_stretch, norm);
+      data.log_stretch[i].row(m) = sym_log(S).transpose();
     }
   }
+  // Inverted pairs take their neighbours' log-stretch (the rest shape, v5, left a stiff hole
+  // in a stretched region that the solve then inverted).
+  const std::vector<std::array<int, 4>> nb = tet_face_neighbours(T);
+  for (int i = 0; i < 52; ++i) data.filled_pairs += fill_from_neighbours(data.log_stretch[i], valid[i], nb);
+  for (int i = 0; i < 52; ++i)
+    for (Eigen::Index m = 0; m < M; ++m) {
+      const Vec6 L = data.log_stretch[i].row(m).transpose();
+      data.max_log_stretch = std::max(data.max_log_stretch, std::sqrt(L.head<3>().squaredNorm() + 2.0 * L.tail<3>().squaredNorm()));
+    }
   data.model_hash = activation_model_hash(model, skull);
+  data.node_extension = std::make_shared<const NodeExtensions>(std::move(u));
+  register_node_extensions(data);
   data.seconds = timer.seconds();
   return data;
 }
@@ -331,6 +450,7 @@ void save_activation(const ActivationData& data, const std::filesystem::path& fi
     h5::write_attr(f, "seconds", data.seconds);
     h5::write_attr(f, "inverted_tets", static_cast<long long>(data.inverted_tets));
     h5::write_attr(f, "clamped_stretches", static_cast<long long>(data.clamped_stretches));
+    h5::write_attr(f, "filled_pairs", static_cast<long long>(data.filled_pairs));
     h5::write_attr(f, "max_log_stretch", data.max_log_stretch);
     const Eigen::Index M = data.targeted_tets.size();
     h5::write_matrix(f, "targeted_tets", data.targeted_tets.data(), static_cast<hsize_t>(M), 1);
@@ -338,6 +458,14 @@ void save_activation(const ActivationData& data, const std::filesystem::path& fi
     RowMatX6d all(52 * M, 6);
     for (int i = 0; i < 52; ++i) all.middleRows(i * M, M) = data.log_stretch[i];
     h5::write_matrix(f, "log_stretch", all.data(), static_cast<hsize_t>(all.rows()), 6);
+    // node_extension: [52 * N, 3], shape-major like log_stretch.
+    if (!data.node_extension || data.node_extension->size() != 52)
+      throw std::logic_error("save_activation: activation data without node extensions");
+    const NodeExtensions& u = *data.node_extension;
+    const Eigen::Index N = u[0].rows();
+    RowMatX3d nodes(52 * N, 3);
+    for (int i = 0; i < 52; ++i) nodes.middleRows(i * N, N) = u[i];
+    h5::write_matrix(f, "node_extension", nodes.data(), static_cast<hsize_t>(nodes.rows()), 3);
   }
   std::filesystem::rename(tmp, file);
 }
@@ -354,6 +482,7 @@ std::optional<ActivationData> load_activation(const std::filesystem::path& file,
     d.from_cache = true;
     d.inverted_tets = static_cast<int>(h5::read_attr_int(f, "inverted_tets", fs));
     d.clamped_stretches = static_cast<int>(h5::read_attr_int(f, "clamped_stretches", fs));
+    d.filled_pairs = static_cast<int>(h5::read_attr_int(f, "filled_pairs", fs));
     d.max_log_stretch = h5::read_attr_double(f, "max_log_stretch", fs);
     const auto mt = h5::read_matrix_i(f, "targeted_tets", fs);
     d.targeted_tets = Eigen::Map<const Eigen::VectorXi>(mt.data(), mt.size());
@@ -362,6 +491,13 @@ std::optional<ActivationData> load_activation(const std::filesystem::path& file,
     if (all.rows() != 52 * M || all.cols() != 6) return std::nullopt;
     d.log_stretch.resize(52);
     for (int i = 0; i < 52; ++i) d.log_stretch[i] = all.middleRows(i * M, M);
+    const auto nodes = h5::read_matrix_d(f, "node_extension", fs);
+    if (nodes.rows() % 52 != 0 || nodes.cols() != 3) return std::nullopt;
+    const Eigen::Index N = nodes.rows() / 52;
+    NodeExtensions u(52);
+    for (int i = 0; i < 52; ++i) u[i] = nodes.middleRows(i * N, N);
+    d.node_extension = std::make_shared<const NodeExtensions>(std::move(u));
+    register_node_extensions(d);
     return d;
   } catch (const std::exception& e) {
     log::warn("activation cache %s unreadable (%s): recomputing", file.c_str(), e.what());

@@ -12,9 +12,14 @@
 //    preonly + Cholesky, options prefix "activation_"), 156 right-hand sides.
 // 2. Per soft-tissue tet e and blendshape i: F_ie = I + grad u_i, polar stretch
 //    S_ie = sqrt(F^T F), stored as log S_ie (6 numbers: xx, yy, zz, xy, yz, xz). Principal
-//    stretches outside [min_stretch, max_stretch] are clamped to it; pairs whose extension is
-//    inverted (det F <= 0: skin constraints the volume cannot meet) get log S = 0 (rest shape).
+//    stretches outside the tissue-plausible [min_stretch, max_stretch] = [0.5, 2] are clamped
+//    to it; pairs whose extension is inverted (det F <= 0: skin constraints the volume cannot
+//    meet) take the mean log S of their face neighbours, front by front from the valid tets
+//    (rest shape only where no valid tet reaches).
 // 3. Blending: A_e(w) = exp(sum_i w_i log S_ie), symmetric positive definite by construction.
+// 4. The node extensions u_i of step 1 are kept (and cached): the head solve starts from
+//    X + sum_i w_i u_i (fem/head_solver.hpp, warm start) and the skin detail layer adds
+//    D(w) - B sum_i w_i u_i, the part of the rig's motion the tets cannot carry.
 //
 // Targeted tets = EVERY soft-tissue tet, fat and muscle layer. The "muscles" effect
 // (effects/muscles.cpp) actuates the muscle layer with the full target (stiffness k_m E_muscle)
@@ -27,6 +32,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,7 +45,7 @@
 namespace softdeca::fem {
 
 /// Version of the activation algorithm and of activation.h5's layout (part of the cache key).
-inline constexpr int kActivationVersion = 5;  // 2: all muscle-layer tets, skull constraints; 3/4: inverted/clamped -> rest; 5: every tet, clamped kept
+inline constexpr int kActivationVersion = 7;  // 2: all muscle-layer tets, skull constraints; 3/4: inverted/clamped -> rest; 5: every tet, clamped kept; 6: [0.5, 2], inverted filled from neighbours; 7: + node extensions u_i
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
@@ -53,21 +59,30 @@ Eigen::Matrix3d polar_stretch(const Eigen::Matrix3d& F, double lo, double hi, bo
 
 struct ActivationOptions {
   double skin_weight = 100.0;  ///< relative weight of the embedded-skin constraint (> 0)
-  double min_stretch = 0.25, max_stretch = 4.0;
+  double min_stretch = 0.5, max_stretch = 2.0;  ///< tissue-plausible principal stretches (0 < min < 1 < max)
 };
+
+/// The 52 volumetric extensions u_i of step 1, each #N by 3 (node displacements, mm; the jaw
+/// shapes include their skull-wrap motion at weight 1). Shared, never copied: every copy of an
+/// ActivationData points at the same arrays.
+using NodeExtensions = std::vector<RowMatX3d>;
 
 struct ActivationData {
   Eigen::VectorXi targeted_tets;        ///< #M targeted tet indices: every tet (fat and muscle layer)
   std::vector<RowMatX6d> log_stretch;   ///< 52 entries, each #M by 6
+  std::shared_ptr<const NodeExtensions> node_extension;  ///< 52 entries, each #N by 3 (see above)
   std::string model_hash;               ///< content hash of the model inputs (cache key)
   double seconds = 0.0;                 ///< precompute wall time (0 when loaded from the cache)
   bool from_cache = false;
   int inverted_tets = 0;                ///< (tet, shape) pairs whose extension had det F <= 0 (target: rest shape)
   int clamped_stretches = 0;            ///< (tet, shape) pairs with a stretch clamped to the range
+  int filled_pairs = 0;                 ///< inverted pairs given their neighbours' log-stretch (<= inverted_tets)
   double max_log_stretch = 0.0;         ///< max Frobenius norm of log S over all tets and shapes
 
   /// Activation of targeted tet m (index into targeted_tets): exp(sum_i w_i log S_im).
   Eigen::Matrix3d blend(Eigen::Index m, const std::array<double, 52>& weights) const;
+  /// sum_i w_i u_i (#N by 3): the extension of the linear rig's skin motion for the weights.
+  RowMatX3d blend_extensions(const std::array<double, 52>& weights) const;
   Json to_json() const;
 };
 
@@ -101,6 +116,13 @@ ActivationData load_or_compute_activation(const lhm::HeadModel& model,
                                           const std::filesystem::path& cache_file,
                                           const ActivationOptions& options = {},
                                           const SkullConstraints* skull = nullptr);
+
+/// The node extensions of the activation data alive in this process for the model with content
+/// hash `model_hash` (activation_model_hash), or nullptr. Every ActivationData computed or loaded
+/// registers its extensions here (a weak reference: they live as long as some ActivationData
+/// holds them, e.g. the "muscles" effect's), so the head solver reaches them without a copy and
+/// without knowing the effect.
+std::shared_ptr<const NodeExtensions> find_node_extensions(const std::string& model_hash);
 
 /// Process-wide default cache file for HeadSimulator (empty: no cache). The simulate command sets
 /// it to HEAD_DIR/activation.h5 for a head folder; the sweep may set it per identity.

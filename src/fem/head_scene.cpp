@@ -18,40 +18,25 @@
 #include "fem/head_solver.hpp"
 #include "fem/jaw.hpp"
 #include "fem/scene.hpp"
+#include "fem/sequence.hpp"
+#include "core/xdmf.hpp"
+#include "lhm/gltf.hpp"
 #include "lhm/model_folder.hpp"
 
 namespace softdeca::fem {
-namespace {
-
-/// Weights of one frame: a string "jawOpen=0.5, mouthSmileLeft=1" or a table {jawOpen = 0.5}.
-std::array<double, 52> parse_frame_weights(const toml::node& n, const std::string& file, const std::string& field) {
-  if (n.is_string()) return lhm::parse_weights(n.value<std::string>().value(), file + ": " + field);
-  if (!n.is_table()) throw InputError(file, field, "expected a string \"name=value, ...\" or a table {name = value}");
-  std::string text;
-  for (const auto& [k, v] : *n.as_table()) {
-    if (!(v.is_integer() || v.is_floating_point()))
-      throw InputError(file, field + "." + std::string(k.str()), "expected a number in 0..1");
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "=%.17g", v.value<double>().value());
-    text += (text.empty() ? "" : ",") + std::string(k.str()) + buf;
-  }
-  return lhm::parse_weights(text, file + ": " + field);
-}
-
-}  // namespace
 
 HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& path) {
   const std::string file = path.string();
   HeadScene sc;
   sc.file = path;
-  check_keys(t, {"kind", "head", "materials", "weights", "frames", "effects", "solver", "skull", "gravity", "paralysis",
+  check_keys(t, {"kind", "head", "materials", "weights", "frames", "sequence", "effects", "solver", "skull", "gravity", "paralysis",
                  "weight_change", "local_materials"},
              file, "");
 
   // [head]
   const toml::table* head = get_table(t, "head", file, "head");
   if (!head) throw InputError(file, "head", "missing [head] table (model = \"template\" or a model folder)");
-  check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache"}, file, "head.");
+  check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache", "skin_detail", "start"}, file, "head.");
   sc.head = get_string_or(*head, "model", "template", file, "head.model");
   // Declared keys (fem/parameters.cpp): range-checked, defaults from the structs.
   auto read = [&](const toml::table& in, const char* table, const char* key, double fallback) {
@@ -62,6 +47,10 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   opt.layers = static_cast<int>(read(*head, "head", "layers", opt.layers));
   opt.skin_edge_mm = read(*head, "head", "skin_edge_mm", opt.skin_edge_mm);
   sc.cache = get_string_or(*head, "cache", "", file, "head.cache");
+  sc.skin_detail = read(*head, "head", "skin_detail", sc.skin_detail ? 1.0 : 0.0) != 0.0;
+  const std::string start = scene_parameter("head", "start")
+                                .check_name(get_string_or(*head, "start", "shapes", file, "head.start"), file, "head.start");
+  const SolveStart start_mode = start == "previous" ? SolveStart::kPrevious : start == "rest" ? SolveStart::kRest : SolveStart::kShapes;
   if (sc.head != "template") {
     if (!std::filesystem::exists(std::filesystem::path(sc.head) / "model.h5"))
       throw InputError(file, "head.model", "'" + sc.head + "' is neither \"template\" nor a folder with model.h5");
@@ -71,20 +60,36 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
 
   // [materials]
   if (const toml::table* m = get_table(t, "materials", file, "materials")) {
-    check_keys(*m, {"fat", "muscle", "muscle_strength", "fat_targeting"}, file, "materials.");
+    check_keys(*m, {"fat", "muscle", "muscle_strength", "fat_targeting", "isochoric_muscle", "isochoric_fat"}, file,
+               "materials.");
     if (const toml::table* f = get_table(*m, "fat", file, "materials.fat"))
       sc.materials.fat = parse_material(*f, sc.materials.fat, file, "materials.fat");
     if (const toml::table* f = get_table(*m, "muscle", file, "materials.muscle"))
       sc.materials.muscle = parse_material(*f, sc.materials.muscle, file, "materials.muscle");
     sc.materials.muscle_strength = read(*m, "materials", "muscle_strength", sc.materials.muscle_strength);
     sc.materials.fat_targeting = read(*m, "materials", "fat_targeting", sc.materials.fat_targeting);
+    sc.materials.isochoric_muscle = read(*m, "materials", "isochoric_muscle", sc.materials.isochoric_muscle) != 0.0;
+    sc.materials.isochoric_fat = read(*m, "materials", "isochoric_fat", sc.materials.isochoric_fat) != 0.0;
   }
   validate_material_params(sc.materials.fat, file, "materials.fat");
   validate_material_params(sc.materials.muscle, file, "materials.muscle");
 
-  // weights = "..." (one frame) or [[frames]] {name, weights}
-  if (t.get("weights") && t.get("frames")) throw InputError(file, "frames", "give either weights or [[frames]], not both");
-  if (const toml::node* w = t.get("weights")) {
+  // weights = "..." (one frame), [[frames]] {name, weights}, or [sequence] (fem/sequence.hpp)
+  if ((t.get("weights") != nullptr) + (t.get("frames") != nullptr) + (t.get("sequence") != nullptr) > 1)
+    throw InputError(file, "frames", "give one of weights, [[frames]] or [sequence], not several");
+  if (const toml::table* q = get_table(t, "sequence", file, "sequence")) {
+    const SequenceFrames seq = parse_sequence(*q, path);
+    for (std::size_t i = 0; i < seq.weights.size(); ++i) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%06zu", i);
+      sc.frames.push_back({name, seq.weights[i]});
+    }
+    sc.sequence = true;
+    sc.frame_times = seq.times;
+    sc.sequence_info = {{"source", seq.source}, {"fps", seq.fps}, {"frames", seq.weights.size()},
+                        {"duration_s", seq.times.back()}, {"notes", seq.notes}};
+    for (const auto& n : seq.notes) log::info("sequence: %s", n.c_str());
+  } else if (const toml::node* w = t.get("weights")) {
     sc.frames.push_back({"frame_000", parse_frame_weights(*w, file, "weights")});
   } else if (const toml::node* fr = t.get("frames")) {
     const toml::array* a = fr->as_array();
@@ -106,7 +111,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
       sc.frames.push_back(f);
     }
   } else {
-    throw InputError(file, "weights", "missing: give weights = \"jawOpen=0.5, ...\" or [[frames]]");
+    throw InputError(file, "weights", "missing: give weights = \"jawOpen=0.5, ...\", [[frames]] or [sequence]");
   }
 
   // effects = [...]
@@ -123,6 +128,8 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   parse_effect_tables(t, sc.effects, path, sc.materials);  // [gravity], [paralysis], ... (effects/settings.hpp)
 
   parse_solver_table(t, file, sc.controls, sc.project_psd);  // [solver]
+  sc.controls.start = start_mode;
+  if (sc.sequence && !head->contains("start")) sc.controls.start = SolveStart::kPrevious;  // frames follow each other
   // [skull]: how the skull wrap is constrained (fem/skull_constraints.hpp).
   if (const toml::table* s = get_table(t, "skull", file, "skull")) {
     check_keys(*s, {"seam_band", "max_bone_distance"}, file, "skull.");
@@ -213,6 +220,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
 
   HeadSolver solver(model, sc.effects, comm, scene_file.string(), sc.skull);
   solver.set_project_psd(sc.project_psd);
+  solver.set_skin_detail(sc.skin_detail);
   log::info("head: %d nodes, %d tets; effects built in %.2f s", model.tets.mesh.num_nodes(),
             model.tets.mesh.num_tets(), solver.build_seconds());
 
@@ -223,9 +231,22 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   int newton = 0, cutbacks = 0, load_steps = 0;
   double residual = 0.0, min_det = INFINITY, assembly = 0.0, linear_solve = 0.0, solve_seconds = 0.0;
   std::string reason, first_invalid;
-  for (const HeadFrame& f : sc.frames) {
-    log::info("frame %s: solving", f.name.c_str());
-    const SampleResult r = solver.solve(sc.materials, f.weights, sc.controls);
+  std::optional<RowMatX3d> previous;  // the last valid frame's nodes (start = "previous")
+  // A sequence also goes out as one XDMF time series and one animated glb (written at the end).
+  std::optional<XdmfSeries> series;
+  std::vector<RowMatX3d> animation;
+  if (sc.sequence && rank == 0) series.emplace(model.skin);
+  Timer frames_timer;
+  for (std::size_t index = 0; index < sc.frames.size(); ++index) {
+    const HeadFrame& f = sc.frames[index];
+    const bool last = index + 1 == sc.frames.size();
+    if (index > 0) {
+      const double eta = frames_timer.seconds() / index * (sc.frames.size() - index);
+      log::info("frame %s (%zu of %zu): solving; ETA %.0f s", f.name.c_str(), index + 1, sc.frames.size(), eta);
+    } else {
+      log::info("frame %s (1 of %zu): solving", f.name.c_str(), sc.frames.size());
+    }
+    const SampleResult r = solver.solve(sc.materials, f.weights, sc.controls, previous ? &*previous : nullptr);
     const RowMatX3d X = solver.node_positions();
     std::vector<double> det_F, psi;
     solver.tet_fields(&det_F, &psi);
@@ -263,10 +284,18 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     j["max_distance_to_linear_mm"] = to_lin.maxCoeff();
     j["mean_distance_rest_to_linear_mm"] = rest_to_lin.mean();
     j["rig_share"] = rig_share(model.skin.V, r.skin, r.linear);  // share of the rig's motion reproduced
+    j["rig_share_without_detail"] = rig_share(model.skin.V, r.embedded, r.linear);  // the FEM skin alone
+    j["skin_detail"] = solver.skin_detail();
     log::info("frame %s: %s%s, %d Newton its, %d cutbacks, min det F %.3g, %.2f s", f.name.c_str(),
               r.stats.snes_reason.c_str(), valid ? "" : " (INVALID)", r.stats.newton_iterations, r.stats.cutbacks, r.stats.min_det_F,
               r.stats.seconds);
-    if (rank == 0) {
+    if (rank == 0 && sc.sequence) {
+      series->add_frame(sc.frame_times[index], skin.V);
+      animation.push_back(skin.V);
+    }
+    // A sequence writes every frame's skin; its linear rig and tet mesh for the last frame only.
+    if (rank == 0 && sc.sequence && !last) write_obj(staged->path("skin_" + f.name + ".obj"), skin);
+    if (rank == 0 && (!sc.sequence || last)) {
       write_obj(staged->path("skin_" + f.name + ".obj"), skin);
       write_obj(staged->path("linear_" + f.name + ".obj"), lin);
       TetMesh deformed = model.tets.mesh;
@@ -277,6 +306,10 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
       write_vtu(staged->path("tets_" + f.name + ".vtu"), deformed,
                 {{"det_F", 1, det_F}, {"energy_density", 1, psi}, {"region", 1, region}, {"muscle", 1, muscle}},
                 {{"displacement", 3, std::vector<double>(U.data(), U.data() + U.size())}});
+    }
+    if (sc.controls.start == SolveStart::kPrevious) {
+      if (valid) previous = X;
+      else previous.reset();  // an invalid state is no start for the next frame
     }
     all_converged = all_converged && j["converged"].get<bool>();
     all_valid = all_valid && valid;
@@ -303,10 +336,19 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   summary["min_det_F"] = min_det;
   for (const char* k : {"inverted_tets", "fat_volume_change_percent", "linear_fat_volume_change_percent", "skin_volume_change_percent",
                         "linear_skin_volume_change_percent", "max_displacement_mm", "mean_distance_to_linear_mm",
-                        "max_distance_to_linear_mm", "mean_distance_rest_to_linear_mm", "rig_share"})
+                        "max_distance_to_linear_mm", "mean_distance_rest_to_linear_mm", "rig_share",
+                        "rig_share_without_detail", "skin_detail"})
     summary[k] = frames.back()[k];
   summary["effects"] = solver.report();
   summary["frames"] = frames;
+  if (sc.sequence) {
+    summary["sequence"] = sc.sequence_info;
+    summary["sequence"]["outputs"] = {"skin.xdmf", "skin.h5", "skin_animation.glb"};
+    if (rank == 0) {
+      series->write(staged->path("skin.h5"), staged->path("skin.xdmf"));
+      lhm::write_animation_glb(staged->path("skin_animation.glb"), model.skin, animation, sc.frame_times);
+    }
+  }
   const double wall = total.seconds();
   summary["solve_seconds"] = solve_seconds;
   summary["wall_seconds"] = wall;

@@ -1,8 +1,11 @@
 #pragma once
 // Head scenes (kind = "head") of `softdeca simulate`: a head (template or fitted identity folder),
-// materials, frames of blendshape weights, effects, solver controls. Documented in
-// inputs/scenes/demo.toml. Outputs per frame: skin_NAME.obj, linear_NAME.obj, tets_NAME.vtu
-// (per-tet det_F, energy_density, region, muscle; per-node displacement); summary.json (per frame
+// materials, frames of blendshape weights (or a [sequence]: a Live Link Face take or keys,
+// fem/sequence.hpp), effects, solver controls. Documented in inputs/scenes/demo.toml. Outputs per
+// frame: skin_NAME.obj, linear_NAME.obj, tets_NAME.vtu (per-tet det_F, energy_density, region,
+// muscle; per-node displacement); a sequence writes skin_NAME.obj for every frame, the other two
+// for its last frame, and skin.xdmf + skin.h5 (a time series ParaView plays) and
+// skin_animation.glb (a morph target per frame, animated); summary.json (per frame
 // and overall: converged, valid, inverted_tets, invalid_reason). Scalar keys are the declared ones
 // of fem/parameters.hpp; exit code 1 unless every frame is valid (state_is_valid, scene.hpp).
 #include <mpi.h>
@@ -36,6 +39,10 @@ struct HeadScene {
   SolveControls controls;
   bool project_psd = false;
   SkullConstraintOptions skull;           ///< [skull]: seam_band, max_bone_distance
+  bool skin_detail = true;                ///< [head] skin_detail (HeadSolver::set_skin_detail); start: controls.start
+  bool sequence = false;                  ///< frames come from [sequence] (fem/sequence.hpp)
+  std::vector<double> frame_times;        ///< [sequence]: each frame's time (s)
+  Json sequence_info;                     ///< [sequence]: source, fps, frames, duration_s, notes
 };
 
 /// Parses and validates a head scene (no model is built yet). InputError on bad input.

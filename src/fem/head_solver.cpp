@@ -1,10 +1,13 @@
 #include "fem/head_solver.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/timer.hpp"
+#include "fem/activation.hpp"
 #include "fem/effects/effect.hpp"
 #include "fem/nonlinear_solver.hpp"
 #include "fem/petsc_util.hpp"
@@ -19,6 +22,10 @@ struct HeadSolver::Impl {
   std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> effects;
   std::vector<std::string> names;
   std::unique_ptr<NonlinearSolver> solver;
+  /// The muscles effect's activation extensions u_i (null without that effect): warm start, detail layer.
+  std::shared_ptr<const NodeExtensions> extensions;
+  bool skin_detail = true;
+  std::vector<std::vector<int>> node_neighbours;  ///< per node: the nodes sharing a tet with it (untangle_start)
   bool rest_transforms = false;
   double build_seconds = 0.0;
 
@@ -71,14 +78,92 @@ HeadSolver::HeadSolver(const lhm::HeadModel& model, const std::vector<std::strin
   I.model.dirichlet = {cranium, mandible};
   I.model.prescribed_u = Eigen::VectorXd::Zero(3 * N);
   for (auto& e : I.effects) e.second->build(I.problem);
+  // The muscles effect's activation data registered its extensions (activation.hpp).
+  if (std::find(I.names.begin(), I.names.end(), "muscles") != I.names.end())
+    I.extensions = find_node_extensions(activation_model_hash(I.head, I.problem.skull));
   I.solver = std::make_unique<NonlinearSolver>(I.model, comm);
+  I.node_neighbours.assign(static_cast<std::size_t>(N), {});
+  for (Eigen::Index e = 0; e < I.model.mesh.T.rows(); ++e)
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b)
+        if (a != b) I.node_neighbours[static_cast<std::size_t>(I.model.mesh.T(e, a))].push_back(I.model.mesh.T(e, b));
+  for (auto& nb : I.node_neighbours) {
+    std::sort(nb.begin(), nb.end());
+    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+  }
   I.build_seconds = timer.seconds();
 }
 
 HeadSolver::~HeadSolver() = default;
 
+namespace {
+
+/// sum_i w_i u_i as a 3#N displacement (node-major, the model's DOF order).
+Eigen::VectorXd blended_extension(const NodeExtensions& u, const std::array<double, 52>& w) {
+  RowMatX3d sum = RowMatX3d::Zero(u[0].rows(), 3);
+  for (std::size_t i = 0; i < 52; ++i)
+    if (w[i] != 0.0) sum += w[i] * u[i];
+  return Eigen::Map<const Eigen::VectorXd>(sum.data(), sum.size());
+}
+
+/// Signed-volume test of every tet at X + u (u: 3#N displacement): the inverted ones (6V <= 0).
+std::vector<int> inverted_at(const TetMesh& mesh, const Eigen::VectorXd& u) {
+  std::vector<int> out;
+  auto x = [&](int n) { return Eigen::Vector3d(mesh.V.row(n).transpose() + u.segment<3>(3 * n)); };
+  for (Eigen::Index e = 0; e < mesh.T.rows(); ++e) {
+    const Eigen::Vector3d a = x(mesh.T(e, 0));
+    const double v6 = (x(mesh.T(e, 1)) - a).dot((x(mesh.T(e, 2)) - a).cross(x(mesh.T(e, 3)) - a));
+    if (!(v6 > 0.0)) out.push_back(static_cast<int>(e));
+  }
+  return out;
+}
+
+/// Untangles a start that inverts a few tets (the harmonic extension folds thin tissue under a
+/// large skin motion): each pass gives the free nodes of the inverted tets the mean displacement
+/// of their tet neighbours (Jacobi); when a pass does not lower the count the smoothed region
+/// grows by one ring (at most `max_rings`). Keeps the state with the fewest inverted tets; stops
+/// at none or after `max_passes` passes. Returns the number of tets inverted before.
+int untangle_start(const TetMesh& mesh, const std::vector<std::vector<int>>& neighbours, const Eigen::VectorXi& node_class,
+                   Eigen::VectorXd& u, int max_passes = 30, int max_rings = 2) {
+  std::vector<int> bad = inverted_at(mesh, u);
+  const int before = static_cast<int>(bad.size());
+  Eigen::VectorXd best = u;
+  std::size_t fewest = bad.size();
+  int rings = 0;
+  for (int pass = 0; pass < max_passes && !bad.empty(); ++pass) {
+    std::vector<char> smooth(static_cast<std::size_t>(mesh.V.rows()), 0);
+    for (int e : bad)
+      for (int k = 0; k < 4; ++k) smooth[static_cast<std::size_t>(mesh.T(e, k))] = 1;
+    for (int r = 0; r < rings; ++r) {
+      std::vector<char> grown = smooth;
+      for (std::size_t n = 0; n < smooth.size(); ++n)
+        if (smooth[n])
+          for (int m : neighbours[n]) grown[static_cast<std::size_t>(m)] = 1;
+      smooth.swap(grown);
+    }
+    const Eigen::VectorXd old = u;
+    for (std::size_t n = 0; n < smooth.size(); ++n) {
+      if (!smooth[n] || node_class[static_cast<Eigen::Index>(n)] != lhm::kFreeNode || neighbours[n].empty()) continue;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (int m : neighbours[n]) mean += old.segment<3>(3 * m);
+      u.segment<3>(3 * static_cast<Eigen::Index>(n)) = mean / static_cast<double>(neighbours[n].size());
+    }
+    bad = inverted_at(mesh, u);
+    if (bad.size() < fewest) {
+      fewest = bad.size();
+      best = u;
+    } else if (rings < max_rings) {
+      ++rings;
+    }
+  }
+  u = best;
+  return before;
+}
+
+}  // namespace
+
 SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<double, 52>& weights,
-                               const SolveControls& controls) {
+                               const SolveControls& controls, const RowMatX3d* previous) {
   Impl& I = *impl_;
   for (double w : weights)
     if (!std::isfinite(w)) throw InputError("weights", "", "non-finite blendshape weight");
@@ -91,13 +176,80 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     if (I.rest_transforms) m.rest_transform.assign(static_cast<std::size_t>(T), Mat3::Identity());
     for (auto& e : I.effects) e.second->apply(s, I.problem);
   };
-  I.solver->reset();
   SampleResult r;
-  r.stats = I.solver->solve(load, controls);
-  r.skin = skin_from_nodes(node_positions());
+  // The starts to try, in order (solve()'s comment); the rest continuation closes every list.
+  std::vector<std::pair<const char*, Eigen::VectorXd>> starts;
+  if (controls.start == SolveStart::kPrevious && previous) {
+    if (previous->rows() != I.model.mesh.num_nodes() || previous->cols() != 3)
+      throw std::invalid_argument("HeadSolver::solve: previous state must be #N by 3");
+    const RowMatX3d U = *previous - I.model.mesh.V;
+    starts.emplace_back("previous", Eigen::Map<const Eigen::VectorXd>(U.data(), U.size()));
+  }
+  std::string repaired;
+  if (controls.start != SolveStart::kRest && I.extensions) {
+    Eigen::VectorXd u = blended_extension(*I.extensions, weights);
+    // The jaw's prescribed values at s = 1 on the skull wrap, before the untangling sees them.
+    load(1.0, I.model);
+    for (const DirichletSet& d : I.model.dirichlet)
+      for (int dof : d.dofs) u[dof] = I.model.prescribed_u[dof];
+    if (const int folded = untangle_start(I.model.mesh, I.node_neighbours, I.problem.skull.node_class, u))
+      repaired = "warm start untangled (" + std::to_string(folded) + " inverted tets smoothed)";
+    starts.emplace_back("warm", std::move(u));
+  }
+  SolveStats prior;  // summed figures of the tries that did not give a valid state
+  int failed_tries = 0;
+  auto with_prior = [&](SolveStats st, const char* start) {
+    st.start = start;
+    if (failed_tries == 0) return st;
+    st.start_note = prior.start_note;
+    st.start_newton_iterations = prior.newton_iterations;
+    st.newton_iterations += prior.newton_iterations;
+    st.seconds += prior.seconds;
+    st.assembly_seconds += prior.assembly_seconds;
+    st.linear_solve_seconds += prior.linear_solve_seconds;
+    return st;
+  };
+  bool solved = false;
+  for (const auto& [name, start] : starts) {
+    const SolveStats st = I.solver->solve_from(start, load, controls);
+    if (st.valid) {
+      r.stats = with_prior(st, name);
+      solved = true;
+      break;
+    }
+    const std::string note = st.converged ? std::string(name) + " start converged to " +
+                                                std::to_string(st.inverted_tets) + " inverted tets"
+                                          : std::string(name) + " " + st.start_note;
+    log::info("%s: continuing", note.c_str());
+    prior.start_note += (prior.start_note.empty() ? "" : "; ") + note;
+    prior.newton_iterations += st.newton_iterations;
+    prior.seconds += st.seconds;
+    prior.assembly_seconds += st.assembly_seconds;
+    prior.linear_solve_seconds += st.linear_solve_seconds;
+    ++failed_tries;
+  }
+  if (!solved) {
+    I.solver->reset();
+    r.stats = with_prior(I.solver->solve(load, controls), failed_tries ? "fallback" : "rest continuation");
+    if (failed_tries == 0 && controls.start != SolveStart::kRest)
+      r.stats.start_note = "no activation extensions (effect \"muscles\" off)";
+  }
+  if (!repaired.empty() && r.stats.start == "warm")
+    r.stats.start_note += (r.stats.start_note.empty() ? "" : "; ") + repaired;
+  r.embedded = skin_from_nodes(node_positions());
   r.linear = lhm::linear_rig(I.head, weights);
+  r.skin = r.embedded;
+  // Detail layer: + D(w) - B sum_i w_i u_i = linear - embedding of (X + sum_i w_i u_i).
+  if (I.skin_detail && I.extensions) {
+    const Eigen::VectorXd u = blended_extension(*I.extensions, weights);
+    const RowMatX3d X = I.model.mesh.V + Eigen::Map<const RowMatX3d>(u.data(), I.model.mesh.num_nodes(), 3);
+    r.skin += r.linear - skin_from_nodes(X);
+  }
   return r;
 }
+
+void HeadSolver::set_skin_detail(bool on) { impl_->skin_detail = on; }
+bool HeadSolver::skin_detail() const { return impl_->skin_detail && impl_->extensions != nullptr; }
 
 void HeadSolver::set_project_psd(bool on) { impl_->model.project_psd = on; }
 
@@ -108,6 +260,14 @@ RowMatX3d HeadSolver::node_positions() const {
 
 void HeadSolver::tet_fields(std::vector<double>* det_F, std::vector<double>* psi) const {
   impl_->solver->assembler().tet_fields(impl_->solver->displacement(), det_F, psi);
+}
+
+bool HeadSolver::energies(double* at_rest, double* at_solution) const {
+  Assembler& a = impl_->solver->assembler();
+  VecHandle rest = a.create_vector();
+  const bool ok_rest = a.energy(rest, at_rest);
+  const bool ok_solution = a.energy(impl_->solver->displacement(), at_solution);
+  return ok_rest && ok_solution && std::isfinite(*at_rest) && std::isfinite(*at_solution);
 }
 
 double HeadSolver::fat_volume(const RowMatX3d& X) const {

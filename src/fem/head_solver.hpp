@@ -34,9 +34,27 @@ class HeadSolver {
   HeadSolver(const HeadSolver&) = delete;
   HeadSolver& operator=(const HeadSolver&) = delete;
 
-  /// Quasi-static solve from the rest state. Never throws for non-convergence.
+  /// Quasi-static solve. Never throws for non-convergence. Where it starts (controls.start,
+  /// reported in result.stats.start):
+  ///   kShapes (default): the warm start X + sum_i w_i u_i (activation extensions; the jaw's
+  ///     prescribed motion on the skull wrap), one Newton solve at s = 1, if that start is
+  ///     admissible (finite energy, no inverted tet; NonlinearSolver::solve_from); load
+  ///     continuation from rest when it is not, when the warm solve fails or ends with inverted
+  ///     tets ("fallback"), or without the "muscles" effect ("rest continuation").
+  ///   kPrevious: from `previous` (#N by 3 node positions, e.g. the last frame's
+  ///     node_positions()), then as kShapes. Without `previous` the same as kShapes.
+  ///   kRest: load continuation from rest (the only start before issue 9).
+  /// Each start is a function of the sample (and `previous`), so the result is too.
   SampleResult solve(const HeadMaterials& materials, const std::array<double, 52>& weights,
-                     const SolveControls& controls = {});
+                     const SolveControls& controls = {}, const RowMatX3d* previous = nullptr);
+
+  /// Skin detail layer (default on): result.skin = embedded FEM skin + D(w) - B sum_i w_i u_i,
+  /// D(w) the linear rig's skin displacement, B the embedding, u_i the activation extensions:
+  /// the part of the rig's motion the tets cannot carry rides on the FEM skin. Off (or without
+  /// the "muscles" effect): result.skin = the embedded FEM skin. result.embedded is always the
+  /// latter.
+  void set_skin_detail(bool on);
+  bool skin_detail() const;
 
   /// Clamp element tangents to PSD (solver option; default off).
   void set_project_psd(bool on);
@@ -46,6 +64,10 @@ class HeadSolver {
   RowMatX3d node_positions() const;
   /// Per-tet det F and energy density (MPa), model tet order.
   void tet_fields(std::vector<double>* det_F, std::vector<double>* psi) const;
+  /// Total energy E (N mm) under the last solve's loads (s = 1): at its solution, and at the rest
+  /// state (free nodes at rest, constrained nodes at their prescribed values). False where a
+  /// value is not finite. For stability checks: a solution's energy lies below the rest state's.
+  bool energies(double* at_rest, double* at_solution) const;
 
   /// Sum of fat-tet volumes (mm^3) for node positions X (#N by 3).
   double fat_volume(const RowMatX3d& X) const;

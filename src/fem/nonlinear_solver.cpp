@@ -3,9 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 
+#include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/timer.hpp"
 #include "fem/petsc_session.hpp"
@@ -79,15 +81,81 @@ bool user_set(const char* name) {
 }  // namespace
 
 void set_default_linear_solver_options() {
-  // Project default: CG + GAMG (rigid-body near-null space from the assembler). Chebyshev
-  // smoothers with a 20-iteration eigenvalue estimate and a 1.2 safety factor (PETSc's default
-  // estimate let CG report an "indefinite" preconditioner on stretched steps).
-  set_default_option("-ksp_type", "cg");
-  set_default_option("-pc_type", "gamg");
+  // Shared by the presets (which set KSP and PC types through the API, see apply_linear_solver):
+  // GAMG's Chebyshev smoothers with a 20-iteration eigenvalue estimate and a 1.2 safety factor
+  // (PETSc's default estimate let CG report an "indefinite" preconditioner on stretched steps).
   set_default_option("-ksp_rtol", "1e-6");
   set_default_option("-ksp_max_it", "2000");
   set_default_option("-mg_levels_ksp_chebyshev_esteig", "0,0.2,0,1.2");
   set_default_option("-pc_gamg_esteig_ksp_max_it", "20");  // GAMG computes the estimate itself
+}
+
+namespace {
+const char* const kPresets[] = {"auto", "cg-gamg", "cg-gamg-ew", "cg-gamg-lag", "cholmod", "mumps"};
+
+/// The preset's KSP/PC/SNES settings, through the API (SNESSetFromOptions afterwards lets the
+/// options database override each of them).
+void apply_linear_solver(const std::string& preset, SNES snes) {
+  KSP ksp = nullptr;
+  PC pc = nullptr;
+  SOFTDECA_PETSC(SNESGetKSP(snes, &ksp));
+  SOFTDECA_PETSC(KSPGetPC(ksp, &pc));
+  if (preset == "cholmod" || preset == "mumps") {
+    SOFTDECA_PETSC(KSPSetType(ksp, KSPPREONLY));
+    SOFTDECA_PETSC(PCSetType(pc, PCCHOLESKY));
+    SOFTDECA_PETSC(PCFactorSetMatSolverType(pc, preset == "cholmod" ? MATSOLVERCHOLMOD : MATSOLVERMUMPS));
+    return;
+  }
+  SOFTDECA_PETSC(KSPSetType(ksp, KSPCG));
+  SOFTDECA_PETSC(PCSetType(pc, PCGAMG));
+  if (preset == "cg-gamg") return;
+  SOFTDECA_PETSC(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
+  SOFTDECA_PETSC(SNESKSPSetUseEW(snes, PETSC_TRUE));
+  if (preset == "cg-gamg-lag") SOFTDECA_PETSC(SNESSetLagPreconditioner(snes, 2));
+}
+/// "KSP/PC[/package]" of a SNES after SNESSetFromOptions (what the options database made of the preset).
+std::string ksp_pc_text(SNES snes) {
+  KSP ksp = nullptr;
+  PC pc = nullptr;
+  SOFTDECA_PETSC(SNESGetKSP(snes, &ksp));
+  SOFTDECA_PETSC(KSPGetPC(ksp, &pc));
+  KSPType kt = nullptr;
+  PCType pt = nullptr;
+  SOFTDECA_PETSC(KSPGetType(ksp, &kt));
+  SOFTDECA_PETSC(PCGetType(pc, &pt));
+  std::string text = std::string(kt ? kt : "?") + "/" + (pt ? pt : "?");
+  PetscBool factor = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(pc), &factor, PCCHOLESKY, PCLU, ""));
+  if (factor) {
+    MatSolverType package = nullptr;
+    SOFTDECA_PETSC(PCFactorGetMatSolverType(pc, &package));
+    if (package) text += std::string("/") + package;
+  }
+  return text;
+}
+
+}  // namespace
+
+const std::vector<std::string>& linear_solver_names() {
+  static const std::vector<std::string> names(std::begin(kPresets), std::end(kPresets));
+  return names;
+}
+
+// Measured (docs/fem.md, "Linear solver"): from a warm start (a few Newton steps near the
+// solution) the lagged GAMG with Eisenstat-Walker tolerances is fastest; inside the continuation
+// Eisenstat-Walker's loose early solves doubled the Newton iterations (8 -> 15 on the head), so
+// there plain CG + GAMG stays. Sparse Cholesky lost at every size measured (reference BLAS).
+std::string resolve_linear_solver(const std::string& preset, int /*num_dofs*/, bool warm_start) {
+  if (preset != "auto") return preset;
+  return warm_start ? "cg-gamg-lag" : "cg-gamg";
+}
+
+void check_linear_solver_name(const std::string& preset, const std::string& source, const std::string& field) {
+  const auto& n = linear_solver_names();
+  if (std::find(n.begin(), n.end(), preset) != n.end()) return;
+  std::string known;
+  for (const auto& k : n) known += (known.empty() ? "" : ", ") + k;
+  throw InputError(source, field, "unknown linear solver '" + preset + "' (expected one of: " + known + ")");
 }
 
 NonlinearSolver::NonlinearSolver(ElasticModel& model, MPI_Comm comm) : model_(model), comm_(comm) {
@@ -111,6 +179,7 @@ SNESHandle NonlinearSolver::make_snes(const char* type) const {
   SNESLineSearch ls = nullptr;
   SOFTDECA_PETSC(SNESGetLineSearch(snes, &ls));
   SOFTDECA_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHBT));
+  apply_linear_solver(linear_solver_, snes);
   SOFTDECA_PETSC(SNESSetFromOptions(snes));
   if (std::string(type) != SNESNEWTONLS) SOFTDECA_PETSC(SNESSetType(snes, type));  // the retry: newtontr
   return snes;
@@ -120,6 +189,7 @@ void NonlinearSolver::reset() { SOFTDECA_PETSC(VecSet(u_, 0.0)); }
 
 bool NonlinearSolver::run_snes(SNESHandle& snes, const char* type, const SolveControls& c, SolveStats& stats) {
   if (!snes) snes = make_snes(type);
+  if (stats.ksp_pc.empty()) stats.ksp_pc = ksp_pc_text(snes);
   if (!user_set("-snes_rtol") && !user_set("-snes_atol") && !user_set("-snes_max_it"))
     SOFTDECA_PETSC(SNESSetTolerances(snes, abs_tol_, c.rtol, PETSC_DEFAULT, c.max_newton, 1000000));
   assembler_->apply_dirichlet(u_);
@@ -211,6 +281,8 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
   load(0.0, model_);
   last_iterations_ = 0;
   abs_tol_ = controls.atol * assembler_->force_scale();
+  linear_solver_ = resolve_linear_solver(controls.linear_solver, model_.num_dofs(), false);
+  stats.linear_solver = linear_solver_;
   snes_ = make_snes(SNESNEWTONLS);
   snes_tr_.reset();
   double s = 0.0, ds = std::clamp(controls.initial_step, controls.min_step, 1.0);
@@ -266,6 +338,57 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
   snes_tr_.reset();
   if (failed) load(s, model_);  // the loads the returned state is in equilibrium with
   stats.converged = !failed;
+  finish(stats, assembly0, total.seconds());
+  return stats;
+}
+
+SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadFunction& load,
+                                       const SolveControls& controls) {
+  Timer total;
+  SolveStats stats;
+  stats.start = "warm";
+  const double assembly0 = assembler_->times().assembly;
+  load(1.0, model_);
+  last_iterations_ = 0;
+  abs_tol_ = controls.atol * assembler_->force_scale();
+  linear_solver_ = resolve_linear_solver(controls.linear_solver, model_.num_dofs(), true);
+  stats.linear_solver = linear_solver_;
+  assembler_->scatter(start, u_start_);
+  assembler_->apply_dirichlet(u_start_);
+  SOFTDECA_PETSC(VecCopy(u_start_, u_));
+  // Admissible: finite energy (classic NH: no det F <= 0) and no inverted tet (stable NH is
+  // finite there, but Newton would have to un-invert it).
+  double E = 0.0;
+  const bool finite = assembler_->energy(u_, &E) && std::isfinite(E);
+  const int inverted = finite ? assembler_->inverted_tets(u_) : 0;
+  if (!finite || inverted > 0) {
+    stats.converged = false;
+    stats.snes_reason = "not solved";
+    stats.start_note = !finite ? "start not admissible: non-finite energy"
+                               : "start not admissible: " + std::to_string(inverted) + " inverted tets";
+    finish(stats, assembly0, total.seconds());
+    return stats;
+  }
+  snes_ = make_snes(SNESNEWTONLS);
+  bool ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
+  const bool projected = model_.project_psd;
+  if (!ok && !projected) {
+    log::info("warm start: %s; retrying with PSD-projected tangents", stats.snes_reason.c_str());
+    SOFTDECA_PETSC(VecCopy(u_start_, u_));
+    model_.project_psd = true;
+    ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
+    model_.project_psd = projected;
+  }
+  snes_.reset();
+  stats.converged = ok;
+  stats.load_steps = ok ? 1 : 0;
+  if (!ok) stats.start_note = "warm solve failed: " + stats.snes_reason;
+  finish(stats, assembly0, total.seconds());
+  return stats;
+}
+
+void NonlinearSolver::finish(SolveStats& stats, double assembly0, double seconds) {
+  Timer timer;
   assembler_->apply_dirichlet(u_);
   try {
     const VecHandle g = assembler_->create_vector();
@@ -284,8 +407,7 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
     log::warn("converged, but the state is not valid: %d inverted tets (min det F %.3g)", stats.inverted_tets,
               stats.min_det_F);
   stats.assembly_seconds = assembler_->times().assembly - assembly0;
-  stats.seconds = total.seconds();
-  return stats;
+  stats.seconds = seconds + timer.seconds();
 }
 
 }  // namespace softdeca::fem

@@ -29,6 +29,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "fem/assembly.hpp"
 #include "fem/model.hpp"
@@ -64,6 +65,14 @@ class NonlinearSolver {
   SolveStats solve(const LoadFunction& load, const SolveControls& controls = {},
                    const ContinuationOptions& options = {});
 
+  /// Warm start: one SNES solve at s = 1 (no continuation) from `start` (3#V displacement, model
+  /// order; its constrained DOFs are replaced by load(1, model)'s prescribed values). The start
+  /// must be admissible (finite energy, no inverted tet); otherwise nothing is solved,
+  /// stats.converged = false and stats.start_note says why. A failed newtonls is retried once
+  /// from the start with PSD-projected tangents (as a continuation step is). The same fresh-SNES
+  /// rule as solve(): the result depends only on the loads and `start`.
+  SolveStats solve_from(const Eigen::VectorXd& start, const LoadFunction& load, const SolveControls& controls = {});
+
   /// Sets the displacement to zero (the rest state).
   void reset();
 
@@ -78,6 +87,9 @@ class NonlinearSolver {
   bool run_snes(SNESHandle& snes, const char* type, const SolveControls& controls, SolveStats& stats);
   void predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats);
   SNESHandle make_snes(const char* type) const;
+  /// The end of every solve: residual, det F, inverted tets and validity of u_, times.
+  void finish(SolveStats& stats, double assembly0, double seconds);
+  std::string linear_solver_ = "auto";  // preset of this solve (SolveControls::linear_solver)
   ElasticModel& model_;
   MPI_Comm comm_;
   std::unique_ptr<Assembler> assembler_;
@@ -89,8 +101,28 @@ class NonlinearSolver {
   int last_iterations_ = 0;
 };
 
-/// Sets the project's default linear solver options (CG + GAMG + esteig settings) where the user
-/// gave none. Called by NonlinearSolver; exposed for benchmarks.
+/// Sets the project's default linear solver options that every preset shares (-ksp_rtol,
+/// -ksp_max_it, GAMG's Chebyshev eigenvalue estimate) where the user gave none. Called by
+/// NonlinearSolver; exposed for benchmarks.
 void set_default_linear_solver_options();
+
+/// Linear solver presets of the Newton steps (SolveControls::linear_solver), measured in
+/// docs/fem.md, "Linear solver":
+///   "cg-gamg"     CG + GAMG (the default before issue 9)
+///   "cg-gamg-ew"  CG + GAMG reusing its interpolation over the Newton steps of a solve
+///                 (-pc_gamg_reuse_interpolation) and Eisenstat-Walker KSP tolerances (-snes_ksp_ew)
+///   "cg-gamg-lag" cg-gamg-ew with the preconditioner rebuilt every 2nd Newton step
+///                 (-snes_lag_preconditioner 2)
+///   "cholmod"     sparse Cholesky (CHOLMOD, preonly), "mumps" sparse LDL^T (MUMPS, preonly); the
+///                 symbolic factorisation is kept over the Newton steps of a solve (the pattern
+///                 never changes), an indefinite tangent fails and takes the PSD-projected retry
+///   "auto"        the measured default (resolve_linear_solver): cg-gamg-lag for a warm-started
+///                 solve (solve_from), cg-gamg inside the load continuation (solve), at every size
+///                 measured (docs/fem.md)
+/// Applied through the API before SNESSetFromOptions, so -ksp_type, -pc_type, ... override it.
+/// InputError(source, field) for an unknown name.
+const std::vector<std::string>& linear_solver_names();
+std::string resolve_linear_solver(const std::string& preset, int num_dofs, bool warm_start);
+void check_linear_solver_name(const std::string& preset, const std::string& source, const std::string& field);
 
 }  // namespace softdeca::fem

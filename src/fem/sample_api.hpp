@@ -67,6 +67,12 @@ struct HeadMaterials {
   /// (effect "muscles"): 0 = passive fat dragged by the muscle layer, 1 = the whole soft tissue
   /// targets the blendshape (volumetric blendshapes). In [0, 1].
   double fat_targeting = 1.0;
+  /// Isochoric shape targets (effect "muscles"): the region targets only the deviatoric part of
+  /// the blended log-stretch, L - tr(L)/3 I, so det A = 1 (the harmonic extension is not
+  /// volume-preserving; soft tissue nearly is). Default: both (with volumetric fat targets the
+  /// demo's fat lost more volume than the linear rig's, docs/fem-head.md "Isochoric targets").
+  bool isochoric_muscle = true;
+  bool isochoric_fat = true;
   // Settings of the optional effects; each is read only by its effect, when the scene lists it.
   GravitySettings gravity;
   ParalysisSettings paralysis;
@@ -87,11 +93,22 @@ struct SolveStats {
   bool valid = false;             ///< converged, finite, and no inverted tet (the result is usable)
   double seconds = 0.0;
   double assembly_seconds = 0.0, linear_solve_seconds = 0.0;
+  /// Where the solve started (head solves, HeadSolver::solve): "warm" (one Newton solve from
+  /// X + sum_i w_i u_i with the jaw's motion), "previous" (from the state given, e.g. the last
+  /// frame), "rest continuation" (load continuation from rest, as asked or without extensions),
+  /// "fallback" (a warm/previous start was not admissible or did not converge: continuation from
+  /// rest; start_note says why). Mesh scenes: "rest continuation".
+  std::string start = "rest continuation";
+  std::string start_note;
+  int start_newton_iterations = 0;  ///< Newton iterations of a failed warm try (in newton_iterations too)
+  std::string linear_solver;        ///< the preset asked for (nonlinear_solver.hpp linear_solver_names)
+  std::string ksp_pc;               ///< what ran after the options database: "KSP/PC[/factor package]", e.g. "cg/gamg"
   Json to_json() const;
 };
 
 struct SampleResult {
-  RowMatX3d skin;       ///< #S by 3 simulated skin positions (mm)
+  RowMatX3d skin;       ///< #S by 3 simulated skin positions (mm), with the skin detail layer when on
+  RowMatX3d embedded;   ///< #S by 3 skin through the embedding alone (FEM nodes, no detail layer)
   RowMatX3d linear;     ///< #S by 3 linear-rig positions for the same weights (mm)
   SolveStats stats;
 };
@@ -112,12 +129,23 @@ double rig_share(const RowMatX3d& rest, const RowMatX3d& sim, const RowMatX3d& l
 /// so atol is dimensionless: a displacement relative to the part's size; the tolerance scales
 /// with the part's size and stiffness, not with its load (sphere test head, default materials:
 /// k L = 51 N, so atol = 1e-10 stops at 5e-9 N). docs/fem.md, "Solve".
+/// Where a head solve starts (SolveControls::start, scene key head.start).
+enum class SolveStart {
+  kShapes,    ///< "shapes": X + sum_i w_i u_i (activation extensions) and the jaw's motion; else rest continuation
+  kPrevious,  ///< "previous": the state given to HeadSolver::solve (a sequence's last frame); else shapes
+  kRest,      ///< "rest": load continuation from rest (the only start before issue 9)
+};
+const char* solve_start_name(SolveStart s);
+
 struct SolveControls {
   double initial_step = 0.25;  ///< pseudo-time step of the load continuation (0, 1]
   double min_step = 1.0 / 256;
   double rtol = 1e-8;          ///< relative to each load step's first residual, (0, 1)
   double atol = 1e-10;         ///< relative to the force scale k L (see above), > 0
   int max_newton = 50;
+  SolveStart start = SolveStart::kShapes;  ///< head solves only
+  /// Linear solver preset of the Newton steps ("auto": by problem size; fem/nonlinear_solver.hpp).
+  std::string linear_solver = "auto";
 };
 
 /// One identity's FEM, built once (tets, activation data, PETSc objects) and reused for any

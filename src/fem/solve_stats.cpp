@@ -16,11 +16,25 @@ Json SolveStats::to_json() const {
   j["min_det_F"] = min_det_F;
   j["inverted_tets"] = inverted_tets;
   j["valid"] = valid;
+  j["start"] = start;
+  if (!start_note.empty()) j["start_note"] = start_note;
+  if (start_newton_iterations) j["start_newton_iterations"] = start_newton_iterations;
+  j["linear_solver"] = linear_solver;
+  j["ksp_pc"] = ksp_pc;
   j["wall_seconds"] = seconds;
   j["wall_seconds_split"] = {{"assembly", assembly_seconds},
                              {"linear_solve", linear_solve_seconds},
                              {"other", std::max(0.0, seconds - assembly_seconds - linear_solve_seconds)}};
   return j;
+}
+
+const char* solve_start_name(SolveStart s) {
+  switch (s) {
+    case SolveStart::kShapes: return "shapes";
+    case SolveStart::kPrevious: return "previous";
+    case SolveStart::kRest: return "rest";
+  }
+  return "?";
 }
 
 double rig_share(const RowMatX3d& rest, const RowMatX3d& sim, const RowMatX3d& linear, double min_fraction) {

@@ -41,10 +41,12 @@ Sample sample_b() {
   return s;
 }
 
-SampleResult solve(HeadSolver& solver, const Sample& s, const char* name) {
-  const SampleResult r = solver.solve(s.materials, s.weights);
-  std::printf("sample %s: %s, %d Newton its, %d load steps, %d cutbacks\n", name, r.stats.snes_reason.c_str(),
-              r.stats.newton_iterations, r.stats.load_steps, r.stats.cutbacks);
+SampleResult solve(HeadSolver& solver, const Sample& s, const char* name, SolveStart start) {
+  SolveControls c;
+  c.start = start;
+  const SampleResult r = solver.solve(s.materials, s.weights, c);
+  std::printf("sample %s (%s): %s, %d Newton its, %d load steps, %d cutbacks\n", name, r.stats.start.c_str(),
+              r.stats.snes_reason.c_str(), r.stats.newton_iterations, r.stats.load_steps, r.stats.cutbacks);
   return r;
 }
 
@@ -55,25 +57,32 @@ bool bitwise_equal(const RowMatX3d& a, const RowMatX3d& b) {
 
 }  // namespace
 
-TEST(Determinism, HeadSampleDoesNotDependOnTheSamplesBefore) {
+// Both starts (issue 9): the load continuation from rest (several load steps) and the warm start
+// X + sum_i w_i u_i (one Newton solve at s = 1) are functions of the sample alone.
+void check_head_determinism(SolveStart start) {
+  const bool rest = start == SolveStart::kRest;
   HeadSolver first(sphere(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
-  const SampleResult a1 = solve(first, sample_a(), "A");
+  const SampleResult a1 = solve(first, sample_a(), "A", start);
   ASSERT_TRUE(a1.stats.converged) << a1.stats.snes_reason;
-  ASSERT_GE(a1.stats.newton_iterations, 4);
-  ASSERT_GE(a1.stats.load_steps, 2);
-  const SampleResult b1 = solve(first, sample_b(), "B");
+  ASSERT_GE(a1.stats.newton_iterations, rest ? 4 : 2);
+  if (rest) ASSERT_GE(a1.stats.load_steps, 2);
+  else ASSERT_EQ(a1.stats.start, "warm") << a1.stats.start_note;
+  const SampleResult b1 = solve(first, sample_b(), "B", start);
   ASSERT_TRUE(b1.stats.converged) << b1.stats.snes_reason;
-  ASSERT_GE(b1.stats.load_steps, 2);
-  const SampleResult a2 = solve(first, sample_a(), "A again");
+  if (rest) ASSERT_GE(b1.stats.load_steps, 2);
+  const SampleResult a2 = solve(first, sample_a(), "A again", start);
   EXPECT_TRUE(bitwise_equal(a1.skin, a2.skin)) << "max |A - A again| " << (a1.skin - a2.skin).cwiseAbs().maxCoeff();
   EXPECT_EQ(a1.stats.newton_iterations, a2.stats.newton_iterations);
 
   HeadSolver second(sphere(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
-  const SampleResult b2 = solve(second, sample_b(), "B (second solver)");
-  const SampleResult a3 = solve(second, sample_a(), "A (second solver, after B)");
+  const SampleResult b2 = solve(second, sample_b(), "B (second solver)", start);
+  const SampleResult a3 = solve(second, sample_a(), "A (second solver, after B)", start);
   EXPECT_TRUE(bitwise_equal(b1.skin, b2.skin)) << "max |B - B| " << (b1.skin - b2.skin).cwiseAbs().maxCoeff();
   EXPECT_TRUE(bitwise_equal(a1.skin, a3.skin)) << "max |A - A after B| " << (a1.skin - a3.skin).cwiseAbs().maxCoeff();
 }
+
+TEST(Determinism, HeadSampleDoesNotDependOnTheSamplesBefore) { check_head_determinism(SolveStart::kRest); }
+TEST(Determinism, WarmStartedHeadSampleDoesNotDependOnTheSamplesBefore) { check_head_determinism(SolveStart::kShapes); }
 
 TEST(Determinism, CsrFastPathGivesTheMatSetValuesMatrixBitwise) {
   // On one rank the Hessian is added into the CSR value array of the assembler's matrix; into any

@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The block problem of issue 9 (the plain-mesh peer comparison): a 100 mm cube of classic
+# Neo-Hookean (E 10 kPa, nu 0.45), face x = 0 clamped, face x = 100 moved 50 mm along +x (ux only,
+# free laterally: stretched to 1.5), Newton rtol 1e-9, on the box mesher's 16^3 and 24^3 cells x 6 tets
+# (24,576 and 82,944 tets), 1 and 2 ranks, one linear solver preset after another (PETSc options,
+# the same presets as fem/nonlinear_solver.hpp). Per run: wall seconds of the solve, Newton
+# iterations, the reaction force on x = 100 (N; it must not depend on the solver: 38.662376 and
+# 38.487822 N before issue 9). Writes OUT/summary.json and OUT/table.md.
+#   jobs/bench-block.sh [OUT]        (default outputs/bench/block)
+#   SOFTDECA_BENCH_CELLS="16 24"  SOFTDECA_BENCH_RANKS="1 2"  SOFTDECA_BENCH_PRESETS="previous new ew lag cholmod mumps"
+# DOLFINx 0.5.2 on the same problem (issue 9): 3.7 s (24,576 tets) and 17 s (82,944), 1 rank.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$root/jobs/env.sh"
+exe="${SOFTDECA_BUILD_DIR:-$root/build}/src/cli/softdeca"
+[ -x "$exe" ] || { echo "bench-block: $exe not built (run jobs/setup.sh)" >&2; exit 2; }
+out="$(realpath -m "${1:-$root/outputs/bench/block}")"
+cells_list=${SOFTDECA_BENCH_CELLS:-"16 24"}
+ranks_list=${SOFTDECA_BENCH_RANKS:-"1 2"}
+presets=${SOFTDECA_BENCH_PRESETS:-"previous new ew lag cholmod mumps"}
+mkdir -p "$out"
+# Preset -> PETSc options (the new default is the project's "auto"; "previous" the pre-issue-9 CG+GAMG).
+options_for() {
+  case "$1" in
+    previous) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation false -snes_ksp_ew false" ;;
+    new) echo "" ;;
+    ew) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation true -snes_ksp_ew" ;;
+    lag) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation true -snes_ksp_ew -snes_lag_preconditioner 2" ;;
+    cholmod) echo "-ksp_type preonly -pc_type cholesky -pc_factor_mat_solver_type cholmod -snes_ksp_ew false" ;;
+    mumps) echo "-ksp_type preonly -pc_type cholesky -pc_factor_mat_solver_type mumps -snes_ksp_ew false" ;;
+    *) echo "bench-block: unknown preset $1" >&2; exit 2 ;;
+  esac
+}
+runs=()
+for cells in $cells_list; do
+  scene="$out/block$cells.toml"
+  cat > "$scene" <<SCENE
+kind = "mesh"
+[mesh.box]
+size = [100.0, 100.0, 100.0]
+cells = [$cells, $cells, $cells]
+[material]
+model = "neo-hookean"
+youngs_kpa = 10.0
+poisson = 0.45
+[[dirichlet]]
+set = "xmin"
+displacement = [0.0, 0.0, 0.0]
+[[dirichlet]]
+set = "xmax"
+ux = 50.0
+[solver]
+rtol = 1e-9
+SCENE
+  for ranks in $ranks_list; do
+    for preset in $presets; do
+      [ "$ranks" -gt 1 ] && [ "$preset" = cholmod ] && continue  # CHOLMOD is sequential
+      run="$out/c$cells-r$ranks-$preset"
+      rm -rf "$run"
+      echo "== $cells^3 cells, $ranks rank(s), $preset"
+      # shellcheck disable=SC2046
+      mpirun --allow-run-as-root --oversubscribe -np "$ranks" "$exe" simulate "$scene" --out "$run" $(options_for "$preset") \
+        > "$run.log" 2>&1 || true
+      [ -f "$run/summary.json" ] || { tail -5 "$run.log" >&2; }
+      runs+=("$cells:$ranks:$preset:$run")
+    done
+  done
+done
+/usr/bin/python3 - "$out" "${runs[@]}" <<'PY'
+import json, os, sys
+out, runs = sys.argv[1], sys.argv[2:]
+rows = []
+for r in runs:
+    cells, ranks, preset, path = r.split(":", 3)
+    f = os.path.join(path, "summary.json")
+    if not os.path.exists(f):
+        rows.append({"cells": int(cells), "ranks": int(ranks), "preset": preset, "failed": True}); continue
+    s = json.load(open(f))
+    react = s.get("reaction_force_N", {}).get("xmax", [float("nan")] * 3)
+    rows.append({"cells": int(cells), "tets": 6 * int(cells) ** 3, "ranks": int(ranks), "preset": preset,
+                 "linear_solver": s.get("linear_solver", ""), "ksp_pc": s.get("ksp_pc", ""), "converged": s["converged"],
+                 "newton_iterations": s["newton_iterations"], "load_steps": s["load_steps"],
+                 "solve_seconds": s["wall_seconds"], "linear_solve_seconds": s["wall_seconds_split"]["linear_solve"],
+                 "reaction_x_N": react[0]})
+peer = {16: 3.7, 24: 17.0}
+lines = ["# Block problem (100 mm cube, classic NH 10 kPa, nu 0.45, stretched to 1.5, rtol 1e-9)", "",
+         "| tets | ranks | preset | Newton its | load steps | solve s | linear solve s | DOLFINx 1-rank s / ours | reaction x (N) |",
+         "|---|---|---|---|---|---|---|---|---|"]
+for w in rows:
+    if w.get("failed"):
+        lines.append(f"| {6 * w['cells'] ** 3} | {w['ranks']} | {w['preset']} | failed | | | | | |"); continue
+    ratio = peer.get(w["cells"], float("nan")) / w["solve_seconds"]
+    lines.append(f"| {w['tets']} | {w['ranks']} | {w['preset']} | {w['newton_iterations']} | {w['load_steps']} | "
+                 f"{w['solve_seconds']:.2f} | {w['linear_solve_seconds']:.2f} | {ratio:.2f} | {w['reaction_x_N']:.6f} |")
+json.dump({"bench": "block", "dolfinx_1_rank_seconds": {"24576": 3.7, "82944": 17.0}, "runs": rows},
+          open(os.path.join(out, "summary.json"), "w"), indent=2)
+open(os.path.join(out, "table.md"), "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+PY

@@ -1,0 +1,365 @@
+// softdeca bench KIND --out DIR ...: benchmarks that write DIR/summary.json and DIR/table.md,
+// with progress and ETA. Each kind is one entry of benches() below (name, help, options, run), so
+// `bench effects` is one more entry.
+//   solve  head solve time per expression (the fixed set of bench_expressions() below) at a
+//          template resolution, one core, for each solver configuration START:PRESET given to
+//          --configs (default: the new default "shapes:auto" and the previous default
+//          "rest:cg-gamg"), in the same run: median wall seconds and Newton iterations.
+//          The block problem (plain mesh) is jobs/bench-block.sh (softdeca simulate, 1 and 2 ranks).
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/command.hpp"
+#include "cli/option_ranges.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/rank0.hpp"
+#include "core/summary.hpp"
+#include "core/timer.hpp"
+#include "fem/activation.hpp"
+#include "fem/head_solver.hpp"
+#include "fem/material.hpp"
+#include "fem/nonlinear_solver.hpp"
+#include "fem/petsc_session.hpp"
+#include "lhm/model_folder.hpp"
+#include "lhm/pipeline.hpp"
+#include "sweep/spec.hpp"
+
+namespace softdeca::cli {
+namespace {
+
+/// One bench kind: registers its options on its sub-subcommand, runs after parsing.
+struct Bench {
+  const char* name;
+  const char* help;
+  std::function<void(CLI::App*)> options;
+  std::function<int(CLI::App*)> run;
+};
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// ---- bench solve --------------------------------------------------------------------------
+
+struct SolveArgs {
+  std::string out, cache, configs = "shapes:auto,rest:cg-gamg", material = fem::MaterialParams{}.model;
+  int level = 4, layers = 2, repeat = 1, expressions = 20;
+  std::string live_link = "/work/shared/data/external/MySlate_3_Jason_Millers_iPhone.csv";
+};
+SolveArgs& solve_args() {
+  static SolveArgs a;
+  return a;
+}
+
+struct Expression {
+  std::string name, weights;  // weights as "name=value, ..." (lhm::parse_weights)
+  std::array<double, 52> w{};
+};
+
+/// The fixed set: 11 single shapes (mouth, brow, eye, cheek, nose, jaw), 8 combinations (the
+/// demo frame, the jaw wide open with a smile, all 52 at 0.3, ...) and one Live Link Face frame
+/// (the frame of `csv` with the largest weight sum; skipped with a note when the file is absent).
+std::vector<Expression> bench_expressions(const std::string& csv, Json& notes) {
+  const std::vector<std::pair<std::string, std::string>> fixed = {
+      {"smile_left", "mouthSmileLeft=1"},
+      {"jaw_half", "jawOpen=0.5"},
+      {"jaw_wide", "jawOpen=1"},
+      {"brow_inner_up", "browInnerUp=1"},
+      {"blink_left", "eyeBlinkLeft=1"},
+      {"cheek_puff", "cheekPuff=1"},
+      {"funnel", "mouthFunnel=1"},
+      {"pucker", "mouthPucker=1"},
+      {"frown_left", "mouthFrownLeft=1"},
+      {"sneer_left", "noseSneerLeft=1"},
+      {"jaw_left", "jawLeft=0.5"},
+      {"smile_both", "mouthSmileLeft=1, mouthSmileRight=1"},
+      {"demo", "jawOpen=0.5, mouthSmileLeft=1, mouthSmileRight=1"},
+      {"jaw_wide_smile", "jawOpen=1, mouthSmileLeft=1, mouthSmileRight=1"},
+      {"brow_squint", "browDownLeft=1, browDownRight=1, eyeSquintLeft=1, eyeSquintRight=1"},
+      {"press_roll", "mouthPressLeft=1, mouthPressRight=1, mouthRollLower=0.5"},
+      {"jaw_forward_close", "jawForward=0.5, mouthClose=0.3"},
+      {"stretch_dimple", "mouthStretchLeft=0.7, mouthStretchRight=0.7, mouthDimpleLeft=0.5, mouthDimpleRight=0.5"},
+      {"speech_o", "jawOpen=0.3, mouthFunnel=0.6, mouthPucker=0.4, mouthLowerDownLeft=0.3, mouthLowerDownRight=0.3"},
+  };
+  std::vector<Expression> out;
+  for (const auto& [name, text] : fixed) out.push_back({name, text, lhm::parse_weights(text, "bench expression " + name)});
+  if (std::filesystem::exists(csv)) {
+    const auto frames = sweep::read_live_link_csv(csv, 1, 0);
+    std::size_t best = 0;
+    double best_sum = -1.0;
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+      double sum = 0.0;
+      for (double x : frames[f].weights) sum += x;
+      if (sum > best_sum) best_sum = sum, best = f;
+    }
+    if (!frames.empty()) {
+      Expression e{"live_link", frames[best].name, frames[best].weights};
+      out.push_back(e);
+      notes.push_back("live_link: " + frames[best].name + " (the frame with the largest weight sum, " +
+                      fmt("%.2f", best_sum) + ")");
+    }
+  } else {
+    notes.push_back("live_link skipped: " + csv + " not found");
+  }
+  return out;
+}
+
+/// A solver configuration "START:PRESET", e.g. "shapes:auto" (START: shapes | rest).
+struct Config {
+  std::string name;
+  fem::SolveControls controls;
+};
+std::vector<Config> parse_configs(const std::string& text) {
+  std::vector<Config> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto colon = item.find(':');
+    if (colon == std::string::npos) throw InputError("", "--configs", "expected START:PRESET, got '" + item + "'");
+    Config c{item, {}};
+    const std::string start = item.substr(0, colon), preset = item.substr(colon + 1);
+    if (start == "shapes") c.controls.start = fem::SolveStart::kShapes;
+    else if (start == "rest") c.controls.start = fem::SolveStart::kRest;
+    else throw InputError("", "--configs", "START must be shapes or rest, got '" + start + "'");
+    fem::check_linear_solver_name(preset, "", "--configs");
+    c.controls.linear_solver = preset;
+    out.push_back(c);
+  }
+  if (out.empty()) throw InputError("", "--configs", "expected at least one START:PRESET");
+  return out;
+}
+
+/// The template at the bench's resolution: CACHE/model.h5 when it matches, else built (and
+/// written there); the activation cache follows it.
+lhm::HeadModel bench_head(const SolveArgs& a) {
+  if (!a.cache.empty() && std::filesystem::exists(std::filesystem::path(a.cache) / "model.h5")) {
+    try {
+      lhm::HeadModel m = lhm::load_model(a.cache);
+      if (m.level == a.level && m.tets.layers_per_tissue == a.layers) {
+        fem::set_activation_cache_file(std::filesystem::path(a.cache) / "activation.h5");
+        return m;
+      }
+    } catch (const InputError& e) {
+      log::warn("bench: cache %s not usable (%s): rebuilding", a.cache.c_str(), e.what());
+    }
+  }
+  lhm::TemplateOptions opt;
+  opt.level = a.level;
+  opt.layers = a.layers;
+  log::info("bench: building the template (level %d, %d layers)", a.level, a.layers);
+  lhm::HeadModel m = lhm::build_template(opt);
+  if (!a.cache.empty()) {
+    lhm::replace_model(m, a.cache);
+    fem::set_activation_cache_file(std::filesystem::path(a.cache) / "activation.h5");
+  }
+  return m;
+}
+
+int run_solve(CLI::App* sub) {
+  const SolveArgs& a = solve_args();
+  check_option(fem::scene_parameter("head", "level"), a.level, "--level");
+  check_option(fem::scene_parameter("head", "layers"), a.layers, "--layers");
+  if (a.repeat < 1 || a.repeat > 100) throw InputError("", "--repeat", "got " + std::to_string(a.repeat) + ", expected 1..100");
+  if (a.expressions < 1) throw InputError("", "--expressions", "expected >= 1");
+  const std::vector<Config> configs = parse_configs(a.configs);
+  fem::MaterialParams material;
+  material.model = a.material;
+  fem::validate_material_params(material, "", "--material");
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (size != 1) throw InputError("", "bench solve", "runs on one core: start it without mpirun (got " + std::to_string(size) + " ranks)");
+  fem::PetscSession petsc(sub->remaining());
+  std::optional<StagedOutput> staged;
+  staged.emplace(a.out);  // bad --out: exit 2 before any work
+  Timer total;
+  Json notes = Json::array();
+  std::vector<Expression> exprs = bench_expressions(a.live_link, notes);
+  if (static_cast<int>(exprs.size()) > a.expressions) exprs.resize(static_cast<std::size_t>(a.expressions));
+
+  // Warm cache: the template and its activation (with the node extensions) before any timing.
+  Timer setup;
+  const lhm::HeadModel model = bench_head(a);
+  fem::HeadSolver solver(model, {"elasticity", "muscles", "jaw"}, PETSC_COMM_SELF, "bench solve");
+  const double setup_seconds = setup.seconds();
+  fem::HeadMaterials materials;
+  materials.fat.model = materials.muscle.model = a.material;
+  const int tets = model.tets.mesh.num_tets(), dofs = 3 * model.tets.mesh.num_nodes();
+  log::info("bench solve: %zu expressions x %zu configs x %d repeats, level %d, %d layers, %d tets, %d DOFs; set-up %.1f s",
+            exprs.size(), configs.size(), a.repeat, a.level, a.layers, tets, dofs, setup_seconds);
+
+  // results[c][e]: per configuration and expression.
+  struct Run {
+    std::vector<double> seconds;
+    fem::SolveStats stats;  // of the last repeat
+    double rig_share = 0.0, rig_share_without_detail = 0.0;
+  };
+  std::vector<std::vector<Run>> results(configs.size(), std::vector<Run>(exprs.size()));
+  const std::size_t jobs = exprs.size() * configs.size() * static_cast<std::size_t>(a.repeat);
+  std::size_t done = 0;
+  Timer solving;
+  // Expression-major, configurations interleaved: both see the same machine load.
+  for (std::size_t e = 0; e < exprs.size(); ++e)
+    for (int k = 0; k < a.repeat; ++k)
+      for (std::size_t c = 0; c < configs.size(); ++c) {
+        Timer t;
+        const fem::SampleResult r = solver.solve(materials, exprs[e].w, configs[c].controls);
+        Run& run = results[c][e];
+        run.seconds.push_back(t.seconds());
+        run.stats = r.stats;
+        run.rig_share = fem::rig_share(model.skin.V, r.skin, r.linear);
+        run.rig_share_without_detail = fem::rig_share(model.skin.V, r.embedded, r.linear);
+        ++done;
+        const double eta = solving.seconds() / static_cast<double>(done) * static_cast<double>(jobs - done);
+        log::info("[%zu/%zu] %-18s %-20s %5.2f s, %2d Newton (%s)%s; ETA %.0f s", done, jobs, exprs[e].name.c_str(),
+                  configs[c].name.c_str(), run.seconds.back(), r.stats.newton_iterations, r.stats.start.c_str(),
+                  r.stats.valid ? "" : " INVALID", eta);
+      }
+
+  Json summary;
+  summary["bench"] = "solve";
+  summary["level"] = a.level;
+  summary["layers"] = a.layers;
+  summary["tets"] = tets;
+  summary["dofs"] = dofs;
+  summary["material"] = a.material;
+  summary["repeat"] = a.repeat;
+  summary["ranks"] = 1;
+  summary["setup_seconds"] = setup_seconds;
+  summary["notes"] = notes;
+  Json cfg_json = Json::array(), expr_json = Json::array();
+  std::vector<double> medians;
+  for (std::size_t c = 0; c < configs.size(); ++c) {
+    std::vector<double> secs, its;
+    int valid = 0, warm = 0;
+    for (const Run& r : results[c]) {
+      secs.push_back(median(r.seconds));
+      its.push_back(r.stats.newton_iterations);
+      valid += r.stats.valid;
+      warm += r.stats.start == "warm";
+    }
+    medians.push_back(median(secs));
+    cfg_json.push_back({{"config", configs[c].name},
+                        {"start", fem::solve_start_name(configs[c].controls.start)},
+                        {"linear_solver", configs[c].controls.linear_solver},
+                        {"median_seconds", median(secs)},
+                        {"median_newton_iterations", median(its)},
+                        {"total_seconds", [&] { double s = 0; for (double x : secs) s += x; return s; }()},
+                        {"valid", valid},
+                        {"warm_starts", warm}});
+  }
+  for (std::size_t e = 0; e < exprs.size(); ++e) {
+    Json j{{"name", exprs[e].name}, {"weights", exprs[e].weights}};
+    Json per = Json::object();
+    for (std::size_t c = 0; c < configs.size(); ++c) {
+      const Run& r = results[c][e];
+      per[configs[c].name] = {{"median_seconds", median(r.seconds)},
+                              {"seconds", r.seconds},
+                              {"newton_iterations", r.stats.newton_iterations},
+                              {"start", r.stats.start},
+                              {"start_note", r.stats.start_note},
+                              {"valid", r.stats.valid},
+                              {"converged", r.stats.converged},
+                              {"inverted_tets", r.stats.inverted_tets},
+                              {"min_det_F", r.stats.min_det_F},
+                              {"linear_solver", r.stats.linear_solver},
+                              {"rig_share", r.rig_share},
+                              {"rig_share_without_detail", r.rig_share_without_detail}};
+    }
+    j["configs"] = per;
+    expr_json.push_back(j);
+  }
+  summary["configs"] = cfg_json;
+  summary["expressions"] = expr_json;
+  if (configs.size() >= 2 && medians[0] > 0.0) summary["median_ratio_last_over_first"] = medians.back() / medians[0];
+  summary["wall_seconds"] = total.seconds();
+
+  // table.md: one row per expression, the configurations side by side.
+  std::string t = "# bench solve: template level " + std::to_string(a.level) + ", " + std::to_string(a.layers) +
+                  " layer(s), " + std::to_string(tets) + " tets, " + a.material + ", one core, median of " +
+                  std::to_string(a.repeat) + "\n\n| expression |";
+  for (const Config& c : configs) t += " " + c.name + " s | its | start |";
+  t += "\n|---|";
+  for (std::size_t c = 0; c < configs.size(); ++c) t += "---|---|---|";
+  t += "\n";
+  for (std::size_t e = 0; e < exprs.size(); ++e) {
+    t += "| " + exprs[e].name + " |";
+    for (std::size_t c = 0; c < configs.size(); ++c) {
+      const Run& r = results[c][e];
+      t += " " + fmt("%.2f", median(r.seconds)) + " | " + std::to_string(r.stats.newton_iterations) + " | " +
+           r.stats.start + (r.stats.valid ? "" : " (invalid)") + " |";
+    }
+    t += "\n";
+  }
+  t += "| **median** |";
+  for (std::size_t c = 0; c < configs.size(); ++c)
+    t += " **" + fmt("%.2f", medians[c]) + "** | " + fmt("%.0f", cfg_json[c]["median_newton_iterations"].get<double>()) + " | |";
+  t += "\n";
+  for (const auto& n : notes) t += "\n" + n.get<std::string>() + "\n";
+  std::printf("%s", t.c_str());
+  write_json_atomic(staged->path("summary.json"), summary);
+  std::ofstream(staged->path("table.md")) << t;
+  staged->commit();
+  log::info("bench solve: %.0f s in all (%s)", total.seconds(), a.out.c_str());
+  return kExitOk;
+}
+
+const std::vector<Bench>& benches() {
+  static const std::vector<Bench> list = {
+      {"solve", "head solve time per expression (20 fixed expressions), configurations side by side, one core",
+       [](CLI::App* s) {
+         SolveArgs& a = solve_args();
+         s->add_option("--out", a.out, "output folder (summary.json, table.md)")->required();
+         s->add_option("--level", a.level, "template wrap level, " + fem::scene_parameter("head", "level").range_text())
+             ->capture_default_str();
+         s->add_option("--layers", a.layers, "tet layers per tissue, " + fem::scene_parameter("head", "layers").range_text())
+             ->capture_default_str();
+         s->add_option("--cache", a.cache, "folder for the template's model.h5 and activation.h5 (reused when fresh)");
+         s->add_option("--configs", a.configs,
+                       "comma-separated START:PRESET (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cholmod|mumps)")
+             ->capture_default_str();
+         s->add_option("--repeat", a.repeat, "solves per expression and configuration (median), 1..100")->capture_default_str();
+         s->add_option("--expressions", a.expressions, "only the first N expressions of the set")->capture_default_str();
+         s->add_option("--material", a.material, "material of fat and muscle")->capture_default_str();
+         s->add_option("--live-link", a.live_link, "Live Link Face CSV for the last expression")->capture_default_str();
+         s->allow_extras();
+       },
+       run_solve},
+  };
+  return list;
+}
+
+}  // namespace
+
+void register_bench(Registrar& r) {
+  static CLI::App* bench = nullptr;
+  bench = r.add("bench", "benchmarks (bench KIND --out DIR; summary.json, table.md); extra -options go to PETSc", [] {
+    for (const Bench& b : benches()) {
+      CLI::App* sub = bench->get_subcommand(b.name);
+      if (sub->parsed()) return b.run(sub);
+    }
+    return static_cast<int>(kExitBadInput);
+  });
+  bench->require_subcommand(1);
+  for (const Bench& b : benches()) b.options(bench->add_subcommand(b.name, b.help));
+}
+
+}  // namespace softdeca::cli
