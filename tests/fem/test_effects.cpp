@@ -130,6 +130,15 @@ TEST(EffectSettings, NamesAndRangesAreCheckedOnParse) {
   EXPECT_THROW(validate_effect_names({"elasticity", "paralysis"}, "scene"), InputError);  // needs muscles
 }
 
+TEST(EffectRegistry, OnlyListedEffectsAreMadeAndTheDefaultListIsUnchanged) {
+  const auto fx = make_effects({"elasticity", "gravity", "gravity"}, "scene");
+  ASSERT_EQ(fx.size(), 2u);  // duplicates ignored, nothing else built
+  EXPECT_EQ(fx[0].first, "elasticity");
+  EXPECT_EQ(fx[1].first, "gravity");
+  EXPECT_TRUE(fx[1].second->report().contains("seconds"));  // every effect is timed
+  EXPECT_EQ(default_effect_names(), (std::vector<std::string>{"elasticity", "muscles", "jaw"}));
+}
+
 TEST(EffectSettings, PerVertexMapsReportLineAndColumn) {
   const auto dir = std::filesystem::path(SOFTDECA_BINARY_DIR) / "tests" / "fem" / "effects_maps";
   std::filesystem::create_directories(dir);
