@@ -114,6 +114,7 @@ TEST_F(EffectsTemplate, GravityChangeMovesTheSkinTheExpectedWay) {
   m.gravity.acceleration = {0.0, units::kStandardGravity, 0.0};
   const SampleResult down = fem_solve(*s, m, "");
   const Eigen::Vector3d cheek2 = mean_near(*model_, down.skin, "cheek_L");
+  std::printf("cheek_L mean displacement: lying on the back %s, upside down %s mm\n", fmt(cheek).c_str(), fmt(cheek2).c_str());
   EXPECT_GT(cheek2.y(), 0.05) << cheek2.transpose();
   EXPECT_GT(cheek2.y(), std::abs(cheek2.z()));
   const Json rep = s->report();
@@ -148,6 +149,8 @@ TEST_F(EffectsTemplate, ParalysedSideStaysUnderASmileAndSagsWithGravity) {
   // With a gravity change (here 2 g upright) the paralysed corner hangs below where it was.
   m.gravity.acceleration = {0.0, -2 * units::kStandardGravity, 0.0};
   const SampleResult sag = solve({"elasticity", "muscles", "paralysis", "gravity"}, m, smile);
+  std::printf("paralysed corner height change at 2 g: %.3f mm\n",
+              mean_near(*model_, sag.skin, "mouth_corner_L").y() - mean_near(*model_, palsy.skin, "mouth_corner_L").y());
   EXPECT_LT(mean_near(*model_, sag.skin, "mouth_corner_L").y(), mean_near(*model_, palsy.skin, "mouth_corner_L").y() - 0.02);
   // By muscle name: an unknown name is an input error.
   m.paralysis.side = "none";
@@ -189,6 +192,7 @@ TEST_F(EffectsTemplate, StifferRegionSagsLessAndMapsMustFitTheSkin) {
   HeadSolver* s = nullptr;
   const SampleResult stiff = solve({"elasticity", "gravity", "local-materials"}, m, "", &s);
   const double L = mean_near(*model_, stiff.skin, "cheek_L").norm(), R = mean_near(*model_, stiff.skin, "cheek_R").norm();
+  std::printf("lying on the back, left cheek 4x stiffer: cheek sag L %.3f mm, R %.3f mm\n", L, R);
   EXPECT_LT(L, 0.6 * R) << L << " vs " << R;
   EXPECT_NEAR(mean_near(*model_, plain.skin, "cheek_L").norm(), mean_near(*model_, plain.skin, "cheek_R").norm(), 0.1 * R);
   EXPECT_GT(s->report()["local-materials"]["materials"].get<long long>(), 3);
