@@ -75,6 +75,15 @@ foreach(_case
     KEEP ${_head})
 endforeach()
 
+# ---- head scenes with a [sequence] ---------------------------------------------------------------
+badinput_case(NAME scene_sequence_non_numeric ARGS simulate ${_in}/scene_sequence_non_numeric.toml --out ${_head}
+  REGEX "take_non_numeric\\.csv: line 4, column [0-9]+ \\(JawOpen\\): not a number: '0\\.3x'" KEEP ${_head}
+  NEEDS MySlate_3_Jason_Millers_iPhone.csv)
+badinput_case(NAME scene_sequence_keys_order ARGS simulate ${_in}/scene_sequence_keys_order.toml --out ${_head}
+  REGEX "sequence\\.keys\\[1\\]\\.time: got 0\\.2 \\(expected times increasing" KEEP ${_head})
+badinput_case(NAME scene_sequence_and_weights ARGS simulate ${_in}/scene_sequence_and_weights.toml --out ${_head}
+  REGEX "frames: give one of weights, \\[\\[frames\\]\\] or \\[sequence\\]" KEEP ${_head})
+
 # ---- sweep specs, Live Link Face takes, results files for restart ----------------------------
 set(_res ${_prev}/results.h5)
 foreach(_case

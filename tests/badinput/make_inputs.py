@@ -204,6 +204,13 @@ if take is not None:
                      ("take_short_row.csv", "a take whose line 6 has 20 of 63 cells")]:
         write("spec_" + os.path.splitext(csv)[0] + ".toml",
               SPEC.format(why=why, expr='[[expressions]]\nkind = "csv"\nfile = "{}"'.format(os.path.join(inp, csv))))
+    write("scene_sequence_non_numeric.toml", HEAD.format(
+        why="a head scene whose [sequence] take has '0.3x' in JawOpen on line 4", top="", model="template",
+        level="level = 2\nlayers = 1", tables='[sequence]\nfile = "{}"'.format(os.path.join(inp, "take_non_numeric.csv"))))
+head_scene("scene_sequence_keys_order", "keys of a [sequence] whose times do not increase", top="",
+           tables='[sequence]\nfps = 30\nkeys = [ { time = 0.5, weights = "" }, { time = 0.2, weights = "jawOpen=1" } ]')
+head_scene("scene_sequence_and_weights", "a scene with both weights and a [sequence]",
+           tables='[sequence]\nfps = 30\nkeys = [ { time = 0.0, weights = "" } ]')
 write("spec_missing_csv.toml", SPEC.format(
     why="a csv expression list whose file does not exist",
     expr='[[expressions]]\nkind = "csv"\nfile = "{}"'.format(os.path.join(inp, "no_such_take.csv"))))
