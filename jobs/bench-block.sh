@@ -7,7 +7,7 @@
 # iterations, the reaction force on x = 100 (N; it must not depend on the solver: 38.662376 and
 # 38.487822 N before issue 9). Writes OUT/summary.json and OUT/table.md.
 #   jobs/bench-block.sh [OUT]        (default outputs/bench/block)
-#   SOFTDECA_BENCH_CELLS="16 24"  SOFTDECA_BENCH_RANKS="1 2"  SOFTDECA_BENCH_PRESETS="previous new ew lag cholmod mumps"
+#   SOFTDECA_BENCH_CELLS="16 24"  SOFTDECA_BENCH_RANKS="1 2"  SOFTDECA_BENCH_PRESETS="default noreuse ew lag cholmod mumps"
 # DOLFINx 0.5.2 on the same problem (issue 9): 3.7 s (24,576 tets) and 17 s (82,944), 1 rank.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,13 +17,15 @@ exe="${SOFTDECA_BUILD_DIR:-$root/build}/src/cli/softdeca"
 out="$(realpath -m "${1:-$root/outputs/bench/block}")"
 cells_list=${SOFTDECA_BENCH_CELLS:-"16 24"}
 ranks_list=${SOFTDECA_BENCH_RANKS:-"1 2"}
-presets=${SOFTDECA_BENCH_PRESETS:-"previous new ew lag cholmod mumps"}
+presets=${SOFTDECA_BENCH_PRESETS:-"default noreuse ew lag cholmod mumps"}
 mkdir -p "$out"
-# Preset -> PETSc options (the new default is the project's "auto"; "previous" the pre-issue-9 CG+GAMG).
+# Preset -> PETSc options. "default": the project's "auto", which in the continuation is CG + GAMG,
+# the same as before issue 9 (GAMG reuses its interpolation by PETSc's default); "noreuse": CG +
+# GAMG rebuilding its interpolation at every Newton step.
 options_for() {
   case "$1" in
-    previous) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation false -snes_ksp_ew false" ;;
-    new) echo "" ;;
+    default) echo "" ;;
+    noreuse) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation false -snes_ksp_ew false" ;;
     ew) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation true -snes_ksp_ew" ;;
     lag) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation true -snes_ksp_ew -snes_lag_preconditioner 2" ;;
     cholmod) echo "-ksp_type preonly -pc_type cholesky -pc_factor_mat_solver_type cholmod -snes_ksp_ew false" ;;
