@@ -6,6 +6,9 @@
 //          --configs (default: the new default "shapes:auto" and the previous default
 //          "rest:cg-gamg"), in the same run: median wall seconds and Newton iterations.
 //          The block problem (plain mesh) is jobs/bench-block.sh (softdeca simulate, 1 and 2 ranks).
+//   effects  one expression with the default effects only (elasticity, muscles, jaw), with each
+//          optional effect added alone (settings below), and with all of them: build seconds,
+//          median solve seconds and Newton iterations, each relative to the baseline.
 #include <mpi.h>
 
 #include <algorithm>
@@ -322,6 +325,124 @@ int run_solve(CLI::App* sub) {
   return kExitOk;
 }
 
+// ---- bench effects ------------------------------------------------------------------------
+
+struct EffectsArgs {
+  std::string out, cache, weights = "mouthSmileLeft=1, mouthSmileRight=1, jawOpen=0.3";
+  int level = 4, layers = 2, repeat = 3;
+};
+EffectsArgs& effects_args() {
+  static EffectsArgs a;
+  return a;
+}
+
+/// One case of bench effects: the effect list and the settings that make each optional effect
+/// do something (gravity lying on the back, the left side paralysed, 30 % more fat, stiffer
+/// cheeks with stronger lips).
+struct EffectsCase {
+  std::string name;
+  std::vector<std::string> effects;
+};
+std::vector<EffectsCase> effects_cases() {
+  const std::vector<std::string> base = {"elasticity", "muscles", "jaw"};
+  std::vector<EffectsCase> cases = {{"baseline", base}};
+  std::vector<std::string> all = base;
+  for (const char* e : {"gravity", "paralysis", "weight-change", "local-materials"}) {
+    std::vector<std::string> with = base;
+    with.emplace_back(e);
+    cases.push_back({e, with});
+    all.emplace_back(e);
+  }
+  cases.push_back({"all", all});
+  return cases;
+}
+fem::HeadMaterials effects_materials() {
+  fem::HeadMaterials m;
+  m.gravity.acceleration = {0.0, 0.0, -9810.0};
+  m.paralysis.side = "left";
+  m.paralysis.level = 1.0;
+  m.weight_change.fat_volume_factor = 1.3;
+  m.local_materials.youngs_factor = {{"cheek_left", 3.0}, {"cheek_right", 3.0}};
+  m.local_materials.strength_factor = {{"lips", 2.0}};
+  return m;
+}
+
+int run_effects(CLI::App*) {
+  const EffectsArgs& a = effects_args();
+  SolveArgs head;
+  head.level = a.level;
+  head.layers = a.layers;
+  head.cache = a.cache;
+  check_option(fem::scene_parameter("head", "level"), a.level, "--level");
+  check_option(fem::scene_parameter("head", "layers"), a.layers, "--layers");
+  if (a.repeat < 1 || a.repeat > 100) throw InputError("", "--repeat", "got " + std::to_string(a.repeat) + ", expected 1..100");
+  const std::array<double, 52> w = lhm::parse_weights(a.weights, "--weights");
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (size != 1) throw InputError("", "bench effects", "runs on one core: start it without mpirun (got " + std::to_string(size) + " ranks)");
+  std::optional<StagedOutput> staged;
+  staged.emplace(a.out);  // bad --out: exit 2 before any work
+  Timer total;
+  const lhm::HeadModel model = bench_head(head);
+  const fem::HeadMaterials materials = effects_materials();
+  const std::vector<EffectsCase> cases = effects_cases();
+  Json rows = Json::array();
+  double base_solve = 0, base_build = 0;
+  int base_its = 0;
+  std::string table = "# bench effects: template level " + std::to_string(a.level) + ", " + std::to_string(a.layers) +
+                      " layer(s), " + std::to_string(model.tets.mesh.num_tets()) + " tets, weights \"" + a.weights +
+                      "\", one core, median of " + std::to_string(a.repeat) +
+                      "\n\n| effects | build s | solve s | x baseline | Newton its | valid | max skin change vs baseline mm |\n"
+                      "|---|---|---|---|---|---|---|\n";
+  RowMatX3d base_skin;
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const EffectsCase& k = cases[c];
+    Timer build;
+    fem::HeadSolver solver(model, k.effects, PETSC_COMM_SELF, "bench effects");
+    const double build_seconds = build.seconds();
+    std::vector<double> secs;
+    fem::SampleResult r;
+    for (int i = 0; i < a.repeat; ++i) {
+      Timer t;
+      r = solver.solve(materials, w);
+      secs.push_back(t.seconds());
+    }
+    const double solve = median(secs);
+    if (c == 0) {
+      base_solve = solve;
+      base_build = build_seconds;
+      base_its = r.stats.newton_iterations;
+      base_skin = r.skin;
+    }
+    const double change = (r.skin - base_skin).rowwise().norm().maxCoeff();
+    rows.push_back({{"case", k.name}, {"effects", k.effects}, {"build_seconds", build_seconds},
+                    {"solve_seconds_median", solve}, {"solve_seconds", secs},
+                    {"solve_ratio_to_baseline", base_solve > 0 ? solve / base_solve : 0.0},
+                    {"build_seconds_over_baseline", build_seconds - base_build},
+                    {"newton_iterations", r.stats.newton_iterations},
+                    {"newton_iterations_over_baseline", r.stats.newton_iterations - base_its},
+                    {"start", r.stats.start}, {"valid", r.stats.valid},
+                    {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solver.report()}});
+    table += "| " + k.name + " | " + fmt("%.2f", build_seconds) + " | " + fmt("%.3f", solve) + " | " +
+             fmt("%.2f", base_solve > 0 ? solve / base_solve : 0.0) + " | " + std::to_string(r.stats.newton_iterations) +
+             " | " + (r.stats.valid ? "yes" : "no") + " | " + fmt("%.3f", change) + " |\n";
+    log::info("[%zu/%zu] %-16s build %.2f s, solve %.3f s (x%.2f), %d Newton its%s; ETA %.0f s", c + 1, cases.size(),
+              k.name.c_str(), build_seconds, solve, base_solve > 0 ? solve / base_solve : 0.0, r.stats.newton_iterations,
+              r.stats.valid ? "" : " INVALID", total.seconds() / (c + 1) * (cases.size() - c - 1));
+  }
+  table += "\nSettings: gravity lying on the back (1 g along -Z; the effect applies g - g_ref), paralysis of the "
+           "left side at level 1, weight-change fat volume x1.3, local-materials E x3 in both cheeks and muscle "
+           "strength x2 in the lips.\n";
+  Json summary{{"bench", "effects"}, {"level", a.level}, {"layers", a.layers}, {"tets", model.tets.mesh.num_tets()},
+               {"weights", a.weights}, {"repeat", a.repeat}, {"ranks", 1}, {"cases", rows},
+               {"wall_seconds", total.seconds()}};
+  std::printf("%s", table.c_str());
+  write_json_atomic(staged->path("summary.json"), summary);
+  std::ofstream(staged->path("table.md")) << table;
+  staged->commit();
+  return kExitOk;
+}
+
 const std::vector<Bench>& benches() {
   static const std::vector<Bench> list = {
       {"solve", "head solve time per expression (20 fixed expressions), configurations side by side, one core",
@@ -343,6 +464,19 @@ const std::vector<Bench>& benches() {
          s->allow_extras();
        },
        run_solve},
+      {"effects", "one expression with each optional effect alone and all together against the default effects, one core",
+       [](CLI::App* s) {
+         EffectsArgs& a = effects_args();
+         s->add_option("--out", a.out, "output folder (summary.json, table.md)")->required();
+         s->add_option("--level", a.level, "template wrap level, " + fem::scene_parameter("head", "level").range_text())
+             ->capture_default_str();
+         s->add_option("--layers", a.layers, "tet layers per tissue, " + fem::scene_parameter("head", "layers").range_text())
+             ->capture_default_str();
+         s->add_option("--cache", a.cache, "folder for the template's model.h5 and activation.h5 (reused when fresh)");
+         s->add_option("--weights", a.weights, "the expression (\"name=value, ...\")")->capture_default_str();
+         s->add_option("--repeat", a.repeat, "solves per case (median), 1..100")->capture_default_str();
+       },
+       run_effects},
   };
   return list;
 }

@@ -1,0 +1,11 @@
+# softdeca bench effects at a small resolution: every case runs, stays valid and is reported
+# against the baseline (the figures themselves come from a run at the default L4-K2).
+set(_be ${PROJECT_BINARY_DIR}/tests/fem/cli_out/bench_effects)
+softdeca_add_cli_test(NAME cli_bench_effects_small
+  ARGS bench effects --out ${_be} --level 2 --layers 1 --repeat 1
+  FRESH ${_be} SUMMARY ${_be}/summary.json
+  SUMMARY_CHECKS "bench=effects" "cases.0.case=baseline" "cases.0.valid=true" "cases.1.case=gravity" "cases.1.valid=true"
+                 "cases.2.valid=true" "cases.3.valid=true" "cases.4.valid=true" "cases.5.case=all" "cases.5.valid=true"
+                 "cases.1.max_skin_change_vs_baseline_mm>0.1" "cases.2.max_skin_change_vs_baseline_mm>0.1"
+  REGEX "\\| all \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ \\|"
+  LABELS pipeline)
