@@ -69,10 +69,11 @@ struct HeadMaterials {
   double fat_targeting = 1.0;
   /// Isochoric shape targets (effect "muscles"): the region targets only the deviatoric part of
   /// the blended log-stretch, L - tr(L)/3 I, so det A = 1 (the harmonic extension is not
-  /// volume-preserving; soft tissue nearly is). Default: both (with volumetric fat targets the
-  /// demo's fat lost more volume than the linear rig's, docs/fem-head.md "Isochoric targets").
+  /// volume-preserving; soft tissue nearly is). Default: the muscle layer only; the demo's fat
+  /// keeps its volume better than the rig's only with isochoric_fat too (docs/fem-head.md,
+  /// "Isochoric targets").
   bool isochoric_muscle = true;
-  bool isochoric_fat = true;
+  bool isochoric_fat = false;
   // Settings of the optional effects; each is read only by its effect, when the scene lists it.
   GravitySettings gravity;
   ParalysisSettings paralysis;

@@ -13,7 +13,6 @@
 #include "core/toml_error.hpp"
 #include "fem/effects/effect.hpp"
 #include "fem/effects/settings.hpp"
-#include "fem/effects/settings.hpp"
 #include "lhm/live_link.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/hash.hpp"
@@ -331,7 +330,10 @@ void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   static const toml::table empty;
   const toml::table* t = get_table(c, root, "", p, false);
   if (!t) t = &empty;
-  check_keys(c, *t, p, {"sampling", "count", "points", "seed", "fat", "muscle", "muscle_strength", "fat_targeting"});
+  check_keys(c, *t, p, {"sampling", "count", "points", "seed", "fat", "muscle", "muscle_strength", "fat_targeting",
+                        "isochoric_muscle", "isochoric_fat"});
+  m.isochoric_muscle = get_bool(c, *t, p, "isochoric_muscle", defaults.isochoric_muscle);
+  m.isochoric_fat = get_bool(c, *t, p, "isochoric_fat", defaults.isochoric_fat);
   const std::string sampling = get_string(c, *t, p, "sampling", "sobol");
   if (sampling == "sobol") m.sampling = MaterialSampling::kSobol;
   else if (sampling == "lhs") m.sampling = MaterialSampling::kLatinHypercube;
@@ -437,6 +439,9 @@ Json canonicalise(const SweepSpec& s) {
   for (const auto& r : s.materials.params)
     ps.push_back({{"name", r.name}, {"unit", r.unit}, {"min", r.min}, {"max", r.max}, {"log", r.log_scale}});
   m["params"] = ps;
+  // Only where they differ from the defaults, so the hashes of earlier specs stay as they were.
+  if (s.materials.isochoric_muscle != fem::HeadMaterials{}.isochoric_muscle) m["isochoric_muscle"] = s.materials.isochoric_muscle;
+  if (s.materials.isochoric_fat != fem::HeadMaterials{}.isochoric_fat) m["isochoric_fat"] = s.materials.isochoric_fat;
   j["materials"] = m;
   j["effects"] = s.effects;
   // Only where they differ from the defaults, so the hashes of earlier specs stay as they were.
@@ -557,6 +562,8 @@ std::vector<Sample> expand_samples(const SweepSpec& spec) {
         s.materials.muscle_strength = s.params[6];
         s.materials.fat_targeting = s.params[7];
         fem::copy_effect_settings(spec.effect_settings, s.materials);
+        s.materials.isochoric_muscle = spec.materials.isochoric_muscle;
+        s.materials.isochoric_fat = spec.materials.isochoric_fat;
         Hasher h = scene;
         h.u64(spec.identities[i].key);
         for (double w : s.weights) h.f64(w);

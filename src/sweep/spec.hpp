@@ -55,6 +55,9 @@ struct MaterialSpec {
   /// Always these 8, in this order: fat.{youngs_kpa, poisson, density}, muscle.{youngs_kpa,
   /// poisson, density}, muscle_strength, fat_targeting. They are the columns of /samples/params.
   std::vector<ParamRange> params;
+  /// Isochoric shape targets per region (fixed for the sweep, not sampled; fem::HeadMaterials).
+  bool isochoric_muscle = fem::HeadMaterials{}.isochoric_muscle;
+  bool isochoric_fat = fem::HeadMaterials{}.isochoric_fat;
 };
 
 /// The sweep's solver controls: SolveControls' fields and defaults, plus retries.

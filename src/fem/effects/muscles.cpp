@@ -1,17 +1,26 @@
 // Effect "muscles": shape targeting. Every muscle-layer tet (not only those with a muscle id, see
 // fem/activation.hpp for why) gets the rest-shape change
-//     A_e(s w) = exp(s sum_i w_i log S_ie)                      (muscle layer, stiffness k_m E)
+//     A_e(s w) = exp(s P_m(sum_i w_i log S_ie))                 (muscle layer, stiffness k_m E)
 // and every fat tet the share f = materials.fat_targeting of it
-//     A_e(s w) = exp(f s sum_i w_i log S_ie)                    (fat, its own passive material)
+//     A_e(s w) = exp(s P_f(f sum_i w_i log S_ie))               (fat, its own passive material)
 // at load parameter s (activation data: fem/activation.hpp), i.e. the energy det(A) Psi(F A^-1)
 // of fem/muscle_term.hpp. f = 0: passive fat dragged by the muscle layer; f = 1: the whole soft
-// tissue targets the blendshape (volumetric blendshapes, Ichim et al. 2016). The activation data
-// is computed (or loaded from activation_cache_file()) in build(), so scenes without muscles
-// never pay for it.
+// tissue targets the blendshape (volumetric blendshapes, Ichim et al. 2016).
+// P (per region, per sample) keeps the blend tissue-plausible:
+//     isochoric:  L -> c dev(L),  dev(L) = L - tr(L)/3 I   (det A = 1; materials.isochoric_muscle
+//                 (default on), isochoric_fat (default off)), c = min(1, log(max_stretch) /
+//                 max |eig dev(L)|) (a scale, so the trace stays 0)
+//     otherwise:  eigenvalues of L clamped to [log min_stretch, log max_stretch]
+// with [min_stretch, max_stretch] the activation's range (ActivationOptions): each shape's target
+// lies in it, a sum of many shapes (all 52 at 1) would not.
+// The activation data is computed (or loaded from activation_cache_file()) in build(), so scenes
+// without muscles never pay for it.
 #include "fem/activation.hpp"
 #include "fem/effects/effect.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -19,6 +28,34 @@
 
 namespace softdeca::fem {
 namespace {
+
+Eigen::Matrix3d unpack(const Vec6& v) {
+  Eigen::Matrix3d M;
+  M << v[0], v[3], v[5], v[3], v[1], v[4], v[5], v[4], v[2];
+  return M;
+}
+Vec6 pack(const Eigen::Matrix3d& M) {
+  Vec6 v;
+  v << M(0, 0), M(1, 1), M(2, 2), M(0, 1), M(1, 2), M(0, 2);
+  return v;
+}
+
+/// The projection P of the file comment: deviatoric and scaled into [-log hi, log hi]
+/// (isochoric), or eigenvalues clamped to [log lo, log hi]. lo < 1 < hi.
+Vec6 plausible_target(Vec6 L, bool isochoric, double lo, double hi) {
+  if (isochoric) L.head<3>().array() -= L.head<3>().sum() / 3.0;
+  if (L.isZero(0.0)) return L;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(unpack(L));
+  const Eigen::Vector3d e = es.eigenvalues();
+  if (isochoric) {
+    const double limit = std::min(-std::log(lo), std::log(hi));
+    const double largest = e.cwiseAbs().maxCoeff();
+    return largest > limit ? Vec6(L * (limit / largest)) : L;
+  }
+  const Eigen::Vector3d c = e.cwiseMax(std::log(lo)).cwiseMin(std::log(hi));
+  if (c == e) return L;
+  return pack(es.eigenvectors() * c.asDiagonal() * es.eigenvectors().transpose());
+}
 
 class Muscles : public HeadEffect {
  public:
@@ -40,8 +77,13 @@ class Muscles : public HeadEffect {
     blended_log_ = RowMatX6d::Zero(M, 6);
     for (int i = 0; i < 52; ++i)
       if (s.weights[i] != 0.0) blended_log_ += s.weights[i] * data_.log_stretch[i];
-    for (Eigen::Index m = 0; m < M; ++m)
+    const ActivationOptions range;
+    for (Eigen::Index m = 0; m < M; ++m) {
       if (in_fat_[m]) blended_log_.row(m) *= f;
+      const bool isochoric = in_fat_[m] ? s.materials.isochoric_fat : s.materials.isochoric_muscle;
+      blended_log_.row(m) =
+          plausible_target(blended_log_.row(m).transpose(), isochoric, range.min_stretch, range.max_stretch).transpose();
+    }
   }
   // Multiplies A_e into the rest transform (identity unless another effect wrote one).
   void apply(double s, HeadProblem& p) override {
