@@ -17,6 +17,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <stdexcept>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -480,7 +481,13 @@ TriMesh outer_skin(const TriMesh& skin, const TriMesh& eyes, std::vector<int>* v
   part.V.resize(nv, 3);
   for (int v = 0; v < skin.num_vertices(); ++v)
     if (index[v] >= 0) part.V.row(index[v]) = skin.V.row(v);
-  check_manifold_with_boundary(part, "outer skin");
+  // The seen part of a manifold skin can still pinch at a vertex (two openings touching): a
+  // limit of this method, not bad input.
+  try {
+    check_manifold_with_boundary(part, "outer skin");
+  } catch (const InputError& e) {
+    throw std::runtime_error(std::string("import: the rig's outer skin cannot be closed: ") + e.what());
+  }
   int loops = 0;
   TriMesh out = close_boundary_loops(part, &loops);
   if (vertex_map) *vertex_map = index;
