@@ -239,11 +239,19 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   r.embedded = skin_from_nodes(node_positions());
   r.linear = lhm::linear_rig(I.head, weights);
   r.skin = r.embedded;
-  // Detail layer: + D(w) - B sum_i w_i u_i = linear - embedding of (X + sum_i w_i u_i).
+  // Detail layer: + D(w) - B sum_i w_i u_i = linear - embedding of (X + sum_i w_i u_i), scaled per
+  // skin vertex by the activation scale of its tet (effect "paralysis": a paralysed region gets
+  // none of the rig's motion back).
   if (I.skin_detail && I.extensions) {
     const Eigen::VectorXd u = blended_extension(*I.extensions, weights);
     const RowMatX3d X = I.model.mesh.V + Eigen::Map<const RowMatX3d>(u.data(), I.model.mesh.num_nodes(), 3);
-    r.skin += r.linear - skin_from_nodes(X);
+    const RowMatX3d detail = r.linear - skin_from_nodes(X);
+    const std::vector<double>& scale = I.problem.activation_scale;
+    if (scale.empty()) {
+      r.skin += detail;
+    } else {
+      for (Eigen::Index v = 0; v < detail.rows(); ++v) r.skin.row(v) += scale[I.head.embedding.tet[v]] * detail.row(v);
+    }
   }
   return r;
 }
