@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -387,49 +388,54 @@ int run_effects(CLI::App*) {
   const fem::HeadMaterials materials = effects_materials();
   const std::vector<EffectsCase> cases = effects_cases();
   Json rows = Json::array();
-  double base_solve = 0, base_build = 0;
-  int base_its = 0;
   std::string table = "# bench effects: template level " + std::to_string(a.level) + ", " + std::to_string(a.layers) +
                       " layer(s), " + std::to_string(model.tets.mesh.num_tets()) + " tets, weights \"" + a.weights +
                       "\", one core, median of " + std::to_string(a.repeat) +
                       "\n\n| effects | build s | solve s | x baseline | Newton its | valid | max skin change vs baseline mm |\n"
                       "|---|---|---|---|---|---|---|\n";
-  RowMatX3d base_skin;
+  // Every case's simulator first (build times), then the solves interleaved case by case in each
+  // repeat, after one discarded warm-up solve, so that all cases see the same machine load.
+  std::vector<std::unique_ptr<fem::HeadSolver>> solvers;
+  std::vector<double> build_seconds;
+  for (const EffectsCase& k : cases) {
+    Timer build;
+    solvers.push_back(std::make_unique<fem::HeadSolver>(model, k.effects, PETSC_COMM_SELF, "bench effects"));
+    build_seconds.push_back(build.seconds());
+  }
+  solvers[0]->solve(materials, w);  // warm-up (first solve of the process), not timed
+  std::vector<std::vector<double>> secs(cases.size());
+  std::vector<fem::SampleResult> last(cases.size());
+  for (int i = 0; i < a.repeat; ++i)
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      Timer t;
+      last[c] = solvers[c]->solve(materials, w);
+      secs[c].push_back(t.seconds());
+      const std::size_t done = i * cases.size() + c + 1, all = a.repeat * cases.size();
+      log::info("[%zu/%zu] %-16s solve %.3f s, %d Newton its%s; ETA %.0f s", done, all, cases[c].name.c_str(),
+                secs[c].back(), last[c].stats.newton_iterations, last[c].stats.valid ? "" : " INVALID",
+                total.seconds() / done * (all - done));
+    }
+  const double base_solve = median(secs[0]), base_build = build_seconds[0];
+  const int base_its = last[0].stats.newton_iterations;
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const EffectsCase& k = cases[c];
-    Timer build;
-    fem::HeadSolver solver(model, k.effects, PETSC_COMM_SELF, "bench effects");
-    const double build_seconds = build.seconds();
-    std::vector<double> secs;
-    fem::SampleResult r;
-    for (int i = 0; i < a.repeat; ++i) {
-      Timer t;
-      r = solver.solve(materials, w);
-      secs.push_back(t.seconds());
-    }
-    const double solve = median(secs);
-    if (c == 0) {
-      base_solve = solve;
-      base_build = build_seconds;
-      base_its = r.stats.newton_iterations;
-      base_skin = r.skin;
-    }
-    const double change = (r.skin - base_skin).rowwise().norm().maxCoeff();
-    rows.push_back({{"case", k.name}, {"effects", k.effects}, {"build_seconds", build_seconds},
-                    {"solve_seconds_median", solve}, {"solve_seconds", secs},
+    const fem::SampleResult& r = last[c];
+    const double solve = median(secs[c]);
+    const double change = (r.skin - last[0].skin).rowwise().norm().maxCoeff();
+    rows.push_back({{"case", k.name}, {"effects", k.effects}, {"build_seconds", build_seconds[c]},
+                    {"solve_seconds_median", solve}, {"solve_seconds", secs[c]},
                     {"solve_ratio_to_baseline", base_solve > 0 ? solve / base_solve : 0.0},
-                    {"build_seconds_over_baseline", build_seconds - base_build},
+                    {"build_seconds_over_baseline", build_seconds[c] - base_build},
                     {"newton_iterations", r.stats.newton_iterations},
                     {"newton_iterations_over_baseline", r.stats.newton_iterations - base_its},
                     {"start", r.stats.start}, {"valid", r.stats.valid},
-                    {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solver.report()}});
-    table += "| " + k.name + " | " + fmt("%.2f", build_seconds) + " | " + fmt("%.3f", solve) + " | " +
+                    {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()}});
+    table += "| " + k.name + " | " + fmt("%.2f", build_seconds[c]) + " | " + fmt("%.3f", solve) + " | " +
              fmt("%.2f", base_solve > 0 ? solve / base_solve : 0.0) + " | " + std::to_string(r.stats.newton_iterations) +
              " | " + (r.stats.valid ? "yes" : "no") + " | " + fmt("%.3f", change) + " |\n";
-    log::info("[%zu/%zu] %-16s build %.2f s, solve %.3f s (x%.2f), %d Newton its%s; ETA %.0f s", c + 1, cases.size(),
-              k.name.c_str(), build_seconds, solve, base_solve > 0 ? solve / base_solve : 0.0, r.stats.newton_iterations,
-              r.stats.valid ? "" : " INVALID", total.seconds() / (c + 1) * (cases.size() - c - 1));
   }
+  table += "\nThe baseline's build includes computing (or loading) the activation data; the others load it from "
+           "the cache it wrote.\n";
   table += "\nSettings: gravity lying on the back (1 g along -Z; the effect applies g - g_ref), paralysis of the "
            "left side at level 1, weight-change fat volume x1.3, local-materials E x3 in both cheeks and muscle "
            "strength x2 in the lips.\n";
