@@ -449,17 +449,22 @@ int run_effects(CLI::App*) {
   return kExitOk;
 }
 
+/// The options every head bench has: --out, --level, --layers, --cache.
+void add_head_options(CLI::App* s, std::string& out, int& level, int& layers, std::string& cache) {
+  s->add_option("--out", out, "output folder (summary.json, table.md)")->required();
+  s->add_option("--level", level, "template wrap level, " + fem::scene_parameter("head", "level").range_text())
+      ->capture_default_str();
+  s->add_option("--layers", layers, "tet layers per tissue, " + fem::scene_parameter("head", "layers").range_text())
+      ->capture_default_str();
+  s->add_option("--cache", cache, "folder for the template's model.h5 and activation.h5 (reused when fresh)");
+}
+
 const std::vector<Bench>& benches() {
   static const std::vector<Bench> list = {
       {"solve", "head solve time per expression (20 fixed expressions), configurations side by side, one core",
        [](CLI::App* s) {
          SolveArgs& a = solve_args();
-         s->add_option("--out", a.out, "output folder (summary.json, table.md)")->required();
-         s->add_option("--level", a.level, "template wrap level, " + fem::scene_parameter("head", "level").range_text())
-             ->capture_default_str();
-         s->add_option("--layers", a.layers, "tet layers per tissue, " + fem::scene_parameter("head", "layers").range_text())
-             ->capture_default_str();
-         s->add_option("--cache", a.cache, "folder for the template's model.h5 and activation.h5 (reused when fresh)");
+         add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--configs", a.configs,
                        "comma-separated START:PRESET (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cholmod|mumps)")
              ->capture_default_str();
@@ -473,12 +478,7 @@ const std::vector<Bench>& benches() {
       {"effects", "one expression with each optional effect alone and all together against the default effects, one core",
        [](CLI::App* s) {
          EffectsArgs& a = effects_args();
-         s->add_option("--out", a.out, "output folder (summary.json, table.md)")->required();
-         s->add_option("--level", a.level, "template wrap level, " + fem::scene_parameter("head", "level").range_text())
-             ->capture_default_str();
-         s->add_option("--layers", a.layers, "tet layers per tissue, " + fem::scene_parameter("head", "layers").range_text())
-             ->capture_default_str();
-         s->add_option("--cache", a.cache, "folder for the template's model.h5 and activation.h5 (reused when fresh)");
+         add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--weights", a.weights, "the expression (\"name=value, ...\")")->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per case (median), 1..100")->capture_default_str();
        },
