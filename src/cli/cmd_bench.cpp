@@ -8,7 +8,9 @@
 //          The block problem (plain mesh) is jobs/bench-block.sh (softdeca simulate, 1 and 2 ranks).
 //   effects  one expression with the default effects only (elasticity, muscles, jaw), with each
 //          optional effect added alone (settings below), and with all of them: build seconds,
-//          median solve seconds and Newton iterations, each relative to the baseline.
+//          median solve seconds and Newton iterations, each relative to the baseline. Cases with
+//          inertia solve a short sequence instead (static neutral, then the expression switched
+//          on for kInertiaSteps time steps): their figures are per time step.
 #include <mpi.h>
 
 #include <algorithm>
@@ -343,12 +345,14 @@ EffectsArgs& effects_args() {
 struct EffectsCase {
   std::string name;
   std::vector<std::string> effects;
+  bool sequence() const { return std::find(effects.begin(), effects.end(), "inertia") != effects.end(); }
 };
+constexpr int kInertiaSteps = 4;  // time steps of a case with inertia (h: effects_materials)
 std::vector<EffectsCase> effects_cases() {
   const std::vector<std::string> base = {"elasticity", "muscles", "jaw"};
   std::vector<EffectsCase> cases = {{"baseline", base}};
   std::vector<std::string> all = base;
-  for (const char* e : {"gravity", "paralysis", "weight-change", "local-materials"}) {
+  for (const char* e : {"gravity", "paralysis", "weight-change", "local-materials", "inertia"}) {
     std::vector<std::string> with = base;
     with.emplace_back(e);
     cases.push_back({e, with});
@@ -365,7 +369,35 @@ fem::HeadMaterials effects_materials() {
   m.weight_change.fat_volume_factor = 1.3;
   m.local_materials.youngs_factor = {{"cheek_left", 3.0}, {"cheek_right", 3.0}};
   m.local_materials.strength_factor = {{"lips", 2.0}};
+  m.inertia.scheme = "bdf2";
+  m.inertia.damping = 40.0;
+  m.inertia.time_step = 0.005;  // s (inputs/scenes/dynamics.toml: 100 fps, 2 substeps)
   return m;
+}
+
+/// A case with inertia: restart, a static solve of the neutral face (the initial state, not
+/// timed), then kInertiaSteps time steps with the expression `w` switched on, each from the last.
+/// The last step's result with its Newton iterations per step, and the seconds per step.
+struct InertiaRun {
+  fem::SampleResult last;
+  double seconds_per_step = 0.0;
+};
+InertiaRun inertia_steps(fem::HeadSolver& solver, const fem::HeadMaterials& materials, const std::array<double, 52>& w) {
+  solver.restart_sequence();
+  fem::SolveControls controls;
+  controls.start = fem::SolveStart::kPrevious;
+  solver.solve(materials, std::array<double, 52>{}, controls);
+  InertiaRun run;
+  int newton = 0;
+  Timer t;
+  for (int k = 0; k < kInertiaSteps; ++k) {
+    const RowMatX3d previous = solver.node_positions();
+    run.last = solver.solve(materials, w, controls, &previous);
+    newton += run.last.stats.newton_iterations;
+  }
+  run.seconds_per_step = t.seconds() / kInertiaSteps;
+  run.last.stats.newton_iterations = (newton + kInertiaSteps / 2) / kInertiaSteps;
+  return run;
 }
 
 int run_effects(CLI::App*) {
@@ -407,9 +439,15 @@ int run_effects(CLI::App*) {
   std::vector<fem::SampleResult> last(cases.size());
   for (int i = 0; i < a.repeat; ++i)
     for (std::size_t c = 0; c < cases.size(); ++c) {
-      Timer t;
-      last[c] = solvers[c]->solve(materials, w);
-      secs[c].push_back(t.seconds());
+      if (cases[c].sequence()) {  // seconds and Newton iterations per time step
+        const InertiaRun run = inertia_steps(*solvers[c], materials, w);
+        last[c] = run.last;
+        secs[c].push_back(run.seconds_per_step);
+      } else {
+        Timer t;
+        last[c] = solvers[c]->solve(materials, w);
+        secs[c].push_back(t.seconds());
+      }
       const std::size_t done = i * cases.size() + c + 1, all = a.repeat * cases.size();
       log::info("[%zu/%zu] %-16s solve %.3f s, %d Newton its%s; ETA %.0f s", done, all, cases[c].name.c_str(),
                 secs[c].back(), last[c].stats.newton_iterations, last[c].stats.valid ? "" : " INVALID",
@@ -429,6 +467,7 @@ int run_effects(CLI::App*) {
                     {"newton_iterations", r.stats.newton_iterations},
                     {"newton_iterations_over_baseline", r.stats.newton_iterations - base_its},
                     {"start", r.stats.start}, {"valid", r.stats.valid},
+                    {"time_steps", k.sequence() ? kInertiaSteps : 0},  // > 0: seconds and Newton its per step
                     {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()}});
     table += "| " + k.name + " | " + fmt("%.2f", build_seconds[c]) + " | " + fmt("%.3f", solve) + " | " +
              fmt("%.2f", base_solve > 0 ? solve / base_solve : 0.0) + " | " + std::to_string(r.stats.newton_iterations) +
@@ -438,7 +477,9 @@ int run_effects(CLI::App*) {
            "the cache it wrote.\n";
   table += "\nSettings: gravity lying on the back (1 g along -Z; the effect applies g - g_ref), paralysis of the "
            "left side at level 1, weight-change fat volume x1.3, local-materials E x3 in both cheeks and muscle "
-           "strength x2 in the lips.\n";
+           "strength x2 in the lips, inertia bdf2 with h = 5 ms and damping 40/s: a static neutral face, then the "
+           "expression switched on for " + std::to_string(kInertiaSteps) + " time steps (solve s and Newton its per "
+           "step, skin change of the last step: the tissue still on its way; 'all' includes inertia).\n";
   Json summary{{"bench", "effects"}, {"level", a.level}, {"layers", a.layers}, {"tets", model.tets.mesh.num_tets()},
                {"weights", a.weights}, {"repeat", a.repeat}, {"ranks", 1}, {"cases", rows},
                {"wall_seconds", total.seconds()}};

@@ -236,6 +236,31 @@ TetShape Assembler::shape(int lt) const {
   return p1_shape_transformed(shapes_[lt], model_.rest_transform[my_tets_[lt]]);
 }
 
+bool Assembler::has_inertia_term() const {
+  if (model_.inertia_weight.size() == 0) return false;
+  if (model_.inertia_weight.size() != model_.mesh.num_nodes() || model_.inertia_target.size() != model_.num_dofs())
+    throw std::invalid_argument("ElasticModel: inertia_weight must be #V and inertia_target 3#V");
+  return true;
+}
+
+// Lumped mass term of a time step (model.hpp), over the free DOFs this rank owns:
+//   E_q = 1/2 sum_a q_a |u_a - ubar_a|^2,  dE_q/du_a = q_a (u_a - ubar_a),  d2E_q/du_a^2 = q_a I
+// (the gradient and Hessian parts are added in gradient() and hessian()). Needs localize().
+double Assembler::inertia_energy() const {
+  if (!has_inertia_term()) return 0.0;
+  double e = 0.0;
+  for (int p = owned_begin_; p < owned_end_; ++p) {
+    const int n = petsc_to_node_[p];
+    const int li = node_to_local_[n];
+    for (int k = 0; k < 3; ++k) {
+      if (constrained_[3 * n + k]) continue;
+      const double d = x_local_[3 * li + k] - model_.mesh.V(n, k) - model_.inertia_target[3 * n + k];
+      e += 0.5 * model_.inertia_weight[n] * d * d;
+    }
+  }
+  return e;
+}
+
 bool Assembler::energy(Vec u, double* E) {
   Timer timer;
   localize(u);
@@ -256,6 +281,7 @@ bool Assembler::energy(Vec u, double* E) {
         local -= model_.external_force[3 * n + k] * (x_local_[3 * li + k] - model_.mesh.V(n, k));
     }
   }
+  local += inertia_energy();
   // One reduction for the energy and the number of ranks that caught an exception.
   const double mine[2] = {local, error.empty() ? 0.0 : 1.0};
   double all[2] = {0.0, 0.0};
@@ -293,12 +319,16 @@ bool Assembler::gradient(Vec u, Vec g) {
   PetscScalar* a = nullptr;
   SOFTDECA_PETSC(VecGetArray(g, &a));
   const bool have_f = model_.external_force.size() == model_.num_dofs();
+  const bool have_q = has_inertia_term();
   for (int p = owned_begin_; p < owned_end_; ++p) {
     const int n = petsc_to_node_[p];
     for (int k = 0; k < 3; ++k) {
       double& gi = a[3 * (p - owned_begin_) + k];
       if (constrained_[3 * n + k]) gi = 0.0;
       else if (have_f) gi -= model_.external_force[3 * n + k];
+      if (have_q && !constrained_[3 * n + k])
+        gi += model_.inertia_weight[n] * (x_local_[3 * node_to_local_[n] + k] - model_.mesh.V(n, k) -
+                                          model_.inertia_target[3 * n + k]);
       if (!std::isfinite(gi)) ok = 0;
     }
   }
@@ -335,13 +365,15 @@ bool Assembler::setup_csr_offsets() {
         csr_offsets_[16 * lt + 4 * a + b] = off;
       }
   constrained_diag_.clear();
+  free_diag_.clear();
   for (int p = owned_begin_; p < owned_end_; ++p)
-    for (int k = 0; k < 3; ++k)
-      if (constrained_[3 * petsc_to_node_[p] + k]) {
-        const int off = find(3 * p + k, 3 * p + k);
-        ok = ok && off >= 0;
-        constrained_diag_.push_back(static_cast<int>(ia[3 * p + k]) + off);
-      }
+    for (int k = 0; k < 3; ++k) {
+      const int off = find(3 * p + k, 3 * p + k);
+      ok = ok && off >= 0;
+      const int pos = static_cast<int>(ia[3 * p + k]) + off;
+      if (constrained_[3 * petsc_to_node_[p] + k]) constrained_diag_.push_back(pos);
+      else free_diag_.push_back({pos, petsc_to_node_[p]});
+    }
   SOFTDECA_PETSC(MatRestoreRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done));
   return ok;
 }
@@ -420,6 +452,8 @@ bool Assembler::hessian(Vec u, Mat H) {
       }
     });
     for (int pos : constrained_diag_) v[pos] += dirichlet_diagonal_;
+    if (has_inertia_term())
+      for (const auto& [pos, node] : free_diag_) v[pos] += model_.inertia_weight[node];
     SOFTDECA_PETSC(MatSeqAIJRestoreArray(H_, &v));
   } else {
     SOFTDECA_PETSC(MatZeroEntries(H));
@@ -436,6 +470,8 @@ bool Assembler::hessian(Vec u, Mat H) {
       for (int k = 0; k < 3; ++k)
         if (constrained_[3 * petsc_to_node_[p] + k])
           SOFTDECA_PETSC(MatSetValue(H, 3 * p + k, 3 * p + k, dirichlet_diagonal_, ADD_VALUES));
+        else if (has_inertia_term())
+          SOFTDECA_PETSC(MatSetValue(H, 3 * p + k, 3 * p + k, model_.inertia_weight[petsc_to_node_[p]], ADD_VALUES));
   }
   SOFTDECA_PETSC(MatAssemblyBegin(H, MAT_FINAL_ASSEMBLY));
   SOFTDECA_PETSC(MatAssemblyEnd(H, MAT_FINAL_ASSEMBLY));

@@ -1,6 +1,7 @@
 #pragma once
 // Parallel assembly of the total energy, its gradient and Hessian into PETSc objects on a
-// caller-given communicator (never PETSC_COMM_WORLD).
+// caller-given communicator (never PETSC_COMM_WORLD). The energy is model.hpp's: elastic tets,
+// external forces and the lumped mass term of a time step; this is the one place it is assembled.
 //
 // Layout: every DOF is a PETSc unknown, block size 3 (node-major), so GAMG sees 3x3 blocks and the
 // rigid-body near-null space. Dirichlet DOFs are handled like MatZeroRowsColumns with diagonal
@@ -17,6 +18,7 @@
 #include <Eigen/Core>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fem/model.hpp"
@@ -126,6 +128,11 @@ class Assembler {
   std::vector<int> csr_offsets_;      // 16 per my tet
   std::vector<PetscInt> csr_rowptr_;  // CSR row starts (copy)
   std::vector<int> constrained_diag_; // value-array position of each constrained owned DOF's diagonal
+  std::vector<std::pair<int, int>> free_diag_;  // (value-array position, model node) of each free owned DOF's diagonal
+  /// True when the model has the lumped mass term (model.hpp); std::invalid_argument on bad sizes.
+  bool has_inertia_term() const;
+  /// This rank's share of that term at the localized positions.
+  double inertia_energy() const;
 };
 
 }  // namespace softdeca::fem

@@ -17,6 +17,7 @@
 #include "fem/effects/settings.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/jaw.hpp"
+#include "fem/parameters.hpp"
 #include "fem/scene.hpp"
 #include "fem/sequence.hpp"
 #include "core/xdmf.hpp"
@@ -25,12 +26,36 @@
 
 namespace softdeca::fem {
 
+namespace {
+
+/// Effect "inertia": the time step h = frame interval / substeps, the interval from
+/// [inertia] frame_interval or the sequence's (uniform) frame times.
+void set_inertia_time_step(HeadScene& sc, const std::string& file) {
+  InertiaSettings& in = sc.materials.inertia;
+  if (!sc.sequence)
+    throw InputError(file, "effects", "'inertia' integrates frames in time: give a [sequence] (keys or a take)");
+  double interval = in.frame_interval;
+  if (interval == 0.0) {
+    const std::vector<double>& t = sc.frame_times;
+    interval = t.size() > 1 ? t[1] - t[0] : 1.0 / sc.sequence_info["fps"].get<double>();
+    for (std::size_t i = 2; i < t.size(); ++i)
+      if (std::abs(t[i] - t[i - 1] - interval) > 1e-9 * std::max(1.0, t[i]))
+        throw InputError(file, "sequence", "effect 'inertia' needs uniformly spaced frames (frame " + std::to_string(i) +
+                                               " is " + format_number(t[i] - t[i - 1]) + " s after the last, expected " +
+                                               format_number(interval) + " s)");
+  }
+  if (!(interval > 0.0)) throw InputError(file, "inertia.frame_interval", "got " + format_number(interval) + ", expected > 0 s");
+  in.time_step = interval / in.substeps;
+}
+
+}  // namespace
+
 HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& path) {
   const std::string file = path.string();
   HeadScene sc;
   sc.file = path;
   check_keys(t, {"kind", "head", "materials", "weights", "frames", "sequence", "effects", "solver", "skull", "gravity", "paralysis",
-                 "weight_change", "local_materials"},
+                 "weight_change", "local_materials", "inertia"},
              file, "");
 
   // [head]
@@ -126,6 +151,8 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   }
   validate_effect_names(sc.effects, file);  // unknown names fail here, before any work
   parse_effect_tables(t, sc.effects, path, sc.materials);  // [gravity], [paralysis], ... (effects/settings.hpp)
+  if (std::find(sc.effects.begin(), sc.effects.end(), "inertia") != sc.effects.end())
+    set_inertia_time_step(sc, file);
 
   parse_solver_table(t, file, sc.controls, sc.project_psd);  // [solver]
   sc.controls.start = start_mode;
@@ -203,6 +230,47 @@ double linear_fat_volume(const HeadSolver& solver, const RowMatX3d& linear, cons
 
 }  // namespace
 
+SampleResult solve_head_frame(HeadSolver& solver, const HeadScene& sc, std::size_t index, const RowMatX3d* previous) {
+  const HeadFrame& f = sc.frames[index];
+  const bool inertia = std::find(sc.effects.begin(), sc.effects.end(), "inertia") != sc.effects.end();
+  const int substeps = inertia && index > 0 ? sc.materials.inertia.substeps : 1;
+  if (substeps == 1) return solver.solve(sc.materials, f.weights, sc.controls, previous);
+  const std::array<double, 52>& w0 = sc.frames[index - 1].weights;
+  SolveStats sum;
+  int invalid_steps = 0;  // intermediate steps without a valid state
+  std::optional<RowMatX3d> start;
+  if (previous) start = *previous;
+  SampleResult r;
+  for (int k = 1; k <= substeps; ++k) {
+    std::array<double, 52> w = f.weights;
+    const double a = static_cast<double>(k) / substeps;  // weights linear between the frames
+    for (int i = 0; i < 52; ++i) w[i] = (1.0 - a) * w0[i] + a * f.weights[i];
+    r = solver.solve(sc.materials, w, sc.controls, start ? &*start : nullptr);
+    sum.newton_iterations += r.stats.newton_iterations;
+    sum.load_steps += r.stats.load_steps;
+    sum.cutbacks += r.stats.cutbacks;
+    sum.seconds += r.stats.seconds;
+    sum.assembly_seconds += r.stats.assembly_seconds;
+    sum.linear_solve_seconds += r.stats.linear_solve_seconds;
+    if (!r.stats.valid && k < substeps) ++invalid_steps;
+    if (sc.controls.start == SolveStart::kPrevious) {
+      if (r.stats.valid) start = solver.node_positions();
+      else start.reset();
+    }
+  }
+  // The last step's state and reasons; the work of all of them.
+  r.stats.newton_iterations = sum.newton_iterations;
+  r.stats.load_steps = sum.load_steps;
+  r.stats.cutbacks = sum.cutbacks;
+  r.stats.seconds = sum.seconds;
+  r.stats.assembly_seconds = sum.assembly_seconds;
+  r.stats.linear_solve_seconds = sum.linear_solve_seconds;
+  if (invalid_steps > 0)
+    r.stats.start_note += std::string(r.stats.start_note.empty() ? "" : "; ") + std::to_string(invalid_steps) +
+                          " of " + std::to_string(substeps) + " substeps not valid (inertia restarted from them)";
+  return r;
+}
+
 int run_head_scene(const toml::table& table, const std::filesystem::path& scene_file,
                    const std::filesystem::path& out_dir, MPI_Comm comm) {
   Timer total;
@@ -246,7 +314,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     } else {
       log::info("frame %s (1 of %zu): solving", f.name.c_str(), sc.frames.size());
     }
-    const SampleResult r = solver.solve(sc.materials, f.weights, sc.controls, previous ? &*previous : nullptr);
+    const SampleResult r = solve_head_frame(solver, sc, index, previous ? &*previous : nullptr);
     const RowMatX3d X = solver.node_positions();
     std::vector<double> det_F, psi;
     solver.tet_fields(&det_F, &psi);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "fem/effects/effect.hpp"
+#include "fem/head_solver.hpp"
 #include "fem/sample_api.hpp"
 #include "fem/skull_constraints.hpp"
 #include "lhm/pipeline.hpp"
@@ -47,6 +48,13 @@ struct HeadScene {
 
 /// Parses and validates a head scene (no model is built yet). InputError on bad input.
 HeadScene parse_head_scene(const toml::table& scene, const std::filesystem::path& file);
+
+/// Solves frame `index` of `sc`: one HeadSolver::solve, or, with the effect "inertia" and
+/// inertia.substeps K > 1, for every frame after the first K time steps with the weights linear
+/// from the last frame's to this frame's (each step starting from the last with head.start =
+/// "previous"). The result is the last step's; its stats' Newton iterations, load steps,
+/// cutbacks and seconds are the sums over the steps. `previous`: the last frame's nodes or null.
+SampleResult solve_head_frame(HeadSolver& solver, const HeadScene& sc, std::size_t index, const RowMatX3d* previous);
 
 /// SceneRunner for kind = "head".
 int run_head_scene(const toml::table& scene, const std::filesystem::path& scene_file,

@@ -236,6 +236,10 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   }
   if (!repaired.empty() && r.stats.start == "warm")
     r.stats.start_note += (r.stats.start_note.empty() ? "" : "; ") + repaired;
+  {  // effects with a state carried from solve to solve (inertia) record this one
+    const Eigen::VectorXd u = I.solver->assembler().gather(I.solver->displacement());
+    for (auto& e : I.effects) e.second->end_sample(I.problem, u, r.stats.valid);
+  }
   r.embedded = skin_from_nodes(node_positions());
   r.linear = lhm::linear_rig(I.head, weights);
   r.skin = r.embedded;
@@ -254,6 +258,10 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     }
   }
   return r;
+}
+
+void HeadSolver::restart_sequence() {
+  for (auto& e : impl_->effects) e.second->restart();
 }
 
 void HeadSolver::set_skin_detail(bool on) { impl_->skin_detail = on; }

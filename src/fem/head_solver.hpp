@@ -10,7 +10,8 @@
 // Psi_muscle unscaled. Skull-wrap nodes Dirichlet: cranium fixed, mandible rigid (effect "jaw"),
 // blended across the seam, unsupported wrap nodes free (skull_constraints.hpp). Solved by
 // fem-core's NonlinearSolver (SNES newtonls + continuation): activation and jaw ramp with s in
-// [0, 1]. Each solve() is independent of the samples solved before it (nonlinear_solver.hpp).
+// [0, 1]. Each solve() is independent of the samples solved before it (nonlinear_solver.hpp),
+// except with the effect "inertia", whose solves are the time steps of a sequence.
 #include <mpi.h>
 
 #include <memory>
@@ -47,6 +48,9 @@ class HeadSolver {
   /// Each start is a function of the sample (and `previous`), so the result is too.
   SampleResult solve(const HeadMaterials& materials, const std::array<double, 52>& weights,
                      const SolveControls& controls = {}, const RowMatX3d* previous = nullptr);
+  /// With the effect "inertia" each solve is the next time step of a sequence (its first solve
+  /// static); this starts a new sequence (the next solve is static again).
+  void restart_sequence();
 
   /// Skin detail layer (default on): result.skin = embedded FEM skin + D(w) - B sum_i w_i u_i,
   /// D(w) the linear rig's skin displacement, B the embedding, u_i the activation extensions:

@@ -4,8 +4,10 @@
 // rank of the solving communicator (each rank holds the whole model; it assembles its own tets).
 //
 // Total energy minimised (u = displacement, x = X + u):
-//   E(u) = sum_e det(A_e) V_e Psi_e(F_e A_e^-1) - f_ext . u
-// with u_d = prescribed_u[d] for every constrained DOF d.
+//   E(u) = sum_e det(A_e) V_e Psi_e(F_e A_e^-1) - f_ext . u + 1/2 sum_a q_a |u_a - ubar_a|^2
+// with u_d = prescribed_u[d] for every constrained DOF d. The last sum (free DOFs only; empty
+// inertia_weight = none) is the lumped mass term of a time step's incremental potential
+// (fem/time_integration.hpp): q_a = m_a c / h^2, ubar the predicted displacement.
 #include <Eigen/Core>
 
 #include <functional>
@@ -32,6 +34,8 @@ struct ElasticModel {
   std::vector<DirichletSet> dirichlet;   ///< constrained DOFs (fixed structure after setup)
   Eigen::VectorXd prescribed_u;          ///< 3#V, current values of constrained DOFs (others unused)
   Eigen::VectorXd external_force;        ///< 3#V, current nodal external forces (N); empty = none
+  Eigen::VectorXd inertia_weight;        ///< #V, q_a of the lumped quadratic term (N/mm); empty = none
+  Eigen::VectorXd inertia_target;        ///< 3#V, its target displacement ubar (mm), with inertia_weight
   bool project_psd = false;              ///< clamp each element tangent to PSD
 
   int num_dofs() const { return 3 * mesh.num_nodes(); }

@@ -14,6 +14,7 @@
 #include "fem/sample_api.hpp"
 #include "fem/scene.hpp"
 #include "fem/skull_constraints.hpp"
+#include "fem/time_integration.hpp"
 #include "lhm/pipeline.hpp"
 
 namespace softdeca::fem {
@@ -212,6 +213,14 @@ const std::vector<Param>& scene_parameters() {
              "multiplier of E in a face region (also each per-vertex map value)"),
         real("local_materials.strength", "REGION", "", 1.0, 0.01, false, 100, false, "head",
              "multiplier of the muscle strength k_m in a face region (also each per-vertex map value)"),
+        name("inertia", "scheme", h.inertia.scheme, time_scheme_names(), "head",
+             "time integrator of a [sequence]: euler (implicit, order 1), bdf2, newmark (order 2)"),
+        real("inertia", "damping", "1/s", h.inertia.damping, 0, false, 1e6, false, "head",
+             "mass-proportional Rayleigh damping alpha (force -alpha m v per node)"),
+        integer("inertia", "substeps", h.inertia.substeps, 1, 1000, "head",
+                "time steps per frame (h = frame interval / substeps; weights linear in between)"),
+        real("inertia", "frame_interval", "s", h.inertia.frame_interval, 0, true, 10, false, "head",
+             "seconds between frames (default, 0: the sequence's frame times)"),
     };
     for (Param& q : p)
       if (q.full_key() == "solver.min_step") q.hi_key = "initial_step";

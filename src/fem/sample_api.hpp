@@ -58,6 +58,19 @@ struct LocalMaterialSettings {
   std::string map_file;                    ///< where the maps were read ("" = none)
 };
 
+/// Settings of effect "inertia" (effects/inertia.cpp, fem/time_integration.hpp): the frames of a
+/// [sequence] become time steps of an implicit integrator (the first frame: static, at rest).
+struct InertiaSettings {
+  std::string scheme = "bdf2";  ///< "euler" (order 1), "bdf2", "newmark" (order 2)
+  double damping = 0.0;         ///< mass-proportional Rayleigh damping alpha (1/s), >= 0
+  int substeps = 1;             ///< time steps per frame (weights linear in between)
+  /// Seconds between frames; 0 = the sequence's (its frame times). A scene sets it.
+  double frame_interval = 0.0;
+  /// The time step h (s) of every solve: frame_interval / substeps (set by the scene; 0 = no
+  /// sequence, an error for the effect).
+  double time_step = 0.0;
+};
+
 /// Materials of a head: per region, optionally per named local region later.
 struct HeadMaterials {
   MaterialParams fat;
@@ -79,6 +92,7 @@ struct HeadMaterials {
   ParalysisSettings paralysis;
   WeightChangeSettings weight_change;
   LocalMaterialSettings local_materials;
+  InertiaSettings inertia;
 };
 
 /// Why/how a solve ended.

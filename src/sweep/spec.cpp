@@ -3,6 +3,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -387,6 +388,9 @@ void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   // instead of marking every row of an identity failed.
   spec.effects = root.get("effects") ? get_strings(c, root, "", "effects") : fem::default_effect_names();
   fem::validate_effect_names(spec.effects, c.file);
+  // A sweep's samples are independent expressions, not the time steps of one sequence.
+  if (std::find(spec.effects.begin(), spec.effects.end(), "inertia") != spec.effects.end())
+    throw InputError(c.file, "effects", "'inertia' needs a sequence of frames in time (a head scene's [sequence]); sweeps sample independent expressions");
   // [gravity], [paralysis], ...: fixed settings of the optional effects (fem/effects/settings.hpp).
   fem::parse_effect_tables(root, spec.effects, fs::path(c.file), spec.effect_settings);
   if (const toml::table* r = get_table(c, root, "", "resolution", false)) {

@@ -5,7 +5,8 @@ softdeca_add_cli_test(NAME cli_bench_effects_small
   ARGS bench effects --out ${_be} --level 2 --layers 1 --repeat 1
   FRESH ${_be} SUMMARY ${_be}/summary.json
   SUMMARY_CHECKS "bench=effects" "cases.0.case=baseline" "cases.0.valid=true" "cases.1.case=gravity" "cases.1.valid=true"
-                 "cases.2.valid=true" "cases.3.valid=true" "cases.4.valid=true" "cases.5.case=all" "cases.5.valid=true"
+                 "cases.2.valid=true" "cases.3.valid=true" "cases.4.valid=true" "cases.5.case=inertia" "cases.5.valid=true"
+                 "cases.5.time_steps=4" "cases.6.case=all" "cases.6.valid=true"
                  "cases.1.max_skin_change_vs_baseline_mm>0.1" "cases.2.max_skin_change_vs_baseline_mm>0.1"
   REGEX "\\| all \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ \\|"
   LABELS pipeline)

@@ -11,6 +11,9 @@
 //   apply(s, problem)             at every load step s in [0, 1] of the continuation; before the
 //                                 calls the solver resets prescribed_u to 0, external_force to 0
 //                                 and (if any effect uses_rest_transform) rest_transform to I.
+//   end_sample(problem, u, valid) after every solve, with its displacement (effects with a state
+//                                 carried from solve to solve: inertia)
+//   restart()                     forget that state (HeadSolver::restart_sequence)
 #include <mpi.h>
 
 #include <array>
@@ -53,6 +56,9 @@ class HeadEffect {
   virtual void build(HeadProblem&) {}
   virtual void begin_sample(HeadProblem&, const SampleSetup&) {}
   virtual void apply(double /*s*/, HeadProblem&) {}
+  /// `u`: the solve's displacement (3#N, model order); `valid`: whether the state is usable.
+  virtual void end_sample(HeadProblem&, const Eigen::VectorXd& /*u*/, bool /*valid*/) {}
+  virtual void restart() {}
   /// True if apply() writes model.rest_transform (multiplying into it, so effects compose).
   virtual bool uses_rest_transform() const { return false; }
   /// Figures of this effect's data for summary.json (e.g. activation precompute time).
@@ -77,7 +83,7 @@ const std::vector<EffectEntry>& effect_registry();
 void validate_effect_names(const std::vector<std::string>& names, const std::string& source);
 
 /// The effects a head scene or sweep spec gets when it lists none: elasticity, muscles, jaw (the
-/// optional effects gravity, paralysis, weight-change, local-materials only when listed).
+/// optional effects gravity, paralysis, weight-change, local-materials, inertia only when listed).
 std::vector<std::string> default_effect_names();
 
 /// Effects for `names` (in registry order, duplicates ignored), after validate_effect_names.
@@ -98,5 +104,6 @@ std::unique_ptr<HeadEffect> make_local_materials_effect();
 std::unique_ptr<HeadEffect> make_weight_change_effect();
 std::unique_ptr<HeadEffect> make_paralysis_effect();
 std::unique_ptr<HeadEffect> make_gravity_effect();
+std::unique_ptr<HeadEffect> make_inertia_effect();
 
 }  // namespace softdeca::fem

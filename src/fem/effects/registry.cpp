@@ -20,6 +20,7 @@ const std::vector<EffectEntry>& effect_registry() {
       {"weight-change", make_weight_change_effect, "fat rest-volume growth (0.7..1.5), global or per face region"},
       {"paralysis", make_paralysis_effect, "muscle activation scaled down by side and by muscle (needs muscles)"},
       {"gravity", make_gravity_effect, "body force of the change of gravity from upright 1 g"},
+      {"inertia", make_inertia_effect, "mass and damping of a [sequence]'s time steps (euler, bdf2, newmark)"},
   };
   return entries;
 }
@@ -68,6 +69,13 @@ class TimedEffect : public HeadEffect {
     if (frame_seconds_.empty()) frame_seconds_.push_back(0.0);
     frame_seconds_.back() += t.seconds();
   }
+  void end_sample(HeadProblem& p, const Eigen::VectorXd& u, bool valid) override {
+    Timer t;
+    inner_->end_sample(p, u, valid);
+    if (frame_seconds_.empty()) frame_seconds_.push_back(0.0);
+    frame_seconds_.back() += t.seconds();
+  }
+  void restart() override { inner_->restart(); }
   bool uses_rest_transform() const override { return inner_->uses_rest_transform(); }
   Json report() const override {
     Json j = inner_->report();

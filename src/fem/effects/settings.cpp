@@ -85,6 +85,15 @@ void parse_weight_change(const toml::table& t, const std::string& file, WeightCh
                                   "weight_change.regions");
 }
 
+void parse_inertia(const toml::table& t, const std::string& file, InertiaSettings& s) {
+  check_keys(t, {"scheme", "damping", "substeps", "frame_interval"}, file, "inertia.");
+  s.scheme = scene_parameter("inertia", "scheme")
+                 .check_name(get_string_or(t, "scheme", s.scheme, file, "inertia.scheme"), file, "inertia.scheme");
+  s.damping = param_at(t, scene_parameter("inertia", "damping"), s.damping, file, "inertia.damping");
+  s.substeps = static_cast<int>(param_at(t, scene_parameter("inertia", "substeps"), s.substeps, file, "inertia.substeps"));
+  s.frame_interval = param_at(t, scene_parameter("inertia", "frame_interval"), s.frame_interval, file, "inertia.frame_interval");
+}
+
 void parse_local_materials(const toml::table& t, const std::vector<std::string>& effects,
                            const std::filesystem::path& path, LocalMaterialSettings& s) {
   const std::string file = path.string();
@@ -188,6 +197,11 @@ Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>
                     {"strength_hash", map_hash(l.maps->strength)}};
     j["local_materials"] = lj;
   }
+  const InertiaSettings& in = m.inertia, din = d.inertia;
+  if (listed(effects, "inertia") && (in.scheme != din.scheme || in.damping != din.damping ||
+                                     in.substeps != din.substeps || in.frame_interval != din.frame_interval))
+    j["inertia"] = {{"scheme", in.scheme}, {"damping", in.damping}, {"substeps", in.substeps},
+                    {"frame_interval", in.frame_interval}};
   return j;
 }
 
@@ -196,6 +210,7 @@ void copy_effect_settings(const HeadMaterials& from, HeadMaterials& to) {
   to.paralysis = from.paralysis;
   to.weight_change = from.weight_change;
   to.local_materials = from.local_materials;
+  to.inertia = from.inertia;
 }
 
 void parse_effect_tables(const toml::table& t, const std::vector<std::string>& effects,
@@ -208,6 +223,7 @@ void parse_effect_tables(const toml::table& t, const std::vector<std::string>& e
     parse_weight_change(*w, file, m.weight_change);
   if (const toml::table* l = effect_table(t, "local_materials", "local-materials", effects, file))
     parse_local_materials(*l, effects, path, m.local_materials);
+  if (const toml::table* i = effect_table(t, "inertia", "inertia", effects, file)) parse_inertia(*i, file, m.inertia);
 }
 
 }  // namespace softdeca::fem

@@ -1,6 +1,6 @@
 #pragma once
 // The scene tables of the optional head effects: [gravity], [paralysis], [weight_change],
-// [local_materials] (syntax: docs/fem-head.md, "Effects"; example scenes inputs/scenes/). Each is
+// [local_materials], [inertia] (syntax: docs/fem-head.md, "Effects"; example scenes inputs/scenes/). Each is
 // read into its settings in HeadMaterials (sample_api.hpp). A table whose effect is not listed is
 // an InputError (it would be silently ignored); names, vectors and ranges are checked here
 // (declared keys, fem/parameters.cpp), muscle names and per-vertex map lengths once the head is
@@ -26,7 +26,7 @@ void parse_effect_tables(const toml::table& scene, const std::vector<std::string
 /// specs keep their hashes).
 Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>& effects);
 
-/// Copies the optional effects' settings (gravity, paralysis, weight_change, local_materials) of
+/// Copies the optional effects' settings (gravity, paralysis, weight_change, local_materials, inertia) of
 /// `from` into `to`, leaving the materials as they are.
 void copy_effect_settings(const HeadMaterials& from, HeadMaterials& to);
 

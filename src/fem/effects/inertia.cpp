@@ -1,0 +1,114 @@
+// Effect "inertia": the frames of a [sequence] as time steps of an implicit integrator
+// (fem/time_integration.hpp). Each solve minimises the incremental potential
+//     E(u) = W(u) + 1/2 sum_a q_a |u_a - ubar_a|^2,   q_a = m_a (c_a + alpha c_v)
+// (lumped masses m_a = sum_e rho_e V_e / 4 from the tets' materials, alpha the mass-proportional
+// damping; c_a, c_v, ubar per scheme: euler, bdf2, newmark), written into the model's lumped
+// mass term (ElasticModel::inertia_weight / inertia_target) once per solve; constant over the
+// load steps of a continuation (a convex quadratic: it needs no ramp). The first solve of a
+// sequence has no history: it is static, and its state is the initial condition at rest
+// (v = 0, a = 0). After each solve end_sample() advances the integrator; an invalid state is no
+// history (the next solve is static again, counted in "restarts").
+// The time step h = materials.inertia.time_step (the scene: frame interval / substeps).
+#include "fem/effects/effect.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include "core/error.hpp"
+#include "fem/parameters.hpp"
+#include "fem/time_integration.hpp"
+
+namespace softdeca::fem {
+namespace {
+
+class Inertia : public HeadEffect {
+ public:
+  void begin_sample(HeadProblem& p, const SampleSetup& s) override {
+    const InertiaSettings& cfg = s.materials.inertia;
+    if (!(cfg.time_step > 0.0) || !std::isfinite(cfg.time_step))
+      throw InputError("materials", "inertia.time_step",
+                       "got " + format_number(cfg.time_step) +
+                           ", expected a time step > 0 s (effect 'inertia' runs on the frames of a head scene's [sequence])");
+    scene_parameter("inertia", "damping").check(cfg.damping, "materials", "inertia.damping");
+    const TimeScheme scheme = time_scheme_from_name(
+        scene_parameter("inertia", "scheme").check_name(cfg.scheme, "materials", "inertia.scheme"));
+    // A changed step or scheme starts a new integrator from the last state (as a rest state).
+    if (!integrator_ || integrator_->time_step() != cfg.time_step || integrator_->scheme() != scheme ||
+        damping_ != cfg.damping) {
+      std::optional<Eigen::VectorXd> last;
+      if (integrator_ && integrator_->started()) last = integrator_->displacement();
+      integrator_.emplace(scheme, cfg.time_step, cfg.damping);
+      if (last) integrator_->start(*last);
+    }
+    damping_ = cfg.damping;
+    settings_ = cfg;
+    node_mass_ = lumped_node_masses(p.model);  // the sample's densities (materials set by elasticity)
+    if (integrator_->started()) {
+      integrator_->set_step_term(node_mass_, p.model);
+    } else {  // no history: a static solve
+      p.model.inertia_weight.resize(0);
+      p.model.inertia_target.resize(0);
+    }
+  }
+
+  void end_sample(HeadProblem& p, const Eigen::VectorXd& u, bool valid) override {
+    p.model.inertia_weight.resize(0);  // the term belongs to this solve only
+    p.model.inertia_target.resize(0);
+    if (!integrator_) return;
+    if (!valid) {
+      if (integrator_->started()) ++restarts_;
+      integrator_->reset();
+      return;
+    }
+    if (!integrator_->started()) {
+      integrator_->start(u);
+      return;
+    }
+    integrator_->advance(u);
+    ++steps_;
+    const double kinetic = integrator_->kinetic_energy(node_mass_);
+    peak_kinetic_ = std::max(peak_kinetic_, kinetic);
+    last_kinetic_ = kinetic;
+    double speed = 0.0;
+    const Eigen::VectorXd& v = integrator_->velocity();
+    for (Eigen::Index n = 0; n < node_mass_.size(); ++n) speed = std::max(speed, v.segment<3>(3 * n).norm());
+    max_speed_ = std::max(max_speed_, speed);
+    last_speed_ = speed;
+  }
+
+  void restart() override {  // a new sequence: no history, its own figures
+    if (integrator_) integrator_->reset();
+    steps_ = restarts_ = 0;
+    peak_kinetic_ = last_kinetic_ = max_speed_ = last_speed_ = 0.0;
+  }
+
+  Json report() const override {
+    return {{"scheme", settings_.scheme},
+            {"time_step_s", settings_.time_step},
+            {"substeps", settings_.substeps},
+            {"damping_per_s", settings_.damping},
+            {"mass_kg", node_mass_.sum() * 1e3},
+            {"steps", steps_},
+            {"restarts", restarts_},
+            {"peak_kinetic_energy_mJ", peak_kinetic_},
+            {"final_kinetic_energy_mJ", last_kinetic_},
+            {"final_to_peak_kinetic_energy", peak_kinetic_ > 0 ? last_kinetic_ / peak_kinetic_ : 0.0},
+            {"max_node_speed_mm_s", max_speed_},
+            {"final_max_node_speed_mm_s", last_speed_}};
+  }
+
+ private:
+  std::optional<TimeIntegrator> integrator_;
+  InertiaSettings settings_;
+  double damping_ = 0.0;
+  Eigen::VectorXd node_mass_;  // t
+  int steps_ = 0, restarts_ = 0;
+  double peak_kinetic_ = 0.0, last_kinetic_ = 0.0, max_speed_ = 0.0, last_speed_ = 0.0;  // mJ, mm/s
+};
+
+}  // namespace
+
+std::unique_ptr<HeadEffect> make_inertia_effect() { return std::make_unique<Inertia>(); }
+
+}  // namespace softdeca::fem
