@@ -31,14 +31,13 @@
 #include "core/rank0.hpp"
 #include "core/summary.hpp"
 #include "core/timer.hpp"
-#include "fem/activation.hpp"
+#include "fem/expression_set.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/material.hpp"
 #include "fem/nonlinear_solver.hpp"
 #include "fem/petsc_session.hpp"
-#include "lhm/model_folder.hpp"
+#include "fem/template_cache.hpp"
 #include "lhm/pipeline.hpp"
-#include "sweep/spec.hpp"
 
 namespace softdeca::cli {
 namespace {
@@ -69,63 +68,20 @@ double median(std::vector<double> v) {
 struct SolveArgs {
   std::string out, cache, configs = "shapes:auto,rest:cg-gamg", material = fem::MaterialParams{}.model;
   int level = 4, layers = 2, repeat = 1, expressions = 20;
-  std::string live_link = "/work/shared/data/external/MySlate_3_Jason_Millers_iPhone.csv";
+  std::string live_link = fem::default_live_link_take();
 };
 SolveArgs& solve_args() {
   static SolveArgs a;
   return a;
 }
 
-struct Expression {
-  std::string name, weights;  // weights as "name=value, ..." (lhm::parse_weights)
-  std::array<double, 52> w{};
-};
+using Expression = fem::NamedExpression;
 
-/// The fixed set: 11 single shapes (mouth, brow, eye, cheek, nose, jaw), 8 combinations (the
-/// demo frame, the jaw wide open with a smile, all 52 at 0.3, ...) and one Live Link Face frame
-/// (the frame of `csv` with the largest weight sum; skipped with a note when the file is absent).
+/// The documented set of fem/expression_set.hpp; its notes (the Live Link frame) into `notes`.
 std::vector<Expression> bench_expressions(const std::string& csv, Json& notes) {
-  const std::vector<std::pair<std::string, std::string>> fixed = {
-      {"smile_left", "mouthSmileLeft=1"},
-      {"jaw_half", "jawOpen=0.5"},
-      {"jaw_wide", "jawOpen=1"},
-      {"brow_inner_up", "browInnerUp=1"},
-      {"blink_left", "eyeBlinkLeft=1"},
-      {"cheek_puff", "cheekPuff=1"},
-      {"funnel", "mouthFunnel=1"},
-      {"pucker", "mouthPucker=1"},
-      {"frown_left", "mouthFrownLeft=1"},
-      {"sneer_left", "noseSneerLeft=1"},
-      {"jaw_left", "jawLeft=0.5"},
-      {"smile_both", "mouthSmileLeft=1, mouthSmileRight=1"},
-      {"demo", "jawOpen=0.5, mouthSmileLeft=1, mouthSmileRight=1"},
-      {"jaw_wide_smile", "jawOpen=1, mouthSmileLeft=1, mouthSmileRight=1"},
-      {"brow_squint", "browDownLeft=1, browDownRight=1, eyeSquintLeft=1, eyeSquintRight=1"},
-      {"press_roll", "mouthPressLeft=1, mouthPressRight=1, mouthRollLower=0.5"},
-      {"jaw_forward_close", "jawForward=0.5, mouthClose=0.3"},
-      {"stretch_dimple", "mouthStretchLeft=0.7, mouthStretchRight=0.7, mouthDimpleLeft=0.5, mouthDimpleRight=0.5"},
-      {"speech_o", "jawOpen=0.3, mouthFunnel=0.6, mouthPucker=0.4, mouthLowerDownLeft=0.3, mouthLowerDownRight=0.3"},
-  };
-  std::vector<Expression> out;
-  for (const auto& [name, text] : fixed) out.push_back({name, text, lhm::parse_weights(text, "bench expression " + name)});
-  if (std::filesystem::exists(csv)) {
-    const auto frames = sweep::read_live_link_csv(csv, 1, 0);
-    std::size_t best = 0;
-    double best_sum = -1.0;
-    for (std::size_t f = 0; f < frames.size(); ++f) {
-      double sum = 0.0;
-      for (double x : frames[f].weights) sum += x;
-      if (sum > best_sum) best_sum = sum, best = f;
-    }
-    if (!frames.empty()) {
-      Expression e{"live_link", frames[best].name, frames[best].weights};
-      out.push_back(e);
-      notes.push_back("live_link: " + frames[best].name + " (the frame with the largest weight sum, " +
-                      fmt("%.2f", best_sum) + ")");
-    }
-  } else {
-    notes.push_back("live_link skipped: " + csv + " not found");
-  }
+  std::vector<std::string> lines;
+  std::vector<Expression> out = fem::expression_set(csv, lines);
+  for (const std::string& l : lines) notes.push_back(l);
   return out;
 }
 
@@ -154,31 +110,8 @@ std::vector<Config> parse_configs(const std::string& text) {
   return out;
 }
 
-/// The template at the bench's resolution: CACHE/model.h5 when it matches, else built (and
-/// written there); the activation cache follows it.
-lhm::HeadModel bench_head(const SolveArgs& a) {
-  if (!a.cache.empty() && std::filesystem::exists(std::filesystem::path(a.cache) / "model.h5")) {
-    try {
-      lhm::HeadModel m = lhm::load_model(a.cache);
-      if (m.level == a.level && m.tets.layers_per_tissue == a.layers) {
-        fem::set_activation_cache_file(std::filesystem::path(a.cache) / "activation.h5");
-        return m;
-      }
-    } catch (const InputError& e) {
-      log::warn("bench: cache %s not usable (%s): rebuilding", a.cache.c_str(), e.what());
-    }
-  }
-  lhm::TemplateOptions opt;
-  opt.level = a.level;
-  opt.layers = a.layers;
-  log::info("bench: building the template (level %d, %d layers)", a.level, a.layers);
-  lhm::HeadModel m = lhm::build_template(opt);
-  if (!a.cache.empty()) {
-    lhm::replace_model(m, a.cache);
-    fem::set_activation_cache_file(std::filesystem::path(a.cache) / "activation.h5");
-  }
-  return m;
-}
+/// The template at the bench's resolution (fem/template_cache.hpp).
+lhm::HeadModel bench_head(const SolveArgs& a) { return fem::cached_template(a.level, a.layers, a.cache, "bench"); }
 
 int run_solve(CLI::App* sub) {
   const SolveArgs& a = solve_args();

@@ -4,9 +4,15 @@
 //   stability  the hard cases of fem/stability.hpp (docs/stability.md) on the template at
 //              --level / --layers: per case status, Newton iterations, cutbacks, min det F,
 //              inverted tets, energy check, time.
+//   accuracy   fem/accuracy_study.hpp (docs/accuracy-cost.md): the skin error of FEM settings,
+//              the linear rig and trained networks against the finest FEM, against wall ms per
+//              frame; also accuracy.csv, accuracy.md and accuracy.png (jobs/plot_accuracy.py).
 #include <mpi.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -21,12 +27,17 @@
 #include "core/rank0.hpp"
 #include "core/summary.hpp"
 #include "core/timer.hpp"
-#include "fem/activation.hpp"
+#include "fem/accuracy_study.hpp"
+#include "fem/effects/face_regions.hpp"
 #include "fem/head_solver.hpp"
+#include "fem/nonlinear_solver.hpp"
 #include "fem/petsc_session.hpp"
 #include "fem/stability.hpp"
+#include "fem/template_cache.hpp"
 #include "lhm/model_folder.hpp"
 #include "lhm/pipeline.hpp"
+#include "softdeca/infer/rig.hpp"
+#include "train/metrics.hpp"
 
 namespace softdeca::cli {
 namespace {
@@ -52,31 +63,8 @@ StabilityArgs& stability_args() {
   return a;
 }
 
-/// The template at the study's resolution: from CACHE/model.h5 when it matches, else built (and
-/// written there). The activation cache follows it.
-lhm::HeadModel study_head(const StabilityArgs& a) {
-  lhm::TemplateOptions opt;
-  opt.level = a.level;
-  opt.layers = a.layers;
-  if (!a.cache.empty() && std::filesystem::exists(std::filesystem::path(a.cache) / "model.h5")) {
-    try {
-      lhm::HeadModel m = lhm::load_model(a.cache);
-      if (m.level == a.level && m.tets.layers_per_tissue == a.layers) {
-        fem::set_activation_cache_file(std::filesystem::path(a.cache) / "activation.h5");
-        return m;
-      }
-    } catch (const InputError& e) {
-      log::warn("study: cache %s not usable (%s): rebuilding", a.cache.c_str(), e.what());
-    }
-  }
-  log::info("study: building the template (level %d, %d layers)", a.level, a.layers);
-  lhm::HeadModel m = lhm::build_template(opt);
-  if (!a.cache.empty()) {
-    lhm::replace_model(m, a.cache);
-    fem::set_activation_cache_file(std::filesystem::path(a.cache) / "activation.h5");
-  }
-  return m;
-}
+/// The template at the study's resolution (fem/template_cache.hpp).
+lhm::HeadModel study_head(const StabilityArgs& a) { return fem::cached_template(a.level, a.layers, a.cache, "study"); }
 
 std::string fmt(const char* f, double v) {
   char b[64];
@@ -170,6 +158,336 @@ int run_stability(CLI::App* sub) {
   return ok_count == static_cast<int>(cases.size()) ? kExitOk : kExitFailure;
 }
 
+// ---- study accuracy -----------------------------------------------------------------------
+
+struct AccuracyArgs {
+  std::string out, cache, live_link = fem::default_live_link_take();
+  std::string reference = "5:2", resolutions = "3:1,3:2,4:1,4:2,5:1", base = "4:2";
+  std::string tolerances = "1e-3,1e-6,1e-9", solvers = "cg-gamg,mumps";
+  std::string frames = "smile_left,jaw_wide,brow_inner_up,demo,speech_o,live_link";
+  double reference_tolerance = 1e-9;
+  std::vector<std::string> models;
+  bool quick = false;
+};
+AccuracyArgs& accuracy_args() {
+  static AccuracyArgs a;
+  return a;
+}
+
+/// The --quick design (CI): level 2 and 3 against a level-4 reference, one layer, two frames.
+void apply_quick(CLI::App* sub, AccuracyArgs& a) {
+  auto unset = [&](const char* option) { return sub->count(option) == 0; };
+  if (unset("--reference")) a.reference = "4:1";
+  if (unset("--resolutions")) a.resolutions = "2:1,3:1";
+  if (unset("--base")) a.base = "3:1";
+  if (unset("--tolerances")) a.tolerances = "1e-3";
+  if (unset("--solvers")) a.solvers = "";
+  if (unset("--frames")) a.frames = "smile_left,brow_inner_up";
+}
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::string item;
+  for (char c : text + ",") {
+    if (c == ',') {
+      const auto b = item.find_first_not_of(' '), e = item.find_last_not_of(' ');
+      if (b != std::string::npos) out.push_back(item.substr(b, e - b + 1));
+      item.clear();
+    } else {
+      item += c;
+    }
+  }
+  return out;
+}
+
+/// "L:K" -> (level, layers), each in its scene key's range.
+std::pair<int, int> parse_resolution(const std::string& text, const std::string& option) {
+  const auto colon = text.find(':');
+  std::size_t used_l = 0, used_k = 0;
+  int level = 0, layers = 0;
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("no colon");
+    level = std::stoi(text.substr(0, colon), &used_l);
+    layers = std::stoi(text.substr(colon + 1), &used_k);
+  } catch (const std::exception&) {
+    throw InputError("", option, "got '" + text + "', expected LEVEL:LAYERS, e.g. 4:2");
+  }
+  if (used_l != colon || used_k != text.size() - colon - 1)
+    throw InputError("", option, "got '" + text + "', expected LEVEL:LAYERS, e.g. 4:2");
+  check_option(fem::scene_parameter("head", "level"), level, option + " level");
+  check_option(fem::scene_parameter("head", "layers"), layers, option + " layers");
+  return {level, layers};
+}
+
+/// A tolerance of the study: in [1e-12, 1e-1].
+double parse_tolerance(const std::string& text, const std::string& option) {
+  std::size_t used = 0;
+  double t = 0.0;
+  try {
+    t = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !(t >= 1e-12 && t <= 1e-1))
+    throw InputError("", option, "got '" + text + "', expected a tolerance in [1e-12, 1e-1]");
+  return t;
+}
+
+/// The design from the options; InputError (exit 2) for any value out of range, and for a grid
+/// resolution finer than the reference in level or layers.
+fem::AccuracyDesign accuracy_design(const AccuracyArgs& a) {
+  fem::AccuracyDesign d;
+  const auto ref = parse_resolution(a.reference, "--reference");
+  if (!(a.reference_tolerance >= 1e-12 && a.reference_tolerance <= 1e-1))
+    throw InputError("", "--reference-tolerance", "got " + fem::format_number(a.reference_tolerance) +
+                     ", expected a tolerance in [1e-12, 1e-1]");
+  d.reference = {ref.first, ref.second, a.reference_tolerance, "auto"};
+  d.resolutions.clear();
+  for (const std::string& r : split_list(a.resolutions)) d.resolutions.push_back(parse_resolution(r, "--resolutions"));
+  d.base = parse_resolution(a.base, "--base");
+  d.tolerances.clear();
+  for (const std::string& t : split_list(a.tolerances)) d.tolerances.push_back(parse_tolerance(t, "--tolerances"));
+  d.solvers.clear();
+  for (const std::string& s : split_list(a.solvers)) {
+    fem::check_linear_solver_name(s, "", "--solvers");
+    d.solvers.push_back(s);
+  }
+  auto finer_than_reference = [&](const std::pair<int, int>& r) { return r.first > ref.first || r.second > ref.second; };
+  for (const auto& r : d.resolutions)
+    if (finer_than_reference(r))
+      throw InputError("", "--resolutions", "L" + std::to_string(r.first) + "-K" + std::to_string(r.second) +
+                       " is finer than the reference " + a.reference + " (expected level and layers <= the reference's)");
+  if (finer_than_reference(d.base))
+    throw InputError("", "--base", "finer than the reference " + a.reference + " (expected level and layers <= the reference's)");
+  return d;
+}
+
+/// The frames named in `list` ("all": the whole set), in the set's order.
+std::vector<fem::NamedExpression> accuracy_frames(const AccuracyArgs& a, std::vector<std::string>& notes) {
+  const std::vector<fem::NamedExpression> set = fem::expression_set(a.live_link, notes);
+  const std::vector<std::string> names = split_list(a.frames);
+  if (names.empty()) throw InputError("", "--frames", "empty (expected names of the expression set, or all)");
+  if (names.size() == 1 && names[0] == "all") return set;
+  std::vector<fem::NamedExpression> out;
+  for (const std::string& n : names) {
+    auto it = std::find_if(set.begin(), set.end(), [&](const fem::NamedExpression& e) { return e.name == n; });
+    if (it == set.end()) {
+      std::string known;
+      for (const auto& e : set) known += (known.empty() ? "" : ", ") + e.name;
+      throw InputError("", "--frames", "unknown frame '" + n + "' (expected all or some of: " + known + ")");
+    }
+    out.push_back(*it);
+  }
+  return out;
+}
+
+/// A trained network (softdeca train's folder or model.sdm) as a point: the inference library's
+/// positions for each frame, on the template's identity (neutral + 52 deltas) and the default
+/// materials; ms = median of repeated evaluations (one core).
+fem::AccuracyPoint model_point(const std::string& arg, const lhm::HeadModel& head,
+                               const std::vector<fem::NamedExpression>& frames) {
+  namespace fs = std::filesystem;
+  const fs::path file = fs::is_directory(arg) ? fs::path(arg) / "model.sdm" : fs::path(arg);
+  const auto model = train::load_model(file.string());
+  const long long V = head.skin.V.rows();
+  if (static_cast<long long>(model->num_vertices()) != V)
+    throw InputError(file.string(), "num_vertices", std::to_string(model->num_vertices()) +
+                     " (expected the template skin's " + std::to_string(V) + ": a model of the template topology)");
+  softdeca::infer::Context ctx(model);
+  Eigen::VectorXf neutral(3 * V);
+  softdeca::infer::MatrixXfR deltas(52, 3 * V);
+  for (long long v = 0; v < V; ++v)
+    for (int c = 0; c < 3; ++c) {
+      neutral(3 * v + c) = static_cast<float>(head.skin.V(v, c));
+      for (int s = 0; s < 52; ++s) deltas(s, 3 * v + c) = static_cast<float>(head.blendshapes.deltas[s](v, c));
+    }
+  ctx.set_identity(neutral, deltas);
+  const fem::HeadMaterials m;
+  const std::vector<std::pair<std::string, double>> named = {
+      {"fat.youngs_kpa", m.fat.youngs_kpa},       {"fat.poisson", m.fat.poisson},
+      {"fat.density", m.fat.density},             {"muscle.youngs_kpa", m.muscle.youngs_kpa},
+      {"muscle.poisson", m.muscle.poisson},       {"muscle.density", m.muscle.density},
+      {"muscle_strength", m.muscle_strength},     {"fat_targeting", m.fat_targeting}};
+  std::vector<std::pair<std::string, double>> known;
+  for (const auto& p : named)
+    if (model->material_index(p.first) >= 0) known.push_back(p);
+  ctx.set_material(known);
+  fem::AccuracyPoint p;
+  p.label = "model:" + (fs::is_directory(arg) ? fs::path(arg).filename().string() : file.stem().string());
+  p.kind = "model";
+  p.factor = "network";
+  Json hyper = Json::array();
+  for (const auto& l : model->file().hyper) hyper.push_back(l.W.rows());
+  Json main = Json::array();
+  for (const auto& l : model->file().main) main.push_back(l.out);
+  p.settings = {{"model", file.string()}, {"K", model->num_corrections()}, {"hyper_widths", hyper},
+                {"main_widths", main}, {"theta", model->file().theta_size()}};
+  for (const fem::NamedExpression& e : frames) {
+    std::vector<float> w(e.w.begin(), e.w.end());
+    std::vector<double> ms;
+    const float* x = nullptr;
+    Timer all;
+    for (int k = 0; k < 200 && (k < 5 || all.seconds() < 0.5); ++k) {
+      Timer t;
+      x = ctx.evaluate(w);
+      ms.push_back(1e3 * t.seconds());
+    }
+    std::sort(ms.begin(), ms.end());
+    p.ms.push_back(ms[ms.size() / 2]);
+    RowMatX3d skin(V, 3);
+    for (long long v = 0; v < V; ++v)
+      for (int c = 0; c < 3; ++c) skin(v, c) = x[3 * v + c];
+    p.skin.push_back(skin);
+    p.valid.push_back(skin.allFinite());
+  }
+  return p;
+}
+
+/// accuracy.png from accuracy.csv by jobs/plot_accuracy.py; "" when drawn, else why not.
+std::string plot_accuracy(const std::filesystem::path& dir, const std::string& title) {
+  const std::string python = "/usr/bin/python3", script = SOFTDECA_ACCURACY_PLOT_SCRIPT;
+  if (!std::filesystem::exists(python) || !std::filesystem::exists(script)) return "no /usr/bin/python3 or " + script;
+  std::string quoted_title;
+  for (char c : title) quoted_title += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  const std::string cmd = python + " '" + script + "' '" + (dir / "accuracy.csv").string() + "' '" +
+                          (dir / "accuracy.png").string() + "' '" + quoted_title + "'";
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0 || !std::filesystem::exists(dir / "accuracy.png"))
+    return "jobs/plot_accuracy.py failed (exit " + std::to_string(rc) + "; python3-matplotlib missing?)";
+  return "";
+}
+
+int run_accuracy(CLI::App* sub) {
+  AccuracyArgs& a = accuracy_args();
+  if (a.quick) apply_quick(sub, a);
+  const fem::AccuracyDesign design = accuracy_design(a);  // bad options: exit 2 before anything
+  for (const std::string& m : a.models)
+    if (!std::filesystem::exists(m)) throw InputError(m, "--model", "no such file or folder (expected a softdeca train folder or model.sdm)");
+  fem::PetscSession petsc(sub->remaining());
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  std::vector<std::string> notes;
+  std::vector<fem::NamedExpression> frames;
+  rank0_check(MPI_COMM_WORLD, [&] { frames = accuracy_frames(a, notes); });
+  if (rank != 0) frames = accuracy_frames(a, notes);
+  // Trained networks first: a model of another topology is bad input (exit 2, nothing written).
+  // The template's skin and rig do not depend on the resolution (checked against the FEM's below).
+  Timer total;
+  lhm::HeadModel rig_head;
+  std::vector<fem::AccuracyPoint> model_points;
+  if (!a.models.empty()) {
+    lhm::TemplateOptions opt;
+    opt.level = design.reference.level;
+    lhm::build_template_geometry(rig_head, opt);
+    lhm::build_template_blendshapes(rig_head);
+    for (const std::string& m : a.models) {
+      rank0_check(MPI_COMM_WORLD, [&] { model_points.push_back(model_point(m, rig_head, frames)); });
+      log::info("study accuracy: %s, %.3f ms per frame", m.c_str(), model_points.empty() ? 0.0 : model_points.back().ms[0]);
+    }
+  }
+  std::optional<StagedOutput> staged;
+  rank0_check(MPI_COMM_WORLD, [&] { staged.emplace(a.out); });
+  const std::vector<fem::FemSetting> settings = design.settings();
+  log::info("study accuracy: %zu FEM settings x %zu frames, reference %s, %d rank(s)", settings.size(), frames.size(),
+            design.reference.label().c_str(), size);
+
+  // ETA: a setting's solves cost about its tet count, 4^level * layers.
+  auto weight = [](const fem::FemSetting& s) { return std::pow(4.0, s.level) * s.layers; };
+  double weight_total = 0.0, weight_done = 0.0;
+  for (const auto& s : settings) weight_total += weight(s) * static_cast<double>(frames.size());
+  Timer solving;
+  const auto progress = [&](std::size_t done, std::size_t all, const fem::FemRun& run, std::size_t f) {
+    weight_done += weight(run.setting);
+    const double eta = solving.seconds() / weight_done * (weight_total - weight_done);
+    log::info("[setting %zu/%zu, frame %zu/%zu] %-22s %-14s %7.0f ms, %2d Newton (%s)%s; ETA %.0f s", done + 1, all, f + 1,
+              frames.size(), run.setting.label().c_str(), frames[f].name.c_str(), 1e3 * run.seconds.back(),
+              run.stats.back().newton_iterations, run.stats.back().start.c_str(), run.stats.back().valid ? "" : " INVALID", eta);
+  };
+  lhm::HeadModel head;
+  const std::vector<fem::FemRun> runs = fem::run_fem_settings(settings, frames, a.cache, MPI_COMM_WORLD, progress, &head);
+  const fem::FemRun& reference = runs.back();
+  std::vector<char> frame_used;
+  for (const auto& st : reference.stats) frame_used.push_back(st.valid);
+  const fem::FaceRegions regions = fem::face_regions(head);
+
+  std::vector<fem::AccuracyPoint> points = fem::fem_points(runs, design);
+  points.push_back(fem::linear_rig_point(head, frames));
+  if (!a.models.empty() && (rig_head.skin.V.rows() != head.skin.V.rows() ||
+                            (rig_head.skin.V - head.skin.V).cwiseAbs().maxCoeff() > 1e-6))
+    throw std::runtime_error("study accuracy: the template skin of the networks' rig differs from the FEM's");
+  for (auto& p : model_points) points.push_back(std::move(p));
+  std::vector<fem::PointErrors> errors;
+  std::vector<double> cost, error;
+  std::vector<char> exclude;
+  for (const auto& p : points) {
+    errors.push_back(fem::skin_errors(p.skin, reference.skin, frame_used, regions.skin));
+    cost.push_back(fem::ms_per_frame(p, frame_used));
+    error.push_back(errors.back().face.mean);
+    exclude.push_back(!p.candidate);
+  }
+  const std::vector<char> pareto = fem::pareto_front(cost, error, exclude);
+  const std::vector<fem::ConvergenceStep> convergence = fem::convergence_steps(runs, design, frame_used, regions.skin);
+  int used = 0;
+  for (char u : frame_used) used += u != 0;
+  const std::string title = "Accuracy against time: reference " + design.reference.label() + " (" +
+                            std::to_string(reference.tets) + " tets), " + std::to_string(used) + "/" +
+                            std::to_string(frames.size()) + " frames, " + std::to_string(size) + " rank(s)";
+  const fem::AccuracyTables tables = fem::accuracy_tables(points, errors, pareto, convergence, frames, frame_used, title);
+
+  Json summary;
+  summary["study"] = "accuracy";
+  summary["design"] = a.quick ? "quick" : "options";
+  summary["reference"] = design.reference.to_json();
+  summary["reference"]["label"] = design.reference.label();
+  summary["reference"]["tets"] = reference.tets;
+  summary["reference"]["dofs"] = reference.dofs;
+  summary["ranks"] = size;
+  summary["frames"] = Json::array();
+  for (std::size_t f = 0; f < frames.size(); ++f)
+    summary["frames"].push_back({{"name", frames[f].name}, {"group", fem::expression_group(frames[f].name)},
+                                 {"weights", frames[f].weights}, {"used", static_cast<bool>(frame_used[f])},
+                                 {"reference_start", reference.stats[f].start},
+                                 {"reference_newton_iterations", reference.stats[f].newton_iterations}});
+  summary["frames_used"] = used;
+  summary["face_regions"] = fem::face_region_names();
+  summary["face_vertices"] = [&] {
+    long long n = 0;
+    for (Eigen::Index v = 0; v < regions.skin.size(); ++v) {
+      const std::string& r = fem::face_region_names()[static_cast<std::size_t>(regions.skin(v))];
+      n += r != "neck" && r != "scalp";
+    }
+    return n;
+  }();
+  summary["notes"] = notes;
+  summary["points"] = tables.rows;
+  Json pf = Json::array(), conv = Json::array();
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (pareto[i]) pf.push_back({{"label", points[i].label}, {"ms_per_frame", cost[i]}, {"face_mean_mm", error[i]},
+                                 {"face_p95_mm", errors[i].face.p95}});
+  for (const auto& c : convergence)
+    conv.push_back({{"coarse", c.coarse}, {"fine", c.fine}, {"face", c.face.to_json()}});
+  summary["pareto_front"] = pf;
+  summary["convergence"] = conv;
+  summary["sequence"] = "not run: time steps matter with inertia, which the head FEM does not have yet";
+  int exit_code = used > 0 ? kExitOk : kExitFailure;
+  if (used == 0) summary["error"] = "the reference is not valid on any frame: nothing to compare";
+  if (rank == 0) {
+    std::ofstream(staged->path("accuracy.csv")) << tables.csv;
+    std::ofstream(staged->path("accuracy.md")) << tables.markdown;
+    const std::string why = plot_accuracy(staged->staging(), title);
+    summary["png"] = why.empty() ? Json("accuracy.png") : Json(nullptr);
+    if (!why.empty()) summary["png_skipped"] = why;
+    summary["wall_seconds"] = total.seconds();
+    write_json_atomic(staged->path("summary.json"), summary);
+    std::printf("%s", tables.markdown.c_str());
+    staged->commit();
+  }
+  log::info("study accuracy: %zu points, %d/%zu frames used, %.0f s (%s)", points.size(), used, frames.size(),
+            total.seconds(), a.out.c_str());
+  return exit_code;
+}
+
 const std::vector<Study>& studies() {
   static const std::vector<Study> list = {
       {"stability", "hard cases of the head FEM (fem/stability.hpp): status, Newton its, cutbacks, min det F, time",
@@ -186,6 +504,29 @@ const std::vector<Study>& studies() {
          s->allow_extras();
        },
        run_stability},
+      {"accuracy", "skin error against the finest FEM vs ms per frame: resolutions, tolerances, solvers, detail layer, rig, networks",
+       [](CLI::App* s) {
+         AccuracyArgs& a = accuracy_args();
+         s->add_option("--out", a.out, "output folder (summary.json, accuracy.csv, accuracy.md, accuracy.png)")->required();
+         s->add_option("--reference", a.reference, "LEVEL:LAYERS of the reference FEM (the finest)")->capture_default_str();
+         s->add_option("--reference-tolerance", a.reference_tolerance, "the reference's SNES/KSP tolerance, [1e-12, 1e-1]")
+             ->capture_default_str();
+         s->add_option("--resolutions", a.resolutions, "comma-separated LEVEL:LAYERS at the default tolerance and solver")
+             ->capture_default_str();
+         s->add_option("--base", a.base, "LEVEL:LAYERS of the tolerance and solver variants")->capture_default_str();
+         s->add_option("--tolerances", a.tolerances, "comma-separated SNES rtol = KSP rtol (atol 1e-2 of it) at --base")
+             ->capture_default_str();
+         s->add_option("--solvers", a.solvers, "comma-separated linear solver presets at --base besides auto")
+             ->capture_default_str();
+         s->add_option("--frames", a.frames, "frames of the expression set (fem/expression_set.hpp), or all")
+             ->capture_default_str();
+         s->add_option("--model", a.models, "a softdeca train folder (or model.sdm) of the template topology; repeatable");
+         s->add_option("--cache", a.cache, "folder for each resolution's template and activation (CACHE/L4-K2/...)");
+         s->add_option("--live-link", a.live_link, "Live Link Face CSV for the live_link frame")->capture_default_str();
+         s->add_flag("--quick", a.quick, "the CI set: L2-K1 and L3-K1 against L4-K1 at 1e-9, two frames");
+         s->allow_extras();
+       },
+       run_accuracy},
   };
   return list;
 }

@@ -1,6 +1,6 @@
 # Google Benchmark programs (not run by ctest): build with the rest, run by hand or from
 # scripts. Each writes its figures with --benchmark_out=FILE.json. Accuracy against time of the
-# head FEM (wrap level x layers): jobs/bench-accuracy.sh.
+# head FEM: softdeca study accuracy (docs/accuracy-cost.md).
 # softdeca_add_bench(NAME n SOURCES ... LIBS ...)
 function(softdeca_add_bench)
   cmake_parse_arguments(B "" "NAME" "SOURCES;LIBS" ${ARGN})

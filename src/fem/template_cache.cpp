@@ -1,0 +1,33 @@
+#include "fem/template_cache.hpp"
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "fem/activation.hpp"
+#include "lhm/model_folder.hpp"
+#include "lhm/pipeline.hpp"
+
+namespace softdeca::fem {
+
+lhm::HeadModel cached_template(int level, int layers, const std::filesystem::path& cache, const std::string& who) {
+  if (!cache.empty() && std::filesystem::exists(cache / "model.h5")) {
+    try {
+      lhm::HeadModel m = lhm::load_model(cache);
+      if (m.level == level && m.tets.layers_per_tissue == layers) {
+        set_activation_cache_file(cache / "activation.h5");
+        return m;
+      }
+    } catch (const InputError& e) {
+      log::warn("%s: cache %s not usable (%s): rebuilding", who.c_str(), cache.c_str(), e.what());
+    }
+  }
+  lhm::TemplateOptions opt;
+  opt.level = level;
+  opt.layers = layers;
+  log::info("%s: building the template (level %d, %d layers)", who.c_str(), level, layers);
+  lhm::HeadModel m = lhm::build_template(opt);
+  if (!cache.empty()) lhm::replace_model(m, cache);
+  set_activation_cache_file(cache.empty() ? std::filesystem::path() : cache / "activation.h5");
+  return m;
+}
+
+}  // namespace softdeca::fem
