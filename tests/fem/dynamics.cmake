@@ -1,7 +1,7 @@
 # Effect "inertia" (fem/time_integration, effects/inertia.cpp). This fragment is included before
 # example_scenes.cmake (fragments are globbed in order), so the checks of the example scenes
 # inputs/scenes/{dynamics,all-effects}.toml are set here.
-softdeca_add_test(NAME fem_inertia SOURCES test_inertia.cpp LIBS softdeca_fem LABELS unit verification)
+softdeca_add_test(NAME fem_inertia SOURCES test_inertia.cpp LIBS softdeca_fem softdeca_sweep LABELS unit verification)
 # dynamics.toml: the abrupt smile overshoots its static equilibrium and settles (level 3, one layer).
 softdeca_add_test(NAME fem_inertia_head SOURCES test_inertia_head.cpp LIBS softdeca_fem softdeca_lhm LABELS pipeline
   TIMEOUT 300)

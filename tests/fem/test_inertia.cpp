@@ -15,6 +15,7 @@
 #include "fem/nonlinear_solver.hpp"
 #include "fem/time_integration.hpp"
 #include "fem/units.hpp"
+#include "sweep/spec.hpp"
 #include "fem_test_util.hpp"
 
 using namespace softdeca;
@@ -272,6 +273,15 @@ TEST(InertiaSettings, ParsedAndCheckedOnParse) {
   EXPECT_THROW(parse("[inertia]\nframe_interval = 0\n", fx), InputError);
   EXPECT_THROW(parse("[inertia]\ntimestep = 0.01\n", fx), InputError);  // unknown key
   EXPECT_THROW(parse("[inertia]\nsubsteps = 2\n", {"elasticity"}), InputError);  // effect not listed
+  // A sweep samples independent expressions: no time steps to integrate.
+  const std::string spec = "name = \"t\"\neffects = [\"elasticity\", \"inertia\"]\n"
+                           "[identities]\ntemplate = true\n[[expressions]]\nkind = \"neutral\"\n";
+  try {
+    sweep::parse_spec_text(spec, "spec.toml");
+    ADD_FAILURE() << "a sweep spec with inertia was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("spec.toml: effects: 'inertia' needs a sequence"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(TimeIntegrator(TimeScheme::kBdf2, 0.0, 0.0), std::invalid_argument);
   EXPECT_THROW(TimeIntegrator(TimeScheme::kBdf2, 0.01, NAN), std::invalid_argument);
 }
