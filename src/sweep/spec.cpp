@@ -136,7 +136,7 @@ int shape_index(const Ctx& c, const std::string& key, const std::string& name) {
 void parse_identities(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   const std::string p = "identities";
   const toml::table* t = get_table(c, root, "", p, true);
-  check_keys(c, *t, p, {"template", "procedural", "files"});
+  check_keys(c, *t, p, {"template", "procedural", "files", "models"});
   if (get_bool(c, *t, p, "template", false)) {
     IdentitySpec id;
     id.kind = IdentitySpec::Kind::kTemplate;
@@ -169,8 +169,27 @@ void parse_identities(const Ctx& c, const toml::table& root, SweepSpec& spec) {
     id.key = Hasher().str("file").str(read_bytes(id.file, c.file, "identities.files")).value();
     spec.identities.push_back(id);
   }
+  // Model folders (softdeca template/fit/import): their own tets and rig, possibly in the rig's
+  // own topology, so they cannot share a results file (one skin topology) with the template's
+  // identities; whether several folders share one topology is checked when the layout is made.
+  const auto models = get_strings(c, *t, p, "models");
+  if (!models.empty() && !spec.identities.empty())
+    c.fail(join(p, "models"), "model folders cannot be mixed with template, procedural or files identities "
+                              "(a results file holds one skin topology; run them as separate sweeps)");
+  for (const auto& f : models) {
+    IdentitySpec id;
+    id.kind = IdentitySpec::Kind::kModel;
+    id.file = fs::path(f).is_absolute() ? fs::path(f) : c.dir / f;
+    if (!fs::is_regular_file(id.file / "model.h5"))
+      c.fail(join(p, "models"), "'" + id.file.string() + "' is not a model folder (expected a folder with model.h5 "
+                                "from softdeca template, fit or import)");
+    id.name = fs::path(id.file).lexically_normal().filename().string();
+    if (id.name.empty()) id.name = fs::path(id.file).lexically_normal().parent_path().filename().string();
+    id.key = Hasher().str("model").str(read_bytes(id.file / "model.h5", c.file, "identities.models")).value();
+    spec.identities.push_back(id);
+  }
   if (spec.identities.empty())
-    c.fail(p, "no identities (expected template = true, procedural = {count, seed} or files)");
+    c.fail(p, "no identities (expected template = true, procedural = {count, seed}, files or models)");
 }
 
 // ---- expressions ----
