@@ -1,9 +1,9 @@
 // The production SampleEvaluator: the layered head model of each identity (lhm) and its FEM
 // (fem::HeadSimulator on the rank group's communicator).
 //
-// Identity cache: an identity's head model (template, or the template fitted to its skin) and its
-// activation data (the 52 volumetric extensions' log-stretches) cost seconds to minutes to build
-// and are the same for every sample of that identity. With a cache folder, each identity is built
+// Identity cache: an identity's head model (template, the template fitted to its skin, or a model
+// folder's model as it is) and its activation data (the 52 volumetric extensions' log-stretches)
+// cost seconds to minutes to build and are the same for every sample of that identity. With a cache folder, each identity is built
 // once, into `CACHE/identity-<key>-L<level>-K<layers>-v<template version>/` (model.h5 and
 // activation.h5, each written to a temporary name and renamed), and every rank group loads it from
 // there. The model is always loaded from the file, also by the group that just built it, so a
@@ -58,6 +58,7 @@ class FemEvaluator final : public SampleEvaluator {
     // constructs its evaluator at once, not lazily in the first HeadSimulator (groups build
     // those at different times and would deadlock).
     fem::ensure_petsc_initialized();
+    if (uses_model_folders(spec)) return;  // identities.models: the folders hold everything
     lhm::TemplateOptions options;
     options.level = spec.level;
     options.layers = spec.layers;
@@ -67,8 +68,9 @@ class FemEvaluator final : public SampleEvaluator {
 
   ResultsLayout layout() override {
     ResultsLayout l;
-    l.num_vertices = template_.skin.num_vertices();
-    l.faces = template_.skin.F;
+    const TriMesh skin = uses_model_folders(spec_) ? common_model_skin() : template_.skin;
+    l.num_vertices = skin.num_vertices();
+    l.faces = skin.F;
     l.blendshape_names.assign(lhm::arkit_names().begin(), lhm::arkit_names().end());
     l.template_version = lhm::kTemplateVersion;
     l.evaluator = "fem";
@@ -139,9 +141,31 @@ class FemEvaluator final : public SampleEvaluator {
         return coeffs.at(id.index);
       }
       case IdentitySpec::Kind::kFile:
+      case IdentitySpec::Kind::kModel:
         return {};
     }
     return {};
+  }
+
+  static bool uses_model_folders(const SweepSpec& spec) {
+    return !spec.identities.empty() && spec.identities.front().kind == IdentitySpec::Kind::kModel;
+  }
+
+  /// The skin of the spec's model folders, which must all have the same topology (one results
+  /// file, one skin topology).
+  TriMesh common_model_skin() const {
+    TriMesh first;
+    for (const auto& id : spec_.identities) {
+      const lhm::HeadModel m = lhm::load_model(id.file);
+      if (first.num_vertices() == 0) {
+        first = m.skin;
+      } else if (m.skin.num_vertices() != first.num_vertices() || m.skin.F != first.F) {
+        throw InputError(id.file.string(), "skin", "topology differs from " + spec_.identities.front().file.string() +
+                                                       " (expected " + std::to_string(first.num_vertices()) +
+                                                       " vertices and the same faces: one results file holds one topology)");
+      }
+    }
+    return first;
   }
 
   /// The head model of `id`: the template, or the template fitted to the identity's skin.
@@ -158,6 +182,8 @@ class FemEvaluator final : public SampleEvaluator {
                                                          std::to_string(template_.skin.num_vertices()) + " vertices, same faces)");
         return lhm::fit_model(template_, skin, id.name);
       }
+      case IdentitySpec::Kind::kModel:
+        return lhm::load_model(id.file);
     }
     throw std::logic_error("unknown identity kind");
   }

@@ -17,14 +17,14 @@ namespace softdeca::sweep {
 
 /// One identity of the sweep.
 struct IdentitySpec {
-  enum class Kind { kTemplate, kProcedural, kFile };
+  enum class Kind { kTemplate, kProcedural, kFile, kModel };
   Kind kind = Kind::kTemplate;
-  std::string name;          ///< "template", "proc-<seed>-<i>", or the file's stem
+  std::string name;          ///< "template", "proc-<seed>-<i>", the file's stem or the model folder's name
   std::uint64_t seed = 0;    ///< procedural: the seed of sample_identities(seed, count)
   int count = 0;             ///< procedural: count passed to sample_identities
   int index = 0;             ///< procedural: which of the `count` coefficient vectors
-  std::filesystem::path file;  ///< file: skin in template topology (OBJ/PLY)
-  std::uint64_t key = 0;     ///< hash of the above (file: of its bytes)
+  std::filesystem::path file;  ///< file: skin in template topology (OBJ/PLY); model: the folder
+  std::uint64_t key = 0;     ///< hash of the above (file: of its bytes; model: of model.h5's bytes)
 };
 
 /// One expression frame: 52 ARKit weights (Apple's order, lhm::arkit_names()).

@@ -56,6 +56,14 @@ if(EXISTS ${_ict})
     --weights "jawOpen=0.5,mouthSmile_L=1" --out ${_imp_out}/ict_bs/smile.obj FRESH ${_imp_out}/ict_bs
     SUMMARY ${_imp_out}/ict_bs/summary.json SUMMARY_CHECKS "ok=true" "max_displacement_mm>10" LABELS pipeline)
   set_tests_properties(cli_import_ict_blendshapes PROPERTIES FIXTURES_REQUIRED import_ict)
+  # A sweep over the imported model folder (identities.models): rows in the rig's topology.
+  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/data/import_ict_sweep.toml.in ${CMAKE_CURRENT_BINARY_DIR}/import_ict_sweep.toml @ONLY)
+  softdeca_add_cli_test(NAME cli_import_ict_sweep ARGS sweep ${CMAKE_CURRENT_BINARY_DIR}/import_ict_sweep.toml
+    --out ${_imp_out}/ict_sweep/results.h5 --cache-dir none FRESH ${_imp_out}/ict_sweep
+    SUMMARY ${_imp_out}/ict_sweep/results.summary.json
+    SUMMARY_CHECKS "samples_total=3" "status.done=3" "status.failed=0" "evaluator=fem"
+    LABELS pipeline)
+  set_tests_properties(cli_import_ict_sweep PROPERTIES FIXTURES_REQUIRED import_ict)
 else()
   message(STATUS "cli_import_ict not registered: ${_ict} is absent")
 endif()

@@ -30,7 +30,7 @@ softdeca_add_test(NAME sweep_driver SOURCES test_driver.cpp LIBS softdeca_mpi so
 # Bad input through the real program: exit code 2, nothing written.
 set(_specs ${CMAKE_CURRENT_LIST_DIR}/specs)
 foreach(_bad unknown-key empty-range min-gt-max zero-count bad-poisson unknown-shape bad-kind bad-csv-column
-             fat-targeting zero-strength)
+             fat-targeting zero-strength models-mixed models-folder)
   sweep_cli_test(NAME sweep_bad_${_bad} ARGS sweep ${_specs}/bad-${_bad}.toml --out
     ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 EXIT 2 REGEX "(bad-${_bad}\\.toml|bad-column\\.csv): ([A-Za-z0-9_.]+(\\[[0-9]+\\][A-Za-z0-9_.]*)?|line [0-9]+, column [0-9]+): "
     NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.h5 ${CMAKE_CURRENT_BINARY_DIR}/bad-${_bad}.summary.json)
@@ -41,6 +41,8 @@ sweep_cli_test(NAME sweep_bad_slice ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/swee
   --out ${CMAKE_CURRENT_BINARY_DIR}/slice.h5 --slice 3/2 EXIT 2 REGEX "--slice: expected i/n"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/slice.h5 ${CMAKE_CURRENT_BINARY_DIR}/slice.summary.json)
 sweep_cli_test(NAME sweep_demo_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/demo.toml
+  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "--out: is a directory \\(expected")
+sweep_cli_test(NAME sweep_train_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/train.toml
   --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "--out: is a directory \\(expected")
 
 # Shell-level tests of the driver through the analytic program (and softdeca merge/sweep-status).
