@@ -41,7 +41,7 @@ const std::vector<Fixed>& fixed_expressions() {
 
 }  // namespace
 
-const char* default_live_link_take() { return "/work/shared/data/external/MySlate_3_Jason_Millers_iPhone.csv"; }
+const char* default_live_link_take() { return SOFTDECA_EXTERNAL_DATA_DIR "/MySlate_3_Jason_Millers_iPhone.csv"; }
 
 std::vector<NamedExpression> expression_set(const std::filesystem::path& take, std::vector<std::string>& notes) {
   std::vector<NamedExpression> out;

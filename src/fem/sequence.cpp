@@ -14,7 +14,7 @@
 namespace softdeca::fem {
 
 std::array<double, 52> parse_frame_weights(const toml::node& n, const std::string& file, const std::string& field) {
-  if (n.is_string()) return lhm::parse_weights(n.value<std::string>().value(), file + ": " + field);
+  if (n.is_string()) return lhm::parse_weights(n.value<std::string>().value(), file, field);
   if (!n.is_table()) throw InputError(file, field, "expected a string \"name=value, ...\" or a table {name = value}");
   std::string text;
   for (const auto& [k, v] : *n.as_table()) {
@@ -24,7 +24,7 @@ std::array<double, 52> parse_frame_weights(const toml::node& n, const std::strin
     std::snprintf(buf, sizeof buf, "=%.17g", v.value<double>().value());
     text += (text.empty() ? "" : ",") + std::string(k.str()) + buf;
   }
-  return lhm::parse_weights(text, file + ": " + field);
+  return lhm::parse_weights(text, file, field);
 }
 
 namespace {

@@ -92,7 +92,7 @@ std::string nearest_arkit_name(std::string_view name) {
   return arkit_names()[best];
 }
 
-std::array<double, 52> parse_weights(const std::string& text, const std::string& source) {
+std::array<double, 52> parse_weights(const std::string& text, const std::string& source, const std::string& field) {
   std::array<double, 52> w{};
   std::array<bool, 52> seen{};
   std::stringstream ss(text);
@@ -102,22 +102,22 @@ std::array<double, 52> parse_weights(const std::string& text, const std::string&
     if (item.empty()) continue;  // tolerate "a=1," and ", ,"
     const auto eq = item.find('=');
     if (eq == std::string::npos)
-      throw InputError(source, "weights", "entry '" + item + "' is not NAME=VALUE (e.g. jawOpen=0.6)");
+      throw InputError(source, field, "entry '" + item + "' is not NAME=VALUE (e.g. jawOpen=0.6)");
     const std::string name = trim(item.substr(0, eq));
     const std::string value = trim(item.substr(eq + 1));
     const int i = arkit_index(name);
     if (i < 0)
-      throw InputError(source, "weights", "unknown ARKit blendshape '" + name + "' (did you mean '" +
+      throw InputError(source, field, "unknown ARKit blendshape '" + name + "' (did you mean '" +
                                               nearest_arkit_name(name) + "'? expected one of the 52 ARKit names)");
-    if (seen[i]) throw InputError(source, "weights", "blendshape '" + arkit_names()[i] + "' given twice");
+    if (seen[i]) throw InputError(source, field, "blendshape '" + arkit_names()[i] + "' given twice");
     char* end = nullptr;
     const double x = value.empty() ? 0.0 : std::strtod(value.c_str(), &end);
     if (value.empty() || end != value.c_str() + value.size())
-      throw InputError(source, "weights", "weight of '" + name + "' is not a number: '" + value + "'");
+      throw InputError(source, field, "weight of '" + name + "' is not a number: '" + value + "'");
     if (!std::isfinite(x))
-      throw InputError(source, "weights", "weight of '" + name + "' is not finite: '" + value + "' (expected 0..1)");
+      throw InputError(source, field, "weight of '" + name + "' is not finite: '" + value + "' (expected 0..1)");
     if (x < 0.0 || x > 1.0)
-      throw InputError(source, "weights", "weight of '" + name + "' is " + value + " (expected 0..1)");
+      throw InputError(source, field, "weight of '" + name + "' is " + value + " (expected 0..1)");
     w[i] = x;
     seen[i] = true;
   }

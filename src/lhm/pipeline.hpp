@@ -76,9 +76,10 @@ const std::array<std::string, 52>& arkit_names();
 /// Index of a name in arkit_names(); accepts eyeBlinkLeft, eyeBlink_L and EyeBlinkLeft.
 /// Returns -1 if unknown.
 int arkit_index(std::string_view name);
-/// Parse "jawOpen=0.6,mouthSmileLeft=1" into 52 weights; InputError (file = `source`) on
-/// unknown names or weights outside 0..1.
-std::array<double, 52> parse_weights(const std::string& text, const std::string& source);
+/// Parse "jawOpen=0.6,mouthSmileLeft=1" into 52 weights; InputError (file = `source`, key =
+/// `field`) on unknown names or weights outside 0..1.
+std::array<double, 52> parse_weights(const std::string& text, const std::string& source,
+                                     const std::string& field = "weights");
 
 /// Procedural template blendshapes (fills model.blendshapes from skin, landmarks, jaw).
 void build_template_blendshapes(HeadModel& model);
