@@ -159,9 +159,10 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   if (sc.sequence && !head->contains("start")) sc.controls.start = SolveStart::kPrevious;  // frames follow each other
   // [skull]: how the skull wrap is constrained (fem/skull_constraints.hpp).
   if (const toml::table* s = get_table(t, "skull", file, "skull")) {
-    check_keys(*s, {"seam_band", "max_bone_distance"}, file, "skull.");
+    check_keys(*s, {"seam_band", "max_bone_distance", "lip_release"}, file, "skull.");
     sc.skull.seam_band = read(*s, "skull", "seam_band", sc.skull.seam_band);
     sc.skull.max_bone_distance = read(*s, "skull", "max_bone_distance", sc.skull.max_bone_distance);
+    sc.skull.lip_release = read(*s, "skull", "lip_release", sc.skull.lip_release);
   }
   return sc;
 }

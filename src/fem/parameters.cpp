@@ -192,6 +192,8 @@ const std::vector<Param>& scene_parameters() {
              "half width of the cranium/mandible seam blend (skull-wrap edge lengths; 0 hard seam)"),
         real("skull", "max_bone_distance", "mm", k.max_bone_distance, 0, false, kInf, true, "head",
              "wrap nodes farther from every skull vertex are freed (0 off)"),
+        real("skull", "lip_release", "mm", k.lip_release, 0, false, 100, false, "head",
+             "wrap nodes closer to the lip line (mouth corners through the stomion) are freed (0 off)"),
         // [sequence] of head scenes (fem/sequence.hpp).
         real("sequence", "fps", "1/s", 30, 0, true, 1000, false, "head",
              "frames per second (a take: default measured from its timecodes)"),

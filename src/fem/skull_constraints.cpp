@@ -15,6 +15,7 @@ Json SkullConstraints::to_json() const {
   Json j;
   j["edge_length_mm"] = edge_length;
   j["freed_nodes"] = freed_nodes;
+  j["lip_released_nodes"] = lip_released_nodes;
   j["blended_nodes"] = blended_nodes;
   j["fixed_nodes"] = (node_class.array() == lhm::kCraniumNode).count();
   j["jaw_nodes"] = (node_class.array() == lhm::kMandibleNode).count();
@@ -44,6 +45,33 @@ RowMatX3d rows_of(const RowMatX3d& X, const std::vector<int>& idx) {
   return out;
 }
 
+/// The lip line: the polyline mouth_corner_R -> stomion -> mouth_corner_L on the skin, the
+/// stomion being the midpoint of the upper_lip and lower_lip landmarks. Empty when the model
+/// lacks one of them.
+std::vector<Eigen::Vector3d> lip_line(const lhm::HeadModel& model) {
+  auto find = [&](const char* name) -> const lhm::Landmark* {
+    for (const lhm::Landmark& l : model.landmarks)
+      if (l.name == name && l.skin_vertex >= 0 && l.skin_vertex < model.skin.V.rows()) return &l;
+    return nullptr;
+  };
+  const lhm::Landmark *right = find("mouth_corner_R"), *left = find("mouth_corner_L"), *up = find("upper_lip"),
+                      *low = find("lower_lip");
+  if (!right || !left || !up || !low) return {};
+  auto at = [&](const lhm::Landmark* l) -> Eigen::Vector3d { return model.skin.V.row(l->skin_vertex).transpose(); };
+  return {at(right), 0.5 * (at(up) + at(low)), at(left)};
+}
+
+/// Distance from p to the polyline (segments between consecutive points).
+double polyline_distance(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& line) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k + 1 < line.size(); ++k) {
+    const Eigen::Vector3d ab = line[k + 1] - line[k];
+    const double t = std::clamp((p - line[k]).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+    best = std::min(best, (p - (line[k] + t * ab)).norm());
+  }
+  return best;
+}
+
 double smoothstep(double x) {
   x = std::clamp(x, 0.0, 1.0);
   return x * x * (3.0 - 2.0 * x);
@@ -57,6 +85,8 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
     throw InputError(source, "seam_band", "must be a finite number >= 0 (skull-wrap edge lengths)");
   if (!(o.max_bone_distance >= 0.0) || !std::isfinite(o.max_bone_distance))
     throw InputError(source, "max_bone_distance", "must be a finite number >= 0 (mm; 0 = off)");
+  if (!(o.lip_release >= 0.0) || !std::isfinite(o.lip_release))
+    throw InputError(source, "lip_release", "must be a finite number >= 0 (mm; 0 = off)");
   const RowMatX3d& X = model.tets.mesh.V;
   const Eigen::Index N = X.rows();
   SkullConstraints c;
@@ -68,15 +98,23 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
     if (c.node_class[n] == lhm::kCraniumNode) cranium.push_back(static_cast<int>(n));
     if (c.node_class[n] == lhm::kMandibleNode) mandible.push_back(static_cast<int>(n));
   }
-  // 2. wrap nodes not supported by bone become unknowns.
-  if (o.max_bone_distance > 0.0 && model.skull.V.rows()) {
+  // 2. wrap nodes not supported by bone and 3. the wrap under the lips become unknowns.
+  const std::vector<Eigen::Vector3d> lips = o.lip_release > 0.0 ? lip_line(model) : std::vector<Eigen::Vector3d>{};
+  if ((o.max_bone_distance > 0.0 && model.skull.V.rows()) || !lips.empty()) {
     std::vector<int> wrap = cranium;
     wrap.insert(wrap.end(), mandible.begin(), mandible.end());
-    const Eigen::VectorXd d = nearest_distance(rows_of(X, wrap), model.skull.V);
-    for (std::size_t k = 0; k < wrap.size(); ++k)
-      if (d[static_cast<Eigen::Index>(k)] > o.max_bone_distance) {
-        c.node_class[wrap[k]] = lhm::kFreeNode;
-        ++c.freed_nodes;
+    if (o.max_bone_distance > 0.0 && model.skull.V.rows()) {
+      const Eigen::VectorXd d = nearest_distance(rows_of(X, wrap), model.skull.V);
+      for (std::size_t k = 0; k < wrap.size(); ++k)
+        if (d[static_cast<Eigen::Index>(k)] > o.max_bone_distance) {
+          c.node_class[wrap[k]] = lhm::kFreeNode;
+          ++c.freed_nodes;
+        }
+    }
+    for (int n : wrap)
+      if (!lips.empty() && c.node_class[n] != lhm::kFreeNode && polyline_distance(X.row(n).transpose(), lips) < o.lip_release) {
+        c.node_class[n] = lhm::kFreeNode;
+        ++c.lip_released_nodes;
       }
     auto still = [&](const std::vector<int>& v, int cls) {
       std::vector<int> r;

@@ -12,6 +12,16 @@
 //      0 on the cranium far from it). The prescribed position is the jaw motion of weights t*s*w.
 //   2. unsupported nodes: skull-wrap nodes farther than max_bone_distance (mm) from every skull
 //      vertex (the wrap spanning the mouth gap, not on bone) become free nodes (kFreeNode).
+//   3. the lips' drum: skull-wrap nodes closer than lip_release (mm) to the lip line (the skin's
+//      mouth corners through the stomion, from the model's landmarks) become free nodes. The wrap
+//      there lies under the mouth slit and the vestibule, 0.5-3 mm below the lining of the lips,
+//      which slide over the teeth rather than being held by them; clamped, those nodes held the
+//      deep lip skin and the mouth corners still (mouthSmileLeft at L4-K2, FEM skin without the
+//      detail layer: 41 % of the rig's motion clamped, 64 % released with lip_release = 22;
+//      jawOpen 86 % -> 92 %). Off by default: with the skin detail layer the output smile gets
+//      worse (share 0.69 -> 0.65), since the isochoric muscle targets keep the FEM further from
+//      the (now larger) extension. Freed nodes (2, 3) leave the cranium/mandible sets before the
+//      seam blend of 1 is measured.
 #include <Eigen/Core>
 #include <array>
 
@@ -24,6 +34,7 @@ namespace softdeca::fem {
 struct SkullConstraintOptions {
   double seam_band = 6.0;          ///< half width of the seam blend, in skull-wrap edge lengths (>= 0; 0: hard seam; 4 until issue 9 inverted 6 tets at jawOpen = 1, L4-K2)
   double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
+  double lip_release = 0.0;        ///< mm; wrap nodes closer to the lip line are freed (0: off; 22 measured in docs/fem-head.md; needs the landmarks mouth_corner_L/R, upper_lip, lower_lip)
 };
 
 struct SkullConstraints {
@@ -31,11 +42,13 @@ struct SkullConstraints {
   Eigen::VectorXd jaw_fraction;  ///< #N share t in [0, 1] of the jaw motion (0 on free and fixed nodes)
   double edge_length = 0.0;      ///< mean skull-wrap edge length h (mm)
   int freed_nodes = 0;           ///< wrap nodes made free (far from bone)
+  int lip_released_nodes = 0;    ///< wrap nodes made free under the lips (lip_release)
   int blended_nodes = 0;         ///< wrap nodes with 0 < t < 1
   Json to_json() const;
 };
 
-/// Throws InputError(source, "seam_band" / "max_bone_distance") on negative or non-finite options.
+/// Throws InputError(source, "seam_band" / "max_bone_distance" / "lip_release") on negative or
+/// non-finite options.
 SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const SkullConstraintOptions& options = {},
                                          const std::string& source = "skull");
 

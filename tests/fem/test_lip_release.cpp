@@ -1,0 +1,127 @@
+// Skull constraints under the lips (fem/skull_constraints.hpp, step 3 "lip_release", off by
+// default), on the template at level 3 with one layer per tissue: the skull-wrap nodes near the
+// lip line and no others become free, bad values are input errors, a model without the lip
+// landmarks keeps its wrap, and freeing the drum under the mouth lets the harmonic extension of mouthSmileLeft
+// carry more of the rig's skin motion (the clamped drum held the deep lip skin still).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <limits>
+
+#include "core/error.hpp"
+#include "fem/activation.hpp"
+#include "fem/petsc_session.hpp"
+#include "fem/sample_api.hpp"
+#include "fem/skull_constraints.hpp"
+#include "lhm/pipeline.hpp"
+
+using namespace softdeca;
+using namespace softdeca::fem;
+
+namespace {
+
+constexpr double kRelease = 22.0;  // mm, the value measured in docs/fem-head.md
+
+const lhm::HeadModel& small_template() {
+  static const lhm::HeadModel model = [] {
+    lhm::TemplateOptions o;
+    o.level = 3;
+    o.layers = 1;
+    return lhm::build_template(o);
+  }();
+  return model;
+}
+
+Eigen::Vector3d landmark(const lhm::HeadModel& m, const std::string& name) {
+  for (const lhm::Landmark& l : m.landmarks)
+    if (l.name == name) return m.skin.V.row(l.skin_vertex).transpose();
+  ADD_FAILURE() << "no landmark " << name;
+  return Eigen::Vector3d::Zero();
+}
+
+/// Distance to the lip line mouth_corner_R -> stomion -> mouth_corner_L (written out here again,
+/// independently of skull_constraints.cpp).
+double lip_distance(const lhm::HeadModel& m, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d R = landmark(m, "mouth_corner_R"), L = landmark(m, "mouth_corner_L");
+  const Eigen::Vector3d S = 0.5 * (landmark(m, "upper_lip") + landmark(m, "lower_lip"));
+  auto segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    return (p - (a + t * (b - a))).norm();
+  };
+  return std::min(segment(R, S), segment(S, L));
+}
+
+/// Share of the smile's skin motion that the extension carries through the embedding (B u).
+double extension_share(const lhm::HeadModel& m, const SkullConstraints& c) {
+  const int smile = lhm::arkit_index("mouthSmileLeft");
+  const RowMatX3d& D = m.blendshapes.deltas[smile];
+  const RowMatX3d zero = RowMatX3d::Zero(m.tets.mesh.V.rows(), 3);
+  const RowMatX3d u = extend_skin_displacements(m, {D}, {zero}, {}, &c)[0];
+  RowMatX3d embedded(m.skin.V.rows(), 3);
+  for (Eigen::Index s = 0; s < embedded.rows(); ++s) {
+    embedded.row(s).setZero();
+    for (int k = 0; k < 4; ++k)
+      embedded.row(s) += m.embedding.bary(s, k) * (m.tets.mesh.V.row(m.tets.mesh.T(m.embedding.tet[s], k)) +
+                                                   u.row(m.tets.mesh.T(m.embedding.tet[s], k)));
+  }
+  return rig_share(m.skin.V, embedded, m.skin.V + D);
+}
+
+}  // namespace
+
+TEST(LipRelease, FreesTheSkullWrapNearTheLipLineAndNothingElse) {
+  const lhm::HeadModel& m = small_template();
+  SkullConstraintOptions on;
+  on.lip_release = kRelease;
+  const SkullConstraints clamped = build_skull_constraints(m);  // default: off
+  const SkullConstraints released = build_skull_constraints(m, on);
+  const double r = kRelease;
+  EXPECT_EQ(clamped.lip_released_nodes, 0);
+  int near = 0, freed = 0;
+  for (Eigen::Index n = 0; n < m.tets.mesh.V.rows(); ++n) {
+    if (m.tets.node_class[n] == lhm::kFreeNode) {
+      EXPECT_EQ(released.node_class[n], lhm::kFreeNode);
+      continue;
+    }
+    const bool is_near = lip_distance(m, m.tets.mesh.V.row(n).transpose()) < r;
+    near += is_near;
+    EXPECT_NE(clamped.node_class[n], lhm::kFreeNode) << "node " << n;
+    EXPECT_EQ(released.node_class[n] == lhm::kFreeNode, is_near) << "node " << n;
+    if (released.node_class[n] == lhm::kFreeNode) {
+      ++freed;
+      EXPECT_EQ(released.jaw_fraction[n], 0.0);
+    }
+  }
+  EXPECT_GT(near, 3);
+  EXPECT_EQ(freed, near);
+  EXPECT_EQ(released.lip_released_nodes, near);
+  EXPECT_EQ(released.to_json()["lip_released_nodes"].get<int>(), near);
+}
+
+TEST(LipRelease, BadValuesAreInputErrorsAndNoLandmarksNoRelease) {
+  const lhm::HeadModel& m = small_template();
+  for (double bad : {-1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    SkullConstraintOptions o;
+    o.lip_release = bad;
+    EXPECT_THROW(build_skull_constraints(m, o, "scene.toml"), InputError) << bad;
+  }
+  lhm::HeadModel no_lips = m;
+  no_lips.landmarks.erase(std::remove_if(no_lips.landmarks.begin(), no_lips.landmarks.end(),
+                                         [](const lhm::Landmark& l) { return l.name == "upper_lip"; }),
+                          no_lips.landmarks.end());
+  SkullConstraintOptions on;
+  on.lip_release = kRelease;
+  EXPECT_GT(build_skull_constraints(m, on).lip_released_nodes, 0);
+  EXPECT_EQ(build_skull_constraints(no_lips, on).lip_released_nodes, 0);
+}
+
+TEST(LipRelease, RaisesTheShareOfTheSmileTheExtensionCarries) {
+  PetscSession petsc;
+  const lhm::HeadModel& m = small_template();
+  SkullConstraintOptions on;
+  on.lip_release = kRelease;
+  const double clamped = extension_share(m, build_skull_constraints(m));
+  const double released = extension_share(m, build_skull_constraints(m, on));
+  std::printf("mouthSmileLeft extension share at L3-K1: clamped drum %.3f, released %.3f\n", clamped, released);
+  EXPECT_GT(released, clamped + 0.05);
+}
