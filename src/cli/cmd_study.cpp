@@ -103,16 +103,16 @@ int run_stability(CLI::App* sub) {
   rank0_check(MPI_COMM_WORLD, [&] { staged.emplace(a.out); });  // bad --out: exit 2 on every rank, before any work
   Timer total;
   const lhm::HeadModel model = study_head(a);
-  fem::HeadSolver solver(model, {"elasticity", "muscles", "jaw"}, MPI_COMM_WORLD, "study stability");
+  fem::StabilitySolvers solvers(model, MPI_COMM_WORLD, "study stability");  // one per effect list
   const auto cases = a.quick ? fem::quick_stability_cases() : fem::stability_cases();
-  log::info("study stability: %zu cases, level %d, %d layers, %d tets, %d rank(s); solver built in %.1f s",
-            cases.size(), a.level, a.layers, model.tets.mesh.num_tets(), size, solver.build_seconds());
+  log::info("study stability: %zu cases, level %d, %d layers, %d tets, %d rank(s)", cases.size(), a.level, a.layers,
+            model.tets.mesh.num_tets(), size);
   std::vector<fem::StabilityOutcome> rows;
   Json cases_json = Json::array();
   int ok_count = 0, valid_count = 0;
   Timer solving;
   for (std::size_t k = 0; k < cases.size(); ++k) {
-    const fem::StabilityOutcome o = fem::run_stability_case(solver, cases[k]);
+    const fem::StabilityOutcome o = fem::run_stability_case(solvers.for_case(cases[k]), cases[k]);
     std::string why;
     const bool ok = fem::stability_ok(o, &why);
     ok_count += ok;
@@ -138,7 +138,8 @@ int run_stability(CLI::App* sub) {
   summary["cases_ok"] = ok_count;
   summary["cases_valid"] = valid_count;
   summary["material"] = fem::MaterialParams{}.model;
-  summary["solver"] = solver.report();
+  summary["solver"] = solvers.report();
+  summary["solver_build_seconds"] = solvers.build_seconds();
   summary["one_vs_two_ranks"] = "not run by the study (tests/fem parallel tests check 1/2-rank agreement)";
   summary["cases"] = cases_json;
   summary["wall_seconds"] = total.seconds();

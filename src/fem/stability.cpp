@@ -1,8 +1,13 @@
 #include "fem/stability.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <stdexcept>
 
 #include "core/timer.hpp"
+#include "fem/activation.hpp"
+#include "fem/parameters.hpp"
 #include "fem/scene.hpp"
 #include "lhm/pipeline.hpp"
 
@@ -41,6 +46,89 @@ StabilityCase muscle_strength_10() {
   return material_case("muscle_strength_10", [](HeadMaterials& m) { m.muscle_strength = 10.0; });
 }
 
+const std::vector<std::string> kDefaultEffects{"elasticity", "muscles", "jaw"};
+
+std::vector<std::string> with_default(std::initializer_list<const char*> extra) {
+  std::vector<std::string> e = kDefaultEffects;
+  e.insert(e.end(), extra.begin(), extra.end());
+  return e;
+}
+
+// 5 g (mm/s^2) along axis (0 x, 1 y, 2 z) with sign; the reference is 1 g along -Y, so the load
+// is the change rho (g - g_ref) (effects/gravity.cpp): 4 g more sag upright, 5 g + 1 g sideways.
+std::array<double, 3> five_g(int axis, double sign) {
+  std::array<double, 3> a{0.0, 0.0, 0.0};
+  a[axis] = sign * 5.0 * 9810.0;
+  return a;
+}
+
+StabilityCase gravity_5g(int axis, double sign) {
+  const std::string name = std::string("gravity_5g_") + (sign > 0 ? "+" : "-") + "xyz"[axis];
+  StabilityCase c{name, "gravity", {}, {}, with_default({"gravity"})};
+  c.materials.gravity.acceleration = five_g(axis, sign);
+  return c;
+}
+
+// The left half (+X) without activation, smiling, 5 g along -Y (upright, 4 g more sag).
+StabilityCase paralysis_gravity() {
+  StabilityCase c{"paralysis_left_gravity_5g", "paralysis", {}, weights("mouthSmileLeft=1, mouthSmileRight=1"),
+                  with_default({"paralysis", "gravity"})};
+  c.materials.paralysis.side = "left";
+  c.materials.paralysis.level = 1.0;
+  c.materials.gravity.acceleration = five_g(1, -1.0);
+  return c;
+}
+
+StabilityCase fat_factor(double factor) {
+  StabilityCase c = material_case(factor > 1 ? "fat_volume_1.5" : "fat_volume_0.7", [](HeadMaterials&) {});
+  c.group = "weight";
+  c.effects = with_default({"weight-change"});
+  c.materials.weight_change.fat_volume_factor = factor;
+  return c;
+}
+
+// A jump from the neutral face to `to` as one implicit time step of h seconds.
+StabilityCase jump(const std::string& name, const std::string& to, const std::string& scheme, double h) {
+  StabilityCase c{name, "jump", {}, weights(to), with_default({"inertia"})};
+  c.materials.inertia.scheme = scheme;
+  c.materials.inertia.time_step = h;
+  return c;
+}
+
+// Every effect at once (inputs/scenes/all-effects.toml's settings): stiffer cheeks, softer lips,
+// 10 % more fat, the left side paralysed, lying on the back, a 50 ms bdf2 jump to the demo.
+StabilityCase all_effects() {
+  StabilityCase c{"all_effects_jump_50ms", "effects", {}, weights("jawOpen=0.5, mouthSmileLeft=1, mouthSmileRight=1"),
+                  with_default({"local-materials", "weight-change", "paralysis", "gravity", "inertia"})};
+  c.materials.local_materials.youngs_factor = {{"cheek_left", 2.0}, {"cheek_right", 2.0}, {"lips", 0.5}};
+  c.materials.weight_change.fat_volume_factor = 1.1;
+  c.materials.paralysis.side = "left";
+  c.materials.gravity.acceleration = {0.0, 0.0, -9810.0};
+  c.materials.inertia.scheme = "bdf2";
+  c.materials.inertia.damping = 30.0;
+  c.materials.inertia.time_step = 0.05;
+  return c;
+}
+
+// The demo expression on the model fitted to the identity `sigma` sigma along `mode`.
+StabilityCase identity(const std::string& mode, double sigma) {
+  StabilityCase c = material_case("identity_" + mode + (sigma > 0 ? "_+3" : "_-3"), [](HeadMaterials&) {});
+  c.group = "identity";
+  c.identity_mode = mode;
+  c.identity_sigma = sigma;
+  return c;
+}
+
+std::string identity_key(const StabilityCase& c) {
+  return c.identity_mode.empty() ? "" : c.identity_mode + (c.identity_sigma >= 0 ? "+" : "") + format_number(c.identity_sigma);
+}
+
+bool has_effect(const StabilityCase& c, const std::string& name) {
+  for (const std::string& e : c.effects)
+    if (e == name) return true;
+  return false;
+}
+
 }  // namespace
 
 std::vector<StabilityCase> stability_cases() {
@@ -58,11 +146,83 @@ std::vector<StabilityCase> stability_cases() {
   out.push_back(fat_softer());
   out.push_back(material_case("fat_1000x_stiffer", [](HeadMaterials& m) { m.fat.youngs_kpa = 1000.0 * m.muscle.youngs_kpa; }));
   out.push_back(muscle_strength_10());
+  for (int axis = 0; axis < 3; ++axis)
+    for (double sign : {1.0, -1.0}) out.push_back(gravity_5g(axis, sign));
+  out.push_back(paralysis_gravity());
+  out.push_back(fat_factor(1.5));
+  out.push_back(fat_factor(0.7));
+  out.push_back(jump("jump_smile_bdf2_50ms", "mouthSmileLeft=1, mouthSmileRight=1", "bdf2", 0.05));
+  out.push_back(jump("jump_jaw_open_newmark_50ms", "jawOpen=1", "newmark", 0.05));
+  StabilityCase all = jump("jump_all_52_euler_100ms", "", "euler", 0.1);
+  all.weights.fill(1.0);
+  out.push_back(all);
+  out.push_back(all_effects());
+  out.push_back(identity("head_width", 3.0));
+  out.push_back(identity("jaw_width", -3.0));
+  out.push_back(identity("soft_tissue_thickness", 3.0));
+  out.push_back(identity("soft_tissue_thickness", -3.0));
+  out.push_back(identity("chin_protrusion", -3.0));
   return out;
 }
 
 std::vector<StabilityCase> quick_stability_cases() {
-  return {all_52(), jaw_open_smile(), nu(0.49), nu(0.495), fat_softer(), muscle_strength_10()};
+  return {all_52(),     jaw_open_smile(),   nu(0.49),           nu(0.495),           fat_softer(),
+          muscle_strength_10(), gravity_5g(2, 1.0), paralysis_gravity(), all_effects()};
+}
+
+std::vector<std::string> case_effects(const StabilityCase& c) { return c.effects.empty() ? kDefaultEffects : c.effects; }
+
+StabilitySolvers::StabilitySolvers(const lhm::HeadModel& model, MPI_Comm comm, std::string source)
+    : model_(model), comm_(comm), source_(std::move(source)) {}
+
+StabilitySolvers::~StabilitySolvers() = default;
+
+HeadSolver& StabilitySolvers::for_case(const StabilityCase& c) {
+  const std::vector<std::string> effects = case_effects(c);
+  const std::string id = identity_key(c);
+  std::string key = id.empty() ? "" : id + ":";
+  for (std::size_t i = 0; i < effects.size(); ++i) key += (i ? "+" : "") + effects[i];
+  for (Entry& e : solvers_)
+    if (e.key == key) return *e.solver;
+  if (id.empty()) {
+    solvers_.push_back({key, std::make_unique<HeadSolver>(model_, effects, comm_, source_)});
+    return *solvers_.back().solver;
+  }
+  const lhm::HeadModel* model = nullptr;
+  for (const auto& [k, m] : identities_)
+    if (k == id) model = m.get();
+  if (!model) {
+    const auto& names = lhm::identity_mode_names();
+    const auto it = std::find(names.begin(), names.end(), c.identity_mode);
+    if (it == names.end()) throw std::invalid_argument("stability case " + c.name + ": unknown identity mode " + c.identity_mode);
+    Eigen::VectorXd coeffs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(names.size()));
+    coeffs[it - names.begin()] = c.identity_sigma;
+    identities_.emplace_back(id, std::make_unique<lhm::HeadModel>(lhm::fit_model(model_, lhm::identity_skin(model_, coeffs), id)));
+    model = identities_.back().second.get();
+  }
+  // The activation cache file is the template's: the identity's activation is computed here only.
+  const std::filesystem::path cache = activation_cache_file();
+  set_activation_cache_file({});
+  try {
+    solvers_.push_back({key, std::make_unique<HeadSolver>(*model, effects, comm_, source_)});
+  } catch (...) {
+    set_activation_cache_file(cache);
+    throw;
+  }
+  set_activation_cache_file(cache);
+  return *solvers_.back().solver;
+}
+
+Json StabilitySolvers::report() const {
+  Json j = Json::object();
+  for (const Entry& e : solvers_) j[e.key] = e.solver->report();
+  return j;
+}
+
+double StabilitySolvers::build_seconds() const {
+  double s = 0.0;
+  for (const Entry& e : solvers_) s += e.solver->build_seconds();
+  return s;
 }
 
 Json StabilityOutcome::to_json() const {
@@ -94,6 +254,13 @@ StabilityOutcome run_stability_case(HeadSolver& solver, const StabilityCase& c, 
   StabilityOutcome o;
   o.name = c.name;
   o.group = c.group;
+  std::string start_failure;
+  if (has_effect(c, "inertia")) {  // the state jumped from: a static first solve of a new sequence
+    solver.restart_sequence();
+    const SampleResult s = solver.solve(c.materials, c.start_weights, controls);
+    // An invalid first state is no history (effects/inertia.cpp): the jump would be static.
+    if (!s.stats.valid) start_failure = "static start not valid (" + s.stats.snes_reason + "): no time step";
+  }
   const SampleResult r = solver.solve(c.materials, c.weights, controls);
   o.seconds = timer.seconds();
   o.converged = r.stats.converged;
@@ -113,6 +280,11 @@ StabilityOutcome run_stability_case(HeadSolver& solver, const StabilityCase& c, 
   o.reason = r.stats.snes_reason;
   o.start = r.stats.start;
   if (!o.valid) o.reason += (o.reason.empty() ? "" : "; ") + invalid_reason(o.converged, o.finite, o.inverted_tets);
+  if (!start_failure.empty()) {  // judged as a failure: the case's time step did not run
+    o.converged = o.valid = false;
+    o.status = "failed";
+    o.reason = start_failure + (o.reason.empty() ? "" : "; ") + o.reason;
+  }
   const lhm::HeadModel& h = solver.head();
   o.rig_share = rig_share(h.skin.V, r.embedded, r.linear);
   const RowMatX3d X = solver.node_positions();

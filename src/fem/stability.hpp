@@ -3,13 +3,18 @@
 // default material. One list for the ctest label `stability` (the quick set, small resolution)
 // and `softdeca study stability` (the full set at any resolution).
 //
-// Each case is one solve of HeadSolver (materials + weights) from the rest state. Its outcome
-// is judged by one rule (stability_ok):
+// Each case is one solve of a HeadSolver built with the case's effect list (materials + weights)
+// from the rest state; with the effect "inertia" a two-step sequence: a static solve at
+// start_weights, then the jump to `weights` as one time step of materials.inertia.time_step (the
+// second is judged). Its outcome is judged by one rule (stability_ok):
 //   converged:  min det F > 0 (no inverted tet), every value finite, and the energy at the
 //               solution at most the energy of the rest state under the same loads (the solve
 //               went downhill);
 //   not converged: a graceful failure, i.e. valid = false with a non-empty reason.
+#include <mpi.h>
+
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -21,18 +26,60 @@ namespace softdeca::fem {
 
 struct StabilityCase {
   std::string name;   ///< e.g. "single_jawOpen", "all_52", "nu_0.495"
-  std::string group;  ///< "single", "jaw", "combination", "material"
+  std::string group;  ///< "single", "jaw", "combination", "material", "gravity", "paralysis", "weight", "jump", "effects"
   HeadMaterials materials;
   std::array<double, 52> weights{};
+  /// HeadSolver effects (effect_registry names); empty = the default elasticity, muscles, jaw.
+  std::vector<std::string> effects;
+  /// With "inertia": the weights of the static first solve of the sequence (the state jumped from).
+  std::array<double, 52> start_weights{};
+  /// Identity (group "identity"): the model fitted (lhm::fit_model) to the template's skin moved
+  /// `identity_sigma` sigma along mode `identity_mode` (lhm::identity_mode_names); "" = the template.
+  std::string identity_mode;
+  double identity_sigma = 0.0;
 };
+
+/// The case's effect list (the default when `effects` is empty).
+std::vector<std::string> case_effects(const StabilityCase& c);
 
 /// The full set: each of the 52 shapes alone at weight 1, jawOpen = 1, jawOpen = 1 with
 /// mouthSmileLeft/Right = 1, all 52 at 1, and on the demo expression (jawOpen 0.5 + smile L/R):
-/// nu 0.49 and 0.495, fat 1000x softer and 1000x stiffer than muscle, 10x muscle strength.
+/// nu 0.49 and 0.495, fat 1000x softer and 1000x stiffer than muscle, 10x muscle strength; the
+/// effects: 5 g gravity along +-X, +-Y, +-Z (neutral face), the left half paralysed under 5 g
+/// (smile), fat volume factors 1.5 and 0.7 (demo), jumps from neutral with inertia and large
+/// time steps (smile, bdf2 50 ms; jawOpen, newmark 50 ms; all 52, euler 100 ms), and every effect
+/// at once (local materials, weight change, paralysis, gravity, inertia; a 50 ms jump to the demo);
+/// identities at +-3 sigma (head width +3, jaw width -3, soft tissue thickness +3 and -3, chin
+/// protrusion -3; fitted models, demo expression).
 std::vector<StabilityCase> stability_cases();
 /// The quick set for CI: all 52 at 1, jawOpen = 1 with the smile, nu 0.49 and 0.495, fat 1000x
-/// softer than muscle, 10x muscle strength.
+/// softer than muscle, 10x muscle strength, 5 g gravity along +Z (face down), the paralysis under
+/// gravity, every effect at once.
 std::vector<StabilityCase> quick_stability_cases();
+
+/// One HeadSolver per distinct (identity, effect list) of the cases, built on first use: on
+/// `model` (the template), or on the identity's model fitted to it (built once per identity; its
+/// activation is not written to activation_cache_file(), which belongs to the template).
+class StabilitySolvers {
+ public:
+  StabilitySolvers(const lhm::HeadModel& model, MPI_Comm comm, std::string source = "stability");
+  ~StabilitySolvers();
+  HeadSolver& for_case(const StabilityCase& c);
+  /// {"EFFECTS joined by +": solver report, ...} and the summed build seconds.
+  Json report() const;
+  double build_seconds() const;
+
+ private:
+  const lhm::HeadModel& model_;
+  MPI_Comm comm_;
+  std::string source_;
+  std::vector<std::pair<std::string, std::unique_ptr<lhm::HeadModel>>> identities_;  // key: mode + sigma
+  struct Entry {
+    std::string key;  // identity key ("" = template) and effects joined by +
+    std::unique_ptr<HeadSolver> solver;
+  };
+  std::vector<Entry> solvers_;
+};
 
 struct StabilityOutcome {
   std::string name, group;
@@ -53,7 +100,9 @@ struct StabilityOutcome {
   Json to_json() const;
 };
 
-/// Solves `c` on `solver` and judges the state it ends in.
+/// Solves `c` on `solver` (built with case_effects(c)) and judges the state it ends in. With
+/// "inertia": restart_sequence, the static solve at start_weights, then the judged time step;
+/// `seconds` counts both, the iteration counts are the step's.
 StabilityOutcome run_stability_case(HeadSolver& solver, const StabilityCase& c, const SolveControls& controls = {});
 
 /// True when the outcome meets the rule above; `why` (if given) says what failed.

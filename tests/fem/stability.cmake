@@ -9,6 +9,6 @@ softdeca_add_cli_test(NAME cli_study_stability_bad_level
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_study_bad)
 softdeca_add_cli_test(NAME cli_study_stability_quick
   ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick --level 2 --layers 1 --quick
-  EXIT 0 REGEX "study stability: 6/6 ok" LABELS stability
+  EXIT 0 REGEX "study stability: 9/9 ok" LABELS stability
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick/summary.json
-  SUMMARY_CHECKS "study=stability" "cases_total=6" "cases_ok=6" "cases.0.name=all_52" "cases.0.newton_iterations>0")
+  SUMMARY_CHECKS "study=stability" "cases_total=9" "cases_ok=9" "cases.0.name=all_52" "cases.0.newton_iterations>0")

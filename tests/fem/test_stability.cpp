@@ -2,12 +2,15 @@
 // fem/stability.hpp on the template at level 3, one layer per tissue (the smallest template
 // with tets under the whole face), default material. Each case: converged with min det F > 0,
 // finite values and an energy below the rest state's, or a recorded graceful failure (status
-// and reason). The template and the solver (activation data included) are built once.
+// and reason). The template is built once, one solver per distinct effect list of the cases
+// (StabilitySolvers), the activation data once (a cache file in the test's folder).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
 #include <cstdio>
+#include <filesystem>
 
+#include "fem/activation.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/petsc_session.hpp"
 #include "fem/stability.hpp"
@@ -26,25 +29,26 @@ class Stability : public ::testing::TestWithParam<StabilityCase> {
     o.level = 3;
     o.layers = 1;
     model_ = new lhm::HeadModel(lhm::build_template(o));
-    solver_ = new HeadSolver(*model_, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+    set_activation_cache_file(std::filesystem::current_path() / "stability_activation.h5");
+    solvers_ = new StabilitySolvers(*model_, MPI_COMM_SELF);
   }
   static void TearDownTestSuite() {
-    delete solver_;
+    delete solvers_;
     delete model_;
     delete petsc_;
   }
   static PetscSession* petsc_;
   static lhm::HeadModel* model_;
-  static HeadSolver* solver_;
+  static StabilitySolvers* solvers_;
 };
 PetscSession* Stability::petsc_ = nullptr;
 lhm::HeadModel* Stability::model_ = nullptr;
-HeadSolver* Stability::solver_ = nullptr;
+StabilitySolvers* Stability::solvers_ = nullptr;
 
 }  // namespace
 
 TEST_P(Stability, ConvergesValidOrFailsGracefully) {
-  const StabilityOutcome o = run_stability_case(*solver_, GetParam());
+  const StabilityOutcome o = run_stability_case(solvers_->for_case(GetParam()), GetParam());
   std::printf("%-22s %-7s %3d Newton, %d load steps, %d cutbacks, min det F %.3g, %lld inverted, E %.4g -> %.4g, %.1f s %s\n",
               o.name.c_str(), o.status.c_str(), o.newton_iterations, o.load_steps, o.cutbacks, o.min_det_F,
               o.inverted_tets, o.energy_rest, o.energy_solution, o.seconds, o.reason.c_str());
@@ -57,7 +61,7 @@ TEST_P(Stability, ConvergesValidOrFailsGracefully) {
     EXPECT_EQ(o.inverted_tets, 0);
     EXPECT_TRUE(o.finite);
     EXPECT_LE(o.energy_solution, o.energy_rest);
-    EXPECT_GT(o.energy_rest, 0.0);  // every case loads the head: the rest state is not a minimum
+    EXPECT_LT(o.energy_solution, o.energy_rest);  // every case loads the head: the rest state is not a minimum
   } else {
     EXPECT_FALSE(o.valid);
     EXPECT_EQ(o.status, "failed");
