@@ -69,6 +69,7 @@ std::string Param::range_text() const {
 }
 
 std::string Param::default_text() const {
+  if (!derived_default.empty()) return derived_default;
   if (type == ParamType::kName) return default_name;
   if (type == ParamType::kFlag) return default_value != 0.0 ? "true" : "false";
   return format_number(default_value);
@@ -222,10 +223,11 @@ const std::vector<Param>& scene_parameters() {
         integer("inertia", "substeps", h.inertia.substeps, 1, 1000, "head",
                 "time steps per frame (h = frame interval / substeps; weights linear in between)"),
         real("inertia", "frame_interval", "s", h.inertia.frame_interval, 0, true, 10, false, "head",
-             "seconds between frames (default, 0: the sequence's frame times)"),
+             "seconds between frames (absent: the sequence's frame times)"),
     };
     for (Param& q : p)
       if (q.full_key() == "solver.min_step") q.hi_key = "initial_step";
+      else if (q.full_key() == "inertia.frame_interval") q.derived_default = "the sequence's frame times";
     return p;
   }();
   return table;

@@ -36,6 +36,9 @@ struct Param {
   double hi = std::numeric_limits<double>::infinity();
   bool lo_open = true, hi_open = true;  ///< infinite ends are always open (values must be finite)
   std::string hi_key;  ///< when set, the upper bound is this key's value (same table), inclusive
+  /// When set, an absent key is not default_value but derived from the input (e.g.
+  /// inertia.frame_interval: the sequence's frame times); default_text() returns this text.
+  std::string derived_default;
   std::string used_in; ///< which files read it, e.g. "mesh, head, sweep"
   std::string help;
 

@@ -23,6 +23,7 @@ void expect_default_inside(const fem::Param& p, const std::vector<fem::Param>& t
     EXPECT_NO_THROW(p.check_name(p.default_name, "", p.full_key())) << p.full_key();
     return;
   }
+  if (!p.derived_default.empty()) return;  // absent = derived from the input, no number to check
   double hi_value = p.hi;
   if (!p.hi_key.empty()) {
     bool found = false;
