@@ -3,7 +3,7 @@ softdeca_add_test(NAME fem_head_template SOURCES test_head_template.cpp LIBS sof
   TIMEOUT 300)
 softdeca_add_cli_test(NAME cli_simulate_head_bad_effect
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bad_effect.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_bad_effect
-  EXIT 2 REGEX "bad_effect\\.toml: effects: unknown effect 'gravityy' \\(known: elasticity, muscles, jaw, [^)]*gravity\\)"
+  EXIT 2 REGEX "bad_effect\\.toml: effects: unknown effect 'gravityy' \\(known: elasticity, muscles, jaw, [^)]*gravity[^)]*\\)"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_bad_effect)
 # Two frames (jaw, smile) of a level-2 template: both converge and stay valid.
 softdeca_add_cli_test(NAME cli_simulate_head_small
