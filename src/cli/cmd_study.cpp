@@ -105,6 +105,9 @@ int run_stability(CLI::App* sub) {
   const lhm::HeadModel model = study_head(a);
   fem::StabilitySolvers solvers(model, MPI_COMM_WORLD, "study stability");  // one per effect list
   const auto cases = a.quick ? fem::quick_stability_cases() : fem::stability_cases();
+  const std::string rig = fem::imported_rig_file();  // the full set's imported cases
+  const std::string imported = a.quick ? "not in the quick set" : rig.empty() ? "skipped: file absent" : rig;
+  if (!a.quick) log::info("study stability: imported rig: %s", imported.c_str());
   log::info("study stability: %zu cases, level %d, %d layers, %d tets, %d rank(s)", cases.size(), a.level, a.layers,
             model.tets.mesh.num_tets(), size);
   std::vector<fem::StabilityOutcome> rows;
@@ -140,6 +143,7 @@ int run_stability(CLI::App* sub) {
   summary["material"] = fem::MaterialParams{}.model;
   summary["solver"] = solvers.report();
   summary["solver_build_seconds"] = solvers.build_seconds();
+  summary["imported_rig"] = imported;
   summary["one_vs_two_ranks"] = "not run by the study (tests/fem parallel tests check 1/2-rank agreement)";
   summary["cases"] = cases_json;
   summary["wall_seconds"] = total.seconds();

@@ -7,8 +7,10 @@
 
 #include "core/timer.hpp"
 #include "fem/activation.hpp"
+#include "fem/expression_set.hpp"
 #include "fem/parameters.hpp"
 #include "fem/scene.hpp"
+#include "lhm/import.hpp"
 #include "lhm/pipeline.hpp"
 
 namespace softdeca::fem {
@@ -119,7 +121,17 @@ StabilityCase identity(const std::string& mode, double sigma) {
   return c;
 }
 
+StabilityCase imported(const std::string& rig, const std::string& name, const std::string& w) {
+  StabilityCase c{"imported_ict_" + name, "imported", {}, {}};
+  if (w == "all") c.weights.fill(1.0);
+  else c.weights = weights(w);
+  c.rig_file = rig;
+  return c;
+}
+
+// The model key: "" (template), the rig file, or the identity mode and sigma.
 std::string identity_key(const StabilityCase& c) {
+  if (!c.rig_file.empty()) return "import " + c.rig_file;
   return c.identity_mode.empty() ? "" : c.identity_mode + (c.identity_sigma >= 0 ? "+" : "") + format_number(c.identity_sigma);
 }
 
@@ -162,12 +174,23 @@ std::vector<StabilityCase> stability_cases() {
   out.push_back(identity("soft_tissue_thickness", 3.0));
   out.push_back(identity("soft_tissue_thickness", -3.0));
   out.push_back(identity("chin_protrusion", -3.0));
+  if (const std::string rig = imported_rig_file(); !rig.empty()) {
+    out.push_back(imported(rig, "jaw_open", "jawOpen=1"));
+    out.push_back(imported(rig, "demo", "jawOpen=0.5, mouthSmileLeft=1, mouthSmileRight=1"));
+    out.push_back(imported(rig, "all_52", "all"));
+  }
   return out;
 }
 
 std::vector<StabilityCase> quick_stability_cases() {
   return {all_52(),     jaw_open_smile(),   nu(0.49),           nu(0.495),           fat_softer(),
           muscle_strength_10(), gravity_5g(2, 1.0), paralysis_gravity(), all_effects()};
+}
+
+std::string imported_rig_file() {
+  const std::filesystem::path rig =
+      std::filesystem::path(default_live_link_take()).parent_path() / "ict_facekit_arkit53.glb";
+  return std::filesystem::exists(rig) ? rig.string() : std::string();
 }
 
 std::vector<std::string> case_effects(const StabilityCase& c) { return c.effects.empty() ? kDefaultEffects : c.effects; }
@@ -191,6 +214,13 @@ HeadSolver& StabilitySolvers::for_case(const StabilityCase& c) {
   const lhm::HeadModel* model = nullptr;
   for (const auto& [k, m] : identities_)
     if (k == id) model = m.get();
+  if (!model && !c.rig_file.empty()) {  // softdeca import's steps, automatic landmarks
+    const lhm::ImportOptions options;
+    const lhm::PreparedRig rig = lhm::prepare_rig(lhm::read_source_rig(c.rig_file), options);
+    Json report;
+    identities_.emplace_back(id, std::make_unique<lhm::HeadModel>(lhm::import_model(model_, rig, {}, options, "ict", &report)));
+    model = identities_.back().second.get();
+  }
   if (!model) {
     const auto& names = lhm::identity_mode_names();
     const auto it = std::find(names.begin(), names.end(), c.identity_mode);

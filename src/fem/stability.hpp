@@ -37,7 +37,14 @@ struct StabilityCase {
   /// `identity_sigma` sigma along mode `identity_mode` (lhm::identity_mode_names); "" = the template.
   std::string identity_mode;
   double identity_sigma = 0.0;
+  /// Imported rig (group "imported"): the model lhm::import_model builds from this rig file on
+  /// the template ("" = none); takes precedence over identity_mode.
+  std::string rig_file;
 };
+
+/// The real rig of the imported cases: ../shared/data/external/ict_facekit_arkit53.glb beside the
+/// source tree (the folder of expression_set.hpp's default take); "" when absent.
+std::string imported_rig_file();
 
 /// The case's effect list (the default when `effects` is empty).
 std::vector<std::string> case_effects(const StabilityCase& c);
@@ -50,16 +57,17 @@ std::vector<std::string> case_effects(const StabilityCase& c);
 /// time steps (smile, bdf2 50 ms; jawOpen, newmark 50 ms; all 52, euler 100 ms), and every effect
 /// at once (local materials, weight change, paralysis, gravity, inertia; a 50 ms jump to the demo);
 /// identities at +-3 sigma (head width +3, jaw width -3, soft tissue thickness +3 and -3, chin
-/// protrusion -3; fitted models, demo expression).
+/// protrusion -3; fitted models, demo expression); the imported ICT rig (imported_rig_file(), when
+/// present): jawOpen = 1, the demo, all 52 at 1.
 std::vector<StabilityCase> stability_cases();
 /// The quick set for CI: all 52 at 1, jawOpen = 1 with the smile, nu 0.49 and 0.495, fat 1000x
 /// softer than muscle, 10x muscle strength, 5 g gravity along +Z (face down), the paralysis under
 /// gravity, every effect at once.
 std::vector<StabilityCase> quick_stability_cases();
 
-/// One HeadSolver per distinct (identity, effect list) of the cases, built on first use: on
-/// `model` (the template), or on the identity's model fitted to it (built once per identity; its
-/// activation is not written to activation_cache_file(), which belongs to the template).
+/// One HeadSolver per distinct (model, effect list) of the cases, built on first use: on `model`
+/// (the template), on the identity's model fitted to it or the rig imported onto it (each built
+/// once; their activation is not written to activation_cache_file(), which is the template's).
 class StabilitySolvers {
  public:
   StabilitySolvers(const lhm::HeadModel& model, MPI_Comm comm, std::string source = "stability");
@@ -73,7 +81,7 @@ class StabilitySolvers {
   const lhm::HeadModel& model_;
   MPI_Comm comm_;
   std::string source_;
-  std::vector<std::pair<std::string, std::unique_ptr<lhm::HeadModel>>> identities_;  // key: mode + sigma
+  std::vector<std::pair<std::string, std::unique_ptr<lhm::HeadModel>>> identities_;  // key: mode + sigma, or the rig file
   struct Entry {
     std::string key;  // identity key ("" = template) and effects joined by +
     std::unique_ptr<HeadSolver> solver;
