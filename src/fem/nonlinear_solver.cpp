@@ -78,6 +78,15 @@ bool user_set(const char* name) {
   return set;
 }
 
+/// Newton steps of solve_from's first PSD-projected phase (0: the former retry, one projected solve
+/// from the start); -softdeca_psd_phase_its overrides it.
+int psd_phase_iterations() {
+  PetscInt n = 2;  // measured (docs/fem.md, "Warm start: projected Newton only while needed")
+  PetscBool set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetInt(nullptr, nullptr, "-softdeca_psd_phase_its", &n, &set));
+  return static_cast<int>(n);
+}
+
 }  // namespace
 
 void set_default_linear_solver_options() {
@@ -187,10 +196,11 @@ SNESHandle NonlinearSolver::make_snes(const char* type) const {
 
 void NonlinearSolver::reset() { SOFTDECA_PETSC(VecSet(u_, 0.0)); }
 
-bool NonlinearSolver::run_snes(SNESHandle& snes, const char* type, const SolveControls& c, SolveStats& stats) {
+bool NonlinearSolver::run_snes(SNESHandle& snes, const char* type, const SolveControls& c, SolveStats& stats,
+                               bool set_tolerances) {
   if (!snes) snes = make_snes(type);
   if (stats.ksp_pc.empty()) stats.ksp_pc = ksp_pc_text(snes);
-  if (!user_set("-snes_rtol") && !user_set("-snes_atol") && !user_set("-snes_max_it"))
+  if (set_tolerances && !user_set("-snes_rtol") && !user_set("-snes_atol") && !user_set("-snes_max_it"))
     SOFTDECA_PETSC(SNESSetTolerances(snes, abs_tol_, c.rtol, PETSC_DEFAULT, c.max_newton, 1000000));
   assembler_->apply_dirichlet(u_);
   const double assembly_before = assembler_->times().assembly;
@@ -370,14 +380,27 @@ SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadF
     return stats;
   }
   snes_ = make_snes(SNESNEWTONLS);
-  bool ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
   const bool projected = model_.project_psd;
-  if (!ok && !projected) {
-    log::info("warm start: %s; retrying with PSD-projected tangents", stats.snes_reason.c_str());
-    SOFTDECA_PETSC(VecCopy(u_start_, u_));
-    model_.project_psd = true;
+  const int psd_phase = psd_phase_iterations();
+  bool ok = false;
+  if (projected || psd_phase <= 0 || user_set("-snes_rtol") || user_set("-snes_atol") || user_set("-snes_max_it")) {
     ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
-    model_.project_psd = projected;
+    if (!ok && !projected) {
+      log::info("warm start: %s; retrying with PSD-projected tangents", stats.snes_reason.c_str());
+      SOFTDECA_PETSC(VecCopy(u_start_, u_));
+      model_.project_psd = true;
+      ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
+      model_.project_psd = projected;
+    }
+  } else {
+    ok = solve_phased(controls, psd_phase, stats);
+    if (!ok) {  // the former retry, from the start: what converged before the phases still does
+      log::info("warm start: %s; retrying from the start with PSD-projected tangents", stats.snes_reason.c_str());
+      SOFTDECA_PETSC(VecCopy(u_start_, u_));
+      model_.project_psd = true;
+      ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
+      model_.project_psd = projected;
+    }
   }
   snes_.reset();
   stats.converged = ok;
@@ -385,6 +408,58 @@ SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadF
   if (!ok) stats.start_note = "warm solve failed: " + stats.snes_reason;
   finish(stats, assembly0, total.seconds());
   return stats;
+}
+
+// Projected Newton only while needed. Exact Newton (quadratic near the solution) from the start;
+// where its tangent is indefinite (CG fails) or its line search stalls, `phase` Newton steps with
+// PSD-projected element tangents (always a descent direction, but only linear convergence: the
+// clamped negative curvature is missing from the model) from the last accepted iterate, then the
+// exact tangent again; each later projected phase twice as long. All phases share one stopping
+// test, that of a single solve: ||g|| < max(atol k L, rtol ||g(start)||), and one budget of
+// controls.max_newton iterations per tangent kind (exact, projected). Gives up when a projected
+// phase accepts no step (stalled) or both budgets are spent; solve_from then takes the former
+// retry (one projected solve from the start).
+bool NonlinearSolver::solve_phased(const SolveControls& c, int phase, SolveStats& stats) {
+  double g0 = NAN;
+  {
+    const VecHandle g = assembler_->create_vector();
+    if (assembler_->gradient(u_, g)) SOFTDECA_PETSC(VecNorm(g, NORM_2, &g0));
+  }
+  const double stop = std::isfinite(g0) ? std::max(abs_tol_, c.rtol * g0) : abs_tol_;
+  const bool projected = model_.project_psd;
+  int exact_left = c.max_newton, projected_left = c.max_newton;
+  bool use_projection = false;
+  bool ok = false;
+  const VecHandle last = assembler_->create_vector();
+  while (!ok) {
+    int& left = use_projection ? projected_left : exact_left;
+    if (left <= 0) {
+      if (exact_left <= 0 && projected_left <= 0) break;
+      use_projection = !use_projection;
+      continue;
+    }
+    const int budget = use_projection ? std::min(left, phase) : left;
+    SOFTDECA_PETSC(VecCopy(u_, last));
+    model_.project_psd = use_projection;
+    // rtol 0: the phase's first residual is not the solve's; stop is absolute for every phase.
+    SOFTDECA_PETSC(SNESSetTolerances(snes_, stop, 0.0, PETSC_DEFAULT, budget, 1000000));
+    ok = run_snes(snes_, SNESNEWTONLS, c, stats, /*set_tolerances=*/false);
+    model_.project_psd = projected;
+    left -= std::max(1, last_iterations_);
+    if (ok) break;
+    if (!snes_) snes_ = make_snes(SNESNEWTONLS);  // a PETSc error destroyed it
+    // u_ is SNES's last accepted iterate (its energy is not above the phase's start), unless the
+    // phase ended in a PETSc error: then go back to the phase's start.
+    if (stats.snes_reason.rfind("PETSC_ERROR", 0) == 0) SOFTDECA_PETSC(VecCopy(last, u_));
+    if (use_projection && last_iterations_ == 0) break;  // no projected step accepted: stalled
+    if (!use_projection)
+      log::info("warm start: %s after %d exact Newton steps; %d with PSD-projected tangents", stats.snes_reason.c_str(),
+                last_iterations_, std::min(projected_left, phase));
+    else
+      phase = std::min(2 * phase, c.max_newton);
+    use_projection = !use_projection;
+  }
+  return ok;
 }
 
 void NonlinearSolver::finish(SolveStats& stats, double assembly0, double seconds) {

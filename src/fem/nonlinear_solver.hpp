@@ -68,9 +68,11 @@ class NonlinearSolver {
   /// Warm start: one SNES solve at s = 1 (no continuation) from `start` (3#V displacement, model
   /// order; its constrained DOFs are replaced by load(1, model)'s prescribed values). The start
   /// must be admissible (finite energy, no inverted tet); otherwise nothing is solved,
-  /// stats.converged = false and stats.start_note says why. A failed newtonls is retried once
-  /// from the start with PSD-projected tangents (as a continuation step is). The same fresh-SNES
-  /// rule as solve(): the result depends only on the loads and `start`.
+  /// stats.converged = false and stats.start_note says why. Where exact Newton fails (indefinite
+  /// tangent, stalled line search) it takes a few PSD-projected Newton steps from its last iterate,
+  /// then the exact tangent again (solve_phased; -softdeca_psd_phase_its 0: the former retry, one
+  /// projected solve from the start). The same fresh-SNES rule as solve(): the result depends only
+  /// on the loads and `start`.
   SolveStats solve_from(const Eigen::VectorXd& start, const LoadFunction& load, const SolveControls& controls = {});
 
   /// Sets the displacement to zero (the rest state).
@@ -84,7 +86,11 @@ class NonlinearSolver {
  private:
   /// One SNESSolve from u_ with `snes` (made as `type` if empty; destroyed after a PETSc error).
   /// True if it converged.
-  bool run_snes(SNESHandle& snes, const char* type, const SolveControls& controls, SolveStats& stats);
+  bool run_snes(SNESHandle& snes, const char* type, const SolveControls& controls, SolveStats& stats,
+                bool set_tolerances = true);
+  /// solve_from's Newton from u_: exact tangents, PSD-projected phases of `phase` steps (doubled
+  /// each time) where the exact step fails (nonlinear_solver.cpp).
+  bool solve_phased(const SolveControls& controls, int phase, SolveStats& stats);
   void predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats);
   SNESHandle make_snes(const char* type) const;
   /// The end of every solve: residual, det F, inverted tets and validity of u_, times.
