@@ -269,6 +269,8 @@ Json StabilityOutcome::to_json() const {
           {"cutbacks", cutbacks},
           {"min_det_F", min_det_F},
           {"inverted_tets", inverted_tets},
+          {"worst_tet_centroid", worst_tet_centroid},
+          {"worst_tet_region", worst_tet_region},
           {"energy_rest", energy_rest},
           {"energy_solution", energy_solution},
           {"energy_decreased", energy_decreased},
@@ -301,7 +303,17 @@ StabilityOutcome run_stability_case(HeadSolver& solver, const StabilityCase& c, 
   solver.tet_fields(&det_F, &psi);
   o.inverted_tets = count_inverted(det_F);
   o.min_det_F = INFINITY;
-  for (double d : det_F) o.min_det_F = std::min(o.min_det_F, d);
+  std::size_t worst = 0;
+  for (std::size_t e = 0; e < det_F.size(); ++e)
+    if (det_F[e] < o.min_det_F) o.min_det_F = det_F[worst = e];
+  if (!det_F.empty()) {  // where it is: the rest centroid, to find the hard spot
+    const lhm::TetLayers& tets = solver.head().tets;
+    const auto e = static_cast<Eigen::Index>(worst);
+    for (int k = 0; k < 3; ++k)
+      o.worst_tet_centroid[k] = 0.25 * (tets.mesh.V(tets.mesh.T(e, 0), k) + tets.mesh.V(tets.mesh.T(e, 1), k) +
+                                        tets.mesh.V(tets.mesh.T(e, 2), k) + tets.mesh.V(tets.mesh.T(e, 3), k));
+    o.worst_tet_region = tets.region[e] == lhm::kFat ? "fat" : "muscle layer";
+  }
   const bool energies_finite = solver.energies(&o.energy_rest, &o.energy_solution);
   o.finite = r.skin.allFinite() && r.embedded.allFinite() && solver.node_positions().allFinite() && std::isfinite(o.min_det_F) && energies_finite;
   o.energy_decreased = energies_finite && o.energy_solution <= o.energy_rest;

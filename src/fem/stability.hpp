@@ -98,6 +98,9 @@ struct StabilityOutcome {
   int newton_iterations = 0, load_steps = 0, cutbacks = 0;
   double min_det_F = 0.0;
   long long inverted_tets = 0;
+  /// The tet of min det F: its rest centroid (mm, model axes) and region ("fat", "muscle layer").
+  std::array<double, 3> worst_tet_centroid{};
+  std::string worst_tet_region;
   double energy_rest = 0.0, energy_solution = 0.0;  ///< N mm, under the final loads
   bool energy_decreased = false;                    ///< energy_solution <= energy_rest, both finite
   double rig_share = 0.0;  ///< of the embedded FEM skin (no detail layer): what the tets carry
