@@ -312,7 +312,10 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
         SOFTDECA_PETSC(VecCopy(u_start_, u_));
       }
     }
-    bool ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
+    const bool phased = options.retry_with_psd_projection && !model_.project_psd && psd_phase_iterations() > 0 &&
+                        !user_set("-snes_rtol") && !user_set("-snes_atol") && !user_set("-snes_max_it");
+    bool ok = phased ? solve_phased(controls, psd_phase_iterations(), stats)
+                     : run_snes(snes_, SNESNEWTONLS, controls, stats);
     // Retries from the last converged state: (1) newtonls with PSD-projected element tangents
     // (an indefinite Hessian is the usual reason CG fails inside Newton under compression or
     // large rotation), (2) newtontr, also projected.
@@ -417,13 +420,16 @@ SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadF
 // exact tangent again; each later projected phase twice as long. All phases share one stopping
 // test, that of a single solve: ||g|| < max(atol k L, rtol ||g(start)||), and one budget of
 // controls.max_newton iterations per tangent kind (exact, projected). Gives up when a projected
-// phase accepts no step (stalled) or both budgets are spent; solve_from then takes the former
-// retry (one projected solve from the start).
+// phase accepts no step (stalled), a phase ends in a PETSc error, or both budgets are spent; the
+// caller then takes the former retries (a projected solve from the start, ...).
 bool NonlinearSolver::solve_phased(const SolveControls& c, int phase, SolveStats& stats) {
   double g0 = NAN;
   {
     const VecHandle g = assembler_->create_vector();
-    if (assembler_->gradient(u_, g)) SOFTDECA_PETSC(VecNorm(g, NORM_2, &g0));
+    try {
+      if (assembler_->gradient(u_, g)) SOFTDECA_PETSC(VecNorm(g, NORM_2, &g0));
+    } catch (const std::exception&) {  // the SNES callback meets it again and fails the step
+    }
   }
   const double stop = std::isfinite(g0) ? std::max(abs_tol_, c.rtol * g0) : abs_tol_;
   const bool projected = model_.project_psd;
@@ -431,6 +437,7 @@ bool NonlinearSolver::solve_phased(const SolveControls& c, int phase, SolveStats
   bool use_projection = false;
   bool ok = false;
   const VecHandle last = assembler_->create_vector();
+  const int iterations_before = stats.newton_iterations;
   while (!ok) {
     int& left = use_projection ? projected_left : exact_left;
     if (left <= 0) {
@@ -450,15 +457,19 @@ bool NonlinearSolver::solve_phased(const SolveControls& c, int phase, SolveStats
     if (!snes_) snes_ = make_snes(SNESNEWTONLS);  // a PETSc error destroyed it
     // u_ is SNES's last accepted iterate (its energy is not above the phase's start), unless the
     // phase ended in a PETSc error: then go back to the phase's start.
-    if (stats.snes_reason.rfind("PETSC_ERROR", 0) == 0) SOFTDECA_PETSC(VecCopy(last, u_));
+    if (stats.snes_reason.rfind("PETSC_ERROR", 0) == 0) {
+      SOFTDECA_PETSC(VecCopy(last, u_));
+      break;  // an error is the caller's to retry (from its start), not the next phase's
+    }
     if (use_projection && last_iterations_ == 0) break;  // no projected step accepted: stalled
     if (!use_projection)
-      log::info("warm start: %s after %d exact Newton steps; %d with PSD-projected tangents", stats.snes_reason.c_str(),
+      log::info("Newton: %s after %d exact steps; %d with PSD-projected tangents", stats.snes_reason.c_str(),
                 last_iterations_, std::min(projected_left, phase));
     else
       phase = std::min(2 * phase, c.max_newton);
     use_projection = !use_projection;
   }
+  last_iterations_ = stats.newton_iterations - iterations_before;  // the step's, for the step growth
   return ok;
 }
 

@@ -88,7 +88,7 @@ class NonlinearSolver {
   /// True if it converged.
   bool run_snes(SNESHandle& snes, const char* type, const SolveControls& controls, SolveStats& stats,
                 bool set_tolerances = true);
-  /// solve_from's Newton from u_: exact tangents, PSD-projected phases of `phase` steps (doubled
+  /// Newton from u_ (solve_from, each load step of solve): exact tangents, PSD-projected phases of `phase` steps (doubled
   /// each time) where the exact step fails (nonlinear_solver.cpp).
   bool solve_phased(const SolveControls& controls, int phase, SolveStats& stats);
   void predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats);
