@@ -40,7 +40,10 @@ for p in s["points"]:
     finite = all(math.isfinite(f[k]) for k in ("mean_mm", "p95_mm", "max_mm")) and math.isfinite(p["ms_per_frame"])
     check(finite and p["ms_per_frame"] > 0, p["label"] + ": finite, ms > 0")
     if p["kind"] != "reference":
-        check(0 < f["mean_mm"] <= f["p95_mm"] <= f["max_mm"], p["label"] + ": 0 < mean <= p95 <= max")
+        # mean <= max and p95 <= max always; mean <= p95 need not hold: a heavy tail (the detail
+        # layer's difference sits on a few mouth vertices) puts the mean above the 95th percentile.
+        check(0 < f["mean_mm"] <= f["max_mm"] and 0 <= f["p95_mm"] <= f["max_mm"],
+              p["label"] + ": 0 < mean <= max, p95 <= max")
     # The face statistic pools the face regions' vertices: its mean is their count-weighted mean.
     regions = {k: v for k, v in p["regions"].items() if k not in ("neck", "scalp")}
     n = sum(r["count"] for r in regions.values())
