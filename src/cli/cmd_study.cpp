@@ -471,7 +471,7 @@ int run_accuracy(CLI::App* sub) {
     if (pareto[i]) pf.push_back({{"label", points[i].label}, {"ms_per_frame", cost[i]}, {"face_mean_mm", error[i]},
                                  {"face_p95_mm", errors[i].face.p95}});
   for (const auto& c : convergence)
-    conv.push_back({{"coarse", c.coarse}, {"fine", c.fine}, {"face", c.face.to_json()}});
+    conv.push_back({{"coarse", c.coarse}, {"fine", c.fine}, {"face", c.face.json()}});
   summary["pareto_front"] = pf;
   summary["convergence"] = conv;
   summary["sequence"] = "not run: time steps matter with inertia, which the head FEM does not have yet";

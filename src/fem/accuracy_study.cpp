@@ -261,24 +261,6 @@ double ms_per_frame(const AccuracyPoint& p, const std::vector<char>& frame_used)
   return n ? sum / n : 0.0;
 }
 
-Json ErrorStats::to_json() const { return {{"mean_mm", mean}, {"p95_mm", p95}, {"max_mm", max}, {"count", count}}; }
-
-ErrorStats error_stats(std::vector<double> d) {
-  ErrorStats s;
-  s.count = static_cast<long long>(d.size());
-  if (d.empty()) return s;
-  double sum = 0.0;
-  for (double x : d) sum += x;
-  s.mean = sum / static_cast<double>(d.size());
-  // Nearest rank: the ceil(0.95 n)-th smallest value.
-  const std::size_t rank = static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(d.size())));
-  const std::size_t k = std::max<std::size_t>(rank, 1) - 1;
-  std::nth_element(d.begin(), d.begin() + static_cast<long>(k), d.end());
-  s.p95 = d[k];
-  s.max = *std::max_element(d.begin(), d.end());
-  return s;
-}
-
 PointErrors skin_errors(const std::vector<RowMatX3d>& skin, const std::vector<RowMatX3d>& reference,
                         const std::vector<char>& frame_used, const Eigen::VectorXi& region) {
   const std::size_t regions = face_region_names().size();
@@ -409,11 +391,11 @@ AccuracyTables accuracy_tables(const std::vector<AccuracyPoint>& points, const s
     Json row{{"label", p.label}, {"kind", p.kind}, {"factor", p.factor}, {"settings", p.settings},
              {"tets", p.tets}, {"ranks", p.ranks}, {"ms_per_frame", ms}, {"ms_per_frame_median", median_of(used_ms)},
              {"ms", p.ms}, {"valid_frames", valid}, {"newton_iterations_mean", p.newton_iterations},
-             {"face", e.face.to_json()}, {"pareto_candidate", p.candidate}, {"pareto", static_cast<bool>(pareto[i])}};
+             {"face", e.face.json()}, {"pareto_candidate", p.candidate}, {"pareto", static_cast<bool>(pareto[i])}};
     Json reg = Json::object(), fr = Json::object();
-    for (std::size_t r = 0; r < e.regions.size(); ++r) reg[region_names[r]] = e.regions[r].to_json();
+    for (std::size_t r = 0; r < e.regions.size(); ++r) reg[region_names[r]] = e.regions[r].json();
     for (std::size_t f = 0; f < e.frames.size(); ++f)
-      if (frame_used[f]) fr[frames[f].name] = e.frames[f].to_json();
+      if (frame_used[f]) fr[frames[f].name] = e.frames[f].json();
     row["regions"] = reg;
     row["frames"] = fr;
     t.rows.push_back(row);

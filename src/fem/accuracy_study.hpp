@@ -22,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/error_stats.hpp"
 #include "core/mesh.hpp"
 #include "core/summary.hpp"
 #include "fem/expression_set.hpp"
@@ -104,13 +105,8 @@ AccuracyPoint linear_rig_point(const lhm::HeadModel& head, const std::vector<Nam
 /// Mean of p.ms over the frames with frame_used[f] != 0 (the frames the errors are over).
 double ms_per_frame(const AccuracyPoint& p, const std::vector<char>& frame_used);
 
-struct ErrorStats {
-  double mean = 0.0, p95 = 0.0, max = 0.0;
-  long long count = 0;
-  Json to_json() const;
-};
-/// Mean, 95th percentile (nearest rank: the ceil(0.95 n)-th smallest) and max of `d`.
-ErrorStats error_stats(std::vector<double> d);
+using softdeca::ErrorStats;   // core/error_stats.hpp: mean, p95 (nearest rank), max
+using softdeca::error_stats;
 
 /// Errors of one point against the reference skins over the frames with frame_used[f] != 0.
 struct PointErrors {

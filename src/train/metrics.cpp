@@ -13,23 +13,6 @@
 
 namespace softdeca::train {
 
-Json ErrorStats::json() const { return {{"mean_mm", mean}, {"p95_mm", p95}, {"max_mm", max}, {"count", count}}; }
-
-ErrorStats error_stats(std::vector<double> e) {
-  ErrorStats s;
-  s.count = static_cast<long long>(e.size());
-  if (e.empty()) return s;
-  double sum = 0;
-  for (double x : e) sum += x;
-  s.mean = sum / e.size();
-  // Nearest rank: the smallest value with at least 95 % of the values at or below it.
-  const std::size_t rank = static_cast<std::size_t>(std::ceil(0.95 * e.size()));
-  std::nth_element(e.begin(), e.begin() + (rank - 1), e.end());
-  s.p95 = e[rank - 1];
-  s.max = *std::max_element(e.begin(), e.end());
-  return s;
-}
-
 const std::vector<std::string>& region_names() {
   static const std::vector<std::string> n = {"forehead", "eyes", "nose", "cheeks", "mouth", "chin", "neck", "back"};
   return n;

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "core/error_stats.hpp"
 #include "core/summary.hpp"
 #include "softdeca/infer/rig.hpp"
 #include "train/dataset.hpp"
@@ -12,13 +13,8 @@
 
 namespace softdeca::train {
 
-/// mean, 95th percentile (nearest rank) and max of a set of per-vertex errors (mm).
-struct ErrorStats {
-  double mean = 0, p95 = 0, max = 0;
-  long long count = 0;
-  Json json() const;
-};
-ErrorStats error_stats(std::vector<double> errors);
+using softdeca::ErrorStats;  // core/error_stats.hpp: mean, p95 (nearest rank), max of per-vertex errors (mm)
+using softdeca::error_stats;
 
 /// Per-vertex Euclidean errors |x_v - y_v| of two flattened 3V position vectors (mm).
 template <class A, class B>
