@@ -78,6 +78,12 @@ bool user_set(const char* name) {
   return set;
 }
 
+/// -snes_rtol, -snes_atol or -snes_max_it on the command line: they replace the solve's own
+/// stopping test (SolveControls) and select the former retries instead of the phases.
+bool tolerances_from_command_line() {
+  return user_set("-snes_rtol") || user_set("-snes_atol") || user_set("-snes_max_it");
+}
+
 /// Newton steps of solve_from's first PSD-projected phase (0: the former retry, one projected solve
 /// from the start); -softdeca_psd_phase_its overrides it.
 int psd_phase_iterations() {
@@ -85,6 +91,13 @@ int psd_phase_iterations() {
   PetscBool set = PETSC_FALSE;
   SOFTDECA_PETSC(PetscOptionsGetInt(nullptr, nullptr, "-softdeca_psd_phase_its", &n, &set));
   return static_cast<int>(n);
+}
+
+/// Newton with PSD-projected phases where exact Newton fails (solve_phased), rather than the
+/// former retry: unless the tangents are projected anyway (`projected`), the phases are switched
+/// off (-softdeca_psd_phase_its 0) or the stopping test comes from the command line.
+bool phases_on(bool projected) {
+  return !projected && psd_phase_iterations() > 0 && !tolerances_from_command_line();
 }
 
 }  // namespace
@@ -200,7 +213,7 @@ bool NonlinearSolver::run_snes(SNESHandle& snes, const char* type, const SolveCo
                                bool set_tolerances) {
   if (!snes) snes = make_snes(type);
   if (stats.ksp_pc.empty()) stats.ksp_pc = ksp_pc_text(snes);
-  if (set_tolerances && !user_set("-snes_rtol") && !user_set("-snes_atol") && !user_set("-snes_max_it"))
+  if (set_tolerances && !tolerances_from_command_line())
     SOFTDECA_PETSC(SNESSetTolerances(snes, abs_tol_, c.rtol, PETSC_DEFAULT, c.max_newton, 1000000));
   assembler_->apply_dirichlet(u_);
   const double assembly_before = assembler_->times().assembly;
@@ -312,20 +325,16 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
         SOFTDECA_PETSC(VecCopy(u_start_, u_));
       }
     }
-    const bool phased = options.retry_with_psd_projection && !model_.project_psd && psd_phase_iterations() > 0 &&
-                        !user_set("-snes_rtol") && !user_set("-snes_atol") && !user_set("-snes_max_it");
+    const bool projected = model_.project_psd;
+    const bool phased = options.retry_with_psd_projection && phases_on(projected);
     bool ok = phased ? solve_phased(controls, psd_phase_iterations(), stats)
                      : run_snes(snes_, SNESNEWTONLS, controls, stats);
     // Retries from the last converged state: (1) newtonls with PSD-projected element tangents
     // (an indefinite Hessian is the usual reason CG fails inside Newton under compression or
     // large rotation), (2) newtontr, also projected.
-    const bool projected = model_.project_psd;
     if (!ok && options.retry_with_psd_projection && !projected) {
       log::info("load step s=%.4g: %s; retrying with PSD-projected tangents", s_try, stats.snes_reason.c_str());
-      SOFTDECA_PETSC(VecCopy(u_start_, u_));
-      model_.project_psd = true;
-      ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
-      model_.project_psd = projected;
+      ok = retry_projected_from_start(controls, stats);
     }
     if (!ok && options.retry_trust_region) {
       log::info("load step s=%.4g: %s; retrying with newtontr", s_try, stats.snes_reason.c_str());
@@ -384,26 +393,12 @@ SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadF
   }
   snes_ = make_snes(SNESNEWTONLS);
   const bool projected = model_.project_psd;
-  const int psd_phase = psd_phase_iterations();
-  bool ok = false;
-  if (projected || psd_phase <= 0 || user_set("-snes_rtol") || user_set("-snes_atol") || user_set("-snes_max_it")) {
-    ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
-    if (!ok && !projected) {
-      log::info("warm start: %s; retrying with PSD-projected tangents", stats.snes_reason.c_str());
-      SOFTDECA_PETSC(VecCopy(u_start_, u_));
-      model_.project_psd = true;
-      ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
-      model_.project_psd = projected;
-    }
-  } else {
-    ok = solve_phased(controls, psd_phase, stats);
-    if (!ok) {  // the former retry, from the start: what converged before the phases still does
-      log::info("warm start: %s; retrying from the start with PSD-projected tangents", stats.snes_reason.c_str());
-      SOFTDECA_PETSC(VecCopy(u_start_, u_));
-      model_.project_psd = true;
-      ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
-      model_.project_psd = projected;
-    }
+  bool ok = phases_on(projected) ? solve_phased(controls, psd_phase_iterations(), stats)
+                                 : run_snes(snes_, SNESNEWTONLS, controls, stats);
+  // The former retry, from the start: what converged before the phases still does.
+  if (!ok && !projected) {
+    log::info("warm start: %s; retrying from the start with PSD-projected tangents", stats.snes_reason.c_str());
+    ok = retry_projected_from_start(controls, stats);
   }
   snes_.reset();
   stats.converged = ok;
@@ -411,6 +406,15 @@ SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadF
   if (!ok) stats.start_note = "warm solve failed: " + stats.snes_reason;
   finish(stats, assembly0, total.seconds());
   return stats;
+}
+
+bool NonlinearSolver::retry_projected_from_start(const SolveControls& controls, SolveStats& stats) {
+  SOFTDECA_PETSC(VecCopy(u_start_, u_));
+  const bool projected = model_.project_psd;
+  model_.project_psd = true;
+  const bool ok = run_snes(snes_, SNESNEWTONLS, controls, stats);
+  model_.project_psd = projected;
+  return ok;
 }
 
 // Projected Newton only while needed. Exact Newton (quadratic near the solution) from the start;

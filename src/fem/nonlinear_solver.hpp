@@ -91,6 +91,9 @@ class NonlinearSolver {
   /// Newton from u_ (solve_from, each load step of solve): exact tangents, PSD-projected phases of `phase` steps (doubled
   /// each time) where the exact step fails (nonlinear_solver.cpp).
   bool solve_phased(const SolveControls& controls, int phase, SolveStats& stats);
+  /// The former retry: one newtonls solve with PSD-projected element tangents from u_start_ (the
+  /// solve's or load step's start). True if it converged.
+  bool retry_projected_from_start(const SolveControls& controls, SolveStats& stats);
   void predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats);
   SNESHandle make_snes(const char* type) const;
   /// The end of every solve: residual, det F, inverted tets and validity of u_, times.
