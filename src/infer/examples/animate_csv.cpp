@@ -1,8 +1,12 @@
 // softdeca-animate MODEL.sdm TAKE.csv --out DIR [--rig FILE.sdrig] [--stride n] [--frames n]
 // Animates a Live Link Face CSV take (header Timecode,BlendShapeCount,EyeBlinkLeft,...) with a
-// trained model and writes one OBJ per frame (DIR/frame_NNNNNN.obj, the model's faces).
+// trained model and writes one OBJ per frame (DIR/frame_NNNNNN.obj, the model's faces) and
+// DIR/summary.json (frames, evaluate() ms per frame mean / p95 / min, model sizes, output files).
+// Output is staged as by the softdeca commands: frames go into a hidden folder beside DIR, which
+// replaces DIR (only if DIR is absent, empty or holds a summary.json) when every frame is written.
 // Exit codes: 0 done, 1 a failure while running, 2 bad input (the message names the file, the
 // line and the column).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +17,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "softdeca/infer/rig.hpp"
 
@@ -141,16 +147,104 @@ void write_obj(const fs::path& path, const Model& model, const float* x) {
   if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path.string());
 }
 
+/// `s` as a JSON string literal.
+std::string quote(const std::string& s) {
+  std::string q = "\"";
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') { q += '\\'; q += char(c); }
+    else if (c < 0x20) { char u[8]; std::snprintf(u, sizeof u, "\\u%04x", c); q += u; }
+    else q += char(c);
+  }
+  return q + "\"";
+}
+
+const char* kernel_name(softdeca::infer::CorrectionKernel k) {
+  switch (k) {
+    case softdeca::infer::CorrectionKernel::dense: return "dense";
+    case softdeca::infer::CorrectionKernel::support: return "support";
+    case softdeca::infer::CorrectionKernel::sparse: return "sparse";
+    default: return "automatic";
+  }
+}
+
+/// Nearest-rank p-quantile (0 < p <= 1) of a non-empty sample.
+double quantile(std::vector<double> x, double p) {
+  std::sort(x.begin(), x.end());
+  const std::size_t rank = std::size_t(std::ceil(p * double(x.size())));
+  return x[std::min(x.size(), std::max<std::size_t>(rank, 1)) - 1];
+}
+
+/// The staging folder beside `out` (.NAME.staging-PID) after checking that `out` may be replaced.
+fs::path staging_for(const fs::path& out) {
+  if (fs::exists(out)) {
+    if (!fs::is_directory(out)) throw BadInput(out.string() + ": not a folder (expected --out DIR)");
+    if (!fs::is_empty(out) && !fs::exists(out / "summary.json"))
+      throw BadInput(out.string() + ": a folder that holds no summary.json (not an earlier output; refusing to replace it)");
+  }
+  const fs::path abs = fs::absolute(out).lexically_normal();
+  const fs::path parent = abs.has_filename() ? abs.parent_path() : abs.parent_path().parent_path();
+  const std::string name = (abs.has_filename() ? abs.filename() : abs.parent_path().filename()).string();
+  return parent / ("." + name + ".staging-" + std::to_string(::getpid()));
+}
+
+/// Puts the finished staging folder in place of `out` (the old folder removed last).
+void commit(const fs::path& staging, const fs::path& out) {
+  const fs::path old = staging.parent_path() / (staging.filename().string() + ".old");
+  const bool had = fs::exists(out);
+  if (had) fs::rename(out, old);
+  fs::rename(staging, out);
+  if (had) fs::remove_all(old);
+}
+
+struct Summary {
+  std::size_t frames = 0;
+  std::vector<double> frame_ms;
+  double total_s = 0, load_s = 0;
+};
+
+void write_summary(const fs::path& path, const Options& o, const Model& model, const Summary& r) {
+  double sum = 0;
+  for (double t : r.frame_ms) sum += t;
+  char name_last[32];
+  std::snprintf(name_last, sizeof name_last, "frame_%06zu.obj", r.frames - 1);
+  std::ofstream f(path);
+  f.precision(10);
+  f << "{\n  \"ok\": true,\n  \"command\": \"softdeca-animate\",\n"
+    << "  \"model\": {\"path\": " << quote(o.model) << ", \"K\": " << model.num_corrections()
+    << ", \"vertices\": " << model.num_vertices() << ", \"faces\": " << model.num_faces()
+    << ", \"correction_kernel\": \"" << kernel_name(model.correction_kernel())
+    << "\", \"correction_support_vertices\": " << model.correction_support().size()
+    << ", \"correction_density\": " << model.correction_density() << "},\n"
+    << "  \"identity\": " << (o.rig.empty() ? std::string("\"model default (RIG)\"") : quote(o.rig)) << ",\n"
+    << "  \"take\": {\"path\": " << quote(o.take) << ", \"stride\": " << o.stride << ", \"frames_limit\": "
+    << (o.frames > 0 ? std::to_string(o.frames) : std::string("null")) << "},\n"
+    << "  \"frames\": " << r.frames << ",\n"
+    << "  \"evaluate_ms_per_frame\": {\"mean\": " << sum / double(r.frame_ms.size())
+    << ", \"p95\": " << quantile(r.frame_ms, 0.95) << ", \"min\": " << *std::min_element(r.frame_ms.begin(), r.frame_ms.end())
+    << ", \"max\": " << *std::max_element(r.frame_ms.begin(), r.frame_ms.end()) << ", \"threads\": 1},\n"
+    << "  \"outputs\": {\"folder\": " << quote(o.out) << ", \"obj_files\": " << r.frames
+    << ", \"first\": \"frame_000000.obj\", \"last\": \"" << name_last << "\"},\n"
+    << "  \"timings_s\": {\"load\": " << r.load_s << ", \"total\": " << r.total_s << "}\n}\n";
+  f.close();
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Options o;
   std::shared_ptr<const Model> model;
   std::vector<std::vector<float>> frames;
+  fs::path staging;
+  using clock = std::chrono::steady_clock;
+  const auto start = clock::now();
+  Summary r;
   try {
     o = parse_args(argc, argv);
+    staging = staging_for(o.out);
     model = Model::load(o.model);
     frames = read_take(o, *model);
+    r.load_s = std::chrono::duration<double>(clock::now() - start).count();
   } catch (const BadInput& e) {
     if (*e.what()) std::cerr << "error: " << e.what() << "\n";
     std::cerr << "usage: softdeca-animate MODEL.sdm TAKE.csv --out DIR [--rig FILE.sdrig] [--stride n] [--frames n]\n";
@@ -169,23 +263,31 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
-    fs::create_directories(o.out);
-    using clock = std::chrono::steady_clock;
+    fs::remove_all(staging);
+    fs::create_directories(staging);
     double eval_ms = 0.0;
     for (std::size_t i = 0; i < frames.size(); ++i) {
       const auto t0 = clock::now();
       const float* x = ctx.evaluate(frames[i]);
-      eval_ms += std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+      r.frame_ms.push_back(std::chrono::duration<double, std::milli>(clock::now() - t0).count());
+      eval_ms += r.frame_ms.back();
       char name[32];
       std::snprintf(name, sizeof name, "frame_%06zu.obj", i);
-      write_obj(fs::path(o.out) / name, *model, x);
+      write_obj(staging / name, *model, x);
       if ((i + 1) % 50 == 0 || i + 1 == frames.size())
         std::cout << "frame " << (i + 1) << "/" << frames.size() << "\n" << std::flush;
     }
     std::printf("%zu frames, %u vertices: evaluate %.4f ms per frame (mean, one thread)\n", frames.size(),
                 model->num_vertices(), eval_ms / double(frames.size()));
+    r.frames = frames.size();
+    r.total_s = std::chrono::duration<double>(clock::now() - start).count();
+    write_summary(staging / "summary.json", o, *model, r);
+    commit(staging, o.out);
+    std::printf("wrote %s (%zu OBJ frames, summary.json)\n", o.out.c_str(), frames.size());
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
+    std::error_code ec;
+    if (!staging.empty()) fs::remove_all(staging, ec);
     return 1;
   }
   return 0;

@@ -46,6 +46,26 @@ TEST(InferAnimate, LiveLinkFaceTakeToObjFrames) {
   const std::string obj = slurp(dir / "obj/frame_000000.obj");
   EXPECT_EQ(std::count(obj.begin(), obj.end(), 'v'), 500);
   EXPECT_EQ(std::count(obj.begin(), obj.end(), 'f'), 500);
+  const std::string summary = slurp(dir / "obj/summary.json");
+  EXPECT_NE(summary.find("\"ok\": true"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"frames\": 3,"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"vertices\": 500"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"evaluate_ms_per_frame\": {\"mean\": "), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"last\": \"frame_000002.obj\""), std::string::npos) << summary;
+  for (const auto& e : fs::directory_iterator(dir))  // no staging folder left behind
+    EXPECT_EQ(e.path().filename().string().find(".obj.staging"), std::string::npos) << e.path();
+
+  // a second run replaces the folder as a whole (a longer take's frames do not linger)
+  ASSERT_EQ(run((dir / "m.sdm").string() + " " + csv.string() + " --out " + (dir / "obj").string() +
+                    " --stride 100 --frames 2", dir / "log"), 0) << slurp(dir / "log");
+  EXPECT_TRUE(fs::exists(dir / "obj/frame_000001.obj"));
+  EXPECT_FALSE(fs::exists(dir / "obj/frame_000002.obj"));
+  EXPECT_NE(slurp(dir / "obj/summary.json").find("\"frames\": 2,"), std::string::npos);
+  // a folder that is no earlier output is not replaced
+  fs::create_directories(dir / "mine");
+  std::ofstream(dir / "mine/keep.txt") << "x";
+  EXPECT_EQ(run((dir / "m.sdm").string() + " " + csv.string() + " --out " + (dir / "mine").string(), dir / "log3"), 2);
+  EXPECT_TRUE(fs::exists(dir / "mine/keep.txt"));
 
   // a weight out of 0..1 is bad input naming line and column
   std::string take = slurp(csv);
