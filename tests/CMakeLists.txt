@@ -22,6 +22,8 @@ include(GoogleTest)
 set(SOFTDECA_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
 
 add_library(softdeca_test_main STATIC test_main.cpp)
+# tests include the shared fixtures (template_fixture.hpp) by name
+target_include_directories(softdeca_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(softdeca_test_main PUBLIC GTest::gtest MPI::MPI_CXX softdeca_core)
 
 function(softdeca_add_test)

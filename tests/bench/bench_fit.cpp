@@ -5,19 +5,12 @@
 #include "lhm/pipeline.hpp"
 #include "lhm/rbf.hpp"
 #include "lhm/rig.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 
 namespace {
-const lhm::HeadModel& level4() {
-  static const lhm::HeadModel m = [] {
-    lhm::TemplateOptions opt;
-    opt.level = 4;
-    opt.layers = 2;
-    return lhm::build_template(opt);
-  }();
-  return m;
-}
+const lhm::HeadModel& level4() { return fixtures::template_model(4, 2); }
 }  // namespace
 
 static void BM_FitIdentityLevel4(benchmark::State& state) {

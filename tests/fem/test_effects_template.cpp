@@ -18,6 +18,7 @@
 #include "fem/petsc_session.hpp"
 #include "fem/units.hpp"
 #include "lhm/pipeline.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 using namespace softdeca::fem;
@@ -54,14 +55,10 @@ class EffectsTemplate : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     petsc_ = new PetscSession();
-    lhm::TemplateOptions o;
-    o.level = 3;
-    o.layers = 1;
-    model_ = new lhm::HeadModel(lhm::build_template(o));
+    model_ = &fixtures::template_model(3, 1);
     set_activation_cache_file(std::filesystem::path(SOFTDECA_BINARY_DIR) / "tests" / "fem" / "effects_activation_L3.h5");
   }
   static void TearDownTestSuite() {
-    delete model_;
     delete petsc_;
   }
   static SampleResult solve(const std::vector<std::string>& effects, const HeadMaterials& m, const char* w = "",
@@ -82,10 +79,10 @@ class EffectsTemplate : public ::testing::Test {
     return r;
   }
   static PetscSession* petsc_;
-  static lhm::HeadModel* model_;
+  static const lhm::HeadModel* model_;
 };
 PetscSession* EffectsTemplate::petsc_ = nullptr;
-lhm::HeadModel* EffectsTemplate::model_ = nullptr;
+const lhm::HeadModel* EffectsTemplate::model_ = nullptr;
 
 TEST_F(EffectsTemplate, FaceRegionsCoverTheHeadSymmetrically) {
   const FaceRegions r = face_regions(*model_);

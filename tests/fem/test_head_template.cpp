@@ -14,6 +14,7 @@
 #include "fem/petsc_session.hpp"
 #include "fem/sample_api.hpp"
 #include "lhm/pipeline.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 using namespace softdeca::fem;
@@ -34,15 +35,11 @@ class HeadTemplate : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     petsc_ = new PetscSession();
-    lhm::TemplateOptions o;
-    o.level = 4;
-    o.layers = 2;  // the default: one layer per tissue halves the smile (tets too coarse radially)
-    model_ = new lhm::HeadModel(lhm::build_template(o));
+    model_ = &fixtures::template_model(4, 2);  // the default: one layer per tissue halves the smile (tets too coarse radially)
     solver_ = new HeadSolver(*model_, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
   }
   static void TearDownTestSuite() {
     delete solver_;
-    delete model_;
     delete petsc_;
   }
   static void expect_valid(const SampleResult& r) {
@@ -53,11 +50,11 @@ class HeadTemplate : public ::testing::Test {
     EXPECT_TRUE(r.skin.allFinite());
   }
   static PetscSession* petsc_;
-  static lhm::HeadModel* model_;
+  static const lhm::HeadModel* model_;
   static HeadSolver* solver_;
 };
 PetscSession* HeadTemplate::petsc_ = nullptr;
-lhm::HeadModel* HeadTemplate::model_ = nullptr;
+const lhm::HeadModel* HeadTemplate::model_ = nullptr;
 HeadSolver* HeadTemplate::solver_ = nullptr;
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "fem/petsc_session.hpp"
 #include "fem/stability.hpp"
 #include "lhm/pipeline.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 using namespace softdeca::fem;
@@ -25,24 +26,20 @@ class Stability : public ::testing::TestWithParam<StabilityCase> {
  protected:
   static void SetUpTestSuite() {
     petsc_ = new PetscSession();
-    lhm::TemplateOptions o;
-    o.level = 3;
-    o.layers = 1;
-    model_ = new lhm::HeadModel(lhm::build_template(o));
+    model_ = &fixtures::template_model(3, 1);
     set_activation_cache_file(std::filesystem::current_path() / "stability_activation.h5");
     solvers_ = new StabilitySolvers(*model_, MPI_COMM_SELF);
   }
   static void TearDownTestSuite() {
     delete solvers_;
-    delete model_;
     delete petsc_;
   }
   static PetscSession* petsc_;
-  static lhm::HeadModel* model_;
+  static const lhm::HeadModel* model_;
   static StabilitySolvers* solvers_;
 };
 PetscSession* Stability::petsc_ = nullptr;
-lhm::HeadModel* Stability::model_ = nullptr;
+const lhm::HeadModel* Stability::model_ = nullptr;
 StabilitySolvers* Stability::solvers_ = nullptr;
 
 }  // namespace

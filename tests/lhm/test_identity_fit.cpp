@@ -7,19 +7,12 @@
 #include "lhm/pipeline.hpp"
 #include "lhm/rbf.hpp"
 #include "lhm/rig.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 
 namespace {
-const lhm::HeadModel& tmpl() {
-  static const lhm::HeadModel m = [] {
-    lhm::TemplateOptions opt;
-    opt.level = 2;
-    opt.layers = 1;
-    return lhm::build_template(opt);
-  }();
-  return m;
-}
+const lhm::HeadModel& tmpl() { return fixtures::template_model(2, 1); }
 Eigen::VectorXd single(const std::string& mode, double c) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(lhm::identity_modes().size());
   for (std::size_t k = 0; k < lhm::identity_modes().size(); ++k)

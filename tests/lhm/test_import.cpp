@@ -14,6 +14,7 @@
 #include "lhm/import.hpp"
 #include "lhm/registration.hpp"
 #include "lhm/rig.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 
@@ -150,15 +151,7 @@ TEST(Import, RegistrationFollowsAScaledBumpyCopy) {
 }
 
 namespace {
-const lhm::HeadModel& small_template() {
-  static const lhm::HeadModel m = [] {
-    lhm::TemplateOptions opt;
-    opt.level = 2;
-    opt.layers = 1;
-    return lhm::build_template(opt);
-  }();
-  return m;
-}
+const lhm::HeadModel& small_template() { return fixtures::template_model(2, 1); }
 const std::filesystem::path kOut = std::filesystem::path(SOFTDECA_BINARY_DIR) / "test_out/import";
 }  // namespace
 

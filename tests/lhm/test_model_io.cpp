@@ -15,6 +15,7 @@
 #include "core/h5.hpp"
 #include "lhm/model_folder.hpp"
 #include "lhm/pipeline.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 namespace fs = std::filesystem;
@@ -25,15 +26,7 @@ using MatD = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMaj
 using MatI = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-const lhm::HeadModel& small_model() {
-  static const lhm::HeadModel m = [] {
-    lhm::TemplateOptions opt;
-    opt.level = 2;
-    opt.layers = 1;
-    return lhm::build_template(opt);
-  }();
-  return m;
-}
+const lhm::HeadModel& small_model() { return fixtures::template_model(2, 1); }
 
 fs::path work_dir() {
   static const fs::path d = fs::temp_directory_path() / ("softdeca_model_io_" + std::to_string(::getpid()));
