@@ -15,6 +15,9 @@ struct TrainConfig {
   /// The correction basis lives on the fewest vertices carrying this share of the centred
   /// corrections' energy (zero elsewhere, so the inference library's support kernel applies); 1: all.
   double correction_support = 0.9999;
+  /// Each basis vector loses its (vector, vertex) rows of smallest variance, up to this share of
+  /// the components' variance (0: none), so that the library's sparse kernel applies.
+  double correction_row_drop = 0.0;
   int identity_components = 16;     ///< cap on D_id (also <= training identities - 1)
   std::string holdout_identity = "last";  ///< "last" (when >= 3 identities), "none" or an index
   std::string holdout_material = "last";  ///< "last" (when >= 2 materials), "none" or an index

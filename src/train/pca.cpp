@@ -70,4 +70,31 @@ CorrectionSupport restrict_to_support(Eigen::Matrix<double, Eigen::Dynamic, Eige
   return out;
 }
 
+RowDrop drop_small_rows(Pca& pca, double energy_share) {
+  RowDrop out;
+  const Eigen::Index K = pca.basis.rows(), V = pca.basis.cols() / 3;
+  out.rows_total = static_cast<long long>(K) * V;
+  // e_kv over the rows that are non-zero (rows zeroed by restrict_to_support stay zero and
+  // count as dropped already).
+  std::vector<std::pair<double, Eigen::Index>> rows;  // (e_kv, k * V + v)
+  for (Eigen::Index k = 0; k < K; ++k)
+    for (Eigen::Index v = 0; v < V; ++v) {
+      const double e = pca.variances(k) * pca.basis.block(k, 3 * v, 1, 3).squaredNorm();
+      if (e > 0) rows.emplace_back(e, k * V + v);
+    }
+  const double total = pca.variances.sum();
+  std::sort(rows.begin(), rows.end());
+  double dropped = 0;
+  std::size_t n = 0;
+  if (energy_share > 0 && total > 0)
+    while (n < rows.size() && dropped + rows[n].first <= energy_share * total) dropped += rows[n++].first;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Index k = rows[i].second / V, v = rows[i].second % V;
+    pca.basis.block(k, 3 * v, 1, 3).setZero();
+  }
+  out.rows_kept = static_cast<long long>(rows.size() - n);
+  out.energy_dropped = total > 0 ? dropped / total : 0.0;
+  return out;
+}
+
 }  // namespace softdeca::train

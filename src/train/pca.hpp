@@ -44,4 +44,21 @@ struct CorrectionSupport {
 CorrectionSupport restrict_to_support(Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& X,
                                       double energy_share);
 
+/// What drop_small_rows removed.
+///   rows_kept       (vector, vertex) rows left non-zero
+///   rows_total      K * V
+///   energy_dropped  share of the components' variance sum_k lambda_k in the dropped rows
+struct RowDrop {
+  long long rows_kept = 0, rows_total = 0;
+  double energy_dropped = 0;
+};
+
+/// Makes each principal direction local: with e_kv = lambda_k |b_kv|^2 the variance that row
+/// (k, v) (vertex v's xyz in direction k) carries (sum_v |b_kv|^2 = 1, so sum e = sum lambda),
+/// sets to exactly zero the rows of smallest e whose sum stays within `energy_share` of
+/// sum_k lambda_k (0: nothing dropped). The basis is then no longer orthonormal: coefficients
+/// are least-squares projections on it (trainer). Rows are compared across directions, so a
+/// small component loses most of its far-away rows and a large one few.
+RowDrop drop_small_rows(Pca& pca, double energy_share);
+
 }  // namespace softdeca::train

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <set>
 
+#include <Eigen/Cholesky>
+
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/timer.hpp"
@@ -48,16 +50,17 @@ MatXd descriptors(const SdmModel& m, const Dataset& ds, const std::vector<long l
   return z;
 }
 
-/// Exact coefficients of the corrections d = x_FEM - linear on the stored CORR rows:
-///   c_k = (d - mean) . B_k / (B_k . B_k)
+/// Least-squares coefficients of the corrections d = x_FEM - linear on the stored CORR rows B
+/// (K by 3V, float32 as stored; orthogonal unless rows were dropped):
+///   c = argmin |d - mean - B^T c|^2 = (B B^T)^-1 B (d - mean)
 MatXd target_coefficients(const SdmModel& m, const Dataset& ds, const std::vector<long long>& rows) {
   const Eigen::MatrixXd B = m.corr_basis.cast<double>();
-  const Eigen::VectorXd norms = B.rowwise().squaredNorm();
+  const Eigen::LDLT<Eigen::MatrixXd> gram((B * B.transpose()).eval());
   MatXd c(rows.size(), B.rows());
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const Eigen::VectorXd d = (ds.positions.row(rows[k]).cast<double>() - ds.linear.row(rows[k]).cast<double>()).transpose() -
                               m.corr_mean.cast<double>();
-    c.row(k) = (B * d).cwiseQuotient(norms).transpose();
+    c.row(k) = gram.solve(B * d).transpose();
   }
   return c;
 }
@@ -156,6 +159,7 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
   const CorrectionSupport support = restrict_to_support(D, cfg.correction_support);
   Pca corr_pca = pca_gram(D, cfg.max_components, cfg.correction_variance);
   corr_pca.mean = support.mean;  // the mean stays dense: it is added once per identity, not per frame
+  const RowDrop row_drop = drop_small_rows(corr_pca, cfg.correction_row_drop);
   D.resize(0, 0);
   const int K = static_cast<int>(corr_pca.basis.rows());
   if (K == 0)
@@ -238,6 +242,9 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
                 {"correction_support_vertices", support.vertices},
                 {"correction_support_target", cfg.correction_support},
                 {"correction_energy_outside_support", support.energy_dropped},
+                {"correction_row_drop_target", cfg.correction_row_drop},
+                {"correction_row_energy_dropped", row_drop.energy_dropped},
+                {"correction_basis_density", double(row_drop.rows_kept) / double(std::max<long long>(row_drop.rows_total, 1))},
                 {"D_id", m.idpca_basis.rows()},
                 {"identity_explained_variance", id_pca.explained()},
                 {"D_mat", P},

@@ -264,6 +264,78 @@ TEST_F(TrainTiny, CorrectionBasisLivesOnTheReportedSupport) {
   EXPECT_LE(r.summary["sizes"]["correction_energy_outside_support"].get<double>(), 0.01 + 1e-12);
 }
 
+// Row drop: the (vector, vertex) rows of smallest lambda_k |b_kv|^2 go, within the share; a
+// share of 0 keeps every row.
+TEST(TrainRowDrop, DropsTheRowsOfSmallestVarianceWithinTheShare) {
+  train::Pca p;
+  const int V = 4;
+  p.basis.setZero(2, 3 * V);
+  // direction 0 (variance 1): vertex rows with |b|^2 = 0.7, 0.2, 0.09, 0.01;
+  // direction 1 (variance 0.01): 0.25 each.  e = 0.7 0.2 0.09 0.01 | 0.0025 x 4; sum 1.01
+  const double b0[V] = {0.7, 0.2, 0.09, 0.01};
+  for (int v = 0; v < V; ++v) {
+    p.basis(0, 3 * v) = std::sqrt(b0[v]);
+    p.basis(1, 3 * v + 1) = 0.5;
+  }
+  p.variances = Eigen::Vector2d(1.0, 0.01);
+  train::Pca none = p;
+  const train::RowDrop kept = train::drop_small_rows(none, 0.0);
+  EXPECT_EQ(kept.rows_kept, 8);
+  EXPECT_EQ(kept.energy_dropped, 0.0);
+  // 0.02 of 1.01 = 0.0202: the four rows of direction 1 (0.01) and vertex 3 of direction 0 (0.01)
+  const train::RowDrop r = train::drop_small_rows(p, 0.02);
+  EXPECT_EQ(r.rows_kept, 3);
+  EXPECT_EQ(r.rows_total, 8);
+  EXPECT_NEAR(r.energy_dropped, 0.02 / 1.01, 1e-12);
+  EXPECT_TRUE((p.basis.row(1).array() == 0.0).all());
+  EXPECT_EQ(p.basis(0, 9), 0.0);
+  EXPECT_EQ(p.basis(0, 6), std::sqrt(0.09));
+}
+
+// With rows dropped the basis is not orthogonal: the targets are least-squares coefficients,
+// the library picks its sparse kernel by the bytes it reads and still equals the trainer.
+TEST_F(TrainTiny, SparseBasisLibraryEqualsTorchPrediction) {
+  train::TrainConfig cfg = tiny_config(30, 2);
+  cfg.correction_row_drop = 0.02;
+  const train::TrainResult r = train::train_model(*ds, cfg, "test");
+  const double density = r.summary["sizes"]["correction_basis_density"].get<double>();
+  EXPECT_LT(density, 1.0);
+  EXPECT_LE(r.summary["sizes"]["correction_row_energy_dropped"].get<double>(), 0.02);
+  const auto& B = r.model.corr_basis;
+  long long nonzero_rows = 0;
+  for (Eigen::Index k = 0; k < B.rows(); ++k)
+    for (Eigen::Index v = 0; v < B.cols() / 3; ++v) nonzero_rows += B.block(k, 3 * v, 1, 3).cwiseAbs().maxCoeff() > 0;
+  EXPECT_NEAR(double(nonzero_rows) / double(B.size() / 3), density, 1e-12);
+  // least squares: the residual of the targets is orthogonal to every basis vector
+  const auto& row0 = r.split.train[0];
+  const Eigen::VectorXd d = (ds->positions.row(row0).cast<double>() - ds->linear.row(row0).cast<double>()).transpose() -
+                            r.model.corr_mean.cast<double>();
+  const Eigen::VectorXd residual = d - B.cast<double>().transpose() * r.train_data.c.row(0).transpose();
+  EXPECT_LT((B.cast<double>() * residual).cwiseAbs().maxCoeff(), 1e-9 * (B.cast<double>() * d).cwiseAbs().maxCoeff() + 1e-12);
+
+  const std::string file = (dir / "sparse.sdm").string();
+  train::write_sdm(file, r.model);
+  const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.val_data.z, r.val_data.w);
+  for (auto kernel : {infer::CorrectionKernel::sparse, infer::CorrectionKernel::support}) {
+    infer::Context ctx(infer::Model::load(file, kernel));
+    double worst = 0;
+    for (std::size_t k = 0; k < r.split.held_out.size(); ++k) {
+      const long long row = r.split.held_out[k];
+      const auto& id = ds->identities[ds->identity[row]];
+      ctx.set_identity(id.neutral, id.deltas);
+      const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
+      ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
+      std::vector<float> w(52);
+      for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
+      Eigen::VectorXf corr_lib = Eigen::VectorXf::Zero(3 * kV);
+      ctx.add_correction(ctx.correction_coefficients(w.data()), corr_lib.data());
+      const Eigen::VectorXd corr_torch = B.cast<double>().transpose() * c_torch.row(k).transpose();
+      worst = std::max(worst, (corr_lib.cast<double>() - corr_torch).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(worst, 1e-5) << "kernel " << int(kernel);
+  }
+}
+
 TEST_F(TrainTiny, SameSeedSameModelFileBitwise) {
   const std::string a = (dir / "a.sdm").string(), b = (dir / "b.sdm").string(), c = (dir / "c.sdm").string();
   train::write_sdm(a, train::train_model(*ds, tiny_config(40, 3), "test").model);

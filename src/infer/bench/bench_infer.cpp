@@ -1,10 +1,14 @@
 // Per-frame cost of the inference library at the default skin's size (V = 24,837), K = 32, rig
-// deltas 3.5 % non-zero (synthetic: the library cannot read the simulator's files).
-//   bench_infer [--benchmark_out=infer.json --benchmark_out_format=json]
+// deltas 3.5 % non-zero (synthetic: the library cannot read the simulator's files), and with
+// --model=FILE.sdm the same pieces for a trained model (each correction kernel, the small
+// network alone, the linear rig alone):
+//   bench_infer [--model=FILE.sdm] [--benchmark_out=infer.json --benchmark_out_format=json]
 // Compare ratios within one run: evaluate / rig alone (sparse) is the figure of merit.
 #include <benchmark/benchmark.h>
 
+#include <cstring>
 #include <memory>
+#include <string>
 
 #include "../tests/synthetic_model.hpp"
 #include "softdeca/infer/rig.hpp"
@@ -143,6 +147,97 @@ void BM_Load(benchmark::State& state) {
 }
 BENCHMARK(BM_Load)->Unit(benchmark::kMillisecond)->Iterations(3);
 
+// ---- a trained model (--model=FILE.sdm): where evaluate()'s time goes ----
+const char* kernel_label(CorrectionKernel k) {
+  switch (k) {
+    case CorrectionKernel::dense: return "dense";
+    case CorrectionKernel::support: return "support";
+    case CorrectionKernel::sparse: return "sparse";
+    default: return "automatic";
+  }
+}
+
+void register_model_benchmarks(const std::string& path) {
+  const auto automatic = Model::load(path);
+  const std::string tag = "model/";
+  benchmark::RegisterBenchmark((tag + "evaluate/" + kernel_label(automatic->correction_kernel())).c_str(),
+                               [automatic](benchmark::State& state) {
+    Context ctx(automatic);
+    const auto w = frame_weights();
+    for (auto _ : state) benchmark::DoNotOptimize(ctx.evaluate(w));
+    state.counters["V"] = double(automatic->num_vertices());
+    state.counters["K"] = double(automatic->num_corrections());
+    state.counters["support"] = double(automatic->correction_support().size());
+    state.counters["density"] = automatic->correction_density();
+  })->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark((tag + "network").c_str(), [automatic](benchmark::State& state) {
+    Context ctx(automatic);
+    const auto w = frame_weights();
+    for (auto _ : state) benchmark::DoNotOptimize(ctx.correction_coefficients(w.data()));
+  })->Unit(benchmark::kMillisecond);
+  for (CorrectionKernel k : {CorrectionKernel::dense, CorrectionKernel::support, CorrectionKernel::sparse}) {
+    const auto m = k == automatic->correction_kernel() ? automatic : Model::load(path, k);
+    benchmark::RegisterBenchmark((tag + "correction/" + kernel_label(k)).c_str(), [m](benchmark::State& state) {
+      Context ctx(m);
+      const auto w = frame_weights();
+      std::vector<float> c(m->num_corrections());
+      std::memcpy(c.data(), ctx.correction_coefficients(w.data()), c.size() * sizeof(float));
+      std::vector<float> out(3 * m->num_vertices(), 0.0f);
+      for (auto _ : state) {
+        ctx.add_correction(c.data(), out.data());
+        benchmark::DoNotOptimize(out.data());
+      }
+      state.counters["MB_read"] = m->correction_kernel() == CorrectionKernel::sparse
+          ? 4e-6 * (double(m->correction_sparse().rows.size()) + double(m->correction_sparse().values.size()))
+          : 4e-6 * double(m->correction_basis().size());
+    })->Unit(benchmark::kMillisecond);
+  }
+  benchmark::RegisterBenchmark((tag + "rig/sparse").c_str(), [automatic](benchmark::State& state) {
+    Context ctx(automatic);
+    const auto w = frame_weights();
+    std::vector<float> out(3 * automatic->num_vertices());
+    for (auto _ : state) {
+      ctx.linear_rig_sparse(w.data(), out.data());
+      benchmark::DoNotOptimize(out.data());
+    }
+    state.counters["density"] = ctx.rig_density();
+  })->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark((tag + "rig/dense").c_str(), [automatic](benchmark::State& state) {
+    const ModelFile& f = automatic->file();
+    const Eigen::Map<const Eigen::MatrixXf> D(f.rig_deltas.data(), f.rig_deltas.cols(), f.rig_deltas.rows());
+    const auto wv = frame_weights();
+    const Eigen::Map<const Eigen::VectorXf> w(wv.data(), 52);
+    Eigen::VectorXf out(D.rows());
+    for (auto _ : state) {
+      out = f.rig_neutral;
+      out.noalias() += D * w;
+      benchmark::DoNotOptimize(out.data());
+    }
+  })->Unit(benchmark::kMillisecond);
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  // --model=FILE.sdm is ours; everything else goes to Google Benchmark.
+  std::vector<char*> args;
+  std::string model;
+  for (int i = 0; i < argc; ++i) {
+    if (i > 0 && std::strncmp(argv[i], "--model=", 8) == 0) model = argv[i] + 8;
+    else args.push_back(argv[i]);
+  }
+  int n = int(args.size());
+  if (!model.empty()) {
+    try {
+      register_model_benchmarks(model);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
+  }
+  benchmark::Initialize(&n, args.data());
+  if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 2;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
