@@ -3,8 +3,11 @@
 reference (mm) over wall milliseconds per frame, log axes, one marker per point (colour by what it
 varies), the Pareto front joined and labelled.
    usage: plot_accuracy.py accuracy.csv accuracy.png [title]
-Points with zero error (the reference itself) cannot sit on a log axis and are named in the
-caption. Exits 3 (and draws nothing) when matplotlib is missing; the study then skips the PNG."""
+          plot_accuracy.py time_steps.csv time_steps.png [title]
+The second form (a CSV with a "scheme" column: the study's time steps for sequences) draws one
+line per time scheme through its time steps (labelled with h), the quasi-static equilibrium as a
+grey marker. Points with zero error (the reference itself) cannot sit on a log axis and are named
+in the caption. Exits 3 (and draws nothing) when matplotlib is missing; the study then skips the PNG."""
 import csv
 import sys
 
@@ -17,6 +20,41 @@ except ImportError:
 
 rows = list(csv.DictReader(open(sys.argv[1])))
 title = sys.argv[3] if len(sys.argv) > 3 else "softdeca study accuracy"
+
+
+def plot_time_steps(rows):
+    fig, ax = plt.subplots(figsize=(9, 6))
+    zero = [r["label"] for r in rows if float(r["face_mean_mm"]) <= 0 or float(r["ms_per_frame"]) <= 0]
+    colours = {"euler": "#1f5fbf", "bdf2": "#d9822b", "newmark": "#2b9e4a"}
+    for scheme in dict.fromkeys(r["scheme"] for r in rows if r["scheme"] in colours):
+        pts = sorted(((float(r["ms_per_frame"]), float(r["face_mean_mm"]), r) for r in rows
+                      if r["scheme"] == scheme and r["reference"] == "0" and r["label"] not in zero), key=lambda p: p[0])
+        if not pts:
+            continue
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", color=colours[scheme], label=scheme, zorder=3)
+        for ms, err, r in pts:
+            ax.annotate("h %s ms" % r["time_step_ms"], (ms, err), textcoords="offset points", xytext=(5, 5), fontsize=7,
+                        color=colours[scheme])
+    for r in rows:
+        if r["scheme"] == "quasi-static" and r["label"] not in zero:
+            ax.scatter([float(r["ms_per_frame"])], [float(r["face_mean_mm"])], color="#555555", marker="s", s=40,
+                       label="quasi-static (no inertia)", zorder=3)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall milliseconds per output frame")
+    ax.set_ylabel("skin error vs reference integration, face mean (mm)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, which="both", alpha=0.25)
+    ax.legend(fontsize=8, loc="upper right")
+    if zero:
+        fig.text(0.01, 0.01, "error 0 (not drawn): " + ", ".join(zero), fontsize=7)
+    fig.tight_layout()
+    fig.savefig(sys.argv[2], dpi=120)
+
+
+if rows and "scheme" in rows[0]:
+    plot_time_steps(rows)
+    sys.exit(0)
 colours = {"resolution": "#1f5fbf", "tolerance": "#d9822b", "linear_solver": "#7a4fbf", "skin_detail": "#8fb3df",
            "rig": "#555555", "network": "#2b9e4a", "reference": "#000000"}
 fig, ax = plt.subplots(figsize=(9, 6))

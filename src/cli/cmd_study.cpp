@@ -18,6 +18,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "cli/command.hpp"
@@ -34,6 +35,8 @@
 #include "fem/petsc_session.hpp"
 #include "fem/stability.hpp"
 #include "fem/template_cache.hpp"
+#include "fem/time_integration.hpp"
+#include "fem/time_step_study.hpp"
 #include "lhm/model_folder.hpp"
 #include "lhm/pipeline.hpp"
 #include "softdeca/infer/rig.hpp"
@@ -173,6 +176,11 @@ struct AccuracyArgs {
   double reference_tolerance = 1e-9;
   std::vector<std::string> models;
   bool quick = false;
+  // Time steps for sequences (fem/time_step_study.hpp); sequence = "off" skips them.
+  std::string sequence = "3:1", sequence_target = "mouthSmileLeft=1", sequence_schemes = "euler,bdf2,newmark";
+  std::string sequence_substeps = "1,2,4", sequence_reference = "bdf2:16";
+  int sequence_frames = 12;
+  double sequence_interval = 0.01, sequence_damping = 40.0, sequence_ramp = 0.03;
 };
 AccuracyArgs& accuracy_args() {
   static AccuracyArgs a;
@@ -188,6 +196,10 @@ void apply_quick(CLI::App* sub, AccuracyArgs& a) {
   if (unset("--tolerances")) a.tolerances = "1e-3";
   if (unset("--solvers")) a.solvers = "";
   if (unset("--frames")) a.frames = "smile_left,brow_inner_up";
+  if (unset("--sequence")) a.sequence = "2:1";
+  if (unset("--sequence-frames")) a.sequence_frames = 4;
+  if (unset("--sequence-substeps")) a.sequence_substeps = "1,2";
+  if (unset("--sequence-reference")) a.sequence_reference = "bdf2:8";
 }
 
 std::vector<std::string> split_list(const std::string& text) {
@@ -264,6 +276,70 @@ fem::AccuracyDesign accuracy_design(const AccuracyArgs& a) {
                        " is finer than the reference " + a.reference + " (expected level and layers <= the reference's)");
   if (finer_than_reference(d.base))
     throw InputError("", "--base", "finer than the reference " + a.reference + " (expected level and layers <= the reference's)");
+  return d;
+}
+
+/// A positive integer of a comma list or "SCHEME:K" in [1, 4096].
+int parse_count(const std::string& text, const std::string& option) {
+  std::size_t used = 0;
+  int k = 0;
+  try {
+    k = std::stoi(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || k < 1 || k > 4096)
+    throw InputError("", option, "got '" + text + "', expected an integer in [1, 4096]");
+  return k;
+}
+
+/// A time scheme name of fem::time_scheme_names().
+std::string parse_scheme(const std::string& text, const std::string& option) {
+  const auto& names = fem::time_scheme_names();
+  if (std::find(names.begin(), names.end(), text) == names.end()) {
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    throw InputError("", option, "unknown time scheme '" + text + "' (expected one of: " + known + ")");
+  }
+  return text;
+}
+
+/// The time-step design from the --sequence* options (nullopt: --sequence off); InputError (exit
+/// 2) for any value out of range.
+std::optional<fem::TimeStepDesign> time_step_design(const AccuracyArgs& a) {
+  if (a.sequence == "off") return std::nullopt;
+  fem::TimeStepDesign d;
+  std::tie(d.level, d.layers) = parse_resolution(a.sequence, "--sequence");
+  d.target = a.sequence_target;
+  d.target_weights = lhm::parse_weights(a.sequence_target, "", "--sequence-target");
+  if (a.sequence_frames < 1 || a.sequence_frames > 1000)
+    throw InputError("", "--sequence-frames", "got " + std::to_string(a.sequence_frames) + ", expected [1, 1000]");
+  d.frames = a.sequence_frames;
+  if (!(a.sequence_interval > 0.0 && a.sequence_interval <= 1.0))
+    throw InputError("", "--sequence-interval", "got " + fem::format_number(a.sequence_interval) + ", expected (0, 1] s");
+  d.frame_interval = a.sequence_interval;
+  if (!(a.sequence_damping >= 0.0 && a.sequence_damping <= 1e4))
+    throw InputError("", "--sequence-damping", "got " + fem::format_number(a.sequence_damping) + ", expected [0, 1e4] 1/s");
+  d.damping = a.sequence_damping;
+  if (!(a.sequence_ramp >= 0.0 && a.sequence_ramp <= 10.0))
+    throw InputError("", "--sequence-ramp", "got " + fem::format_number(a.sequence_ramp) + ", expected [0, 10] s (0: a step)");
+  d.ramp = a.sequence_ramp;
+  d.schemes.clear();
+  for (const std::string& s : split_list(a.sequence_schemes)) d.schemes.push_back(parse_scheme(s, "--sequence-schemes"));
+  const auto colon = a.sequence_reference.find(':');
+  if (colon == std::string::npos)
+    throw InputError("", "--sequence-reference", "got '" + a.sequence_reference + "', expected SCHEME:SUBSTEPS, e.g. bdf2:16");
+  d.reference_scheme = parse_scheme(a.sequence_reference.substr(0, colon), "--sequence-reference");
+  d.reference_substeps = parse_count(a.sequence_reference.substr(colon + 1), "--sequence-reference");
+  d.substeps.clear();
+  for (const std::string& k : split_list(a.sequence_substeps)) {
+    d.substeps.push_back(parse_count(k, "--sequence-substeps"));
+    if (d.substeps.back() >= d.reference_substeps)
+      throw InputError("", "--sequence-substeps", "got " + k + ", expected fewer than the reference's " +
+                       std::to_string(d.reference_substeps) + " substeps (--sequence-reference)");
+  }
+  if (d.schemes.empty() || d.substeps.empty())
+    throw InputError("", d.schemes.empty() ? "--sequence-schemes" : "--sequence-substeps", "empty (or --sequence off)");
   return d;
 }
 
@@ -348,24 +424,47 @@ fem::AccuracyPoint model_point(const std::string& arg, const lhm::HeadModel& hea
   return p;
 }
 
-/// accuracy.png from accuracy.csv by jobs/plot_accuracy.py; "" when drawn, else why not.
-std::string plot_accuracy(const std::filesystem::path& dir, const std::string& title) {
+/// STEM.png from STEM.csv (accuracy, time_steps) by jobs/plot_accuracy.py; "" when drawn, else why not.
+std::string plot_accuracy(const std::filesystem::path& dir, const std::string& stem, const std::string& title) {
   const std::string python = "/usr/bin/python3", script = SOFTDECA_ACCURACY_PLOT_SCRIPT;
   if (!std::filesystem::exists(python) || !std::filesystem::exists(script)) return "no /usr/bin/python3 or " + script;
   std::string quoted_title;
   for (char c : title) quoted_title += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  const std::string cmd = python + " '" + script + "' '" + (dir / "accuracy.csv").string() + "' '" +
-                          (dir / "accuracy.png").string() + "' '" + quoted_title + "'";
+  const std::string cmd = python + " '" + script + "' '" + (dir / (stem + ".csv")).string() + "' '" +
+                          (dir / (stem + ".png")).string() + "' '" + quoted_title + "'";
   const int rc = std::system(cmd.c_str());
-  if (rc != 0 || !std::filesystem::exists(dir / "accuracy.png"))
+  if (rc != 0 || !std::filesystem::exists(dir / (stem + ".png")))
     return "jobs/plot_accuracy.py failed (exit " + std::to_string(rc) + "; python3-matplotlib missing?)";
   return "";
+}
+
+/// The sequence part of the study: the step response by every scheme and time step against the
+/// reference integration, at the design's resolution (from CACHE/L<l>-K<k> when given).
+fem::TimeStepTables run_time_step_study(const fem::TimeStepDesign& d, const std::string& cache, int ranks) {
+  const std::string res = "L" + std::to_string(d.level) + "-K" + std::to_string(d.layers);
+  const lhm::HeadModel head =
+      fem::cached_template(d.level, d.layers, cache.empty() ? std::filesystem::path() : std::filesystem::path(cache) / res,
+                           "study accuracy");
+  // ETA: a run costs about its time steps (the quasi-static run: one solve per frame, about a step each).
+  double steps_total = d.frames * (1.0 + d.reference_substeps), steps_done = 0.0;
+  for (int k : d.substeps) steps_total += static_cast<double>(d.schemes.size()) * d.frames * k;
+  Timer solving;
+  const auto progress = [&](std::size_t done, std::size_t all, const fem::TimeStepRun& run, int frame) {
+    steps_done += run.substeps ? run.substeps : 1;
+    const double eta = solving.seconds() / steps_done * std::max(0.0, steps_total - steps_done);
+    log::info("[time steps %zu/%zu, frame %d/%d] %-22s %7.0f ms%s; ETA %.0f s", done + 1, all, frame + 1, d.frames,
+              run.label().c_str(), 1e3 * run.seconds.back(), run.valid.back() ? "" : " INVALID", eta);
+  };
+  const std::vector<fem::TimeStepRun> runs = fem::run_time_steps(head, d, MPI_COMM_WORLD, progress);
+  const fem::FaceRegions regions = fem::face_regions(head);
+  return fem::time_step_tables(fem::time_step_rows(runs, regions.skin), d, head.tets.mesh.num_tets(), ranks);
 }
 
 int run_accuracy(CLI::App* sub) {
   AccuracyArgs& a = accuracy_args();
   if (a.quick) apply_quick(sub, a);
   const fem::AccuracyDesign design = accuracy_design(a);  // bad options: exit 2 before anything
+  const std::optional<fem::TimeStepDesign> time_steps = time_step_design(a);
   for (const std::string& m : a.models)
     if (!std::filesystem::exists(m)) throw InputError(m, "--model", "no such file or folder (expected a softdeca train folder or model.sdm)");
   fem::PetscSession petsc(sub->remaining());
@@ -474,18 +573,36 @@ int run_accuracy(CLI::App* sub) {
     conv.push_back({{"coarse", c.coarse}, {"fine", c.fine}, {"face", c.face.json()}});
   summary["pareto_front"] = pf;
   summary["convergence"] = conv;
-  summary["sequence"] = "not run: time steps matter with inertia, which the head FEM does not have yet";
+  std::string time_step_md, time_step_title;
+  if (time_steps) {
+    time_step_title = "Time steps for sequences: " + time_steps->target + " over " +
+                      fem::format_number(1e3 * time_steps->ramp) + " ms at L" +
+                      std::to_string(time_steps->level) + "-K" + std::to_string(time_steps->layers) + " against " +
+                      time_steps->reference_scheme + " with " + std::to_string(time_steps->reference_substeps) +
+                      " substeps, " + std::to_string(size) + " rank(s)";
+    const fem::TimeStepTables ts = run_time_step_study(*time_steps, a.cache, size);
+    summary["sequence"] = {{"design", time_steps->to_json()}, {"rows", ts.rows}};
+    time_step_md = ts.markdown;
+    if (rank == 0) std::ofstream(staged->path("time_steps.csv")) << ts.csv;
+  } else {
+    summary["sequence"] = "off (--sequence off)";
+  }
   int exit_code = used > 0 ? kExitOk : kExitFailure;
   if (used == 0) summary["error"] = "the reference is not valid on any frame: nothing to compare";
   if (rank == 0) {
     std::ofstream(staged->path("accuracy.csv")) << tables.csv;
-    std::ofstream(staged->path("accuracy.md")) << tables.markdown;
-    const std::string why = plot_accuracy(staged->staging(), title);
+    std::ofstream(staged->path("accuracy.md")) << tables.markdown << (time_step_md.empty() ? "" : "\n" + time_step_md);
+    const std::string why = plot_accuracy(staged->staging(), "accuracy", title);
     summary["png"] = why.empty() ? Json("accuracy.png") : Json(nullptr);
     if (!why.empty()) summary["png_skipped"] = why;
+    if (time_steps) {
+      const std::string ts_why = plot_accuracy(staged->staging(), "time_steps", time_step_title);
+      summary["sequence"]["png"] = ts_why.empty() ? Json("time_steps.png") : Json(nullptr);
+      if (!ts_why.empty()) summary["sequence"]["png_skipped"] = ts_why;
+    }
     summary["wall_seconds"] = total.seconds();
     write_json_atomic(staged->path("summary.json"), summary);
-    std::printf("%s", tables.markdown.c_str());
+    std::printf("%s%s", tables.markdown.c_str(), time_step_md.empty() ? "" : ("\n" + time_step_md).c_str());
     staged->commit();
   }
   log::info("study accuracy: %zu points, %d/%zu frames used, %.0f s (%s)", points.size(), used, frames.size(),
@@ -528,7 +645,23 @@ const std::vector<Study>& studies() {
          s->add_option("--model", a.models, "a softdeca train folder (or model.sdm) of the template topology; repeatable");
          s->add_option("--cache", a.cache, "folder for each resolution's template and activation (CACHE/L4-K2/...)");
          s->add_option("--live-link", a.live_link, "Live Link Face CSV for the live_link frame")->capture_default_str();
-         s->add_flag("--quick", a.quick, "the CI set: L2-K1 and L3-K1 against L4-K1 at 1e-9, two frames");
+         s->add_option("--sequence", a.sequence, "LEVEL:LAYERS of the time-step study (effect inertia), or off")
+             ->capture_default_str();
+         s->add_option("--sequence-target", a.sequence_target, "the expression held from t = 0+ (weights)")
+             ->capture_default_str();
+         s->add_option("--sequence-frames", a.sequence_frames, "output frames compared, [1, 1000]")->capture_default_str();
+         s->add_option("--sequence-interval", a.sequence_interval, "seconds between output frames, (0, 1]")
+             ->capture_default_str();
+         s->add_option("--sequence-damping", a.sequence_damping, "mass-proportional damping (1/s), [0, 1e4]")
+             ->capture_default_str();
+         s->add_option("--sequence-ramp", a.sequence_ramp, "seconds from neutral to the target, linear, [0, 10] (0: a step)")
+             ->capture_default_str();
+         s->add_option("--sequence-schemes", a.sequence_schemes, "comma-separated time schemes")->capture_default_str();
+         s->add_option("--sequence-substeps", a.sequence_substeps, "comma-separated time steps per output frame")
+             ->capture_default_str();
+         s->add_option("--sequence-reference", a.sequence_reference, "SCHEME:SUBSTEPS of the reference integration")
+             ->capture_default_str();
+         s->add_flag("--quick", a.quick, "the CI set: L2-K1 and L3-K1 against L4-K1 at 1e-9, two frames; time steps at L2-K1, 4 frames");
          s->allow_extras();
        },
        run_accuracy},

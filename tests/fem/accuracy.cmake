@@ -17,6 +17,18 @@ softdeca_add_cli_test(NAME cli_study_accuracy_bad_solver
 softdeca_add_cli_test(NAME cli_study_accuracy_unknown_frame
   ARGS study accuracy --out ${_acc}/bad --frames smile_left,grin
   EXIT 2 REGEX "--frames: unknown frame 'grin' \\(expected all or some of: smile_left, jaw_half")
+softdeca_add_cli_test(NAME cli_study_accuracy_bad_sequence_substeps
+  ARGS study accuracy --out ${_acc}/bad --sequence-substeps 1,16 --sequence-reference bdf2:16
+  EXIT 2 REGEX "--sequence-substeps: got 16, expected fewer than the reference's 16 substeps")
+softdeca_add_cli_test(NAME cli_study_accuracy_bad_sequence_scheme
+  ARGS study accuracy --out ${_acc}/bad --sequence-reference rk4:16
+  EXIT 2 REGEX "--sequence-reference: unknown time scheme 'rk4' \\(expected one of: euler, bdf2, newmark\\)")
+softdeca_add_cli_test(NAME cli_study_accuracy_bad_sequence_target
+  ARGS study accuracy --out ${_acc}/bad --sequence-target mouthSmileLeft=2
+  EXIT 2 REGEX "--sequence-target")
+softdeca_add_cli_test(NAME cli_study_accuracy_bad_sequence_interval
+  ARGS study accuracy --out ${_acc}/bad --sequence-interval 0
+  EXIT 2 REGEX "--sequence-interval: got 0, expected \\(0, 1\\] s")
 softdeca_add_cli_test(NAME cli_study_accuracy_missing_model
   ARGS study accuracy --out ${_acc}/bad --quick --model ${_acc}/no-such-model
   EXIT 2 REGEX "--model: no such file or folder")

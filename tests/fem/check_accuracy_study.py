@@ -4,7 +4,10 @@
 the files exist; the reference against itself is exactly 0 and every other point is finite and
 positive; the coarser level is further from the reference than the finer one, and the L vs L+1
 steps fall as the mesh refines; the face mean equals the vertex-weighted mean of the face regions'
-means; the Pareto flags agree with a recomputation; the CSV carries the same numbers as the JSON.
+means; the Pareto flags agree with a recomputation; the CSV carries the same numbers as the JSON. The time
+steps for sequences: every scheme and step ran valid, the reference against itself is 0, each
+scheme's error falls when its step halves, inertia changes the skin (the quasi-static equilibrium
+is not the dynamic reference), time_steps.csv matches the JSON.
 Exits 1 with the failed checks listed."""
 import csv
 import importlib.util
@@ -80,6 +83,30 @@ for r in rows:
           (r["pareto"] == "1") == p["pareto"], "accuracy.csv row " + r["label"] + " matches summary.json")
 md = open(os.path.join(out, "accuracy.md")).read()
 check("## Pareto front" in md and "## Convergence" in md and "| L3-K1 |" in md, "accuracy.md has the tables")
+seq = s["sequence"]
+check(isinstance(seq, dict) and seq["design"]["level"] == 2 and seq["design"]["frames"] == 4, "sequence: quick design L2, 4 frames")
+trows = {r["label"]: r for r in seq["rows"]}
+tref = [r for r in seq["rows"] if r["reference"]]
+check(len(tref) == 1 and seq["rows"][-1]["reference"] and tref[0]["face"]["max_mm"] == 0.0, "time steps: one reference, last, 0 mm")
+for r in seq["rows"]:
+    check(r["valid_frames"] == r["frames"] == 4 and r["invalid_steps"] == 0 and math.isfinite(r["face"]["mean_mm"])
+          and r["ms_per_frame"] > 0, r["label"] + ": 4/4 valid frames, finite")
+for scheme in seq["design"]["schemes"]:
+    coarse, fine = trows[scheme + " h 10 ms"], trows[scheme + " h 5 ms"]
+    check(0 < fine["face"]["mean_mm"] < coarse["face"]["mean_mm"],
+          "%s: error falls as h halves (%.4g -> %.4g mm)" % (scheme, coarse["face"]["mean_mm"], fine["face"]["mean_mm"]))
+    check(fine["observed_order"] is not None and coarse["observed_order"] is None, scheme + ": order reported at h/2 only")
+qs = trows["quasi-static"]
+check(qs["face"]["mean_mm"] > 0 and qs["substeps"] == 0, "quasi-static differs from the dynamic reference")
+trows_csv = list(csv.DictReader(open(os.path.join(out, "time_steps.csv"))))
+check([r["label"] for r in trows_csv] == [r["label"] for r in seq["rows"]], "time_steps.csv: one row per run, same order")
+for r in trows_csv:
+    j = trows[r["label"]]
+    check(abs(float(r["face_mean_mm"]) - j["face"]["mean_mm"]) <= 1e-5 * max(j["face"]["mean_mm"], 1e-12),
+          "time_steps.csv row " + r["label"] + " matches summary.json")
+check("## Time steps for sequences" in md, "accuracy.md has the time-step table")
+if importlib.util.find_spec("matplotlib"):
+    check(seq.get("png") == "time_steps.png" and os.path.getsize(os.path.join(out, "time_steps.png")) > 1000, "time_steps.png drawn")
 if failures:
     print("%d check(s) failed" % len(failures))
     sys.exit(1)

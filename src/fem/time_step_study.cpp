@@ -1,0 +1,232 @@
+#include "fem/time_step_study.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+
+#include "core/timer.hpp"
+#include "fem/accuracy_study.hpp"
+#include "fem/head_solver.hpp"
+#include "fem/time_integration.hpp"
+
+namespace softdeca::fem {
+namespace {
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+void check_design(const TimeStepDesign& d) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("time-step study: " + what); };
+  if (!(d.frame_interval > 0.0) || !std::isfinite(d.frame_interval)) fail("frame interval must be > 0 s");
+  if (d.frames < 1) fail("at least one output frame");
+  if (!(d.damping >= 0.0) || !std::isfinite(d.damping)) fail("damping must be >= 0");
+  if (!(d.ramp >= 0.0) || !std::isfinite(d.ramp)) fail("ramp must be >= 0 s");
+  if (d.reference_substeps < 1) fail("reference substeps must be >= 1");
+  for (int k : d.substeps)
+    if (k < 1 || k >= d.reference_substeps) fail("substeps must be in [1, reference substeps)");
+  for (const std::string& s : d.schemes) time_scheme_from_name(s);  // std::invalid_argument on unknown
+  time_scheme_from_name(d.reference_scheme);
+}
+
+/// w(t) = min(1, t / ramp) w_target (ramp 0: w_target for t > 0).
+std::array<double, 52> weights_at(const TimeStepDesign& d, double t) {
+  const double a = d.ramp > 0.0 ? std::min(1.0, t / d.ramp) : 1.0;
+  std::array<double, 52> w{};
+  for (int i = 0; i < 52; ++i) w[i] = a * d.target_weights[i];
+  return w;
+}
+
+/// The response of one (scheme, K): a static neutral, then J frames of K steps each, step n at
+/// t = n h with the weights w(t), every step started from the last valid state (its nodes).
+TimeStepRun integrate(const lhm::HeadModel& head, const TimeStepDesign& d, const std::string& scheme, int substeps,
+                      MPI_Comm comm, const std::function<void(const TimeStepRun&, int)>& frame_done) {
+  TimeStepRun run;
+  run.scheme = scheme;
+  run.substeps = substeps;
+  run.time_step = d.frame_interval / substeps;
+  Timer build;
+  HeadSolver solver(head, {"elasticity", "muscles", "jaw", "inertia"}, comm, "study accuracy");
+  run.build_seconds = build.seconds();
+  HeadMaterials materials;
+  materials.inertia.scheme = scheme;
+  materials.inertia.damping = d.damping;
+  materials.inertia.time_step = run.time_step;
+  SolveControls controls;
+  controls.start = SolveStart::kPrevious;
+  solver.restart_sequence();
+  const SampleResult rest = solver.solve(materials, std::array<double, 52>{}, controls);  // t = 0: static neutral
+  if (!rest.stats.valid) throw std::runtime_error("time-step study: the static neutral is not valid (" + rest.stats.snes_reason + ")");
+  std::optional<RowMatX3d> last = solver.node_positions();
+  for (int j = 1; j <= d.frames; ++j) {
+    MPI_Barrier(comm);
+    Timer t;
+    SampleResult r;
+    for (int k = 1; k <= substeps; ++k) {
+      const double t_step = ((j - 1) * substeps + k) * run.time_step;
+      r = solver.solve(materials, weights_at(d, t_step), controls, last ? &*last : nullptr);
+      run.newton_iterations += r.stats.newton_iterations;
+      ++run.steps;
+      if (r.stats.valid) last = solver.node_positions();
+      else ++run.invalid_steps, last.reset();
+    }
+    run.seconds.push_back(t.seconds());
+    run.skin.push_back(std::move(r.skin));
+    run.valid.push_back(r.stats.valid);
+    if (frame_done) frame_done(run, j - 1);
+  }
+  return run;
+}
+
+/// The static equilibrium of w(t_j) at every output time (one warm solve per frame).
+TimeStepRun quasi_static(const lhm::HeadModel& head, const TimeStepDesign& d, MPI_Comm comm,
+                         const std::function<void(const TimeStepRun&, int)>& frame_done) {
+  TimeStepRun run;
+  run.scheme = "quasi-static";
+  Timer build;
+  HeadSolver solver(head, {"elasticity", "muscles", "jaw"}, comm, "study accuracy");
+  run.build_seconds = build.seconds();
+  for (int j = 1; j <= d.frames; ++j) {
+    MPI_Barrier(comm);
+    Timer t;
+    SampleResult r = solver.solve(HeadMaterials{}, weights_at(d, j * d.frame_interval));
+    run.seconds.push_back(t.seconds());
+    run.newton_iterations += r.stats.newton_iterations;
+    ++run.steps;
+    run.invalid_steps += r.stats.valid ? 0 : 1;
+    run.skin.push_back(std::move(r.skin));
+    run.valid.push_back(r.stats.valid);
+    if (frame_done) frame_done(run, j - 1);
+  }
+  return run;
+}
+
+}  // namespace
+
+Json TimeStepDesign::to_json() const {
+  return {{"level", level},
+          {"layers", layers},
+          {"target", target},
+          {"frame_interval_s", frame_interval},
+          {"frames", frames},
+          {"duration_s", frames * frame_interval},
+          {"damping_per_s", damping},
+          {"ramp_s", ramp},
+          {"schemes", schemes},
+          {"substeps", substeps},
+          {"reference", {{"scheme", reference_scheme},
+                         {"substeps", reference_substeps},
+                         {"time_step_s", frame_interval / reference_substeps}}}};
+}
+
+std::string TimeStepRun::label() const {
+  if (substeps == 0) return scheme;
+  return scheme + " h " + fmt("%.4g", 1e3 * time_step) + " ms";
+}
+
+std::vector<TimeStepRun> run_time_steps(const lhm::HeadModel& head, const TimeStepDesign& design, MPI_Comm comm,
+                                        const TimeStepProgress& progress) {
+  check_design(design);
+  const std::size_t total = design.schemes.size() * design.substeps.size() + 2;
+  std::vector<TimeStepRun> runs;
+  auto report = [&](const TimeStepRun& r, int frame) {
+    if (progress) progress(runs.size(), total, r, frame);
+  };
+  for (const std::string& scheme : design.schemes)
+    for (int k : design.substeps) runs.push_back(integrate(head, design, scheme, k, comm, report));
+  runs.push_back(quasi_static(head, design, comm, report));
+  runs.push_back(integrate(head, design, design.reference_scheme, design.reference_substeps, comm, report));
+  runs.back().reference = true;
+  return runs;
+}
+
+std::vector<TimeStepRow> time_step_rows(const std::vector<TimeStepRun>& runs, const Eigen::VectorXi& region) {
+  if (runs.empty() || !runs.back().reference) throw std::invalid_argument("time_step_rows: the reference must be the last run");
+  const TimeStepRun& ref = runs.back();
+  std::vector<TimeStepRow> rows;
+  for (const TimeStepRun& r : runs) {
+    TimeStepRow row;
+    row.label = r.label();
+    row.scheme = r.scheme;
+    row.substeps = r.substeps;
+    row.time_step_ms = 1e3 * r.time_step;
+    row.reference = r.reference;
+    row.frames = static_cast<int>(r.skin.size());
+    row.invalid_steps = r.invalid_steps;
+    std::vector<char> used(r.skin.size());
+    double seconds = 0.0;
+    for (std::size_t j = 0; j < r.skin.size(); ++j) {
+      used[j] = r.valid[j] && ref.valid[j];
+      row.valid_frames += r.valid[j] != 0;
+      seconds += r.seconds[j];
+    }
+    row.ms_per_frame = r.skin.empty() ? 0.0 : 1e3 * seconds / static_cast<double>(r.skin.size());
+    row.newton_per_step = r.steps ? static_cast<double>(r.newton_iterations) / r.steps : 0.0;
+    row.face = skin_errors(r.skin, ref.skin, used, region).face;
+    row.observed_order = std::numeric_limits<double>::quiet_NaN();
+    rows.push_back(row);
+  }
+  // p = log2(e(h) / e(h/2)) for each run whose scheme also ran at twice the step (the reference
+  // excluded: its error is 0 by definition).
+  for (TimeStepRow& fine : rows) {
+    if (fine.reference || fine.substeps == 0) continue;
+    for (const TimeStepRow& coarse : rows)
+      if (!coarse.reference && coarse.scheme == fine.scheme && 2 * coarse.substeps == fine.substeps &&
+          coarse.face.mean > 0.0 && fine.face.mean > 0.0)
+        fine.observed_order = std::log2(coarse.face.mean / fine.face.mean);
+  }
+  return rows;
+}
+
+TimeStepTables time_step_tables(const std::vector<TimeStepRow>& rows, const TimeStepDesign& design, int tets, int ranks) {
+  TimeStepTables t;
+  t.csv = "label,scheme,substeps,time_step_ms,ms_per_frame,newton_per_step,face_mean_mm,face_p95_mm,face_max_mm,"
+          "observed_order,valid_frames,frames,invalid_steps,reference\n";
+  const std::string h_ref = fmt("%.4g", 1e3 * design.frame_interval / design.reference_substeps);
+  const std::string change = design.ramp > 0.0 ? "reached linearly at t = " + fmt("%.4g", 1e3 * design.ramp) + " ms"
+                                               : std::string("held from t = 0+ (a step)");
+  t.markdown = "## Time steps for sequences (effect inertia)\n\nStatic neutral at t = 0, `" + design.target + "` " + change +
+               ", damping " + fmt("%.4g", design.damping) + "/s, L" + std::to_string(design.level) + "-K" +
+               std::to_string(design.layers) + " (" + std::to_string(tets) + " tets, " + std::to_string(ranks) +
+               " rank(s)); skins compared at " + std::to_string(design.frames) + " output frames every " +
+               fmt("%.4g", 1e3 * design.frame_interval) + " ms against " + design.reference_scheme + " at h = " + h_ref +
+               " ms. Order: log2 of the error ratio between h and h/2 of one scheme (face mean).\n\n";
+  t.markdown += "| run | h ms | ms / frame | Newton / step | face mean mm | p95 mm | max mm | order | valid frames |\n";
+  t.markdown += "|---|---|---|---|---|---|---|---|---|\n";
+  t.rows = Json::array();
+  for (const TimeStepRow& r : rows) {
+    const std::string order = std::isnan(r.observed_order) ? "" : fmt("%.2f", r.observed_order);
+    t.csv += r.label + "," + r.scheme + "," + std::to_string(r.substeps) + "," + fmt("%.6g", r.time_step_ms) + "," +
+             fmt("%.6g", r.ms_per_frame) + "," + fmt("%.4g", r.newton_per_step) + "," + fmt("%.6g", r.face.mean) + "," +
+             fmt("%.6g", r.face.p95) + "," + fmt("%.6g", r.face.max) + "," + order + "," + std::to_string(r.valid_frames) +
+             "," + std::to_string(r.frames) + "," + std::to_string(r.invalid_steps) + "," + (r.reference ? "1" : "0") + "\n";
+    t.markdown += "| " + r.label + (r.reference ? " (reference)" : "") + " | " +
+                  (r.substeps ? fmt("%.4g", r.time_step_ms) : std::string("-")) + " | " + fmt("%.4g", r.ms_per_frame) +
+                  " | " + fmt("%.3g", r.newton_per_step) + " | " + fmt("%.4f", r.face.mean) + " | " + fmt("%.4f", r.face.p95) +
+                  " | " + fmt("%.4f", r.face.max) + " | " + (order.empty() ? "-" : order) + " | " +
+                  std::to_string(r.valid_frames) + "/" + std::to_string(r.frames) + " |\n";
+    Json j = {{"label", r.label},
+              {"scheme", r.scheme},
+              {"substeps", r.substeps},
+              {"time_step_ms", r.time_step_ms},
+              {"ms_per_frame", r.ms_per_frame},
+              {"newton_per_step", r.newton_per_step},
+              {"face", r.face.json()},
+              {"observed_order", std::isnan(r.observed_order) ? Json(nullptr) : Json(r.observed_order)},
+              {"valid_frames", r.valid_frames},
+              {"frames", r.frames},
+              {"invalid_steps", r.invalid_steps},
+              {"reference", r.reference}};
+    t.rows.push_back(j);
+  }
+  t.markdown += "\nquasi-static: the static equilibrium of each frame's weights (no inertia; one warm solve per "
+                "frame): its error is what inertia changes.\n";
+  return t;
+}
+
+}  // namespace softdeca::fem
