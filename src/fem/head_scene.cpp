@@ -235,41 +235,8 @@ SampleResult solve_head_frame(HeadSolver& solver, const HeadScene& sc, std::size
   const HeadFrame& f = sc.frames[index];
   const bool inertia = std::find(sc.effects.begin(), sc.effects.end(), "inertia") != sc.effects.end();
   const int substeps = inertia && index > 0 ? sc.materials.inertia.substeps : 1;
-  if (substeps == 1) return solver.solve(sc.materials, f.weights, sc.controls, previous);
-  const std::array<double, 52>& w0 = sc.frames[index - 1].weights;
-  SolveStats sum;
-  int invalid_steps = 0;  // intermediate steps without a valid state
-  std::optional<RowMatX3d> start;
-  if (previous) start = *previous;
-  SampleResult r;
-  for (int k = 1; k <= substeps; ++k) {
-    std::array<double, 52> w = f.weights;
-    const double a = static_cast<double>(k) / substeps;  // weights linear between the frames
-    for (int i = 0; i < 52; ++i) w[i] = (1.0 - a) * w0[i] + a * f.weights[i];
-    r = solver.solve(sc.materials, w, sc.controls, start ? &*start : nullptr);
-    sum.newton_iterations += r.stats.newton_iterations;
-    sum.load_steps += r.stats.load_steps;
-    sum.cutbacks += r.stats.cutbacks;
-    sum.seconds += r.stats.seconds;
-    sum.assembly_seconds += r.stats.assembly_seconds;
-    sum.linear_solve_seconds += r.stats.linear_solve_seconds;
-    if (!r.stats.valid && k < substeps) ++invalid_steps;
-    if (sc.controls.start == SolveStart::kPrevious) {
-      if (r.stats.valid) start = solver.node_positions();
-      else start.reset();
-    }
-  }
-  // The last step's state and reasons; the work of all of them.
-  r.stats.newton_iterations = sum.newton_iterations;
-  r.stats.load_steps = sum.load_steps;
-  r.stats.cutbacks = sum.cutbacks;
-  r.stats.seconds = sum.seconds;
-  r.stats.assembly_seconds = sum.assembly_seconds;
-  r.stats.linear_solve_seconds = sum.linear_solve_seconds;
-  if (invalid_steps > 0)
-    r.stats.start_note += std::string(r.stats.start_note.empty() ? "" : "; ") + std::to_string(invalid_steps) +
-                          " of " + std::to_string(substeps) + " substeps not valid (inertia restarted from them)";
-  return r;
+  return solve_sequence_frame(solver, sc.materials, f.weights, index > 0 ? &sc.frames[index - 1].weights : nullptr,
+                              substeps, sc.controls, previous);
 }
 
 int run_head_scene(const toml::table& table, const std::filesystem::path& scene_file,

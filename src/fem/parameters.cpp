@@ -220,6 +220,8 @@ const std::vector<Param>& scene_parameters() {
              "time integrator of a [sequence]: euler (implicit, order 1), bdf2, newmark (order 2)"),
         real("inertia", "damping", "1/s", h.inertia.damping, 0, false, 1e6, false, "head",
              "mass-proportional Rayleigh damping alpha (force -alpha m v per node)"),
+        real("inertia", "stiffness_damping", "s", h.inertia.stiffness_damping, 0, false, 10, false, "head",
+             "stiffness-proportional Rayleigh damping beta (force -beta K_0 v, K_0 the stiffness at rest)"),
         integer("inertia", "substeps", h.inertia.substeps, 1, 1000, "head",
                 "time steps per frame (h = frame interval / substeps; weights linear in between)"),
         real("inertia", "frame_interval", "s", h.inertia.frame_interval, 0, true, 10, false, "head",
