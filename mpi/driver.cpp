@@ -101,7 +101,8 @@ std::string format_eta(double s) {
 struct SweepPlan {
   sweep::SweepSpec spec;
   std::vector<sweep::Sample> samples;
-  long long first_row = 0, last_row = 0;  ///< this run's slice
+  std::vector<sweep::WorkUnit> units;     ///< expressions (one row) and sequences (their frames)
+  long long first_row = 0, last_row = 0;  ///< this run's slice (whole units)
   std::string cache_dir;                  ///< identity cache ("" = off)
   long long num_samples() const { return static_cast<long long>(samples.size()); }
 };
@@ -116,7 +117,12 @@ SweepPlan plan_sweep(const SweepOptions& o, int world_size) {
                                                    " (got " + std::to_string(o.ranks_per_sample) + ")");
   if (o.checkpoint_every < 1) throw InputError("", "--checkpoint-every", "expected >= 1");
   if (!(o.progress_seconds >= 0)) throw InputError("", "--progress-seconds", "expected >= 0");
-  std::tie(plan.first_row, plan.last_row) = slice_rows(o.slice, plan.num_samples());
+  // Slices of whole units: a sequence is never split between slices.
+  plan.units = sweep::work_units(plan.samples);
+  const long long U = static_cast<long long>(plan.units.size());
+  const auto [first_unit, last_unit] = slice_rows(o.slice, U);
+  plan.first_row = first_unit < U ? plan.units[first_unit].first_row : plan.num_samples();
+  plan.last_row = last_unit < U ? plan.units[last_unit].first_row : plan.num_samples();
   if (o.out.empty()) throw InputError("", "--out", "missing (expected FILE.h5)");
   if (o.retry_failed && !o.restart)
     throw InputError("", "--retry-failed", "only with --restart (it re-runs failed rows of an existing file)");
@@ -213,14 +219,14 @@ Json gather_figures(const RankFigures& mine, const GroupLayout& g, MPI_Comm worl
 // ---- the results file ------------------------------------------------------------------------
 
 struct RunRows {
-  std::vector<long long> todo;      ///< rows to run, in the order to hand out
+  std::vector<long long> todo;      ///< first rows of the units to run, in the order to hand out
   std::vector<char> identity_done;  ///< per identity: its /identities row is written
   bool has_identities = false;      ///< the file has /identities (format >= 2)
 };
 
-/// Rank 0 creates the results file (or checks the existing one); every rank returns the rows of
-/// this slice still to run (pending, or failed with --retry-failed) and which identities the
-/// file already records.
+/// Rank 0 creates the results file (or checks the existing one); every rank returns the units of
+/// this slice still to run (a row of it pending, or failed with --retry-failed: a sequence is
+/// redone from its first frame) and which identities the file already records.
 RunRows rows_to_run(const SweepOptions& o, const SweepPlan& plan, const sweep::ResultsLayout& layout, bool exists,
                     MPI_Comm world) {
   std::vector<long long> todo;
@@ -241,8 +247,13 @@ RunRows rows_to_run(const SweepOptions& o, const SweepPlan& plan, const sweep::R
         throw InputError(o.out, "/meta/num_vertices", "differs from this build's skin (" +
                                                           std::to_string(layout.num_vertices) + ")");
     }
-    for (long long r = plan.first_row; r < plan.last_row; ++r)
-      if (info.status[r] == sweep::kPending || (o.retry_failed && info.status[r] == sweep::kFailed)) todo.push_back(r);
+    for (const sweep::WorkUnit& u : plan.units) {
+      if (u.first_row < plan.first_row || u.first_row >= plan.last_row) continue;
+      bool run = false;
+      for (long long r = u.first_row; r < u.first_row + u.frames; ++r)
+        run = run || info.status[r] == sweep::kPending || (o.retry_failed && info.status[r] == sweep::kFailed);
+      if (run) todo.push_back(u.first_row);
+    }
     if (o.reverse_order) std::reverse(todo.begin(), todo.end());
     has_identities = info.format_version >= 2 && info.identity_status.size() == identity_done.size();
     if (has_identities)
@@ -452,6 +463,73 @@ SampleOutcome solve_with_retries(sweep::SampleEvaluator& evaluator, const sweep:
   return out;
 }
 
+/// A sequence unit's outcome: per frame a result, and where it failed.
+struct SequenceOutcome {
+  Outcome outcome = Outcome::kFailed;
+  std::vector<fem::SampleResult> results;  ///< frames solved (up to the failed one) on the last try
+  int failed_frame = -1;                   ///< first frame that did not converge or is not finite
+  std::string reason;                      ///< the failed frame's reason (kFailed), or an earlier try's
+  int tries = 0;
+  double initial_step = 0;
+};
+
+/// Solves the frames of one sequence unit in order, from its first frame (evaluate_sequence);
+/// a frame that fails retries the whole sequence with a halved initial load step, as
+/// solve_with_retries a sample; a stop signal between tries abandons the unit (it stays pending).
+SequenceOutcome solve_sequence_with_retries(sweep::SampleEvaluator& evaluator, const std::vector<const sweep::Sample*>& frames,
+                                            const sweep::SolverSpec& solver, const GroupLayout& g) {
+  SequenceOutcome out;
+  fem::SolveControls controls = first_try_controls(solver);
+  int verdict = 0;  // 0 try again, 1 done, 2 failed, 3 abandoned
+  while (verdict == 0) {
+    ++out.tries;
+    out.initial_step = controls.initial_step;
+    out.failed_frame = -1;
+    int ok = 1;
+    std::string error;
+    try {
+      out.results = evaluator.evaluate_sequence(frames, controls);
+    } catch (const std::exception& e) {
+      ok = 0;
+      error = e.what();
+    }
+    if (g.leader()) {
+      std::string why;
+      if (!ok) {  // an exception: nothing of this try is usable
+        out.results.clear();
+        out.failed_frame = 0;
+        why = error;
+      }
+      for (std::size_t f = 0; ok && f < frames.size() && out.failed_frame < 0; ++f) {
+        if (f >= out.results.size()) {
+          out.failed_frame = static_cast<int>(f);
+          why = "not solved";
+          break;
+        }
+        const auto& st = out.results[f].stats;
+        if (st.converged && all_finite(out.results[f].skin)) continue;
+        out.failed_frame = static_cast<int>(f);
+        why = st.converged ? "non-finite positions"
+                           : "not converged (" + (st.snes_reason.empty() ? std::string("no reason") : st.snes_reason) + ")";
+      }
+      if (out.failed_frame < 0) verdict = 1;
+      else {
+        out.reason = "frame " + std::to_string(out.failed_frame) + ": " + why;
+        const bool more = out.tries <= solver.retries && controls.initial_step / 2 >= controls.min_step;
+        if (!more) verdict = 2;
+        else if (stop_signal()) verdict = 3;
+      }
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, g.comm);
+    MPI_Bcast(&verdict, 1, MPI_INT, 0, g.comm);
+    if (verdict == 0) controls.initial_step /= 2;
+  }
+  out.outcome = verdict == 1 ? Outcome::kDone : verdict == 2 ? Outcome::kFailed : Outcome::kAbandoned;
+  if (out.outcome == Outcome::kFailed && out.tries > 1)
+    out.reason = "after " + std::to_string(out.tries) + " tries: " + out.reason;
+  return out;
+}
+
 // ---- checkpoints -------------------------------------------------------------------------
 
 /// Collective flushes at positions C, 2C, ... < T of the work counter. A rank that draws position
@@ -496,6 +574,75 @@ struct LoopTotals {
   int checkpoints = 0;
 };
 
+/// One row of a finished unit, as the leader writes it.
+struct UnitRow {
+  long long row = 0;
+  bool done = false;
+  const fem::SampleResult* result = nullptr;  ///< into the unit's outcome (an empty one for rows not solved)
+  std::string reason;
+  int tries = 1;
+  double initial_step = 0;
+};
+
+/// Keeps the outcomes the rows of the last unit point into.
+struct UnitStore {
+  SampleOutcome sample;
+  SequenceOutcome sequence;
+  fem::SampleResult none;  ///< frames after a failed one: no positions
+};
+
+/// An expression's unit: one sample, solved with retries. Empty when abandoned (stays pending).
+std::vector<UnitRow> solve_sample_unit(sweep::SampleEvaluator& evaluator, const sweep::Sample& sample,
+                                       const SweepPlan& plan, const std::string& identity_error, const GroupLayout& g,
+                                       UnitStore& store) {
+  SampleOutcome& s = store.sample;
+  s = SampleOutcome{};
+  if (identity_error.empty()) {
+    s = solve_with_retries(evaluator, sample, plan.spec.solver, g);
+  } else {
+    s.outcome = Outcome::kFailed;
+    s.reason = identity_error;
+  }
+  if (s.outcome == Outcome::kAbandoned) return {};
+  return {{sample.row, s.outcome == Outcome::kDone, &s.result, s.reason, s.tries, s.initial_step}};
+}
+
+/// A sequence's unit: its frames from the first, with retries of the whole sequence. Frames
+/// before a failed one are done, the failed one records why, later ones that they were not run.
+/// Empty when abandoned (the unit stays pending).
+std::vector<UnitRow> solve_sequence_unit(sweep::SampleEvaluator& evaluator, const sweep::Sample& first,
+                                         const SweepPlan& plan, const std::string& identity_error, const GroupLayout& g,
+                                         UnitStore& store) {
+  std::vector<const sweep::Sample*> frames;
+  for (int f = 0; f < first.frames; ++f) frames.push_back(&plan.samples[first.row + f]);
+  SequenceOutcome& s = store.sequence;
+  s = SequenceOutcome{};
+  if (identity_error.empty()) {
+    s = solve_sequence_with_retries(evaluator, frames, plan.spec.solver, g);
+  } else {
+    s.outcome = Outcome::kFailed;
+    s.failed_frame = 0;
+    s.reason = identity_error;
+  }
+  if (s.outcome == Outcome::kAbandoned) return {};
+  std::vector<UnitRow> rows;
+  for (int f = 0; f < first.frames; ++f) {
+    UnitRow u;
+    u.row = first.row + f;
+    u.tries = s.tries;
+    u.initial_step = s.initial_step;
+    const bool before_failure = s.outcome == Outcome::kDone || f < s.failed_frame;
+    u.done = before_failure;
+    u.result = f < static_cast<int>(s.results.size()) ? &s.results[f] : &store.none;
+    if (u.done) u.reason = s.results[f].stats.snes_reason;
+    else if (f == s.failed_frame) u.reason = s.reason;
+    else u.reason = "not run: frame " + std::to_string(s.failed_frame) + " of the sequence failed";
+    if (!u.done && f != s.failed_frame) u.result = &store.none;
+    rows.push_back(std::move(u));
+  }
+  return rows;
+}
+
 /// Hands out the rows of `todo` (dynamic: whichever group is free takes the next one), solves
 /// them, writes each done or failed row (group leaders), checkpoints, and reports progress on
 /// rank 0. Collective over `world`; returns this rank's counts.
@@ -511,6 +658,7 @@ LoopTotals run_samples(sweep::SampleEvaluator& evaluator, const SweepPlan& plan,
   LoopTotals totals;
   int current_identity = -1;
   std::string identity_error;
+  UnitStore store;
   Timer progress_timer;
   const Timer loop_timer;
   while (true) {
@@ -531,42 +679,43 @@ LoopTotals run_samples(sweep::SampleEvaluator& evaluator, const SweepPlan& plan,
     }
 
     Timer st;
-    SampleOutcome s;
-    if (identity_error.empty()) {
-      s = solve_with_retries(evaluator, sample, plan.spec.solver, g);
-    } else {
-      s.outcome = Outcome::kFailed;
-      s.reason = identity_error;
-    }
+    const std::vector<UnitRow> unit = sample.frames == 1 ? solve_sample_unit(evaluator, sample, plan, identity_error, g, store)
+                                                         : solve_sequence_unit(evaluator, sample, plan, identity_error, g, store);
     const double seconds = st.seconds();
     fig.compute_seconds += seconds;
 
-    if (g.leader() && s.outcome == Outcome::kAbandoned) fig.abandoned += 1;  // stays pending
-    if (g.leader() && s.outcome != Outcome::kAbandoned) {
-      sweep::RowInfo info;
-      info.tries = s.tries;
-      info.initial_step = s.initial_step;
-      info.group = g.index;
-      info.rank = g.world_rank;
-      info.wall_seconds = seconds;
-      const bool done = s.outcome == Outcome::kDone;
+    const bool abandoned = unit.empty();
+    if (g.leader() && abandoned) fig.abandoned += 1;  // stays pending
+    if (g.leader() && !abandoned) {
+      bool any_failed = false;
       Timer wt;
-      writer.write(sample.row, s.result.skin, s.result.linear, sweep::stats_row(s.result.stats, info), s.reason,
-                   done ? sweep::kDone : sweep::kFailed);
+      for (const UnitRow& u : unit) {
+        sweep::RowInfo info;
+        info.tries = u.tries;
+        info.initial_step = u.initial_step;
+        info.group = g.index;
+        info.rank = g.world_rank;
+        info.wall_seconds = seconds / static_cast<double>(unit.size());  // a sequence's time, shared by its frames
+        const bool done = u.done;
+        const fem::SampleResult& r = *u.result;
+        writer.write(u.row, r.skin, r.linear, sweep::stats_row(r.stats, info), u.reason, done ? sweep::kDone : sweep::kFailed);
+        fig.samples_written += 1;
+        fig.failed += !done;
+        totals.done += done;
+        totals.failed += !done;
+        any_failed = any_failed || !done;
+      }
       fig.hdf5_seconds += wt.seconds();
       fig.hdf5_row_write_seconds += wt.seconds();
-      queue.count_finished(!done);
-      fig.samples_written += 1;
-      fig.failed += !done;
-      totals.done += done;
-      totals.failed += !done;
+      queue.count_finished(any_failed);
     }
     if (g.world_rank == 0 && progress_timer.seconds() >= o.progress_seconds) {
       progress_timer.reset();
       const auto pr = queue.progress();
       const double rate = pr.finished / std::max(loop_timer.seconds(), 1e-9);
-      log::info("progress: %lld/%lld done (%lld failed), %.3g samples/s, ETA %s", (long long)pr.finished, T,
-                (long long)pr.failed, rate, format_eta((T - pr.finished) / rate).c_str());
+      log::info("progress: %lld/%lld done (%lld failed), %.3g %s/s, ETA %s", (long long)pr.finished, T,
+                (long long)pr.failed, rate, plan.spec.sequences.empty() ? "samples" : "units",
+                format_eta((T - pr.finished) / rate).c_str());
     }
   }
   checkpoints.final(fig);
@@ -656,7 +805,10 @@ int write_summary(const SweepOptions& o, const SweepPlan& plan, const RunFacts& 
   j["checkpoints"] = run.totals.checkpoints;
   j["wall_seconds"] = wall;
   j["loop_seconds"] = run.totals.seconds;
-  j["samples_per_second"] = finished / std::max(run.totals.seconds, 1e-9);
+  j["samples_per_second"] = finished / std::max(run.totals.seconds, 1e-9);  // rows (a sequence: one per frame)
+  j["rows_per_second"] = j["samples_per_second"];
+  j["sequences"] = plan.spec.sequences.size();
+  j["units_total"] = plan.units.size();
   // Where the time went, summed over ranks: evaluator set-up (e.g. the template), identity
   // builds (fit + activation, once per identity), loads of prepared identities, solves, I/O.
   j["evaluator_setup_seconds"] = sum("evaluator_setup_seconds");
@@ -701,11 +853,14 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
 
   const GroupLayout g(world, o.ranks_per_sample);
   const auto& spec = plan.spec;
-  log::info("sweep %s (hash %s): %lld samples (%zu identities x %zu expressions x %lld materials), rows %lld..%lld, "
-            "%d ranks in %d groups of %d", spec.name.c_str(), spec.hash.c_str(), plan.num_samples(),
-            spec.identities.size(), spec.expressions.size(),
-            plan.num_samples() / std::max<long long>(1, (long long)(spec.identities.size() * spec.expressions.size())),
-            plan.first_row, plan.last_row, world_size, g.count, g.size);
+  int materials = 0;
+  for (const auto& smp : plan.samples) materials = std::max(materials, smp.material + 1);
+  std::size_t sequence_frames = 0;
+  for (const auto& q : spec.sequences) sequence_frames += q.weights.size();
+  log::info("sweep %s (hash %s): %lld samples (%zu identities x (%zu expressions + %zu sequences of %zu frames) x %d "
+            "materials; %zu units), rows %lld..%lld, %d ranks in %d groups of %d", spec.name.c_str(), spec.hash.c_str(),
+            plan.num_samples(), spec.identities.size(), spec.expressions.size(), spec.sequences.size(), sequence_frames,
+            materials, plan.units.size(), plan.first_row, plan.last_row, world_size, g.count, g.size);
 
   RankFigures fig;
   Timer t;

@@ -246,6 +246,31 @@ bool Assembler::has_inertia_term() const {
 // Lumped mass term of a time step (model.hpp), over the free DOFs this rank owns:
 //   E_q = 1/2 sum_a q_a |u_a - ubar_a|^2,  dE_q/du_a = q_a (u_a - ubar_a),  d2E_q/du_a^2 = q_a I
 // (the gradient and Hessian parts are added in gradient() and hessian()). Needs localize().
+bool Assembler::has_damping_term() const {
+  if (model_.damping_weight == 0.0) return false;
+  if (static_cast<int>(model_.damping_matrix.size()) != model_.mesh.num_tets() ||
+      model_.damping_target.size() != model_.num_dofs())
+    throw std::invalid_argument("ElasticModel: damping_matrix must be #T and damping_target 3#V");
+  return true;
+}
+
+// Stiffness-proportional damping of a time step (time_integration.hpp), per tet e with
+// d = (x_e - X_e) - uv_e over its 12 DOFs (node-major):
+//   E_e = 1/2 w d^T D_e d,   dE_e/dx = w D_e d,   d2E_e/dx2 = w D_e.
+void Assembler::add_damping_term(int lt, const Mat34& x, int needs, ElementEval& ev) const {
+  const int t = my_tets_[lt];
+  Vec12 d;
+  for (int a = 0; a < 4; ++a) {
+    const int n = model_.mesh.T(t, a);
+    for (int k = 0; k < 3; ++k) d[3 * a + k] = x(k, a) - model_.mesh.V(n, k) - model_.damping_target[3 * n + k];
+  }
+  const Mat12& D = model_.damping_matrix[t];
+  const double w = model_.damping_weight;
+  if (needs & kEnergy) ev.energy += 0.5 * w * d.dot(D * d);
+  if (needs & kStress) ev.gradient += w * (D * d);
+  if (needs & kTangent) ev.hessian += w * D;
+}
+
 double Assembler::inertia_energy() const {
   if (!has_inertia_term()) return 0.0;
   double e = 0.0;
@@ -266,10 +291,13 @@ bool Assembler::energy(Vec u, double* E) {
   localize(u);
   double local = 0.0;
   ElementEval ev;
+  const bool damped = has_damping_term();
   const std::string error = run_elements([&] {
     for (int lt = 0; lt < num_local_tets(); ++lt) {
       const int t = my_tets_[lt];
-      p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kEnergy, false, ev);
+      const Mat34 x = element_positions(lt);
+      p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), x, kEnergy, false, ev);
+      if (damped) add_damping_term(lt, x, kEnergy, ev);
       local += ev.energy;
     }
   });
@@ -299,14 +327,16 @@ bool Assembler::gradient(Vec u, Vec g) {
   int ok = 1;
   ElementEval ev;
   PetscInt idx[4];
+  const bool damped = has_damping_term();
   const std::string error = run_elements([&] {
     for (int lt = 0; lt < num_local_tets(); ++lt) {
       const int t = my_tets_[lt];
-      if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kStress, false,
-                           ev)) {
+      const Mat34 x = element_positions(lt);
+      if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), x, kStress, false, ev)) {
         ok = 0;
         continue;
       }
+      if (damped) add_damping_term(lt, x, kStress, ev);
       for (int a = 0; a < 4; ++a)
         for (int k = 0; k < 3; ++k)
           if (constrained_[3 * model_.mesh.T(t, a) + k]) ev.gradient[3 * a + k] = 0.0;
@@ -380,9 +410,10 @@ bool Assembler::setup_csr_offsets() {
 
 bool Assembler::constrained_element_tangent(int lt, ElementEval& ev) const {
   const int t = my_tets_[lt];
-  if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
-                       model_.project_psd, ev))
+  const Mat34 x = element_positions(lt);
+  if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), x, kTangent, model_.project_psd, ev))
     return false;
+  if (has_damping_term()) add_damping_term(lt, x, kTangent, ev);
   for (int a = 0; a < 4; ++a)
     for (int k = 0; k < 3; ++k)
       if (constrained_[3 * model_.mesh.T(t, a) + k]) {
@@ -486,6 +517,7 @@ bool Assembler::dirichlet_coupling(Vec u, const Eigen::VectorXd& delta, Vec out)
   int ok = 1;
   ElementEval ev;
   PetscInt idx[4];
+  const bool damped = has_damping_term();
   const std::string error = run_elements([&] {
     for (int lt = 0; lt < num_local_tets(); ++lt) {
       const int t = my_tets_[lt];
@@ -497,11 +529,12 @@ bool Assembler::dirichlet_coupling(Vec u, const Eigen::VectorXd& delta, Vec out)
           if (constrained_[dof] && delta[dof] != 0.0) d[3 * a + k] = delta[dof], any = true;
         }
       if (!any) continue;
-      if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kTangent,
-                           model_.project_psd, ev)) {
+      const Mat34 x = element_positions(lt);
+      if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), x, kTangent, model_.project_psd, ev)) {
         ok = 0;
         continue;
       }
+      if (damped) add_damping_term(lt, x, kTangent, ev);
       Vec12 r = ev.hessian * d;
       for (int a = 0; a < 4; ++a)
         for (int k = 0; k < 3; ++k)

@@ -130,6 +130,12 @@ class Assembler {
   std::vector<int> constrained_diag_; // value-array position of each constrained owned DOF's diagonal
   std::vector<std::pair<int, int>> free_diag_;  // (value-array position, model node) of each free owned DOF's diagonal
   /// True when the model has the lumped mass term (model.hpp); std::invalid_argument on bad sizes.
+  /// Whether the model has the stiffness-proportional damping term (and checks its sizes).
+  bool has_damping_term() const;
+  /// Adds the damping term of local tet `lt` at positions `x` (its 12 DOFs) to an element's
+  /// energy (kEnergy), gradient (kStress) and/or Hessian (kTangent): with d = u_e - uv_e,
+  /// 1/2 w d^T D_e d, w D_e d, w D_e.
+  void add_damping_term(int lt, const Mat34& x, int needs, ElementEval& ev) const;
   bool has_inertia_term() const;
   /// This rank's share of that term at the localized positions.
   double inertia_energy() const;

@@ -7,7 +7,9 @@
 //   E(u) = sum_e det(A_e) V_e Psi_e(F_e A_e^-1) - f_ext . u + 1/2 sum_a q_a |u_a - ubar_a|^2
 // with u_d = prescribed_u[d] for every constrained DOF d. The last sum (free DOFs only; empty
 // inertia_weight = none) is the lumped mass term of a time step's incremental potential
-// (fem/time_integration.hpp): q_a = m_a c / h^2, ubar the predicted displacement.
+// (fem/time_integration.hpp): q_a = m_a c / h^2, ubar the predicted displacement. A time step
+// with stiffness-proportional damping adds 1/2 w sum_e (u_e - uv_e)^T D_e (u_e - uv_e) (every
+// tet's 12 DOFs; D_e = damping_matrix[e], w = damping_weight, uv = damping_target; zero w = none).
 #include <Eigen/Core>
 
 #include <functional>
@@ -36,6 +38,9 @@ struct ElasticModel {
   Eigen::VectorXd external_force;        ///< 3#V, current nodal external forces (N); empty = none
   Eigen::VectorXd inertia_weight;        ///< #V, q_a of the lumped quadratic term (N/mm); empty = none
   Eigen::VectorXd inertia_target;        ///< 3#V, its target displacement ubar (mm), with inertia_weight
+  std::vector<Mat12> damping_matrix;     ///< #T element matrices D_e (N/mm) of the damping term, with damping_weight
+  double damping_weight = 0.0;           ///< w of the damping term (dimensionless); 0 = none
+  Eigen::VectorXd damping_target;        ///< 3#V, its target displacement uv (mm), with damping_weight
   bool project_psd = false;              ///< clamp each element tangent to PSD
 
   int num_dofs() const { return 3 * mesh.num_nodes(); }

@@ -63,11 +63,12 @@ struct LocalMaterialSettings {
 struct InertiaSettings {
   std::string scheme = "bdf2";  ///< "euler" (order 1), "bdf2", "newmark" (order 2)
   double damping = 0.0;         ///< mass-proportional Rayleigh damping alpha (1/s), >= 0
+  double stiffness_damping = 0.0;  ///< stiffness-proportional Rayleigh damping beta (s), >= 0
   int substeps = 1;             ///< time steps per frame (weights linear in between)
   /// Seconds between frames; 0 = the sequence's (its frame times). A scene sets it.
   double frame_interval = 0.0;
-  /// The time step h (s) of every solve: frame_interval / substeps (set by the scene; 0 = no
-  /// sequence, an error for the effect).
+  /// The time step h (s) of every solve: frame_interval / substeps (set by the scene or the
+  /// sweep's sequence); 0 = a lone static frame (a sweep's expression: no term, no history).
   double time_step = 0.0;
 };
 
@@ -176,6 +177,16 @@ class HeadSimulator {
   /// stats say converged=false and why.
   SampleResult solve(const HeadMaterials& materials, const std::array<double, 52>& weights,
                      const SolveControls& controls = {});
+
+  /// Starts a new sequence: the next solve_frame() is its first frame (static, no history).
+  void restart_sequence();
+  /// The next frame of a sequence, as `softdeca simulate` solves it (fem/sequence.hpp
+  /// solve_sequence_frame): from the last valid frame's state (start "previous"; the first frame
+  /// from the shapes start), with the effect "inertia" a time step (materials.inertia: h,
+  /// substeps K; K > 1: K steps with the weights linear from `previous_weights`). Never throws
+  /// for non-convergence. A result depends on the frames since restart_sequence() only.
+  SampleResult solve_frame(const HeadMaterials& materials, const std::array<double, 52>& weights,
+                           const std::array<double, 52>* previous_weights, const SolveControls& controls = {});
 
  private:
   struct Impl;

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include <optional>
+
 #include "core/error.hpp"
+#include "fem/head_solver.hpp"
 #include "fem/parameters.hpp"
 #include "fem/scene.hpp"
 #include "lhm/live_link.hpp"
@@ -29,16 +32,18 @@ std::array<double, 52> parse_frame_weights(const toml::node& n, const std::strin
 
 namespace {
 
-double read_param(const toml::table& t, const char* key, double fallback, const std::string& file) {
-  return param_at(t, scene_parameter("sequence", key), fallback, file, std::string("sequence.") + key);
+double read_param(const toml::table& t, const char* key, double fallback, const std::string& file,
+                  const std::string& field) {
+  return param_at(t, scene_parameter("sequence", key), fallback, file, field + "." + key);
 }
 
 /// Frames at k / fps from the first key's time to the last, weights linear between keys.
-SequenceFrames frames_from_keys(const toml::array& keys, double fps, const std::string& file) {
+SequenceFrames frames_from_keys(const toml::array& keys, double fps, const std::string& file,
+                                const std::string& where) {
   std::vector<double> key_times;
   std::vector<std::array<double, 52>> key_weights;
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    const std::string field = "sequence.keys[" + std::to_string(i) + "]";
+    const std::string field = where + ".keys[" + std::to_string(i) + "]";
     const toml::table* k = keys[i].as_table();
     if (!k) throw InputError(file, field, "expected a table {time, weights}");
     check_keys(*k, {"time", "weights"}, file, field + ".");
@@ -73,38 +78,86 @@ SequenceFrames frames_from_keys(const toml::array& keys, double fps, const std::
 
 }  // namespace
 
-SequenceFrames parse_sequence(const toml::table& t, const std::filesystem::path& scene_file) {
+SequenceFrames parse_sequence(const toml::table& t, const std::filesystem::path& scene_file, const std::string& where) {
   const std::string file = scene_file.string();
-  check_keys(t, {"file", "fps", "start", "frames", "stride", "keys"}, file, "sequence.");
+  const std::string w = where + ".";
+  check_keys(t, {"file", "fps", "start", "frames", "stride", "keys"}, file, w);
   const bool has_file = t.contains("file"), has_keys = t.contains("keys");
   if (has_file == has_keys)
-    throw InputError(file, "sequence", "give either file = \"take.csv\" (Live Link Face) or keys = [...], exactly one");
+    throw InputError(file, where, "give either file = \"take.csv\" (Live Link Face) or keys = [...], exactly one");
   if (has_keys) {
     const toml::array* keys = t["keys"].as_array();
-    if (!keys || keys->empty()) throw InputError(file, "sequence.keys", "expected a non-empty array of {time, weights}");
-    if (!t.contains("fps")) throw InputError(file, "sequence.fps", "missing (expected the frame rate of the keyed sequence)");
+    if (!keys || keys->empty()) throw InputError(file, w + "keys", "expected a non-empty array of {time, weights}");
+    if (!t.contains("fps")) throw InputError(file, w + "fps", "missing (expected the frame rate of the keyed sequence)");
     for (const char* k : {"start", "frames", "stride"})
-      if (t.contains(k)) throw InputError(file, std::string("sequence.") + k, "applies only to a take (sequence.file)");
-    return frames_from_keys(*keys, read_param(t, "fps", 30, file), file);
+      if (t.contains(k)) throw InputError(file, w + k, "applies only to a take (" + w + "file)");
+    return frames_from_keys(*keys, read_param(t, "fps", 30, file, where), file, where);
   }
-  std::filesystem::path take = get_string_or(t, "file", "", file, "sequence.file");
+  std::filesystem::path take = get_string_or(t, "file", "", file, w + "file");
   if (take.is_relative()) take = scene_file.parent_path() / take;
   if (!std::filesystem::exists(take))
-    throw InputError(file, "sequence.file", "'" + take.string() + "' does not exist (expected a Live Link Face CSV)");
+    throw InputError(file, w + "file", "'" + take.string() + "' does not exist (expected a Live Link Face CSV)");
   lhm::LiveLinkOptions o;
-  o.start = static_cast<int>(read_param(t, "start", o.start, file));
-  o.frames = static_cast<int>(read_param(t, "frames", o.frames, file));
-  o.stride = static_cast<int>(read_param(t, "stride", o.stride, file));
-  const lhm::LiveLinkTake tk = lhm::read_live_link_take(take, o);
+  o.start = static_cast<int>(read_param(t, "start", o.start, file, where));
+  o.frames = static_cast<int>(read_param(t, "frames", o.frames, file, where));
+  o.stride = static_cast<int>(read_param(t, "stride", o.stride, file, where));
+  lhm::LiveLinkTake tk;
+  try {
+    tk = lhm::read_live_link_take(take, o);
+  } catch (const InputError& e) {  // a start past the take's end is the scene's field, not the take's
+    if (e.field() != "start") throw;
+    throw InputError(file, w + "start", take.filename().string() + ": " +
+                                            std::string(e.what()).substr(e.file().size() + e.field().size() + 4));
+  }
   SequenceFrames out;
   out.source = take.string();
   out.notes = tk.notes;
-  out.fps = t.contains("fps") ? read_param(t, "fps", 30, file) : tk.rows_per_second;
+  out.fps = t.contains("fps") ? read_param(t, "fps", 30, file, where) : tk.rows_per_second;
   if (!(out.fps > 0))
-    throw InputError(file, "sequence.fps", "the take is too short to measure its rate from the timecodes (expected fps = ...)");
+    throw InputError(file, w + "fps", "the take is too short to measure its rate from the timecodes (expected fps = ...)");
   out.weights = tk.weights;
   for (int r : tk.rows) out.times.push_back((r - tk.rows.front()) / out.fps);
   return out;
+}
+
+SampleResult solve_sequence_frame(HeadSolver& solver, const HeadMaterials& materials,
+                                  const std::array<double, 52>& weights, const std::array<double, 52>* previous_weights,
+                                  int substeps, const SolveControls& controls, const RowMatX3d* previous) {
+  if (substeps <= 1 || !previous_weights) return solver.solve(materials, weights, controls, previous);
+  const std::array<double, 52>& w0 = *previous_weights;
+  SolveStats sum;
+  int invalid_steps = 0;  // intermediate steps without a valid state
+  std::optional<RowMatX3d> start;
+  if (previous) start = *previous;
+  SampleResult r;
+  for (int k = 1; k <= substeps; ++k) {
+    std::array<double, 52> w = weights;
+    const double a = static_cast<double>(k) / substeps;  // weights linear between the frames
+    for (int i = 0; i < 52; ++i) w[i] = (1.0 - a) * w0[i] + a * weights[i];
+    r = solver.solve(materials, w, controls, start ? &*start : nullptr);
+    sum.newton_iterations += r.stats.newton_iterations;
+    sum.load_steps += r.stats.load_steps;
+    sum.cutbacks += r.stats.cutbacks;
+    sum.seconds += r.stats.seconds;
+    sum.assembly_seconds += r.stats.assembly_seconds;
+    sum.linear_solve_seconds += r.stats.linear_solve_seconds;
+    if (!r.stats.valid && k < substeps) ++invalid_steps;
+    if (controls.start == SolveStart::kPrevious) {
+      if (r.stats.valid) start = solver.node_positions();
+      else start.reset();
+    }
+  }
+  // The last step's state and reasons; the work of all of them.
+  r.stats.newton_iterations = sum.newton_iterations;
+  r.stats.load_steps = sum.load_steps;
+  r.stats.cutbacks = sum.cutbacks;
+  r.stats.seconds = sum.seconds;
+  r.stats.assembly_seconds = sum.assembly_seconds;
+  r.stats.linear_solve_seconds = sum.linear_solve_seconds;
+  if (invalid_steps > 0)
+    r.stats.start_note += std::string(r.stats.start_note.empty() ? "" : "; ") + std::to_string(invalid_steps) +
+                          " of " + std::to_string(substeps) + " substeps not valid (inertia restarted from them)";
+  return r;
 }
 
 }  // namespace softdeca::fem

@@ -20,6 +20,8 @@
 #include <toml++/toml.h>
 #include <vector>
 
+#include "fem/sample_api.hpp"
+
 namespace softdeca::fem {
 
 struct SequenceFrames {
@@ -33,9 +35,23 @@ struct SequenceFrames {
 /// Weights of one frame: a string "jawOpen=0.5, mouthSmileLeft=1" or a table {jawOpen = 0.5}.
 std::array<double, 52> parse_frame_weights(const toml::node& n, const std::string& file, const std::string& field);
 
-/// Parses the [sequence] table of `scene_file`. InputError(file, "sequence.KEY", ...) on bad input
+/// Parses the [sequence] table of `scene_file` (a sweep spec: one [[sequences]] table, `where` =
+/// "sequences[i]", without its name). InputError(file, "WHERE.KEY", ...) on bad input
 /// (unknown keys, both or neither of file and keys, fps <= 0, times not increasing, a take the
 /// reader rejects: lhm::read_live_link_take names its line and column).
-SequenceFrames parse_sequence(const toml::table& sequence, const std::filesystem::path& scene_file);
+SequenceFrames parse_sequence(const toml::table& sequence, const std::filesystem::path& scene_file,
+                              const std::string& where = "sequence");
+
+class HeadSolver;
+
+/// One frame of a sequence (`softdeca simulate` and the sweep's sequences): one
+/// HeadSolver::solve, or, with `substeps` K > 1 and the last frame's weights, K time steps with
+/// the weights linear from `previous_weights` to `weights` (each step starting from the last
+/// when controls.start is "previous"). The result is the last step's; its stats' Newton
+/// iterations, load steps, cutbacks and seconds are the sums over the steps. `previous`: the
+/// last frame's nodes (#N by 3) or null.
+SampleResult solve_sequence_frame(HeadSolver& solver, const HeadMaterials& materials,
+                                  const std::array<double, 52>& weights, const std::array<double, 52>* previous_weights,
+                                  int substeps, const SolveControls& controls, const RowMatX3d* previous);
 
 }  // namespace softdeca::fem

@@ -1,6 +1,8 @@
 // Implicit Euler, BDF2 and Newmark steps as incremental potentials (time_integration.hpp).
 #include "fem/time_integration.hpp"
 
+#include <string>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -39,9 +41,27 @@ Eigen::VectorXd lumped_node_masses(const ElasticModel& model) {
   return mass;
 }
 
-TimeIntegrator::TimeIntegrator(TimeScheme scheme, double h, double damping) : scheme_(scheme), h_(h), damping_(damping) {
+std::vector<Mat12> rest_stiffness_matrices(const ElasticModel& model) {
+  const TetMesh& m = model.mesh;
+  std::vector<Mat12> K(static_cast<std::size_t>(m.num_tets()));
+  ElementEval ev;
+  for (int t = 0; t < m.num_tets(); ++t) {
+    Mat34 X;
+    for (int a = 0; a < 4; ++a) X.col(a) = m.V.row(m.T(t, a)).transpose();
+    // x = X: F = I, where every admissible material's tangent is defined.
+    if (!p1_element_eval(*model.materials[model.tet_material[t]], p1_shape(X), X, kTangent, true, ev))
+      throw std::invalid_argument("rest_stiffness_matrices: tet " + std::to_string(t) + " has no tangent at rest");
+    K[t] = ev.hessian;
+  }
+  return K;
+}
+
+TimeIntegrator::TimeIntegrator(TimeScheme scheme, double h, double damping, double stiffness_damping)
+    : scheme_(scheme), h_(h), damping_(damping), stiffness_damping_(stiffness_damping) {
   if (!(h > 0.0) || !std::isfinite(h)) throw std::invalid_argument("TimeIntegrator: time step must be finite and > 0");
   if (!(damping >= 0.0) || !std::isfinite(damping)) throw std::invalid_argument("TimeIntegrator: damping must be finite and >= 0");
+  if (!(stiffness_damping >= 0.0) || !std::isfinite(stiffness_damping))
+    throw std::invalid_argument("TimeIntegrator: stiffness_damping must be finite and >= 0");
 }
 
 void TimeIntegrator::start(const Eigen::VectorXd& u0, const Eigen::VectorXd& a0) {
@@ -88,6 +108,10 @@ void TimeIntegrator::set_step_term(const Eigen::VectorXd& node_mass, ElasticMode
   const double c = r.c_a + damping_ * r.c_v;
   model.inertia_weight = c * node_mass;
   model.inertia_target = (r.c_a * r.xa + damping_ * r.c_v * r.xv) / c;
+  // 1/2 beta c_v (u - xv)^T K_0 (u - xv): its gradient beta K_0 v is the stiffness damping force.
+  model.damping_weight = stiffness_damping_ * r.c_v;
+  if (stiffness_damping_ > 0.0) model.damping_target = r.xv;
+  else model.damping_target.resize(0);
 }
 
 void TimeIntegrator::advance(const Eigen::VectorXd& u_new) {

@@ -13,14 +13,17 @@
 //   newmark  (beta = 1/4, gamma = 1/2: average acceleration, trapezoidal, order 2):
 //                                        c_v = 2/h,      xv = x_n + h/2 v_n
 //                                        c_a = 4/h^2,    xa = x_n + h v_n + h^2/4 a_n
-// The equation of motion with mass-proportional (Rayleigh alpha) damping,
-//   M c_a (x - xa) + alpha M c_v (x - xv) + grad W(x) - f_ext = 0,
+// The equation of motion with Rayleigh damping C = alpha M + beta K_0 (mass- and
+// stiffness-proportional; K_0 the stiffness at rest, see rest_stiffness_matrices),
+//   M c_a (x - xa) + alpha M c_v (x - xv) + beta K_0 c_v (x - xv) + grad W(x) - f_ext = 0,
 // is the stationarity condition of the incremental potential
-//   E(x) = W(x) - f_ext . u + 1/2 sum_a q_a |x_a - xbar_a|^2,
+//   E(x) = W(x) - f_ext . u + 1/2 sum_a q_a |x_a - xbar_a|^2 + 1/2 beta c_v (x - xv)^T K_0 (x - xv),
 //   q_a = m_a (c_a + alpha c_v),  xbar = (c_a xa + alpha c_v xv) / (c_a + alpha c_v),
-// so one step is one minimisation by the existing solver, with the term in the assembler
-// (ElasticModel::inertia_weight / inertia_target). m_a = sum over the tets at node a of
-// rho_e V_e / 4 (lumped). Stiffness-proportional damping is not implemented. Steps are uniform
+// so one step is one minimisation by the existing solver, with the terms in the assembler
+// (ElasticModel::inertia_weight / inertia_target: lumped, diagonal; damping_matrix (K_0 per
+// tet) / damping_weight (beta c_v) / damping_target (xv): per element). m_a = sum over the tets
+// at node a of rho_e V_e / 4 (lumped). Both damping terms dissipate: the damping force's power
+// v^T C v >= 0 (K_0 is PSD). Steps are uniform
 // (bdf2 and newmark assume the same h as the last step). Positions enter as displacements
 // u = x - X (the same affine relations). Dirichlet DOFs get no term (their motion is prescribed).
 #include <Eigen/Core>
@@ -44,10 +47,16 @@ const char* time_scheme_name(TimeScheme s);
 /// density of the tet's material (t/mm^3). Returns #V.
 Eigen::VectorXd lumped_node_masses(const ElasticModel& model);
 
+/// Element stiffness matrices at rest, K_0 = sum_e K_e (N/mm), for stiffness-proportional
+/// damping: K_e = V_e B_e^T (dP/dF at F = I) B_e, each tet's material at its reference shape
+/// (no rest-shape change: the passive tissue), its 9x9 tangent clamped to PSD. Returns #T 12x12.
+std::vector<Mat12> rest_stiffness_matrices(const ElasticModel& model);
+
 class TimeIntegrator {
  public:
-  /// h > 0 (s), damping alpha >= 0 (1/s, mass-proportional); std::invalid_argument otherwise.
-  TimeIntegrator(TimeScheme scheme, double h, double damping);
+  /// h > 0 (s), damping alpha >= 0 (1/s, mass-proportional), stiffness_damping beta >= 0 (s,
+  /// stiffness-proportional); std::invalid_argument otherwise.
+  TimeIntegrator(TimeScheme scheme, double h, double damping, double stiffness_damping = 0.0);
 
   /// The initial state: displacement u0 (3#V), at rest (v = 0) and with acceleration a0 (3#V;
   /// empty: 0, right for a static equilibrium under the first step's loads). Newmark uses a0:
@@ -58,13 +67,17 @@ class TimeIntegrator {
   void reset();
 
   /// Writes the next step's lumped mass term into `model` (inertia_weight #V, inertia_target
-  /// 3#V displacement xbar - X) for masses `node_mass` (#V, t). Needs started().
+  /// 3#V displacement xbar - X) for masses `node_mass` (#V, t), and with beta > 0 the stiffness
+  /// damping's weight beta c_v and target xv (damping_weight, damping_target; the caller sets
+  /// damping_matrix = rest_stiffness_matrices once per model). Needs started().
   void set_step_term(const Eigen::VectorXd& node_mass, ElasticModel& model) const;
   /// Accepts the step's solution u_{n+1} (3#V): new velocity, acceleration and history.
   void advance(const Eigen::VectorXd& u_new);
 
   double time_step() const { return h_; }
   TimeScheme scheme() const { return scheme_; }
+  double damping() const { return damping_; }
+  double stiffness_damping() const { return stiffness_damping_; }
   int steps() const { return steps_; }  ///< steps taken since start() (-1 before)
   const Eigen::VectorXd& displacement() const { return u_; }
   const Eigen::VectorXd& velocity() const { return v_; }         ///< 3#V (mm/s)
@@ -81,7 +94,7 @@ class TimeIntegrator {
   Relations relations() const;
 
   TimeScheme scheme_;
-  double h_, damping_;
+  double h_, damping_, stiffness_damping_;
   int steps_ = -1;
   Eigen::VectorXd u_, v_, a_;  // state at step n
   Eigen::VectorXd u_prev_, v_prev_;  // step n - 1 (bdf2)

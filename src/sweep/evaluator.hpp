@@ -57,6 +57,20 @@ class SampleEvaluator {
   virtual IdentityRig identity_rig() = 0;
   /// One solve of the prepared identity. Reports non-convergence in stats (never throws for it).
   virtual fem::SampleResult evaluate(const Sample& sample, const fem::SolveControls& controls) = 0;
+  /// The frames of one sequence unit (`frames`: its samples, in order, frame 0 first), solved
+  /// in order from a fresh start, each from the last. Stops after the first frame that does not
+  /// converge (the result then has fewer entries than `frames`). The result depends only on the
+  /// frames, never on what was solved before. Default: evaluate() per frame (independent solves,
+  /// an evaluator without time dependence).
+  virtual std::vector<fem::SampleResult> evaluate_sequence(const std::vector<const Sample*>& frames,
+                                                           const fem::SolveControls& controls) {
+    std::vector<fem::SampleResult> out;
+    for (const Sample* s : frames) {
+      out.push_back(evaluate(*s, controls));
+      if (!out.back().stats.converged) break;
+    }
+    return out;
+  }
 };
 
 /// Creates the evaluator of one rank group (collective over `group`).

@@ -127,6 +127,21 @@ class FemEvaluator final : public SampleEvaluator {
     return sim_->solve(sample.materials, sample.weights, controls);
   }
 
+  // A sequence as `softdeca simulate` runs one: a fresh start (no history), then each frame from
+  // the last valid one, with "inertia" a time step of the integrator.
+  std::vector<fem::SampleResult> evaluate_sequence(const std::vector<const Sample*>& frames,
+                                                   const fem::SolveControls& controls) override {
+    if (!sim_) throw std::logic_error("evaluate_sequence() before prepare_identity()");
+    sim_->restart_sequence();
+    std::vector<fem::SampleResult> out;
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+      const std::array<double, 52>* previous = f > 0 ? &frames[f - 1]->weights : nullptr;
+      out.push_back(sim_->solve_frame(frames[f]->materials, frames[f]->weights, previous, controls));
+      if (!out.back().stats.converged) break;  // collective: the same on every rank of the group
+    }
+    return out;
+  }
+
  private:
   /// Identity-space coefficients of `id` (procedural identities; the template is all zeros;
   /// a file identity has none).

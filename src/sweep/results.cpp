@@ -145,12 +145,16 @@ void create_results(const std::string& path, const SweepSpec& spec, const std::v
     for (const auto& e : spec.expressions) exprs.push_back(e.name);
     h5::write_strings(meta, "identity_names", ids);
     h5::write_strings(meta, "expression_names", exprs);
+    std::vector<std::string> sequences;
+    for (const auto& q : spec.sequences) sequences.push_back(q.name);
+    h5::write_strings(meta, "sequence_names", sequences);
     h5::write_matrix(meta, "skin_faces", layout.faces.data(), layout.faces.rows(), 3);
 
     h5::Handle g = h5::ensure_group(f, "samples");
     const hsize_t N = samples.size(), V = layout.num_vertices, P = spec.materials.params.size();
     std::vector<double> params(N * P), weights(N * 52);
-    std::vector<int> identity(N), expression(N), material(N);
+    std::vector<int> identity(N), expression(N), material(N), sequence(N), frame(N);
+    std::vector<double> time(N);
     std::vector<std::uint64_t> id(N), seed(N);
     for (hsize_t i = 0; i < N; ++i) {
       const Sample& s = samples[i];
@@ -159,6 +163,9 @@ void create_results(const std::string& path, const SweepSpec& spec, const std::v
       identity[i] = s.identity;
       expression[i] = s.expression;
       material[i] = s.material;
+      sequence[i] = s.sequence;
+      frame[i] = s.frame;
+      time[i] = s.time;
       id[i] = s.id;
       seed[i] = s.seed;
     }
@@ -167,6 +174,9 @@ void create_results(const std::string& path, const SweepSpec& spec, const std::v
     write_i32(g, "identity", identity);
     write_i32(g, "expression", expression);
     write_i32(g, "material", material);
+    write_i32(g, "sequence", sequence);
+    write_i32(g, "frame", frame);
+    h5::write_matrix(g, "time", time.data(), N, 0);
     write_u64(g, "id", id);
     write_u64(g, "seed", seed);
     create_dataset(g, "positions", H5T_IEEE_F32LE, {N, V, 3}, {1, V, 3}, false);

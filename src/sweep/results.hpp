@@ -20,8 +20,10 @@ namespace softdeca::sweep {
 
 inline constexpr const char* kResultsFormat = "softdeca-sweep-results";
 /// 2: adds /identities (each identity's neutral skin, 52 deltas and identity-space code).
-/// Readers accept 1 and 2; this softdeca writes 2.
-inline constexpr long long kResultsFormatVersion = 2;
+/// 3: adds sequences: /samples/sequence, /samples/frame, /samples/time and /meta/sequence_names
+/// (a sequence's frame rows; expression -1 on them).
+/// Readers accept 1 to 3; this softdeca writes 3.
+inline constexpr long long kResultsFormatVersion = 3;
 inline constexpr std::size_t kReasonLength = 128;  ///< bytes of /samples/reason entries
 
 /// /samples/status values.

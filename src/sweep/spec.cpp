@@ -14,6 +14,7 @@
 #include "core/toml_error.hpp"
 #include "fem/effects/effect.hpp"
 #include "fem/effects/settings.hpp"
+#include "fem/sequence.hpp"
 #include "lhm/live_link.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/hash.hpp"
@@ -286,12 +287,71 @@ void parse_expression_set(const Ctx& c, const toml::table& t, const std::string&
 
 void parse_expressions(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   const toml::node* n = root.get("expressions");
-  if (!n) c.fail("expressions", "missing (expected [[expressions]] tables)");
+  if (!n && !spec.sequences.empty()) return;  // a sweep of sequences only
+  if (!n) c.fail("expressions", "missing (expected [[expressions]] or [[sequences]] tables)");
   if (!n->is_array_of_tables()) c.fail("expressions", "expected [[expressions]] tables");
   int i = 0;
   for (const auto& e : *n->as_array())
     parse_expression_set(c, *e.as_table(), "expressions[" + std::to_string(i++) + "]", spec.expressions);
   if (spec.expressions.empty()) c.fail("expressions", "empty (expected at least one set)");
+}
+
+// ---- sequences ----
+
+/// Seconds between the frames of `q` for the effect "inertia": [inertia] frame_interval, or the
+/// frames' spacing, which must then be uniform.
+double sequence_frame_interval(const Ctx& c, const SequenceSpec& q, double frame_interval, const std::string& p) {
+  if (frame_interval > 0) return frame_interval;
+  const std::vector<double>& t = q.times;
+  const double interval = t.size() > 1 ? t[1] - t[0] : 1.0 / q.fps;
+  for (std::size_t i = 2; i < t.size(); ++i)
+    if (std::abs(t[i] - t[i - 1] - interval) > 1e-9 * std::max(1.0, t[i]))
+      c.fail(p, "effect 'inertia' needs uniformly spaced frames (frame " + std::to_string(i) + " is " +
+                    fem::format_number(t[i] - t[i - 1]) + " s after the last, expected " + fem::format_number(interval) +
+                    " s; or set [inertia] frame_interval)");
+  if (!(interval > 0)) c.fail(p, "frame interval " + fem::format_number(interval) + " s (expected > 0)");
+  return interval;
+}
+
+/// [[sequences]]: each table a head scene's [sequence] (fem/sequence.hpp: a Live Link Face take
+/// with start/frames/stride, or keys at fps) plus an optional name.
+void parse_sequences(const Ctx& c, const toml::table& root, SweepSpec& spec) {
+  const toml::node* n = root.get("sequences");
+  const bool inertia = std::find(spec.effects.begin(), spec.effects.end(), "inertia") != spec.effects.end();
+  if (!n) {
+    if (inertia)
+      c.fail("effects", "'inertia' integrates the frames of a sequence in time: give [[sequences]] tables "
+                        "(a Live Link Face take or keys; docs/sweeps.md)");
+    return;
+  }
+  if (!n->is_array_of_tables() || n->as_array()->empty()) c.fail("sequences", "expected [[sequences]] tables");
+  std::set<std::string> names;
+  int i = 0;
+  for (const auto& e : *n->as_array()) {
+    const std::string p = "sequences[" + std::to_string(i) + "]";
+    toml::table t = *e.as_table();
+    SequenceSpec q;
+    q.name = get_string(c, t, p, "name", "");
+    t.erase("name");
+    const fem::SequenceFrames f = fem::parse_sequence(t, fs::path(c.file), p);
+    if (const toml::node* fn = t.get("frames"); fn && fn->is_integer() && *fn->value<long long>() > 0 &&
+                                                static_cast<long long>(f.weights.size()) < *fn->value<long long>())
+      c.fail(join(p, "frames"), "asks for " + std::to_string(*fn->value<long long>()) + " frames but " +
+                                    fs::path(f.source).filename().string() + " has " + std::to_string(f.weights.size()) +
+                                    " from its start and stride (expected frames <= " + std::to_string(f.weights.size()) + ")");
+    q.source = f.source == "keys" ? "keys" : fs::path(f.source).filename().string();
+    if (q.name.empty()) q.name = f.source == "keys" ? "keys-" + std::to_string(i) : fs::path(f.source).stem().string();
+    if (!names.insert(q.name).second) c.fail(join(p, "name"), "'" + q.name + "' names another sequence too (expected unique names)");
+    q.fps = f.fps;
+    q.times = f.times;
+    q.weights = f.weights;
+    if (inertia) {
+      const fem::InertiaSettings& in = spec.effect_settings.inertia;
+      q.time_step = sequence_frame_interval(c, q, in.frame_interval, p) / in.substeps;
+    }
+    spec.sequences.push_back(std::move(q));
+    ++i;
+  }
 }
 
 // ---- materials ----
@@ -407,9 +467,6 @@ void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   // instead of marking every row of an identity failed.
   spec.effects = root.get("effects") ? get_strings(c, root, "", "effects") : fem::default_effect_names();
   fem::validate_effect_names(spec.effects, c.file);
-  // A sweep's samples are independent expressions, not the time steps of one sequence.
-  if (std::find(spec.effects.begin(), spec.effects.end(), "inertia") != spec.effects.end())
-    throw InputError(c.file, "effects", "'inertia' needs a sequence of frames in time (a head scene's [sequence]); sweeps sample independent expressions");
   // [gravity], [paralysis], ...: fixed settings of the optional effects (fem/effects/settings.hpp).
   fem::parse_effect_tables(root, spec.effects, fs::path(c.file), spec.effect_settings);
   if (const toml::table* r = get_table(c, root, "", "resolution", false)) {
@@ -450,6 +507,16 @@ Json canonicalise(const SweepSpec& s) {
   Json ex = Json::array();
   for (const auto& e : s.expressions) ex.push_back({{"name", e.name}, {"weights", weights_json(e.weights)}});
   j["expressions"] = ex;
+  if (!s.sequences.empty()) {  // only with sequences, so the hashes of earlier specs stay as they were
+    Json sq = Json::array();
+    for (const auto& q : s.sequences) {
+      Json frames = Json::array();
+      for (const auto& w : q.weights) frames.push_back(weights_json(w));
+      sq.push_back({{"name", q.name}, {"source", q.source}, {"fps", q.fps}, {"times", q.times},
+                    {"time_step", q.time_step}, {"weights", frames}});
+    }
+    j["sequences"] = sq;
+  }
   const char* sampling[] = {"sobol", "lhs", "grid"};
   Json m;
   m["sampling"] = sampling[static_cast<int>(s.materials.sampling)];
@@ -516,12 +583,13 @@ SweepSpec parse_spec_text(const std::string& text, const fs::path& file) {
     throw toml_syntax_error(c.file, e);
   }
   check_keys(c, root, "", {"name", "identities", "expressions", "materials", "effects", "resolution", "solver",
-                           "gravity", "paralysis", "weight_change", "local_materials"});
+                           "gravity", "paralysis", "weight_change", "local_materials", "inertia", "sequences"});
   SweepSpec spec;
   spec.file = file;
   spec.text = text;
   parse_rest(c, root, spec);
   parse_identities(c, root, spec);
+  parse_sequences(c, root, spec);
   parse_expressions(c, root, spec);
   parse_materials(c, root, spec);
   spec.canonical = canonicalise(spec);
@@ -553,6 +621,41 @@ material_values(const MaterialSpec& m) {
   return X;
 }
 
+namespace {
+
+/// A sample's materials: the design's row `params` (MaterialSpec::params order) and the spec's
+/// fixed settings.
+fem::HeadMaterials sample_materials(const SweepSpec& spec, const std::vector<double>& params) {
+  fem::HeadMaterials m;
+  m.fat.model = spec.materials.fat_model;
+  m.muscle.model = spec.materials.muscle_model;
+  m.fat.youngs_kpa = params[0];
+  m.fat.poisson = params[1];
+  m.fat.density = params[2];
+  m.muscle.youngs_kpa = params[3];
+  m.muscle.poisson = params[4];
+  m.muscle.density = params[5];
+  m.muscle_strength = params[6];
+  m.fat_targeting = params[7];
+  fem::copy_effect_settings(spec.effect_settings, m);
+  m.isochoric_muscle = spec.materials.isochoric_muscle;
+  m.isochoric_fat = spec.materials.isochoric_fat;
+  return m;
+}
+
+/// Hash of everything a sequence's frames depend on: every frame's weights and time, the step.
+std::uint64_t sequence_key(const SequenceSpec& q) {
+  Hasher h;
+  h.str("sequence").f64(q.time_step).u64(q.weights.size());
+  for (std::size_t f = 0; f < q.weights.size(); ++f) {
+    h.f64(q.times[f]);
+    for (double w : q.weights[f]) h.f64(w);
+  }
+  return h.value();
+}
+
+}  // namespace
+
 std::vector<Sample> expand_samples(const SweepSpec& spec) {
   const auto X = material_values(spec.materials);
   const int I = static_cast<int>(spec.identities.size());
@@ -562,40 +665,60 @@ std::vector<Sample> expand_samples(const SweepSpec& spec) {
   for (const auto& e : spec.effects) scene.str(e);
   scene.u64(spec.level).u64(spec.layers).str(spec.materials.fat_model).str(spec.materials.muscle_model);
   if (const Json fx = fem::effect_settings_json(spec.effect_settings, spec.effects); !fx.empty()) scene.str(fx.dump());
+  std::vector<std::uint64_t> sequence_keys;
+  std::size_t sequence_rows = 0;
+  for (const auto& q : spec.sequences) {
+    sequence_keys.push_back(sequence_key(q));
+    sequence_rows += q.weights.size();
+  }
   std::vector<Sample> out;
-  out.reserve(static_cast<std::size_t>(I) * E * M);
-  for (int i = 0; i < I; ++i)
+  out.reserve(static_cast<std::size_t>(I) * (E + sequence_rows) * M);
+  auto add = [&](int i, int m, const std::array<double, 52>& weights, Hasher h) {
+    Sample s;
+    s.row = static_cast<int>(out.size());
+    s.identity = i;
+    s.material = m;
+    s.weights = weights;
+    s.params.assign(X.row(m).data(), X.row(m).data() + X.cols());
+    s.materials = sample_materials(spec, s.params);
+    h.u64(spec.identities[i].key);
+    for (double w : s.weights) h.f64(w);
+    for (double v : s.params) h.f64(v);
+    s.id = h.value();
+    s.seed = splitmix64(s.id);
+    out.push_back(std::move(s));
+    return &out.back();
+  };
+  for (int i = 0; i < I; ++i) {
     for (int e = 0; e < E; ++e)
-      for (int m = 0; m < M; ++m) {
-        Sample s;
-        s.row = static_cast<int>(out.size());
-        s.identity = i;
-        s.expression = e;
-        s.material = m;
-        s.weights = spec.expressions[e].weights;
-        s.params.assign(X.row(m).data(), X.row(m).data() + X.cols());
-        s.materials.fat.model = spec.materials.fat_model;
-        s.materials.muscle.model = spec.materials.muscle_model;
-        s.materials.fat.youngs_kpa = s.params[0];
-        s.materials.fat.poisson = s.params[1];
-        s.materials.fat.density = s.params[2];
-        s.materials.muscle.youngs_kpa = s.params[3];
-        s.materials.muscle.poisson = s.params[4];
-        s.materials.muscle.density = s.params[5];
-        s.materials.muscle_strength = s.params[6];
-        s.materials.fat_targeting = s.params[7];
-        fem::copy_effect_settings(spec.effect_settings, s.materials);
-        s.materials.isochoric_muscle = spec.materials.isochoric_muscle;
-        s.materials.isochoric_fat = spec.materials.isochoric_fat;
-        Hasher h = scene;
-        h.u64(spec.identities[i].key);
-        for (double w : s.weights) h.f64(w);
-        for (double v : s.params) h.f64(v);
-        s.id = h.value();
-        s.seed = splitmix64(s.id);
-        out.push_back(std::move(s));
-      }
+      for (int m = 0; m < M; ++m) add(i, m, spec.expressions[e].weights, scene)->expression = e;
+    // A frame's result depends on its sequence up to it: the sequence's key and the frame index
+    // enter its id.
+    for (int q = 0; q < static_cast<int>(spec.sequences.size()); ++q) {
+      const SequenceSpec& seq = spec.sequences[q];
+      const int F = static_cast<int>(seq.weights.size());
+      for (int m = 0; m < M; ++m)
+        for (int f = 0; f < F; ++f) {
+          Hasher h = scene;
+          h.u64(sequence_keys[q]).u64(f);
+          Sample* s = add(i, m, seq.weights[f], h);
+          s->expression = -1;
+          s->sequence = q;
+          s->frame = f;
+          s->frames = F;
+          s->time = seq.times[f];
+          s->materials.inertia.time_step = seq.time_step;
+        }
+    }
+  }
   return out;
+}
+
+std::vector<WorkUnit> work_units(const std::vector<Sample>& samples) {
+  std::vector<WorkUnit> units;
+  for (const Sample& s : samples)
+    if (s.frame == 0) units.push_back({s.row, s.frames});
+  return units;
 }
 
 // ---- Live Link Face CSV ----

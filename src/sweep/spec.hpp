@@ -33,6 +33,19 @@ struct ExpressionSpec {
   std::array<double, 52> weights{};
 };
 
+/// One sequence ([[sequences]]): frames in time, solved in order as one unit of work per
+/// (identity, material), each frame from the last (and, with the effect "inertia", a time step).
+struct SequenceSpec {
+  std::string name;    ///< `name`, else the take's stem or "keys-<i>"
+  std::string source;  ///< the take's file name, or "keys" (a procedural sequence)
+  double fps = 0;      ///< frames per second of the source
+  std::vector<double> times;                    ///< F frame times, s from the first frame
+  std::vector<std::array<double, 52>> weights;  ///< F frames of 52 ARKit weights
+  /// Effect "inertia": the time step h (s) = frame interval ([inertia] frame_interval or the
+  /// frames' uniform spacing) / substeps; 0 without it.
+  double time_step = 0;
+};
+
 /// A material parameter: fixed (min == max) or a range sampled on a linear or log scale.
 struct ParamRange {
   std::string name;   ///< e.g. "fat.youngs_kpa"
@@ -75,6 +88,7 @@ struct SweepSpec {
   std::string name;
   std::vector<IdentitySpec> identities;
   std::vector<ExpressionSpec> expressions;
+  std::vector<SequenceSpec> sequences;  ///< [[sequences]] (may be empty; expressions may be then)
   MaterialSpec materials;
   std::vector<std::string> effects;  ///< checked by the FEM's registry at parse time; absent: elasticity, muscles, jaw
   /// Settings of the optional effects ([gravity], [paralysis], [weight_change], [local_materials];
@@ -86,17 +100,34 @@ struct SweepSpec {
   std::string hash;  ///< 16 hex digits: FNV-1a 64 of canonical.dump()
 };
 
-/// One FEM solve of the sweep. Row index = (identity * E + expression) * M + material, so the
-/// samples of one identity are consecutive (its head model is built once per rank group).
+/// One FEM solve of the sweep: a result row. Rows are identity-major: identity i's rows are its
+/// E x M expression rows, (expression e, material m) at offset e * M + m, then for each sequence
+/// q and material m the F_q frames of q in order. The samples of one identity are consecutive
+/// (its head model is built once per rank group); a sequence's frames for one material are one
+/// unit of work (work_units()).
 struct Sample {
   int row = 0;
-  int identity = 0, expression = 0, material = 0;
+  int identity = 0, expression = 0, material = 0;  ///< expression: -1 for a sequence's frame
+  int sequence = -1;  ///< index into SweepSpec::sequences; -1 for an expression
+  int frame = 0;      ///< the frame's index in its sequence (0 for an expression)
+  int frames = 1;     ///< frames of its unit: the sequence's F, 1 for an expression
+  double time = 0;    ///< s from the sequence's first frame (0 for an expression)
   std::array<double, 52> weights{};
   fem::HeadMaterials materials;
   std::vector<double> params;  ///< P values, MaterialSpec::params order
   std::uint64_t id = 0;        ///< hash of identity key, weights, materials, effects, resolution
   std::uint64_t seed = 0;      ///< splitmix64(id): for anything random inside the solve
 };
+
+/// A unit of work: rows [first_row, first_row + frames) solved in order by one rank group (an
+/// expression: one row; a sequence for one identity and material: its frames). Restarts and
+/// retries redo a unit from its first row.
+struct WorkUnit {
+  long long first_row = 0;
+  int frames = 1;
+};
+/// The units of `samples` (row order), from each sample's frame and frames.
+std::vector<WorkUnit> work_units(const std::vector<Sample>& samples);
 
 /// The declared keys of a sweep spec (the scene keys it shares, fem/parameters.hpp, with the
 /// sweep's defaults, plus solver.retries and resolution.level/layers); printed by

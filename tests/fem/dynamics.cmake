@@ -22,7 +22,8 @@ set(_bad_regex_damping "inertia_bad_damping\\.toml: inertia\\.damping: got nan, 
 set(_bad_regex_density "inertia_bad_density\\.toml: materials\\.fat\\.density: got inf, expected density > 0 kg/m\\^3")
 set(_bad_regex_scheme "inertia_bad_scheme\\.toml: inertia\\.scheme: got 'rk4', expected one of: euler, bdf2, newmark")
 set(_bad_regex_substeps "inertia_bad_substeps\\.toml: inertia\\.substeps: got 0, expected substeps in 1\\.\\.1000")
-foreach(_b interval damping density scheme substeps)
+set(_bad_regex_stiffness "inertia_bad_stiffness\\.toml: inertia\\.stiffness_damping: got -0\\.002, expected 0 <= stiffness_damping <= 10 s")
+foreach(_b interval damping density scheme substeps stiffness)
   softdeca_add_cli_test(NAME cli_simulate_inertia_bad_${_b}
     ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/inertia_bad_${_b}.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_inertia_bad_${_b}
     EXIT 2 REGEX "${_bad_regex_${_b}}" NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_inertia_bad_${_b})

@@ -1,10 +1,13 @@
-// Effect "inertia" and fem/time_integration: the assembler's lumped mass term against finite
-// differences (both Hessian paths), the lumped masses, and the integrators on a small cantilever
-// in free vibration (released from a static deflection): undamped energy does not grow, damping
-// and implicit Euler dissipate, the error at a fixed time falls with h at each scheme's order.
+// Effect "inertia" and fem/time_integration: the assembler's lumped mass term and the
+// stiffness-proportional damping term against finite differences (both Hessian paths), the
+// lumped masses, and the integrators on a small cantilever in free vibration (released from a
+// static deflection): undamped energy does not grow, damping (mass- and stiffness-proportional,
+// every scheme) and implicit Euler dissipate, the error at a fixed time falls with h at each
+// scheme's order.
 #include <gtest/gtest.h>
 #include <petscsys.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -92,6 +95,79 @@ TEST(InertiaTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
   EXPECT_THROW(a.energy(x, &E), std::invalid_argument);
 }
 
+TEST(StiffnessDampingTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
+  FemMesh fm = box_mesh({2, 1, 1}, {3, 2, 2}, 0.25, 8);
+  ElasticModel model = test::model_of(fm, test::material("stable-neo-hookean", 100.0, 0.4));
+  test::constrain(model, fm, "xmin", -1);
+  test::constrain(model, fm, "xmax", 1);
+  const int n = model.num_dofs();
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> U(-0.1, 0.1);
+  model.damping_matrix = rest_stiffness_matrices(model);
+  model.damping_weight = 0.7;
+  model.damping_target.resize(n);
+  for (int d = 0; d < n; ++d) model.damping_target[d] = U(rng);
+  Eigen::VectorXd u(n), v(n);
+  for (int d = 0; d < n; ++d) u[d] = U(rng), v[d] = U(rng);
+  std::vector<char> fixed(n, 0);
+  for (const auto& s : model.dirichlet)
+    for (int d : s.dofs) fixed[d] = 1, u[d] = 0.0, v[d] = 0.0;
+
+  Assembler a(model, PETSC_COMM_SELF);
+  VecHandle x = a.create_vector(), xp = a.create_vector(), xm = a.create_vector(), vv = a.create_vector();
+  VecHandle g = a.create_vector(), gp = a.create_vector(), gm = a.create_vector(), Hv = a.create_vector();
+  const double h = 1e-6;
+  a.scatter(u, x);
+  a.scatter(u + h * v, xp);
+  a.scatter(u - h * v, xm);
+  a.scatter(v, vv);
+  double E = 0, Ep = 0, Em = 0;
+  ASSERT_TRUE(a.energy(x, &E) && a.energy(xp, &Ep) && a.energy(xm, &Em));
+  ASSERT_TRUE(a.gradient(x, g));
+  const double fd = (Ep - Em) / (2 * h), exact = a.gather(g).dot(v);
+  EXPECT_NEAR(fd, exact, 1e-6 * std::abs(exact));
+
+  // The term itself: 1/2 w (u - uv)^T K_0 (u - uv), K_0 assembled here from the element matrices
+  // (constrained DOFs at their values: the term couples them as the elastic energy does).
+  const Eigen::VectorXd d = u - model.damping_target;
+  double term = 0.0;
+  for (int t = 0; t < model.mesh.num_tets(); ++t) {
+    Vec12 de;
+    for (int c = 0; c < 4; ++c)
+      for (int k = 0; k < 3; ++k) de[3 * c + k] = d[3 * model.mesh.T(t, c) + k];
+    term += 0.5 * model.damping_weight * de.dot(model.damping_matrix[t] * de);
+  }
+  EXPECT_GT(term, 0.0);  // K_0 is PSD and d has non-rigid parts
+  model.damping_weight = 0.0;
+  double E_elastic = 0;
+  ASSERT_TRUE(a.energy(x, &E_elastic));
+  EXPECT_NEAR(E - E_elastic, term, 1e-10 * term);
+  model.damping_weight = 0.7;
+
+  // K_0 at rest: symmetric, PSD, rigid translations in its null space.
+  for (const Mat12& K : model.damping_matrix) {
+    EXPECT_LT((K - K.transpose()).norm(), 1e-12 * K.norm());
+    Vec12 shift;
+    for (int c = 0; c < 4; ++c) shift.segment<3>(3 * c) = Eigen::Vector3d(1, -2, 0.5);
+    EXPECT_LT((K * shift).norm(), 1e-9 * K.norm());
+    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Mat12>(K).eigenvalues().minCoeff(), -1e-9 * K.norm());
+  }
+
+  // Hessian: the first call inserts with MatSetValues, the next ones take the CSR fast path.
+  ASSERT_TRUE(a.gradient(xp, gp) && a.gradient(xm, gm));
+  const Eigen::VectorXd Hfd = (a.gather(gp) - a.gather(gm)) / (2 * h);
+  for (int pass = 0; pass < 2; ++pass) {
+    ASSERT_TRUE(a.hessian(x, a.matrix()));
+    MatMult(a.matrix(), vv, Hv);
+    Eigen::VectorXd Hx = a.gather(Hv);
+    for (int k = 0; k < n; ++k)
+      if (fixed[k]) Hx[k] = 0.0;
+    EXPECT_LT((Hx - Hfd).norm(), 1e-6 * Hfd.norm()) << "pass " << pass;
+  }
+  model.damping_target.resize(3);
+  EXPECT_THROW(a.energy(x, &E), std::invalid_argument);
+}
+
 TEST(InertiaTerm, LumpedMassesSumToTheBodysMass) {
   FemMesh fm = box_mesh({40, 10, 10}, {4, 1, 1}, 0.2, 3);
   ElasticModel model = test::model_of(fm, test::material("stable-neo-hookean", 100.0, 0.4, 1060.0));
@@ -143,11 +219,12 @@ struct Trajectory {
 /// release_s seconds, f(t) = f0 (1 + cos(pi t / release_s)) / 2 (a smooth solution, for the
 /// convergence order: an abrupt release excites modes no coarse step resolves).
 Trajectory integrate(Cantilever& bar, TimeScheme scheme, double h, int steps, double damping = 0.0,
-                     double release_s = 0.0) {
+                     double release_s = 0.0, double stiffness_damping = 0.0) {
   ElasticModel& model = bar.model;
   NonlinearSolver solver(model, PETSC_COMM_SELF);
   Assembler& a = solver.assembler();
-  TimeIntegrator ti(scheme, h, damping);
+  TimeIntegrator ti(scheme, h, damping, stiffness_damping);
+  if (stiffness_damping > 0) model.damping_matrix = rest_stiffness_matrices(model);
   ti.start(bar.u0, release_s > 0 ? Eigen::VectorXd() : bar.a0);  // a smooth release starts in equilibrium
   double t_next = 0.0;  // the force of a step: at its end (implicit)
   const LoadFunction released = [&](double, ElasticModel& m) {
@@ -159,6 +236,7 @@ Trajectory integrate(Cantilever& bar, TimeScheme scheme, double h, int steps, do
   VecHandle x = a.create_vector();
   auto total_energy = [&](const Eigen::VectorXd& u) {
     model.inertia_weight.resize(0);  // the physical energy: elastic + kinetic (free vibration)
+    model.damping_weight = 0.0;
     model.external_force.resize(0);
     a.scatter(u, x);
     double W = 0;
@@ -179,6 +257,8 @@ Trajectory integrate(Cantilever& bar, TimeScheme scheme, double h, int steps, do
     t.energy.push_back(total_energy(u));
   }
   model.inertia_weight.resize(0);
+  model.damping_weight = 0.0;
+  model.damping_matrix.clear();
   model.external_force.resize(0);
   return t;
 }
@@ -233,6 +313,24 @@ TEST(TimeIntegration, MassDampingDissipatesEnergy) {
   EXPECT_GT(ratio, 0.005);
 }
 
+TEST(TimeIntegration, StiffnessDampingDissipatesEnergyInEveryScheme) {
+  Cantilever bar;
+  // beta = 2 ms: the first mode (omega = 2 pi / T = 63/s) is damped at zeta = beta omega / 2 = 6 %,
+  // higher modes more (the energy falls like exp(-beta omega^2 t) per mode).
+  const double beta = 0.002;
+  for (TimeScheme s : {TimeScheme::kImplicitEuler, TimeScheme::kBdf2, TimeScheme::kNewmark}) {
+    const double undamped = integrate(bar, s, kPeriod / 20, 40).energy.back();
+    const Trajectory t = integrate(bar, s, kPeriod / 20, 40, 0.0, 0.0, beta);
+    if (s != TimeScheme::kBdf2)  // BDF2's energy is not monotone step by step (a two-step method)
+      for (std::size_t k = 1; k < t.energy.size(); ++k) EXPECT_LE(t.energy[k], t.energy[k - 1] * (1 + 1e-9)) << k;
+    const double ratio = t.energy.back() / t.energy.front();
+    std::printf("%-8s beta = %g s, 2 periods: E / E0 = %.4f (undamped %.4f; exp(-beta omega^2 t) = %.4f)\n",
+                time_scheme_name(s), beta, ratio, undamped / t.energy.front(),
+                std::exp(-beta * std::pow(2 * M_PI / kPeriod, 2) * 0.2));
+    EXPECT_LT(t.energy.back(), 0.8 * undamped) << time_scheme_name(s);
+  }
+}
+
 TEST(TimeIntegration, ErrorFallsWithTheSchemesOrder) {
   Cantilever bar;
   // Half a period with the load released smoothly over it; the reference: Newmark at T/320.
@@ -271,17 +369,23 @@ TEST(InertiaSettings, ParsedAndCheckedOnParse) {
   EXPECT_THROW(parse("[inertia]\ndamping = -1\n", fx), InputError);
   EXPECT_THROW(parse("[inertia]\nsubsteps = 0\n", fx), InputError);
   EXPECT_THROW(parse("[inertia]\nframe_interval = 0\n", fx), InputError);
+  EXPECT_EQ(parse("[inertia]\nstiffness_damping = 0.002\n", fx).inertia.stiffness_damping, 0.002);
+  EXPECT_THROW(parse("[inertia]\nstiffness_damping = -0.001\n", fx), InputError);
+  EXPECT_THROW(parse("[inertia]\nstiffness_damping = nan\n", fx), InputError);
+  EXPECT_THROW(parse("[inertia]\nstiffness_damping = 11\n", fx), InputError);
   EXPECT_THROW(parse("[inertia]\ntimestep = 0.01\n", fx), InputError);  // unknown key
   EXPECT_THROW(parse("[inertia]\nsubsteps = 2\n", {"elasticity"}), InputError);  // effect not listed
-  // A sweep samples independent expressions: no time steps to integrate.
+  // A sweep integrates its [[sequences]] in time; inertia without one is an error.
   const std::string spec = "name = \"t\"\neffects = [\"elasticity\", \"inertia\"]\n"
                            "[identities]\ntemplate = true\n[[expressions]]\nkind = \"neutral\"\n";
   try {
     sweep::parse_spec_text(spec, "spec.toml");
-    ADD_FAILURE() << "a sweep spec with inertia was accepted";
+    ADD_FAILURE() << "a sweep spec with inertia and no sequence was accepted";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("spec.toml: effects: 'inertia' needs a sequence"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("spec.toml: effects: 'inertia' integrates the frames of a sequence"),
+              std::string::npos) << e.what();
   }
+  EXPECT_THROW(TimeIntegrator(TimeScheme::kBdf2, 0.01, 0.0, -1.0), std::invalid_argument);
   EXPECT_THROW(TimeIntegrator(TimeScheme::kBdf2, 0.0, 0.0), std::invalid_argument);
   EXPECT_THROW(TimeIntegrator(TimeScheme::kBdf2, 0.01, NAN), std::invalid_argument);
 }

@@ -192,3 +192,101 @@ TEST(LiveLinkCsv, RejectsBadWeightsAndColumns) {
     EXPECT_THROW(read_live_link_csv(dir / f, 1, 0), InputError) << f;
   fs::remove_all(dir);
 }
+
+// ---- sequences ([[sequences]], issue 12) ----
+
+namespace {
+const std::string kSequences = R"(
+name = "s"
+effects = ["elasticity", "muscles", "jaw", "inertia"]
+[identities]
+procedural = { count = 2, seed = 7 }
+[[expressions]]
+kind = "neutral"
+[[sequences]]
+name = "smile"
+fps = 100
+keys = [ { time = 0.0, weights = "" }, { time = 0.02, weights = "mouthSmileLeft=1" } ]
+[[sequences]]
+file = "../../inputs/expressions/smile-blink.csv"
+fps = 30
+start = 2
+stride = 3
+frames = 2
+[inertia]
+substeps = 2
+[materials]
+count = 2
+[materials.fat]
+youngs_kpa = [2.0, 8.0]
+)";
+}  // namespace
+
+TEST(SweepSequences, FramesAreRowsAndASequencePerMaterialIsOneUnit) {
+  const fs::path at = fs::path(SOFTDECA_SOURCE_DIR) / "tests" / "sweep" / "seq.toml";  // anchors the CSV path
+  const SweepSpec s = parse_spec_text(kSequences, at);
+  ASSERT_EQ(s.sequences.size(), 2u);
+  EXPECT_EQ(s.sequences[0].name, "smile");
+  EXPECT_EQ(s.sequences[1].name, "smile-blink");
+  ASSERT_EQ(s.sequences[0].weights.size(), 3u);  // t = 0, 0.01, 0.02
+  EXPECT_NEAR(s.sequences[0].weights[1][lhm::arkit_index("mouthSmileLeft")], 0.5, 1e-12);
+  ASSERT_EQ(s.sequences[1].times.size(), 2u);
+  EXPECT_NEAR(s.sequences[1].times[1], 0.1, 1e-12);  // rows 2 and 5 at 30 fps
+  EXPECT_NEAR(s.sequences[0].time_step, 0.005, 1e-15);  // 10 ms / 2 substeps
+  EXPECT_NEAR(s.sequences[1].time_step, 0.05, 1e-15);   // 100 ms / 2
+  const auto samples = expand_samples(s);
+  // Per identity: 1 expression x 2 materials, then (3 + 2 frames) x 2 materials.
+  ASSERT_EQ(samples.size(), 2u * (2u + 10u));
+  const auto units = work_units(samples);
+  ASSERT_EQ(units.size(), 2u * (2u + 4u));
+  const Sample& first = samples[2];  // identity 0, sequence 0, material 0, frame 0
+  EXPECT_EQ(first.sequence, 0);
+  EXPECT_EQ(first.expression, -1);
+  EXPECT_EQ(first.frames, 3);
+  EXPECT_EQ(units[2].first_row, 2);
+  EXPECT_EQ(units[2].frames, 3);
+  for (int f = 0; f < 3; ++f) {
+    EXPECT_EQ(samples[2 + f].frame, f);
+    EXPECT_EQ(samples[2 + f].material, 0);
+    EXPECT_NEAR(samples[2 + f].time, 0.01 * f, 1e-12);
+    EXPECT_NEAR(samples[2 + f].materials.inertia.time_step, 0.005, 1e-15);
+  }
+  EXPECT_EQ(samples[5].material, 1);  // the same sequence for the second material
+  EXPECT_EQ(samples[5].frame, 0);
+  EXPECT_EQ(samples[12].identity, 1);
+  std::set<std::uint64_t> ids;
+  for (const auto& smp : samples) ids.insert(smp.id);
+  EXPECT_EQ(ids.size(), samples.size());  // also frames with equal weights (the held smile)
+  // The frames enter the hash; an expression-only spec's hash is not touched by the feature.
+  std::string changed = kSequences;
+  changed.replace(changed.find("time = 0.02"), 11, "time = 0.03");
+  EXPECT_NE(parse_spec_text(changed, at).hash, s.hash);
+}
+
+TEST(SweepSequences, BadSequencesNameTheField) {
+  const fs::path at = fs::path(SOFTDECA_SOURCE_DIR) / "tests" / "sweep" / "seq.toml";
+  auto field = [&](std::string text) {
+    try {
+      parse_spec_text(text, at);
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string();
+  };
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = kSequences;
+    t.replace(t.find(from), from.size(), to);
+    return t;
+  };
+  EXPECT_EQ(field(with("smile-blink.csv", "no-such.csv")), "sequences[1].file");
+  EXPECT_EQ(field(with("start = 2", "start = 400")), "sequences[1].start");
+  EXPECT_EQ(field(with("frames = 2", "frames = 9")), "sequences[1].frames");
+  EXPECT_EQ(field(with("stride = 3", "stride = 0")), "sequences[1].stride");
+  EXPECT_EQ(field(with("name = \"smile\"", "name = \"smile-blink\"")), "sequences[1].name");  // duplicate
+  EXPECT_EQ(field(with("fps = 100\nkeys", "keys")), "sequences[0].fps");
+  EXPECT_EQ(field(with("[inertia]\nsubsteps = 2", "[inertia]\nsubsteps = 2\nwobble = 1")), "inertia.wobble");
+  EXPECT_EQ(field(with("substeps = 2", "stiffness_damping = -1")), "inertia.stiffness_damping");
+  // Uneven frame times (keys at 100 fps sample 0, 0.01, 0.02; a take with a gap) need a step.
+  std::string no_seq = kSequences.substr(0, kSequences.find("[[sequences]]"));
+  EXPECT_EQ(field(no_seq), "effects");  // inertia without sequences
+}

@@ -3,12 +3,15 @@
 //     E(u) = W(u) + 1/2 sum_a q_a |u_a - ubar_a|^2,   q_a = m_a (c_a + alpha c_v)
 // (lumped masses m_a = sum_e rho_e V_e / 4 from the tets' materials, alpha the mass-proportional
 // damping; c_a, c_v, ubar per scheme: euler, bdf2, newmark), written into the model's lumped
-// mass term (ElasticModel::inertia_weight / inertia_target) once per solve; constant over the
+// mass term (ElasticModel::inertia_weight / inertia_target) once per solve, plus with
+// stiffness_damping beta > 0 the term 1/2 beta c_v (u - uv)^T K_0 (u - uv) (K_0 the stiffness at
+// rest of the sample's materials, rebuilt each solve: ElasticModel::damping_*); constant over the
 // load steps of a continuation (a convex quadratic: it needs no ramp). The first solve of a
 // sequence has no history: it is static, and its state is the initial condition at rest
 // (v = 0, a = 0). After each solve end_sample() advances the integrator; an invalid state is no
 // history (the next solve is static again, counted in "restarts").
-// The time step h = materials.inertia.time_step (the scene: frame interval / substeps).
+// The time step h = materials.inertia.time_step (the scene: frame interval / substeps); 0 marks a
+// lone static frame (a sweep's expression beside its sequences): no term, no history kept.
 #include "fem/effects/effect.hpp"
 
 #include <algorithm>
@@ -26,36 +29,43 @@ class Inertia : public HeadEffect {
  public:
   void begin_sample(HeadProblem& p, const SampleSetup& s) override {
     const InertiaSettings& cfg = s.materials.inertia;
-    if (!(cfg.time_step > 0.0) || !std::isfinite(cfg.time_step))
+    if (!(cfg.time_step >= 0.0) || !std::isfinite(cfg.time_step))
       throw InputError("materials", "inertia.time_step",
                        "got " + format_number(cfg.time_step) +
-                           ", expected a time step > 0 s (effect 'inertia' runs on the frames of a head scene's [sequence])");
+                           ", expected a time step > 0 s (effect 'inertia' runs on the frames of a sequence), or 0 "
+                           "for a lone static frame");
+    lone_static_ = cfg.time_step == 0.0;
+    if (lone_static_) {  // a sweep's expression beside its sequences: static, no history before or after
+      if (integrator_) integrator_->reset();
+      clear_terms(p.model);
+      return;
+    }
     scene_parameter("inertia", "damping").check(cfg.damping, "materials", "inertia.damping");
+    scene_parameter("inertia", "stiffness_damping").check(cfg.stiffness_damping, "materials", "inertia.stiffness_damping");
     const TimeScheme scheme = time_scheme_from_name(
         scene_parameter("inertia", "scheme").check_name(cfg.scheme, "materials", "inertia.scheme"));
     // A changed step or scheme starts a new integrator from the last state (as a rest state).
     if (!integrator_ || integrator_->time_step() != cfg.time_step || integrator_->scheme() != scheme ||
-        damping_ != cfg.damping) {
+        integrator_->damping() != cfg.damping || integrator_->stiffness_damping() != cfg.stiffness_damping) {
       std::optional<Eigen::VectorXd> last;
       if (integrator_ && integrator_->started()) last = integrator_->displacement();
-      integrator_.emplace(scheme, cfg.time_step, cfg.damping);
+      integrator_.emplace(scheme, cfg.time_step, cfg.damping, cfg.stiffness_damping);
       if (last) integrator_->start(*last);
     }
-    damping_ = cfg.damping;
     settings_ = cfg;
     node_mass_ = lumped_node_masses(p.model);  // the sample's densities (materials set by elasticity)
     if (integrator_->started()) {
       integrator_->set_step_term(node_mass_, p.model);
+      // K_0 from the sample's materials (set by elasticity and local-materials before this effect).
+      if (cfg.stiffness_damping > 0.0) p.model.damping_matrix = rest_stiffness_matrices(p.model);
     } else {  // no history: a static solve
-      p.model.inertia_weight.resize(0);
-      p.model.inertia_target.resize(0);
+      clear_terms(p.model);
     }
   }
 
   void end_sample(HeadProblem& p, const Eigen::VectorXd& u, bool valid) override {
-    p.model.inertia_weight.resize(0);  // the term belongs to this solve only
-    p.model.inertia_target.resize(0);
-    if (!integrator_) return;
+    clear_terms(p.model);  // the terms belong to this solve only
+    if (!integrator_ || lone_static_) return;
     if (!valid) {
       if (integrator_->started()) ++restarts_;
       integrator_->reset();
@@ -88,6 +98,7 @@ class Inertia : public HeadEffect {
             {"time_step_s", settings_.time_step},
             {"substeps", settings_.substeps},
             {"damping_per_s", settings_.damping},
+            {"stiffness_damping_s", settings_.stiffness_damping},
             {"mass_kg", node_mass_.sum() * 1e3},
             {"steps", steps_},
             {"restarts", restarts_},
@@ -99,9 +110,17 @@ class Inertia : public HeadEffect {
   }
 
  private:
+  static void clear_terms(ElasticModel& m) {
+    m.inertia_weight.resize(0);
+    m.inertia_target.resize(0);
+    m.damping_weight = 0.0;
+    m.damping_target.resize(0);
+    m.damping_matrix.clear();
+  }
+
   std::optional<TimeIntegrator> integrator_;
   InertiaSettings settings_;
-  double damping_ = 0.0;
+  bool lone_static_ = false;  // time_step 0: this solve is a static frame of its own
   Eigen::VectorXd node_mass_;  // t
   int steps_ = 0, restarts_ = 0;
   double peak_kinetic_ = 0.0, last_kinetic_ = 0.0, max_speed_ = 0.0, last_speed_ = 0.0;  // mJ, mm/s

@@ -86,10 +86,12 @@ void parse_weight_change(const toml::table& t, const std::string& file, WeightCh
 }
 
 void parse_inertia(const toml::table& t, const std::string& file, InertiaSettings& s) {
-  check_keys(t, {"scheme", "damping", "substeps", "frame_interval"}, file, "inertia.");
+  check_keys(t, {"scheme", "damping", "stiffness_damping", "substeps", "frame_interval"}, file, "inertia.");
   s.scheme = scene_parameter("inertia", "scheme")
                  .check_name(get_string_or(t, "scheme", s.scheme, file, "inertia.scheme"), file, "inertia.scheme");
   s.damping = param_at(t, scene_parameter("inertia", "damping"), s.damping, file, "inertia.damping");
+  s.stiffness_damping = param_at(t, scene_parameter("inertia", "stiffness_damping"), s.stiffness_damping, file,
+                                 "inertia.stiffness_damping");
   s.substeps = static_cast<int>(param_at(t, scene_parameter("inertia", "substeps"), s.substeps, file, "inertia.substeps"));
   s.frame_interval = param_at(t, scene_parameter("inertia", "frame_interval"), s.frame_interval, file, "inertia.frame_interval");
 }
@@ -199,9 +201,13 @@ Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>
   }
   const InertiaSettings& in = m.inertia, din = d.inertia;
   if (listed(effects, "inertia") && (in.scheme != din.scheme || in.damping != din.damping ||
-                                     in.substeps != din.substeps || in.frame_interval != din.frame_interval))
+                                     in.substeps != din.substeps || in.frame_interval != din.frame_interval ||
+                                     in.stiffness_damping != din.stiffness_damping)) {
     j["inertia"] = {{"scheme", in.scheme}, {"damping", in.damping}, {"substeps", in.substeps},
                     {"frame_interval", in.frame_interval}};
+    // Only where set, so the hashes of earlier specs stay as they were.
+    if (in.stiffness_damping != din.stiffness_damping) j["inertia"]["stiffness_damping"] = in.stiffness_damping;
+  }
   return j;
 }
 
