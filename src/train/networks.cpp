@@ -58,6 +58,12 @@ struct Mlp {
     for (auto& t : params()) p.push_back(t.get());
     return p;
   }
+  /// sum_l |W_l|^2 (biases excluded: the hypernetwork's last bias is f_theta's shared weights).
+  torch::Tensor weight_norm2() const {
+    torch::Tensor sum = torch::zeros({}, kOpts);
+    for (const auto& w : W) sum = sum + w.square().sum();
+    return sum;
+  }
   torch::Tensor forward(torch::Tensor x) const {
     for (std::size_t l = 0; l < W.size(); ++l) x = apply(act[l], torch::addmm(b[l], x, W[l].t()));
     return x;
@@ -141,6 +147,7 @@ void fit(Mlp& net, const std::string& name, long long n_train, const Loss& loss_
     for (int64_t s = 0; s < n; s += bs) {
       adam.zero_grad();
       torch::Tensor l = loss_on(order.narrow(0, s, std::min<int64_t>(bs, n - s)), false);
+      if (opt.weight_decay > 0) l = l + opt.weight_decay * net.weight_norm2();
       l.backward();
       adam.step();
     }
@@ -177,6 +184,14 @@ torch::Tensor rows(const torch::Tensor& t, const torch::Tensor& idx) {
   return idx.defined() ? t.index_select(0, idx) : t;
 }
 
+/// Rows `idx` of the descriptors z for a training step, plus N(0, noise^2) per entry (noise > 0);
+/// all rows unchanged when idx is undefined (the logged losses).
+torch::Tensor step_descriptors(const torch::Tensor& z, const torch::Tensor& idx, double noise) {
+  if (!idx.defined()) return z;
+  torch::Tensor r = z.index_select(0, idx);
+  return noise > 0 ? r + noise * torch::randn(r.sizes(), kOpts) : r;
+}
+
 void seed_torch(const NetOptions& opt) {
   torch::set_num_threads(opt.threads);
   torch::manual_seed(opt.seed);
@@ -205,7 +220,8 @@ TrainedNet train_hypernet(const NetData& train, const NetData& val, const NetOpt
   const auto& main = result.main;
   auto loss_on = [&](const torch::Tensor& idx, bool validation) {
     if (validation) return torch::mse_loss(forward_main(main, H.forward(zv), wv), cv);
-    return torch::mse_loss(forward_main(main, H.forward(rows(zt, idx)), rows(wt, idx)), rows(ct, idx));
+    return torch::mse_loss(forward_main(main, H.forward(step_descriptors(zt, idx, opt.descriptor_noise)), rows(wt, idx)),
+                           rows(ct, idx));
   };
   fit(H, "hypernet", train.z.rows(), loss_on, opt, progress, result);
   result.layers = export_layers(H);
@@ -224,7 +240,11 @@ TrainedNet train_baseline(const NetData& train, const NetData& val, const NetOpt
   TrainedNet result;
   auto loss_on = [&](const torch::Tensor& idx, bool validation) {
     if (validation) return torch::mse_loss(g.forward(xv), cv);
-    return torch::mse_loss(g.forward(rows(xt, idx)), rows(ct, idx));
+    if (!idx.defined() || opt.descriptor_noise <= 0) return torch::mse_loss(g.forward(rows(xt, idx)), rows(ct, idx));
+    torch::Tensor x = xt.index_select(0, idx);
+    const int64_t dz = xt.size(1) - 52;
+    x = torch::cat({x.narrow(1, 0, dz) + opt.descriptor_noise * torch::randn({x.size(0), dz}, kOpts), x.narrow(1, dz, 52)}, 1);
+    return torch::mse_loss(g.forward(x), rows(ct, idx));
   };
   fit(g, "baseline", train.z.rows(), loss_on, opt, progress, result);
   result.layers = export_layers(g);

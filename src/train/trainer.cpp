@@ -262,7 +262,8 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
                                                for (const auto& l : R.baseline.layers) v.push_back(int(l.W.rows()));
                                                return v; }(), cfg.net.baseline_activation)}};
   S["training"] = {{"epochs_max", cfg.net.epochs}, {"patience", cfg.net.patience},
-                   {"learning_rate", cfg.net.learning_rate}, {"batch_size", cfg.net.batch_size},
+                   {"learning_rate", cfg.net.learning_rate}, {"batch_size", cfg.net.batch_size}, {"weight_decay", cfg.net.weight_decay},
+                   {"descriptor_noise", cfg.net.descriptor_noise},
                    {"seed", cfg.net.seed}, {"threads", cfg.net.threads},
                    {"hypernet_epochs", R.hypernet.curve.size()}, {"hypernet_best_epoch", R.hypernet.best_epoch},
                    {"baseline_epochs", R.baseline.curve.size()}, {"baseline_best_epoch", R.baseline.best_epoch}};

@@ -345,6 +345,23 @@ TEST_F(TrainTiny, SameSeedSameModelFileBitwise) {
   EXPECT_NE(file_bytes(a), file_bytes(c));
 }
 
+// Descriptor noise and weight decay draw from the seeded generator and change the model: still
+// bitwise reproducible for one seed, and different from training without them.
+TEST_F(TrainTiny, RegularisedTrainingIsReproducible) {
+  const std::string a = (dir / "ra.sdm").string(), b = (dir / "rb.sdm").string(), c = (dir / "rc.sdm").string();
+  train::TrainConfig cfg = tiny_config(8, 3);
+  train::write_sdm(c, train::train_model(*ds, cfg, "test").model);
+  cfg.net.descriptor_noise = 0.3;
+  cfg.net.weight_decay = 1e-4;
+  const train::TrainResult r = train::train_model(*ds, cfg, "test");
+  train::write_sdm(a, r.model);
+  train::write_sdm(b, train::train_model(*ds, cfg, "test").model);
+  EXPECT_EQ(file_bytes(a), file_bytes(b));
+  EXPECT_NE(file_bytes(a), file_bytes(c));
+  EXPECT_EQ(r.summary["training"]["descriptor_noise"].get<double>(), 0.3);
+  EXPECT_LT(r.hypernet.curve.back().train_rms_mm, r.hypernet.curve.front().train_rms_mm);
+}
+
 // The model file evaluated by the inference library (softdeca::infer::Context) equals the
 // trainer's libtorch prediction x = linear + corr_mean + U c for the same rows: the correction
 // to 1e-5 mm; the whole positions (the library sums the rig in float32 at coordinates of up to

@@ -2,7 +2,7 @@
 // deltas 3.5 % non-zero (synthetic: the library cannot read the simulator's files), and with
 // --model=FILE.sdm the same pieces for a trained model (each correction kernel, the small
 // network alone, the linear rig alone):
-//   bench_infer [--model=FILE.sdm] [--benchmark_out=infer.json --benchmark_out_format=json]
+//   bench_infer [--model=FILE.sdm ...] [--benchmark_out=infer.json --benchmark_out_format=json]
 // Compare ratios within one run: evaluate / rig alone (sparse) is the figure of merit.
 #include <benchmark/benchmark.h>
 
@@ -157,9 +157,8 @@ const char* kernel_label(CorrectionKernel k) {
   }
 }
 
-void register_model_benchmarks(const std::string& path) {
+void register_model_benchmarks(const std::string& path, const std::string& tag) {
   const auto automatic = Model::load(path);
-  const std::string tag = "model/";
   benchmark::RegisterBenchmark((tag + "evaluate/" + kernel_label(automatic->correction_kernel())).c_str(),
                                [automatic](benchmark::State& state) {
     Context ctx(automatic);
@@ -220,16 +219,18 @@ void register_model_benchmarks(const std::string& path) {
 
 int main(int argc, char** argv) {
   // --model=FILE.sdm is ours; everything else goes to Google Benchmark.
+  // Several --model flags: each model's benchmarks are named model<i>/... in the order given.
   std::vector<char*> args;
-  std::string model;
+  std::vector<std::string> models;
   for (int i = 0; i < argc; ++i) {
-    if (i > 0 && std::strncmp(argv[i], "--model=", 8) == 0) model = argv[i] + 8;
+    if (i > 0 && std::strncmp(argv[i], "--model=", 8) == 0) models.push_back(argv[i] + 8);
     else args.push_back(argv[i]);
   }
   int n = int(args.size());
-  if (!model.empty()) {
+  for (std::size_t i = 0; i < models.size(); ++i) {
     try {
-      register_model_benchmarks(model);
+      std::printf("model%zu = %s\n", i, models[i].c_str());
+      register_model_benchmarks(models[i], "model" + std::to_string(i) + "/");
     } catch (const Error& e) {
       std::fprintf(stderr, "error: %s\n", e.what());
       return 2;
