@@ -15,6 +15,8 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -68,6 +70,7 @@ double median(std::vector<double> v) {
 struct SolveArgs {
   std::string out, cache, configs = "shapes:auto,rest:cg-gamg", material = fem::MaterialParams{}.model;
   int level = 4, layers = 2, repeat = 1, expressions = 20;
+  std::string only;  // comma-separated expression names (empty: all)
   std::string live_link = fem::default_live_link_take();
 };
 SolveArgs& solve_args() {
@@ -85,7 +88,25 @@ std::vector<Expression> bench_expressions(const std::string& csv, Json& notes) {
   return out;
 }
 
-/// A solver configuration "START:PRESET", e.g. "shapes:auto" (START: shapes | rest).
+/// The expressions of `all` named in `names` (comma-separated), in the set's order; InputError
+/// (--only) for a name that is not in the set.
+std::vector<Expression> only_expressions(const std::vector<Expression>& all, const std::string& names) {
+  std::vector<std::string> wanted;
+  std::stringstream ss(names);
+  std::string name;
+  while (std::getline(ss, name, ',')) {
+    const bool known = std::any_of(all.begin(), all.end(), [&](const Expression& e) { return e.name == name; });
+    if (!known) throw InputError("", "--only", "no expression '" + name + "' in the set");
+    wanted.push_back(name);
+  }
+  std::vector<Expression> out;
+  for (const Expression& e : all)
+    if (std::find(wanted.begin(), wanted.end(), e.name) != wanted.end()) out.push_back(e);
+  return out;
+}
+
+/// A solver configuration "START:PRESET[:RTOL]", e.g. "shapes:auto" or "shapes:auto:1e-5"
+/// (START: shapes | rest; RTOL: the Newton tolerance SolveControls::rtol, default 1e-8).
 struct Config {
   std::string name;
   fem::SolveControls controls;
@@ -98,7 +119,16 @@ std::vector<Config> parse_configs(const std::string& text) {
     const auto colon = item.find(':');
     if (colon == std::string::npos) throw InputError("", "--configs", "expected START:PRESET, got '" + item + "'");
     Config c{item, {}};
-    const std::string start = item.substr(0, colon), preset = item.substr(colon + 1);
+    const std::string start = item.substr(0, colon);
+    std::string preset = item.substr(colon + 1);
+    if (const auto second = preset.find(':'); second != std::string::npos) {
+      const std::string rtol = preset.substr(second + 1);
+      preset.resize(second);
+      char* end = nullptr;
+      c.controls.rtol = std::strtod(rtol.c_str(), &end);
+      if (rtol.empty() || *end != '\0' || !(c.controls.rtol > 0.0 && c.controls.rtol < 1.0))
+        throw InputError("", "--configs", "RTOL must be a number in (0, 1), got '" + rtol + "' in '" + item + "'");
+    }
     if (start == "shapes") c.controls.start = fem::SolveStart::kShapes;
     else if (start == "rest") c.controls.start = fem::SolveStart::kRest;
     else throw InputError("", "--configs", "START must be shapes or rest, got '" + start + "'");
@@ -133,6 +163,7 @@ int run_solve(CLI::App* sub) {
   Json notes = Json::array();
   std::vector<Expression> exprs = bench_expressions(a.live_link, notes);
   if (static_cast<int>(exprs.size()) > a.expressions) exprs.resize(static_cast<std::size_t>(a.expressions));
+  if (!a.only.empty()) exprs = only_expressions(exprs, a.only);
 
   // Warm cache: the template and its activation (with the node extensions) before any timing.
   Timer setup;
@@ -150,6 +181,9 @@ int run_solve(CLI::App* sub) {
     std::vector<double> seconds;
     fem::SolveStats stats;  // of the last repeat
     double rig_share = 0.0, rig_share_without_detail = 0.0;
+    double cpu_seconds = 0.0;                // process CPU seconds of the last repeat
+    RowMatX3d skin;                          // of the last repeat
+    double max_skin_change_vs_first = 0.0;   // mm, against the first configuration's skin
   };
   std::vector<std::vector<Run>> results(configs.size(), std::vector<Run>(exprs.size()));
   const std::size_t jobs = exprs.size() * configs.size() * static_cast<std::size_t>(a.repeat);
@@ -160,12 +194,17 @@ int run_solve(CLI::App* sub) {
     for (int k = 0; k < a.repeat; ++k)
       for (std::size_t c = 0; c < configs.size(); ++c) {
         Timer t;
+        const std::clock_t cpu0 = std::clock();  // process CPU time: comparable on a shared machine
         const fem::SampleResult r = solver.solve(materials, exprs[e].w, configs[c].controls);
         Run& run = results[c][e];
         run.seconds.push_back(t.seconds());
+        run.cpu_seconds = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
         run.stats = r.stats;
         run.rig_share = fem::rig_share(model.skin.V, r.skin, r.linear);
         run.rig_share_without_detail = fem::rig_share(model.skin.V, r.embedded, r.linear);
+        run.skin = r.skin;
+        if (c > 0 && results[0][e].skin.rows() == r.skin.rows())
+          run.max_skin_change_vs_first = (r.skin - results[0][e].skin).rowwise().norm().maxCoeff();
         ++done;
         const double eta = solving.seconds() / static_cast<double>(done) * static_cast<double>(jobs - done);
         log::info("[%zu/%zu] %-18s %-20s %5.2f s, %2d Newton (%s)%s; ETA %.0f s", done, jobs, exprs[e].name.c_str(),
@@ -187,10 +226,11 @@ int run_solve(CLI::App* sub) {
   Json cfg_json = Json::array(), expr_json = Json::array();
   std::vector<double> medians;
   for (std::size_t c = 0; c < configs.size(); ++c) {
-    std::vector<double> secs, its;
+    std::vector<double> secs, its, cpu;
     int valid = 0, warm = 0;
     for (const Run& r : results[c]) {
       secs.push_back(median(r.seconds));
+      cpu.push_back(r.cpu_seconds);
       its.push_back(r.stats.newton_iterations);
       valid += r.stats.valid;
       warm += r.stats.start == "warm";
@@ -201,6 +241,7 @@ int run_solve(CLI::App* sub) {
                         {"linear_solver", configs[c].controls.linear_solver},
                         {"median_seconds", median(secs)},
                         {"median_newton_iterations", median(its)},
+                        {"median_cpu_seconds", median(cpu)},
                         {"total_seconds", [&] { double s = 0; for (double x : secs) s += x; return s; }()},
                         {"valid", valid},
                         {"warm_starts", warm}});
@@ -213,6 +254,14 @@ int run_solve(CLI::App* sub) {
       per[configs[c].name] = {{"median_seconds", median(r.seconds)},
                               {"seconds", r.seconds},
                               {"newton_iterations", r.stats.newton_iterations},
+                              // of the last repeat: inside the nonlinear solves (their assembly and
+                              // linear solves) and the rest of the sample (start, effects, skins)
+                              {"cpu_seconds", r.cpu_seconds},
+                              {"solver_seconds", r.stats.seconds},
+                              {"assembly_seconds", r.stats.assembly_seconds},
+                              {"linear_solve_seconds", r.stats.linear_solve_seconds},
+                              {"outside_solver_seconds", r.seconds.back() - r.stats.seconds},
+                              {"max_skin_change_vs_first_config_mm", r.max_skin_change_vs_first},
                               {"start", r.stats.start},
                               {"start_note", r.stats.start_note},
                               {"valid", r.stats.valid},
@@ -235,9 +284,10 @@ int run_solve(CLI::App* sub) {
   std::string t = "# bench solve: template level " + std::to_string(a.level) + ", " + std::to_string(a.layers) +
                   " layer(s), " + std::to_string(tets) + " tets, " + a.material + ", one core, median of " +
                   std::to_string(a.repeat) + "\n\n| expression |";
-  for (const Config& c : configs) t += " " + c.name + " s | its | start |";
+  for (std::size_t c = 0; c < configs.size(); ++c)
+    t += " " + configs[c].name + " s | its | start |" + (c > 0 ? " skin vs first mm |" : "");
   t += "\n|---|";
-  for (std::size_t c = 0; c < configs.size(); ++c) t += "---|---|---|";
+  for (std::size_t c = 0; c < configs.size(); ++c) t += c > 0 ? "---|---|---|---|" : "---|---|---|";
   t += "\n";
   for (std::size_t e = 0; e < exprs.size(); ++e) {
     t += "| " + exprs[e].name + " |";
@@ -245,12 +295,14 @@ int run_solve(CLI::App* sub) {
       const Run& r = results[c][e];
       t += " " + fmt("%.2f", median(r.seconds)) + " | " + std::to_string(r.stats.newton_iterations) + " | " +
            r.stats.start + (r.stats.valid ? "" : " (invalid)") + " |";
+      if (c > 0) t += " " + fmt("%.1e", r.max_skin_change_vs_first) + " |";
     }
     t += "\n";
   }
   t += "| **median** |";
   for (std::size_t c = 0; c < configs.size(); ++c)
-    t += " **" + fmt("%.2f", medians[c]) + "** | " + fmt("%.0f", cfg_json[c]["median_newton_iterations"].get<double>()) + " | |";
+    t += " **" + fmt("%.2f", medians[c]) + "** | " + fmt("%.0f", cfg_json[c]["median_newton_iterations"].get<double>()) +
+         (c > 0 ? " | | |" : " | |");
   t += "\n";
   for (const auto& n : notes) t += "\n" + n.get<std::string>() + "\n";
   std::printf("%s", t.c_str());
@@ -440,10 +492,11 @@ const std::vector<Bench>& benches() {
          SolveArgs& a = solve_args();
          add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--configs", a.configs,
-                       "comma-separated START:PRESET (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cholmod|mumps)")
+                       "comma-separated START:PRESET[:RTOL] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default 1e-8)")
              ->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per expression and configuration (median), 1..100")->capture_default_str();
          s->add_option("--expressions", a.expressions, "only the first N expressions of the set")->capture_default_str();
+         s->add_option("--only", a.only, "only these expressions (comma-separated names of the set)");
          s->add_option("--material", a.material, "material of fat and muscle")->capture_default_str();
          s->add_option("--live-link", a.live_link, "Live Link Face CSV for the last expression")->capture_default_str();
          s->allow_extras();

@@ -113,7 +113,12 @@ void set_default_linear_solver_options() {
 }
 
 namespace {
-const char* const kPresets[] = {"auto", "cg-gamg", "cg-gamg-ew", "cg-gamg-lag", "cholmod", "mumps"};
+const char* const kPresets[] = {"auto", "cg-gamg", "cg-gamg-ew", "cg-gamg-lag", "cg-gamg-once", "cholmod", "mumps"};
+
+/// cg-gamg-once's preconditioner lag: larger than any Newton step count, so SNES rebuilds the
+/// preconditioner only at the first step of each SNESSolve ((iteration) mod lag == 0; the lag does
+/// not persist over solves, PETSc's default), i.e. once per solve or projected phase.
+constexpr PetscInt kLagOncePerSolve = 1000000;
 
 /// The preset's KSP/PC/SNES settings, through the API (SNESSetFromOptions afterwards lets the
 /// options database override each of them).
@@ -134,6 +139,10 @@ void apply_linear_solver(const std::string& preset, SNES snes) {
   SOFTDECA_PETSC(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
   SOFTDECA_PETSC(SNESKSPSetUseEW(snes, PETSC_TRUE));
   if (preset == "cg-gamg-lag") SOFTDECA_PETSC(SNESSetLagPreconditioner(snes, 2));
+  if (preset == "cg-gamg-once") {
+    SOFTDECA_PETSC(SNESSetLagPreconditioner(snes, kLagOncePerSolve));
+    SOFTDECA_PETSC(PCGAMGSetNSmooths(pc, 0));  // plain aggregation: a fifth of the set-up's cost (measured)
+  }
 }
 /// "KSP/PC[/package]" of a SNES after SNESSetFromOptions (what the options database made of the preset).
 std::string ksp_pc_text(SNES snes) {
@@ -163,13 +172,15 @@ const std::vector<std::string>& linear_solver_names() {
   return names;
 }
 
-// Measured (docs/fem.md, "Linear solver"): from a warm start (a few Newton steps near the
-// solution) the lagged GAMG with Eisenstat-Walker tolerances is fastest; inside the continuation
-// Eisenstat-Walker's loose early solves doubled the Newton iterations (8 -> 15 on the head), so
-// there plain CG + GAMG stays. Sparse Cholesky lost at every size measured (reference BLAS).
+// Measured (docs/fem.md, "Linear solver" and "Measured"): from a warm start (a few Newton steps
+// near the solution) GAMG with Eisenstat-Walker tolerances, plain aggregation and one
+// preconditioner per solve is fastest (half the time of cg-gamg-lag, the default before it, over
+// the 20 bench expressions at L4-K2); inside the continuation Eisenstat-Walker's loose early
+// solves doubled the Newton iterations (8 -> 15 on the head), so there plain CG + GAMG stays.
+// Sparse Cholesky lost at every size measured (reference BLAS).
 std::string resolve_linear_solver(const std::string& preset, int /*num_dofs*/, bool warm_start) {
   if (preset != "auto") return preset;
-  return warm_start ? "cg-gamg-lag" : "cg-gamg";
+  return warm_start ? "cg-gamg-once" : "cg-gamg";
 }
 
 void check_linear_solver_name(const std::string& preset, const std::string& source, const std::string& field) {

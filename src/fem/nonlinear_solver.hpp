@@ -122,10 +122,14 @@ void set_default_linear_solver_options();
 ///                 (-pc_gamg_reuse_interpolation) and Eisenstat-Walker KSP tolerances (-snes_ksp_ew)
 ///   "cg-gamg-lag" cg-gamg-ew with the preconditioner rebuilt every 2nd Newton step
 ///                 (-snes_lag_preconditioner 2)
+///   "cg-gamg-once" cg-gamg-ew with plain (unsmoothed) aggregation (-pc_gamg_agg_nsmooths 0) and
+///                 the preconditioner built once per SNES solve, at its first Newton step
+///                 (-snes_lag_preconditioner 1000000): near the solution the tangent changes little
+///                 and the stale preconditioner costs no CG iterations (docs/fem.md, "Measured")
 ///   "cholmod"     sparse Cholesky (CHOLMOD, preonly), "mumps" sparse LDL^T (MUMPS, preonly); the
 ///                 symbolic factorisation is kept over the Newton steps of a solve (the pattern
 ///                 never changes), an indefinite tangent fails and takes the PSD-projected retry
-///   "auto"        the measured default (resolve_linear_solver): cg-gamg-lag for a warm-started
+///   "auto"        the measured default (resolve_linear_solver): cg-gamg-once for a warm-started
 ///                 solve (solve_from), cg-gamg inside the load continuation (solve), at every size
 ///                 measured (docs/fem.md)
 /// Applied through the API before SNESSetFromOptions, so -ksp_type, -pc_type, ... override it.

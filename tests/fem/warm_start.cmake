@@ -16,3 +16,20 @@ softdeca_add_cli_test(NAME cli_bench_solve_small
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_bench_small SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_bench_small/summary.json
   SUMMARY_CHECKS "bench=solve" "configs.0.config=shapes:auto" "configs.1.config=rest:cg-gamg"
                  "expressions.0.name=smile_left" "configs.0.valid=2" "configs.1.valid=2" "configs.0.median_seconds>0")
+# bench solve's selection and tolerance: --only names expressions of the set, START:PRESET:RTOL sets
+# the Newton tolerance; the skin change against the first configuration is in the summary.
+softdeca_add_cli_test(NAME cli_bench_solve_bad_rtol
+  ARGS bench solve --out ${CMAKE_CURRENT_BINARY_DIR}/out_bench_bad_rtol --configs shapes:auto:2
+  EXIT 2 REGEX "--configs: RTOL must be a number in \\(0, 1\\), got '2'"
+  NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_bench_bad_rtol)
+softdeca_add_cli_test(NAME cli_bench_solve_bad_only
+  ARGS bench solve --out ${CMAKE_CURRENT_BINARY_DIR}/out_bench_bad_only --only smile_left,grin
+  EXIT 2 REGEX "--only: no expression 'grin' in the set"
+  NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_bench_bad_only)
+softdeca_add_cli_test(NAME cli_bench_solve_only
+  ARGS bench solve --out ${CMAKE_CURRENT_BINARY_DIR}/out_bench_only --level 2 --layers 1 --only brow_inner_up
+       --configs shapes:cg-gamg-lag,shapes:auto:1e-5
+  EXIT 0 REGEX "brow_inner_up" LABELS pipeline
+  FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_bench_only SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_bench_only/summary.json
+  SUMMARY_CHECKS "expressions.0.name=brow_inner_up" "configs.1.config=shapes:auto:1e-5" "configs.0.valid=1"
+                 "configs.1.valid=1")
