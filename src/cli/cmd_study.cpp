@@ -147,7 +147,7 @@ int run_stability(CLI::App* sub) {
   summary["solver"] = solvers.report();
   summary["solver_build_seconds"] = solvers.build_seconds();
   summary["imported_rig"] = imported;
-  summary["one_vs_two_ranks"] = "not run by the study (tests/fem parallel tests check 1/2-rank agreement)";
+  summary["one_vs_two_ranks"] = "not run by the study: run it under mpiexec -n 2 and compare (ctest study_stability_ranks_check does for the quick set)";
   summary["cases"] = cases_json;
   summary["wall_seconds"] = total.seconds();
   const std::string title = "Stability study: template level " + std::to_string(a.level) + ", " +

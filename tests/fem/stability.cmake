@@ -12,3 +12,16 @@ softdeca_add_cli_test(NAME cli_study_stability_quick
   EXIT 0 REGEX "study stability: 9/9 ok" LABELS stability
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick/summary.json
   SUMMARY_CHECKS "study=stability" "cases_total=9" "cases_ok=9" "cases.0.name=all_52" "cases.0.newton_iterations>0")
+set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_stability_quick)
+# The same quick set on 2 ranks (mpiexec), then the results against the 1-rank run: equal within
+# the solver tolerance (check_stability_ranks.py).
+set(_stab2 ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick_2ranks)
+add_test(NAME cli_study_stability_quick_2ranks COMMAND ${CMAKE_COMMAND} -DEXE=${MPIEXEC_EXECUTABLE}
+  "-DARGS=${MPIEXEC_NUMPROC_FLAG};2;${MPIEXEC_PREFLAGS};$<TARGET_FILE:softdeca>;study;stability;--out;${_stab2};--level;2;--layers;1;--quick"
+  -DEXPECT_EXIT=0 "-DREGEX=study stability: 9/9 ok" "-DFRESH=${_stab2}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
+set_tests_properties(cli_study_stability_quick_2ranks PROPERTIES LABELS "cli;mpi;stability" PROCESSORS 2 TIMEOUT 300
+  ENVIRONMENT "${SOFTDECA_MPI_ENV}" FIXTURES_SETUP study_stability_quick_2ranks)
+add_test(NAME study_stability_ranks_check
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_stability_ranks.py ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick ${_stab2})
+set_tests_properties(study_stability_ranks_check PROPERTIES LABELS "stability;verification"
+  FIXTURES_REQUIRED "study_stability_quick;study_stability_quick_2ranks")

@@ -1,0 +1,39 @@
+#!/usr/bin/python3
+"""The same hard cases on 1 and 2 ranks agree within the solver tolerance (issue 13):
+   check_stability_ranks.py ONE_RANK_DIR TWO_RANK_DIR
+both `softdeca study stability --quick` summaries: the same cases with the same status; at each
+solution the energy (relative 1e-6), min det F (relative 1e-4), the rig share (1e-5) and the fat
+and skin volume changes (1e-5 %) agree. Newton iterations may differ (the parallel linear solves
+take other paths to the same minimum). Exits 1 with the failed checks listed."""
+import json
+import os
+import sys
+
+one = json.load(open(os.path.join(sys.argv[1], "summary.json")))
+two = json.load(open(os.path.join(sys.argv[2], "summary.json")))
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok:
+        failures.append(what)
+
+
+check(one["ranks"] == 1 and two["ranks"] == 2, "ranks 1 and 2 (%s, %s)" % (one["ranks"], two["ranks"]))
+check([c["name"] for c in one["cases"]] == [c["name"] for c in two["cases"]], "the same cases")
+for a, b in zip(one["cases"], two["cases"]):
+    n = a["name"]
+    check(a["status"] == b["status"], "%s: status %s on both" % (n, a["status"]))
+    if a["status"] != "valid" or b["status"] != "valid":
+        continue
+    de = abs(a["energy_solution"] - b["energy_solution"]) / max(abs(a["energy_solution"]), 1e-12)
+    check(de <= 1e-6, "%s: energy %.10g vs %.10g (relative %.1e)" % (n, a["energy_solution"], b["energy_solution"], de))
+    dj = abs(a["min_det_F"] - b["min_det_F"]) / abs(a["min_det_F"])
+    check(dj <= 1e-4, "%s: min det F %.6g vs %.6g" % (n, a["min_det_F"], b["min_det_F"]))
+    check(abs(a["rig_share"] - b["rig_share"]) <= 1e-5, "%s: rig share %.6f vs %.6f" % (n, a["rig_share"], b["rig_share"]))
+    for k in ("fat_volume_change_percent", "skin_volume_change_percent"):
+        check(abs(a[k] - b[k]) <= 1e-5, "%s: %s %.6f vs %.6f" % (n, k, a[k], b[k]))
+if failures:
+    print("%d check(s) failed" % len(failures))
+    sys.exit(1)
