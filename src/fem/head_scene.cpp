@@ -23,6 +23,7 @@
 #include "core/xdmf.hpp"
 #include "lhm/gltf.hpp"
 #include "lhm/model_folder.hpp"
+#include "lhm/mouth_cut.hpp"
 
 namespace softdeca::fem {
 
@@ -61,7 +62,8 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   // [head]
   const toml::table* head = get_table(t, "head", file, "head");
   if (!head) throw InputError(file, "head", "missing [head] table (model = \"template\" or a model folder)");
-  check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache", "skin_detail", "start"}, file, "head.");
+  check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache", "skin_detail", "start", "mouth_cut"},
+             file, "head.");
   sc.head = get_string_or(*head, "model", "template", file, "head.model");
   // Declared keys (fem/parameters.cpp): range-checked, defaults from the structs.
   auto read = [&](const toml::table& in, const char* table, const char* key, double fallback) {
@@ -73,6 +75,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   opt.skin_edge_mm = read(*head, "head", "skin_edge_mm", opt.skin_edge_mm);
   sc.cache = get_string_or(*head, "cache", "", file, "head.cache");
   sc.skin_detail = read(*head, "head", "skin_detail", sc.skin_detail ? 1.0 : 0.0) != 0.0;
+  sc.mouth_cut = read(*head, "head", "mouth_cut", sc.mouth_cut ? 1.0 : 0.0) != 0.0;
   const std::string start = scene_parameter("head", "start")
                                 .check_name(get_string_or(*head, "start", "shapes", file, "head.start"), file, "head.start");
   const SolveStart start_mode = start == "previous" ? SolveStart::kPrevious : start == "rest" ? SolveStart::kRest : SolveStart::kShapes;
@@ -251,7 +254,11 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   summary["kind"] = "head";
   summary["scene"] = scene_file.string();
   Json head_info;
-  const lhm::HeadModel model = obtain_head(sc, head_info);
+  lhm::HeadModel model = obtain_head(sc, head_info);
+  if (sc.mouth_cut) {
+    head_info["mouth_cut"] = lhm::cut_mouth(model).to_json();
+    head_info["nodes"] = model.tets.mesh.num_nodes();
+  }
   summary["head"] = head_info;
 
   HeadSolver solver(model, sc.effects, comm, scene_file.string(), sc.skull);

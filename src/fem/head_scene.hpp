@@ -40,6 +40,7 @@ struct HeadScene {
   SolveControls controls;
   bool project_psd = false;
   SkullConstraintOptions skull;           ///< [skull]: seam_band, max_bone_distance
+  bool mouth_cut = false;                 ///< [head] mouth_cut: the tets cut along the lip line (lhm/mouth_cut.hpp)
   bool skin_detail = true;                ///< [head] skin_detail (HeadSolver::set_skin_detail); start: controls.start
   bool sequence = false;                  ///< frames come from [sequence] (fem/sequence.hpp)
   std::vector<double> frame_times;        ///< [sequence]: each frame's time (s)

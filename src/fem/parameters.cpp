@@ -187,6 +187,8 @@ const std::vector<Param>& scene_parameters() {
              "target edge length of the detailed skin"),
         flag("head", "skin_detail", true, "head",
              "output skin = FEM skin + the rig's motion the tets cannot carry (D(w) - B sum_i w_i u_i)"),
+        flag("head", "mouth_cut", false, "head",
+             "cut the tet layers along the lip line: upper and lower lip in different tets (lhm/mouth_cut.hpp)"),
         name("head", "start", solve_start_name(s.start), {"shapes", "previous", "rest"}, "head",
              "start of each frame's solve: shapes (X + sum_i w_i u_i), previous (last frame), rest (continuation)"),
         real("skull", "seam_band", "", k.seam_band, 0, false, 20, false, "head",

@@ -1,0 +1,151 @@
+// The open mouth (lhm/mouth_cut.hpp, scene key [head] mouth_cut), on the template at level 3 with
+// one layer per tissue: after the cut no face joins an upper-lip tet to a lower-lip tet, the
+// skin vertices of the two lips embed in disjoint tet sets, the geometry of every tet is kept
+// (positive volumes), the copies of the split nodes come apart when the jaw opens, and jawOpen
+// and mouthSmileLeft solves on the cut mesh converge valid. A model without the lip landmarks
+// is left closed.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <array>
+#include <map>
+#include <set>
+
+#include "fem/head_solver.hpp"
+#include "fem/petsc_session.hpp"
+#include "lhm/mouth_cut.hpp"
+#include "lhm/pipeline.hpp"
+#include "lhm/tet_layers.hpp"
+
+using namespace softdeca;
+using namespace softdeca::fem;
+
+namespace {
+
+const lhm::HeadModel& small_template() {
+  static const lhm::HeadModel model = [] {
+    lhm::TemplateOptions o;
+    o.level = 3;
+    o.layers = 1;
+    return lhm::build_template(o);
+  }();
+  return model;
+}
+
+struct CutHead {
+  lhm::HeadModel model;
+  lhm::MouthCut cut;
+};
+
+const CutHead& cut_template() {
+  static const CutHead c = [] {
+    CutHead h{small_template(), {}};
+    h.cut = lhm::cut_mouth(h.model);
+    return h;
+  }();
+  return c;
+}
+
+}  // namespace
+
+TEST(MouthCut, NoFaceJoinsTheLipsAndTheGeometryIsKept) {
+  const lhm::HeadModel& closed = small_template();
+  const CutHead& h = cut_template();
+  const lhm::MouthCut& cut = h.cut;
+  ASSERT_TRUE(cut.applied) << cut.note;
+  EXPECT_GT(cut.upper_tets, 0);
+  EXPECT_GT(cut.lower_tets, 0);
+  EXPECT_GT(cut.cut_faces, 0);
+  EXPECT_GT(cut.duplicated_nodes, 0);
+  const TetMesh& m = h.model.tets.mesh;
+  ASSERT_EQ(m.num_tets(), closed.tets.mesh.num_tets());
+  EXPECT_EQ(m.num_nodes(), closed.tets.mesh.num_nodes() + cut.duplicated_nodes);
+  EXPECT_EQ(h.model.tets.node_class.size(), m.num_nodes());
+  // Same tets in space: each corner at the same position as before, so the same volumes (> 0).
+  for (int t = 0; t < m.num_tets(); ++t)
+    for (int k = 0; k < 4; ++k)
+      ASSERT_EQ(m.V.row(m.T(t, k)), closed.tets.mesh.V.row(closed.tets.mesh.T(t, k))) << "tet " << t;
+  const Eigen::VectorXd vol = lhm::tet_volumes(h.model.tets.mesh);
+  EXPECT_GT(vol.minCoeff(), 0.0);
+  // Every node is used by a tet.
+  std::vector<char> used(static_cast<std::size_t>(m.num_nodes()), 0);
+  for (int t = 0; t < m.num_tets(); ++t)
+    for (int k = 0; k < 4; ++k) used[static_cast<std::size_t>(m.T(t, k))] = 1;
+  EXPECT_EQ(std::count(used.begin(), used.end(), 0), 0);
+  // No face of the cut mesh is shared by an upper and a lower tet; before the cut some were.
+  auto opposite_faces = [&](const RowMatX4i& T) {
+    std::map<std::array<int, 3>, std::vector<int>> faces;
+    for (int t = 0; t < T.rows(); ++t)
+      for (int k = 0; k < 4; ++k) {
+        std::array<int, 3> f;
+        for (int i = 0, j = 0; i < 4; ++i)
+          if (i != k) f[j++] = T(t, i);
+        std::sort(f.begin(), f.end());
+        faces[f].push_back(t);
+      }
+    int n = 0;
+    for (const auto& [f, ts] : faces) {
+      EXPECT_LE(ts.size(), 2u);
+      if (ts.size() == 2 && cut.tet_side[ts[0]] * cut.tet_side[ts[1]] < 0) ++n;
+    }
+    return n;
+  };
+  EXPECT_EQ(opposite_faces(closed.tets.mesh.T), cut.cut_faces);
+  EXPECT_EQ(opposite_faces(m.T), 0);
+}
+
+TEST(MouthCut, TheLipsSkinEmbedsInDisjointTets) {
+  const CutHead& h = cut_template();
+  const lhm::MouthCut& cut = h.cut;
+  ASSERT_TRUE(cut.applied);
+  EXPECT_GT(cut.upper_skin_vertices, 10);
+  EXPECT_GT(cut.lower_skin_vertices, 10);
+  std::set<int> upper, lower;
+  for (int v = 0; v < h.model.skin.num_vertices(); ++v) {
+    const int t = h.model.embedding.tet[v];
+    if (cut.skin_side[v] > 0) upper.insert(t);
+    if (cut.skin_side[v] < 0) lower.insert(t);
+    if (cut.skin_side[v] != 0) EXPECT_NE(cut.tet_side[t], -cut.skin_side[v]) << "skin vertex " << v;
+    EXPECT_NEAR(h.model.embedding.bary.row(v).sum(), 1.0, 1e-12);
+    EXPECT_GE(h.model.embedding.bary.row(v).minCoeff(), -1e-9);
+  }
+  for (int t : upper) EXPECT_EQ(lower.count(t), 0u) << "tet " << t << " hosts skin of both lips";
+}
+
+TEST(MouthCut, WithoutLipLandmarksTheMeshStaysClosed) {
+  lhm::HeadModel m = small_template();
+  m.landmarks.erase(std::remove_if(m.landmarks.begin(), m.landmarks.end(),
+                                   [](const lhm::Landmark& l) { return l.name == "lower_lip"; }),
+                    m.landmarks.end());
+  const lhm::MouthCut cut = lhm::cut_mouth(m);
+  EXPECT_FALSE(cut.applied);
+  EXPECT_FALSE(cut.note.empty());
+  EXPECT_EQ(m.tets.mesh.T, small_template().tets.mesh.T);
+  EXPECT_EQ(m.tets.mesh.V.rows(), small_template().tets.mesh.V.rows());
+}
+
+TEST(MouthCut, JawAndSmileSolvesOnTheCutMeshConvergeValid) {
+  PetscSession petsc;
+  const CutHead& h = cut_template();
+  ASSERT_TRUE(h.cut.applied);
+  HeadSolver solver(h.model, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  const int N0 = small_template().tets.mesh.num_nodes();
+  for (const char* text : {"jawOpen=1", "mouthSmileLeft=1"}) {
+    SCOPED_TRACE(text);
+    const SampleResult r = solver.solve({}, lhm::parse_weights(text, "test"));
+    EXPECT_TRUE(r.stats.converged) << r.stats.snes_reason;
+    EXPECT_TRUE(r.stats.valid) << r.stats.start_note;
+    EXPECT_EQ(r.stats.inverted_tets, 0);
+    EXPECT_GT(r.stats.min_det_F, 0.0);
+    // A copy and its original sit at the same rest position; the cut lets them part.
+    const RowMatX3d x = solver.node_positions();
+    double gap = 0.0;
+    for (int c = N0; c < h.model.tets.mesh.num_nodes(); ++c)
+      for (int n = 0; n < N0; ++n)
+        if (h.model.tets.mesh.V.row(n) == h.model.tets.mesh.V.row(c)) gap = std::max(gap, (x.row(n) - x.row(c)).norm());
+    std::printf("%s on the cut L3-K1 mesh: %d Newton its, min det F %.3f, largest gap between node copies %.3f mm\n",
+                text, r.stats.newton_iterations, r.stats.min_det_F, gap);
+    EXPECT_GT(gap, 0.1);
+  }
+}
