@@ -22,6 +22,21 @@ rows = list(csv.DictReader(open(sys.argv[1])))
 title = sys.argv[3] if len(sys.argv) > 3 else "softdeca study accuracy"
 
 
+def finish(fig, ax, xlabel, ylabel, zero):
+    """Log axes, labels, title, grid, legend, the caption of the points not drawn; saves sys.argv[2]."""
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, which="both", alpha=0.25)
+    ax.legend(fontsize=8, loc="upper right")
+    if zero:
+        fig.text(0.01, 0.01, "error 0 (not drawn): " + ", ".join(zero), fontsize=7)
+    fig.tight_layout()
+    fig.savefig(sys.argv[2], dpi=120)
+
+
 def plot_time_steps(rows):
     fig, ax = plt.subplots(figsize=(9, 6))
     zero = [r["label"] for r in rows if float(r["face_mean_mm"]) <= 0 or float(r["ms_per_frame"]) <= 0]
@@ -39,17 +54,7 @@ def plot_time_steps(rows):
         if r["scheme"] == "quasi-static" and r["label"] not in zero:
             ax.scatter([float(r["ms_per_frame"])], [float(r["face_mean_mm"])], color="#555555", marker="s", s=40,
                        label="quasi-static (no inertia)", zorder=3)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("wall milliseconds per output frame")
-    ax.set_ylabel("skin error vs reference integration, face mean (mm)")
-    ax.set_title(title, fontsize=9)
-    ax.grid(True, which="both", alpha=0.25)
-    ax.legend(fontsize=8, loc="upper right")
-    if zero:
-        fig.text(0.01, 0.01, "error 0 (not drawn): " + ", ".join(zero), fontsize=7)
-    fig.tight_layout()
-    fig.savefig(sys.argv[2], dpi=120)
+    finish(fig, ax, "wall milliseconds per output frame", "skin error vs reference integration, face mean (mm)", zero)
 
 
 if rows and "scheme" in rows[0]:
@@ -81,14 +86,4 @@ if front:
 for ms, err, r in shown:
     if r["pareto"] != "1":
         ax.annotate(r["label"], (ms, err), textcoords="offset points", xytext=(5, -10), fontsize=6.5, color="#666666")
-ax.set_xscale("log")
-ax.set_yscale("log")
-ax.set_xlabel("wall milliseconds per frame (mean over the frames)")
-ax.set_ylabel("skin error vs reference, face mean (mm)")
-ax.set_title(title, fontsize=9)
-ax.grid(True, which="both", alpha=0.25)
-ax.legend(fontsize=8, loc="upper right")
-if zero:
-    fig.text(0.01, 0.01, "error 0 (not drawn): " + ", ".join(zero), fontsize=7)
-fig.tight_layout()
-fig.savefig(sys.argv[2], dpi=120)
+finish(fig, ax, "wall milliseconds per frame (mean over the frames)", "skin error vs reference, face mean (mm)", zero)

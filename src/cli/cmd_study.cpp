@@ -24,6 +24,7 @@
 #include "cli/command.hpp"
 #include "cli/option_ranges.hpp"
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "core/log.hpp"
 #include "core/rank0.hpp"
 #include "core/summary.hpp"
@@ -69,12 +70,6 @@ StabilityArgs& stability_args() {
 /// The template at the study's resolution (fem/template_cache.hpp).
 lhm::HeadModel study_head(const StabilityArgs& a) { return fem::cached_template(a.level, a.layers, a.cache, "study"); }
 
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
 std::string stability_table(const std::vector<fem::StabilityOutcome>& rows, const std::string& title) {
   std::string t = "# " + title + "\n\n";
   t += "| case | group | status | ok | start | Newton its | load steps | cutbacks | min det F | inverted tets | E solution / E rest | rig share | dV fat % | dV skin % | dV skin rig % | s | reason |\n";
@@ -82,13 +77,13 @@ std::string stability_table(const std::vector<fem::StabilityOutcome>& rows, cons
   for (const auto& o : rows) {
     std::string why;
     const bool ok = fem::stability_ok(o, &why);
-    const std::string ratio = o.energy_rest != 0.0 ? fmt("%.3g", o.energy_solution / o.energy_rest) : "-";
+    const std::string ratio = o.energy_rest != 0.0 ? format_value("%.3g", o.energy_solution / o.energy_rest) : "-";
     t += "| " + o.name + " | " + o.group + " | " + o.status + " | " + (ok ? "yes" : "NO: " + why) + " | " + o.start + " | " +
          std::to_string(o.newton_iterations) + " | " + std::to_string(o.load_steps) + " | " +
-         std::to_string(o.cutbacks) + " | " + fmt("%.3g", o.min_det_F) + " | " + std::to_string(o.inverted_tets) +
-         " | " + ratio + " | " + fmt("%.3f", o.rig_share) + " | " + fmt("%.3f", o.fat_volume_change_percent) + " | " +
-         fmt("%.3f", o.skin_volume_change_percent) + " | " + fmt("%.3f", o.linear_skin_volume_change_percent) + " | " +
-         fmt("%.1f", o.seconds) + " | " +
+         std::to_string(o.cutbacks) + " | " + format_value("%.3g", o.min_det_F) + " | " + std::to_string(o.inverted_tets) +
+         " | " + ratio + " | " + format_value("%.3f", o.rig_share) + " | " + format_value("%.3f", o.fat_volume_change_percent) + " | " +
+         format_value("%.3f", o.skin_volume_change_percent) + " | " + format_value("%.3f", o.linear_skin_volume_change_percent) + " | " +
+         format_value("%.1f", o.seconds) + " | " +
          (o.valid ? "" : o.reason) + " |\n";
   }
   return t;

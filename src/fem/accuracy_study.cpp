@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "core/format.hpp"
 #include "core/timer.hpp"
 #include "fem/effects/face_regions.hpp"
 #include "fem/head_solver.hpp"
@@ -18,12 +19,6 @@
 
 namespace softdeca::fem {
 namespace {
-
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
 
 std::string resolution_label(int level, int layers) {
   return "L" + std::to_string(level) + "-K" + std::to_string(layers);
@@ -71,7 +66,7 @@ void check_same_skin(const TriMesh& a, const TriMesh& b, const std::string& what
 
 std::string FemSetting::label() const {
   std::string l = resolution_label(level, layers);
-  if (tolerance > 0.0) l += " tol " + fmt("%.0e", tolerance);
+  if (tolerance > 0.0) l += " tol " + format_value("%.0e", tolerance);
   if (linear_solver != "auto") l += " " + linear_solver;
   return l;
 }
@@ -159,7 +154,7 @@ std::vector<FemRun> run_fem_settings(const std::vector<FemSetting>& settings, co
       run.build_seconds = build_seconds;
       const SolveControls controls = run.setting.controls();
       std::optional<ScopedPetscOption> ksp_rtol;
-      if (run.setting.tolerance > 0.0) ksp_rtol.emplace("-ksp_rtol", fmt("%.3g", run.setting.tolerance));
+      if (run.setting.tolerance > 0.0) ksp_rtol.emplace("-ksp_rtol", format_value("%.3g", run.setting.tolerance));
       for (std::size_t f = 0; f < frames.size(); ++f) {
         MPI_Barrier(comm);  // every rank starts the clock together
         Timer t;
@@ -344,7 +339,7 @@ std::string setting_text(const Json& s, const char* key) {
   if (v.is_string()) return v.get<std::string>();
   if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
   if (v.is_number_integer()) return std::to_string(v.get<long long>());
-  if (v.is_number()) return fmt("%.3g", v.get<double>());
+  if (v.is_number()) return format_value("%.3g", v.get<double>());
   return "";
 }
 /// A CSV cell: quoted when it holds a comma or a quote.
@@ -403,21 +398,21 @@ AccuracyTables accuracy_tables(const std::vector<AccuracyPoint>& points, const s
     t.csv += csv_cell(p.label) + "," + p.kind + "," + p.factor + "," + setting_text(p.settings, "level") + "," +
              setting_text(p.settings, "layers") + "," + setting_text(p.settings, "tolerance") + "," +
              setting_text(p.settings, "linear_solver") + "," + setting_text(p.settings, "skin_detail") + "," +
-             std::to_string(p.tets) + "," + std::to_string(p.ranks) + "," + fmt("%.6g", ms) + "," +
-             fmt("%.6g", median_of(used_ms)) + "," + std::to_string(used_ms.size()) + "," + std::to_string(valid) + "," +
-             fmt("%.3g", p.newton_iterations) + "," + fmt("%.6g", e.face.mean) + "," + fmt("%.6g", e.face.p95) + "," +
-             fmt("%.6g", e.face.max) + "," + (pareto[i] ? "1" : "0");
-    for (const ErrorStats& r : e.regions) t.csv += "," + fmt("%.6g", r.mean);
+             std::to_string(p.tets) + "," + std::to_string(p.ranks) + "," + format_value("%.6g", ms) + "," +
+             format_value("%.6g", median_of(used_ms)) + "," + std::to_string(used_ms.size()) + "," + std::to_string(valid) + "," +
+             format_value("%.3g", p.newton_iterations) + "," + format_value("%.6g", e.face.mean) + "," + format_value("%.6g", e.face.p95) + "," +
+             format_value("%.6g", e.face.max) + "," + (pareto[i] ? "1" : "0");
+    for (const ErrorStats& r : e.regions) t.csv += "," + format_value("%.6g", r.mean);
     t.csv += "\n";
 
     t.markdown += "| " + p.label + " | " + p.factor + " | " + (p.tets ? std::to_string(p.tets) : "-") + " | " +
-                  fmt(ms < 10 ? "%.3g" : "%.0f", ms) + " | " + fmt("%.3f", e.face.mean) + " | " + fmt("%.3f", e.face.p95) +
-                  " | " + fmt("%.3f", e.face.max) + " | " + region_names[worst] + " (" + fmt("%.3f", e.regions[worst].mean) +
+                  format_value(ms < 10 ? "%.3g" : "%.0f", ms) + " | " + format_value("%.3f", e.face.mean) + " | " + format_value("%.3f", e.face.p95) +
+                  " | " + format_value("%.3f", e.face.max) + " | " + region_names[worst] + " (" + format_value("%.3f", e.regions[worst].mean) +
                   ") | " + std::to_string(valid) + "/" + std::to_string(p.valid.size()) + " | " +
-                  (p.newton_iterations > 0 ? fmt("%.1f", p.newton_iterations) : "-") + " | " + (pareto[i] ? "**yes**" : "") +
+                  (p.newton_iterations > 0 ? format_value("%.1f", p.newton_iterations) : "-") + " | " + (pareto[i] ? "**yes**" : "") +
                   " |\n";
     regions_md += "| " + p.label + " |";
-    for (const ErrorStats& r : e.regions) regions_md += " " + fmt("%.3f", r.mean) + " |";
+    for (const ErrorStats& r : e.regions) regions_md += " " + format_value("%.3f", r.mean) + " |";
     regions_md += "\n";
   }
   t.markdown += "\nError: skin vertex distance to the reference (mm) over the face regions (all but neck and scalp), "
@@ -430,12 +425,12 @@ AccuracyTables accuracy_tables(const std::vector<AccuracyPoint>& points, const s
     return ms_per_frame(points[a], frame_used) < ms_per_frame(points[b], frame_used);
   });
   for (std::size_t i : order)
-    t.markdown += "| " + points[i].label + " | " + fmt("%.4g", ms_per_frame(points[i], frame_used)) + " | " +
-                  fmt("%.3f", errors[i].face.mean) + " | " + fmt("%.3f", errors[i].face.p95) + " |\n";
+    t.markdown += "| " + points[i].label + " | " + format_value("%.4g", ms_per_frame(points[i], frame_used)) + " | " +
+                  format_value("%.3f", errors[i].face.mean) + " | " + format_value("%.3f", errors[i].face.p95) + " |\n";
   t.markdown += "\n## Convergence: level L against level L+1 (face, mm)\n\n| coarse | fine | mean | p95 | max |\n|---|---|---|---|---|\n";
   for (const ConvergenceStep& c : convergence)
-    t.markdown += "| " + c.coarse + " | " + c.fine + " | " + fmt("%.3f", c.face.mean) + " | " + fmt("%.3f", c.face.p95) +
-                  " | " + fmt("%.3f", c.face.max) + " |\n";
+    t.markdown += "| " + c.coarse + " | " + c.fine + " | " + format_value("%.3f", c.face.mean) + " | " + format_value("%.3f", c.face.p95) +
+                  " | " + format_value("%.3f", c.face.max) + " |\n";
   t.markdown += "\n## Mean error per region (mm)\n\n" + regions_md;
   t.markdown += "\n## Frames\n\n| frame | group | weights | used |\n|---|---|---|---|\n";
   for (std::size_t f = 0; f < frames.size(); ++f)

@@ -7,6 +7,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "core/format.hpp"
 #include "core/timer.hpp"
 #include "fem/accuracy_study.hpp"
 #include "fem/head_solver.hpp"
@@ -14,12 +15,6 @@
 
 namespace softdeca::fem {
 namespace {
-
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
 
 void check_design(const TimeStepDesign& d) {
   auto fail = [](const std::string& what) { throw std::invalid_argument("time-step study: " + what); };
@@ -126,7 +121,7 @@ Json TimeStepDesign::to_json() const {
 
 std::string TimeStepRun::label() const {
   if (substeps == 0) return scheme;
-  return scheme + " h " + fmt("%.4g", 1e3 * time_step) + " ms";
+  return scheme + " h " + format_value("%.4g", 1e3 * time_step) + " ms";
 }
 
 std::vector<TimeStepRun> run_time_steps(const lhm::HeadModel& head, const TimeStepDesign& design, MPI_Comm comm,
@@ -187,28 +182,28 @@ TimeStepTables time_step_tables(const std::vector<TimeStepRow>& rows, const Time
   TimeStepTables t;
   t.csv = "label,scheme,substeps,time_step_ms,ms_per_frame,newton_per_step,face_mean_mm,face_p95_mm,face_max_mm,"
           "observed_order,valid_frames,frames,invalid_steps,reference\n";
-  const std::string h_ref = fmt("%.4g", 1e3 * design.frame_interval / design.reference_substeps);
-  const std::string change = design.ramp > 0.0 ? "reached linearly at t = " + fmt("%.4g", 1e3 * design.ramp) + " ms"
+  const std::string h_ref = format_value("%.4g", 1e3 * design.frame_interval / design.reference_substeps);
+  const std::string change = design.ramp > 0.0 ? "reached linearly at t = " + format_value("%.4g", 1e3 * design.ramp) + " ms"
                                                : std::string("held from t = 0+ (a step)");
   t.markdown = "## Time steps for sequences (effect inertia)\n\nStatic neutral at t = 0, `" + design.target + "` " + change +
-               ", damping " + fmt("%.4g", design.damping) + "/s, L" + std::to_string(design.level) + "-K" +
+               ", damping " + format_value("%.4g", design.damping) + "/s, L" + std::to_string(design.level) + "-K" +
                std::to_string(design.layers) + " (" + std::to_string(tets) + " tets, " + std::to_string(ranks) +
                " rank(s)); skins compared at " + std::to_string(design.frames) + " output frames every " +
-               fmt("%.4g", 1e3 * design.frame_interval) + " ms against " + design.reference_scheme + " at h = " + h_ref +
+               format_value("%.4g", 1e3 * design.frame_interval) + " ms against " + design.reference_scheme + " at h = " + h_ref +
                " ms. Order: log2 of the error ratio between h and h/2 of one scheme (face mean).\n\n";
   t.markdown += "| run | h ms | ms / frame | Newton / step | face mean mm | p95 mm | max mm | order | valid frames |\n";
   t.markdown += "|---|---|---|---|---|---|---|---|---|\n";
   t.rows = Json::array();
   for (const TimeStepRow& r : rows) {
-    const std::string order = std::isnan(r.observed_order) ? "" : fmt("%.2f", r.observed_order);
-    t.csv += r.label + "," + r.scheme + "," + std::to_string(r.substeps) + "," + fmt("%.6g", r.time_step_ms) + "," +
-             fmt("%.6g", r.ms_per_frame) + "," + fmt("%.4g", r.newton_per_step) + "," + fmt("%.6g", r.face.mean) + "," +
-             fmt("%.6g", r.face.p95) + "," + fmt("%.6g", r.face.max) + "," + order + "," + std::to_string(r.valid_frames) +
+    const std::string order = std::isnan(r.observed_order) ? "" : format_value("%.2f", r.observed_order);
+    t.csv += r.label + "," + r.scheme + "," + std::to_string(r.substeps) + "," + format_value("%.6g", r.time_step_ms) + "," +
+             format_value("%.6g", r.ms_per_frame) + "," + format_value("%.4g", r.newton_per_step) + "," + format_value("%.6g", r.face.mean) + "," +
+             format_value("%.6g", r.face.p95) + "," + format_value("%.6g", r.face.max) + "," + order + "," + std::to_string(r.valid_frames) +
              "," + std::to_string(r.frames) + "," + std::to_string(r.invalid_steps) + "," + (r.reference ? "1" : "0") + "\n";
     t.markdown += "| " + r.label + (r.reference ? " (reference)" : "") + " | " +
-                  (r.substeps ? fmt("%.4g", r.time_step_ms) : std::string("-")) + " | " + fmt("%.4g", r.ms_per_frame) +
-                  " | " + fmt("%.3g", r.newton_per_step) + " | " + fmt("%.4f", r.face.mean) + " | " + fmt("%.4f", r.face.p95) +
-                  " | " + fmt("%.4f", r.face.max) + " | " + (order.empty() ? "-" : order) + " | " +
+                  (r.substeps ? format_value("%.4g", r.time_step_ms) : std::string("-")) + " | " + format_value("%.4g", r.ms_per_frame) +
+                  " | " + format_value("%.3g", r.newton_per_step) + " | " + format_value("%.4f", r.face.mean) + " | " + format_value("%.4f", r.face.p95) +
+                  " | " + format_value("%.4f", r.face.max) + " | " + (order.empty() ? "-" : order) + " | " +
                   std::to_string(r.valid_frames) + "/" + std::to_string(r.frames) + " |\n";
     Json j = {{"label", r.label},
               {"scheme", r.scheme},
