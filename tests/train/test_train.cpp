@@ -350,6 +350,7 @@ TEST_F(TrainTiny, SameSeedSameModelFileBitwise) {
 TEST_F(TrainTiny, RegularisedTrainingIsReproducible) {
   const std::string a = (dir / "ra.sdm").string(), b = (dir / "rb.sdm").string(), c = (dir / "rc.sdm").string();
   train::TrainConfig cfg = tiny_config(8, 3);
+  cfg.net.descriptor_noise = 0.0;
   train::write_sdm(c, train::train_model(*ds, cfg, "test").model);
   cfg.net.descriptor_noise = 0.3;
   cfg.net.weight_decay = 1e-4;
