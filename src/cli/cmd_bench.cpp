@@ -29,6 +29,7 @@
 #include "cli/command.hpp"
 #include "cli/option_ranges.hpp"
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "core/log.hpp"
 #include "core/rank0.hpp"
 #include "core/summary.hpp"
@@ -51,12 +52,6 @@ struct Bench {
   std::function<void(CLI::App*)> options;
   std::function<int(CLI::App*)> run;
 };
-
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -293,15 +288,15 @@ int run_solve(CLI::App* sub) {
     t += "| " + exprs[e].name + " |";
     for (std::size_t c = 0; c < configs.size(); ++c) {
       const Run& r = results[c][e];
-      t += " " + fmt("%.2f", median(r.seconds)) + " | " + std::to_string(r.stats.newton_iterations) + " | " +
+      t += " " + format_value("%.2f", median(r.seconds)) + " | " + std::to_string(r.stats.newton_iterations) + " | " +
            r.stats.start + (r.stats.valid ? "" : " (invalid)") + " |";
-      if (c > 0) t += " " + fmt("%.1e", r.max_skin_change_vs_first) + " |";
+      if (c > 0) t += " " + format_value("%.1e", r.max_skin_change_vs_first) + " |";
     }
     t += "\n";
   }
   t += "| **median** |";
   for (std::size_t c = 0; c < configs.size(); ++c)
-    t += " **" + fmt("%.2f", medians[c]) + "** | " + fmt("%.0f", cfg_json[c]["median_newton_iterations"].get<double>()) +
+    t += " **" + format_value("%.2f", medians[c]) + "** | " + format_value("%.0f", cfg_json[c]["median_newton_iterations"].get<double>()) +
          (c > 0 ? " | | |" : " | |");
   t += "\n";
   for (const auto& n : notes) t += "\n" + n.get<std::string>() + "\n";
@@ -454,9 +449,9 @@ int run_effects(CLI::App*) {
                     {"start", r.stats.start}, {"valid", r.stats.valid},
                     {"time_steps", k.sequence() ? kInertiaSteps : 0},  // > 0: seconds and Newton its per step
                     {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()}});
-    table += "| " + k.name + " | " + fmt("%.2f", build_seconds[c]) + " | " + fmt("%.3f", solve) + " | " +
-             fmt("%.2f", base_solve > 0 ? solve / base_solve : 0.0) + " | " + std::to_string(r.stats.newton_iterations) +
-             " | " + (r.stats.valid ? "yes" : "no") + " | " + fmt("%.3f", change) + " |\n";
+    table += "| " + k.name + " | " + format_value("%.2f", build_seconds[c]) + " | " + format_value("%.3f", solve) + " | " +
+             format_value("%.2f", base_solve > 0 ? solve / base_solve : 0.0) + " | " + std::to_string(r.stats.newton_iterations) +
+             " | " + (r.stats.valid ? "yes" : "no") + " | " + format_value("%.3f", change) + " |\n";
   }
   table += "\nThe baseline's build includes computing (or loading) the activation data; the others load it from "
            "the cache it wrote.\n";
