@@ -14,6 +14,7 @@
 #include "fem/sample_api.hpp"
 #include "fem/skull_constraints.hpp"
 #include "lhm/pipeline.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 using namespace softdeca::fem;
@@ -22,15 +23,7 @@ namespace {
 
 constexpr double kRelease = 22.0;  // mm, the value measured in docs/fem-head.md
 
-const lhm::HeadModel& small_template() {
-  static const lhm::HeadModel model = [] {
-    lhm::TemplateOptions o;
-    o.level = 3;
-    o.layers = 1;
-    return lhm::build_template(o);
-  }();
-  return model;
-}
+const lhm::HeadModel& small_template() { return fixtures::template_model(3, 1); }
 
 Eigen::Vector3d landmark(const lhm::HeadModel& m, const std::string& name) {
   for (const lhm::Landmark& l : m.landmarks)

@@ -17,21 +17,14 @@
 #include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
 #include "lhm/tet_layers.hpp"
+#include "template_fixture.hpp"
 
 using namespace softdeca;
 using namespace softdeca::fem;
 
 namespace {
 
-const lhm::HeadModel& small_template() {
-  static const lhm::HeadModel model = [] {
-    lhm::TemplateOptions o;
-    o.level = 3;
-    o.layers = 1;
-    return lhm::build_template(o);
-  }();
-  return model;
-}
+const lhm::HeadModel& small_template() { return fixtures::template_model(3, 1); }
 
 struct CutHead {
   lhm::HeadModel model;
