@@ -132,7 +132,7 @@ const std::vector<Key>& keys() {
       real_key("train.weight_decay", 0.0, 0.0, 1.0, false,
                "L2 penalty on the weight matrices (not biases) added to each step's loss",
                [](TrainConfig& c, double v) { c.net.weight_decay = v; }),
-      real_key("train.descriptor_noise", 0.3, 0.0, 10.0, false,
+      real_key("train.descriptor_noise", 0.5, 0.0, 10.0, false,
                "std of Gaussian noise added to the descriptors z (standardised units) in each training step",
                [](TrainConfig& c, double v) { c.net.descriptor_noise = v; }),
       int_key("train.seed", 1, 0, std::numeric_limits<long long>::max(), "seed of the initial weights and minibatch order",

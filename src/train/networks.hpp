@@ -29,7 +29,7 @@ struct NetOptions {
   double learning_rate = 1e-3;
   int batch_size = 0;          ///< 0: full batch
   double weight_decay = 0.0;   ///< L2 penalty weight_decay * sum |W_l|^2 on the weight matrices (not biases) in each step
-  double descriptor_noise = 0.3;  ///< std of Gaussian noise added to the descriptors z in each step (training only)
+  double descriptor_noise = 0.5;  ///< std of Gaussian noise added to the descriptors z in each step (training only)
   unsigned long long seed = 1;
   int threads = 1;
   int log_every = 50;          ///< progress line every this many epochs (and the last)
