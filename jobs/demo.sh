@@ -60,6 +60,7 @@ take="$root/../shared/data/external/MySlate_3_Jason_Millers_iPhone.csv"
 "$exe" export-rig "$out/template" --out "$out/rig/template.sdrig"
 "${SOFTDECA_BUILD_DIR:-$root/build}/src/infer/softdeca-animate" "$out/model/model.sdm" "$take" \
   --rig "$out/rig/template.sdrig" --out "$out/animate" --stride 4 --frames 40
+figures "$out/animate/summary.json"
 if [ -n "${2:-}" ]; then
   echo "== 7. rig $2 imported, a smile and jawOpen=0.5 through the head FEM"
   "$exe" import "$2" --out "$out/import"
