@@ -13,8 +13,10 @@
 #include "core/error.hpp"
 #include "core/toml_error.hpp"
 #include "fem/effects/effect.hpp"
+#include "fem/effects/face_regions.hpp"
 #include "fem/effects/settings.hpp"
 #include "fem/sequence.hpp"
+#include "fem/units.hpp"
 #include "lhm/live_link.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/hash.hpp"
@@ -366,8 +368,8 @@ double raw_number(const Ctx& c, const toml::node& n, const std::string& key) {
 /// A material parameter: a number (fixed), [min, max] or {min, max, scale}. The fixed value and
 /// both ends of a range must lie in the declared range `decl` (fem/parameters.hpp).
 ParamRange parse_range(const Ctx& c, const toml::table& t, const std::string& p, const fem::Param& decl,
-                       double fallback) {
-  const std::string& key = decl.key;
+                       double fallback, const std::string& key_in_table = "") {
+  const std::string& key = key_in_table.empty() ? decl.key : key_in_table;  // REGION: the region's name
   ParamRange r;
   r.name = join(p == "materials" ? "" : p.substr(std::string("materials.").size()), key);
   r.unit = decl.unit.empty() ? "1" : decl.unit;  // "1": dimensionless (results column unit)
@@ -403,6 +405,97 @@ ParamRange parse_range(const Ctx& c, const toml::table& t, const std::string& p,
   return r;
 }
 
+bool listed(const SweepSpec& spec, const char* effect) {
+  return std::find(spec.effects.begin(), spec.effects.end(), effect) != spec.effects.end();
+}
+
+/// The node root[table][sub...][key] of the spec's fixed effect tables, or nullptr.
+const toml::node* fixed_setting(const toml::table& root, const std::string& table, const std::string& sub,
+                                const std::string& key) {
+  const toml::table* t = root.get(table) ? root.get(table)->as_table() : nullptr;
+  if (t && !sub.empty()) t = t->get(sub) ? t->get(sub)->as_table() : nullptr;
+  return t ? t->get(key) : nullptr;
+}
+
+/// [materials.gravity] g, [materials.paralysis] level, [materials.weight_change]
+/// fat_volume_factor and regions.REGION, [materials.local_materials] youngs.REGION and
+/// strength.REGION: effect settings sampled with the materials (a number: fixed; [min, max] or
+/// {min, max, scale}: a range in the setting's declared range), one column of /samples/params
+/// each, named as the scene key ("weight_change.fat_volume_factor", "local_materials.youngs.lips").
+/// The effect must be listed, and the same setting must not also be fixed in the effect's table.
+void parse_effect_ranges(const Ctx& c, const toml::table& root, const toml::table& t, SweepSpec& spec) {
+  MaterialSpec& m = spec.materials;
+  // One sampled setting: key of `from` = [materials.TABLE(.SUB)], declared as decl.
+  auto add = [&](const toml::table& from, const std::string& table, const std::string& sub, const std::string& key,
+                 const fem::Param& decl, EffectParam e) {
+    const std::string fixed = sub.empty() ? table : join(table, sub), p = join("materials", fixed);
+    if (fixed_setting(root, table, sub, key))
+      c.fail(join(p, key), "also set in [" + fixed + "] " + key +
+                               " (expected it in one place: fixed there or sampled here)");
+    m.params.push_back(parse_range(c, from, p, decl, 1.0, key));
+    m.effect_params.push_back(std::move(e));
+  };
+  auto table_of = [&](const std::string& table, const char* effect, const std::set<std::string>& keys) {
+    const toml::table* tab = get_table(c, t, "materials", table, false);
+    if (!tab) return tab;
+    const std::string p = join("materials", table);
+    if (!listed(spec, effect))
+      c.fail(p, std::string("samples settings of the effect '") + effect + "', which is not listed in effects");
+    check_keys(c, *tab, p, keys);
+    return tab;
+  };
+  // {REGION = value or range, ...} under tab[sub]: one column per region, names checked.
+  auto regions = [&](const toml::table& tab, const std::string& table, const std::string& sub, const fem::Param& decl,
+                     EffectParam::Field field) {
+    const toml::table* r = get_table(c, tab, join("materials", table), sub, false);
+    if (!r) return;
+    for (auto&& [k, v] : *r) {
+      (void)v;
+      const std::string region(k.str());
+      fem::face_region_index(region, c.file, join(join(join("materials", table), sub), region));
+      EffectParam e;
+      e.field = field;
+      e.region = region;
+      add(*r, table, sub, region, decl, e);  // column "TABLE.SUB.REGION"
+    }
+  };
+  if (const toml::table* g = table_of("gravity", "gravity", {"g"}); g && g->get("g")) {
+    EffectParam e;
+    e.field = EffectParam::Field::kGravityG;
+    // The fixed [gravity] direction (its g is not given: sampled here), default -Y.
+    const auto& a = spec.effect_settings.gravity.acceleration;
+    const double n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    if (n > 0) e.direction = {a[0] / n, a[1] / n, a[2] / n};
+    add(*g, "gravity", "", "g", fem::scene_parameter("gravity", "g"), e);
+  }
+  if (const toml::table* q = table_of("paralysis", "paralysis", {"level"}); q && q->get("level")) {
+    if (!root.get("paralysis"))
+      c.fail("materials.paralysis.level", "nothing is paralysed: give [paralysis] side = \"left\"/\"right\"/\"both\" "
+                                          "or muscles = [...] (the level is sampled here)");
+    EffectParam e;
+    e.field = EffectParam::Field::kParalysisLevel;
+    add(*q, "paralysis", "", "level", fem::scene_parameter("paralysis", "level"), e);
+  }
+  if (const toml::table* w = table_of("weight_change", "weight-change", {"fat_volume_factor", "regions"})) {
+    if (w->get("fat_volume_factor")) {
+      EffectParam e;
+      e.field = EffectParam::Field::kFatVolumeFactor;
+      add(*w, "weight_change", "", "fat_volume_factor", fem::scene_parameter("weight_change", "fat_volume_factor"), e);
+    }
+    regions(*w, "weight_change", "regions", fem::scene_parameter("weight_change.regions", "REGION"),
+            EffectParam::Field::kFatRegionFactor);
+  }
+  if (const toml::table* l = table_of("local_materials", "local-materials", {"youngs", "strength"})) {
+    regions(*l, "local_materials", "youngs", fem::scene_parameter("local_materials.youngs", "REGION"),
+            EffectParam::Field::kYoungsRegion);
+    if (l->get("strength") && !listed(spec, "muscles"))
+      c.fail("materials.local_materials.strength",
+             "muscle-strength multipliers act on the tets of the effect 'muscles': list it too");
+    regions(*l, "local_materials", "strength", fem::scene_parameter("local_materials.strength", "REGION"),
+            EffectParam::Field::kStrengthRegion);
+  }
+}
+
 void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   const std::string p = "materials";
   MaterialSpec& m = spec.materials;
@@ -411,7 +504,8 @@ void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   const toml::table* t = get_table(c, root, "", p, false);
   if (!t) t = &empty;
   check_keys(c, *t, p, {"sampling", "count", "points", "seed", "fat", "muscle", "muscle_strength", "fat_targeting",
-                        "isochoric_muscle", "isochoric_fat"});
+                        "isochoric_muscle", "isochoric_fat", "gravity", "paralysis", "weight_change",
+                        "local_materials"});
   m.isochoric_muscle = get_bool(c, *t, p, "isochoric_muscle", defaults.isochoric_muscle);
   m.isochoric_fat = get_bool(c, *t, p, "isochoric_fat", defaults.isochoric_fat);
   const std::string sampling = get_string(c, *t, p, "sampling", "sobol");
@@ -441,6 +535,7 @@ void parse_materials(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   }
   m.params.push_back(parse_range(c, *t, p, spec_parameter("materials", "muscle_strength"), defaults.muscle_strength));
   m.params.push_back(parse_range(c, *t, p, spec_parameter("materials", "fat_targeting"), defaults.fat_targeting));
+  parse_effect_ranges(c, root, *t, spec);
   int varied = 0;
   for (const auto& r : m.params) varied += r.varied();
   if (varied == 0 && m.count > 1)
@@ -568,6 +663,19 @@ const fem::Param& spec_parameter(const std::string& table, const std::string& ke
   throw std::logic_error("spec_parameter: " + table + "." + key + " is not declared in sweep/spec.cpp");
 }
 
+void EffectParam::apply(double value, fem::HeadMaterials& m) const {
+  switch (field) {
+    case Field::kGravityG:
+      for (int i = 0; i < 3; ++i) m.gravity.acceleration[i] = value * fem::units::kStandardGravity * direction[i];
+      return;
+    case Field::kParalysisLevel: m.paralysis.level = value; return;
+    case Field::kFatVolumeFactor: m.weight_change.fat_volume_factor = value; return;
+    case Field::kFatRegionFactor: m.weight_change.region_factor[region] = value; return;
+    case Field::kYoungsRegion: m.local_materials.youngs_factor[region] = value; return;
+    case Field::kStrengthRegion: m.local_materials.strength_factor[region] = value; return;
+  }
+}
+
 double ParamRange::at(double u) const {
   if (!varied()) return min;
   if (log_scale) return std::exp(std::log(min) + u * (std::log(max) - std::log(min)));
@@ -638,6 +746,8 @@ fem::HeadMaterials sample_materials(const SweepSpec& spec, const std::vector<dou
   m.muscle_strength = params[6];
   m.fat_targeting = params[7];
   fem::copy_effect_settings(spec.effect_settings, m);
+  for (std::size_t k = 0; k < spec.materials.effect_params.size(); ++k)
+    spec.materials.effect_params[k].apply(params[8 + k], m);
   m.isochoric_muscle = spec.materials.isochoric_muscle;
   m.isochoric_fat = spec.materials.isochoric_fat;
   return m;

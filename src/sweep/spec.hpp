@@ -59,15 +59,32 @@ struct ParamRange {
 
 enum class MaterialSampling { kSobol, kLatinHypercube, kGrid };
 
+/// A setting of an optional effect sampled like a material parameter ([materials.gravity] g,
+/// [materials.paralysis] level, [materials.weight_change] fat_volume_factor and regions.REGION,
+/// [materials.local_materials] youngs.REGION and strength.REGION): which field of
+/// fem::HeadMaterials a column of /samples/params sets.
+struct EffectParam {
+  enum class Field { kGravityG, kParalysisLevel, kFatVolumeFactor, kFatRegionFactor, kYoungsRegion, kStrengthRegion };
+  Field field = Field::kGravityG;
+  std::string region;  ///< face region of the *Region fields
+  /// Gravity: the unit direction of the spec's [gravity] (default -Y), scaled by g * 9810 mm/s^2.
+  std::array<double, 3> direction{0.0, -1.0, 0.0};
+  /// Sets the field to `value` in `m` (after the spec's fixed effect settings were copied in).
+  void apply(double value, fem::HeadMaterials& m) const;
+};
+
 struct MaterialSpec {
   MaterialSampling sampling = MaterialSampling::kSobol;
   int count = 1;          ///< sobol / lhs: number of material samples
   int points = 2;         ///< grid: nodes per varied parameter
   std::uint64_t seed = 1; ///< sobol: digital shift (0 = none); lhs: permutations and jitter
   std::string fat_model = "stable-neo-hookean", muscle_model = "stable-neo-hookean";
-  /// Always these 8, in this order: fat.{youngs_kpa, poisson, density}, muscle.{youngs_kpa,
+  /// First these 8, in this order: fat.{youngs_kpa, poisson, density}, muscle.{youngs_kpa,
   /// poisson, density}, muscle_strength, fat_targeting. They are the columns of /samples/params.
+  /// Then the effect settings given in [materials.EFFECT] tables, in the order of
+  /// effect_params (one column each; none without such tables, so earlier specs keep 8 columns).
   std::vector<ParamRange> params;
+  std::vector<EffectParam> effect_params;  ///< params[8 + k] sets effect_params[k]
   /// Isochoric shape targets per region (fixed for the sweep, not sampled; fem::HeadMaterials).
   bool isochoric_muscle = fem::HeadMaterials{}.isochoric_muscle;
   bool isochoric_fat = fem::HeadMaterials{}.isochoric_fat;

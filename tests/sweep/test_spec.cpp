@@ -290,3 +290,71 @@ TEST(SweepSequences, BadSequencesNameTheField) {
   std::string no_seq = kSequences.substr(0, kSequences.find("[[sequences]]"));
   EXPECT_EQ(field(no_seq), "effects");  // inertia without sequences
 }
+
+// Effect settings sampled like material parameters: one named column each after the 8 material
+// parameters, applied to each sample's HeadMaterials (gravity's direction from [gravity]).
+TEST(SweepEffectParams, SampledSettingsAreColumnsAndReachTheMaterials) {
+  const std::string text = R"(
+name = "fx"
+effects = ["elasticity", "muscles", "jaw", "gravity", "paralysis", "local-materials"]
+[identities]
+template = true
+[[expressions]]
+kind = "neutral"
+[gravity]
+direction = [0, 0, -2]
+[paralysis]
+side = "left"
+[materials]
+sampling = "sobol"
+count = 4
+[materials.gravity]
+g = [0.5, 3.0]
+[materials.paralysis]
+level = [0.0, 1.0]
+[materials.local_materials.strength]
+lips = [0.5, 2.0]
+)";
+  const SweepSpec spec = parse_spec_text(text, "fx.toml");
+  ASSERT_EQ(spec.materials.params.size(), 11u);
+  EXPECT_EQ(spec.materials.params[8].name, "gravity.g");
+  EXPECT_EQ(spec.materials.params[9].name, "paralysis.level");
+  EXPECT_EQ(spec.materials.params[10].name, "local_materials.strength.lips");
+  const auto samples = expand_samples(spec);
+  ASSERT_EQ(samples.size(), 4u);
+  std::set<double> levels;
+  for (const Sample& s : samples) {
+    const double g = s.params[8];
+    EXPECT_GE(g, 0.5);
+    EXPECT_LE(g, 3.0);
+    EXPECT_DOUBLE_EQ(s.materials.gravity.acceleration[2], -g * 9810.0);
+    EXPECT_DOUBLE_EQ(s.materials.gravity.acceleration[0], 0.0);
+    EXPECT_EQ(s.materials.paralysis.side, "left");
+    EXPECT_EQ(s.materials.paralysis.level, s.params[9]);
+    EXPECT_EQ(s.materials.local_materials.strength_factor.at("lips"), s.params[10]);
+    levels.insert(s.params[9]);
+  }
+  EXPECT_EQ(levels.size(), 4u);  // sampled, not fixed
+  // Without [materials.EFFECT] tables a spec keeps its 8 columns (and its hash).
+  EXPECT_EQ(parse_spec_text(kBase, "t.toml").materials.params.size(), 8u);
+}
+
+TEST(SweepEffectParams, BadSampledSettingsNameTheField) {
+  const std::string head = R"(
+name = "fx"
+effects = ["elasticity", "muscles", "jaw", "gravity", "local-materials"]
+[identities]
+template = true
+[[expressions]]
+kind = "neutral"
+)";
+  EXPECT_EQ(error_field(head + "[materials.gravity]\ng = [0.5, 30]\n"), "materials.gravity.g");  // > 20 g
+  EXPECT_EQ(error_field(head + "[gravity]\ng = 2\n[materials.gravity]\ng = [0.5, 3]\n"), "materials.gravity.g");
+  EXPECT_EQ(error_field(head + "[materials.paralysis]\nlevel = [0, 1]\n"), "materials.paralysis");  // not listed
+  EXPECT_EQ(error_field(head + "[materials.local_materials.youngs]\nlips = [0, 2]\n"),
+            "materials.local_materials.youngs.lips");  // below 0.01
+  EXPECT_EQ(error_field(head + "[local_materials.youngs]\nlips = 2\n[materials.local_materials.youngs]\nlips = [1, 2]\n"),
+            "materials.local_materials.youngs.lips");
+  EXPECT_EQ(error_field(head + "[materials.local_materials]\nmap_file = \"x.csv\"\n"),
+            "materials.local_materials.map_file");
+}
