@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "core/error.hpp"
@@ -118,13 +119,23 @@ std::vector<int> inverted_at(const TetMesh& mesh, const Eigen::VectorXd& u) {
   return out;
 }
 
+/// Rings the untangling may grow by (untangle_start): 8 (2 before issue 9's partial warm start;
+/// measured: jawOpen=1 + jawLeft=1 at L3-K1 keeps 1 inverted tet with 2, none with 8);
+/// -softdeca_untangle_rings overrides it.
+int untangle_rings() {
+  PetscInt n = 8;
+  PetscBool set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetInt(nullptr, nullptr, "-softdeca_untangle_rings", &n, &set));
+  return static_cast<int>(std::max<PetscInt>(n, 0));
+}
+
 /// Untangles a start that inverts a few tets (the harmonic extension folds thin tissue under a
 /// large skin motion): each pass gives the free nodes of the inverted tets the mean displacement
 /// of their tet neighbours (Jacobi); when a pass does not lower the count the smoothed region
 /// grows by one ring (at most `max_rings`). Keeps the state with the fewest inverted tets; stops
 /// at none or after `max_passes` passes. Returns the number of tets inverted before.
 int untangle_start(const TetMesh& mesh, const std::vector<std::vector<int>>& neighbours, const Eigen::VectorXi& node_class,
-                   Eigen::VectorXd& u, int max_passes = 30, int max_rings = 2) {
+                   Eigen::VectorXd& u, int max_passes = 100, int max_rings = untangle_rings()) {
   std::vector<int> bad = inverted_at(mesh, u);
   const int before = static_cast<int>(bad.size());
   Eigen::VectorXd best = u;
@@ -160,6 +171,53 @@ int untangle_start(const TetMesh& mesh, const std::vector<std::vector<int>>& nei
   return before;
 }
 
+/// Bisection steps of the partial warm start (largest_admissible_fraction); 0 switches it off
+/// (the full warm start or the rest continuation, as before). -softdeca_partial_warm_steps overrides it.
+int partial_warm_steps() {
+  PetscInt n = 5;
+  PetscBool set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetInt(nullptr, nullptr, "-softdeca_partial_warm_steps", &n, &set));
+  return static_cast<int>(std::max<PetscInt>(n, 0));
+}
+
+std::string format_fraction(double beta) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", beta);
+  return text;
+}
+
+struct PartialStart {
+  double beta = -1.0;  ///< the jaw's fraction; < 0: none admissible
+  Eigen::VectorXd start;
+  int folded = 0;  ///< inverted tets the untangling smoothed there
+};
+
+/// The largest admissible fraction beta in [0, 1) of the jaw's prescribed motion for the warm
+/// start (`admissible(beta, u)`, `start_at(beta, folded)`), when the full motion (beta = 1) is not:
+/// beta = 0 first (none admissible if that is not), then bisection on (lo, hi) with `steps` steps,
+/// lo admissible, hi not. Deterministic: the fractions tried depend only on the sample.
+template <class StartAt, class Admissible>
+PartialStart largest_admissible_fraction(StartAt& start_at, Admissible& admissible, int steps) {
+  PartialStart best;
+  if (steps <= 0) return best;
+  double lo = 0.0, hi = 1.0;
+  for (int k = 0; k <= steps; ++k) {
+    const double beta = k == 0 ? 0.0 : 0.5 * (lo + hi);
+    int folded = 0;
+    Eigen::VectorXd u = start_at(beta, folded);
+    if (admissible(beta, u)) {
+      lo = beta;
+      best.beta = beta;
+      best.start = std::move(u);
+      best.folded = folded;
+    } else {
+      if (k == 0) return best;
+      hi = beta;
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<double, 52>& weights,
@@ -186,15 +244,44 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     starts.emplace_back("previous", Eigen::Map<const Eigen::VectorXd>(U.data(), U.size()));
   }
   std::string repaired;
+  PartialStart partial_start;  // where the full warm start is not admissible (beta >= 0)
+  std::string partial_problem;
+  LoadFunction partial_load;
   if (controls.start != SolveStart::kRest && I.extensions) {
-    Eigen::VectorXd u = blended_extension(*I.extensions, weights);
-    // The jaw's prescribed values at s = 1 on the skull wrap, before the untangling sees them.
-    load(1.0, I.model);
-    for (const DirichletSet& d : I.model.dirichlet)
-      for (int dof : d.dofs) u[dof] = I.model.prescribed_u[dof];
-    if (const int folded = untangle_start(I.model.mesh, I.node_neighbours, I.problem.skull.node_class, u))
-      repaired = "warm start untangled (" + std::to_string(folded) + " inverted tets smoothed)";
-    starts.emplace_back("warm", std::move(u));
+    const Eigen::VectorXd extension = blended_extension(*I.extensions, weights);
+    // The sample's loads at s = 1 with the prescribed displacements (the jaw's motion; the
+    // cranium's are zero) scaled by beta0 + (1 - beta0) s: a straight line to the exact end.
+    auto jaw_from = [&](double beta0) -> LoadFunction {
+      return [&load, beta0](double s, ElasticModel& m) {
+        load(1.0, m);
+        m.prescribed_u *= beta0 + (1.0 - beta0) * s;
+      };
+    };
+    // The start: sum_i w_i u_i on the free DOFs, the jaw at fraction beta on the skull wrap, untangled.
+    auto start_at = [&](double beta, int& folded) {
+      Eigen::VectorXd u = extension;
+      load(1.0, I.model);
+      for (const DirichletSet& d : I.model.dirichlet)
+        for (int dof : d.dofs) u[dof] = beta * I.model.prescribed_u[dof];
+      folded = untangle_start(I.model.mesh, I.node_neighbours, I.problem.skull.node_class, u);
+      return u;
+    };
+    int folded = 0;
+    Eigen::VectorXd u = start_at(1.0, folded);
+    const std::string problem = I.solver->start_problem(u, load);
+    if (!problem.empty()) {
+      auto admissible = [&](double beta, const Eigen::VectorXd& v) {
+        return I.solver->start_problem(v, [&](double, ElasticModel& m) { jaw_from(beta)(0.0, m); }).empty();
+      };
+      PartialStart partial = largest_admissible_fraction(start_at, admissible, partial_warm_steps());
+      if (partial.beta >= 0.0) {
+        partial_load = jaw_from(partial.beta);
+        partial_start = std::move(partial);
+        partial_problem = problem;
+      }
+    }
+    if (folded) repaired = "warm start untangled (" + std::to_string(folded) + " inverted tets smoothed)";
+    if (partial_start.beta < 0.0) starts.emplace_back("warm", std::move(u));
   }
   SolveStats prior;  // summed figures of the tries that did not give a valid state
   int failed_tries = 0;
@@ -227,6 +314,40 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     prior.assembly_seconds += st.assembly_seconds;
     prior.linear_solve_seconds += st.linear_solve_seconds;
     ++failed_tries;
+  }
+  // The partial warm start: the jaw's continuation from its admissible fraction, with the
+  // sample's other loads in full from the start.
+  if (!solved && partial_start.beta >= 0.0) {
+    const std::string beta = format_fraction(partial_start.beta);
+    log::info("warm start not admissible (%s): warm start with the jaw at %s of its motion, then its continuation",
+              partial_problem.c_str(), beta.c_str());
+    // Near the solution (the sample's loads in full, only the jaw's rest to go): the whole
+    // remainder as one step first (the predictor lifts it), cut back as any continuation; the
+    // linear solver of a warm start.
+    SolveControls partial_controls = controls;
+    partial_controls.initial_step = 1.0;
+    partial_controls.linear_solver = resolve_linear_solver(controls.linear_solver, I.model.num_dofs(), true);
+    const SolveStats st = I.solver->solve_continuation_from(partial_start.start, partial_load, partial_controls);
+    if (st.valid) {
+      r.stats = with_prior(st, "warm");
+      solved = true;
+      repaired = (failed_tries ? r.stats.start_note + "; " : std::string()) + "partial warm start: the jaw at " + beta +
+                 " of its motion, continued to 1 (full start: " + partial_problem + ")";
+      if (partial_start.folded)
+        repaired += "; warm start untangled (" + std::to_string(partial_start.folded) + " inverted tets smoothed)";
+      r.stats.start_note.clear();
+    } else {
+      const std::string note = "partial warm start (jaw " + beta + ") " +
+                               (st.converged ? "converged to " + std::to_string(st.inverted_tets) + " inverted tets"
+                                             : "failed: " + st.snes_reason);
+      log::info("%s: continuing", note.c_str());
+      prior.start_note += (prior.start_note.empty() ? "" : "; ") + note;
+      prior.newton_iterations += st.newton_iterations;
+      prior.seconds += st.seconds;
+      prior.assembly_seconds += st.assembly_seconds;
+      prior.linear_solve_seconds += st.linear_solve_seconds;
+      ++failed_tries;
+    }
   }
   if (!solved) {
     I.solver->reset();

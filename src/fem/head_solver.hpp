@@ -39,9 +39,12 @@ class HeadSolver {
   /// reported in result.stats.start):
   ///   kShapes (default): the warm start X + sum_i w_i u_i (activation extensions; the jaw's
   ///     prescribed motion on the skull wrap), one Newton solve at s = 1, if that start is
-  ///     admissible (finite energy, no inverted tet; NonlinearSolver::solve_from); load
-  ///     continuation from rest when it is not, when the warm solve fails or ends with inverted
-  ///     tets ("fallback"), or without the "muscles" effect ("rest continuation").
+  ///     admissible (finite energy, no inverted tet; NonlinearSolver::solve_from). When it is
+  ///     not: the partial warm start (still "warm"), the extension with the jaw at the largest
+  ///     admissible fraction of its motion (bisection), then the jaw's continuation to 1
+  ///     (docs/fem-head.md). Load continuation from rest when neither is admissible, when the
+  ///     warm solve fails or ends with inverted tets ("fallback"), or without the "muscles"
+  ///     effect ("rest continuation").
   ///   kPrevious: from `previous` (#N by 3 node positions, e.g. the last frame's
   ///     node_positions()), then as kShapes. Without `previous` the same as kShapes.
   ///   kRest: load continuation from rest (the only start before issue 9).

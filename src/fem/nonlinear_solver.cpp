@@ -375,6 +375,30 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
   return stats;
 }
 
+SolveStats NonlinearSolver::solve_continuation_from(const Eigen::VectorXd& start, const LoadFunction& load,
+                                                    const SolveControls& controls) {
+  load(0.0, model_);
+  assembler_->scatter(start, u_);
+  assembler_->apply_dirichlet(u_);
+  return solve(load, controls);
+}
+
+std::string NonlinearSolver::start_problem(const Eigen::VectorXd& start, const LoadFunction& load) {
+  load(1.0, model_);
+  return admissible_start_problem(start);
+}
+
+// Admissible: finite energy (classic NH: no det F <= 0) and no inverted tet (stable NH is
+// finite there, but Newton would have to un-invert it). Leaves the start in u_start_.
+std::string NonlinearSolver::admissible_start_problem(const Eigen::VectorXd& start) {
+  assembler_->scatter(start, u_start_);
+  assembler_->apply_dirichlet(u_start_);
+  double E = 0.0;
+  if (!(assembler_->energy(u_start_, &E) && std::isfinite(E))) return "non-finite energy";
+  const int inverted = assembler_->inverted_tets(u_start_);
+  return inverted > 0 ? std::to_string(inverted) + " inverted tets" : std::string();
+}
+
 SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadFunction& load,
                                        const SolveControls& controls) {
   Timer total;
@@ -386,22 +410,15 @@ SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadF
   abs_tol_ = controls.atol * assembler_->force_scale();
   linear_solver_ = resolve_linear_solver(controls.linear_solver, model_.num_dofs(), true);
   stats.linear_solver = linear_solver_;
-  assembler_->scatter(start, u_start_);
-  assembler_->apply_dirichlet(u_start_);
-  SOFTDECA_PETSC(VecCopy(u_start_, u_));
-  // Admissible: finite energy (classic NH: no det F <= 0) and no inverted tet (stable NH is
-  // finite there, but Newton would have to un-invert it).
-  double E = 0.0;
-  const bool finite = assembler_->energy(u_, &E) && std::isfinite(E);
-  const int inverted = finite ? assembler_->inverted_tets(u_) : 0;
-  if (!finite || inverted > 0) {
+  if (std::string why = admissible_start_problem(start); !why.empty()) {
+    SOFTDECA_PETSC(VecCopy(u_start_, u_));
     stats.converged = false;
     stats.snes_reason = "not solved";
-    stats.start_note = !finite ? "start not admissible: non-finite energy"
-                               : "start not admissible: " + std::to_string(inverted) + " inverted tets";
+    stats.start_note = "start not admissible: " + why;
     finish(stats, assembly0, total.seconds());
     return stats;
   }
+  SOFTDECA_PETSC(VecCopy(u_start_, u_));
   snes_ = make_snes(SNESNEWTONLS);
   const bool projected = model_.project_psd;
   bool ok = phases_on(projected) ? solve_phased(controls, psd_phase_iterations(), stats)

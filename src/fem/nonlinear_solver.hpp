@@ -75,6 +75,17 @@ class NonlinearSolver {
   /// on the loads and `start`.
   SolveStats solve_from(const Eigen::VectorXd& start, const LoadFunction& load, const SolveControls& controls = {});
 
+  /// Load continuation from s = 0 to 1 as solve(), but from `start` (3#V displacement, model
+  /// order; its constrained DOFs replaced by load(0, model)'s prescribed values) instead of the
+  /// current displacement.
+  SolveStats solve_continuation_from(const Eigen::VectorXd& start, const LoadFunction& load,
+                                     const SolveControls& controls = {});
+
+  /// Why `start` (3#V displacement, model order) is not an admissible start of solve_from at
+  /// load(1, model)'s loads (its constrained DOFs replaced by their prescribed values): "non-finite
+  /// energy" or "<n> inverted tets"; empty if admissible. One energy evaluation; solves nothing.
+  std::string start_problem(const Eigen::VectorXd& start, const LoadFunction& load);
+
   /// Sets the displacement to zero (the rest state).
   void reset();
 
@@ -96,6 +107,8 @@ class NonlinearSolver {
   bool retry_projected_from_start(const SolveControls& controls, SolveStats& stats);
   void predict(const Eigen::VectorXd& old_prescribed, SolveStats& stats);
   SNESHandle make_snes(const char* type) const;
+  /// start_problem at the loads already set; leaves the start (Dirichlet values applied) in u_start_.
+  std::string admissible_start_problem(const Eigen::VectorXd& start);
   /// The end of every solve: residual, det F, inverted tets and validity of u_, times.
   void finish(SolveStats& stats, double assembly0, double seconds);
   std::string linear_solver_ = "auto";  // preset of this solve (SolveControls::linear_solver)

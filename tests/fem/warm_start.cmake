@@ -33,3 +33,5 @@ softdeca_add_cli_test(NAME cli_bench_solve_only
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_bench_only SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_bench_only/summary.json
   SUMMARY_CHECKS "expressions.0.name=brow_inner_up" "configs.1.config=shapes:auto:1e-5" "configs.0.valid=1"
                  "configs.1.valid=1")
+# The partial warm start on the template (level 3, one layer): a frame whose full warm start is not admissible.
+softdeca_add_test(NAME fem_warm_start_partial SOURCES test_partial_warm_start.cpp LIBS softdeca_fem LABELS unit TIMEOUT 120)

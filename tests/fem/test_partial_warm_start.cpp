@@ -1,0 +1,83 @@
+// The partial warm start (HeadSolver::solve, issue 9) on the template at level 3 with one layer per
+// tissue: a wide-open jaw with a smile, whose full warm start X + sum_i w_i u_i is not admissible
+// (the jaw's prescribed motion with the full extension inverts tets), starts warm from the largest
+// admissible fraction alpha of the extension, converges valid and reaches the state of the load
+// continuation from rest within the solver tolerance, in fewer Newton iterations.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <cstdio>
+#include <string>
+
+#include "fem/head_solver.hpp"
+#include <petscsys.h>
+
+#include "fem/petsc_session.hpp"
+#include "lhm/pipeline.hpp"
+
+using namespace softdeca;
+using namespace softdeca::fem;
+
+namespace {
+const lhm::HeadModel& small_template() {
+  static const lhm::HeadModel model = [] {
+    lhm::TemplateOptions o;
+    o.level = 3;
+    o.layers = 1;
+    return lhm::build_template(o);
+  }();
+  return model;
+}
+double max_distance(const RowMatX3d& a, const RowMatX3d& b) { return (a - b).rowwise().norm().maxCoeff(); }
+}  // namespace
+
+// jawOpen=1 with jawLeft=1: the jaw's prescribed motion folds 79 tets of the full warm start; the
+// untangling with at most 2 smoothed rings left 1 inverted (measured 2026-12-20: "warm start not
+// admissible: 1 inverted tets", then the rest continuation), the growing region clears it.
+TEST(PartialWarmStart, WideSidewaysJawStartsWarmAndReachesTheRestContinuationState) {
+  PetscSession petsc;
+  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  for (const char* text : {"jawOpen=1, jawLeft=1", "jawOpen=1, mouthSmileLeft=1, mouthSmileRight=1"}) {
+    SCOPED_TRACE(text);
+    const auto w = lhm::parse_weights(text, "test");
+    const SampleResult warm = s.solve(HeadMaterials{}, w);
+    SolveControls rest_start;
+    rest_start.start = SolveStart::kRest;
+    const SampleResult rest = s.solve(HeadMaterials{}, w, rest_start);
+    ASSERT_TRUE(warm.stats.valid) << warm.stats.snes_reason << " " << warm.stats.start_note;
+    ASSERT_TRUE(rest.stats.valid) << rest.stats.snes_reason;
+    EXPECT_EQ(warm.stats.start, "warm") << warm.stats.start_note;
+    EXPECT_NE(warm.stats.start_note.find("untangled"), std::string::npos) << warm.stats.start_note;
+    EXPECT_EQ(warm.stats.load_steps, 1);
+    EXPECT_LT(warm.stats.newton_iterations, rest.stats.newton_iterations);
+    EXPECT_LT(max_distance(warm.embedded, rest.embedded), 1e-5);  // mm: the solver tolerance
+    std::printf("%s: warm (%s) %d Newton its %.2f s, rest continuation %d its %.2f s, max |warm - rest| %.2e mm\n", text,
+                warm.stats.start_note.c_str(), warm.stats.newton_iterations, warm.stats.seconds,
+                rest.stats.newton_iterations, rest.stats.seconds, max_distance(warm.embedded, rest.embedded));
+  }
+}
+
+// The untangling held to its former reach (2 rings): the same frame's full start keeps 1 inverted
+// tet, so the solve starts from the extension with the jaw at the largest admissible fraction of
+// its motion (bisection) and continues the jaw to 1; it ends valid at the rest continuation's state.
+TEST(PartialWarmStart, InadmissibleFullStartStartsPartiallyWarm) {
+  PetscSession petsc;
+  PetscOptionsSetValue(nullptr, "-softdeca_untangle_rings", "2");
+  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  const auto w = lhm::parse_weights("jawOpen=1, jawLeft=1", "test");
+  const SampleResult warm = s.solve(HeadMaterials{}, w);
+  SolveControls rest_start;
+  rest_start.start = SolveStart::kRest;
+  const SampleResult rest = s.solve(HeadMaterials{}, w, rest_start);
+  PetscOptionsClearValue(nullptr, "-softdeca_untangle_rings");
+  ASSERT_TRUE(warm.stats.valid) << warm.stats.snes_reason << " " << warm.stats.start_note;
+  ASSERT_TRUE(rest.stats.valid) << rest.stats.snes_reason;
+  EXPECT_EQ(warm.stats.start, "warm") << warm.stats.start_note;
+  EXPECT_NE(warm.stats.start_note.find("partial warm start: the jaw at"), std::string::npos) << warm.stats.start_note;
+  EXPECT_NE(warm.stats.start_note.find("full start: 1 inverted tets"), std::string::npos) << warm.stats.start_note;
+  EXPECT_LT(max_distance(warm.embedded, rest.embedded), 1e-5);  // mm: the solver tolerance
+  std::printf("partial: %s; %d Newton its %.2f s (%d load steps), rest continuation %d its %.2f s, max |warm - rest| "
+              "%.2e mm\n",
+              warm.stats.start_note.c_str(), warm.stats.newton_iterations, warm.stats.seconds, warm.stats.load_steps,
+              rest.stats.newton_iterations, rest.stats.seconds, max_distance(warm.embedded, rest.embedded));
+}
