@@ -153,9 +153,10 @@ TEST(SweepDriver, CompleteRunRecordsFailuresAndRetries) {
   EXPECT_EQ(summary["failures"].size(), static_cast<std::size_t>(expect_failed));
   EXPECT_TRUE(fs::exists(shared_dir() + "/full.xmf"));
   EXPECT_EQ(summary["exit_code"].get<int>(), kExitOk);  // failures allowed
-  // Format 2: every identity's rig is recorded, and linear(w) = neutral + sum_s w_s deltas_s
-  // reproduces /samples/linear of a done row.
-  EXPECT_EQ(info.format_version, 2);
+  // Since format 2 every identity's rig is recorded, and linear(w) = neutral + sum_s w_s deltas_s
+  // reproduces /samples/linear of a done row (format 3 added the sequence columns).
+  EXPECT_EQ(info.format_version, sweep::kResultsFormatVersion);
+  EXPECT_EQ(info.format_version, 3);
   EXPECT_EQ(info.identity_status, std::vector<std::int8_t>(2, 1));
   const auto neutral = read_f32("full.h5", "identities/neutral");
   const auto deltas = read_f32("full.h5", "identities/deltas");
