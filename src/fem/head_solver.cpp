@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 
 #include "core/error.hpp"
+#include "core/format.hpp"
 #include "core/log.hpp"
 #include "core/timer.hpp"
 #include "fem/activation.hpp"
@@ -180,12 +180,6 @@ int partial_warm_steps() {
   return static_cast<int>(std::max<PetscInt>(n, 0));
 }
 
-std::string format_fraction(double beta) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.4g", beta);
-  return text;
-}
-
 struct PartialStart {
   double beta = -1.0;  ///< the jaw's fraction; < 0: none admissible
   Eigen::VectorXd start;
@@ -318,7 +312,7 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   // The partial warm start: the jaw's continuation from its admissible fraction, with the
   // sample's other loads in full from the start.
   if (!solved && partial_start.beta >= 0.0) {
-    const std::string beta = format_fraction(partial_start.beta);
+    const std::string beta = format_value("%.4g", partial_start.beta);
     log::info("warm start not admissible (%s): warm start with the jaw at %s of its motion, then its continuation",
               partial_problem.c_str(), beta.c_str());
     // Near the solution (the sample's loads in full, only the jaw's rest to go): the whole
