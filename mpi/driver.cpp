@@ -422,6 +422,20 @@ fem::SolveControls first_try_controls(const sweep::SolverSpec& s) {
 
 bool all_finite(const RowMatX3d& m) { return m.size() > 0 && m.allFinite(); }
 
+/// Why a converged-or-not state is no result: "non-finite positions" or "not converged (REASON)".
+std::string no_result_reason(const fem::SolveStats& st) {
+  if (st.converged) return "non-finite positions";
+  return "not converged (" + (st.snes_reason.empty() ? std::string("no reason") : st.snes_reason) + ")";
+}
+
+/// After a try that gave no result: 0 to try again with a halved initial step (tries left and the
+/// step stays >= min_step), 2 failed, 3 abandoned (a stop signal: the row stays pending).
+int retry_verdict(int tries, const sweep::SolverSpec& solver, const fem::SolveControls& controls) {
+  const bool more = tries <= solver.retries && controls.initial_step / 2 >= controls.min_step;
+  if (!more) return 2;
+  return stop_signal() ? 3 : 0;
+}
+
 /// Solves `sample`, retrying with halved initial load steps (spec.solver.retries more tries,
 /// not below min_step); a stop signal between tries abandons the sample. The group's leader
 /// decides (the result lives there); every rank of the group returns the same outcome.
@@ -443,13 +457,8 @@ SampleOutcome solve_with_retries(sweep::SampleEvaluator& evaluator, const sweep:
     if (g.leader()) {
       const auto& st = out.result.stats;
       if (ok && st.converged && all_finite(out.result.skin)) verdict = 1;
-      else if (ok && st.converged) out.reason = "non-finite positions";
-      else if (ok) out.reason = "not converged (" + (st.snes_reason.empty() ? std::string("no reason") : st.snes_reason) + ")";
-      if (verdict == 0) {
-        const bool more = out.tries <= solver.retries && controls.initial_step / 2 >= controls.min_step;
-        if (!more) verdict = 2;
-        else if (stop_signal()) verdict = 3;
-      }
+      else if (ok) out.reason = no_result_reason(st);
+      if (verdict == 0) verdict = retry_verdict(out.tries, solver, controls);
     }
     MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, g.comm);
     MPI_Bcast(&verdict, 1, MPI_INT, 0, g.comm);
@@ -509,15 +518,12 @@ SequenceOutcome solve_sequence_with_retries(sweep::SampleEvaluator& evaluator, c
         const auto& st = out.results[f].stats;
         if (st.converged && all_finite(out.results[f].skin)) continue;
         out.failed_frame = static_cast<int>(f);
-        why = st.converged ? "non-finite positions"
-                           : "not converged (" + (st.snes_reason.empty() ? std::string("no reason") : st.snes_reason) + ")";
+        why = no_result_reason(st);
       }
       if (out.failed_frame < 0) verdict = 1;
       else {
         out.reason = "frame " + std::to_string(out.failed_frame) + ": " + why;
-        const bool more = out.tries <= solver.retries && controls.initial_step / 2 >= controls.min_step;
-        if (!more) verdict = 2;
-        else if (stop_signal()) verdict = 3;
+        verdict = retry_verdict(out.tries, solver, controls);
       }
     }
     MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, g.comm);

@@ -290,6 +290,16 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     st.linear_solve_seconds += prior.linear_solve_seconds;
     return st;
   };
+  // A try that gave no valid state: its note and work go into `prior`.
+  auto record_failed_try = [&](const std::string& note, const SolveStats& st) {
+    log::info("%s: continuing", note.c_str());
+    prior.start_note += (prior.start_note.empty() ? "" : "; ") + note;
+    prior.newton_iterations += st.newton_iterations;
+    prior.seconds += st.seconds;
+    prior.assembly_seconds += st.assembly_seconds;
+    prior.linear_solve_seconds += st.linear_solve_seconds;
+    ++failed_tries;
+  };
   bool solved = false;
   for (const auto& [name, start] : starts) {
     const SolveStats st = I.solver->solve_from(start, load, controls);
@@ -301,13 +311,7 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     const std::string note = st.converged ? std::string(name) + " start converged to " +
                                                 std::to_string(st.inverted_tets) + " inverted tets"
                                           : std::string(name) + " " + st.start_note;
-    log::info("%s: continuing", note.c_str());
-    prior.start_note += (prior.start_note.empty() ? "" : "; ") + note;
-    prior.newton_iterations += st.newton_iterations;
-    prior.seconds += st.seconds;
-    prior.assembly_seconds += st.assembly_seconds;
-    prior.linear_solve_seconds += st.linear_solve_seconds;
-    ++failed_tries;
+    record_failed_try(note, st);
   }
   // The partial warm start: the jaw's continuation from its admissible fraction, with the
   // sample's other loads in full from the start.
@@ -334,13 +338,7 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
       const std::string note = "partial warm start (jaw " + beta + ") " +
                                (st.converged ? "converged to " + std::to_string(st.inverted_tets) + " inverted tets"
                                              : "failed: " + st.snes_reason);
-      log::info("%s: continuing", note.c_str());
-      prior.start_note += (prior.start_note.empty() ? "" : "; ") + note;
-      prior.newton_iterations += st.newton_iterations;
-      prior.seconds += st.seconds;
-      prior.assembly_seconds += st.assembly_seconds;
-      prior.linear_solve_seconds += st.linear_solve_seconds;
-      ++failed_tries;
+      record_failed_try(note, st);
     }
   }
   if (!solved) {
