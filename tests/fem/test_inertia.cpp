@@ -34,6 +34,54 @@ SolveControls step_controls() {
   return c;
 }
 
+/// Finite-difference probe of a model's energy: a random state u and direction v (zero on the
+/// constrained DOFs), the assembler at u and u +- h v, E(u) and the checks
+///   (E(u + h v) - E(u - h v)) / 2h = g(u) . v,   (g(u + h v) - g(u - h v)) / 2h = H(u) v
+/// (the Hessian twice: the first call inserts with MatSetValues, the next takes the CSR fast path).
+struct FdProbe {
+  FdProbe(ElasticModel& model, std::mt19937& rng) : a(model, PETSC_COMM_SELF) {
+    const int n = model.num_dofs();
+    std::uniform_real_distribution<double> U(-0.1, 0.1);
+    u.resize(n);
+    v.resize(n);
+    for (int d = 0; d < n; ++d) u[d] = U(rng), v[d] = U(rng);
+    fixed.assign(n, 0);
+    for (const auto& s : model.dirichlet)
+      for (int d : s.dofs) fixed[d] = 1, u[d] = 0.0, v[d] = 0.0;
+    x = a.create_vector(), xp = a.create_vector(), xm = a.create_vector(), vv = a.create_vector();
+    g = a.create_vector(), gp = a.create_vector(), gm = a.create_vector(), Hv = a.create_vector();
+    a.scatter(u, x);
+    a.scatter(u + h * v, xp);
+    a.scatter(u - h * v, xm);
+    a.scatter(v, vv);
+  }
+  void expect_gradient_matches() {
+    double Ep = 0, Em = 0;
+    ASSERT_TRUE(a.energy(x, &E) && a.energy(xp, &Ep) && a.energy(xm, &Em));
+    ASSERT_TRUE(a.gradient(x, g));
+    const double fd = (Ep - Em) / (2 * h), exact = a.gather(g).dot(v);
+    EXPECT_NEAR(fd, exact, 1e-6 * std::abs(exact));
+  }
+  void expect_hessian_matches() {
+    ASSERT_TRUE(a.gradient(xp, gp) && a.gradient(xm, gm));
+    const Eigen::VectorXd Hfd = (a.gather(gp) - a.gather(gm)) / (2 * h);
+    for (int pass = 0; pass < 2; ++pass) {
+      ASSERT_TRUE(a.hessian(x, a.matrix()));
+      MatMult(a.matrix(), vv, Hv);
+      Eigen::VectorXd Hx = a.gather(Hv);
+      for (Eigen::Index d = 0; d < Hx.size(); ++d)
+        if (fixed[d]) Hx[d] = 0.0;
+      EXPECT_LT((Hx - Hfd).norm(), 1e-6 * Hfd.norm()) << "pass " << pass;
+    }
+  }
+  const double h = 1e-6;
+  Eigen::VectorXd u, v;
+  std::vector<char> fixed;
+  Assembler a;
+  VecHandle x, xp, xm, vv, g, gp, gm, Hv;
+  double E = 0;
+};
+
 // ---- the assembler's lumped mass term ----------------------------------------------------
 
 TEST(InertiaTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
@@ -48,25 +96,13 @@ TEST(InertiaTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
   model.inertia_target.resize(n);
   for (int a = 0; a < N; ++a) model.inertia_weight[a] = Q(rng);
   for (int d = 0; d < n; ++d) model.inertia_target[d] = U(rng);
-  Eigen::VectorXd u(n), v(n);
-  for (int d = 0; d < n; ++d) u[d] = U(rng), v[d] = U(rng);
-  std::vector<char> fixed(n, 0);
-  for (const auto& s : model.dirichlet)
-    for (int d : s.dofs) fixed[d] = 1, u[d] = 0.0, v[d] = 0.0;
-
-  Assembler a(model, PETSC_COMM_SELF);
-  VecHandle x = a.create_vector(), xp = a.create_vector(), xm = a.create_vector(), vv = a.create_vector();
-  VecHandle g = a.create_vector(), gp = a.create_vector(), gm = a.create_vector(), Hv = a.create_vector();
-  const double h = 1e-6;
-  a.scatter(u, x);
-  a.scatter(u + h * v, xp);
-  a.scatter(u - h * v, xm);
-  a.scatter(v, vv);
-  double E = 0, Ep = 0, Em = 0;
-  ASSERT_TRUE(a.energy(x, &E) && a.energy(xp, &Ep) && a.energy(xm, &Em));
-  ASSERT_TRUE(a.gradient(x, g));
-  const double fd = (Ep - Em) / (2 * h), exact = a.gather(g).dot(v);
-  EXPECT_NEAR(fd, exact, 1e-6 * std::abs(exact));
+  FdProbe p(model, rng);
+  p.expect_gradient_matches();
+  const Eigen::VectorXd& u = p.u;
+  const std::vector<char>& fixed = p.fixed;
+  Assembler& a = p.a;
+  VecHandle& x = p.x;
+  double E = p.E;
 
   // The term itself: 1/2 sum over free DOFs of q_a (u - ubar)^2, exactly.
   double term = 0.0;
@@ -79,17 +115,7 @@ TEST(InertiaTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
   EXPECT_NEAR(E - E_elastic, term, 1e-12 * term);
   model.inertia_weight = q;
 
-  // Hessian: the first call inserts with MatSetValues, the next ones take the CSR fast path.
-  ASSERT_TRUE(a.gradient(xp, gp) && a.gradient(xm, gm));
-  const Eigen::VectorXd Hfd = (a.gather(gp) - a.gather(gm)) / (2 * h);
-  for (int pass = 0; pass < 2; ++pass) {
-    ASSERT_TRUE(a.hessian(x, a.matrix()));
-    MatMult(a.matrix(), vv, Hv);
-    Eigen::VectorXd Hx = a.gather(Hv);
-    for (int d = 0; d < n; ++d)
-      if (fixed[d]) Hx[d] = 0.0;
-    EXPECT_LT((Hx - Hfd).norm(), 1e-6 * Hfd.norm()) << "pass " << pass;
-  }
+  p.expect_hessian_matches();
   // Wrong sizes are a programming error, not a silent no-op.
   model.inertia_target.resize(3);
   EXPECT_THROW(a.energy(x, &E), std::invalid_argument);
@@ -107,25 +133,13 @@ TEST(StiffnessDampingTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothP
   model.damping_weight = 0.7;
   model.damping_target.resize(n);
   for (int d = 0; d < n; ++d) model.damping_target[d] = U(rng);
-  Eigen::VectorXd u(n), v(n);
-  for (int d = 0; d < n; ++d) u[d] = U(rng), v[d] = U(rng);
-  std::vector<char> fixed(n, 0);
-  for (const auto& s : model.dirichlet)
-    for (int d : s.dofs) fixed[d] = 1, u[d] = 0.0, v[d] = 0.0;
-
-  Assembler a(model, PETSC_COMM_SELF);
-  VecHandle x = a.create_vector(), xp = a.create_vector(), xm = a.create_vector(), vv = a.create_vector();
-  VecHandle g = a.create_vector(), gp = a.create_vector(), gm = a.create_vector(), Hv = a.create_vector();
-  const double h = 1e-6;
-  a.scatter(u, x);
-  a.scatter(u + h * v, xp);
-  a.scatter(u - h * v, xm);
-  a.scatter(v, vv);
-  double E = 0, Ep = 0, Em = 0;
-  ASSERT_TRUE(a.energy(x, &E) && a.energy(xp, &Ep) && a.energy(xm, &Em));
-  ASSERT_TRUE(a.gradient(x, g));
-  const double fd = (Ep - Em) / (2 * h), exact = a.gather(g).dot(v);
-  EXPECT_NEAR(fd, exact, 1e-6 * std::abs(exact));
+  FdProbe p(model, rng);
+  p.expect_gradient_matches();
+  const Eigen::VectorXd& u = p.u;
+  const std::vector<char>& fixed = p.fixed;
+  Assembler& a = p.a;
+  VecHandle& x = p.x;
+  double E = p.E;
 
   // The term itself: 1/2 w (u - uv)^T K_0 (u - uv), K_0 assembled here from the element matrices
   // (constrained DOFs at their values: the term couples them as the elastic energy does).
@@ -153,17 +167,7 @@ TEST(StiffnessDampingTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothP
     EXPECT_GT(Eigen::SelfAdjointEigenSolver<Mat12>(K).eigenvalues().minCoeff(), -1e-9 * K.norm());
   }
 
-  // Hessian: the first call inserts with MatSetValues, the next ones take the CSR fast path.
-  ASSERT_TRUE(a.gradient(xp, gp) && a.gradient(xm, gm));
-  const Eigen::VectorXd Hfd = (a.gather(gp) - a.gather(gm)) / (2 * h);
-  for (int pass = 0; pass < 2; ++pass) {
-    ASSERT_TRUE(a.hessian(x, a.matrix()));
-    MatMult(a.matrix(), vv, Hv);
-    Eigen::VectorXd Hx = a.gather(Hv);
-    for (int k = 0; k < n; ++k)
-      if (fixed[k]) Hx[k] = 0.0;
-    EXPECT_LT((Hx - Hfd).norm(), 1e-6 * Hfd.norm()) << "pass " << pass;
-  }
+  p.expect_hessian_matches();
   model.damping_target.resize(3);
   EXPECT_THROW(a.energy(x, &E), std::invalid_argument);
 }

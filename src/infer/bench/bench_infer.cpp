@@ -90,8 +90,7 @@ void BM_RigSparse(benchmark::State& state) {
 BENCHMARK(BM_RigSparse)->Unit(benchmark::kMillisecond);
 
 // x = N0 + D^T w with the deltas as one dense 3V by 52 column-major matrix (a GEMV).
-void BM_RigDense(benchmark::State& state) {
-  const ModelFile& f = dense_model()->file();
+void time_dense_rig(benchmark::State& state, const ModelFile& f) {
   const Eigen::Map<const Eigen::MatrixXf> D(f.rig_deltas.data(), f.rig_deltas.cols(), f.rig_deltas.rows());
   const auto wv = frame_weights();
   const Eigen::Map<const Eigen::VectorXf> w(wv.data(), 52);
@@ -102,6 +101,7 @@ void BM_RigDense(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
   }
 }
+void BM_RigDense(benchmark::State& state) { time_dense_rig(state, dense_model()->file()); }
 BENCHMARK(BM_RigDense)->Unit(benchmark::kMillisecond);
 
 void BM_Correction(benchmark::State& state, const std::shared_ptr<const Model>& (*which)()) {
@@ -202,16 +202,7 @@ void register_model_benchmarks(const std::string& path, const std::string& tag) 
     state.counters["density"] = ctx.rig_density();
   })->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark((tag + "rig/dense").c_str(), [automatic](benchmark::State& state) {
-    const ModelFile& f = automatic->file();
-    const Eigen::Map<const Eigen::MatrixXf> D(f.rig_deltas.data(), f.rig_deltas.cols(), f.rig_deltas.rows());
-    const auto wv = frame_weights();
-    const Eigen::Map<const Eigen::VectorXf> w(wv.data(), 52);
-    Eigen::VectorXf out(D.rows());
-    for (auto _ : state) {
-      out = f.rig_neutral;
-      out.noalias() += D * w;
-      benchmark::DoNotOptimize(out.data());
-    }
+    time_dense_rig(state, automatic->file());
   })->Unit(benchmark::kMillisecond);
 }
 
