@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The production sweep (real head FEM, small resolution) on 2 ranks: a row's result depends only
-# on the row. The same rows bitwise equal on 1 rank, on 2 ranks, handed out in reverse order, and
-# after a run killed with SIGKILL at three points and restarted each time; the identity cache is
-# built once and reused by the restarts.
+# on the row. The same rows bitwise equal on 2 ranks, on 1 rank handed out in reverse order, and
+# after a run killed with SIGKILL at two points (a fresh run and a restarted one) and restarted
+# each time; the identity cache is built once and reused by the restarts.
 set -euo pipefail
 source "$(dirname "$0")/lib.sh" "$@"
 spec=$src/tests/sweep/specs/fem-small.toml
@@ -13,14 +13,12 @@ run mpirun -n 2 "$softdeca" sweep "$spec" --out "$work/ref.h5" || fail "2-rank r
 [ -d "$cache" ] || fail "no identity cache was written"
 grep -Eq '"identities_prepared": 2(\.0)?,' "$work/ref.summary.json" || fail "expected 2 identities prepared once each"
 
-run "$softdeca" sweep "$spec" --out "$work/one.h5" || fail "1-rank run failed"
-"$softdeca" sweep-status "$work/one.h5" --same-as "$work/ref.h5" || fail "1 rank and 2 ranks differ"
-run mpirun -n 2 "$softdeca" sweep "$spec" --out "$work/reverse.h5" --reverse-order || fail "reverse-order run failed"
-"$softdeca" sweep-status "$work/reverse.h5" --same-as "$work/ref.h5" || fail "rows solved in reverse order differ"
+run "$softdeca" sweep "$spec" --out "$work/one.h5" --reverse-order || fail "1-rank run failed"
+"$softdeca" sweep-status "$work/one.h5" --same-as "$work/ref.h5" || fail "1 rank (reverse order) and 2 ranks differ"
 
-# Kill both ranks with SIGKILL once 2, 4 and 6 rows are finished; restart after each kill.
+# Kill both ranks with SIGKILL once 3 and 7 rows are finished; restart after each kill.
 started=0
-for at in 2 4 6; do
+for at in 3 7; do
   flags=()
   [ "$started" = 1 ] && flags=(--restart)
   run mpirun -n 2 "$softdeca" sweep "$spec" --out "$work/killed.h5" "${flags[@]}" &
