@@ -15,12 +15,12 @@
 namespace softdeca::cli {
 
 void register_eval(Registrar& r) {
-  static std::string model_arg, results, out, rows_choice = "held-out";
-  CLI::App* sub = r.add("eval", "errors of a trained model vs FEM and linear rig on held-out rows", [] {
+  static std::string model_arg, results, out, rows_choice = "test";
+  CLI::App* sub = r.add("eval", "errors of a trained model vs FEM and linear rig on its test rows", [] {
     namespace fs = std::filesystem;
     Timer timer;
-    if (rows_choice != "held-out" && rows_choice != "all")
-      throw InputError("", "--rows", "'" + rows_choice + "' (expected held-out or all)");
+    if (rows_choice != "test" && rows_choice != "validation" && rows_choice != "train" && rows_choice != "all")
+      throw InputError("", "--rows", "'" + rows_choice + "' (expected test, validation, train or all)");
     const fs::path model_path = fs::is_directory(model_arg) ? fs::path(model_arg) / "model.sdm" : fs::path(model_arg);
     const auto model = train::load_model(model_path.string());
     const train::Dataset ds = train::load_results({results});
@@ -34,11 +34,10 @@ void register_eval(Registrar& r) {
       for (long long k = 0; k < ds.rows(); ++k) rows.push_back(k);
     } else {
       const fs::path summary_path = model_path.parent_path() / "summary.json";
-      const Json summary = read_json(summary_path);
-      if (!summary.contains("split")) throw InputError(summary_path.string(), "split", "missing (expected a softdeca train summary)");
-      rows = train::held_out_rows(ds, summary);
+      rows = train::split_rows(ds, read_json(summary_path), rows_choice, summary_path.string());
       if (rows.empty())
-        throw InputError(results, "--rows", "no row of the model's held-out identities or materials (expected --rows all)");
+        throw InputError(results, "--rows", "no row of the model's " + rows_choice +
+                         " identities or materials in this file (expected another --rows, or all)");
     }
     StagedOutput staged(out);
     log::info("eval: %zu rows of %s", rows.size(), results.c_str());
@@ -57,7 +56,8 @@ void register_eval(Registrar& r) {
   sub->add_option("model", model_arg, "model folder of softdeca train (or its model.sdm)")->required();
   sub->add_option("results", results, "sweep results file (.h5)")->required();
   sub->add_option("--out", out, "output folder (summary.json, regions.csv, errors_*.ply, errors.png)")->required();
-  sub->add_option("--rows", rows_choice, "held-out (the model's held-out identities and materials) or all")
+  sub->add_option("--rows", rows_choice, "test (the model's test identities and materials, never used in training or selection), "
+                  "validation (its early-stopping rows), train, or all")
       ->capture_default_str();
 }
 

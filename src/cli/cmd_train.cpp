@@ -31,10 +31,21 @@ void register_train(Registrar& r) {
     result.summary["timings_s"]["load"] = load_seconds;
     train::write_model_dir(result, staged.staging());
     staged.commit();
-    const auto& val = result.summary["errors_mm"]["validation"];
-    log::info("train: validation mean error %.4f mm (hypernet), %.4f mm (baseline), %.4f mm (linear rig) -> %s",
-              val["hypernet"]["mean_mm"].get<double>(), val["baseline"]["mean_mm"].get<double>(),
-              val["linear"]["mean_mm"].get<double>(), out.c_str());
+    // Validation (used for early stopping and selection) and test (never used) separately.
+    for (const char* part : {"validation", "test"}) {
+      const Json& e = result.summary["errors_mm"][part];
+      if (e.is_null()) {
+        log::info("train: %s: no rows", part);
+        continue;
+      }
+      log::info("train: %-10s mean / p95 / max vertex error: hypernet %.4f / %.4f / %.3f mm, baseline %.4f mm, "
+                "linear rig %.4f / %.4f / %.3f mm (ratio %.3f)", part, e["hypernet"]["mean_mm"].get<double>(),
+                e["hypernet"]["p95_mm"].get<double>(), e["hypernet"]["max_mm"].get<double>(),
+                e["baseline"]["mean_mm"].get<double>(), e["linear"]["mean_mm"].get<double>(),
+                e["linear"]["p95_mm"].get<double>(), e["linear"]["max_mm"].get<double>(),
+                e["hypernet"]["mean_mm"].get<double>() / e["linear"]["mean_mm"].get<double>());
+    }
+    log::info("train: -> %s", out.c_str());
     return kExitOk;
   });
   sub->add_option("results", inputs, "sweep results files (.h5) of one template topology")->required();

@@ -51,11 +51,11 @@ Key int_key(const std::string& name, long long def, long long lo, long long hi, 
 
 template <class Setter>
 Key holdout_key(const std::string& name, const std::string& help, Setter set) {
-  const std::string r = "\"last\", \"none\" or an index >= 0";
+  const std::string r = "\"last\", \"random\", \"none\" or an index >= 0";
   return {{name, "\"last\"", r, help}, [=](const toml::node& n, TrainConfig& c, const std::string& f) {
             if (n.is_string()) {
               const std::string s = *n.value<std::string>();
-              if (s != "last" && s != "none") bad(f, name, r);
+              if (s != "last" && s != "random" && s != "none") bad(f, name, r);
               set(c, s);
             } else if (n.is_integer() && *n.value<long long>() >= 0 && *n.value<long long>() < (1 << 30)) {
               set(c, std::to_string(*n.value<long long>()));
@@ -106,10 +106,18 @@ const std::vector<Key>& keys() {
                [](TrainConfig& c, double v) { c.correction_row_drop = v; }),
       int_key("pca.identity_components", 16, 0, 64, "cap on D_id (also <= training identities - 1)",
               [](TrainConfig& c, long long v) { c.identity_components = int(v); }),
-      holdout_key("split.holdout_identity", "identity held out (\"last\": the last one when there are >= 3)",
-                  [](TrainConfig& c, const std::string& s) { c.holdout_identity = s; }),
-      holdout_key("split.holdout_material", "material held out (\"last\": the last one when there are >= 2)",
-                  [](TrainConfig& c, const std::string& s) { c.holdout_material = s; }),
+      holdout_key("split.test_identity", "identity of the test rows (\"last\": the last one when there are >= 4)",
+                  [](TrainConfig& c, const std::string& s) { c.test_identity = s; }),
+      holdout_key("split.test_material", "material of the test rows (\"last\": the last one when there are >= 3)",
+                  [](TrainConfig& c, const std::string& s) { c.test_material = s; }),
+      holdout_key("split.validation_identity",
+                  "identity of the validation rows, among the non-test ones (\"last\": when >= 3 remain)",
+                  [](TrainConfig& c, const std::string& s) { c.validation_identity = s; }),
+      holdout_key("split.validation_material",
+                  "material of the validation rows, among the non-test ones (\"last\": when >= 2 remain)",
+                  [](TrainConfig& c, const std::string& s) { c.validation_material = s; }),
+      int_key("split.seed", 1, 0, std::numeric_limits<long long>::max(), "seed of the \"random\" split choices",
+              [](TrainConfig& c, long long v) { c.split_seed = static_cast<unsigned long long>(v); }),
       sizes_key("hypernet.hidden", "[64, 64]", 1, 4, 1024, "hidden widths of H",
                 [](TrainConfig& c, std::vector<int> v) { c.net.hyper_hidden = v; }),
       activation_key("hypernet.activation", "tanh", "activation of H's hidden layers",

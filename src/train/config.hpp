@@ -19,8 +19,14 @@ struct TrainConfig {
   /// the components' variance (0: none), so that the library's sparse kernel applies.
   double correction_row_drop = 0.0;
   int identity_components = 16;     ///< cap on D_id (also <= training identities - 1)
-  std::string holdout_identity = "last";  ///< "last" (when >= 3 identities), "none" or an index
-  std::string holdout_material = "last";  ///< "last" (when >= 2 materials), "none" or an index
+  /// Whole identities and materials held out (docs/training.md "Splits"): "last", "random"
+  /// (drawn with split_seed), "none" or an index. The test ones are chosen first and never used for
+  /// early stopping or model selection; the validation ones are chosen among the rest.
+  std::string test_identity = "last";        ///< "last": the last identity when there are >= 4
+  std::string test_material = "last";        ///< "last": the last material when there are >= 3
+  std::string validation_identity = "last";  ///< "last": the last non-test identity when >= 3 remain
+  std::string validation_material = "last";  ///< "last": the last non-test material when >= 2 remain
+  unsigned long long split_seed = 1;         ///< seed of the "random" choices
   NetOptions net;
 };
 
@@ -31,7 +37,7 @@ struct ConfigKey {
 const std::vector<ConfigKey>& config_keys();
 
 /// Reads `path` ("" gives the defaults). InputError(path, "table.key", "... (expected ...)") for
-/// an unknown key, a wrong type or a value out of range; nothing else is checked here (holdout
+/// an unknown key, a wrong type or a value out of range; nothing else is checked here (split
 /// indices are checked against the data by the trainer).
 TrainConfig read_train_config(const std::string& path);
 

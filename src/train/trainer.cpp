@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <set>
 
 #include <Eigen/Cholesky>
@@ -19,20 +20,27 @@ namespace {
 
 std::string config_name(const TrainConfig& cfg) { return cfg.file.empty() ? "--config (defaults)" : cfg.file; }
 
-/// "last" / "none" / index -> index or -1.
-int resolve_holdout(const std::string& choice, int count, int last_needs, const TrainConfig& cfg,
-                    const std::string& key, const std::string& what, std::string& note) {
+/// "last" / "random" / "none" / index -> index or -1. `excluded` (or -1) is the test choice,
+/// which a validation choice skips; "last" and "random" need `needs` candidates, else none.
+int resolve_holdout(const std::string& choice, int count, int excluded, int needs, std::mt19937_64& rng,
+                    const TrainConfig& cfg, const std::string& key, const std::string& what, std::string& note) {
+  const int candidates = count - (excluded >= 0 ? 1 : 0);
+  const auto nth_candidate = [&](int k) { return excluded >= 0 && k >= excluded ? k + 1 : k; };
   if (choice == "none") return -1;
-  if (choice == "last") {
-    if (count >= last_needs) return count - 1;
-    note += (note.empty() ? "" : "; ") + std::string("only ") + std::to_string(count) + " " + what +
-            (count == 1 ? "" : "s") + ": no " + what + " held out";
+  if (choice == "last" || choice == "random") {
+    // One draw per choice whether used or not, so that a choice does not shift the later ones.
+    const std::uint64_t draw = rng();
+    if (candidates >= needs) return nth_candidate(choice == "last" ? candidates - 1 : int(draw % std::uint64_t(candidates)));
+    note += (note.empty() ? "" : "; ") + std::string("only ") + std::to_string(candidates) + " " + what +
+            (candidates == 1 ? "" : "s") + " for " + key + " (needs " + std::to_string(needs) + "): none held out";
     return -1;
   }
   const int k = std::stoi(choice);
   if (k >= count)
     throw InputError(config_name(cfg), key, "index " + choice + " out of range (expected < " + std::to_string(count) +
                      " " + what + "s in the data)");
+  if (k == excluded)
+    throw InputError(config_name(cfg), key, "index " + choice + " is the test " + what + " (expected another one)");
   return k;
 }
 
@@ -90,20 +98,27 @@ Json layers_json(const std::vector<int>& sizes, Activation a) {
 
 Split make_split(const Dataset& ds, const TrainConfig& cfg) {
   Split s;
-  s.holdout_identity = resolve_holdout(cfg.holdout_identity, int(ds.identities.size()), 3, cfg,
-                                       "split.holdout_identity", "identity", s.note);
-  s.holdout_material = resolve_holdout(cfg.holdout_material, int(ds.materials.rows()), 2, cfg,
-                                       "split.holdout_material", "material", s.note);
+  std::mt19937_64 rng(cfg.split_seed);
+  const int I = int(ds.identities.size()), M = int(ds.materials.rows());
+  s.test_identity = resolve_holdout(cfg.test_identity, I, -1, 4, rng, cfg, "split.test_identity", "identity", s.note);
+  s.test_material = resolve_holdout(cfg.test_material, M, -1, 3, rng, cfg, "split.test_material", "material", s.note);
+  s.validation_identity = resolve_holdout(cfg.validation_identity, I, s.test_identity, 3, rng, cfg,
+                                          "split.validation_identity", "identity", s.note);
+  s.validation_material = resolve_holdout(cfg.validation_material, M, s.test_material, 2, rng, cfg,
+                                          "split.validation_material", "material", s.note);
   for (long long r = 0; r < ds.rows(); ++r) {
-    const bool out = ds.identity[r] == s.holdout_identity || ds.material[r] == s.holdout_material;
-    (out ? s.held_out : s.train).push_back(r);
+    const int i = ds.identity[r], j = ds.material[r];
+    if (i == s.test_identity || j == s.test_material) s.test.push_back(r);
+    else if (i == s.validation_identity || j == s.validation_material) s.validation.push_back(r);
+    else s.train.push_back(r);
   }
   if (s.train.empty())
     throw InputError(config_name(cfg), "split", "no training row left after the holdouts (expected more identities or materials)");
-  if (s.held_out.empty()) {
+  if (s.validation.empty()) {
     s.validation_is_training = true;
-    s.note += (s.note.empty() ? "" : "; ") + std::string("nothing held out: validation on the training rows");
+    s.note += (s.note.empty() ? "" : "; ") + std::string("no validation row: early stopping on the training rows");
   }
+  if (s.test.empty()) s.note += (s.note.empty() ? "" : "; ") + std::string("no test row");
   return s;
 }
 
@@ -113,7 +128,7 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
   TrainResult R;
   R.split = make_split(ds, cfg);
   const Split& split = R.split;
-  const std::vector<long long>& val_rows = split.validation_is_training ? split.train : split.held_out;
+  const std::vector<long long>& val_rows = split.validation_is_training ? split.train : split.validation;
   SdmModel& m = R.model;
   const int V = ds.num_vertices, n3 = ds.vertices3();
   m.num_vertices = V;
@@ -175,6 +190,8 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
   // Network inputs and targets.
   R.train_data = {descriptors(m, ds, split.train), ds.weights(split.train, Eigen::all), target_coefficients(m, ds, split.train)};
   R.val_data = {descriptors(m, ds, val_rows), ds.weights(val_rows, Eigen::all), target_coefficients(m, ds, val_rows)};
+  if (!split.test.empty())  // the test rows: their descriptors and targets for the report only
+    R.test_data = {descriptors(m, ds, split.test), ds.weights(split.test, Eigen::all), target_coefficients(m, ds, split.test)};
   NetOptions opt = cfg.net;
   opt.loss_to_mm2 = s * s * K / V;
 
@@ -199,7 +216,7 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
     m.rig_deltas += ds.identities[i].deltas / float(train_ids.size());
   }
 
-  // Errors (mm) on the training and validation rows.
+  // Errors (mm) on the training, validation and test rows.
   timer.reset();
   auto figures = [&](const std::vector<long long>& rows, const NetData& data) {
     return Json{{"hypernet", reconstruction_errors(m, ds, rows, torch_predict_hypernet(R.hypernet, data.z, data.w)).json()},
@@ -207,22 +224,31 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
                 {"pca_projection", reconstruction_errors(m, ds, rows, data.c).json()},
                 {"linear", linear_errors(ds, rows).json()}};
   };
-  Json errors = {{"train", figures(split.train, R.train_data)}, {"validation", figures(val_rows, R.val_data)}};
+  Json errors = {{"train", figures(split.train, R.train_data)}, {"validation", figures(val_rows, R.val_data)},
+                 {"test", split.test.empty() ? Json(nullptr) : figures(split.test, R.test_data)}};
   timings["errors"] = timer.seconds();
   timings["total"] = total.seconds();
 
   // Summary.
+  // The split by identity name and material parameter row (what split_rows() reads back).
+  const auto material_row = [&](int j) {
+    return std::vector<double>(ds.materials.row(j).data(), ds.materials.row(j).data() + P);
+  };
   Json split_json;
-  split_json["holdout_identities"] = Json::array();
-  if (split.holdout_identity >= 0) split_json["holdout_identities"].push_back(ds.identities[split.holdout_identity].name);
-  split_json["holdout_materials"] = Json::array();
-  if (split.holdout_material >= 0) {
-    std::vector<double> p(ds.materials.row(split.holdout_material).data(),
-                          ds.materials.row(split.holdout_material).data() + P);
-    split_json["holdout_materials"].push_back(p);
+  for (const char* part : {"test", "validation"}) {
+    const bool test = std::string(part) == "test";
+    const int i = test ? split.test_identity : split.validation_identity;
+    const int j = test ? split.test_material : split.validation_material;
+    split_json[std::string(part) + "_identities"] = i >= 0 ? Json::array({ds.identities[i].name}) : Json::array();
+    split_json[std::string(part) + "_materials"] = j >= 0 ? Json::array({material_row(j)}) : Json::array();
   }
+  split_json["test_material_indices"] = split.test_material >= 0 ? Json::array({split.test_material}) : Json::array();
+  split_json["validation_material_indices"] =
+      split.validation_material >= 0 ? Json::array({split.validation_material}) : Json::array();
+  split_json["seed"] = cfg.split_seed;
   split_json["train_rows"] = split.train.size();
-  split_json["held_out_rows"] = split.held_out.size();
+  split_json["validation_rows"] = split.validation.size();
+  split_json["test_rows"] = split.test.size();
   split_json["validation_is_training"] = split.validation_is_training;
   split_json["note"] = split.note;
   Json identities = Json::array();
@@ -274,7 +300,8 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
 
   Json meta = {{"blendshape_names", ds.blendshape_names}, {"units", "mm"}, {"material_names", ds.param_names},
                {"training", {{"K", K}, {"explained_variance", corr_pca.explained()}, {"split", split_json},
-                             {"validation_errors_mm", errors["validation"]["hypernet"]}}},
+                             {"validation_errors_mm", errors["validation"]["hypernet"]},
+                             {"test_errors_mm", split.test.empty() ? Json(nullptr) : errors["test"]["hypernet"]}}},
                {"created_by", created_by}};
   m.meta_json = meta.dump();
   return R;
@@ -298,18 +325,38 @@ void write_model_dir(const TrainResult& r, const std::filesystem::path& dir) {
   write_json_atomic(dir / "summary.json", r.summary);
 }
 
-std::vector<long long> held_out_rows(const Dataset& ds, const Json& summary) {
-  std::set<std::string> ids;
-  for (const auto& n : summary.at("split").at("holdout_identities")) ids.insert(n.get<std::string>());
-  std::vector<std::vector<double>> mats;
-  for (const auto& p : summary.at("split").at("holdout_materials")) mats.push_back(p.get<std::vector<double>>());
+std::vector<long long> split_rows(const Dataset& ds, const Json& summary, const std::string& part,
+                                  const std::string& summary_file) {
+  if (!summary.contains("split")) throw InputError(summary_file, "split", "missing (expected a softdeca train summary)");
+  const Json& split = summary.at("split");
+  const bool legacy = !split.contains("test_identities");  // before the test split: holdout_* = validation
+  if (legacy && part == "test")
+    throw InputError(summary_file, "split.test_identities",
+                     "missing: the model was trained before the test split (expected --rows validation or all)");
+  const auto names = [&](const std::string& key) {
+    std::set<std::string> ids;
+    for (const auto& n : split.at(key)) ids.insert(n.get<std::string>());
+    return ids;
+  };
+  const auto params = [&](const std::string& key) {
+    std::vector<std::vector<double>> mats;
+    for (const auto& p : split.at(key)) mats.push_back(p.get<std::vector<double>>());
+    return mats;
+  };
+  const std::set<std::string> test_ids = legacy ? std::set<std::string>{} : names("test_identities");
+  const std::set<std::string> val_ids = names(legacy ? "holdout_identities" : "validation_identities");
+  const std::vector<std::vector<double>> test_mats = legacy ? std::vector<std::vector<double>>{} : params("test_materials");
+  const std::vector<std::vector<double>> val_mats = params(legacy ? "holdout_materials" : "validation_materials");
   std::vector<long long> rows;
   for (long long r = 0; r < ds.rows(); ++r) {
-    const Eigen::VectorXd p = ds.materials.row(ds.material[r]).transpose();
-    const std::vector<double> pv(p.data(), p.data() + p.size());
-    const bool out = ids.count(ds.identities[ds.identity[r]].name) > 0 ||
-                     std::find(mats.begin(), mats.end(), pv) != mats.end();
-    if (out) rows.push_back(r);
+    const std::string& name = ds.identities[ds.identity[r]].name;
+    const std::vector<double> p(ds.materials.row(ds.material[r]).data(),
+                                ds.materials.row(ds.material[r]).data() + ds.materials.cols());
+    const auto has = [&](const std::vector<std::vector<double>>& m) { return std::find(m.begin(), m.end(), p) != m.end(); };
+    const std::string in = test_ids.count(name) || has(test_mats) ? "test"
+                           : val_ids.count(name) || has(val_mats) ? "validation"
+                                                                  : "train";
+    if (in == part) rows.push_back(r);
   }
   return rows;
 }

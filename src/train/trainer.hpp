@@ -13,16 +13,20 @@
 
 namespace softdeca::train {
 
-/// Which rows train and which are held out (validation and `softdeca eval`'s default rows).
+/// Which rows train, which validate (early stopping, the kept epoch, the baseline comparison)
+/// and which test (whole identities and materials that no choice of the run ever sees):
+///   test       = rows of the test identity or the test material
+///   validation = the other rows of the validation identity or the validation material
+///   train      = the rest
 struct Split {
-  std::vector<long long> train, held_out;
-  int holdout_identity = -1;  ///< index into Dataset::identities, -1: none
-  int holdout_material = -1;  ///< row of Dataset::materials, -1: none
-  std::string note;           ///< e.g. why no identity is held out
-  bool validation_is_training = false;  ///< nothing held out: validation on the training rows
+  std::vector<long long> train, validation, test;
+  int test_identity = -1, test_material = -1;              ///< -1: none
+  int validation_identity = -1, validation_material = -1;  ///< -1: none
+  std::string note;                     ///< e.g. why no identity is held out
+  bool validation_is_training = false;  ///< no validation row: early stopping on the training rows
 };
-/// Resolves the config's holdout choices against the data (InputError(config file, key, ...)
-/// for an index out of range or a split that leaves no training row).
+/// Resolves the config's split choices against the data (InputError(config file, key, ...) for
+/// an index out of range, a validation choice equal to the test one, or no training row left).
 Split make_split(const Dataset& ds, const TrainConfig& cfg);
 
 /// Everything one training run produces.
@@ -30,7 +34,7 @@ struct TrainResult {
   SdmModel model;
   Split split;
   TrainedNet hypernet, baseline;
-  NetData train_data, val_data;  ///< inputs and normalised targets (for tests)
+  NetData train_data, val_data, test_data;  ///< inputs and normalised targets (test: empty without test rows)
   Json summary;
 };
 
@@ -40,7 +44,12 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
 /// Writes model.sdm, training_curve.csv and summary.json (given extra fields) into `dir`.
 void write_model_dir(const TrainResult& r, const std::filesystem::path& dir);
 
-/// The held-out rows of `ds` for a model trained with `summary` (summary.json's "split").
-std::vector<long long> held_out_rows(const Dataset& ds, const Json& summary);
+/// The rows of `ds` in one part ("train", "validation" or "test") of the split of a model
+/// trained with `summary` (summary.json's "split": identities by name, materials by parameter
+/// row, classified as make_split does). InputError(summary_file, "split", ...) when the summary
+/// has no such part (a model trained before the test split has only "holdout_*": its
+/// validation rows).
+std::vector<long long> split_rows(const Dataset& ds, const Json& summary, const std::string& part,
+                                  const std::string& summary_file);
 
 }  // namespace softdeca::train

@@ -19,23 +19,24 @@ softdeca_add_cli_test(NAME eval_missing_model
 softdeca_add_cli_test(NAME eval_bad_rows_choice
   ARGS eval ${CMAKE_CURRENT_BINARY_DIR}/no-such-model.sdm ${CMAKE_CURRENT_BINARY_DIR}/no-such-results.h5
        --out ${_out}/eval_rows --rows some
-  EXIT 2 REGEX "--rows: 'some' \\(expected held-out or all\\)" LABELS unit)
+  EXIT 2 REGEX "--rows: 'some' \\(expected test, validation, train or all\\)" LABELS unit)
 
 # End to end on the tiny file that train_unit writes (fixture train_tiny): train, then eval on
-# the held-out rows; summaries checked; a file with no usable row exits 2.
+# the test rows (its default); summaries checked; a file with no usable row exits 2.
 set(_tiny ${CMAKE_CURRENT_BINARY_DIR}/tiny.h5)
 set_tests_properties(train_unit PROPERTIES FIXTURES_SETUP train_tiny)
 softdeca_add_cli_test(NAME train_cli_tiny
   ARGS train ${_tiny} --out ${_out}/model --config ${CMAKE_CURRENT_SOURCE_DIR}/configs/tiny.toml
   FRESH ${_out}/model LABELS unit
   SUMMARY ${_out}/model/summary.json
-  SUMMARY_CHECKS "ok=true" "dataset.usable_rows=54" "split.train_rows=24" "split.held_out_rows=30"
+  SUMMARY_CHECKS "ok=true" "dataset.usable_rows=96" "split.train_rows=24" "split.validation_rows=30"
+                 "split.test_rows=42"
                  "sizes.D_id=1" "sizes.D_mat=8" "training.hypernet_epochs=300")
 softdeca_add_cli_test(NAME eval_cli_tiny
   ARGS eval ${_out}/model ${_tiny} --out ${_out}/eval
   FRESH ${_out}/eval LABELS unit
   SUMMARY ${_out}/eval/summary.json
-  SUMMARY_CHECKS "ok=true" "rows=30" "model.count=1440")
+  SUMMARY_CHECKS "ok=true" "rows_choice=test" "rows=42" "model.count=2016")
 softdeca_add_cli_test(NAME train_cli_no_usable_row
   ARGS train ${CMAKE_CURRENT_BINARY_DIR}/tiny_pending.h5 --out ${_out}/pending
   EXIT 2 REGEX "/samples/status: no usable row \\(expected rows with status 1 and stats valid 1\\)" LABELS unit)

@@ -1,5 +1,5 @@
 // softdeca train on a tiny synthetic results file written through the sweep's results writer
-// (create_results + RowWriter): 3 identities x 6 expressions x 3 materials, V = 48. The
+// (create_results + RowWriter): 4 identities x 6 expressions x 4 materials, V = 48. The
 // "FEM" positions are linear(w) plus a smooth nonlinear correction that depends on the
 // weights, the identity and the fat stiffness, so the networks have something to learn.
 #include <gtest/gtest.h>
@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -34,7 +35,7 @@ const char* kSpec = R"(name = "train-tiny"
 effects = ["elasticity"]
 [identities]
 template = true
-procedural = { count = 2, seed = 7 }
+procedural = { count = 3, seed = 7 }
 [[expressions]]
 kind = "neutral"
 [[expressions]]
@@ -45,7 +46,7 @@ active = 6
 max_weight = 0.9
 [materials]
 sampling = "sobol"
-count = 3
+count = 4
 seed = 5
 [materials.fat]
 model = "neo-hookean"
@@ -108,7 +109,7 @@ void write_tiny_results(const std::string& path, bool done, bool rigs = true) {
   h5::Handle file = h5::open_file(path, true);
   if (rigs) {
     sweep::IdentityWriter ids(file);
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < 4; ++i) {
       const train::IdentityData d = synthetic_rig(i);
       sweep::IdentityRig rig;
       rig.neutral = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>(d.neutral.data(), kV, 3).cast<double>();
@@ -172,10 +173,10 @@ train::Dataset* TrainTiny::ds = nullptr;
 }  // namespace
 
 TEST_F(TrainTiny, ReadsTheRowsAndTheRigs) {
-  EXPECT_EQ(ds->rows(), 3 * 6 * 3);
-  ASSERT_EQ(ds->identities.size(), 3u);
-  EXPECT_EQ(ds->materials.rows(), 3);
-  for (int i = 0; i < 3; ++i) {
+  EXPECT_EQ(ds->rows(), 4 * 6 * 4);
+  ASSERT_EQ(ds->identities.size(), 4u);
+  EXPECT_EQ(ds->materials.rows(), 4);
+  for (int i = 0; i < 4; ++i) {
     EXPECT_EQ(ds->identities[i].source, "/identities");
     EXPECT_EQ(ds->identities[i].neutral, synthetic_rig(i).neutral);
     EXPECT_EQ(ds->identities[i].deltas, synthetic_rig(i).deltas);
@@ -187,8 +188,8 @@ TEST(TrainInput, RigsWithoutIdentitiesComeFromTheLinearRows) {
   write_tiny_results(path, true, false);
   const train::Dataset ds = train::load_results({path});
   fs::remove(path);
-  ASSERT_EQ(ds.identities.size(), 3u);
-  for (int i = 0; i < 3; ++i) {
+  ASSERT_EQ(ds.identities.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
     EXPECT_NE(ds.identities[i].source, "/identities");
     // The neutral is the zero-weight row's linear skin; the deltas reproduce every linear row.
     EXPECT_LT((ds.identities[i].neutral - synthetic_rig(i).neutral).cwiseAbs().maxCoeff(), 1e-4);
@@ -200,15 +201,65 @@ TEST(TrainInput, RigsWithoutIdentitiesComeFromTheLinearRows) {
   }
 }
 
-TEST_F(TrainTiny, SplitHoldsOutTheLastIdentityAndMaterial) {
+// Test: the last identity and material; validation: the last of the others; train: the rest.
+// "random" is the same for one seed; an index equal to the test choice or beyond the data is an error.
+TEST_F(TrainTiny, SplitHoldsOutTestAndValidationIdentitiesAndMaterials) {
   const train::Split s = train::make_split(*ds, tiny_config(1, 1));
-  EXPECT_EQ(s.holdout_identity, 2);
-  EXPECT_EQ(s.holdout_material, 2);
+  EXPECT_EQ(s.test_identity, 3);
+  EXPECT_EQ(s.test_material, 3);
+  EXPECT_EQ(s.validation_identity, 2);
+  EXPECT_EQ(s.validation_material, 2);
   EXPECT_EQ(s.train.size(), 2u * 6 * 2);
-  EXPECT_EQ(s.held_out.size(), 54u - 24u);
+  EXPECT_EQ(s.validation.size(), 3u * 6 * 3 - 24u);
+  EXPECT_EQ(s.test.size(), 96u - 54u);
+  for (long long r : s.train) {
+    EXPECT_LT(ds->identity[r], 2);
+    EXPECT_LT(ds->material[r], 2);
+  }
+  for (long long r : s.validation) {
+    EXPECT_NE(ds->identity[r], 3);
+    EXPECT_NE(ds->material[r], 3);
+  }
+  for (long long r : s.test) EXPECT_TRUE(ds->identity[r] == 3 || ds->material[r] == 3);
+
   train::TrainConfig cfg = tiny_config(1, 1);
-  cfg.holdout_identity = "7";
+  cfg.test_identity = cfg.test_material = cfg.validation_identity = cfg.validation_material = "random";
+  cfg.split_seed = 9;
+  const train::Split a = train::make_split(*ds, cfg), b = train::make_split(*ds, cfg);
+  EXPECT_EQ(a.train, b.train);
+  EXPECT_EQ(a.test, b.test);
+  EXPECT_GE(a.test_identity, 0);
+  EXPECT_NE(a.validation_identity, a.test_identity);
+  EXPECT_NE(a.validation_material, a.test_material);
+  std::set<int> test_ids;
+  for (unsigned long long seed = 0; seed < 16; ++seed) {
+    cfg.split_seed = seed;
+    test_ids.insert(train::make_split(*ds, cfg).test_identity);
+  }
+  EXPECT_GT(test_ids.size(), 1u);
+
+  cfg = tiny_config(1, 1);
+  cfg.validation_identity = "3";
+  EXPECT_THROW(train::make_split(*ds, cfg), InputError);  // the test identity
+  cfg.validation_identity = "7";
   EXPECT_THROW(train::make_split(*ds, cfg), InputError);
+}
+
+// summary.json's split gives back the same rows (what softdeca eval selects by default: test).
+TEST_F(TrainTiny, SummarySplitGivesBackTheRows) {
+  const train::TrainResult r = train::train_model(*ds, tiny_config(2, 1), "test");
+  EXPECT_EQ(train::split_rows(*ds, r.summary, "test", "summary.json"), r.split.test);
+  EXPECT_EQ(train::split_rows(*ds, r.summary, "validation", "summary.json"), r.split.validation);
+  EXPECT_EQ(train::split_rows(*ds, r.summary, "train", "summary.json"), r.split.train);
+  for (const char* part : {"validation", "test"})
+    for (const char* net : {"hypernet", "baseline", "linear", "pca_projection"})
+      EXPECT_GT(r.summary["errors_mm"][part][net]["mean_mm"].get<double>(), 0.0) << part << " " << net;
+  EXPECT_EQ(r.summary["split"]["test_rows"].get<std::size_t>(), r.split.test.size());
+  Json legacy = r.summary;  // a model of before the test split: holdout_* were its validation rows
+  legacy["split"] = {{"holdout_identities", r.summary["split"]["validation_identities"]},
+                     {"holdout_materials", r.summary["split"]["validation_materials"]}};
+  EXPECT_THROW(train::split_rows(*ds, legacy, "test", "summary.json"), InputError);
+  EXPECT_FALSE(train::split_rows(*ds, legacy, "validation", "summary.json").empty());
 }
 
 TEST_F(TrainTiny, TrainingLossFalls) {
@@ -315,12 +366,12 @@ TEST_F(TrainTiny, SparseBasisLibraryEqualsTorchPrediction) {
 
   const std::string file = (dir / "sparse.sdm").string();
   train::write_sdm(file, r.model);
-  const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.val_data.z, r.val_data.w);
+  const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.test_data.z, r.test_data.w);
   for (auto kernel : {infer::CorrectionKernel::sparse, infer::CorrectionKernel::support}) {
     infer::Context ctx(infer::Model::load(file, kernel));
     double worst = 0;
-    for (std::size_t k = 0; k < r.split.held_out.size(); ++k) {
-      const long long row = r.split.held_out[k];
+    for (std::size_t k = 0; k < r.split.test.size(); ++k) {
+      const long long row = r.split.test[k];
       const auto& id = ds->identities[ds->identity[row]];
       ctx.set_identity(id.neutral, id.deltas);
       const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
@@ -373,8 +424,8 @@ TEST_F(TrainTiny, LibraryOutputEqualsTorchPrediction) {
   train::write_sdm(file, r.model);
   const auto model = train::load_model(file);
   infer::Context ctx(model);
-  const auto& rows = r.split.held_out;
-  const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.val_data.z, r.val_data.w);
+  const auto& rows = r.split.test;
+  const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.test_data.z, r.test_data.w);
   const Eigen::MatrixXd U = r.model.corr_basis.cast<double>().transpose();
   const int n3 = 3 * kV;
   double worst_correction = 0, worst_positions = 0;
@@ -416,7 +467,7 @@ TEST(TrainInput, WritesTheCliFiles) {
   fs::create_directories(dir);
   write_tiny_results((dir / "tiny.h5").string(), true);
   write_tiny_results((dir / "tiny_pending.h5").string(), false);
-  EXPECT_EQ(train::load_results({(dir / "tiny.h5").string()}).rows(), 54);
+  EXPECT_EQ(train::load_results({(dir / "tiny.h5").string()}).rows(), 96);
 }
 
 TEST(TrainInput, NoUsableRowIsAnInputError) {
@@ -433,11 +484,11 @@ TEST(TrainInput, ConfigKeysAreChecked) {
     std::ofstream(p) << text;
     return p.string();
   };
-  EXPECT_EQ(train::read_train_config(with("[train]\nepochs = 7\n[split]\nholdout_material = \"none\"\n")).net.epochs, 7);
+  EXPECT_EQ(train::read_train_config(with("[train]\nepochs = 7\n[split]\ntest_material = \"none\"\nvalidation_identity = \"random\"\n")).net.epochs, 7);
   EXPECT_THROW(train::read_train_config(with("[train]\nepoch = 7\n")), InputError);
   EXPECT_THROW(train::read_train_config(with("[train]\nepochs = 0\n")), InputError);
   EXPECT_THROW(train::read_train_config(with("[pca]\ncorrection_variance = 1.5\n")), InputError);
   EXPECT_THROW(train::read_train_config(with("[hypernet]\nactivation = \"gelu\"\n")), InputError);
-  EXPECT_THROW(train::read_train_config(with("[split]\nholdout_identity = \"first\"\n")), InputError);
+  EXPECT_THROW(train::read_train_config(with("[split]\ntest_identity = \"first\"\n")), InputError);
   fs::remove(p);
 }
