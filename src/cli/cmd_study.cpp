@@ -38,6 +38,7 @@
 #include "fem/template_cache.hpp"
 #include "fem/time_integration.hpp"
 #include "fem/time_step_study.hpp"
+#include "lhm/live_link.hpp"
 #include "lhm/model_folder.hpp"
 #include "lhm/pipeline.hpp"
 #include "softdeca/infer/rig.hpp"
@@ -171,11 +172,13 @@ struct AccuracyArgs {
   double reference_tolerance = 1e-9;
   std::vector<std::string> models;
   bool quick = false;
+  bool mouth_cut = false;  // lhm::ModelOptions::mouth_cut, every FEM setting
   // Time steps for sequences (fem/time_step_study.hpp); sequence = "off" skips them.
   std::string sequence = "3:1", sequence_target = "mouthSmileLeft=1", sequence_schemes = "euler,bdf2,newmark";
-  std::string sequence_substeps = "1,2,4", sequence_reference = "bdf2:16";
-  int sequence_frames = 12;
+  std::string sequence_substeps = "1,2,4", sequence_reference = "bdf2:16", sequence_take;
+  int sequence_frames = 12, sequence_take_start = 0;
   double sequence_interval = 0.01, sequence_damping = 40.0, sequence_ramp = 0.03;
+  double sequence_take_fps = 0.0, sequence_stiffness_damping = 0.0;
 };
 AccuracyArgs& accuracy_args() {
   static AccuracyArgs a;
@@ -299,6 +302,28 @@ std::string parse_scheme(const std::string& text, const std::string& option) {
   return text;
 }
 
+/// The take of --sequence-take into `d`: the frames from --sequence-take-start that the study's
+/// duration needs (plus one to interpolate to), at --sequence-take-fps or the take's measured rate.
+void read_sequence_take(const AccuracyArgs& a, fem::TimeStepDesign& d) {
+  if (!(a.sequence_take_fps >= 0.0 && a.sequence_take_fps <= 1000.0))
+    throw InputError("", "--sequence-take-fps", "got " + fem::format_number(a.sequence_take_fps) + ", expected [0, 1000] (0: measured)");
+  if (a.sequence_take_start < 0)
+    throw InputError("", "--sequence-take-start", "got " + std::to_string(a.sequence_take_start) + ", expected >= 0");
+  lhm::LiveLinkOptions o;
+  o.start = a.sequence_take_start;
+  lhm::LiveLinkTake take = lhm::read_live_link_take(a.sequence_take, o);  // InputError naming the file
+  d.take_fps = a.sequence_take_fps > 0.0 ? a.sequence_take_fps : take.rows_per_second;
+  if (!(d.take_fps > 0.0))
+    throw InputError(a.sequence_take, "--sequence-take-fps", "the take is too short to measure its frame rate: give it");
+  const auto needed = static_cast<std::size_t>(std::ceil(d.frames * d.frame_interval * d.take_fps)) + 1;
+  if (take.weights.size() > needed) take.weights.resize(needed);
+  d.take = std::move(take.weights);
+  d.take_name = std::filesystem::path(a.sequence_take).filename().string() + " from row " + std::to_string(a.sequence_take_start);
+  if (d.take.size() < needed)
+    log::info("study accuracy: %s has %zu of the %zu frames the sequence spans; its last frame is held", d.take_name.c_str(),
+              d.take.size(), needed);
+}
+
 /// The time-step design from the --sequence* options (nullopt: --sequence off); InputError (exit
 /// 2) for any value out of range.
 std::optional<fem::TimeStepDesign> time_step_design(const AccuracyArgs& a) {
@@ -319,6 +344,11 @@ std::optional<fem::TimeStepDesign> time_step_design(const AccuracyArgs& a) {
   if (!(a.sequence_ramp >= 0.0 && a.sequence_ramp <= 10.0))
     throw InputError("", "--sequence-ramp", "got " + fem::format_number(a.sequence_ramp) + ", expected [0, 10] s (0: a step)");
   d.ramp = a.sequence_ramp;
+  if (!(a.sequence_stiffness_damping >= 0.0 && a.sequence_stiffness_damping <= 10.0))
+    throw InputError("", "--sequence-stiffness-damping",
+                     "got " + fem::format_number(a.sequence_stiffness_damping) + ", expected [0, 10] s");
+  d.stiffness_damping = a.sequence_stiffness_damping;
+  if (!a.sequence_take.empty()) read_sequence_take(a, d);
   d.schemes.clear();
   for (const std::string& s : split_list(a.sequence_schemes)) d.schemes.push_back(parse_scheme(s, "--sequence-schemes"));
   const auto colon = a.sequence_reference.find(':');
@@ -570,8 +600,10 @@ int run_accuracy(CLI::App* sub) {
   summary["convergence"] = conv;
   std::string time_step_md, time_step_title;
   if (time_steps) {
-    time_step_title = "Time steps for sequences: " + time_steps->target + " over " +
-                      fem::format_number(1e3 * time_steps->ramp) + " ms at L" +
+    const std::string change = time_steps->take.empty() ? time_steps->target + " over " +
+                                                              fem::format_number(1e3 * time_steps->ramp) + " ms"
+                                                        : "the take " + time_steps->take_name;
+    time_step_title = "Time steps for sequences: " + change + " at L" +
                       std::to_string(time_steps->level) + "-K" + std::to_string(time_steps->layers) + " against " +
                       time_steps->reference_scheme + " with " + std::to_string(time_steps->reference_substeps) +
                       " substeps, " + std::to_string(size) + " rank(s)";
@@ -650,6 +682,15 @@ const std::vector<Study>& studies() {
          s->add_option("--sequence-damping", a.sequence_damping, "mass-proportional damping (1/s), [0, 1e4]")
              ->capture_default_str();
          s->add_option("--sequence-ramp", a.sequence_ramp, "seconds from neutral to the target, linear, [0, 10] (0: a step)")
+             ->capture_default_str();
+         s->add_option("--sequence-take", a.sequence_take,
+                       "a Live Link Face CSV whose frames drive the sequence instead of --sequence-target/--sequence-ramp");
+         s->add_option("--sequence-take-start", a.sequence_take_start, "first data row of --sequence-take used (t = 0)")
+             ->capture_default_str();
+         s->add_option("--sequence-take-fps", a.sequence_take_fps, "frames per second of --sequence-take (0: measured from its timecodes)")
+             ->capture_default_str();
+         s->add_option("--sequence-stiffness-damping", a.sequence_stiffness_damping,
+                       "stiffness-proportional damping beta (s), [0, 10], every run")
              ->capture_default_str();
          s->add_option("--sequence-schemes", a.sequence_schemes, "comma-separated time schemes")->capture_default_str();
          s->add_option("--sequence-substeps", a.sequence_substeps, "comma-separated time steps per output frame")

@@ -21,6 +21,8 @@ void check_design(const TimeStepDesign& d) {
   if (!(d.frame_interval > 0.0) || !std::isfinite(d.frame_interval)) fail("frame interval must be > 0 s");
   if (d.frames < 1) fail("at least one output frame");
   if (!(d.damping >= 0.0) || !std::isfinite(d.damping)) fail("damping must be >= 0");
+  if (!(d.stiffness_damping >= 0.0) || !std::isfinite(d.stiffness_damping)) fail("stiffness damping must be >= 0");
+  if (!d.take.empty() && !(d.take_fps > 0.0 && std::isfinite(d.take_fps))) fail("a take needs a frame rate > 0");
   if (!(d.ramp >= 0.0) || !std::isfinite(d.ramp)) fail("ramp must be >= 0 s");
   if (d.reference_substeps < 1) fail("reference substeps must be >= 1");
   for (int k : d.substeps)
@@ -29,15 +31,18 @@ void check_design(const TimeStepDesign& d) {
   time_scheme_from_name(d.reference_scheme);
 }
 
-/// w(t) = min(1, t / ramp) w_target (ramp 0: w_target for t > 0).
-std::array<double, 52> weights_at(const TimeStepDesign& d, double t) {
-  const double a = d.ramp > 0.0 ? std::min(1.0, t / d.ramp) : 1.0;
+/// The take's frames linear in time at t (the last frame held after the take's end).
+std::array<double, 52> take_weights_at(const TimeStepDesign& d, double t) {
+  const double f = std::max(0.0, t * d.take_fps);
+  const std::size_t i = std::min(static_cast<std::size_t>(f), d.take.size() - 1);
+  if (i + 1 >= d.take.size()) return d.take.back();
+  const double s = f - static_cast<double>(i);
   std::array<double, 52> w{};
-  for (int i = 0; i < 52; ++i) w[i] = a * d.target_weights[i];
+  for (int k = 0; k < 52; ++k) w[k] = (1.0 - s) * d.take[i][k] + s * d.take[i + 1][k];
   return w;
 }
 
-/// The response of one (scheme, K): a static neutral, then J frames of K steps each, step n at
+/// The response of one (scheme, K): the static equilibrium of w(0), then J frames of K steps each, step n at
 /// t = n h with the weights w(t), every step started from the last valid state (its nodes).
 TimeStepRun integrate(const lhm::HeadModel& head, const TimeStepDesign& d, const std::string& scheme, int substeps,
                       MPI_Comm comm, const std::function<void(const TimeStepRun&, int)>& frame_done) {
@@ -51,12 +56,14 @@ TimeStepRun integrate(const lhm::HeadModel& head, const TimeStepDesign& d, const
   HeadMaterials materials;
   materials.inertia.scheme = scheme;
   materials.inertia.damping = d.damping;
+  materials.inertia.stiffness_damping = d.stiffness_damping;
   materials.inertia.time_step = run.time_step;
   SolveControls controls;
   controls.start = SolveStart::kPrevious;
   solver.restart_sequence();
-  const SampleResult rest = solver.solve(materials, std::array<double, 52>{}, controls);  // t = 0: static neutral
-  if (!rest.stats.valid) throw std::runtime_error("time-step study: the static neutral is not valid (" + rest.stats.snes_reason + ")");
+  const SampleResult start = solver.solve(materials, time_step_weights(d, 0.0), controls);  // t = 0: static
+  if (!start.stats.valid)
+    throw std::runtime_error("time-step study: the static state at t = 0 is not valid (" + start.stats.snes_reason + ")");
   std::optional<RowMatX3d> last = solver.node_positions();
   for (int j = 1; j <= d.frames; ++j) {
     MPI_Barrier(comm);
@@ -64,7 +71,7 @@ TimeStepRun integrate(const lhm::HeadModel& head, const TimeStepDesign& d, const
     SampleResult r;
     for (int k = 1; k <= substeps; ++k) {
       const double t_step = ((j - 1) * substeps + k) * run.time_step;
-      r = solver.solve(materials, weights_at(d, t_step), controls, last ? &*last : nullptr);
+      r = solver.solve(materials, time_step_weights(d, t_step), controls, last ? &*last : nullptr);
       run.newton_iterations += r.stats.newton_iterations;
       ++run.steps;
       if (r.stats.valid) last = solver.node_positions();
@@ -89,7 +96,7 @@ TimeStepRun quasi_static(const lhm::HeadModel& head, const TimeStepDesign& d, MP
   for (int j = 1; j <= d.frames; ++j) {
     MPI_Barrier(comm);
     Timer t;
-    SampleResult r = solver.solve(HeadMaterials{}, weights_at(d, j * d.frame_interval));
+    SampleResult r = solver.solve(HeadMaterials{}, time_step_weights(d, j * d.frame_interval));
     run.seconds.push_back(t.seconds());
     run.newton_iterations += r.stats.newton_iterations;
     ++run.steps;
@@ -103,15 +110,26 @@ TimeStepRun quasi_static(const lhm::HeadModel& head, const TimeStepDesign& d, MP
 
 }  // namespace
 
+std::array<double, 52> time_step_weights(const TimeStepDesign& d, double t) {
+  if (!d.take.empty()) return take_weights_at(d, t);
+  // min(1, t / ramp) w_target (ramp 0: w_target for t > 0)
+  const double a = t <= 0.0 ? 0.0 : d.ramp > 0.0 ? std::min(1.0, t / d.ramp) : 1.0;
+  std::array<double, 52> w{};
+  for (int i = 0; i < 52; ++i) w[i] = a * d.target_weights[i];
+  return w;
+}
+
 Json TimeStepDesign::to_json() const {
+  Json change = take.empty() ? Json{{"target", target}, {"ramp_s", ramp}}
+                             : Json{{"take", take_name}, {"take_frames", take.size()}, {"take_fps", take_fps}};
   return {{"level", level},
           {"layers", layers},
-          {"target", target},
+          {"change", change},
           {"frame_interval_s", frame_interval},
           {"frames", frames},
           {"duration_s", frames * frame_interval},
           {"damping_per_s", damping},
-          {"ramp_s", ramp},
+          {"stiffness_damping_s", stiffness_damping},
           {"schemes", schemes},
           {"substeps", substeps},
           {"reference", {{"scheme", reference_scheme},
@@ -183,10 +201,17 @@ TimeStepTables time_step_tables(const std::vector<TimeStepRow>& rows, const Time
   t.csv = "label,scheme,substeps,time_step_ms,ms_per_frame,newton_per_step,face_mean_mm,face_p95_mm,face_max_mm,"
           "observed_order,valid_frames,frames,invalid_steps,reference\n";
   const std::string h_ref = format_value("%.4g", 1e3 * design.frame_interval / design.reference_substeps);
-  const std::string change = design.ramp > 0.0 ? "reached linearly at t = " + format_value("%.4g", 1e3 * design.ramp) + " ms"
-                                               : std::string("held from t = 0+ (a step)");
-  t.markdown = "## Time steps for sequences (effect inertia)\n\nStatic neutral at t = 0, `" + design.target + "` " + change +
-               ", damping " + format_value("%.4g", design.damping) + "/s, L" + std::to_string(design.level) + "-K" +
+  const std::string keyed = design.ramp > 0.0 ? "reached linearly at t = " + format_value("%.4g", 1e3 * design.ramp) + " ms"
+                                              : std::string("held from t = 0+ (a step)");
+  const std::string change =
+      design.take.empty() ? "Static neutral at t = 0, `" + design.target + "` " + keyed
+                          : "The Live Link Face take " + design.take_name + " (" + std::to_string(design.take.size()) + " frames at " +
+                                format_value("%.4g", design.take_fps) + " fps, linear between frames), static at its first frame at t = 0";
+  const std::string beta = design.stiffness_damping > 0.0
+                               ? " and " + format_value("%.4g", 1e3 * design.stiffness_damping) + " ms stiffness-proportional"
+                               : std::string();
+  t.markdown = "## Time steps for sequences (effect inertia)\n\n" + change + ", damping " +
+               format_value("%.4g", design.damping) + "/s" + beta + ", L" + std::to_string(design.level) + "-K" +
                std::to_string(design.layers) + " (" + std::to_string(tets) + " tets, " + std::to_string(ranks) +
                " rank(s)); skins compared at " + std::to_string(design.frames) + " output frames every " +
                format_value("%.4g", 1e3 * design.frame_interval) + " ms against " + design.reference_scheme + " at h = " + h_ref +

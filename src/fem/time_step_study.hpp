@@ -1,9 +1,11 @@
 #pragma once
 // Time steps for sequences (effect "inertia"), the sequence part of `softdeca study accuracy`
-// (docs/accuracy-cost.md): the response to an expression change, from the static neutral at t = 0
-// to an expression reached at t = ramp (weights w(t) = min(1, t / ramp) w_target; ramp 0: a step,
-// held from t = 0+), integrated by each scheme at each time step, compared on the skin against the
-// same head integrated by a reference scheme at a much smaller step.
+// (docs/accuracy-cost.md): the response to an expression change, from the static equilibrium of
+// w(0) at t = 0, integrated by each scheme at each time step, compared on the skin against the
+// same head integrated by a reference scheme at a much smaller step. The weights w(t) are
+//   a keyed change:       w(t) = min(1, t / ramp) w_target    (ramp 0: a step, held from t = 0+)
+//   a Live Link Face take: w(t) = (1 - s) w_i + s w_(i+1),  i + s = t fps  (frames linear in time,
+//                          the last frame held)
 //
 //   output times  t_j = j dt_out, j = 1..J; a run with K substeps takes h = dt_out / K
 //   error of run r at t_j, skin vertex v:   e_jv = |x^r_v(t_j) - x^ref_v(t_j)|   (mm)
@@ -34,13 +36,22 @@ struct TimeStepDesign {
   double ramp = 0.03;                        ///< s from neutral to the target, linear (0: a step)
   double frame_interval = 0.01;              ///< dt_out (s)
   int frames = 12;                           ///< J output frames (duration J dt_out)
+  /// A Live Link Face take instead of the keyed change (empty: the keyed change): its frames
+  /// from the first one used, at `take_fps` frames per second.
+  std::vector<std::array<double, 52>> take;
+  double take_fps = 0.0;
+  std::string take_name;                     ///< "FILE from row R" (reports)
   double damping = 40.0;                     ///< mass-proportional damping alpha (1/s), every run
+  double stiffness_damping = 0.0;            ///< stiffness-proportional damping beta (s), every run
   std::vector<std::string> schemes{"euler", "bdf2", "newmark"};  ///< time_scheme_names()
   std::vector<int> substeps{1, 2, 4};        ///< K: h = dt_out / K
   std::string reference_scheme = "bdf2";
   int reference_substeps = 16;
   Json to_json() const;
 };
+
+/// w(t) of the design (header): the keyed change or the take's frames linear in time.
+std::array<double, 52> time_step_weights(const TimeStepDesign& design, double t);
 
 /// One integration of the step response (or the quasi-static equilibrium).
 struct TimeStepRun {

@@ -48,3 +48,9 @@ set_tests_properties(cli_study_accuracy_quick PROPERTIES FIXTURES_SETUP study_ac
 add_test(NAME study_accuracy_quick_check
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_accuracy_study.py ${_acc}/quick)
 set_tests_properties(study_accuracy_quick_check PROPERTIES LABELS "cli;pipeline" FIXTURES_REQUIRED study_accuracy_quick)
+softdeca_add_cli_test(NAME cli_study_accuracy_bad_sequence_take
+  ARGS study accuracy --out ${_acc}/bad --sequence-take ${_acc}/no-such-take.csv
+  EXIT 2 REGEX "no-such-take.csv")
+softdeca_add_cli_test(NAME cli_study_accuracy_bad_sequence_stiffness_damping
+  ARGS study accuracy --out ${_acc}/bad --sequence-stiffness-damping 20
+  EXIT 2 REGEX "--sequence-stiffness-damping: got 20, expected \\[0, 10\\] s")

@@ -11,6 +11,7 @@
 #include "core/h5.hpp"
 #include "core/xdmf.hpp"
 #include "fem/sequence.hpp"
+#include "fem/time_step_study.hpp"
 #include "lhm/gltf.hpp"
 #include "lhm/live_link.hpp"
 #include "lhm/pipeline.hpp"
@@ -220,4 +221,37 @@ TEST(SequenceOutput, XdmfSeriesAndAnimationGlb) {
   ASSERT_EQ(rig.targets.deltas.size(), 3u);
   EXPECT_NEAR(rig.targets.deltas[2](3, 2), 2.0, 1e-4);
   EXPECT_EQ(rig.targets.names[1], "frame_000001");
+}
+
+// The weights of the time-step study (fem/time_step_study.hpp): the keyed change ramps from 0 at
+// t = 0 to the target at t = ramp and holds it (ramp 0: a step from t = 0+); a take's frames are
+// linear in time at its rate, the last frame held after the take's end.
+TEST(TimeStepWeights, KeyedRampAndStep) {
+  fem::TimeStepDesign d;
+  d.target_weights[3] = 0.8;
+  d.ramp = 0.04;
+  EXPECT_EQ(fem::time_step_weights(d, 0.0)[3], 0.0);
+  EXPECT_NEAR(fem::time_step_weights(d, 0.01)[3], 0.2, 1e-15);
+  EXPECT_NEAR(fem::time_step_weights(d, 0.04)[3], 0.8, 1e-15);
+  EXPECT_NEAR(fem::time_step_weights(d, 1.0)[3], 0.8, 1e-15);
+  EXPECT_EQ(fem::time_step_weights(d, 1.0)[4], 0.0);
+  d.ramp = 0.0;
+  EXPECT_EQ(fem::time_step_weights(d, 0.0)[3], 0.0);
+  EXPECT_EQ(fem::time_step_weights(d, 1e-6)[3], 0.8);
+}
+
+TEST(TimeStepWeights, TakeLinearBetweenFramesLastHeld) {
+  fem::TimeStepDesign d;
+  d.take.resize(3);
+  d.take[0][17] = 0.0;
+  d.take[1][17] = 0.6;
+  d.take[2][17] = 0.2;
+  d.take_fps = 50.0;                       // frames at t = 0, 20, 40 ms
+  d.target_weights[17] = 1.0;              // ignored with a take
+  EXPECT_EQ(fem::time_step_weights(d, 0.0)[17], 0.0);
+  EXPECT_NEAR(fem::time_step_weights(d, 0.01)[17], 0.3, 1e-12);
+  EXPECT_NEAR(fem::time_step_weights(d, 0.02)[17], 0.6, 1e-12);
+  EXPECT_NEAR(fem::time_step_weights(d, 0.03)[17], 0.4, 1e-12);
+  EXPECT_NEAR(fem::time_step_weights(d, 0.04)[17], 0.2, 1e-12);
+  EXPECT_NEAR(fem::time_step_weights(d, 0.5)[17], 0.2, 1e-12);
 }
