@@ -8,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/SparseCore>
+
 #include "core/timer.hpp"
 
 namespace softdeca::fem {
@@ -114,6 +116,8 @@ Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), 
       for (int a = 0; a < 4; ++a) needed[m.T(t, a)] = 1;
     }
   for (int p = owned_begin_; p < owned_end_; ++p) needed[petsc_to_node_[p]] = 1;
+  if (model.node_term && rank_ == 0)  // rank 0 evaluates the node-set term: it needs all its nodes
+    for (int n : model.node_term->nodes()) needed.at(n) = 1;
   node_to_local_.assign(nV, -1);
   for (int n = 0; n < nV; ++n)
     if (needed[n]) node_to_local_[n] = static_cast<int>(local_nodes_.size()), local_nodes_.push_back(n);
@@ -144,6 +148,8 @@ Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), 
       if (pa < owned_begin_ || pa >= owned_end_) continue;
       for (int b = 0; b < 4; ++b) adj[pa - owned_begin_].push_back(node_to_petsc_[m.T(t, b)]);
     }
+  for (const auto& [pa, pb] : node_term_block_pairs())
+    if (pa >= owned_begin_ && pa < owned_end_) adj[pa - owned_begin_].push_back(pb);
   std::vector<PetscInt> dnnz(nown), onnz(nown);
   for (int i = 0; i < nown; ++i) {
     auto& a = adj[i];
@@ -292,7 +298,7 @@ bool Assembler::energy(Vec u, double* E) {
   double local = 0.0;
   ElementEval ev;
   const bool damped = has_damping_term();
-  const std::string error = run_elements([&] {
+  const std::string element_error = run_elements([&] {
     for (int lt = 0; lt < num_local_tets(); ++lt) {
       const int t = my_tets_[lt];
       const Mat34 x = element_positions(lt);
@@ -310,6 +316,9 @@ bool Assembler::energy(Vec u, double* E) {
     }
   }
   local += inertia_energy();
+  std::string term_error;
+  if (!add_node_term(&local, nullptr, nullptr, &term_error)) local = std::numeric_limits<double>::infinity();
+  const std::string error = element_error.empty() ? term_error : element_error;
   // One reduction for the energy and the number of ranks that caught an exception.
   const double mine[2] = {local, error.empty() ? 0.0 : 1.0};
   double all[2] = {0.0, 0.0};
@@ -328,7 +337,7 @@ bool Assembler::gradient(Vec u, Vec g) {
   ElementEval ev;
   PetscInt idx[4];
   const bool damped = has_damping_term();
-  const std::string error = run_elements([&] {
+  std::string error = run_elements([&] {
     for (int lt = 0; lt < num_local_tets(); ++lt) {
       const int t = my_tets_[lt];
       const Mat34 x = element_positions(lt);
@@ -344,6 +353,9 @@ bool Assembler::gradient(Vec u, Vec g) {
       SOFTDECA_PETSC(VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES));
     }
   });
+  std::string term_error;
+  if (!add_node_term(nullptr, g, nullptr, &term_error)) ok = 0;
+  if (error.empty() && !term_error.empty()) error = term_error;
   SOFTDECA_PETSC(VecAssemblyBegin(g));
   SOFTDECA_PETSC(VecAssemblyEnd(g));
   PetscScalar* a = nullptr;
@@ -444,6 +456,14 @@ void Assembler::assemble_pattern() {
   const Mat12 zero = Mat12::Zero();
   for (int lt = 0; lt < num_local_tets(); ++lt) insert_element(H_, lt, zero);
   for (int i = 3 * owned_begin_; i < 3 * owned_end_; ++i) SOFTDECA_PETSC(MatSetValue(H_, i, i, 0.0, ADD_VALUES));
+  // The node-set term's blocks (rank 0 inserts them all, as it does their values later).
+  if (rank_ == 0) {
+    const double zero_block[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (const auto& [pa, pb] : node_term_block_pairs()) {
+      const PetscInt r = pa, c = pb;
+      SOFTDECA_PETSC(MatSetValuesBlocked(H_, 1, &r, 1, &c, zero_block, ADD_VALUES));
+    }
+  }
   SOFTDECA_PETSC(MatAssemblyBegin(H_, MAT_FINAL_ASSEMBLY));
   SOFTDECA_PETSC(MatAssemblyEnd(H_, MAT_FINAL_ASSEMBLY));
   csr_ready_ = setup_csr_offsets();
@@ -504,10 +524,98 @@ bool Assembler::hessian(Vec u, Mat H) {
         else if (has_inertia_term())
           SOFTDECA_PETSC(MatSetValue(H, 3 * p + k, 3 * p + k, model_.inertia_weight[petsc_to_node_[p]], ADD_VALUES));
   }
+  std::string term_error;
+  if (!add_node_term(nullptr, nullptr, H, &term_error)) ok = 0;
+  if (error.empty() && !term_error.empty()) error = term_error;
   SOFTDECA_PETSC(MatAssemblyBegin(H, MAT_FINAL_ASSEMBLY));
   SOFTDECA_PETSC(MatAssemblyEnd(H, MAT_FINAL_ASSEMBLY));
   times_.assembly += timer.seconds();
   return collective_ok(ok == 1, error, comm_);
+}
+
+std::vector<std::pair<int, int>> Assembler::node_term_block_pairs() const {
+  std::vector<std::pair<int, int>> out;
+  if (!model_.node_term) return out;
+  const std::vector<int>& nodes = model_.node_term->nodes();
+  for (const auto& [i, j] : model_.node_term->coupled_pairs()) {
+    const int pa = node_to_petsc_.at(nodes.at(i)), pb = node_to_petsc_.at(nodes.at(j));
+    out.push_back({pa, pb});
+    if (pa != pb) out.push_back({pb, pa});
+  }
+  return out;
+}
+
+Eigen::VectorXd Assembler::node_term_positions() const {
+  const std::vector<int>& nodes = model_.node_term->nodes();
+  Eigen::VectorXd x(3 * nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) x.segment<3>(3 * i) = x_local_.segment<3>(3 * node_to_local_[nodes[i]]);
+  return x;
+}
+
+// The node-set term on rank 0 (needs localize()): its energy into *E, its gradient into g and
+// its Hessian into H (ADD_VALUES, before their assembly), rows and columns of constrained DOFs
+// dropped (their equations live on the diagonal). False outside its domain; a C++ exception
+// becomes *error (the callers make it collective).
+bool Assembler::add_node_term(double* E, Vec g, Mat H, std::string* error) {
+  if (!model_.node_term || rank_ != 0) return true;
+  bool ok = true;
+  *error = run_elements([&] {
+    NodeSetTerm& term = *model_.node_term;
+    const std::vector<int>& nodes = term.nodes();
+    const Eigen::VectorXd x = node_term_positions();
+    double energy = 0.0;
+    Eigen::VectorXd grad = Eigen::VectorXd::Zero(x.size());
+    std::vector<Eigen::Triplet<double>> triplets;
+    ok = term.evaluate(x, &energy, g ? &grad : nullptr, H ? &triplets : nullptr);
+    if (!ok) return;
+    auto dof = [&](int i) { return 3 * nodes[i / 3] + i % 3; };
+    auto global = [&](int i) { return static_cast<PetscInt>(3 * node_to_petsc_[nodes[i / 3]] + i % 3); };
+    if (E) *E += energy;
+    if (g)
+      for (int i = 0; i < grad.size(); ++i)
+        if (!constrained_[dof(i)] && grad[i] != 0.0) SOFTDECA_PETSC(VecSetValue(g, global(i), grad[i], ADD_VALUES));
+    if (H) {
+      Eigen::SparseMatrix<double> S(x.size(), x.size());
+      S.setFromTriplets(triplets.begin(), triplets.end());  // sums duplicates
+      for (int c = 0; c < S.outerSize(); ++c)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(S, c); it; ++it)
+          if (!constrained_[dof(it.row())] && !constrained_[dof(c)] && it.value() != 0.0)
+            SOFTDECA_PETSC(MatSetValue(H, global(it.row()), global(c), it.value(), ADD_VALUES));
+    }
+  });
+  return ok && error->empty();
+}
+
+double Assembler::node_term_step_bound(Vec u, Vec du) {
+  double t = 1.0;
+  if (model_.node_term) {
+    localize(du);  // the step's values (constrained entries: the prescribed ones, replaced below)
+    Eigen::VectorXd dx;
+    if (rank_ == 0) {
+      dx = node_term_positions();
+      const std::vector<int>& nodes = model_.node_term->nodes();
+      for (int i = 0; i < dx.size(); ++i) {
+        const int n = nodes[i / 3], k = i % 3;
+        dx[i] = constrained_[3 * n + k] ? 0.0 : dx[i] - model_.mesh.V(n, k);  // positions -> step
+      }
+    }
+    localize(u);
+    if (rank_ == 0) t = model_.node_term->step_bound(node_term_positions(), dx);
+    MPI_Bcast(&t, 1, MPI_DOUBLE, 0, comm_);
+  }
+  return t;
+}
+
+std::string Assembler::node_term_state_problem(Vec u) {
+  if (!model_.node_term) return {};
+  localize(u);
+  std::string why;
+  if (rank_ == 0) why = model_.node_term->state_problem(node_term_positions());
+  int n = static_cast<int>(why.size());
+  MPI_Bcast(&n, 1, MPI_INT, 0, comm_);
+  why.resize(n);
+  MPI_Bcast(why.data(), n, MPI_CHAR, 0, comm_);
+  return why;
 }
 
 bool Assembler::dirichlet_coupling(Vec u, const Eigen::VectorXd& delta, Vec out) {

@@ -85,6 +85,12 @@ class Assembler {
   /// Number of tets with det F <= 0 (or non-finite) at u (collective).
   int inverted_tets(Vec u);
 
+  /// The largest t in (0, 1] that model.node_term admits for the step u -> u + t du (its
+  /// step_bound; 1 without a term). Constrained entries of du count as 0. Collective.
+  double node_term_step_bound(Vec u, Vec du);
+  /// model.node_term's state_problem at u (empty: admissible, or no term). Collective.
+  std::string node_term_state_problem(Vec u);
+
   const AssemblyTimes& times() const { return times_; }
   int num_local_tets() const { return static_cast<int>(my_tets_.size()); }
 
@@ -136,6 +142,12 @@ class Assembler {
   /// energy (kEnergy), gradient (kStress) and/or Hessian (kTangent): with d = u_e - uv_e,
   /// 1/2 w d^T D_e d, w D_e d, w D_e.
   void add_damping_term(int lt, const Mat34& x, int needs, ElementEval& ev) const;
+  /// Global block pairs (PETSc node ids, both orders) of model.node_term's coupled_pairs.
+  std::vector<std::pair<int, int>> node_term_block_pairs() const;
+  /// Positions of model.node_term's nodes (3n) from x_local_ (rank 0, after localize()).
+  Eigen::VectorXd node_term_positions() const;
+  /// Adds model.node_term (rank 0) to *E / g / H; see assembly.cpp.
+  bool add_node_term(double* E, Vec g, Mat H, std::string* error);
   bool has_inertia_term() const;
   /// This rank's share of that term at the localized positions.
   double inertia_energy() const;

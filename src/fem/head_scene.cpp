@@ -23,6 +23,7 @@
 #include "core/xdmf.hpp"
 #include "lhm/gltf.hpp"
 #include "lhm/model_folder.hpp"
+#include "fem/contact.hpp"
 #include "lhm/mouth_cut.hpp"
 
 namespace softdeca::fem {
@@ -56,7 +57,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   HeadScene sc;
   sc.file = path;
   check_keys(t, {"kind", "head", "materials", "weights", "frames", "sequence", "effects", "solver", "skull", "gravity", "paralysis",
-                 "weight_change", "local_materials", "inertia"},
+                 "weight_change", "local_materials", "inertia", "contact"},
              file, "");
 
   // [head]
@@ -267,6 +268,9 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   log::info("head: %d nodes, %d tets; effects built in %.2f s", model.tets.mesh.num_nodes(),
             model.tets.mesh.num_tets(), solver.build_seconds());
 
+  // Effect "contact": the lip faces whose self-intersections each frame reports (fem/contact.hpp).
+  const bool contact_on = std::find(sc.effects.begin(), sc.effects.end(), "contact") != sc.effects.end();
+  const std::vector<int> lips = contact_on ? contact::lip_faces(model) : std::vector<int>();
   const double rest_fat = solver.fat_volume(model.tets.mesh.V);
   const double rest_skin = enclosed_volume(model.skin);
   Json frames = Json::array();
@@ -312,6 +316,11 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     if (j["converged"].get<bool>() && !valid)
       log::warn("frame %s: converged but NOT valid (%lld inverted tets, min det F %.3g)", f.name.c_str(),
                 j["inverted_tets"].get<long long>(), r.stats.min_det_F);
+    if (contact_on) {  // face pairs of the lip surface that intersect (CGAL)
+      j["lip_self_intersections"] = {{"skin", contact::count_face_self_intersections(r.skin, model.skin.F, lips)},
+                                     {"embedded", contact::count_face_self_intersections(r.embedded, model.skin.F, lips)},
+                                     {"linear", contact::count_face_self_intersections(r.linear, model.skin.F, lips)}};
+    }
     j["fat_volume_change_percent"] = percent_change(solver.fat_volume(X), rest_fat);
     j["linear_fat_volume_change_percent"] = percent_change(linear_fat_volume(solver, r.linear, f.weights), rest_fat);
     TriMesh skin = model.skin, lin = model.skin;

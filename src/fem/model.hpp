@@ -10,10 +10,14 @@
 // (fem/time_integration.hpp): q_a = m_a c / h^2, ubar the predicted displacement. A time step
 // with stiffness-proportional damping adds 1/2 w sum_e (u_e - uv_e)^T D_e (u_e - uv_e) (every
 // tet's 12 DOFs; D_e = damping_matrix[e], w = damping_weight, uv = damping_target; zero w = none).
+// A node-set term (node_term: the contact barrier) adds its energy of the positions of its nodes.
 #include <Eigen/Core>
 
+#include <Eigen/SparseCore>
 #include <functional>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/mesh.hpp"
@@ -26,6 +30,30 @@ namespace softdeca::fem {
 struct DirichletSet {
   std::string name;
   std::vector<int> dofs;
+};
+
+/// An energy term on a fixed set of nodes that couples nodes of different tets (the contact
+/// barrier, fem/contact.hpp), with a limit on the Newton steps it admits. The assembler evaluates
+/// it once (on rank 0) from the current positions of its nodes, zeroes its rows and columns at
+/// constrained DOFs, and preallocates the Hessian blocks of coupled_pairs(); the solver scales
+/// every Newton direction (and predictor step) by step_bound() and rejects a start where
+/// state_problem() is not empty.
+class NodeSetTerm {
+ public:
+  virtual ~NodeSetTerm() = default;
+  /// Model node ids the term reads (distinct); fixed after setup. Positions below are 3n,
+  /// node-major in this order.
+  virtual const std::vector<int>& nodes() const = 0;
+  /// Pairs (i, j), i <= j, of indices into nodes() whose Hessian block may ever be nonzero.
+  virtual std::vector<std::pair<int, int>> coupled_pairs() const = 0;
+  /// Adds the energy to *E and, where given, its gradient to *g (3n) and its Hessian (3n by 3n,
+  /// PSD) to *H as triplets. False if x is outside the term's domain (a contact distance <= 0).
+  virtual bool evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd* g,
+                        std::vector<Eigen::Triplet<double>>* H) = 0;
+  /// Largest t in (0, 1] such that no state x + t' dx, 0 <= t' <= t, is outside the domain.
+  virtual double step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) = 0;
+  /// Why x is no admissible state (empty if it is), e.g. a self-intersecting contact surface.
+  virtual std::string state_problem(const Eigen::VectorXd& x) = 0;
 };
 
 struct ElasticModel {
@@ -42,6 +70,8 @@ struct ElasticModel {
   double damping_weight = 0.0;           ///< w of the damping term (dimensionless); 0 = none
   Eigen::VectorXd damping_target;        ///< 3#V, its target displacement uv (mm), with damping_weight
   bool project_psd = false;              ///< clamp each element tangent to PSD
+  /// Set before the Assembler is built (effect "contact"); null = none.
+  std::shared_ptr<NodeSetTerm> node_term;
 
   int num_dofs() const { return 3 * mesh.num_nodes(); }
 };

@@ -17,6 +17,7 @@ namespace softdeca::fem {
 struct SolverContext {
   Assembler* assembler;
   std::string error;  ///< message of the last C++ exception a callback caught (empty: none)
+  int limited_steps = 0;  ///< Newton directions the node-set term's step bound shortened (this solve)
 };
 
 namespace {
@@ -68,6 +69,30 @@ PetscErrorCode jacobian_cb(SNES snes, Vec u, Mat /*H*/, Mat P, void* p) {
     return callback_failed(ctx, "Jacobian", e.what());
   } catch (...) {
     return callback_failed(ctx, "Jacobian", "unknown exception");
+  }
+  PetscFunctionReturn(0);
+}
+
+// Line-search pre-check of newtonls (which steps u -> u - lambda y): y is shortened to the largest
+// fraction of the step that the model's node-set term admits (contact: no intersection along it),
+// so every line-search trial stays on the safe segment.
+PetscErrorCode step_limit_cb(SNESLineSearch, Vec u, Vec y, PetscBool* changed, void* p) {
+  PetscFunctionBeginUser;
+  Ctx* ctx = static_cast<Ctx*>(p);
+  *changed = PETSC_FALSE;
+  try {
+    PetscCall(VecScale(y, -1.0));
+    const double t = ctx->assembler->node_term_step_bound(u, y);
+    PetscCall(VecScale(y, -1.0));
+    if (t < 1.0) {
+      PetscCall(VecScale(y, t));
+      *changed = PETSC_TRUE;
+      ++ctx->limited_steps;
+    }
+  } catch (const std::exception& e) {
+    return callback_failed(ctx, "step limit", e.what());
+  } catch (...) {
+    return callback_failed(ctx, "step limit", "unknown exception");
   }
   PetscFunctionReturn(0);
 }
@@ -214,6 +239,10 @@ SNESHandle NonlinearSolver::make_snes(const char* type) const {
   SOFTDECA_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHBT));
   apply_linear_solver(linear_solver_, snes);
   SOFTDECA_PETSC(SNESSetFromOptions(snes));
+  if (model_.node_term) {
+    SOFTDECA_PETSC(SNESGetLineSearch(snes, &ls));  // after SetFromOptions: the line search it chose
+    SOFTDECA_PETSC(SNESLineSearchSetPreCheck(ls, step_limit_cb, ctx_.get()));
+  }
   if (std::string(type) != SNESNEWTONLS) SOFTDECA_PETSC(SNESSetType(snes, type));  // the retry: newtontr
   return snes;
 }
@@ -293,6 +322,12 @@ void NonlinearSolver::predict(const Eigen::VectorXd& old_prescribed, SolveStats&
     const bool start_finite = a.energy(u_, &E0);
     const VecHandle trial = a.create_vector();
     bool accepted = false;
+    // The node-set term's step limit (contact: no intersection created by the prediction).
+    const double limit = a.node_term_step_bound(u_, du);
+    if (limit < 1.0) {
+      SOFTDECA_PETSC(VecScale(du, limit));
+      ++ctx_->limited_steps;
+    }
     for (double alpha = 1.0; alpha >= 0.125 && !accepted; alpha *= 0.5) {
       SOFTDECA_PETSC(VecWAXPY(trial, alpha, du, u_));
       double E = 0.0;
@@ -347,7 +382,8 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
       log::info("load step s=%.4g: %s; retrying with PSD-projected tangents", s_try, stats.snes_reason.c_str());
       ok = retry_projected_from_start(controls, stats);
     }
-    if (!ok && options.retry_trust_region) {
+    // (not with a node-set term: newtontr's steps bypass the line search and its step limit)
+    if (!ok && options.retry_trust_region && !model_.node_term) {
       log::info("load step s=%.4g: %s; retrying with newtontr", s_try, stats.snes_reason.c_str());
       SOFTDECA_PETSC(VecCopy(u_start_, u_));
       model_.project_psd = options.retry_with_psd_projection || projected;
@@ -396,7 +432,8 @@ std::string NonlinearSolver::admissible_start_problem(const Eigen::VectorXd& sta
   double E = 0.0;
   if (!(assembler_->energy(u_start_, &E) && std::isfinite(E))) return "non-finite energy";
   const int inverted = assembler_->inverted_tets(u_start_);
-  return inverted > 0 ? std::to_string(inverted) + " inverted tets" : std::string();
+  if (inverted > 0) return std::to_string(inverted) + " inverted tets";
+  return assembler_->node_term_state_problem(u_start_);
 }
 
 SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadFunction& load,
@@ -525,6 +562,8 @@ void NonlinearSolver::finish(SolveStats& stats, double assembly0, double seconds
     log::warn("converged, but the state is not valid: %d inverted tets (min det F %.3g)", stats.inverted_tets,
               stats.min_det_F);
   stats.assembly_seconds = assembler_->times().assembly - assembly0;
+  if (model_.node_term) stats.step_limited = ctx_->limited_steps;
+  ctx_->limited_steps = 0;
   stats.seconds = seconds + timer.seconds();
 }
 

@@ -226,6 +226,10 @@ const std::vector<Param>& scene_parameters() {
              "stiffness-proportional Rayleigh damping beta (force -beta K_0 v, K_0 the stiffness at rest)"),
         integer("inertia", "substeps", h.inertia.substeps, 1, 1000, "head",
                 "time steps per frame (h = frame interval / substeps; weights linear in between)"),
+        real("contact", "dhat_mm", "mm", h.contact.dhat_mm, 0, true, 5, false, "head",
+             "barrier distance: skin pairs of the lips closer than it repel (effect contact)"),
+        real("contact", "stiffness", "N mm", h.contact.stiffness, 0, true, 1e3, false, "head",
+             "barrier stiffness kappa of b(s) = -kappa (s - dhat^2)^2 ln(s / dhat^2), s the squared distance (mm^2)"),
         real("inertia", "frame_interval", "s", h.inertia.frame_interval, 0, true, 10, false, "head",
              "seconds between frames (absent: the sequence's frame times)"),
     };

@@ -72,6 +72,13 @@ struct InertiaSettings {
   double time_step = 0.0;
 };
 
+/// Settings of effect "contact" (effects/contact.cpp, fem/contact.hpp): the IPC barrier on the
+/// lip surface's close pairs.
+struct ContactSettings {
+  double dhat_mm = 0.5;   ///< barrier distance dhat (mm): pairs closer than it repel
+  double stiffness = 1e-3;  ///< kappa (N mm): b(s) = -kappa (s - dhat^2)^2 ln(s / dhat^2), s in mm^2
+};
+
 /// Materials of a head: per region, optionally per named local region later.
 struct HeadMaterials {
   MaterialParams fat;
@@ -94,6 +101,7 @@ struct HeadMaterials {
   WeightChangeSettings weight_change;
   LocalMaterialSettings local_materials;
   InertiaSettings inertia;
+  ContactSettings contact;
 };
 
 /// Why/how a solve ended.
@@ -119,6 +127,9 @@ struct SolveStats {
   int start_newton_iterations = 0;  ///< Newton iterations of a failed warm try (in newton_iterations too)
   std::string linear_solver;        ///< the preset asked for (nonlinear_solver.hpp linear_solver_names)
   std::string ksp_pc;               ///< what ran after the options database: "KSP/PC[/factor package]", e.g. "cg/gamg"
+  /// Newton directions and predictor steps shortened by the model's step limit (effect
+  /// "contact": no step creates an intersection); -1 = the model has none.
+  int step_limited = -1;
   Json to_json() const;
 };
 

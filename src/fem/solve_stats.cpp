@@ -21,6 +21,7 @@ Json SolveStats::to_json() const {
   if (start_newton_iterations) j["start_newton_iterations"] = start_newton_iterations;
   j["linear_solver"] = linear_solver;
   j["ksp_pc"] = ksp_pc;
+  if (step_limited >= 0) j["step_limited"] = step_limited;
   j["wall_seconds"] = seconds;
   j["wall_seconds_split"] = {{"assembly", assembly_seconds},
                              {"linear_solve", linear_solve_seconds},

@@ -105,5 +105,6 @@ std::unique_ptr<HeadEffect> make_weight_change_effect();
 std::unique_ptr<HeadEffect> make_paralysis_effect();
 std::unique_ptr<HeadEffect> make_gravity_effect();
 std::unique_ptr<HeadEffect> make_inertia_effect();
+std::unique_ptr<HeadEffect> make_contact_effect();
 
 }  // namespace softdeca::fem

@@ -21,6 +21,7 @@ const std::vector<EffectEntry>& effect_registry() {
       {"paralysis", make_paralysis_effect, "muscle activation scaled down by side and by muscle (needs muscles)"},
       {"gravity", make_gravity_effect, "body force of the change of gravity from upright 1 g"},
       {"inertia", make_inertia_effect, "mass and damping of a [sequence]'s time steps (euler, bdf2, newmark)"},
+      {"contact", make_contact_effect, "IPC barrier and CCD step limit between the lips' skin (needs [head] mouth_cut)"},
   };
   return entries;
 }

@@ -85,6 +85,12 @@ void parse_weight_change(const toml::table& t, const std::string& file, WeightCh
                                   "weight_change.regions");
 }
 
+void parse_contact(const toml::table& t, const std::string& file, ContactSettings& s) {
+  check_keys(t, {"dhat_mm", "stiffness"}, file, "contact.");
+  s.dhat_mm = param_at(t, scene_parameter("contact", "dhat_mm"), s.dhat_mm, file, "contact.dhat_mm");
+  s.stiffness = param_at(t, scene_parameter("contact", "stiffness"), s.stiffness, file, "contact.stiffness");
+}
+
 void parse_inertia(const toml::table& t, const std::string& file, InertiaSettings& s) {
   check_keys(t, {"scheme", "damping", "stiffness_damping", "substeps", "frame_interval"}, file, "inertia.");
   s.scheme = scene_parameter("inertia", "scheme")
@@ -208,6 +214,8 @@ Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>
     // Only where set, so the hashes of earlier specs stay as they were.
     if (in.stiffness_damping != din.stiffness_damping) j["inertia"]["stiffness_damping"] = in.stiffness_damping;
   }
+  if (listed(effects, "contact") && (m.contact.dhat_mm != d.contact.dhat_mm || m.contact.stiffness != d.contact.stiffness))
+    j["contact"] = {{"dhat_mm", m.contact.dhat_mm}, {"stiffness", m.contact.stiffness}};
   return j;
 }
 
@@ -217,6 +225,7 @@ void copy_effect_settings(const HeadMaterials& from, HeadMaterials& to) {
   to.weight_change = from.weight_change;
   to.local_materials = from.local_materials;
   to.inertia = from.inertia;
+  to.contact = from.contact;
 }
 
 void parse_effect_tables(const toml::table& t, const std::vector<std::string>& effects,
@@ -230,6 +239,7 @@ void parse_effect_tables(const toml::table& t, const std::vector<std::string>& e
   if (const toml::table* l = effect_table(t, "local_materials", "local-materials", effects, file))
     parse_local_materials(*l, effects, path, m.local_materials);
   if (const toml::table* i = effect_table(t, "inertia", "inertia", effects, file)) parse_inertia(*i, file, m.inertia);
+  if (const toml::table* c = effect_table(t, "contact", "contact", effects, file)) parse_contact(*c, file, m.contact);
 }
 
 }  // namespace softdeca::fem

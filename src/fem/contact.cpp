@@ -1,0 +1,386 @@
+// IPC barrier, additive CCD and the contact node-set term (math in contact.hpp).
+#include "fem/contact.hpp"
+
+#include <CGAL/Bbox_3.h>
+#include <CGAL/box_intersection_d.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+#include "lhm/geometry.hpp"
+
+namespace softdeca::fem::contact {
+namespace {
+
+using V3 = Eigen::Vector3d;
+using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, int>;
+
+V3 point(const Vec12& x, int k) { return x.segment<3>(3 * k); }
+
+/// Squared distance and derivatives of r = sum_k w_k x_k with w = w0 + B lambda minimised over
+/// the m free parameters (contact.hpp): `w` at the minimiser, B its 4 by m derivative.
+PairDistance envelope_distance(const Vec12& x, const Eigen::Vector4d& w, const Eigen::Matrix<double, 4, Eigen::Dynamic>& B,
+                               bool hessian) {
+  PairDistance out;
+  V3 r = V3::Zero();
+  for (int k = 0; k < 4; ++k) r += w[k] * point(x, k);
+  out.s = r.squaredNorm();
+  for (int k = 0; k < 4; ++k) out.grad.segment<3>(3 * k) = 2.0 * w[k] * r;  // ds/dx_k = 2 w_k r
+  if (!hessian) return out;
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b) out.hess.block<3, 3>(3 * a, 3 * b) = 2.0 * w[a] * w[b] * Eigen::Matrix3d::Identity();
+  const int m = static_cast<int>(B.cols());
+  if (m == 0) return out;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> E(3, m);  // e_i = sum_k B_ki x_k = dr/dlambda_i
+  for (int i = 0; i < m; ++i) {
+    E.col(i).setZero();
+    for (int k = 0; k < 4; ++k) E.col(i) += B(k, i) * point(x, k);
+  }
+  const Eigen::MatrixXd M = 2.0 * E.transpose() * E;  // d2s/dlambda2
+  Eigen::Matrix<double, 12, Eigen::Dynamic> F(12, m);  // d2s/dx dlambda
+  for (int k = 0; k < 4; ++k)
+    for (int i = 0; i < m; ++i) F.block<3, 1>(3 * k, i) = 2.0 * (B(k, i) * r + w[k] * E.col(i));
+  out.hess -= F * M.ldlt().solve(F.transpose());
+  return out;
+}
+
+/// Barycentrics (on t0, t1, t2) of the point of the triangle closest to p (Ericson, Real-Time
+/// Collision Detection 5.1.5): exact zeros on the feature's boundary.
+Eigen::Vector3d closest_triangle_bary(const V3& p, const V3& a, const V3& b, const V3& c) {
+  const V3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
+  const V3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double v = d1 / (d1 - d3);
+    return {1 - v, v, 0};
+  }
+  const V3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double w = d2 / (d2 - d6);
+    return {1 - w, 0, w};
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return {0, 1 - w, w};
+  }
+  const double denom = 1.0 / (va + vb + vc);
+  const double v = vb * denom, w = vc * denom;
+  return {1 - v - w, v, w};
+}
+
+/// Parameters (s on a0->a1, t on b0->b1) of the closest points of two segments (Ericson 5.1.9),
+/// clamped to [0, 1] with exact 0 / 1 on the ends.
+std::pair<double, double> closest_segment_params(const V3& p1, const V3& q1, const V3& p2, const V3& q2) {
+  const V3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  const double c = d1.dot(r), b = d1.dot(d2);
+  auto clamp01 = [](double v) { return std::clamp(v, 0.0, 1.0); };
+  if (a <= 0.0 || e <= 0.0) return {0.0, e > 0.0 ? clamp01(f / e) : 0.0};
+  const double denom = a * e - b * b;
+  double s = denom > 0.0 ? clamp01((b * f - c * e) / denom) : 0.0;
+  double t = (b * s + f) / e;
+  if (t < 0.0) t = 0.0, s = clamp01(-c / a);
+  else if (t > 1.0) t = 1.0, s = clamp01((b - c) / a);
+  return {s, t};
+}
+
+double pair_distance_only(const Vec12& x, bool edge_edge) {
+  return std::sqrt(edge_edge ? edge_edge_distance(x, false).s : point_triangle_distance(x, false).s);
+}
+
+}  // namespace
+
+PairDistance point_triangle_distance(const Vec12& x, bool hessian) {
+  const Eigen::Vector3d beta = closest_triangle_bary(point(x, 0), point(x, 1), point(x, 2), point(x, 3));
+  // r = p - sum_j beta_j t_j; free barycentrics: those > 0, the first of them the dependent one.
+  const Eigen::Vector4d w(1.0, -beta[0], -beta[1], -beta[2]);
+  std::vector<int> free;
+  for (int j = 0; j < 3; ++j)
+    if (beta[j] > 0.0) free.push_back(j);
+  Eigen::Matrix<double, 4, Eigen::Dynamic> B = Eigen::Matrix<double, 4, Eigen::Dynamic>::Zero(4, free.size() - 1);
+  for (size_t i = 1; i < free.size(); ++i) B(1 + free[i], i - 1) = -1.0, B(1 + free[0], i - 1) = 1.0;
+  return envelope_distance(x, w, B, hessian);
+}
+
+PairDistance edge_edge_distance(const Vec12& x, bool hessian) {
+  const auto [s, t] = closest_segment_params(point(x, 0), point(x, 1), point(x, 2), point(x, 3));
+  // r = (1 - s) a0 + s a1 - (1 - t) b0 - t b1; a parameter strictly inside (0, 1) is free.
+  const Eigen::Vector4d w(1.0 - s, s, -(1.0 - t), -t);
+  const bool s_free = s > 0.0 && s < 1.0, t_free = t > 0.0 && t < 1.0;
+  Eigen::Matrix<double, 4, Eigen::Dynamic> B = Eigen::Matrix<double, 4, Eigen::Dynamic>::Zero(4, int(s_free) + int(t_free));
+  int col = 0;
+  if (s_free) B(0, col) = -1.0, B(1, col) = 1.0, ++col;
+  if (t_free) B(2, col) = 1.0, B(3, col) = -1.0;
+  return envelope_distance(x, w, B, hessian);
+}
+
+double edge_sin2(const Vec12& x) {
+  const V3 ea = point(x, 1) - point(x, 0), eb = point(x, 3) - point(x, 2);
+  const double den = ea.squaredNorm() * eb.squaredNorm();
+  return den > 0.0 ? ea.cross(eb).squaredNorm() / den : 0.0;
+}
+
+// b(s)   = -kappa (s - sh)^2 ln(s/sh)
+// b'(s)  = -kappa [2 (s - sh) ln(s/sh) + (s - sh)^2 / s]
+// b''(s) = -kappa [2 ln(s/sh) + 4 (s - sh) / s - (s - sh)^2 / s^2]
+BarrierValue barrier(double s, double s_hat, double kappa) {
+  BarrierValue v;
+  if (s >= s_hat) return v;
+  if (!(s > 0.0)) {
+    v.b = std::numeric_limits<double>::infinity();
+    return v;
+  }
+  const double d = s - s_hat, l = std::log(s / s_hat);
+  v.b = -kappa * d * d * l;
+  v.d1 = -kappa * (2.0 * d * l + d * d / s);
+  v.d2 = -kappa * (2.0 * l + 4.0 * d / s - d * d / (s * s));
+  return v;
+}
+
+double additive_ccd(const Vec12& x0, const Vec12& dx0, bool edge_edge, double t_max, double gap_fraction) {
+  Vec12 dx = dx0;
+  V3 mean = V3::Zero();
+  for (int k = 0; k < 4; ++k) mean += 0.25 * point(dx, k);
+  for (int k = 0; k < 4; ++k) dx.segment<3>(3 * k) -= mean;  // only the relative motion matters
+  const int first = edge_edge ? 2 : 1;  // points of the first simplex: (a0, a1) or (p)
+  double l1 = 0.0, l2 = 0.0;
+  for (int k = 0; k < 4; ++k) (k < first ? l1 : l2) = std::max(k < first ? l1 : l2, point(dx, k).norm());
+  const double lp = l1 + l2;
+  if (lp <= 0.0) return t_max;
+  Vec12 x = x0;
+  double d = pair_distance_only(x, edge_edge);
+  const double gap = gap_fraction * d;
+  double t = 0.0, step = (1.0 - gap_fraction) * d / lp;
+  for (int it = 0; it < 10000; ++it) {
+    x += step * dx;
+    d = pair_distance_only(x, edge_edge);
+    if (t > 0.0 && d < gap) break;
+    t += step;
+    if (t > t_max) return t_max;
+    step = 0.9 * d / lp;
+  }
+  return std::min(t, t_max);
+}
+
+Mat12 project_psd(const Mat12& H) {
+  Eigen::SelfAdjointEigenSolver<Mat12> eig(0.5 * (H + H.transpose()));
+  const Vec12 lambda = eig.eigenvalues().cwiseMax(0.0);
+  return eig.eigenvectors() * lambda.asDiagonal() * eig.eigenvectors().transpose();
+}
+
+ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>& faces,
+                                    const Eigen::VectorXi& embedding_tet,
+                                    const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& embedding_bary,
+                                    const TetMesh& mesh) {
+  ContactSurface c;
+  std::map<int, int> local;  // skin vertex -> surface vertex
+  c.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int v = skin.F(faces[f], k);
+      auto [it, added] = local.emplace(v, static_cast<int>(c.skin_vertices.size()));
+      if (added) c.skin_vertices.push_back(v);
+      c.faces(static_cast<Eigen::Index>(f), k) = it->second;
+    }
+  std::set<std::array<int, 2>> edges;
+  for (Eigen::Index f = 0; f < c.faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = c.faces(f, k), b = c.faces(f, (k + 1) % 3);
+      edges.insert({std::min(a, b), std::max(a, b)});
+    }
+  c.edges.assign(edges.begin(), edges.end());
+  std::set<int> nodes;
+  for (int v : c.skin_vertices)
+    for (int k = 0; k < 4; ++k) nodes.insert(mesh.T(embedding_tet[v], k));
+  c.nodes.assign(nodes.begin(), nodes.end());
+  const int P = static_cast<int>(c.skin_vertices.size());
+  c.vertex_node.resize(P);
+  c.vertex_bary.resize(P);
+  c.rest_offset.resize(P, 3);
+  for (int i = 0; i < P; ++i) {
+    const int v = c.skin_vertices[i];
+    Eigen::RowVector3d embedded = Eigen::RowVector3d::Zero();
+    for (int k = 0; k < 4; ++k) {
+      const int n = mesh.T(embedding_tet[v], k);
+      c.vertex_node[i][k] = static_cast<int>(std::lower_bound(c.nodes.begin(), c.nodes.end(), n) - c.nodes.begin());
+      c.vertex_bary[i][k] = embedding_bary(v, k);
+      embedded += embedding_bary(v, k) * mesh.V.row(n);
+    }
+    c.rest_offset.row(i) = skin.V.row(v) - embedded;
+  }
+  return c;
+}
+
+ContactTerm::ContactTerm(ContactSurface surface) : surface_(std::move(surface)) {}
+
+void ContactTerm::set_parameters(double dhat_mm, double kappa) {
+  dhat_ = dhat_mm;
+  kappa_ = kappa;
+}
+
+std::vector<std::pair<int, int>> ContactTerm::coupled_pairs() const {
+  std::vector<std::pair<int, int>> out;
+  const int n = static_cast<int>(surface_.nodes.size());
+  out.reserve(static_cast<size_t>(n) * (n + 1) / 2);
+  for (int i = 0; i < n; ++i)
+    for (int j = i; j < n; ++j) out.push_back({i, j});
+  return out;
+}
+
+RowMatX3d ContactTerm::surface_positions(const Eigen::VectorXd& x) const {
+  RowMatX3d y = surface_.rest_offset;
+  for (Eigen::Index i = 0; i < y.rows(); ++i)
+    for (int k = 0; k < 4; ++k) y.row(i) += surface_.vertex_bary[i][k] * x.segment<3>(3 * surface_.vertex_node[i][k]).transpose();
+  return y;
+}
+
+TriMesh ContactTerm::surface_mesh(const Eigen::VectorXd& x) const {
+  TriMesh m;
+  m.V = surface_positions(x);
+  m.F = surface_.faces;
+  return m;
+}
+
+Vec12 ContactTerm::pair_coordinates(const RowMatX3d& y, const Pair& p) const {
+  Vec12 x;
+  for (int k = 0; k < 4; ++k) x.segment<3>(3 * k) = y.row(p.v[k]).transpose();
+  return x;
+}
+
+std::vector<ContactTerm::Pair> ContactTerm::candidates(const RowMatX3d& y, const RowMatX3d* dy, double radius) const {
+  // Each primitive's box over its points at t = 0 and (with dy) t = 1, grown by radius / 2: two
+  // primitives whose boxes do not meet are more than `radius` apart all along the step.
+  const double half = 0.5 * radius;
+  auto box_of = [&](std::initializer_list<int> verts, int info) {
+    double lo[3], hi[3];
+    for (int c = 0; c < 3; ++c) lo[c] = std::numeric_limits<double>::infinity(), hi[c] = -lo[c];
+    for (int v : verts)
+      for (int c = 0; c < 3; ++c) {
+        const double a = y(v, c), b = dy ? a + (*dy)(v, c) : a;
+        lo[c] = std::min({lo[c], a - half, b - half});
+        hi[c] = std::max({hi[c], a + half, b + half});
+      }
+    return Box(lo, hi, info);
+  };
+  std::vector<Box> points, tris, edges;
+  for (Eigen::Index v = 0; v < y.rows(); ++v) points.push_back(box_of({int(v)}, int(v)));
+  for (Eigen::Index f = 0; f < surface_.faces.rows(); ++f)
+    tris.push_back(box_of({surface_.faces(f, 0), surface_.faces(f, 1), surface_.faces(f, 2)}, int(f)));
+  for (size_t e = 0; e < surface_.edges.size(); ++e)
+    edges.push_back(box_of({surface_.edges[e][0], surface_.edges[e][1]}, int(e)));
+  std::vector<Pair> out;
+  CGAL::box_intersection_d(points.begin(), points.end(), tris.begin(), tris.end(), [&](const Box& p, const Box& t) {
+    const int v = p.info();
+    const auto f = surface_.faces.row(t.info());
+    if (f[0] != v && f[1] != v && f[2] != v) out.push_back({false, {v, f[0], f[1], f[2]}});
+  });
+  CGAL::box_self_intersection_d(edges.begin(), edges.end(), [&](const Box& a, const Box& b) {
+    const auto& ea = surface_.edges[a.info()];
+    const auto& eb = surface_.edges[b.info()];
+    if (ea[0] != eb[0] && ea[0] != eb[1] && ea[1] != eb[0] && ea[1] != eb[1])
+      out.push_back({true, {ea[0], ea[1], eb[0], eb[1]}});
+  });
+  return out;
+}
+
+bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd* g,
+                           std::vector<Eigen::Triplet<double>>* H) {
+  ++evaluations_;
+  const RowMatX3d y = surface_positions(x);
+  const double s_hat = dhat_ * dhat_;
+  int active = 0;
+  double energy = 0.0;
+  for (const Pair& p : candidates(y, nullptr, dhat_)) {
+    const Vec12 xp = pair_coordinates(y, p);
+    if (p.edge_edge && edge_sin2(xp) < 1e-6) continue;  // near-parallel: left to the point-triangle pairs
+    const PairDistance d = p.edge_edge ? edge_edge_distance(xp, H != nullptr) : point_triangle_distance(xp, H != nullptr);
+    if (d.s >= s_hat) continue;
+    min_distance_ = std::min(min_distance_, std::sqrt(d.s));
+    if (!(d.s > 0.0)) return false;
+    ++active;
+    const BarrierValue b = barrier(d.s, s_hat, kappa_);
+    energy += b.b;
+    // Chain rule through the embedding: surface point k of the pair -> its 4 tet nodes.
+    if (g) {
+      const Vec12 gy = b.d1 * d.grad;
+      for (int k = 0; k < 4; ++k)
+        for (int a = 0; a < 4; ++a)
+          g->segment<3>(3 * surface_.vertex_node[p.v[k]][a]) += surface_.vertex_bary[p.v[k]][a] * gy.segment<3>(3 * k);
+    }
+    if (H) {
+      const Mat12 Hb = b.d2 * d.grad * d.grad.transpose() + b.d1 * d.hess;
+      const Mat12 Hy = project_psd_ ? project_psd(Hb) : Hb;
+      for (int k = 0; k < 4; ++k)
+        for (int l = 0; l < 4; ++l)
+          for (int a = 0; a < 4; ++a)
+            for (int c = 0; c < 4; ++c) {
+              const double w = surface_.vertex_bary[p.v[k]][a] * surface_.vertex_bary[p.v[l]][c];
+              if (w == 0.0) continue;
+              const int na = surface_.vertex_node[p.v[k]][a], nc = surface_.vertex_node[p.v[l]][c];
+              for (int i = 0; i < 3; ++i)
+                for (int j = 0; j < 3; ++j)
+                  H->emplace_back(3 * na + i, 3 * nc + j, w * Hy(3 * k + i, 3 * l + j));
+            }
+    }
+  }
+  last_active_ = active;
+  max_active_ = std::max(max_active_, active);
+  *E += energy;
+  return std::isfinite(energy);
+}
+
+double ContactTerm::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) {
+  const RowMatX3d y = surface_positions(x);
+  const RowMatX3d dy = surface_positions(x + dx) - y;
+  const double L = dy.rowwise().norm().maxCoeff();
+  if (!(L > 0.0)) return 1.0;
+  const double radius = std::min(dhat_ + 2.4 * L, kMaxRadius);
+  double t = std::min(1.0, 0.9 * radius / (2.0 * L));  // pairs beyond the radius
+  for (const Pair& p : candidates(y, nullptr, radius)) {
+    const Vec12 xp = pair_coordinates(y, p);
+    Vec12 dp;
+    for (int k = 0; k < 4; ++k) dp.segment<3>(3 * k) = dy.row(p.v[k]).transpose();
+    t = std::min(t, additive_ccd(xp, dp, p.edge_edge, t));
+  }
+  if (t < 1.0) ++limited_steps_, min_step_ = std::min(min_step_, t);
+  return t;
+}
+
+int count_face_self_intersections(const RowMatX3d& V, const RowMatX3i& F, const std::vector<int>& faces) {
+  TriMesh sub;
+  std::map<int, int> local;
+  sub.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) sub.F(static_cast<Eigen::Index>(f), k) = local.emplace(F(faces[f], k), int(local.size())).first->second;
+  sub.V.resize(static_cast<Eigen::Index>(local.size()), 3);
+  for (const auto& [v, i] : local) sub.V.row(i) = V.row(v);
+  return lhm::count_self_intersections(sub);
+}
+
+std::string ContactTerm::state_problem(const Eigen::VectorXd& x) {
+  const int n = lhm::count_self_intersections(surface_mesh(x));
+  return n > 0 ? "contact surface self-intersects (" + std::to_string(n) + " face pairs)" : std::string();
+}
+
+Json ContactTerm::report() const {
+  return {{"evaluations", evaluations_},
+          {"active_pairs_last", last_active_},
+          {"active_pairs_max", max_active_},
+          {"min_distance_mm", std::isfinite(min_distance_) ? Json(min_distance_) : Json(nullptr)},
+          {"limited_steps", limited_steps_},
+          {"min_step_fraction", min_step_}};
+}
+
+}  // namespace softdeca::fem::contact

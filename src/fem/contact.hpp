@@ -1,0 +1,151 @@
+#pragma once
+// Contact of a skin sub-surface with itself (effect "contact", effects/contact.cpp): an IPC
+// log barrier on close point-triangle and edge-edge pairs, and a conservative step bound
+// (additive CCD) so that no Newton step makes the surface pass through itself.
+//
+// The surface's vertices are skin vertices embedded in the tets (lhm::Embedding):
+//   y_v = S_v + sum_k b_vk (x_{n_vk} - X_{n_vk})        (S the rest skin, b the barycentrics)
+// an affine map of the node positions x, so every derivative below reaches the nodes through
+//   dE/dx_n = sum_v b_vn dE/dy_v,   d2E/dx_n dx_m = sum_{v,w} b_vn b_wm d2E/dy_v dy_w.
+//
+// Energy (Li et al. 2020, "Incremental Potential Contact", on squared distances as ipc-toolkit):
+//   E = sum_{pairs, s < s_hat} b(s),   b(s) = -kappa (s - s_hat)^2 ln(s / s_hat),   s_hat = dhat^2
+// over point-triangle pairs (a vertex and a face not containing it) and edge-edge pairs (edges
+// without a common vertex) of the surface, s their squared distance. b is C2 at s_hat (b = b' =
+// 0) and -> inf as s -> 0. Each pair's 12x12 Hessian (b'' grad s grad s^T + b' hess s) is
+// projected to PSD before it is mapped to the nodes. Edge pairs closer to parallel than
+// sin(angle) < 1e-3 are left to the point-triangle pairs of their end points (their distance
+// Hessian is singular there; IPC mollifies it instead).
+//
+// Candidates: CGAL's box_intersection_d on the primitives' bounding boxes inflated by dhat
+// (rebuilt at every evaluation, i.e. at every Newton iterate and line-search trial).
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include <array>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/summary.hpp"
+#include "fem/elements.hpp"
+#include "fem/model.hpp"
+#include "lhm/head_model.hpp"
+
+namespace softdeca::fem::contact {
+
+/// Squared distance s of a pair of simplices with its gradient and Hessian in the 12 coordinates
+/// of its 4 points (node-major): point-triangle x = (p, t0, t1, t2), edge-edge x = (a0, a1, b0, b1).
+///
+/// Both are s(x) = min_lambda |r(x, lambda)|^2, r = sum_k w_k(lambda) x_k with weights affine in
+/// the free parameters lambda of the closest feature (w = w0 + B lambda; a point-face pair has 2,
+/// a point-edge pair 1, a point-point pair 0). At the minimiser (envelope theorem, implicit
+/// function theorem for dlambda/dx):
+///   ds/dx_k = 2 w_k r
+///   d2s/dx2 = 2 (w w^T) (x) I3 - F M^-1 F^T,   M = 2 E^T E,  E = [e_i] with e_i = sum_k B_ki x_k,
+///   F_(k c),i = 2 (B_ki r_c + w_k e_ic).
+struct PairDistance {
+  double s = 0.0;
+  Vec12 grad = Vec12::Zero();
+  Mat12 hess = Mat12::Zero();
+};
+PairDistance point_triangle_distance(const Vec12& x, bool hessian);
+PairDistance edge_edge_distance(const Vec12& x, bool hessian);
+/// sin^2 of the angle between the edges (a0, a1) and (b0, b1) of x.
+double edge_sin2(const Vec12& x);
+
+/// b(s), b'(s), b''(s) of the barrier above (0 for s >= s_hat, inf for s <= 0).
+struct BarrierValue {
+  double b = 0.0, d1 = 0.0, d2 = 0.0;
+};
+BarrierValue barrier(double s, double s_hat, double kappa);
+
+/// Additive CCD (Li et al. 2021, "Codimensional IPC", Alg. 1) of a pair moving linearly from x by
+/// dx over t in [0, t_max]: the largest t it certifies such that the distance stays above
+/// `gap_fraction` of its start value. With the mean step removed, l = max |dx| over the first
+/// simplex + max over the second bounds how fast the distance can fall, so each advance by
+/// 0.9 d / l (re-measuring d) is safe.
+double additive_ccd(const Vec12& x, const Vec12& dx, bool edge_edge, double t_max, double gap_fraction = 0.1);
+
+/// The symmetric H with negative eigenvalues clamped to 0.
+Mat12 project_psd(const Mat12& H);
+
+/// A skin sub-surface in the tets: faces (local vertex ids), its skin vertices and embedding.
+struct ContactSurface {
+  std::vector<int> skin_vertices;  ///< #P skin vertex ids
+  RowMatX3i faces;                 ///< #F by 3, indices into skin_vertices
+  std::vector<std::array<int, 2>> edges;  ///< unique edges of faces
+  std::vector<int> nodes;          ///< model nodes of the embedding tets (sorted)
+  std::vector<std::array<int, 4>> vertex_node;  ///< #P: indices into nodes
+  std::vector<std::array<double, 4>> vertex_bary;  ///< #P: the barycentrics
+  RowMatX3d rest_offset;           ///< #P by 3: S_v - sum_k b_vk X_{n_vk}
+};
+
+/// The surface of skin faces `faces` (indices into skin.F) embedded in `mesh` by `embedding`.
+ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>& faces,
+                                    const Eigen::VectorXi& embedding_tet,
+                                    const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& embedding_bary,
+                                    const TetMesh& mesh);
+
+/// Skin faces (indices into head.skin.F) whose three vertices lie in the face region "lips": the
+/// contact surface of effect "contact" (effects/contact.cpp).
+std::vector<int> lip_faces(const lhm::HeadModel& head);
+
+/// Intersecting pairs among the faces `faces` (indices into F) of the mesh (V, F), by CGAL
+/// (lhm::count_self_intersections on the sub-mesh).
+int count_face_self_intersections(const RowMatX3d& V, const RowMatX3i& F, const std::vector<int>& faces);
+
+/// The barrier and step bound on a ContactSurface as the model's node-set term.
+class ContactTerm : public NodeSetTerm {
+ public:
+  explicit ContactTerm(ContactSurface surface);
+  void set_parameters(double dhat_mm, double kappa);
+  double dhat() const { return dhat_; }
+  /// Off: the pair Hessians as they are (the finite-difference tests); on by default.
+  void set_project_psd(bool on) { project_psd_ = on; }
+
+  const std::vector<int>& nodes() const override { return surface_.nodes; }
+  /// Every pair of nodes: any two surface points may come close.
+  std::vector<std::pair<int, int>> coupled_pairs() const override;
+  bool evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd* g,
+                std::vector<Eigen::Triplet<double>>* H) override;
+  /// min over pairs within the candidate radius R = dhat + 2 max|dy| (capped at kMaxRadius) of
+  /// their ACCD bound, and 0.9 R / (2 max|dy|) for the pairs beyond it (they are >= R apart and
+  /// close by at most 2 max|dy| t).
+  double step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) override;
+  /// "contact surface self-intersects (n face pairs)" (CGAL, lhm::count_self_intersections).
+  std::string state_problem(const Eigen::VectorXd& x) override;
+
+  /// Surface vertex positions y (#P by 3) from the node positions x (3 #nodes).
+  RowMatX3d surface_positions(const Eigen::VectorXd& x) const;
+  /// The surface as a triangle mesh at node positions x.
+  TriMesh surface_mesh(const Eigen::VectorXd& x) const;
+  const ContactSurface& surface() const { return surface_; }
+
+  /// Counters since construction (summary.json): evaluations, active pairs of the last one and
+  /// the most seen, smallest distance seen (mm), step bounds < 1 returned and their smallest.
+  Json report() const;
+
+  static constexpr double kMaxRadius = 10.0;  // mm
+
+ private:
+  struct Pair {
+    bool edge_edge;
+    std::array<int, 4> v;  // surface vertices: (p, t0, t1, t2) or (a0, a1, b0, b1)
+  };
+  /// Pairs of primitives whose boxes, inflated by `radius`, overlap (CGAL box_intersection_d).
+  std::vector<Pair> candidates(const RowMatX3d& y, const RowMatX3d* dy, double radius) const;
+  Vec12 pair_coordinates(const RowMatX3d& y, const Pair& p) const;
+
+  ContactSurface surface_;
+  double dhat_ = 0.5, kappa_ = 1e-3;
+  bool project_psd_ = true;
+  long evaluations_ = 0;
+  int last_active_ = 0, max_active_ = 0;
+  double min_distance_ = std::numeric_limits<double>::infinity();
+  long limited_steps_ = 0;
+  double min_step_ = 1.0;
+};
+
+}  // namespace softdeca::fem::contact
