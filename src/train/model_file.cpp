@@ -59,6 +59,7 @@ inf::ModelFile to_library(const SdmModel& m) {
   f.matnorm_scale = m.matnorm_scale;
   f.corr_mean = m.corr_mean;
   f.corr_basis = m.corr_basis;
+  f.corr_scale = m.corr_scale;
   for (const auto& l : m.hyper) f.hyper.push_back({l.activation, l.W, l.b});
   f.main = m.main;
   return f;
@@ -80,6 +81,7 @@ SdmModel from_library(const inf::ModelFile& f) {
   m.matnorm_scale = f.matnorm_scale;
   m.corr_mean = f.corr_mean;
   m.corr_basis = f.corr_basis;
+  m.corr_scale = f.corr_scale;
   for (const auto& l : f.hyper) m.hyper.push_back({l.activation, l.W, l.b});
   m.main = f.main;
   return m;

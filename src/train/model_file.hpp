@@ -1,5 +1,5 @@
 #pragma once
-// The inference model file (.sdm, format version 1; byte layout in docs/inference-model-format.md):
+// The inference model file (.sdm, format version 1 or 2; byte layout in docs/inference-model-format.md):
 // the trainer's in-memory model, written and read through the inference library
 // (softdeca::infer::ModelFile), and the descriptor and correction formulas in double precision
 // that the trainer uses on the file's float values. Torch-free.
@@ -39,7 +39,8 @@ struct SdmModel {
   Eigen::VectorXf idpca_scale;   ///< D_id
   Eigen::VectorXd matnorm_offset, matnorm_scale;  ///< D_mat each
   Eigen::VectorXf corr_mean;     ///< 3V
-  MatXf corr_basis;              ///< K by 3V
+  MatXf corr_basis;              ///< K by 3V (the values; on the int16 grid when corr_scale is set)
+  Eigen::VectorXf corr_scale;    ///< K int16 steps (format version 2), or empty: float32
   std::vector<DenseLayer> hyper; ///< z (D_id + D_mat) -> theta
   std::vector<LayerShape> main;  ///< w (52) -> c (K)
 

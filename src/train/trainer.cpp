@@ -183,6 +183,14 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
   const double s = std::sqrt(corr_pca.variances.mean());
   m.corr_mean = corr_pca.mean.cast<float>();
   m.corr_basis = (s * corr_pca.basis).cast<float>();
+  // int16 storage: the basis is put on its grid before the targets and every error are computed,
+  // so the trainer's figures and predictions are those of the stored values.
+  double quantization_change = 0.0;
+  if (cfg.basis_encoding == "int16") {
+    const MatXf before = m.corr_basis;
+    m.corr_scale = infer::quantize_basis_i16(m.corr_basis);
+    quantization_change = double((m.corr_basis - before).cwiseAbs().maxCoeff());
+  }
   timings["pca"] = timer.seconds();
   log::info("train: K = %d correction components (%.4f %% of the variance), D_id = %ld, D_mat = %ld", K,
             100 * corr_pca.explained(), static_cast<long>(m.idpca_basis.rows()), static_cast<long>(P));
@@ -270,6 +278,8 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
                 {"correction_energy_outside_support", support.energy_dropped},
                 {"correction_row_drop_target", cfg.correction_row_drop},
                 {"correction_row_energy_dropped", row_drop.energy_dropped},
+                {"correction_basis_encoding", cfg.basis_encoding},
+                {"correction_quantization_max_change_mm", quantization_change},
                 {"correction_basis_density", double(row_drop.rows_kept) / double(std::max<long long>(row_drop.rows_total, 1))},
                 {"D_id", m.idpca_basis.rows()},
                 {"identity_explained_variance", id_pca.explained()},

@@ -387,6 +387,48 @@ TEST_F(TrainTiny, SparseBasisLibraryEqualsTorchPrediction) {
   }
 }
 
+// The basis is stored as int16 by default (on its grid before the targets are computed) and
+// as float32 on request; the library picks its int16 kernel and equals the trainer either way.
+TEST_F(TrainTiny, BasisEncodingInt16OrFloat32) {
+  for (const char* encoding : {"int16", "float32"}) {
+    train::TrainConfig cfg = tiny_config(20, 1);
+    cfg.basis_encoding = encoding;
+    const train::TrainResult r = train::train_model(*ds, cfg, "test");
+    const bool i16 = std::string(encoding) == "int16";
+    EXPECT_EQ(r.model.corr_scale.size(), i16 ? Eigen::Index(r.model.k()) : 0);
+    EXPECT_EQ(r.summary["sizes"]["correction_basis_encoding"].get<std::string>(), encoding);
+    const double change = r.summary["sizes"]["correction_quantization_max_change_mm"].get<double>();
+    if (i16) {
+      EXPECT_GT(change, 0.0);
+      EXPECT_LE(change, 0.51 * r.model.corr_scale.maxCoeff());
+    } else {
+      EXPECT_EQ(change, 0.0);
+    }
+    const std::string file = (dir / (std::string(encoding) + ".sdm")).string();
+    train::write_sdm(file, r.model);
+    if (!i16) EXPECT_THROW(infer::Model::load(file, infer::CorrectionKernel::support_i16), infer::Error);
+    const auto model = infer::Model::load(file, i16 ? infer::CorrectionKernel::support_i16 : infer::CorrectionKernel::automatic);
+    EXPECT_TRUE(train::read_sdm(file).corr_basis == r.model.corr_basis);
+    infer::Context ctx(model);
+    const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.test_data.z, r.test_data.w);
+    double worst = 0;
+    for (std::size_t k = 0; k < r.split.test.size(); ++k) {
+      const long long row = r.split.test[k];
+      const auto& id = ds->identities[ds->identity[row]];
+      ctx.set_identity(id.neutral, id.deltas);
+      const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
+      ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
+      std::vector<float> w(52);
+      for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
+      Eigen::VectorXf corr_lib = Eigen::VectorXf::Zero(3 * kV);
+      ctx.add_correction(ctx.correction_coefficients(w.data()), corr_lib.data());
+      const Eigen::VectorXd corr_torch = r.model.corr_basis.cast<double>().transpose() * c_torch.row(k).transpose();
+      worst = std::max(worst, (corr_lib.cast<double>() - corr_torch).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(worst, 1e-5) << encoding;
+  }
+}
+
 TEST_F(TrainTiny, SameSeedSameModelFileBitwise) {
   const std::string a = (dir / "a.sdm").string(), b = (dir / "b.sdm").string(), c = (dir / "c.sdm").string();
   train::write_sdm(a, train::train_model(*ds, tiny_config(40, 3), "test").model);

@@ -1,7 +1,8 @@
 // Per-frame cost of the inference library at the default skin's size (V = 24,837), K = 32, rig
 // deltas 3.5 % non-zero (synthetic: the library cannot read the simulator's files), and with
 // --model=FILE.sdm the same pieces for a trained model (each correction kernel, the small
-// network alone, the linear rig alone):
+// network alone, the linear rig alone, each with the rig pruned at the default threshold and
+// unpruned):
 //   bench_infer [--model=FILE.sdm ...] [--benchmark_out=infer.json --benchmark_out_format=json]
 // Compare ratios within one run: evaluate / rig alone (sparse) is the figure of merit.
 #include <benchmark/benchmark.h>
@@ -153,28 +154,39 @@ const char* kernel_label(CorrectionKernel k) {
     case CorrectionKernel::dense: return "dense";
     case CorrectionKernel::support: return "support";
     case CorrectionKernel::sparse: return "sparse";
+    case CorrectionKernel::support_i16: return "support_i16";
     default: return "automatic";
   }
 }
 
 void register_model_benchmarks(const std::string& path, const std::string& tag) {
   const auto automatic = Model::load(path);
-  benchmark::RegisterBenchmark((tag + "evaluate/" + kernel_label(automatic->correction_kernel())).c_str(),
-                               [automatic](benchmark::State& state) {
-    Context ctx(automatic);
-    const auto w = frame_weights();
-    for (auto _ : state) benchmark::DoNotOptimize(ctx.evaluate(w));
-    state.counters["V"] = double(automatic->num_vertices());
-    state.counters["K"] = double(automatic->num_corrections());
-    state.counters["support"] = double(automatic->correction_support().size());
-    state.counters["density"] = automatic->correction_density();
-  })->Unit(benchmark::kMillisecond);
+  // The rig at the default pruning threshold (Context::kDefaultRigThreshold) and unpruned (0).
+  for (const float threshold : {Context::kDefaultRigThreshold, 0.0f}) {
+    const std::string suffix = threshold > 0 ? "" : "/unpruned";
+    benchmark::RegisterBenchmark((tag + "evaluate/" + kernel_label(automatic->correction_kernel()) + suffix).c_str(),
+                                 [automatic, threshold](benchmark::State& state) {
+      Context ctx(automatic);
+      ctx.set_rig_threshold(threshold);
+      ctx.set_identity(automatic->file().rig_neutral, automatic->file().rig_deltas);
+      const auto w = frame_weights();
+      for (auto _ : state) benchmark::DoNotOptimize(ctx.evaluate(w));
+      state.counters["V"] = double(automatic->num_vertices());
+      state.counters["K"] = double(automatic->num_corrections());
+      state.counters["support"] = double(automatic->correction_support().size());
+      state.counters["density"] = automatic->correction_density();
+      state.counters["rig_density"] = ctx.rig_density();
+      state.counters["prune_bound_mm"] = ctx.rig_prune_bound_mm();
+    })->Unit(benchmark::kMillisecond);
+  }
   benchmark::RegisterBenchmark((tag + "network").c_str(), [automatic](benchmark::State& state) {
     Context ctx(automatic);
     const auto w = frame_weights();
     for (auto _ : state) benchmark::DoNotOptimize(ctx.correction_coefficients(w.data()));
   })->Unit(benchmark::kMillisecond);
-  for (CorrectionKernel k : {CorrectionKernel::dense, CorrectionKernel::support, CorrectionKernel::sparse}) {
+  std::vector<CorrectionKernel> kernels = {CorrectionKernel::dense, CorrectionKernel::support, CorrectionKernel::sparse};
+  if (automatic->file().corr_scale.size() > 0) kernels.push_back(CorrectionKernel::support_i16);
+  for (CorrectionKernel k : kernels) {
     const auto m = k == automatic->correction_kernel() ? automatic : Model::load(path, k);
     benchmark::RegisterBenchmark((tag + "correction/" + kernel_label(k)).c_str(), [m](benchmark::State& state) {
       Context ctx(m);
@@ -188,19 +200,26 @@ void register_model_benchmarks(const std::string& path, const std::string& tag) 
       }
       state.counters["MB_read"] = m->correction_kernel() == CorrectionKernel::sparse
           ? 4e-6 * (double(m->correction_sparse().rows.size()) + double(m->correction_sparse().values.size()))
-          : 4e-6 * double(m->correction_basis().size());
+          : m->correction_kernel() == CorrectionKernel::support_i16 ? 2e-6 * double(m->correction_i16().size())
+                                                                    : 4e-6 * double(m->correction_basis().size());
     })->Unit(benchmark::kMillisecond);
   }
-  benchmark::RegisterBenchmark((tag + "rig/sparse").c_str(), [automatic](benchmark::State& state) {
-    Context ctx(automatic);
-    const auto w = frame_weights();
-    std::vector<float> out(3 * automatic->num_vertices());
-    for (auto _ : state) {
-      ctx.linear_rig_sparse(w.data(), out.data());
-      benchmark::DoNotOptimize(out.data());
-    }
-    state.counters["density"] = ctx.rig_density();
-  })->Unit(benchmark::kMillisecond);
+  for (const float threshold : {Context::kDefaultRigThreshold, 0.0f}) {
+    benchmark::RegisterBenchmark((tag + (threshold > 0 ? "rig/sparse" : "rig/sparse_unpruned")).c_str(),
+                                 [automatic, threshold](benchmark::State& state) {
+      Context ctx(automatic);
+      ctx.set_rig_threshold(threshold);
+      ctx.set_identity(automatic->file().rig_neutral, automatic->file().rig_deltas);
+      const auto w = frame_weights();
+      std::vector<float> out(3 * automatic->num_vertices());
+      for (auto _ : state) {
+        ctx.linear_rig_sparse(w.data(), out.data());
+        benchmark::DoNotOptimize(out.data());
+      }
+      state.counters["density"] = ctx.rig_density();
+      state.counters["prune_bound_mm"] = ctx.rig_prune_bound_mm();
+    })->Unit(benchmark::kMillisecond);
+  }
   benchmark::RegisterBenchmark((tag + "rig/dense").c_str(), [automatic](benchmark::State& state) {
     time_dense_rig(state, automatic->file());
   })->Unit(benchmark::kMillisecond);

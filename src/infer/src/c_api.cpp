@@ -118,6 +118,12 @@ int sdi_set_identity_file(sdi_context* ctx, const char* path) {
   });
 }
 
+int sdi_set_rig_threshold(sdi_context* ctx, float mm) {
+  return guarded(ctx, [&](Context& c) { c.set_rig_threshold(mm); });
+}
+
+double sdi_rig_prune_bound(const sdi_context* ctx) { return ctx ? ctx->context.rig_prune_bound_mm() : -1.0; }
+
 int sdi_set_material(sdi_context* ctx, const double* params, size_t n) {
   return guarded(ctx, [&](Context& c) { c.set_material(params, n); });
 }

@@ -2,6 +2,7 @@
 // (docs/inference-model-format.md). Little-endian on disk whatever the host.
 #include "softdeca/infer/model_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -338,6 +339,20 @@ void ModelFile::validate(const std::string& where) const {
   check_size(corr_basis.cols(), n3, where, "CORR", "basis columns", "3V");
   check_finite(corr_mean.data(), std::size_t(corr_mean.size()), where, "CORR", "mean");
   check_finite(corr_basis.data(), std::size_t(corr_basis.size()), where, "CORR", "basis");
+  if (corr_scale.size() > 0) {  // int16 basis: every value on its row's grid
+    check_size(corr_scale.size(), k(), where, "CORR", "scales", "K");
+    check_finite(corr_scale.data(), std::size_t(corr_scale.size()), where, "CORR", "scales");
+    for (Eigen::Index r = 0; r < corr_scale.size(); ++r) {
+      if (!(corr_scale[r] > 0.0f))
+        throw Error(where, "CORR", "scales[" + std::to_string(r) + "]", "not positive (expected > 0)");
+      for (Eigen::Index i = 0; i < corr_basis.cols(); ++i) {
+        const float q = std::nearbyint(corr_basis(r, i) / corr_scale[r]);
+        if (std::abs(q) > 32767.0f || q * corr_scale[r] != corr_basis(r, i))
+          throw Error(where, "CORR", "basis[" + std::to_string(r) + "][" + std::to_string(i) + "]",
+                      "not on its int16 grid (expected float(q) * scales[k], |q| <= 32767)");
+      }
+    }
+  }
   // MAIN
   if (main.empty()) throw Error(where, "MAIN", "L", "0 layers (expected at least 1)");
   for (std::size_t l = 0; l < main.size(); ++l) {
@@ -380,7 +395,8 @@ void ModelFile::write(const std::string& path) const {
   validate(path);
   Writer w;
   w.bytes(kModelMagic, 8);
-  w.u32(kModelFormatVersion);
+  const bool int16_basis = corr_scale.size() > 0;
+  w.u32(int16_basis ? 2 : 1);  // the oldest version that holds the model
   w.u32(8);
   auto section = [&w](const char* name, const auto& fill) {
     char tag[8];
@@ -422,8 +438,20 @@ void ModelFile::write(const std::string& path) const {
   });
   section("CORR", [&] {
     w.u32(k());
+    if (int16_basis) w.u32(1);  // version 2: the encoding, 1 = int16
     w.f32(corr_mean.data(), std::size_t(corr_mean.size()));
-    w.f32(corr_basis.data(), std::size_t(corr_basis.size()));
+    if (!int16_basis) {
+      w.f32(corr_basis.data(), std::size_t(corr_basis.size()));
+      return;
+    }
+    w.f32(corr_scale.data(), std::size_t(corr_scale.size()));
+    for (Eigen::Index r = 0; r < corr_basis.rows(); ++r)
+      for (Eigen::Index i = 0; i < corr_basis.cols(); ++i) {
+        const auto q = static_cast<std::int16_t>(std::nearbyint(corr_basis(r, i) / corr_scale[r]));
+        const auto u = static_cast<std::uint16_t>(q);
+        w.str() += char(u & 0xFF);
+        w.str() += char(u >> 8);
+      }
   });
   section("HYPER", [&] {
     w.u32(std::uint32_t(hyper.size()));
@@ -447,6 +475,19 @@ void ModelFile::write(const std::string& path) const {
   write_whole_file(path, w.str());
 }
 
+Eigen::VectorXf quantize_basis_i16(MatrixXfR& basis) {
+  Eigen::VectorXf scale(basis.rows());
+  for (Eigen::Index r = 0; r < basis.rows(); ++r) {
+    const float top = basis.row(r).cwiseAbs().maxCoeff();
+    scale[r] = top > 0.0f ? top / 32767.0f : 1.0f;
+    for (Eigen::Index i = 0; i < basis.cols(); ++i) {
+      const float q = std::min(32767.0f, std::max(-32767.0f, std::nearbyint(basis(r, i) / scale[r])));
+      basis(r, i) = q * scale[r];
+    }
+  }
+  return scale;
+}
+
 ModelFile ModelFile::read(const std::string& path) {
   const std::string bytes = read_whole_file(path);
   Reader header(path, "header", bytes.data(), bytes.size());
@@ -456,8 +497,8 @@ ModelFile ModelFile::read(const std::string& path) {
                              "\" (expected \"SDINFER\\0\": not a softdeca inference model)");
   header.text(8, "magic");
   const std::uint32_t version = header.u32("format_version");
-  if (version != kModelFormatVersion)
-    header.fail("format_version", std::to_string(version) + " (this library reads version 1 only)");
+  if (version != 1 && version != 2)
+    header.fail("format_version", std::to_string(version) + " (this library reads versions 1 and 2)");
   const std::uint32_t count = header.u32("section_count");
 
   // Section table: tag -> payload span. Unknown tags are skipped; a known one twice is an error.
@@ -534,8 +575,23 @@ ModelFile ModelFile::read(const std::string& path) {
   {
     Reader r = reader("CORR");
     const std::uint32_t K = r.u32("K");
+    const std::uint32_t encoding = version >= 2 ? r.u32("encoding") : 0;
+    if (encoding > 1) r.fail("encoding", std::to_string(encoding) + " (expected 0 float32 or 1 int16)");
     r.vector(m.corr_mean, n3, "mean");
-    r.matrix(m.corr_basis, K, n3, "basis");
+    if (encoding == 0) {
+      r.matrix(m.corr_basis, K, n3, "basis");
+    } else {
+      r.vector(m.corr_scale, K, "scales");
+      r.need(std::uint64_t(K) * n3 * 2, "basis");
+      m.corr_basis.resize(K, Eigen::Index(n3));
+      const std::string raw = r.text(std::uint64_t(K) * n3 * 2, "basis");
+      for (Eigen::Index r2 = 0; r2 < m.corr_basis.rows(); ++r2)
+        for (Eigen::Index i = 0; i < m.corr_basis.cols(); ++i) {
+          const std::size_t at = 2 * std::size_t(r2 * m.corr_basis.cols() + i);
+          const auto u = std::uint16_t(std::uint8_t(raw[at]) | (std::uint16_t(std::uint8_t(raw[at + 1])) << 8));
+          m.corr_basis(r2, i) = float(static_cast<std::int16_t>(u)) * m.corr_scale[r2];
+        }
+    }
     r.finish();
   }
   {

@@ -40,20 +40,28 @@ void apply_activation(Activation a, Vec&& x) {
 // =============================================================================================
 // VertexRowColumns
 
-void VertexRowColumns::assign(const float* data, std::size_t n, std::uint32_t V) {
+// Keeps the rows with max |d| > drop_at_most; bound = max_v sum_j |d_jv| over the dropped rows.
+double VertexRowColumns::assign(const float* data, std::size_t n, std::uint32_t V, float drop_at_most) {
   start.assign(1, 0);
   rows.clear();
   values.clear();
+  std::vector<double> dropped;
+  if (drop_at_most > 0.0f) dropped.assign(V, 0.0);
   for (std::size_t j = 0; j < n; ++j) {
     const float* column = data + j * 3ull * V;
     for (std::uint32_t v = 0; v < V; ++v) {
       const float* d = column + 3ull * v;
-      if (d[0] == 0.0f && d[1] == 0.0f && d[2] == 0.0f) continue;
+      if (std::max({std::abs(d[0]), std::abs(d[1]), std::abs(d[2])}) <= drop_at_most) {
+        if (!dropped.empty())
+          dropped[v] += std::sqrt(double(d[0]) * d[0] + double(d[1]) * d[1] + double(d[2]) * d[2]);
+        continue;
+      }
       rows.push_back(v);
       values.insert(values.end(), d, d + 3);
     }
     start.push_back(std::uint32_t(rows.size()));
   }
+  return dropped.empty() ? 0.0 : *std::max_element(dropped.begin(), dropped.end());
 }
 
 // out_v += coef_j * d_jv over the stored rows of each column j.
@@ -123,11 +131,17 @@ void Model::precompute(CorrectionKernel kernel) {
     rows += used;
   }
   corr_density_ = double(rows) / (double(V) * double(K));
+  const bool int16_basis = file_.corr_scale.size() > 0;
+  if (kernel == CorrectionKernel::support_i16 && !int16_basis)
+    throw Error(source_, "CORR", "encoding", "float32 (the support_i16 kernel needs an int16 basis)");
   if (kernel == CorrectionKernel::automatic) {
-    const double dense = 3.0 * V * K, support = 3.0 * corr_support_.size() * (K + 2), sparse = 8.0 * rows;
-    kernel = sparse < std::min(dense, support) ? CorrectionKernel::sparse
-             : support < dense                 ? CorrectionKernel::support
-                                               : CorrectionKernel::dense;
+    // support_i16 reads 2-byte values: half a float each.
+    const double dense = 3.0 * V * K, support = 3.0 * corr_support_.size() * (K + 2), sparse = 8.0 * rows,
+                 support_i16 = int16_basis ? 3.0 * corr_support_.size() * (0.5 * K + 2) : dense + support + sparse;
+    kernel = support_i16 < std::min({dense, support, sparse}) ? CorrectionKernel::support_i16
+             : sparse < std::min(dense, support)              ? CorrectionKernel::sparse
+             : support < dense                                ? CorrectionKernel::support
+                                                              : CorrectionKernel::dense;
   }
   kernel_ = kernel;
   if (kernel_ == CorrectionKernel::dense) {
@@ -136,6 +150,16 @@ void Model::precompute(CorrectionKernel kernel) {
     corr_dense_.resize(Eigen::Index(3 * corr_support_.size()), K);
     for (std::size_t i = 0; i < corr_support_.size(); ++i)
       corr_dense_.middleRows(Eigen::Index(3 * i), 3) = B.middleCols(3 * Eigen::Index(corr_support_[i]), 3).transpose();
+  } else if (kernel_ == CorrectionKernel::support_i16) {
+    // q = b / scale is an integer for every value of an int16 basis (ModelFile::validate).
+    const std::size_t n = 3 * corr_support_.size(), R = kI16BlockRows, blocks = (n + R - 1) / R;
+    corr_i16_.assign(blocks * std::size_t(K) * R, 0);
+    for (std::size_t row = 0; row < n; ++row) {
+      const Eigen::Index col = 3 * Eigen::Index(corr_support_[row / 3]) + Eigen::Index(row % 3);
+      for (Eigen::Index k = 0; k < K; ++k)
+        corr_i16_[((row / R) * std::size_t(K) + std::size_t(k)) * R + row % R] =
+            static_cast<std::int16_t>(std::nearbyint(B(k, col) / file_.corr_scale[k]));
+    }
   } else {
     corr_sparse_.assign(B.data(), std::size_t(K), V);
   }
@@ -165,12 +189,15 @@ Context::Context(std::shared_ptr<const Model> model) : model_(std::move(model)) 
   layer_a_.resize(Eigen::Index(model_->max_layer_width()));
   layer_b_.resize(Eigen::Index(model_->max_layer_width()));
   if (model_->correction_kernel() == CorrectionKernel::support) support_values_.resize(model_->correction_basis().rows());
+  if (model_->correction_kernel() == CorrectionKernel::support_i16)
+    support_values_.resize(Eigen::Index(model_->num_corrections()));  // the scaled coefficients a_k
   positions_.resize(Eigen::Index(3ull * f.num_vertices));
   set_identity(f.rig_neutral, f.rig_deltas);
 }
 
 // z_id,k = ((N0 - mean) . basis_k) / scale_k  (IDPCA); base = N0 + mean_corr; the deltas kept
-// as their non-zero vertex rows only (the template's are 3.5 % non-zero).
+// as their vertex rows above the threshold only (the template's are 3.5 % non-zero; a mean of
+// procedural identities 21.5 %, of which all but 5.3 % below 1e-5 mm: float32 rounding noise).
 void Context::set_identity(const float* neutral, std::size_t neutral_size, const float* deltas,
                            std::size_t deltas_size) {
   const ModelFile& f = model_->file();
@@ -193,7 +220,7 @@ void Context::set_identity(const float* neutral, std::size_t neutral_size, const
   z_id_ = (f.idpca_basis.cast<double>() * (N0 - f.idpca_mean).cast<double>()).cwiseQuotient(
       f.idpca_scale.cast<double>());
 
-  rig_.assign(deltas, kNumShapes, f.num_vertices);
+  rig_prune_bound_mm_ = rig_.assign(deltas, kNumShapes, f.num_vertices, rig_threshold_);
   update_theta();
 }
 
@@ -323,8 +350,41 @@ void Context::add_correction(const float* c, float* out) const {
       }
       return;
     }
+    case CorrectionKernel::support_i16:
+      add_correction_i16(c, out);
+      return;
     default:
       Eigen::Map<Eigen::VectorXf>(out, n3).noalias() += model_->correction_basis() * cv;
+  }
+}
+
+void Context::set_rig_threshold(float mm) {
+  if (!std::isfinite(mm) || mm < 0.0f)
+    throw Error("set_rig_threshold", "", "mm", std::to_string(mm) + " (expected a finite number >= 0)");
+  rig_threshold_ = mm;
+}
+
+// int16 support kernel: with a_k = scale_k c_k, each block of R support rows gets
+//   y_i = sum_k a_k q_k(i)   (y in L1, q read once in storage order)
+// and is scattered onto its vertices: out_{3 support[r / 3] + r % 3} += y_r.
+void Context::add_correction_i16(const float* c, float* out) const {
+  const std::size_t K = model_->num_corrections(), R = Model::kI16BlockRows;
+  const auto& support = model_->correction_support();
+  const std::size_t n = 3 * support.size();
+  const float* scale = model_->file().corr_scale.data();
+  float* a = support_values_.data();
+  for (std::size_t k = 0; k < K; ++k) a[k] = scale[k] * c[k];
+  float y[Model::kI16BlockRows];
+  const std::int16_t* q = model_->correction_i16().data();
+  for (std::size_t first = 0; first < n; first += R, q += K * R) {
+    std::fill(y, y + R, 0.0f);
+    for (std::size_t k = 0; k < K; ++k) {
+      const float ak = a[k];
+      const std::int16_t* qk = q + k * R;
+      for (std::size_t i = 0; i < R; ++i) y[i] += ak * float(qk[i]);
+    }
+    const std::size_t rows = std::min(R, n - first);
+    for (std::size_t i = 0; i < rows; ++i) out[3ull * support[(first + i) / 3] + (first + i) % 3] += y[i];
   }
 }
 

@@ -4,11 +4,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <random>
 #include <thread>
 
 #include <unistd.h>
@@ -214,8 +216,8 @@ TEST_F(InferFile, WrongMagicAndVersionAreErrors) {
   b[0] = 'X';
   expect_error(b, "header", "magic");
   b = bytes;
-  put_u32(b, 8, 2);
-  expect_error(b, "header", "version 1 only");
+  put_u32(b, 8, 3);
+  expect_error(b, "header", "versions 1 and 2");
 }
 
 TEST_F(InferFile, NonFiniteValuesAreErrorsNamingTheSection) {
@@ -326,6 +328,64 @@ TEST(InferRig, EvaluateMatchesTheReference) {
   EXPECT_NEAR(ctx.rig_density(), 0.05, 0.01);
 }
 
+// Rig pruning: rows at most the threshold go; the reported bound is max_v sum_s |d_sv| of the
+// dropped rows and the positions stay within it of the unpruned rig's; 0 keeps every non-zero
+// row; a bad threshold is an error (C and C++).
+TEST(InferRig, RigPruningDropsSmallRowsWithinTheReportedBound) {
+  const ModelFile m = synthetic_model(SyntheticSpec{});
+  const auto model = Model::from_file(m);
+  Random rnd(21);
+  Eigen::VectorXf N0;
+  MatrixXfR D;
+  softdeca::infer::testing::random_identity(rnd, m.num_vertices, 0.05, N0, D);
+  // noise of up to 1e-3 mm on every zero row (as differences of float32 skins have)
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<float> noise(-1e-3f, 1e-3f);
+  std::vector<double> dropped(m.num_vertices, 0.0);
+  for (Eigen::Index s = 0; s < D.rows(); ++s)
+    for (std::uint32_t v = 0; v < m.num_vertices; ++v)
+      if (D.block(s, 3 * v, 1, 3).cwiseAbs().maxCoeff() == 0.0f) {
+        for (int c = 0; c < 3; ++c) D(s, 3 * v + c) = noise(gen);
+        dropped[v] += double(D.block(s, 3 * v, 1, 3).cast<double>().norm());
+      }
+  Context exact(model), pruned(model);
+  exact.set_rig_threshold(0.0f);
+  exact.set_identity(N0, D);
+  EXPECT_EQ(exact.rig_prune_bound_mm(), 0.0);
+  EXPECT_GT(exact.rig_density(), 0.99);
+  EXPECT_EQ(pruned.rig_threshold(), Context::kDefaultRigThreshold);
+  pruned.set_rig_threshold(1e-3f);
+  pruned.set_identity(N0, D);
+  EXPECT_NEAR(pruned.rig_density(), 0.05, 0.01);
+  const double bound = *std::max_element(dropped.begin(), dropped.end());
+  EXPECT_NEAR(pruned.rig_prune_bound_mm(), bound, 1e-9 * bound);
+  for (int frame = 0; frame < 3; ++frame) {
+    const auto w = random_weights(rnd, 0.0);
+    const Eigen::VectorXf a = Eigen::Map<const Eigen::VectorXf>(exact.evaluate(w), 3 * m.num_vertices);
+    const Eigen::VectorXf b = Eigen::Map<const Eigen::VectorXf>(pruned.evaluate(w), 3 * m.num_vertices);
+    double worst = 0;
+    for (std::uint32_t v = 0; v < m.num_vertices; ++v) worst = std::max(worst, double((a - b).segment<3>(3 * v).norm()));
+    EXPECT_GT(worst, 0.0);
+    EXPECT_LE(worst, bound + 1e-4);
+  }
+  EXPECT_THROW(pruned.set_rig_threshold(-1.0f), Error);
+  EXPECT_THROW(pruned.set_rig_threshold(std::nanf("")), Error);
+  sdi_model* cm = nullptr;
+  const std::string path = (temp_dir() / "prune.sdm").string();
+  m.write(path);
+  char err[256];
+  ASSERT_EQ(sdi_model_load(path.c_str(), &cm, err, sizeof err), SDI_OK) << err;
+  sdi_context* cc = sdi_context_create(cm);
+  EXPECT_NE(sdi_set_rig_threshold(cc, -1.0f), SDI_OK);
+  ASSERT_EQ(sdi_set_rig_threshold(cc, 1e-3f), SDI_OK);
+  ASSERT_EQ(sdi_set_identity(cc, N0.data(), D.data()), SDI_OK);
+  EXPECT_EQ(sdi_rig_prune_bound(cc), pruned.rig_prune_bound_mm());
+  EXPECT_EQ(sdi_rig_prune_bound(nullptr), -1.0);
+  sdi_context_free(cc);
+  sdi_model_free(cm);
+  fs::remove(path);
+}
+
 TEST(InferRig, EveryActivationMatchesTheReference) {
   for (auto [h, f] : {std::pair{Activation::relu, Activation::relu}, std::pair{Activation::tanh, Activation::silu},
                       std::pair{Activation::identity, Activation::identity}}) {
@@ -361,6 +421,55 @@ TEST(InferRig, EveryCorrectionKernelMatchesTheReference) {
       EXPECT_EQ(ctx.model().correction_kernel(), kernel);
       EXPECT_LT(max_error(ctx.evaluate(w), want), 1e-5) << "kernel " << int(kernel);
     }
+  }
+}
+
+// An int16 basis (format version 2): quantize_basis_i16 moves each value by at most half its
+// row's step; the file round-trips bitwise, a float32 model stays version 1; the automatic
+// kernel is support_i16 and every kernel equals the reference on the quantized values; a value
+// off the grid and support_i16 on a float32 basis are errors.
+TEST(InferRig, Int16BasisRoundTripsAndEveryKernelMatches) {
+  const fs::path dir = temp_dir();
+  for (double support : {0.2, 1.0}) {  // 300 support rows (one padded block), 1500 (four blocks)
+    SyntheticSpec spec;
+    spec.corr_support = support;
+    ModelFile m = synthetic_model(spec);
+    const std::string f32_path = (dir / "f32.sdm").string();
+    m.write(f32_path);
+    EXPECT_EQ(get_u64(read_bytes(f32_path), 8) & 0xFFFFFFFFu, 1u);
+    EXPECT_THROW(Model::from_file(m, "m", CorrectionKernel::support_i16), Error);
+    const MatrixXfR before = m.corr_basis;
+    m.corr_scale = quantize_basis_i16(m.corr_basis);
+    for (Eigen::Index k = 0; k < m.corr_basis.rows(); ++k) {
+      EXPECT_FLOAT_EQ(m.corr_scale[k], before.row(k).cwiseAbs().maxCoeff() / 32767.0f);
+      EXPECT_LE((m.corr_basis.row(k) - before.row(k)).cwiseAbs().maxCoeff(), 0.51f * m.corr_scale[k]);  // half a step, plus float rounding
+    }
+    const std::string path = (dir / "i16.sdm").string(), again = (dir / "i16-again.sdm").string();
+    m.write(path);
+    const std::string bytes = read_bytes(path);
+    EXPECT_EQ(get_u64(bytes, 8) & 0xFFFFFFFFu, 2u);
+    EXPECT_LT(bytes.size(), read_bytes(f32_path).size());
+    const ModelFile back = ModelFile::read(path);
+    EXPECT_TRUE(back.corr_basis == m.corr_basis);
+    EXPECT_TRUE(back.corr_scale == m.corr_scale);
+    back.write(again);
+    EXPECT_EQ(read_bytes(again), bytes);
+    EXPECT_EQ(Model::load(path)->correction_kernel(), CorrectionKernel::support_i16);
+    Random rnd(13);
+    const auto w = random_weights(rnd);
+    const auto want = reference_positions(m, m.rig_neutral, m.rig_deltas, offsets(m), w);
+    for (auto kernel : {CorrectionKernel::dense, CorrectionKernel::support, CorrectionKernel::sparse,
+                        CorrectionKernel::support_i16}) {
+      Context ctx(Model::load(path, kernel));
+      EXPECT_EQ(ctx.model().correction_kernel(), kernel);
+      EXPECT_LT(max_error(ctx.evaluate(w), want), 1e-5) << "kernel " << int(kernel) << " support " << support;
+    }
+    ModelFile off = m;
+    off.corr_basis(0, 3) += 0.3f * off.corr_scale[0];
+    EXPECT_THROW(off.validate("off"), Error);
+    off = m;
+    off.corr_scale[1] = -1.0f;
+    EXPECT_THROW(off.validate("off"), Error);
   }
 }
 

@@ -43,6 +43,12 @@ void sdi_context_free(sdi_context* ctx);
 /* neutral: V*3 floats; deltas: 52*V*3 floats (shape-major). */
 int sdi_set_identity(sdi_context* ctx, const float* neutral, const float* deltas);
 int sdi_set_identity_file(sdi_context* ctx, const char* path);
+/* Delta rows with max |x|,|y|,|z| <= mm are dropped from the rig at the next set_identity
+ * (default 1e-5 mm; 0 keeps every non-zero row); mm finite and >= 0. */
+int sdi_set_rig_threshold(sdi_context* ctx, float mm);
+/* The current identity's pruning error bound (mm): the most dropped rows move a vertex for
+ * weights in 0..1; -1 for a null ctx. */
+double sdi_rig_prune_bound(const sdi_context* ctx);
 /* n must be the model's number of material parameters. */
 int sdi_set_material(sdi_context* ctx, const double* params, size_t n);
 /* weights: n (= 52) floats in 0..1; out_positions: V*3 floats. */

@@ -1,4 +1,4 @@
-// The inference model file (.sdm, format version 1) and the identity file (.sdrig, version 1):
+// The inference model file (.sdm, format versions 1 and 2) and the identity file (.sdrig, version 1):
 // value types, a writer and a validating reader. The byte layout is documented in
 // docs/inference-model-format.md.
 #pragma once
@@ -19,7 +19,9 @@ using MatrixXfR = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 using FacesMatrix = Eigen::Matrix<std::uint32_t, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 inline constexpr std::uint32_t kNumShapes = 52;
-inline constexpr std::uint32_t kModelFormatVersion = 1;
+/// The newest model format this library reads and writes (2: CORR may hold an int16 basis);
+/// version 1 files (float32 basis) are still read, and a float32 model is written as version 1.
+inline constexpr std::uint32_t kModelFormatVersion = 2;
 inline constexpr std::uint32_t kIdentityFormatVersion = 1;
 
 /// Activation codes of the file (HYPER and MAIN layers).
@@ -64,7 +66,10 @@ struct ModelFile {
   Eigen::VectorXd matnorm_scale;              ///< D_mat
   // CORR: d = mean + sum_k c_k basis_k
   Eigen::VectorXf corr_mean;                  ///< 3V
-  MatrixXfR corr_basis;                       ///< K by 3V
+  MatrixXfR corr_basis;                       ///< K by 3V (the values, also for an int16 file)
+  /// Empty: the basis is stored as float32 (format version 1). K values: stored as int16,
+  /// basis_ki = float(q_ki) * corr_scale_k exactly (format version 2; quantize_basis_i16()).
+  Eigen::VectorXf corr_scale;
   // HYPER and MAIN
   std::vector<DenseLayer> hyper;              ///< z (D_id + D_mat) -> theta
   std::vector<LayerShape> main;               ///< w (52) -> c (K); weights in theta
@@ -82,6 +87,11 @@ struct ModelFile {
   /// Reads and validates a model file; throws Error naming file, section and field.
   static ModelFile read(const std::string& path);
 };
+
+/// Puts each row k of `basis` on an int16 grid: scale_k = max_i |b_ki| / 32767 (1 for a zero
+/// row), q_ki = round(b_ki / scale_k), b_ki <- float(q_ki) * scale_k; returns the K scales (for
+/// ModelFile::corr_scale). The change per entry is at most scale_k / 2.
+Eigen::VectorXf quantize_basis_i16(MatrixXfR& basis);
 
 /// An identity for Context::set_identity: the neutral skin and the 52 deltas (.sdrig file).
 struct IdentityFile {

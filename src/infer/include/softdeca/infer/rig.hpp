@@ -32,8 +32,11 @@ struct VertexRowColumns {
   std::vector<std::uint32_t> rows;
   std::vector<float> values;
 
-  /// From n columns of 3V floats each, column j at data + j * 3V.
-  void assign(const float* data, std::size_t n, std::uint32_t V);
+  /// From n columns of 3V floats each, column j at data + j * 3V. A vertex row is kept when
+  /// max(|x|, |y|, |z|) > drop_at_most (0: every non-zero row). Returns the most the dropped
+  /// rows can move one vertex for coefficients in [-1, 1]: max_v sum_j |d_jv| (mm; 0 when none
+  /// is dropped), the error bound that pruning costs.
+  double assign(const float* data, std::size_t n, std::uint32_t V, float drop_at_most = 0.0f);
   std::size_t num_columns() const { return start.size() - 1; }
   /// out += sum_j coef_j column_j  (out 3V floats; columns with coef_j = 0 skipped).
   void add_to(const float* coef, float* out) const;
@@ -45,6 +48,8 @@ enum class CorrectionKernel {
   dense,      ///< one GEMV over 3V by K
   support,    ///< a GEMV over the rows of the vertices where the basis is non-zero, then a scatter
   sparse,     ///< per basis vector, its non-zero vertex rows (VertexRowColumns, as the rig)
+  support_i16,  ///< support's rows as the file's int16 values times per-vector scales, in blocks
+                ///< of kI16BlockRows rows (a model with an int16 basis only; half support's bytes)
 };
 
 class Model {
@@ -85,6 +90,11 @@ class Model {
   const Eigen::MatrixXf& correction_basis() const { return corr_dense_; }
   /// sparse: the K basis vectors' non-zero vertex rows.
   const VertexRowColumns& correction_sparse() const { return corr_sparse_; }
+  /// support_i16: the 3n support rows in blocks of kI16BlockRows (the last one padded with
+  /// zeros); block b holds, vector after vector, its rows' int16 values:
+  ///   q[(b * K + k) * kI16BlockRows + i] = q_k(row b * kI16BlockRows + i)
+  static constexpr std::size_t kI16BlockRows = 384;  // 128 vertices: 1.5 kB of sums stay in L1
+  const std::vector<std::int16_t>& correction_i16() const { return corr_i16_; }
   /// Offsets of W and b of MAIN's layers in theta.
   struct MainLayer { LayerShape shape; std::size_t w_offset, b_offset; };
   const std::vector<MainLayer>& main_layers() const { return main_layers_; }
@@ -102,6 +112,7 @@ class Model {
   std::vector<std::uint32_t> corr_support_;
   double corr_density_ = 1.0;
   Eigen::MatrixXf corr_dense_;
+  std::vector<std::int16_t> corr_i16_;
   VertexRowColumns corr_sparse_;
   std::vector<MainLayer> main_layers_;
   std::size_t max_width_ = 0;
@@ -119,6 +130,8 @@ class Context {
   /// New identity; runs the hypernetwork once.
   ///   neutral  3V floats (V by 3, row-major)
   ///   deltas   52 * 3V floats (shape-major: shape s, vertex v, xyz)
+  /// The rig keeps the (shape, vertex) delta rows with max(|x|, |y|, |z|) > rig_threshold();
+  /// rig_prune_bound_mm() then says the most that costs any vertex for weights in 0..1.
   void set_identity(const float* neutral, std::size_t neutral_size, const float* deltas,
                     std::size_t deltas_size);
   void set_identity(const Eigen::VectorXf& neutral, const MatrixXfR& deltas);
@@ -150,17 +163,31 @@ class Context {
   void add_correction(const float* c, float* out) const;
   /// theta = H([z_id, z_mat]).
   const Eigen::VectorXf& theta() const { return theta_; }
-  /// Share of (shape, vertex) delta rows that are non-zero.
+  /// Share of (shape, vertex) delta rows that the rig keeps (non-zero, above the threshold).
   double rig_density() const;
+
+  /// Delta rows with max(|x|, |y|, |z|) <= mm are dropped from the rig at the next
+  /// set_identity (kDefaultRigThreshold at construction; 0: keep every non-zero row). Rigs
+  /// computed as differences of float32 skins carry rounding noise of ~1e-5 mm on every
+  /// vertex, which the default removes. mm must be finite and >= 0 (else Error).
+  static constexpr float kDefaultRigThreshold = 1e-5f;
+  void set_rig_threshold(float mm);
+  float rig_threshold() const { return rig_threshold_; }
+  /// The current identity's pruning cost: max over vertices of the summed lengths of its
+  /// dropped delta rows (mm), the largest error pruning can cause for weights in 0..1.
+  double rig_prune_bound_mm() const { return rig_prune_bound_mm_; }
 
  private:
   void check_weights(const float* weights, std::size_t n) const;
   void update_theta();
+  void add_correction_i16(const float* c, float* out) const;
 
   std::shared_ptr<const Model> model_;
   // identity
   Eigen::VectorXf base_;                 // 3V: N0 + mean correction
-  VertexRowColumns rig_;                 // the 52 deltas' non-zero vertex rows
+  VertexRowColumns rig_;                 // the 52 deltas' vertex rows above the threshold
+  float rig_threshold_ = kDefaultRigThreshold;
+  double rig_prune_bound_mm_ = 0.0;
   Eigen::VectorXd z_id_;
   // material
   std::vector<double> material_;
@@ -168,7 +195,7 @@ class Context {
   // hypernetwork output and per-frame buffers
   Eigen::VectorXf theta_;
   Eigen::VectorXf layer_a_, layer_b_;
-  mutable Eigen::VectorXf support_values_;  // 3n, for the support kernel
+  mutable Eigen::VectorXf support_values_;  // 3n for the support kernel, K for support_i16
   Eigen::VectorXf positions_;
 };
 
