@@ -145,6 +145,13 @@ bool check_output(const SweepOptions& o, const SweepPlan& plan, MPI_Comm world) 
       return;
     }
     const sweep::ResultsInfo existing = sweep::inspect_results(o.out);
+    if (existing.spec_hash != plan.spec.hash && existing.spec_hash == sweep::historical_rtol_hash(plan.spec))
+      throw InputError(o.out, "/meta/spec_hash",
+                       "is " + existing.spec_hash + ", the hash " + o.spec + " had when head frames defaulted to Newton rtol " +
+                           fem::format_number(fem::kHistoricalHeadFrameRtol) + " (now " + fem::format_number(plan.spec.solver.rtol) +
+                           ", hash " + plan.spec.hash + "): refusing to restart with another tolerance (file left untouched); "
+                           "add [solver] rtol = " + fem::format_number(fem::kHistoricalHeadFrameRtol) +
+                           " to the spec to continue this file");
     if (existing.spec_hash != plan.spec.hash)
       throw InputError(o.out, "/meta/spec_hash", "is " + existing.spec_hash + " but " + o.spec + " hashes to " +
                                                      plan.spec.hash + ": the file belongs to another sweep spec; refusing to restart (file left untouched)");
@@ -792,6 +799,8 @@ int write_summary(const SweepOptions& o, const SweepPlan& plan, const RunFacts& 
   j["spec"] = o.spec;
   j["spec_name"] = plan.spec.name;
   j["spec_hash"] = plan.spec.hash;
+  j["newton_rtol"] = plan.spec.solver.rtol;
+  j["mouth_cut"] = plan.spec.mouth_cut;
   j["out"] = o.out;
   j["evaluator"] = run.evaluator;
   j["ranks"] = ranks;

@@ -38,6 +38,7 @@
 #include "fem/head_solver.hpp"
 #include "fem/material.hpp"
 #include "fem/nonlinear_solver.hpp"
+#include "fem/parameters.hpp"
 #include "fem/petsc_session.hpp"
 #include "fem/template_cache.hpp"
 #include "lhm/pipeline.hpp"
@@ -67,6 +68,7 @@ struct SolveArgs {
   int level = 4, layers = 2, repeat = 1, expressions = 20;
   std::string only;  // comma-separated expression names (empty: all)
   std::string live_link = fem::default_live_link_take();
+  bool mouth_cut = false;  // lhm::ModelOptions::mouth_cut
 };
 SolveArgs& solve_args() {
   static SolveArgs a;
@@ -101,7 +103,8 @@ std::vector<Expression> only_expressions(const std::vector<Expression>& all, con
 }
 
 /// A solver configuration "START:PRESET[:RTOL]", e.g. "shapes:auto" or "shapes:auto:1e-5"
-/// (START: shapes | rest; RTOL: the Newton tolerance SolveControls::rtol, default 1e-8).
+/// (START: shapes | rest; RTOL: the Newton tolerance SolveControls::rtol, default the head
+/// frames' fem::head_frame_controls().rtol).
 struct Config {
   std::string name;
   fem::SolveControls controls;
@@ -113,7 +116,7 @@ std::vector<Config> parse_configs(const std::string& text) {
   while (std::getline(ss, item, ',')) {
     const auto colon = item.find(':');
     if (colon == std::string::npos) throw InputError("", "--configs", "expected START:PRESET, got '" + item + "'");
-    Config c{item, {}};
+    Config c{item, fem::head_frame_controls()};
     const std::string start = item.substr(0, colon);
     std::string preset = item.substr(colon + 1);
     if (const auto second = preset.find(':'); second != std::string::npos) {
@@ -136,7 +139,11 @@ std::vector<Config> parse_configs(const std::string& text) {
 }
 
 /// The template at the bench's resolution (fem/template_cache.hpp).
-lhm::HeadModel bench_head(const SolveArgs& a) { return fem::cached_template(a.level, a.layers, a.cache, "bench"); }
+lhm::HeadModel bench_head(const SolveArgs& a, Json* applied = nullptr) {
+  lhm::ModelOptions options;
+  options.mouth_cut = a.mouth_cut;
+  return fem::cached_template(a.level, a.layers, a.cache, "bench", options, applied);
+}
 
 int run_solve(CLI::App* sub) {
   const SolveArgs& a = solve_args();
@@ -162,7 +169,8 @@ int run_solve(CLI::App* sub) {
 
   // Warm cache: the template and its activation (with the node extensions) before any timing.
   Timer setup;
-  const lhm::HeadModel model = bench_head(a);
+  Json model_options;
+  const lhm::HeadModel model = bench_head(a, &model_options);
   fem::HeadSolver solver(model, {"elasticity", "muscles", "jaw"}, PETSC_COMM_SELF, "bench solve");
   const double setup_seconds = setup.seconds();
   fem::HeadMaterials materials;
@@ -211,6 +219,7 @@ int run_solve(CLI::App* sub) {
   summary["bench"] = "solve";
   summary["level"] = a.level;
   summary["layers"] = a.layers;
+  summary["mouth_cut"] = model_options.contains("mouth_cut") ? model_options["mouth_cut"] : Json(false);
   summary["tets"] = tets;
   summary["dofs"] = dofs;
   summary["material"] = a.material;
@@ -234,6 +243,7 @@ int run_solve(CLI::App* sub) {
     cfg_json.push_back({{"config", configs[c].name},
                         {"start", fem::solve_start_name(configs[c].controls.start)},
                         {"linear_solver", configs[c].controls.linear_solver},
+                        {"rtol", configs[c].controls.rtol},
                         {"median_seconds", median(secs)},
                         {"median_newton_iterations", median(its)},
                         {"median_cpu_seconds", median(cpu)},
@@ -487,13 +497,15 @@ const std::vector<Bench>& benches() {
          SolveArgs& a = solve_args();
          add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--configs", a.configs,
-                       "comma-separated START:PRESET[:RTOL] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default 1e-8)")
+                       "comma-separated START:PRESET[:RTOL] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
+                           fem::format_number(fem::head_frame_controls().rtol) + ")")
              ->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per expression and configuration (median), 1..100")->capture_default_str();
          s->add_option("--expressions", a.expressions, "only the first N expressions of the set")->capture_default_str();
          s->add_option("--only", a.only, "only these expressions (comma-separated names of the set)");
          s->add_option("--material", a.material, "material of fat and muscle")->capture_default_str();
          s->add_option("--live-link", a.live_link, "Live Link Face CSV for the last expression")->capture_default_str();
+         s->add_flag("--mouth-cut", a.mouth_cut, "cut the tets along the lip line (lhm/mouth_cut.hpp; the cache keeps the closed template)");
          s->allow_extras();
        },
        run_solve},

@@ -62,6 +62,7 @@ struct StabilityArgs {
   int level = lhm::TemplateOptions{}.level;
   int layers = lhm::TemplateOptions{}.layers;
   bool quick = false;
+  bool mouth_cut = false;  // lhm::ModelOptions::mouth_cut
 };
 StabilityArgs& stability_args() {
   static StabilityArgs a;
@@ -69,7 +70,11 @@ StabilityArgs& stability_args() {
 }
 
 /// The template at the study's resolution (fem/template_cache.hpp).
-lhm::HeadModel study_head(const StabilityArgs& a) { return fem::cached_template(a.level, a.layers, a.cache, "study"); }
+lhm::HeadModel study_head(const StabilityArgs& a) {
+  lhm::ModelOptions options;
+  options.mouth_cut = a.mouth_cut;
+  return fem::cached_template(a.level, a.layers, a.cache, "study", options);
+}
 
 std::string stability_table(const std::vector<fem::StabilityOutcome>& rows, const std::string& title) {
   std::string t = "# " + title + "\n\n";
@@ -133,6 +138,7 @@ int run_stability(CLI::App* sub) {
   summary["study"] = "stability";
   summary["level"] = a.level;
   summary["layers"] = a.layers;
+  summary["mouth_cut"] = a.mouth_cut;
   summary["tets"] = model.tets.mesh.num_tets();
   summary["ranks"] = size;
   summary["case_set"] = a.quick ? "quick" : "full";
@@ -534,7 +540,8 @@ int run_accuracy(CLI::App* sub) {
               run.stats.back().newton_iterations, run.stats.back().start.c_str(), run.stats.back().valid ? "" : " INVALID", eta);
   };
   lhm::HeadModel head;
-  const std::vector<fem::FemRun> runs = fem::run_fem_settings(settings, frames, a.cache, MPI_COMM_WORLD, progress, &head);
+  const std::vector<fem::FemRun> runs = fem::run_fem_settings(settings, frames, a.cache, MPI_COMM_WORLD, progress, &head,
+                                                              lhm::ModelOptions{a.mouth_cut});
   const fem::FemRun& reference = runs.back();
   std::vector<char> frame_used;
   for (const auto& st : reference.stats) frame_used.push_back(st.valid);
@@ -566,6 +573,7 @@ int run_accuracy(CLI::App* sub) {
 
   Json summary;
   summary["study"] = "accuracy";
+  summary["mouth_cut"] = a.mouth_cut;
   summary["design"] = a.quick ? "quick" : "options";
   summary["reference"] = design.reference.to_json();
   summary["reference"]["label"] = design.reference.label();
@@ -650,6 +658,7 @@ const std::vector<Study>& studies() {
              ->capture_default_str();
          s->add_option("--cache", a.cache, "folder for the template's model.h5 and activation.h5 (reused when fresh)");
          s->add_flag("--quick", a.quick, "only the quick set (the ctest label stability runs it at level 3)");
+         s->add_flag("--mouth-cut", a.mouth_cut, "cut the tets along the lip line (lhm/mouth_cut.hpp; the cache keeps the closed template)");
          s->allow_extras();
        },
        run_stability},
@@ -671,6 +680,7 @@ const std::vector<Study>& studies() {
              ->capture_default_str();
          s->add_option("--model", a.models, "a softdeca train folder (or model.sdm) of the template topology; repeatable");
          s->add_option("--cache", a.cache, "folder for each resolution's template and activation (CACHE/L4-K2/...)");
+         s->add_flag("--mouth-cut", a.mouth_cut, "cut the tets along the lip line in every FEM setting (lhm/mouth_cut.hpp)");
          s->add_option("--live-link", a.live_link, "Live Link Face CSV for the live_link frame")->capture_default_str();
          s->add_option("--sequence", a.sequence, "LEVEL:LAYERS of the time-step study (effect inertia), or off")
              ->capture_default_str();

@@ -13,6 +13,7 @@
 #include "core/timer.hpp"
 #include "fem/effects/face_regions.hpp"
 #include "fem/head_solver.hpp"
+#include "fem/parameters.hpp"
 #include "fem/petsc_util.hpp"
 #include "fem/template_cache.hpp"
 #include "lhm/pipeline.hpp"
@@ -72,7 +73,7 @@ std::string FemSetting::label() const {
 }
 
 SolveControls FemSetting::controls() const {
-  SolveControls c;
+  SolveControls c = head_frame_controls();
   c.linear_solver = linear_solver;
   if (tolerance > 0.0) {
     c.rtol = tolerance;
@@ -127,7 +128,7 @@ std::vector<FemSetting> AccuracyDesign::settings() const {
 
 std::vector<FemRun> run_fem_settings(const std::vector<FemSetting>& settings, const std::vector<NamedExpression>& frames,
                                      const std::filesystem::path& cache, MPI_Comm comm, const AccuracyProgress& progress,
-                                     lhm::HeadModel* reference_head) {
+                                     lhm::HeadModel* reference_head, const lhm::ModelOptions& model_options) {
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
   std::vector<FemRun> runs;
@@ -140,7 +141,8 @@ std::vector<FemRun> run_fem_settings(const std::vector<FemSetting>& settings, co
     while (group_end < settings.size() && same_resolution(settings[group_end], level, layers)) ++group_end;
     Timer build;
     const std::string res = resolution_label(level, layers);
-    const lhm::HeadModel model = cached_template(level, layers, cache.empty() ? cache : cache / res, "study accuracy");
+    const lhm::HeadModel model = cached_template(level, layers, cache.empty() ? cache : cache / res, "study accuracy",
+                                                       model_options);
     HeadSolver solver(model, {"elasticity", "muscles", "jaw"}, comm, "study accuracy");
     const double build_seconds = build.seconds();
     if (first_skin) check_same_skin(*first_skin, model.skin, res);

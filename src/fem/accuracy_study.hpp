@@ -28,13 +28,15 @@
 #include "fem/expression_set.hpp"
 #include "fem/sample_api.hpp"
 #include "lhm/head_model.hpp"
+#include "lhm/mouth_cut.hpp"
 
 namespace softdeca::fem {
 
 /// One FEM configuration of the study.
 struct FemSetting {
   int level = 4, layers = 2;
-  /// 0: the solver's defaults (SNES rtol 1e-8, atol 1e-10, KSP rtol 1e-6). T > 0: SNES rtol T,
+  /// 0: the head frames' defaults (SNES rtol 1e-5, head_frame_controls(); atol 1e-10, KSP rtol
+  /// 1e-6). T > 0: SNES rtol T,
   /// atol 1e-2 T (the defaults' ratio), KSP rtol T (-ksp_rtol for the duration of the solves).
   double tolerance = 0.0;
   std::string linear_solver = "auto";  ///< nonlinear_solver.hpp linear_solver_names()
@@ -77,7 +79,7 @@ using AccuracyProgress = std::function<void(std::size_t, std::size_t, const FemR
 /// one skin topology).
 std::vector<FemRun> run_fem_settings(const std::vector<FemSetting>& settings, const std::vector<NamedExpression>& frames,
                                      const std::filesystem::path& cache, MPI_Comm comm, const AccuracyProgress& progress,
-                                     lhm::HeadModel* reference_head = nullptr);
+                                     lhm::HeadModel* reference_head = nullptr, const lhm::ModelOptions& model_options = {});
 
 /// One point of the accuracy-cost plot.
 struct AccuracyPoint {

@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <optional>
+#include <petscsys.h>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -23,6 +24,7 @@
 #include "core/xdmf.hpp"
 #include "lhm/gltf.hpp"
 #include "lhm/model_folder.hpp"
+#include "fem/template_cache.hpp"
 #include "fem/contact.hpp"
 #include "lhm/mouth_cut.hpp"
 
@@ -76,7 +78,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   opt.skin_edge_mm = read(*head, "head", "skin_edge_mm", opt.skin_edge_mm);
   sc.cache = get_string_or(*head, "cache", "", file, "head.cache");
   sc.skin_detail = read(*head, "head", "skin_detail", sc.skin_detail ? 1.0 : 0.0) != 0.0;
-  sc.mouth_cut = read(*head, "head", "mouth_cut", sc.mouth_cut ? 1.0 : 0.0) != 0.0;
+  sc.model_options.mouth_cut = read(*head, "head", "mouth_cut", sc.model_options.mouth_cut ? 1.0 : 0.0) != 0.0;
   const std::string start = scene_parameter("head", "start")
                                 .check_name(get_string_or(*head, "start", "shapes", file, "head.start"), file, "head.start");
   const SolveStart start_mode = start == "previous" ? SolveStart::kPrevious : start == "rest" ? SolveStart::kRest : SolveStart::kShapes;
@@ -180,7 +182,7 @@ lhm::HeadModel obtain_head(const HeadScene& sc, Json& info) {
   lhm::HeadModel model;
   if (sc.head != "template") {
     model = lhm::load_model(sc.head);
-    set_activation_cache_file(std::filesystem::path(sc.head) / "activation.h5");
+    set_activation_cache_file(std::filesystem::path(sc.head) / activation_file_name(sc.model_options));
     info["source"] = "folder";
   } else {
     bool loaded = false;
@@ -201,7 +203,7 @@ lhm::HeadModel obtain_head(const HeadScene& sc, Json& info) {
       if (!sc.cache.empty()) lhm::replace_model(model, sc.cache);
     }
     info["source"] = loaded ? "template cache" : "template built";
-    set_activation_cache_file(sc.cache.empty() ? std::filesystem::path() : sc.cache / "activation.h5");
+    set_activation_cache_file(sc.cache.empty() ? std::filesystem::path() : sc.cache / activation_file_name(sc.model_options));
   }
   info["model"] = sc.head;
   info["identity"] = model.identity;
@@ -212,6 +214,19 @@ lhm::HeadModel obtain_head(const HeadScene& sc, Json& info) {
   info["skin_vertices"] = model.skin.num_vertices();
   info["seconds"] = timer.seconds();
   return model;
+}
+
+/// The Newton tolerances a head scene solves with and where rtol came from: [solver] rtol, the
+/// head frames' default (fem/parameters.hpp kHeadFrameRtol), or -snes_rtol, which replaces it.
+Json solver_summary(const toml::table& scene, const SolveControls& c) {
+  PetscBool command_line = PETSC_FALSE;
+  PetscOptionsHasName(nullptr, nullptr, "-snes_rtol", &command_line);
+  const toml::table* s = scene["solver"].as_table();
+  const char* from = command_line ? "-snes_rtol (replaces rtol)"
+                     : s && s->get("rtol") ? "[solver] rtol"
+                                           : "head-frame default";
+  return {{"rtol", c.rtol}, {"rtol_from", from}, {"atol", c.atol}, {"max_newton", c.max_newton},
+          {"initial_step", c.initial_step}, {"min_step", c.min_step}};
 }
 
 Json nonzero_weights(const std::array<double, 52>& w) {
@@ -256,15 +271,15 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   summary["scene"] = scene_file.string();
   Json head_info;
   lhm::HeadModel model = obtain_head(sc, head_info);
-  if (sc.mouth_cut) {
-    head_info["mouth_cut"] = lhm::cut_mouth(model).to_json();
-    head_info["nodes"] = model.tets.mesh.num_nodes();
-  }
+  const Json model_options = lhm::apply_model_options(model, sc.model_options);  // keep alive: items() refers into it
+  for (const auto& [k, v] : model_options.items()) head_info[k] = v;
+  head_info["nodes"] = model.tets.mesh.num_nodes();
   summary["head"] = head_info;
 
   HeadSolver solver(model, sc.effects, comm, scene_file.string(), sc.skull);
   solver.set_project_psd(sc.project_psd);
   solver.set_skin_detail(sc.skin_detail);
+  summary["solver"] = solver_summary(table, sc.controls);
   log::info("head: %d nodes, %d tets; effects built in %.2f s", model.tets.mesh.num_nodes(),
             model.tets.mesh.num_tets(), solver.build_seconds());
 

@@ -18,8 +18,10 @@
 
 #include "fem/effects/effect.hpp"
 #include "fem/head_solver.hpp"
+#include "fem/parameters.hpp"
 #include "fem/sample_api.hpp"
 #include "fem/skull_constraints.hpp"
+#include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
 
 namespace softdeca::fem {
@@ -37,10 +39,10 @@ struct HeadScene {
   HeadMaterials materials;
   std::vector<HeadFrame> frames;
   std::vector<std::string> effects = default_effect_names();
-  SolveControls controls;
+  SolveControls controls = head_frame_controls();  ///< [solver]; rtol defaults to kHeadFrameRtol (fem/parameters.hpp)
   bool project_psd = false;
   SkullConstraintOptions skull;           ///< [skull]: seam_band, max_bone_distance
-  bool mouth_cut = false;                 ///< [head] mouth_cut: the tets cut along the lip line (lhm/mouth_cut.hpp)
+  lhm::ModelOptions model_options;        ///< [head] mouth_cut: the tets cut along the lip line (lhm/mouth_cut.hpp)
   bool skin_detail = true;                ///< [head] skin_detail (HeadSolver::set_skin_detail); start: controls.start
   bool sequence = false;                  ///< frames come from [sequence] (fem/sequence.hpp)
   std::vector<double> frame_times;        ///< [sequence]: each frame's time (s)

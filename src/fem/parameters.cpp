@@ -175,7 +175,9 @@ const std::vector<Param>& scene_parameters() {
              "first pseudo-time step of the load continuation"),
         real("solver", "min_step", "", s.min_step, 0, true, 1, false, all,
              "smallest step before the solve is recorded as failed"),
-        real("solver", "rtol", "", s.rtol, 0, true, 1, true, all, "SNES relative tolerance"),
+        real("solver", "rtol", "", s.rtol, 0, true, 1, true, all,
+             "Newton relative tolerance (default " + format_number(s.rtol) + " in mesh scenes, " +
+                 format_number(kHeadFrameRtol) + " in head scenes and sweeps: head_frame_controls())"),
         real("solver", "atol", "", s.atol, 0, false, kInf, true, all,
              "absolute residual tolerance (its scale: SolveControls in fem/sample_api.hpp)"),
         integer("solver", "max_newton", s.max_newton, 1, 1000, all, "Newton iterations per load step"),
@@ -235,10 +237,18 @@ const std::vector<Param>& scene_parameters() {
     };
     for (Param& q : p)
       if (q.full_key() == "solver.min_step") q.hi_key = "initial_step";
+      else if (q.full_key() == "solver.rtol")
+        q.derived_default = format_number(s.rtol) + " (mesh), " + format_number(kHeadFrameRtol) + " (head, sweep)";
       else if (q.full_key() == "inertia.frame_interval") q.derived_default = "the sequence's frame times";
     return p;
   }();
   return table;
+}
+
+SolveControls head_frame_controls() {
+  SolveControls c;
+  c.rtol = kHeadFrameRtol;
+  return c;
 }
 
 const Param& scene_parameter(const std::string& table, const std::string& key) {

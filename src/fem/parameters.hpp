@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/summary.hpp"
+#include "fem/sample_api.hpp"
 
 namespace softdeca::fem {
 
@@ -79,5 +80,18 @@ std::string parameter_table_text(const std::vector<Param>& params);
 
 /// Shortest text that reads back as `v` ("0.45", "1e-08", "inf").
 std::string format_number(double v);
+
+/// The Newton tolerance of head frames (head scenes, sweeps, `softdeca bench solve`, the studies):
+/// 1e-5 relative to each load step's first residual. Mesh scenes keep SolveControls{}.rtol
+/// (1e-8). Measured at L4-K2 over the 20 expressions of `bench solve`: one Newton step fewer
+/// (median 1.50 -> 1.09 s) with skins within 2e-4 mm of rtol 1e-8, against a discretisation error
+/// of 0.04-0.4 mm at level 4 (docs/fem.md, "Measured"). An explicit [solver] rtol or -snes_rtol
+/// still wins.
+inline constexpr double kHeadFrameRtol = 1e-5;
+/// The Newton tolerance of head frames before issue 9 (SolveControls{}.rtol); a sweep spec
+/// without [solver] rtol hashed this value (sweep/spec.hpp).
+inline constexpr double kHistoricalHeadFrameRtol = 1e-8;
+/// SolveControls{} with the head frames' defaults (rtol = kHeadFrameRtol).
+SolveControls head_frame_controls();
 
 }  // namespace softdeca::fem

@@ -45,6 +45,30 @@ RowMatX3d rows_of(const RowMatX3d& X, const std::vector<int>& idx) {
   return out;
 }
 
+/// nearest_distance from the nodes `from` to the nodes `to`, not across the mouth cut: a node on
+/// one lip's side (lip_side +-1, lhm/mouth_cut.hpp) does not see the nodes of the other side (the
+/// cut separates their tets, so the seam blend need not bridge it). Without a cut (lip_side
+/// empty) plain nearest_distance.
+Eigen::VectorXd nearest_distance_same_side(const RowMatX3d& X, const Eigen::VectorXi& lip_side,
+                                           const std::vector<int>& from, const std::vector<int>& to) {
+  if (lip_side.size() == 0) return nearest_distance(rows_of(X, from), rows_of(X, to));
+  Eigen::VectorXd d(static_cast<Eigen::Index>(from.size()));
+  for (int s : {-1, 0, 1}) {
+    std::vector<int> idx, p, q;
+    for (std::size_t k = 0; k < from.size(); ++k)
+      if (lip_side[from[k]] == s) {
+        idx.push_back(static_cast<int>(k));
+        p.push_back(from[k]);
+      }
+    if (idx.empty()) continue;
+    for (int n : to)
+      if (s == 0 || lip_side[n] != -s) q.push_back(n);
+    const Eigen::VectorXd ds = nearest_distance(rows_of(X, p), rows_of(X, q));
+    for (std::size_t k = 0; k < idx.size(); ++k) d[idx[k]] = ds[static_cast<Eigen::Index>(k)];
+  }
+  return d;
+}
+
 /// The lip line: the polyline mouth_corner_R -> stomion -> mouth_corner_L on the skin, the
 /// stomion being the midpoint of the upper_lip and lower_lip landmarks. Empty when the model
 /// lacks one of them.
@@ -129,8 +153,9 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
   for (int n : mandible) c.jaw_fraction[n] = 1.0;
   const double w = o.seam_band * c.edge_length;
   if (w > 0.0 && !cranium.empty() && !mandible.empty()) {
-    const Eigen::VectorXd d_to_cranium = nearest_distance(rows_of(X, mandible), rows_of(X, cranium));
-    const Eigen::VectorXd d_to_mandible = nearest_distance(rows_of(X, cranium), rows_of(X, mandible));
+    const Eigen::VectorXi& sides = model.tets.lip_side;
+    const Eigen::VectorXd d_to_cranium = nearest_distance_same_side(X, sides, mandible, cranium);
+    const Eigen::VectorXd d_to_mandible = nearest_distance_same_side(X, sides, cranium, mandible);
     const double h2 = 0.5 * c.edge_length;
     for (std::size_t k = 0; k < mandible.size(); ++k)
       c.jaw_fraction[mandible[k]] = smoothstep((d_to_cranium[static_cast<Eigen::Index>(k)] - h2 + w) / (2.0 * w));

@@ -10,6 +10,8 @@
 //      length):  s = +(d_cranium - h/2) on mandible nodes, -(d_mandible - h/2) on cranium nodes,
 //      t = smoothstep((s + w) / (2 w)), w = h * seam_band  (t = 1 on the mandible far from the seam,
 //      0 on the cranium far from it). The prescribed position is the jaw motion of weights t*s*w.
+//      On a model cut along the lip line (lhm/mouth_cut.hpp, TetLayers::lip_side) the distances are
+//      not measured across the cut: a node of one lip's side does not see the other side's nodes.
 //   2. unsupported nodes: skull-wrap nodes farther than max_bone_distance (mm) from every skull
 //      vertex (the wrap spanning the mouth gap, not on bone) become free nodes (kFreeNode).
 //   3. the lips' drum: skull-wrap nodes closer than lip_release (mm) to the lip line (the skin's

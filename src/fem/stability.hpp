@@ -20,6 +20,7 @@
 
 #include "core/summary.hpp"
 #include "fem/head_solver.hpp"
+#include "fem/parameters.hpp"
 #include "fem/sample_api.hpp"
 
 namespace softdeca::fem {
@@ -114,7 +115,8 @@ struct StabilityOutcome {
 /// Solves `c` on `solver` (built with case_effects(c)) and judges the state it ends in. With
 /// "inertia": restart_sequence, the static solve at start_weights, then the judged time step;
 /// `seconds` counts both, the iteration counts are the step's.
-StabilityOutcome run_stability_case(HeadSolver& solver, const StabilityCase& c, const SolveControls& controls = {});
+StabilityOutcome run_stability_case(HeadSolver& solver, const StabilityCase& c,
+                                    const SolveControls& controls = head_frame_controls());
 
 /// True when the outcome meets the rule above; `why` (if given) says what failed.
 bool stability_ok(const StabilityOutcome& o, std::string* why = nullptr);

@@ -63,6 +63,8 @@ struct Embedding {
 ///   fibre        #T by 3 unit fibre direction (muscle tets; zero elsewhere)
 ///   layer        #T  radial layer index, 0 = innermost (next to the skull wrap)
 ///   node_class   #N  NodeClass
+///   lip_side     #N  after lhm::cut_mouth (not stored in model.h5): +1 nodes of upper-lip tets only,
+///                    -1 of lower-lip tets only, 0 else; empty on a closed model
 struct TetLayers {
   TetMesh mesh;
   Eigen::VectorXi region;
@@ -70,6 +72,7 @@ struct TetLayers {
   RowMatX3d fibre;
   Eigen::VectorXi layer;
   Eigen::VectorXi node_class;
+  Eigen::VectorXi lip_side;
   int layers_per_tissue = 1;
 };
 

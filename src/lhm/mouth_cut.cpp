@@ -22,6 +22,7 @@ Json MouthCut::to_json() const {
   j["lower_tets"] = lower_tets;
   j["cut_faces"] = cut_faces;
   j["duplicated_nodes"] = duplicated_nodes;
+  j["reclassified_wrap_nodes"] = reclassified_wrap_nodes;
   j["upper_skin_vertices"] = upper_skin_vertices;
   j["lower_skin_vertices"] = lower_skin_vertices;
   j["reembedded_vertices"] = reembedded_vertices;
@@ -144,9 +145,24 @@ int find_root(std::vector<int>& parent, int i) {
   return i;
 }
 
+/// The side of a set of tets: +1 when it holds upper-lip tets and no lower ones, -1 the other
+/// way round, 0 when it holds both or neither.
+int side_of(const std::vector<int>& tets_of_node, const Eigen::VectorXi& side) {
+  bool up = false, low = false;
+  for (int t : tets_of_node) {
+    up = up || side[t] > 0;
+    low = low || side[t] < 0;
+  }
+  return up == low ? 0 : up ? 1 : -1;
+}
+
 /// Step 3: splits every node whose incident tets fall into several components once the cut
-/// faces are removed. Returns the number of node copies added.
-int split_nodes(TetLayers& tets, const Eigen::VectorXi& side, const std::vector<std::array<int, 4>>& nb) {
+/// faces are removed; a split skull-wrap node (original and copies) takes the bone of its
+/// component's side (lower: mandible, upper: cranium). Returns the number of node copies added;
+/// `reclassified` counts the wrap nodes whose class changed.
+int split_nodes(TetLayers& tets, const Eigen::VectorXi& side, const std::vector<std::array<int, 4>>& nb,
+                int& reclassified) {
+  reclassified = 0;
   RowMatX4i& T = tets.mesh.T;
   const int N = static_cast<int>(tets.mesh.V.rows()), nt = static_cast<int>(T.rows());
   std::vector<std::vector<int>> incident(static_cast<std::size_t>(N));
@@ -179,8 +195,10 @@ int split_nodes(TetLayers& tets, const Eigen::VectorXi& side, const std::vector<
     std::vector<int> copy_of_root(in.size(), -2);
     const int keep = find_root(parent, 0);
     copy_of_root[keep] = n;
+    std::vector<std::vector<int>> component(in.size());  // tets per root
     for (std::size_t a = 0; a < in.size(); ++a) {
       const int root = find_root(parent, static_cast<int>(a));
+      component[root].push_back(in[a]);
       if (copy_of_root[root] == -2) {
         copy_of_root[root] = N + static_cast<int>(new_pos.size());
         new_pos.push_back(tets.mesh.V.row(n).transpose());
@@ -190,6 +208,20 @@ int split_nodes(TetLayers& tets, const Eigen::VectorXi& side, const std::vector<
       if (node == n) continue;
       for (int k = 0; k < 4; ++k)
         if (T(in[a], k) == n) T(in[a], k) = node;
+    }
+    // The bone of each piece of a split skull-wrap node (free nodes stay free).
+    const int original_class = tets.node_class[n];
+    if (original_class == kFreeNode) continue;
+    for (std::size_t r = 0; r < in.size(); ++r) {
+      if (component[r].empty()) continue;
+      const int s = side_of(component[r], side);
+      if (s == 0) continue;
+      const int cls = s > 0 ? kCraniumNode : kMandibleNode;
+      if (cls == original_class) continue;
+      const int node = copy_of_root[r];
+      if (node == n) tets.node_class[n] = cls;
+      else new_class[static_cast<std::size_t>(node - N)] = cls;
+      ++reclassified;
     }
   }
   const int added = static_cast<int>(new_pos.size());
@@ -251,7 +283,7 @@ MouthCut cut_mouth(HeadModel& model) {
   // leaves the region and the split is redone from the closed mesh.
   const TetLayers closed = tets;
   for (int pass = 0;; ++pass) {
-    cut.duplicated_nodes = split_nodes(tets, cut.tet_side, nb);
+    cut.duplicated_nodes = split_nodes(tets, cut.tet_side, nb, cut.reclassified_wrap_nodes);
     const std::vector<std::array<int, 4>> joined = face_neighbours(tets.mesh.T);
     std::vector<int> unopened;
     for (int t = 0; t < nt; ++t)
@@ -271,6 +303,15 @@ MouthCut cut_mouth(HeadModel& model) {
     cut.lower_tets += cut.tet_side[t] < 0;
     for (int k = 0; k < 4; ++k)
       if (nb[t][k] > t && cut.tet_side[t] * cut.tet_side[nb[t][k]] < 0) ++cut.cut_faces;
+  }
+  // The side of every node (after the split each node's tets lie on at most one side of the cut).
+  {
+    std::vector<std::vector<int>> incident(static_cast<std::size_t>(tets.mesh.num_nodes()));
+    for (int t = 0; t < nt; ++t)
+      if (cut.tet_side[t] != 0)
+        for (int k = 0; k < 4; ++k) incident[tets.mesh.T(t, k)].push_back(t);
+    tets.lip_side = Eigen::VectorXi::Zero(tets.mesh.num_nodes());
+    for (int n = 0; n < tets.mesh.num_nodes(); ++n) tets.lip_side[n] = side_of(incident[n], cut.tet_side);
   }
   // Step 4: every skin vertex of a side in a tet of that side.
   Embedding& e = model.embedding;
@@ -306,11 +347,20 @@ MouthCut cut_mouth(HeadModel& model) {
   }
   e.max_outside_distance = ns ? e.dist.maxCoeff() : 0.0;
   cut.applied = true;
-  log::info("mouth cut: %d upper / %d lower tets, %d cut faces, %d node copies; %d skin vertices re-embedded on their "
-            "side (up to %.2f mm)",
-            cut.upper_tets, cut.lower_tets, cut.cut_faces, cut.duplicated_nodes, cut.reembedded_vertices,
-            cut.max_reembed_distance);
+  log::info("mouth cut: %d upper / %d lower tets, %d cut faces, %d node copies (%d wrap nodes to their side's bone); "
+            "%d skin vertices re-embedded on their side (up to %.2f mm)",
+            cut.upper_tets, cut.lower_tets, cut.cut_faces, cut.duplicated_nodes, cut.reclassified_wrap_nodes,
+            cut.reembedded_vertices, cut.max_reembed_distance);
   return cut;
+}
+
+Json apply_model_options(HeadModel& model, const ModelOptions& options) {
+  Json applied = Json::object();
+  if (options.mouth_cut) {
+    if (model.tets.lip_side.size() != 0) throw std::invalid_argument("apply_model_options: the model is already cut");
+    applied["mouth_cut"] = cut_mouth(model).to_json();
+  }
+  return applied;
 }
 
 }  // namespace softdeca::lhm

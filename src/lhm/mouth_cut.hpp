@@ -23,7 +23,12 @@
 //      through unclassified tets (beyond the mouth corners) form one component and stay shared:
 //      the cut's boundary at the corners stays attached. A cut face whose three nodes all stay
 //      shared cannot open; its tet hosting fewer skin vertices leaves the region and the split is
-//      redone.
+//      redone. Skull-wrap nodes that were split take the class of their side: the copy (or
+//      original) whose tets are all lower-lip tets follows the mandible (kMandibleNode), one
+//      whose tets are all upper-lip tets the cranium (kCraniumNode); the closed model classed
+//      both by the nearest bone, so the drum under the slit held the lower lip to the cranium
+//      (or the upper to the mandible) on one side of the cut. TetLayers::lip_side records the
+//      side of every node (the skull constraints' seam blend does not measure across the cut).
 //   4. Embedding on the own side: a skin vertex of one side embedded in a tet that is not of its
 //      side is re-embedded in the tet of its side nearest to it (largest minimum barycentric
 //      coordinate; clamped to >= 0 and renormalised when outside every one), its distance
@@ -48,6 +53,7 @@ struct MouthCut {
   int duplicated_nodes = 0;      ///< node copies added
   int upper_skin_vertices = 0;   ///< skin vertices of the mouth region above the lip line
   int lower_skin_vertices = 0;   ///< below it
+  int reclassified_wrap_nodes = 0;  ///< split skull-wrap nodes whose class changed to their side's bone
   int reembedded_vertices = 0;   ///< skin vertices moved into a tet of their own side
   double max_reembed_distance = 0.0;  ///< mm, the largest distance of a re-embedded vertex to its tet
   Eigen::VectorXi tet_side;      ///< #T: +1 upper, -1 lower, 0 outside the mouth region
@@ -55,8 +61,21 @@ struct MouthCut {
   Json to_json() const;
 };
 
-/// Cuts model.tets along the lip line and re-embeds the skin (see above). Throws
-/// std::invalid_argument on a model without tets or embedding.
+/// Cuts model.tets along the lip line and re-embeds the skin (see above); sets
+/// model.tets.lip_side. Throws std::invalid_argument on a model without tets or embedding.
 MouthCut cut_mouth(HeadModel& model);
+
+/// Options of a model that are applied after it is built, fitted or loaded (models on disk stay
+/// closed; docs/fem-head.md, "The open mouth"). Every path that solves a head takes them: head
+/// scenes ([head] mouth_cut), sweep specs ([resolution] mouth_cut), `softdeca bench solve
+/// --mouth-cut`, `softdeca study ... --mouth-cut`.
+struct ModelOptions {
+  bool mouth_cut = false;  ///< cut_mouth() on load
+};
+
+/// Applies `options` to a closed model, deterministically (the same model and options give the
+/// same mesh bit for bit). Returns what was applied ({"mouth_cut": MouthCut::to_json()}, an empty
+/// object when nothing). Throws std::invalid_argument on a model that is already cut.
+Json apply_model_options(HeadModel& model, const ModelOptions& options);
 
 }  // namespace softdeca::lhm

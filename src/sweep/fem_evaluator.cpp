@@ -7,7 +7,9 @@
 // once, into `CACHE/identity-<key>-L<level>-K<layers>-v<template version>/` (model.h5 and
 // activation.h5, each written to a temporary name and renamed), and every rank group loads it from
 // there. The model is always loaded from the file, also by the group that just built it, so a
-// sample's result cannot depend on which group built its identity.
+// sample's result cannot depend on which group built its identity. With [resolution] mouth_cut
+// the entry's model.h5 stays closed: the cut is applied after loading (lhm::apply_model_options)
+// and its activation is activation-mouth-cut.h5.
 #include <unistd.h>
 
 #include <cstdio>
@@ -18,6 +20,8 @@
 #include "core/mesh_io.hpp"
 #include "fem/activation.hpp"
 #include "fem/petsc_util.hpp"
+#include "fem/template_cache.hpp"
+#include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
 #include "sweep/evaluator.hpp"
 
@@ -83,8 +87,11 @@ class FemEvaluator final : public SampleEvaluator {
   void prepare_identity(const IdentitySpec& id, const fs::path& cache_dir) override {
     sim_.reset();  // the simulator refers to model_
     code_ = identity_code(id);
+    lhm::ModelOptions options;
+    options.mouth_cut = spec_.mouth_cut;
     if (cache_dir.empty()) {
       model_ = build_model(id);
+      lhm::apply_model_options(model_, options);
       fem::set_activation_cache_file({});
     } else {
       const fs::path entry = cache_dir / cache_entry_name(id, spec_.level, spec_.layers);
@@ -107,8 +114,11 @@ class FemEvaluator final : public SampleEvaluator {
         MPI_Bcast(&ok, 1, MPI_INT, 0, group_);
         if (!ok) throw std::runtime_error(error.empty() ? "identity cache not written (see the group's rank 0)" : error);
       }
+      // The entry holds the closed model; the cut is applied on load (deterministic), its
+      // activation has its own file.
       model_ = lhm::load_model(entry);
-      fem::set_activation_cache_file(entry / "activation.h5");
+      lhm::apply_model_options(model_, options);
+      fem::set_activation_cache_file(entry / fem::activation_file_name(options));
     }
     sim_ = std::make_unique<fem::HeadSimulator>(model_, spec_.effects, group_);
   }

@@ -128,6 +128,9 @@ void create_results(const std::string& path, const SweepSpec& spec, const std::v
     h5::write_attr(meta, "num_vertices", static_cast<long long>(layout.num_vertices));
     h5::write_attr(meta, "resolution_level", static_cast<long long>(spec.level));
     h5::write_attr(meta, "resolution_layers", static_cast<long long>(spec.layers));
+    // The resolved values that changed defaults or are model options (docs/sweeps.md).
+    h5::write_attr(meta, "newton_rtol", spec.solver.rtol);
+    h5::write_attr(meta, "mouth_cut", static_cast<long long>(spec.mouth_cut));
     h5::write_strings(meta, "spec_text", {spec.text});
     h5::write_strings(meta, "spec_canonical", {spec.canonical.dump()});
     std::vector<std::string> pnames, punits;

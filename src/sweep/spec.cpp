@@ -565,9 +565,10 @@ void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   // [gravity], [paralysis], ...: fixed settings of the optional effects (fem/effects/settings.hpp).
   fem::parse_effect_tables(root, spec.effects, fs::path(c.file), spec.effect_settings);
   if (const toml::table* r = get_table(c, root, "", "resolution", false)) {
-    check_keys(c, *r, "resolution", {"level", "layers"});
+    check_keys(c, *r, "resolution", {"level", "layers", "mouth_cut"});
     spec.level = static_cast<int>(declared(c, *r, "resolution", "level", spec.level));
     spec.layers = static_cast<int>(declared(c, *r, "resolution", "layers", spec.layers));
+    spec.mouth_cut = get_bool(c, *r, "resolution", "mouth_cut", spec.mouth_cut);
   }
   if (const toml::table* s = get_table(c, root, "", "solver", false)) {
     const std::string p = "solver";
@@ -578,6 +579,7 @@ void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
     spec_parameter(p, "min_step").check(v.min_step, v.initial_step, c.file, "solver.min_step");  // a default too
     v.retries = static_cast<int>(declared(c, *s, p, "retries", v.retries));
     v.rtol = declared(c, *s, p, "rtol", v.rtol);
+    v.rtol_given = s->get("rtol") != nullptr;
     v.atol = declared(c, *s, p, "atol", v.atol);
     v.max_newton = static_cast<int>(declared(c, *s, p, "max_newton", v.max_newton));
   }
@@ -632,6 +634,7 @@ Json canonicalise(const SweepSpec& s) {
   // Only where they differ from the defaults, so the hashes of earlier specs stay as they were.
   if (const Json fx = fem::effect_settings_json(s.effect_settings, s.effects); !fx.empty()) j["effect_settings"] = fx;
   j["resolution"] = {{"level", s.level}, {"layers", s.layers}};
+  if (s.mouth_cut) j["resolution"]["mouth_cut"] = true;  // only when set: earlier specs keep their hashes
   j["solver"] = {{"initial_step", s.solver.initial_step}, {"min_step", s.solver.min_step},
                  {"retries", s.solver.retries}, {"rtol", s.solver.rtol}, {"atol", s.solver.atol},
                  {"max_newton", s.solver.max_newton}};
@@ -652,6 +655,7 @@ const std::vector<fem::Param>& spec_parameters() {
     // The resolution of the sweep's heads: the ranges of a head scene's [head] keys.
     p.push_back(fem::scene_parameter("head", "level").renamed("resolution", spec.level, "sweep"));
     p.push_back(fem::scene_parameter("head", "layers").renamed("resolution", spec.layers, "sweep"));
+    p.push_back(fem::scene_parameter("head", "mouth_cut").renamed("resolution", spec.mouth_cut ? 1.0 : 0.0, "sweep"));
     return p;
   }();
   return table;
@@ -703,6 +707,13 @@ SweepSpec parse_spec_text(const std::string& text, const fs::path& file) {
   spec.canonical = canonicalise(spec);
   spec.hash = hex64(Hasher().str(spec.canonical.dump()).value());
   return spec;
+}
+
+std::string historical_rtol_hash(const SweepSpec& spec) {
+  if (spec.solver.rtol_given || spec.solver.rtol == fem::kHistoricalHeadFrameRtol) return "";
+  SweepSpec old = spec;
+  old.solver.rtol = fem::kHistoricalHeadFrameRtol;
+  return hex64(Hasher().str(canonicalise(old).dump()).value());
 }
 
 SweepSpec parse_spec(const fs::path& path) {
@@ -774,6 +785,7 @@ std::vector<Sample> expand_samples(const SweepSpec& spec) {
   Hasher scene;
   for (const auto& e : spec.effects) scene.str(e);
   scene.u64(spec.level).u64(spec.layers).str(spec.materials.fat_model).str(spec.materials.muscle_model);
+  if (spec.mouth_cut) scene.str("mouth_cut");  // only when set: earlier specs keep their sample ids
   if (const Json fx = fem::effect_settings_json(spec.effect_settings, spec.effects); !fx.empty()) scene.str(fx.dump());
   std::vector<std::uint64_t> sequence_keys;
   std::size_t sequence_rows = 0;

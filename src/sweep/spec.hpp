@@ -95,8 +95,13 @@ struct SolverSpec {
   double initial_step = fem::SolveControls{}.initial_step;  ///< of the first try
   double min_step = fem::SolveControls{}.min_step;
   int retries = 3;                                          ///< further tries, each halving initial_step
-  double rtol = fem::SolveControls{}.rtol, atol = fem::SolveControls{}.atol;
+  /// Newton tolerance: head frames' default (fem::kHeadFrameRtol) unless [solver] rtol is given.
+  /// The canonical spec holds the resolved value, so a spec that relied on the default before
+  /// (1e-8, fem::kHistoricalHeadFrameRtol) hashes differently now; a restart of its results
+  /// file is refused with a message that names the fix (historical_rtol_hash()).
+  double rtol = fem::head_frame_controls().rtol, atol = fem::SolveControls{}.atol;
   int max_newton = fem::SolveControls{}.max_newton;
+  bool rtol_given = false;  ///< [solver] rtol was in the file (not part of the canonical spec)
 };
 
 struct SweepSpec {
@@ -112,6 +117,9 @@ struct SweepSpec {
   /// fem/effects/settings.hpp), the same for every sample; only these fields of it are used.
   fem::HeadMaterials effect_settings;
   int level = 3, layers = 1;         ///< resolution: wrap icosphere level, tet layers per tissue
+  /// [resolution] mouth_cut (default false): the heads cut along the lip line on load
+  /// (lhm::ModelOptions); in the canonical spec and the samples' ids only when set.
+  bool mouth_cut = false;
   SolverSpec solver;
   Json canonical;    ///< resolved spec (defaults filled, CSV frames inlined), sorted keys
   std::string hash;  ///< 16 hex digits: FNV-1a 64 of canonical.dump()
@@ -158,6 +166,11 @@ const fem::Param& spec_parameter(const std::string& table, const std::string& ke
 SweepSpec parse_spec(const std::filesystem::path& path);
 /// Parse from text (tests); `file` names the source in messages and anchors relative paths.
 SweepSpec parse_spec_text(const std::string& text, const std::filesystem::path& file);
+
+/// The hash `spec` had when head frames defaulted to rtol 1e-8 (its canonical spec with
+/// solver.rtol = fem::kHistoricalHeadFrameRtol); empty when [solver] rtol is given or the
+/// historical value equals the default (nothing changed for it).
+std::string historical_rtol_hash(const SweepSpec& spec);
 
 /// Material design: M by P parameter values (the sampled design mapped to the ranges).
 Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>

@@ -3,17 +3,23 @@
 // skin vertices of the two lips embed in disjoint tet sets, the geometry of every tet is kept
 // (positive volumes), the copies of the split nodes come apart when the jaw opens, and jawOpen
 // and mouthSmileLeft solves on the cut mesh converge valid. A model without the lip landmarks
-// is left closed.
+// is left closed. Split skull-wrap nodes follow the bone of their side; the cut is a model
+// option applied on load (lhm::apply_model_options, fem::cached_template).
 #include <gtest/gtest.h>
 #include <mpi.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <filesystem>
 #include <map>
 #include <set>
 
+#include "fem/activation.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/petsc_session.hpp"
+#include "fem/skull_constraints.hpp"
+#include "fem/template_cache.hpp"
 #include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
 #include "lhm/tet_layers.hpp"
@@ -104,6 +110,63 @@ TEST(MouthCut, TheLipsSkinEmbedsInDisjointTets) {
     EXPECT_GE(h.model.embedding.bary.row(v).minCoeff(), -1e-9);
   }
   for (int t : upper) EXPECT_EQ(lower.count(t), 0u) << "tet " << t << " hosts skin of both lips";
+}
+
+// The drum under the slit: a split skull-wrap node's copy on the lower lip's side follows the
+// mandible, on the upper side the cranium (before the fix both kept the closed model's class,
+// the nearest bone); the seam blend does not measure across the cut, so the lower copy takes a
+// larger share of the jaw motion than its upper twin.
+TEST(MouthCut, SplitWrapNodesFollowTheBoneOfTheirSide) {
+  const CutHead& h = cut_template();
+  ASSERT_TRUE(h.cut.applied);
+  const lhm::TetLayers& t = h.model.tets;
+  const int N0 = small_template().tets.mesh.num_nodes();
+  ASSERT_EQ(t.lip_side.size(), t.mesh.num_nodes());
+  const SkullConstraints skull = build_skull_constraints(h.model);
+  int pairs = 0;
+  for (int c = N0; c < t.mesh.num_nodes(); ++c) {
+    if (t.node_class[c] == lhm::kFreeNode) continue;
+    for (int n = 0; n < t.mesh.num_nodes(); ++n) {
+      if (n == c || t.mesh.V.row(n) != t.mesh.V.row(c) || t.lip_side[n] * t.lip_side[c] >= 0) continue;
+      const int lower = t.lip_side[n] < 0 ? n : c, upper = t.lip_side[n] < 0 ? c : n;
+      EXPECT_EQ(t.node_class[lower], lhm::kMandibleNode) << "node " << lower;
+      EXPECT_EQ(t.node_class[upper], lhm::kCraniumNode) << "node " << upper;
+      EXPECT_GT(skull.jaw_fraction[lower], skull.jaw_fraction[upper]) << "nodes " << lower << ", " << upper;
+      ++pairs;
+    }
+  }
+  std::printf("split skull-wrap pairs: %d, reclassified wrap nodes: %d\n", pairs, h.cut.reclassified_wrap_nodes);
+  EXPECT_GT(pairs, 0);
+  EXPECT_GT(h.cut.reclassified_wrap_nodes, 0);
+  // A closed model has no sides: the blend is the one of before (the closed model's constraints).
+  EXPECT_EQ(small_template().tets.lip_side.size(), 0);
+}
+
+// The cut is a model option applied on load (lhm::apply_model_options): off leaves the model as
+// it is, on cuts it, twice is refused; the template cache keeps the closed model on disk and the
+// cut model's activation in its own file.
+TEST(MouthCut, ModelOptionsApplyTheCutOnLoad) {
+  lhm::HeadModel m = small_template();
+  EXPECT_TRUE(lhm::apply_model_options(m, {}).empty());
+  EXPECT_EQ(m.tets.mesh.num_nodes(), small_template().tets.mesh.num_nodes());
+  const Json applied = lhm::apply_model_options(m, lhm::ModelOptions{true});
+  ASSERT_TRUE(applied.contains("mouth_cut"));
+  EXPECT_TRUE(applied["mouth_cut"]["applied"].get<bool>());
+  EXPECT_EQ(m.tets.mesh.T, cut_template().model.tets.mesh.T);  // deterministic
+  EXPECT_EQ(m.tets.node_class, cut_template().model.tets.node_class);
+  EXPECT_THROW(lhm::apply_model_options(m, lhm::ModelOptions{true}), std::invalid_argument);
+  EXPECT_EQ(activation_file_name({}), "activation.h5");
+  EXPECT_EQ(activation_file_name(lhm::ModelOptions{true}), "activation-mouth-cut.h5");
+  const std::filesystem::path cache = std::filesystem::temp_directory_path() / ("softdeca-mouth-cut-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(cache);
+  lhm::save_model(small_template(), cache);
+  Json info;
+  const lhm::HeadModel loaded = cached_template(3, 1, cache, "test", lhm::ModelOptions{true}, &info);
+  EXPECT_EQ(loaded.tets.mesh.T, cut_template().model.tets.mesh.T);
+  EXPECT_TRUE(info["mouth_cut"]["applied"].get<bool>());
+  EXPECT_EQ(lhm::load_model(cache).tets.mesh.num_nodes(), small_template().tets.mesh.num_nodes());  // closed on disk
+  set_activation_cache_file({});
+  std::filesystem::remove_all(cache);
 }
 
 TEST(MouthCut, WithoutLipLandmarksTheMeshStaysClosed) {

@@ -61,7 +61,8 @@ TEST(Parameters, DefaultsAreTheStructsDefaults) {
   const sweep::SolverSpec v;
   EXPECT_EQ(v.initial_step, s.initial_step);
   EXPECT_EQ(v.min_step, s.min_step);
-  EXPECT_EQ(v.rtol, s.rtol);
+  EXPECT_EQ(v.rtol, fem::head_frame_controls().rtol);  // head frames: kHeadFrameRtol, not the mesh scenes' 1e-8
+  EXPECT_EQ(fem::head_frame_controls().rtol, fem::kHeadFrameRtol);
   EXPECT_EQ(v.atol, s.atol);
   EXPECT_EQ(v.max_newton, s.max_newton);
   EXPECT_EQ(sweep::spec_parameter("resolution", "level").default_value, sweep::SweepSpec{}.level);

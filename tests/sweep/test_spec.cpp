@@ -358,3 +358,40 @@ kind = "neutral"
   EXPECT_EQ(error_field(head + "[materials.local_materials]\nmap_file = \"x.csv\"\n"),
             "materials.local_materials.map_file");
 }
+
+// Issue 9: head frames default to Newton rtol 1e-5. The canonical spec holds the resolved value,
+// so a spec that relied on the old default (1e-8) hashes differently now, and
+// historical_rtol_hash() gives the hash it had (the driver names the fix when a restart meets it).
+TEST(SweepSpec, NewtonToleranceDefaultsToTheHeadFramesAndIsHashedResolved) {
+  const SweepSpec a = parse_spec_text(kBase, "test.toml");
+  EXPECT_EQ(a.solver.rtol, fem::kHeadFrameRtol);
+  EXPECT_FALSE(a.solver.rtol_given);
+  EXPECT_EQ(a.canonical["solver"]["rtol"].get<double>(), fem::kHeadFrameRtol);
+  const SweepSpec old = parse_spec_text(kBase + "[solver]\nrtol = 1e-8\n", "test.toml");
+  EXPECT_TRUE(old.solver.rtol_given);
+  EXPECT_NE(old.hash, a.hash);
+  EXPECT_EQ(historical_rtol_hash(a), old.hash);   // what kBase hashed to before the change
+  EXPECT_EQ(historical_rtol_hash(old), "");       // given explicitly: nothing changed for it
+  const SweepSpec same = parse_spec_text(kBase + "[solver]\nrtol = 1e-5\n", "test.toml");
+  EXPECT_EQ(same.hash, a.hash);                    // the resolved value, not whether it was written
+  EXPECT_EQ(historical_rtol_hash(same), "");
+}
+
+// [resolution] mouth_cut: in the canonical spec and the sample ids only when set, so earlier
+// specs keep their hashes and ids.
+TEST(SweepSpec, MouthCutIsHashedOnlyWhenSet) {
+  const SweepSpec a = parse_spec_text(kBase, "test.toml");
+  EXPECT_FALSE(a.mouth_cut);
+  EXPECT_FALSE(a.canonical["resolution"].contains("mouth_cut"));
+  const SweepSpec off = parse_spec_text(kBase + "[resolution]\nmouth_cut = false\n", "test.toml");
+  EXPECT_EQ(off.hash, a.hash);
+  const SweepSpec cut = parse_spec_text(kBase + "[resolution]\nmouth_cut = true\n", "test.toml");
+  EXPECT_TRUE(cut.mouth_cut);
+  EXPECT_TRUE(cut.canonical["resolution"]["mouth_cut"].get<bool>());
+  EXPECT_NE(cut.hash, a.hash);
+  const auto sa = expand_samples(a), sc = expand_samples(cut);
+  ASSERT_EQ(sa.size(), sc.size());
+  EXPECT_EQ(sa[0].id, expand_samples(off)[0].id);
+  EXPECT_NE(sa[0].id, sc[0].id);
+  EXPECT_EQ(error_field(kBase + "[resolution]\nmouth_cut = 1\n"), "resolution.mouth_cut");
+}
