@@ -365,8 +365,30 @@ void Context::set_rig_threshold(float mm) {
 }
 
 // int16 support kernel: with a_k = scale_k c_k, each block of R support rows gets
-//   y_i = sum_k a_k q_k(i)   (y in L1, q read once in storage order)
+//   y_i = sum_k a_k q_k(i)   (y in L1, q read once in storage order; four vectors per pass)
 // and is scattered onto its vertices: out_{3 support[r / 3] + r % 3} += y_r.
+namespace {
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))  // 8-wide int16 -> float where the CPU has it
+#endif
+void i16_block_sums(const std::int16_t* q, const float* a, std::size_t K, float* y) {
+  constexpr std::size_t R = Model::kI16BlockRows;
+  std::fill(y, y + R, 0.0f);
+  std::size_t k = 0;
+  for (; k + 4 <= K; k += 4) {
+    const float a0 = a[k], a1 = a[k + 1], a2 = a[k + 2], a3 = a[k + 3];
+    const std::int16_t *q0 = q + k * R, *q1 = q0 + R, *q2 = q1 + R, *q3 = q2 + R;
+    for (std::size_t i = 0; i < R; ++i)
+      y[i] += a0 * float(q0[i]) + a1 * float(q1[i]) + a2 * float(q2[i]) + a3 * float(q3[i]);
+  }
+  for (; k < K; ++k) {
+    const float ak = a[k];
+    const std::int16_t* qk = q + k * R;
+    for (std::size_t i = 0; i < R; ++i) y[i] += ak * float(qk[i]);
+  }
+}
+}  // namespace
+
 void Context::add_correction_i16(const float* c, float* out) const {
   const std::size_t K = model_->num_corrections(), R = Model::kI16BlockRows;
   const auto& support = model_->correction_support();
@@ -377,12 +399,7 @@ void Context::add_correction_i16(const float* c, float* out) const {
   float y[Model::kI16BlockRows];
   const std::int16_t* q = model_->correction_i16().data();
   for (std::size_t first = 0; first < n; first += R, q += K * R) {
-    std::fill(y, y + R, 0.0f);
-    for (std::size_t k = 0; k < K; ++k) {
-      const float ak = a[k];
-      const std::int16_t* qk = q + k * R;
-      for (std::size_t i = 0; i < R; ++i) y[i] += ak * float(qk[i]);
-    }
+    i16_block_sums(q, a, K, y);
     const std::size_t rows = std::min(R, n - first);
     for (std::size_t i = 0; i < rows; ++i) out[3ull * support[(first + i) / 3] + (first + i) % 3] += y[i];
   }
