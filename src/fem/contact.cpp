@@ -302,6 +302,10 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
   const double s_hat = dhat_ * dhat_;
   int active = 0;
   double energy = 0.0;
+  // The Hessian is summed densely over the term's nodes (few: the lips' tets), then emitted.
+  const Eigen::Index n3 = x.size();
+  Eigen::MatrixXd dense;
+  if (H) dense.setZero(n3, n3);
   for (const Pair& p : candidates(y, nullptr, dhat_)) {
     const Vec12 xp = pair_coordinates(y, p);
     if (p.edge_edge && edge_sin2(xp) < 1e-6) continue;  // near-parallel: left to the point-triangle pairs
@@ -329,12 +333,14 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
               const double w = surface_.vertex_bary[p.v[k]][a] * surface_.vertex_bary[p.v[l]][c];
               if (w == 0.0) continue;
               const int na = surface_.vertex_node[p.v[k]][a], nc = surface_.vertex_node[p.v[l]][c];
-              for (int i = 0; i < 3; ++i)
-                for (int j = 0; j < 3; ++j)
-                  H->emplace_back(3 * na + i, 3 * nc + j, w * Hy(3 * k + i, 3 * l + j));
+              dense.block<3, 3>(3 * na, 3 * nc) += w * Hy.block<3, 3>(3 * k, 3 * l);
             }
     }
   }
+  if (H && active > 0)
+    for (Eigen::Index c = 0; c < n3; ++c)
+      for (Eigen::Index r = 0; r < n3; ++r)
+        if (dense(r, c) != 0.0) H->emplace_back(static_cast<int>(r), static_cast<int>(c), dense(r, c));
   last_active_ = active;
   max_active_ = std::max(max_active_, active);
   *E += energy;
@@ -367,6 +373,38 @@ int count_face_self_intersections(const RowMatX3d& V, const RowMatX3i& F, const 
   sub.V.resize(static_cast<Eigen::Index>(local.size()), 3);
   for (const auto& [v, i] : local) sub.V.row(i) = V.row(v);
   return lhm::count_self_intersections(sub);
+}
+
+int remove_detail_intersections(const RowMatX3d& embedded, RowMatX3d& skin, const RowMatX3i& F,
+                                const std::vector<int>& faces, int* passes) {
+  TriMesh sub;
+  std::map<int, int> local;
+  sub.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) sub.F(static_cast<Eigen::Index>(f), k) = local.emplace(F(faces[f], k), int(local.size())).first->second;
+  std::vector<int> global(local.size());
+  for (const auto& [v, i] : local) global[i] = v;
+  std::vector<int> halvings(global.size(), 0);
+  std::set<int> reduced;
+  sub.V.resize(static_cast<Eigen::Index>(global.size()), 3);
+  *passes = 0;
+  for (int pass = 0; pass < 12; ++pass) {
+    for (size_t i = 0; i < global.size(); ++i) sub.V.row(i) = skin.row(global[i]);
+    const auto pairs = lhm::self_intersecting_faces(sub);
+    *passes = pass + 1;
+    if (pairs.empty()) return static_cast<int>(reduced.size());
+    std::set<int> hit;
+    for (const auto& [a, b] : pairs)
+      for (int k = 0; k < 3; ++k) hit.insert(sub.F(a, k)), hit.insert(sub.F(b, k));
+    for (int i : hit) {
+      const int v = global[i];
+      reduced.insert(v);
+      const bool last = ++halvings[i] > 6;
+      skin.row(v) = last ? embedded.row(v) : Eigen::RowVector3d(embedded.row(v) + 0.5 * (skin.row(v) - embedded.row(v)));
+    }
+  }
+  for (int v : global) skin.row(v) = embedded.row(v), reduced.insert(v);
+  return static_cast<int>(reduced.size());
 }
 
 std::string ContactTerm::state_problem(const Eigen::VectorXd& x) {

@@ -96,6 +96,15 @@ std::vector<int> lip_faces(const lhm::HeadModel& head);
 /// (lhm::count_self_intersections on the sub-mesh).
 int count_face_self_intersections(const RowMatX3d& V, const RowMatX3i& F, const std::vector<int>& faces);
 
+/// Removes the self-intersections that a detail layer adds to an intersection-free skin:
+/// `embedded` (#S by 3, intersection-free on `faces`), `skin` = embedded + detail (#S by 3). While
+/// some pair of `faces` (indices into F) intersects in `skin` (CGAL), the detail of the vertices
+/// of the intersecting faces is halved, after 6 halvings set to 0; after 12 passes the detail of
+/// every vertex of `faces` is 0 (skin = embedded there). Returns the vertices whose detail was
+/// reduced, *passes the passes run.
+int remove_detail_intersections(const RowMatX3d& embedded, RowMatX3d& skin, const RowMatX3i& F,
+                                const std::vector<int>& faces, int* passes);
+
 /// The barrier and step bound on a ContactSurface as the model's node-set term.
 class ContactTerm : public NodeSetTerm {
  public:

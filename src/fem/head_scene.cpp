@@ -284,7 +284,11 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
             model.tets.mesh.num_tets(), solver.build_seconds());
 
   // Effect "contact": the lip faces whose self-intersections each frame reports (fem/contact.hpp).
-  const bool contact_on = std::find(sc.effects.begin(), sc.effects.end(), "contact") != sc.effects.end();
+  // (also without it with the option -softdeca_lip_intersections, for comparisons)
+  PetscBool lip_check = PETSC_FALSE;
+  PetscOptionsHasName(nullptr, nullptr, "-softdeca_lip_intersections", &lip_check);
+  const bool contact_on =
+      lip_check || std::find(sc.effects.begin(), sc.effects.end(), "contact") != sc.effects.end();
   const std::vector<int> lips = contact_on ? contact::lip_faces(model) : std::vector<int>();
   const double rest_fat = solver.fat_volume(model.tets.mesh.V);
   const double rest_skin = enclosed_volume(model.skin);

@@ -370,6 +370,7 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
       for (Eigen::Index v = 0; v < detail.rows(); ++v) r.skin.row(v) += scale[I.head.embedding.tet[v]] * detail.row(v);
     }
   }
+  for (auto& e : I.effects) e.second->finish_skin(I.problem, r.embedded, r.skin);  // contact: no detail intersection
   return r;
 }
 

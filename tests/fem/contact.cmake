@@ -5,3 +5,9 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_bad_dhat
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_bad_dhat.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_dhat
   EXIT 2 REGEX "contact_bad_dhat\\.toml: contact\\.dhat_mm: .*-0\\.5.*"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_dhat)
+# Example scene inputs/scenes/contact.toml (run by example_scenes.cmake, included after this
+# fragment): mouthClose at 1 at level 3, one layer, mouth cut. The linear rig's lips intersect
+# (CGAL, face pairs of the lip region), the FEM skin's do not, with and without the detail layer;
+# the barrier was active. About 35 s with a fresh template cache.
+set(_checks_contact "frames.0.lip_self_intersections.linear>0" "frames.0.lip_self_intersections.embedded=0"
+    "frames.0.lip_self_intersections.skin=0" "effects.contact.active_pairs_max>0" "inverted_tets=0")

@@ -12,8 +12,8 @@
 // teeth are no FEM surface).
 //
 // The lips must lie in different tets ([head] mouth_cut = true, lhm/mouth_cut.hpp): if the tets
-// embedding the upper_lip and lower_lip landmarks share a node, the slit is one tet column and
-// the effect stops with an InputError saying so.
+// embedding the upper_lip and lower_lip landmarks are one tet or share a face, the slit is one
+// tet column and the effect stops with an InputError saying so.
 #include <memory>
 
 #include "core/error.hpp"
@@ -31,18 +31,20 @@ int landmark_vertex(const lhm::HeadModel& h, const std::string& name) {
   throw InputError("model", "landmarks", "effect 'contact' needs the landmark '" + name + "'");
 }
 
-/// InputError when the tets embedding the two lip landmarks share a node (mouth not cut).
+/// InputError when the tets embedding the two lip landmarks are one tet or share a face: then
+/// the slit runs inside one tet column (the mouth is not cut) and the lips cannot part.
 void check_lips_apart(const lhm::HeadModel& h) {
   const int up = h.embedding.tet[landmark_vertex(h, "upper_lip")];
   const int lo = h.embedding.tet[landmark_vertex(h, "lower_lip")];
   const auto& T = h.tets.mesh.T;
+  int shared = 0;
   for (int a = 0; a < 4; ++a)
-    for (int b = 0; b < 4; ++b)
-      if (T(up, a) == T(lo, b))
-        throw InputError("scene", "effects",
-                         "effect 'contact' needs the upper and lower lip in different tets, but the tets of the "
-                         "landmarks upper_lip and lower_lip share node " + std::to_string(T(up, a)) +
-                             ": set [head] mouth_cut = true");
+    for (int b = 0; b < 4; ++b) shared += T(up, a) == T(lo, b);
+  if (shared >= 3)
+    throw InputError("scene", "effects",
+                     "effect 'contact' needs the upper and lower lip in different tets, but the tets of the landmarks "
+                     "upper_lip and lower_lip " + std::string(up == lo ? "are one tet" : "share a face") +
+                         ": set [head] mouth_cut = true");
 }
 
 }  // namespace
@@ -64,7 +66,8 @@ class Contact : public HeadEffect {
  public:
   void build(HeadProblem& p) override {
     check_lips_apart(p.head);
-    const std::vector<int> faces = contact::lip_faces(p.head);
+    faces_ = contact::lip_faces(p.head);
+    const std::vector<int>& faces = faces_;
     if (faces.empty()) throw InputError("model", "skin", "effect 'contact': no skin face in the face region 'lips'");
     term_ = std::make_shared<contact::ContactTerm>(contact::make_contact_surface(
         p.head.skin, faces, p.head.embedding.tet, p.head.embedding.bary, p.model.mesh));
@@ -81,8 +84,19 @@ class Contact : public HeadEffect {
     (void)p;
   }
 
+  // The detail layer (rig motion the tets cannot carry) is no part of the barrier: where it makes
+  // the lips' skin intersect, it is reduced (fem/contact.hpp remove_detail_intersections).
+  void finish_skin(const HeadProblem& p, const RowMatX3d& embedded, RowMatX3d& skin) override {
+    int passes = 0;
+    const int reduced = contact::remove_detail_intersections(embedded, skin, p.head.skin.F, faces_, &passes);
+    detail_reduced_.push_back(reduced);
+    detail_passes_ = std::max(detail_passes_, passes);
+  }
+
   Json report() const override {
     Json j = term_ ? term_->report() : Json::object();
+    j["detail_reduced_vertices"] = detail_reduced_;  // per solve
+    j["detail_max_passes"] = detail_passes_;
     if (term_) {
       const auto& s = term_->surface();
       j["surface"] = {{"faces", s.faces.rows()}, {"vertices", s.skin_vertices.size()}, {"edges", s.edges.size()},
@@ -103,6 +117,9 @@ class Contact : public HeadEffect {
   }
 
   std::shared_ptr<contact::ContactTerm> term_;
+  std::vector<int> faces_;  // the lip faces (indices into head.skin.F)
+  std::vector<int> detail_reduced_;
+  int detail_passes_ = 0;
   ContactSettings settings_;
   std::string rest_problem_;
 };

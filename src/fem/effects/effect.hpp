@@ -14,6 +14,7 @@
 //   end_sample(problem, u, valid) after every solve, with its displacement (effects with a state
 //                                 carried from solve to solve: inertia)
 //   restart()                     forget that state (HeadSolver::restart_sequence)
+//   finish_skin(problem, embedded, skin)  after every solve, on the composed output skin (contact)
 #include <mpi.h>
 
 #include <array>
@@ -59,6 +60,9 @@ class HeadEffect {
   /// `u`: the solve's displacement (3#N, model order); `valid`: whether the state is usable.
   virtual void end_sample(HeadProblem&, const Eigen::VectorXd& /*u*/, bool /*valid*/) {}
   virtual void restart() {}
+  /// After every solve, once the output skin is composed (embedding plus the detail layer):
+  /// `embedded` #S by 3 (the skin through the tets), `skin` #S by 3 (may be changed: contact).
+  virtual void finish_skin(const HeadProblem&, const RowMatX3d& /*embedded*/, RowMatX3d& /*skin*/) {}
   /// True if apply() writes model.rest_transform (multiplying into it, so effects compose).
   virtual bool uses_rest_transform() const { return false; }
   /// Figures of this effect's data for summary.json (e.g. activation precompute time).

@@ -76,6 +76,12 @@ class TimedEffect : public HeadEffect {
     if (frame_seconds_.empty()) frame_seconds_.push_back(0.0);
     frame_seconds_.back() += t.seconds();
   }
+  void finish_skin(const HeadProblem& p, const RowMatX3d& embedded, RowMatX3d& skin) override {
+    Timer t;
+    inner_->finish_skin(p, embedded, skin);
+    if (frame_seconds_.empty()) frame_seconds_.push_back(0.0);
+    frame_seconds_.back() += t.seconds();
+  }
   void restart() override { inner_->restart(); }
   bool uses_rest_transform() const override { return inner_->uses_rest_transform(); }
   Json report() const override {
