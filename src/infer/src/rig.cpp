@@ -135,9 +135,13 @@ void Model::precompute(CorrectionKernel kernel) {
   if (kernel == CorrectionKernel::support_i16 && !int16_basis)
     throw Error(source_, "CORR", "encoding", "float32 (the support_i16 kernel needs an int16 basis)");
   if (kernel == CorrectionKernel::automatic) {
-    // support_i16 reads 2-byte values: half a float each.
-    const double dense = 3.0 * V * K, support = 3.0 * corr_support_.size() * (K + 2), sparse = 8.0 * rows,
-                 support_i16 = int16_basis ? 3.0 * corr_support_.size() * (0.5 * K + 2) : dense + support + sparse;
+    // support_i16 reads 2-byte values (half a float each) but converts every one: measured on
+    // the 2-core build machine (docs/inference-model-format.md) it beats the float support GEMV
+    // only once the float rows outgrow the cache (K = 39: 7.9 MB, 0.32 vs 0.59-0.74 ms; K = 29:
+    // 5.9 MB, 0.27 vs 0.23 ms), hence the threshold on the float support bytes.
+    const double dense = 3.0 * V * K, support = 3.0 * corr_support_.size() * (K + 2), sparse = 8.0 * rows;
+    const bool i16_pays = int16_basis && 4.0 * 3.0 * double(corr_support_.size()) * double(K) > kI16MinFloatBytes;
+    const double support_i16 = i16_pays ? 3.0 * corr_support_.size() * (0.5 * K + 2) : dense + support + sparse;
     kernel = support_i16 < std::min({dense, support, sparse}) ? CorrectionKernel::support_i16
              : sparse < std::min(dense, support)              ? CorrectionKernel::sparse
              : support < dense                                ? CorrectionKernel::support

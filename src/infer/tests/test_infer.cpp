@@ -426,7 +426,7 @@ TEST(InferRig, EveryCorrectionKernelMatchesTheReference) {
 
 // An int16 basis (format version 2): quantize_basis_i16 moves each value by at most half its
 // row's step; the file round-trips bitwise, a float32 model stays version 1; the automatic
-// kernel is support_i16 and every kernel equals the reference on the quantized values; a value
+// kernel stays float for this small model and every kernel equals the reference on the quantized values; a value
 // off the grid and support_i16 on a float32 basis are errors.
 TEST(InferRig, Int16BasisRoundTripsAndEveryKernelMatches) {
   const fs::path dir = temp_dir();
@@ -454,7 +454,8 @@ TEST(InferRig, Int16BasisRoundTripsAndEveryKernelMatches) {
     EXPECT_TRUE(back.corr_scale == m.corr_scale);
     back.write(again);
     EXPECT_EQ(read_bytes(again), bytes);
-    EXPECT_EQ(Model::load(path)->correction_kernel(), CorrectionKernel::support_i16);
+    // 500 vertices: the float rows are far under Model::kI16MinFloatBytes, so automatic keeps float
+    EXPECT_NE(Model::load(path)->correction_kernel(), CorrectionKernel::support_i16);
     Random rnd(13);
     const auto w = random_weights(rnd);
     const auto want = reference_positions(m, m.rig_neutral, m.rig_deltas, offsets(m), w);

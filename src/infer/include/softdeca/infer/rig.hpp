@@ -94,6 +94,9 @@ class Model {
   /// zeros); block b holds, vector after vector, its rows' int16 values:
   ///   q[(b * K + k) * kI16BlockRows + i] = q_k(row b * kI16BlockRows + i)
   static constexpr std::size_t kI16BlockRows = 384;  // 128 vertices: 1.5 kB of sums stay in L1
+  /// automatic picks support_i16 (for an int16 basis) only when the float support rows would
+  /// exceed this many bytes (below it they stay in cache and the float GEMV is faster).
+  static constexpr double kI16MinFloatBytes = 6.5e6;
   const std::vector<std::int16_t>& correction_i16() const { return corr_i16_; }
   /// Offsets of W and b of MAIN's layers in theta.
   struct MainLayer { LayerShape shape; std::size_t w_offset, b_offset; };
