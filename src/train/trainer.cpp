@@ -25,20 +25,21 @@ std::string config_name(const TrainConfig& cfg) { return cfg.file.empty() ? "--c
 int resolve_holdout(const std::string& choice, int count, int excluded, int needs, std::mt19937_64& rng,
                     const TrainConfig& cfg, const std::string& key, const std::string& what, std::string& note) {
   const int candidates = count - (excluded >= 0 ? 1 : 0);
+  const std::string plural = what == "identity" ? "identities" : what + "s";
   const auto nth_candidate = [&](int k) { return excluded >= 0 && k >= excluded ? k + 1 : k; };
   if (choice == "none") return -1;
   if (choice == "last" || choice == "random") {
     // One draw per choice whether used or not, so that a choice does not shift the later ones.
     const std::uint64_t draw = rng();
     if (candidates >= needs) return nth_candidate(choice == "last" ? candidates - 1 : int(draw % std::uint64_t(candidates)));
-    note += (note.empty() ? "" : "; ") + std::string("only ") + std::to_string(candidates) + " " + what +
-            (candidates == 1 ? "" : "s") + " for " + key + " (needs " + std::to_string(needs) + "): none held out";
+    note += (note.empty() ? "" : "; ") + std::string("only ") + std::to_string(candidates) + " " +
+            (candidates == 1 ? what : plural) + " for " + key + " (needs " + std::to_string(needs) + "): none held out";
     return -1;
   }
   const int k = std::stoi(choice);
   if (k >= count)
     throw InputError(config_name(cfg), key, "index " + choice + " out of range (expected < " + std::to_string(count) +
-                     " " + what + "s in the data)");
+                     " " + plural + " in the data)");
   if (k == excluded)
     throw InputError(config_name(cfg), key, "index " + choice + " is the test " + what + " (expected another one)");
   return k;
