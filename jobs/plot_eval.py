@@ -24,7 +24,7 @@ for i, (col, label, colour) in enumerate(series):
 ax.set_xticks(list(x))
 ax.set_xticklabels(names)
 ax.set_ylabel("vertex error vs FEM (mm)")
-ax.set_title("softdeca eval: held-out rows")
+ax.set_title("softdeca eval: model and linear rig against the FEM, evaluated rows")
 ax.legend()
 fig.tight_layout()
 fig.savefig(sys.argv[2], dpi=110)
