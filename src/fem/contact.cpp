@@ -183,7 +183,7 @@ Mat12 project_psd(const Mat12& H) {
 ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>& faces,
                                     const Eigen::VectorXi& embedding_tet,
                                     const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& embedding_bary,
-                                    const TetMesh& mesh) {
+                                    const TetMesh& mesh, const Eigen::VectorXi& lip_side) {
   ContactSurface c;
   std::map<int, int> local;  // skin vertex -> surface vertex
   c.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
@@ -208,9 +208,17 @@ ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>&
   const int P = static_cast<int>(c.skin_vertices.size());
   c.vertex_node.resize(P);
   c.vertex_bary.resize(P);
+  c.vertex_tet.resize(P);
+  c.vertex_side.assign(P, 0);
   c.rest_offset.resize(P, 3);
   for (int i = 0; i < P; ++i) {
     const int v = c.skin_vertices[i];
+    c.vertex_tet[i] = embedding_tet[v];
+    if (lip_side.size() == mesh.num_nodes()) {
+      int sum = 0;
+      for (int k = 0; k < 4; ++k) sum += lip_side[mesh.T(embedding_tet[v], k)];
+      c.vertex_side[i] = (sum > 0) - (sum < 0);
+    }
     Eigen::RowVector3d embedded = Eigen::RowVector3d::Zero();
     for (int k = 0; k < 4; ++k) {
       const int n = mesh.T(embedding_tet[v], k);
@@ -224,6 +232,40 @@ ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>&
 }
 
 ContactTerm::ContactTerm(ContactSurface surface) : surface_(std::move(surface)) {}
+
+std::uint64_t ContactTerm::pair_key(const Pair& p) {
+  // PT: (p, face's first vertex, second, third); EE: both edges; 16 bits each is not enough for
+  // every surface, so mix: a 64-bit FNV-1a of the 4 ids and the type.
+  std::uint64_t h = p.edge_edge ? 0x9e3779b97f4a7c15ull : 1469598103934665603ull;
+  for (int v : p.v) h = (h ^ static_cast<std::uint64_t>(v)) * 1099511628211ull;
+  return h;
+}
+
+bool ContactTerm::excluded(const Pair& p) const {
+  const int t = surface_.vertex_tet[p.v[0]];
+  if (surface_.vertex_tet[p.v[1]] == t && surface_.vertex_tet[p.v[2]] == t && surface_.vertex_tet[p.v[3]] == t)
+    return true;
+  return !rest_excluded_.empty() && rest_excluded_.count(pair_key(p)) > 0;
+}
+
+int ContactTerm::exclude_rest_pairs(const Eigen::VectorXd& x_rest) {
+  rest_excluded_.clear();
+  const RowMatX3d y = surface_positions(x_rest);
+  for (const Pair& p : candidates(y, nullptr, dhat_)) {
+    const Vec12 xp = pair_coordinates(y, p);
+    const double s = p.edge_edge ? edge_edge_distance(xp, false).s : point_triangle_distance(xp, false).s;
+    const int first = p.edge_edge ? 2 : 1;  // points of the first primitive
+    bool up1 = false, lo1 = false, up2 = false, lo2 = false;
+    for (int k = 0; k < 4; ++k) {
+      const int side = surface_.vertex_side[p.v[k]];
+      (k < first ? up1 : up2) |= side > 0;
+      (k < first ? lo1 : lo2) |= side < 0;
+    }
+    const bool across = (up1 && lo2) || (lo1 && up2);
+    if (s < dhat_ * dhat_ && !across) rest_excluded_.insert(pair_key(p));
+  }
+  return static_cast<int>(rest_excluded_.size());
+}
 
 void ContactTerm::set_parameters(double dhat_mm, double kappa) {
   dhat_ = dhat_mm;
@@ -307,6 +349,7 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
   Eigen::MatrixXd dense;
   if (H) dense.setZero(n3, n3);
   for (const Pair& p : candidates(y, nullptr, dhat_)) {
+    if (excluded(p)) continue;
     const Vec12 xp = pair_coordinates(y, p);
     if (p.edge_edge && edge_sin2(xp) < 1e-6) continue;  // near-parallel: left to the point-triangle pairs
     const PairDistance d = p.edge_edge ? edge_edge_distance(xp, H != nullptr) : point_triangle_distance(xp, H != nullptr);
@@ -355,6 +398,7 @@ double ContactTerm::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& 
   const double radius = std::min(dhat_ + 2.4 * L, kMaxRadius);
   double t = std::min(1.0, 0.9 * radius / (2.0 * L));  // pairs beyond the radius
   for (const Pair& p : candidates(y, nullptr, radius)) {
+    if (excluded(p)) continue;
     const Vec12 xp = pair_coordinates(y, p);
     Vec12 dp;
     for (int k = 0; k < 4; ++k) dp.segment<3>(3 * k) = dy.row(p.v[k]).transpose();

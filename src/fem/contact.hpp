@@ -23,6 +23,8 @@
 #include <Eigen/SparseCore>
 
 #include <array>
+#include <cstdint>
+#include <unordered_set>
 #include <limits>
 #include <string>
 #include <vector>
@@ -79,6 +81,8 @@ struct ContactSurface {
   std::vector<int> nodes;          ///< model nodes of the embedding tets (sorted)
   std::vector<std::array<int, 4>> vertex_node;  ///< #P: indices into nodes
   std::vector<std::array<double, 4>> vertex_bary;  ///< #P: the barycentrics
+  std::vector<int> vertex_tet;     ///< #P: the embedding tet
+  std::vector<int> vertex_side;    ///< #P: +1 upper lip, -1 lower lip, 0 else (sign of its tet's lip_side sum)
   RowMatX3d rest_offset;           ///< #P by 3: S_v - sum_k b_vk X_{n_vk}
 };
 
@@ -86,7 +90,7 @@ struct ContactSurface {
 ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>& faces,
                                     const Eigen::VectorXi& embedding_tet,
                                     const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& embedding_bary,
-                                    const TetMesh& mesh);
+                                    const TetMesh& mesh, const Eigen::VectorXi& lip_side = Eigen::VectorXi());
 
 /// Skin faces (indices into head.skin.F) whose three vertices lie in the face region "lips": the
 /// contact surface of effect "contact" (effects/contact.cpp).
@@ -111,6 +115,11 @@ class ContactTerm : public NodeSetTerm {
   explicit ContactTerm(ContactSurface surface);
   void set_parameters(double dhat_mm, double kappa);
   double dhat() const { return dhat_; }
+  /// Pairs closer than dhat at the rest positions x_rest (3 #nodes) are left out from now on,
+  /// except pairs across the lips (an upper-lip point against a lower-lip one): neighbours on one
+  /// side (a vertex and a face of its 2-ring), which a rest state must not push apart. Returns
+  /// their number.
+  int exclude_rest_pairs(const Eigen::VectorXd& x_rest);
   /// Off: the pair Hessians as they are (the finite-difference tests); on by default.
   void set_project_psd(bool on) { project_psd_ = on; }
 
@@ -147,7 +156,13 @@ class ContactTerm : public NodeSetTerm {
   std::vector<Pair> candidates(const RowMatX3d& y, const RowMatX3d* dy, double radius) const;
   Vec12 pair_coordinates(const RowMatX3d& y, const Pair& p) const;
 
+  /// Whether pair p is left out: its four points in one tet (the tet's affine map keeps them
+  /// apart while det F > 0), or close at rest (exclude_rest_pairs).
+  bool excluded(const Pair& p) const;
+  static std::uint64_t pair_key(const Pair& p);
+
   ContactSurface surface_;
+  std::unordered_set<std::uint64_t> rest_excluded_;
   double dhat_ = 0.5, kappa_ = 1e-3;
   bool project_psd_ = true;
   long evaluations_ = 0;

@@ -159,6 +159,9 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   parse_effect_tables(t, sc.effects, path, sc.materials);  // [gravity], [paralysis], ... (effects/settings.hpp)
   if (std::find(sc.effects.begin(), sc.effects.end(), "inertia") != sc.effects.end())
     set_inertia_time_step(sc, file);
+  if (std::find(sc.effects.begin(), sc.effects.end(), "contact") != sc.effects.end() && !sc.model_options.mouth_cut)
+    throw InputError(file, "head.mouth_cut",
+                     "effect 'contact' needs the upper and lower lip in different tets: set [head] mouth_cut = true");
 
   parse_solver_table(t, file, sc.controls, sc.project_psd);  // [solver]
   sc.controls.start = start_mode;

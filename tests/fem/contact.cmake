@@ -11,3 +11,7 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_bad_dhat
 # the barrier was active. About 35 s with a fresh template cache.
 set(_checks_contact "frames.0.lip_self_intersections.linear>0" "frames.0.lip_self_intersections.embedded=0"
     "frames.0.lip_self_intersections.skin=0" "effects.contact.active_pairs_max>0" "inverted_tets=0")
+softdeca_add_cli_test(NAME cli_simulate_head_contact_no_mouth_cut
+  ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_no_mouth_cut.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_no_mouth_cut
+  EXIT 2 REGEX "contact_no_mouth_cut\\.toml: head\\.mouth_cut: effect 'contact' needs the upper and lower lip in different tets"
+  NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_contact_no_mouth_cut)

@@ -11,9 +11,8 @@
 // admissible (the warm start falls back). Not in contact: the eyelids and the teeth (the skull's
 // teeth are no FEM surface).
 //
-// The lips must lie in different tets ([head] mouth_cut = true, lhm/mouth_cut.hpp): if the tets
-// embedding the upper_lip and lower_lip landmarks are one tet or share a face, the slit is one
-// tet column and the effect stops with an InputError saying so.
+// The lips must lie in different tets ([head] mouth_cut = true, lhm/mouth_cut.hpp): on a model
+// without the cut (TetLayers::lip_side empty) the effect stops with an InputError saying so.
 #include <memory>
 
 #include "core/error.hpp"
@@ -25,26 +24,13 @@
 namespace softdeca::fem {
 namespace {
 
-int landmark_vertex(const lhm::HeadModel& h, const std::string& name) {
-  for (const lhm::Landmark& l : h.landmarks)
-    if (l.name == name) return l.skin_vertex;
-  throw InputError("model", "landmarks", "effect 'contact' needs the landmark '" + name + "'");
-}
-
-/// InputError when the tets embedding the two lip landmarks are one tet or share a face: then
-/// the slit runs inside one tet column (the mouth is not cut) and the lips cannot part.
-void check_lips_apart(const lhm::HeadModel& h) {
-  const int up = h.embedding.tet[landmark_vertex(h, "upper_lip")];
-  const int lo = h.embedding.tet[landmark_vertex(h, "lower_lip")];
-  const auto& T = h.tets.mesh.T;
-  int shared = 0;
-  for (int a = 0; a < 4; ++a)
-    for (int b = 0; b < 4; ++b) shared += T(up, a) == T(lo, b);
-  if (shared >= 3)
+/// InputError on a closed model (no mouth cut: TetLayers::lip_side empty), whose slit runs
+/// inside shared tets, so the lips cannot part.
+void check_mouth_cut(const lhm::HeadModel& h) {
+  if (h.tets.lip_side.size() == 0)
     throw InputError("scene", "effects",
-                     "effect 'contact' needs the upper and lower lip in different tets, but the tets of the landmarks "
-                     "upper_lip and lower_lip " + std::string(up == lo ? "are one tet" : "share a face") +
-                         ": set [head] mouth_cut = true");
+                     "effect 'contact' needs the upper and lower lip in different tets, but the model's mouth is not "
+                     "cut: set [head] mouth_cut = true");
 }
 
 }  // namespace
@@ -65,12 +51,12 @@ namespace {
 class Contact : public HeadEffect {
  public:
   void build(HeadProblem& p) override {
-    check_lips_apart(p.head);
+    check_mouth_cut(p.head);
     faces_ = contact::lip_faces(p.head);
     const std::vector<int>& faces = faces_;
     if (faces.empty()) throw InputError("model", "skin", "effect 'contact': no skin face in the face region 'lips'");
     term_ = std::make_shared<contact::ContactTerm>(contact::make_contact_surface(
-        p.head.skin, faces, p.head.embedding.tet, p.head.embedding.bary, p.model.mesh));
+        p.head.skin, faces, p.head.embedding.tet, p.head.embedding.bary, p.model.mesh, p.head.tets.lip_side));
     p.model.node_term = term_;  // before the solver (and its matrix pattern) is built
     rest_problem_ = term_->state_problem(rest_positions(p));
   }
@@ -79,9 +65,12 @@ class Contact : public HeadEffect {
     const ContactSettings& c = s.materials.contact;
     scene_parameter("contact", "dhat_mm").check(c.dhat_mm, "materials", "contact.dhat_mm");
     scene_parameter("contact", "stiffness").check(c.stiffness, "materials", "contact.stiffness");
+    if (c.dhat_mm != settings_.dhat_mm || rest_excluded_ < 0) {
+      term_->set_parameters(c.dhat_mm, c.stiffness);
+      rest_excluded_ = term_->exclude_rest_pairs(rest_positions(p));
+    }
     term_->set_parameters(c.dhat_mm, c.stiffness);
     settings_ = c;
-    (void)p;
   }
 
   // The detail layer (rig motion the tets cannot carry) is no part of the barrier: where it makes
@@ -103,6 +92,7 @@ class Contact : public HeadEffect {
                       {"nodes", s.nodes.size()}};
       j["rest_self_intersection"] = rest_problem_.empty() ? "none" : rest_problem_;
     }
+    j["rest_close_pairs_excluded"] = rest_excluded_;
     j["dhat_mm"] = settings_.dhat_mm;
     j["stiffness_N_mm"] = settings_.stiffness;
     return j;
@@ -118,6 +108,7 @@ class Contact : public HeadEffect {
 
   std::shared_ptr<contact::ContactTerm> term_;
   std::vector<int> faces_;  // the lip faces (indices into head.skin.F)
+  int rest_excluded_ = -1;  // pairs closer than dhat at rest (-1: not computed yet)
   std::vector<int> detail_reduced_;
   int detail_passes_ = 0;
   ContactSettings settings_;
