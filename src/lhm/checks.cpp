@@ -155,6 +155,76 @@ Json skull_outside_wrap(const HeadModel& m, const SurfaceQuery& q_skull_wrap, st
                   "skin than that is soft tissue for the FEM"}};
 }
 
+// Adult ranges of the skull measurements (mm): bigonial breadth of the dry mandible about
+// 90-100 (Martin's go-go; Farkas 1994 gives 94-104 mm on the living, over the soft tissue);
+// vertex-menton of the skull (cranium + mandible) about 190-210.
+constexpr double kBigonialRange[2] = {90.0, 100.0};
+constexpr double kVertexMentonRange[2] = {190.0, 210.0};
+
+Json point_json(const Eigen::Vector3d& p) { return Json::array({p.x(), p.y(), p.z()}); }
+
+/// Gonion of one side (side = +1: the subject's left, x > 0; -1: right): among that side's
+/// mandible vertices (|x| >= 10 mm, which leaves out the symphysis), those within 2 mm of the
+/// extreme along the outward bisector b = (0, -1, -1) / sqrt 2 of the angle between a vertical
+/// ramus and a horizontal lower border (the mandibular angle); of these the most lateral one
+/// (largest side * x, the everted angle's outer surface). Returns false without mandible.
+bool gonion(const HeadModel& m, int side, Eigen::Vector3d* out) {
+  const Eigen::Vector3d b = Eigen::Vector3d(0, -1, -1).normalized();
+  double best = -1e300;
+  for (int v = 0; v < m.skull.num_vertices(); ++v)
+    if (m.skull_part[v] == kMandible && side * m.skull.V(v, 0) >= 10.0)
+      best = std::max(best, m.skull.V.row(v).dot(b));
+  if (best == -1e300) return false;
+  double lateral = -1e300;
+  for (int v = 0; v < m.skull.num_vertices(); ++v) {
+    if (m.skull_part[v] != kMandible || side * m.skull.V(v, 0) < 10.0) continue;
+    if (m.skull.V.row(v).dot(b) < best - 2.0 || side * m.skull.V(v, 0) <= lateral) continue;
+    lateral = side * m.skull.V(v, 0);
+    *out = m.skull.V.row(v).transpose();
+  }
+  return true;
+}
+
+/// Skull measurements in the head frame (+Y up, +Z forward, +X the subject's left):
+///   bigonial_breadth_mm  |gonion_L - gonion_R| (see gonion())
+///   vertex_menton_mm     skull height along +Y: the highest cranium vertex (vertex) minus the
+///                        lowest mandible vertex (menton).
+/// Outside the adult ranges: a warning (soft target, like the landmark depths).
+Json skull_measurements(const HeadModel& m, std::vector<std::string>& warnings) {
+  Json j;
+  auto judge = [&](const char* name, double value, const double* range) {
+    const bool in = value >= range[0] && value <= range[1];
+    j[name] = {{"mm", value}, {"adult_range_mm", {range[0], range[1]}}, {"in_range", in}};
+    if (!in) {
+      char text[200];
+      std::snprintf(text, sizeof text, "%s %.1f mm outside the adult range [%.0f, %.0f]", name, value, range[0], range[1]);
+      warnings.push_back(text);
+    }
+  };
+  Eigen::Vector3d gl, gr;
+  if (gonion(m, +1, &gl) && gonion(m, -1, &gr)) {
+    judge("bigonial_breadth", (gl - gr).norm(), kBigonialRange);
+    j["bigonial_breadth"]["gonion_L"] = point_json(gl);
+    j["bigonial_breadth"]["gonion_R"] = point_json(gr);
+  }
+  int top = -1, bottom = -1;
+  for (int v = 0; v < m.skull.num_vertices(); ++v) {
+    if (m.skull_part[v] == kCranium && (top < 0 || m.skull.V(v, 1) > m.skull.V(top, 1))) top = v;
+    if (m.skull_part[v] == kMandible && (bottom < 0 || m.skull.V(v, 1) < m.skull.V(bottom, 1))) bottom = v;
+  }
+  if (top >= 0 && bottom >= 0) {
+    judge("vertex_menton", m.skull.V(top, 1) - m.skull.V(bottom, 1), kVertexMentonRange);
+    j["vertex_menton"]["vertex"] = point_json(m.skull.V.row(top).transpose());
+    j["vertex_menton"]["menton"] = point_json(m.skull.V.row(bottom).transpose());
+  }
+  j["frame"] = "head frame: +Y up, +Z forward, +X the subject's left";
+  j["measure"] =
+      "bigonial: distance of the gonia, each the most lateral mandible vertex (|x| >= 10) within 2 mm of the "
+      "extreme along (0,-1,-1)/sqrt2; vertex_menton: highest cranium vertex y minus lowest mandible vertex y "
+      "(teeth excluded)";
+  return j;
+}
+
 }  // namespace
 
 Json check_model(const HeadModel& m) {
@@ -206,6 +276,7 @@ Json check_model(const HeadModel& m) {
       if (per_muscle[m.muscle_table[i].name] == 0) warnings.push_back("muscle " + m.muscle_table[i].name + " has no tets");
   }
   j["counts"] = counts;
+  if (m.skull_part.size() == m.skull.num_vertices()) j["skull_measurements"] = skull_measurements(m, warnings);
 
   // ---- tet volumes, quality, conformity ----
   if (nt > 0) {

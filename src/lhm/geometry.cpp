@@ -161,8 +161,19 @@ double min_vertex_distance(const TriMesh& inner, const TriMesh& outer) {
 
 namespace softdeca::lhm {
 
+double tissue_ray_depth(const SurfaceQuery& bone, const SurfaceQuery& skin, const Eigen::Vector3d& p,
+                        const Eigen::Vector3d& n, double max_ray_mm) {
+  const double t = bone.ray_hit(p, -n, false);
+  if (!(t > 0 && t <= max_ray_mm)) return -1.0;
+  // The skin's own surface at the origin is skipped by starting 0.05 mm inside.
+  constexpr double kStart = 0.05;
+  const double exit = skin.ray_hit(p - kStart * n, -n, false);
+  if (exit > 0 && exit + kStart < t) return -1.0;
+  return t;
+}
+
 TissueDepth soft_tissue_depth(const TriMesh& skin, const TriMesh& skull, double max_ray_mm) {
-  const SurfaceQuery bone(skull);
+  const SurfaceQuery bone(skull), skin_query(skin);
   const RowMatX3d N = vertex_normals(skin);
   TissueDepth d;
   d.along_normal.resize(skin.num_vertices());
@@ -171,8 +182,8 @@ TissueDepth soft_tissue_depth(const TriMesh& skin, const TriMesh& skull, double 
   for (int v = 0; v < skin.num_vertices(); ++v) {
     const Eigen::Vector3d p = skin.V.row(v);
     d.nearest(v) = bone.distance(p);
-    const double t = bone.ray_hit(p, -Eigen::Vector3d(N.row(v)), false);
-    const bool hit = t > 0 && t <= max_ray_mm;
+    const double t = tissue_ray_depth(bone, skin_query, p, N.row(v).transpose(), max_ray_mm);
+    const bool hit = t > 0;
     d.ray_hit(v) = hit ? 1 : 0;
     d.along_normal(v) = hit ? t : d.nearest(v);
   }

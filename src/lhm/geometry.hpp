@@ -50,10 +50,17 @@ class SurfaceQuery {
 /// layer-thickness measure once `inner` is known to lie inside `outer`).
 double min_vertex_distance(const TriMesh& inner, const TriMesh& outer);
 
+/// Depth of the first skull hit along the inward normal from skin point p (unit outward normal
+/// n), or -1 where there is none: no skull within `max_ray_mm`, or the ray leaves the skin first
+/// (it crosses a cavity: nasal cavity, oral pocket, eye opening; that distance would be air).
+double tissue_ray_depth(const SurfaceQuery& bone, const SurfaceQuery& skin, const Eigen::Vector3d& p,
+                        const Eigen::Vector3d& n, double max_ray_mm);
+
 /// Soft-tissue depth (skin to skull) per skin vertex, two measures:
 ///   along_normal  #S  distance along the inward vertex normal -n to the first skull hit; where
 ///                     that ray misses the skull within `max_ray_mm` (nose tip over the nasal
-///                     aperture, eye openings), the nearest-bone distance instead
+///                     aperture, eye openings) or leaves the skin before it reaches bone (see
+///                     tissue_ray_depth), the nearest-bone distance instead
 ///   nearest       #S  distance to the nearest skull point
 ///   ray_hit       #S  1 where along_normal came from a ray hit, 0 where it fell back
 /// Forensic tables (Stephan & Simpson 2008; De Greef et al. 2006) measure perpendicular to the

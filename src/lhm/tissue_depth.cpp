@@ -7,7 +7,7 @@ namespace softdeca::lhm {
 
 std::vector<LandmarkDepth> landmark_tissue_depths(const HeadModel& model) {
   // Only the landmark vertices: a one-vertex-per-landmark probe of soft_tissue_depth's rule.
-  const SurfaceQuery bone(model.skull);
+  const SurfaceQuery bone(model.skull), skin(model.skin);
   const RowMatX3d N = vertex_normals(model.skin);
   std::vector<LandmarkDepth> out;
   for (const Landmark& l : model.landmarks) {
@@ -19,8 +19,8 @@ std::vector<LandmarkDepth> landmark_tissue_depths(const HeadModel& model) {
     d.name = l.name;
     const Eigen::Vector3d p = model.skin.V.row(l.skin_vertex);
     d.nearest = bone.distance(p);
-    const double t = bone.ray_hit(p, -Eigen::Vector3d(N.row(l.skin_vertex)), false);
-    d.ray_hit = t > 0 && t <= 40.0;
+    const double t = tissue_ray_depth(bone, skin, p, N.row(l.skin_vertex).transpose(), 40.0);
+    d.ray_hit = t > 0;
     d.along_normal = d.ray_hit ? t : d.nearest;
     out.push_back(d);
   }

@@ -166,3 +166,35 @@ TEST(Template, CheckModelOk) {
   EXPECT_TRUE(j["tet_conformity"]["conforming"].get<bool>());
   EXPECT_GT(j["tissue_depth_mm"]["face"]["vertices"].get<int>(), 0);
 }
+
+// The skull measurements of check_model (the code path of template, fit and import): the skull
+// height is the cranium's top minus the mandible's bottom along +Y, the gonia are symmetric
+// mandible points at the angle (low, behind the teeth, lateral), and a figure outside its adult
+// range is a warning naming it.
+TEST(Template, SkullMeasurements) {
+  const lhm::HeadModel m = with_tets(1);
+  const Json j = lhm::check_model(m);
+  const Json& s = j["skull_measurements"];
+  double top = -1e300, bottom = 1e300;
+  for (int v = 0; v < m.skull.num_vertices(); ++v) {
+    if (m.skull_part[v] == lhm::kCranium) top = std::max(top, m.skull.V(v, 1));
+    if (m.skull_part[v] == lhm::kMandible) bottom = std::min(bottom, m.skull.V(v, 1));
+  }
+  EXPECT_NEAR(s["vertex_menton"]["mm"].get<double>(), top - bottom, 1e-9);
+  const Json& gl = s["bigonial_breadth"]["gonion_L"];
+  const Json& gr = s["bigonial_breadth"]["gonion_R"];
+  const Eigen::Vector3d L(gl[0].get<double>(), gl[1].get<double>(), gl[2].get<double>());
+  const Eigen::Vector3d R(gr[0].get<double>(), gr[1].get<double>(), gr[2].get<double>());
+  EXPECT_NEAR(s["bigonial_breadth"]["mm"].get<double>(), (L - R).norm(), 1e-9);
+  EXPECT_NEAR(L.x(), -R.x(), 2.0);  // the template is symmetric up to its meshing
+  EXPECT_NEAR(L.y(), R.y(), 3.0);
+  EXPECT_GT(L.x(), 30.0);
+  EXPECT_LT(L.y(), -70.0);  // at the angle: below the occlusal plane,
+  EXPECT_LT(L.z(), 10.0);   // behind the teeth
+  for (const char* name : {"bigonial_breadth", "vertex_menton"}) {
+    const bool in = s[name]["in_range"].get<bool>();
+    bool warned = false;
+    for (const Json& w : j["warnings"]) warned = warned || w.get<std::string>().rfind(name, 0) == 0;
+    EXPECT_EQ(warned, !in) << name;
+  }
+}
