@@ -348,7 +348,13 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
   const Eigen::Index n3 = x.size();
   Eigen::MatrixXd dense;
   if (H) dense.setZero(n3, n3);
-  for (const Pair& p : candidates(y, nullptr, dhat_)) {
+  // SNES asks for the objective, the gradient and the Hessian at the same iterate: one broad phase.
+  if (!(cached_x_.size() == x.size() && cached_x_ == x && cached_dhat_ == dhat_)) {
+    cached_pairs_ = candidates(y, nullptr, dhat_);
+    cached_x_ = x;
+    cached_dhat_ = dhat_;
+  }
+  for (const Pair& p : cached_pairs_) {
     if (excluded(p)) continue;
     const Vec12 xp = pair_coordinates(y, p);
     if (p.edge_edge && edge_sin2(xp) < 1e-6) continue;  // near-parallel: left to the point-triangle pairs
@@ -395,9 +401,10 @@ double ContactTerm::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& 
   const RowMatX3d dy = surface_positions(x + dx) - y;
   const double L = dy.rowwise().norm().maxCoeff();
   if (!(L > 0.0)) return 1.0;
-  const double radius = std::min(dhat_ + 2.4 * L, kMaxRadius);
-  double t = std::min(1.0, 0.9 * radius / (2.0 * L));  // pairs beyond the radius
-  for (const Pair& p : candidates(y, nullptr, radius)) {
+  // Swept boxes: a pair whose boxes over the whole step (grown by dhat / 10) do not meet stays
+  // more than dhat / 10 apart all along it; the others get their CCD bound.
+  double t = 1.0;
+  for (const Pair& p : candidates(y, &dy, 0.1 * dhat_)) {
     if (excluded(p)) continue;
     const Vec12 xp = pair_coordinates(y, p);
     Vec12 dp;

@@ -128,9 +128,9 @@ class ContactTerm : public NodeSetTerm {
   std::vector<std::pair<int, int>> coupled_pairs() const override;
   bool evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd* g,
                 std::vector<Eigen::Triplet<double>>* H) override;
-  /// min over pairs within the candidate radius R = dhat + 2 max|dy| (capped at kMaxRadius) of
-  /// their ACCD bound, and 0.9 R / (2 max|dy|) for the pairs beyond it (they are >= R apart and
-  /// close by at most 2 max|dy| t).
+  /// min over the pairs whose boxes swept over the step (grown by dhat / 10) meet of their ACCD
+  /// bound; the other pairs stay more than dhat / 10 apart along the whole step (each primitive
+  /// stays inside its swept box).
   double step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) override;
   /// "contact surface self-intersects (n face pairs)" (CGAL, lhm::count_self_intersections).
   std::string state_problem(const Eigen::VectorXd& x) override;
@@ -145,7 +145,6 @@ class ContactTerm : public NodeSetTerm {
   /// the most seen, smallest distance seen (mm), step bounds < 1 returned and their smallest.
   Json report() const;
 
-  static constexpr double kMaxRadius = 10.0;  // mm
 
  private:
   struct Pair {
@@ -163,6 +162,9 @@ class ContactTerm : public NodeSetTerm {
 
   ContactSurface surface_;
   std::unordered_set<std::uint64_t> rest_excluded_;
+  Eigen::VectorXd cached_x_;  // the positions of the last broad phase and its pairs
+  double cached_dhat_ = 0.0;
+  std::vector<Pair> cached_pairs_;
   double dhat_ = 0.5, kappa_ = 1e-3;
   bool project_psd_ = true;
   long evaluations_ = 0;
