@@ -2,9 +2,10 @@
 """The same hard cases on 1 and 2 ranks agree within the solver tolerance (issue 13):
    check_stability_ranks.py ONE_RANK_DIR TWO_RANK_DIR
 both `softdeca study stability --quick` summaries: the same cases with the same status; at each
-solution the energy (relative 1e-6), min det F (relative 1e-4), the rig share (1e-5) and the fat
-and skin volume changes (1e-5 %) agree. Newton iterations may differ (the parallel linear solves
-take other paths to the same minimum). Exits 1 with the failed checks listed."""
+solution the energy (relative 1e-6), min det F (relative 1e-4), the rig share (1e-4) and the fat
+and skin volume changes (1e-4 %) agree: head frames stop at Newton rtol 1e-5 (fem::kHeadFrameRtol),
+so two solutions of one case differ by up to about 2e-5 % in volume. Newton iterations may differ
+(the parallel linear solves take other paths to the same minimum). Exits 1 with the failed checks listed."""
 import json
 import os
 import sys
@@ -31,9 +32,9 @@ for a, b in zip(one["cases"], two["cases"]):
     check(de <= 1e-6, "%s: energy %.10g vs %.10g (relative %.1e)" % (n, a["energy_solution"], b["energy_solution"], de))
     dj = abs(a["min_det_F"] - b["min_det_F"]) / abs(a["min_det_F"])
     check(dj <= 1e-4, "%s: min det F %.6g vs %.6g" % (n, a["min_det_F"], b["min_det_F"]))
-    check(abs(a["rig_share"] - b["rig_share"]) <= 1e-5, "%s: rig share %.6f vs %.6f" % (n, a["rig_share"], b["rig_share"]))
+    check(abs(a["rig_share"] - b["rig_share"]) <= 1e-4, "%s: rig share %.6f vs %.6f" % (n, a["rig_share"], b["rig_share"]))
     for k in ("fat_volume_change_percent", "skin_volume_change_percent"):
-        check(abs(a[k] - b[k]) <= 1e-5, "%s: %s %.6f vs %.6f" % (n, k, a[k], b[k]))
+        check(abs(a[k] - b[k]) <= 1e-4, "%s: %s %.6f vs %.6f" % (n, k, a[k], b[k]))
 if failures:
     print("%d check(s) failed" % len(failures))
     sys.exit(1)
