@@ -166,6 +166,29 @@ struct TrainTiny : ::testing::Test {
   fs::path dir = fs::temp_directory_path() / ("softdeca_train_test_" + std::to_string(::getpid()));
   void SetUp() override { fs::create_directories(dir); }
   void TearDown() override { fs::remove_all(dir); }
+
+  /// max |library correction - trainer correction| (mm) over the test rows of `r`: the library's
+  /// add_correction after set_identity / set_material of the row, against basis^T c of the
+  /// trainer's predicted coefficients c.
+  static double worst_correction_gap(infer::Context& ctx, const train::TrainResult& r) {
+    const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.test_data.z, r.test_data.w);
+    const MatXd basis = r.model.corr_basis.cast<double>();
+    double worst = 0;
+    for (std::size_t k = 0; k < r.split.test.size(); ++k) {
+      const long long row = r.split.test[k];
+      const auto& id = ds->identities[ds->identity[row]];
+      ctx.set_identity(id.neutral, id.deltas);
+      const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
+      ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
+      std::vector<float> w(52);
+      for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
+      Eigen::VectorXf corr_lib = Eigen::VectorXf::Zero(3 * kV);
+      ctx.add_correction(ctx.correction_coefficients(w.data()), corr_lib.data());
+      const Eigen::VectorXd corr_torch = basis.transpose() * c_torch.row(k).transpose();
+      worst = std::max(worst, (corr_lib.cast<double>() - corr_torch).cwiseAbs().maxCoeff());
+    }
+    return worst;
+  }
 };
 std::string TrainTiny::path;
 train::Dataset* TrainTiny::ds = nullptr;
@@ -366,24 +389,9 @@ TEST_F(TrainTiny, SparseBasisLibraryEqualsTorchPrediction) {
 
   const std::string file = (dir / "sparse.sdm").string();
   train::write_sdm(file, r.model);
-  const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.test_data.z, r.test_data.w);
   for (auto kernel : {infer::CorrectionKernel::sparse, infer::CorrectionKernel::support}) {
     infer::Context ctx(infer::Model::load(file, kernel));
-    double worst = 0;
-    for (std::size_t k = 0; k < r.split.test.size(); ++k) {
-      const long long row = r.split.test[k];
-      const auto& id = ds->identities[ds->identity[row]];
-      ctx.set_identity(id.neutral, id.deltas);
-      const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
-      ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
-      std::vector<float> w(52);
-      for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
-      Eigen::VectorXf corr_lib = Eigen::VectorXf::Zero(3 * kV);
-      ctx.add_correction(ctx.correction_coefficients(w.data()), corr_lib.data());
-      const Eigen::VectorXd corr_torch = B.cast<double>().transpose() * c_torch.row(k).transpose();
-      worst = std::max(worst, (corr_lib.cast<double>() - corr_torch).cwiseAbs().maxCoeff());
-    }
-    EXPECT_LT(worst, 1e-5) << "kernel " << int(kernel);
+    EXPECT_LT(worst_correction_gap(ctx, r), 1e-5) << "kernel " << int(kernel);
   }
 }
 
@@ -410,22 +418,7 @@ TEST_F(TrainTiny, BasisEncodingInt16OrFloat32) {
     const auto model = infer::Model::load(file, i16 ? infer::CorrectionKernel::support_i16 : infer::CorrectionKernel::automatic);
     EXPECT_TRUE(train::read_sdm(file).corr_basis == r.model.corr_basis);
     infer::Context ctx(model);
-    const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.test_data.z, r.test_data.w);
-    double worst = 0;
-    for (std::size_t k = 0; k < r.split.test.size(); ++k) {
-      const long long row = r.split.test[k];
-      const auto& id = ds->identities[ds->identity[row]];
-      ctx.set_identity(id.neutral, id.deltas);
-      const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
-      ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
-      std::vector<float> w(52);
-      for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
-      Eigen::VectorXf corr_lib = Eigen::VectorXf::Zero(3 * kV);
-      ctx.add_correction(ctx.correction_coefficients(w.data()), corr_lib.data());
-      const Eigen::VectorXd corr_torch = r.model.corr_basis.cast<double>().transpose() * c_torch.row(k).transpose();
-      worst = std::max(worst, (corr_lib.cast<double>() - corr_torch).cwiseAbs().maxCoeff());
-    }
-    EXPECT_LT(worst, 1e-5) << encoding;
+    EXPECT_LT(worst_correction_gap(ctx, r), 1e-5) << encoding;
   }
 }
 
