@@ -34,6 +34,24 @@ wait_rows() {
   fail "$file never reached $n finished rows"
 }
 
+# A --restart of FILE by the analytic sweep with SPEC that must be refused: exit 2, FILE
+# byte-identical, and the message matching each extended regex PATTERN.
+#   refused_restart SPEC FILE PATTERN...
+refused_restart() {
+  local spec_file=$1 file=$2 sum out rc
+  shift 2
+  sum=$(md5sum < "$file")
+  set +e
+  out=$(mpirun -n 2 "$analytic" "$spec_file" --out "$file" --restart 2>&1); rc=$?
+  set -e
+  [ "$rc" = 2 ] || fail "restart of $file with $spec_file: exit $rc, expected 2 ($out)"
+  local pattern
+  for pattern in "$@"; do
+    echo "$out" | grep -Eq "$pattern" || fail "the refusal does not say '$pattern': $out"
+  done
+  [ "$(md5sum < "$file")" = "$sum" ] || fail "$file modified by the refused restart"
+}
+
 reference() {
   mpirun -n 2 "$analytic" "$spec" --out "$work/ref.h5" "${knobs[@]}" || fail "reference run failed"
 }

@@ -12,14 +12,7 @@ sed -e 's/^retries = 3$/retries = 3\nrtol = 1e-8/' "$work/now.toml" > "$work/old
 grep -q '^rtol = 1e-8$' "$work/old.toml" || fail "could not write the old spec"
 
 mpirun -n 2 "$analytic" "$work/old.toml" --out "$work/old.h5" --sleep-ms 1 --cost-ms 1 || fail "run with rtol 1e-8 failed"
-sum=$(md5sum < "$work/old.h5")
-set +e
-out=$(mpirun -n 2 "$analytic" "$work/now.toml" --out "$work/old.h5" --restart 2>&1); rc=$?
-set -e
-[ "$rc" = 2 ] || fail "restart with the new default: exit $rc, expected 2 ($out)"
-echo "$out" | grep -q "defaulted to Newton rtol 1e-08" || fail "message does not name the historical tolerance: $out"
-echo "$out" | grep -q "add \[solver\] rtol = 1e-08" || fail "message does not name the fix: $out"
-[ "$(md5sum < "$work/old.h5")" = "$sum" ] || fail "file modified by the refused restart"
+refused_restart "$work/now.toml" "$work/old.h5" "defaulted to Newton rtol 1e-08" "add \[solver\] rtol = 1e-08"
 
 mpirun -n 2 "$analytic" "$work/old.toml" --out "$work/old.h5" --restart --sleep-ms 1 --cost-ms 1 || fail "restart with rtol = 1e-8 failed"
 echo "PASS"

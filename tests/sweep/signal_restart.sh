@@ -18,13 +18,7 @@ grep -q '"exit_code": 75' "$work/sig.summary.json" || fail "summary.json lacks e
 echo "interrupted with $pending rows pending"
 
 sed -e 's/seed = 11/seed = 12/' -e "s|../expressions/|$src/inputs/expressions/|" "$spec" > "$work/other.toml"
-sum=$(md5sum < "$work/sig.h5")
-set +e
-out=$(mpirun -n 2 "$analytic" "$work/other.toml" --out "$work/sig.h5" --restart 2>&1); rc=$?
-set -e
-[ "$rc" = 2 ] || fail "restart with another spec: exit $rc, expected 2"
-echo "$out" | grep -q "another sweep spec" || fail "unclear message: $out"
-[ "$(md5sum < "$work/sig.h5")" = "$sum" ] || fail "file modified by the refused restart"
+refused_restart "$work/other.toml" "$work/sig.h5" "another sweep spec"
 
 mpirun -n 2 "$analytic" "$spec" --out "$work/sig.h5" "${knobs[@]}" --restart || fail "restart failed"
 "$softdeca" sweep-status "$work/sig.h5" --same-as "$work/ref.h5" || fail "restarted file differs"
