@@ -63,6 +63,7 @@ struct StabilityArgs {
   int layers = lhm::TemplateOptions{}.layers;
   bool quick = false;
   bool mouth_cut = false;  // lhm::ModelOptions::mouth_cut
+  std::string cases;       // comma-separated case names of the set ("" = all of it)
 };
 StabilityArgs& stability_args() {
   static StabilityArgs a;
@@ -95,6 +96,24 @@ std::string stability_table(const std::vector<fem::StabilityOutcome>& rows, cons
   return t;
 }
 
+std::vector<std::string> split_list(const std::string& text);  // "a, b,c" -> {a, b, c}
+
+/// The quick or the full set, or the cases of it that --cases names (in the set's order).
+std::vector<fem::StabilityCase> stability_case_selection(const StabilityArgs& a) {
+  const auto set = a.quick ? fem::quick_stability_cases() : fem::stability_cases();
+  if (a.cases.empty()) return set;
+  const std::vector<std::string> names = split_list(a.cases);
+  for (const std::string& n : names)
+    if (std::none_of(set.begin(), set.end(), [&](const fem::StabilityCase& c) { return c.name == n; }))
+      throw InputError("", "--cases", "unknown case '" + n + "' in the " + (a.quick ? "quick" : "full") +
+                                          " set (docs/stability.md lists them)");
+  std::vector<fem::StabilityCase> out;
+  for (const fem::StabilityCase& c : set)
+    if (std::find(names.begin(), names.end(), c.name) != names.end()) out.push_back(c);
+  if (out.empty()) throw InputError("", "--cases", "empty (expected case names, comma-separated)");
+  return out;
+}
+
 int run_stability(CLI::App* sub) {
   const StabilityArgs& a = stability_args();
   check_option(fem::scene_parameter("head", "level"), a.level, "--level");
@@ -106,9 +125,9 @@ int run_stability(CLI::App* sub) {
   std::optional<StagedOutput> staged;
   rank0_check(MPI_COMM_WORLD, [&] { staged.emplace(a.out); });  // bad --out: exit 2 on every rank, before any work
   Timer total;
+  const auto cases = stability_case_selection(a);  // unknown names: exit 2 before any work
   const lhm::HeadModel model = study_head(a);
   fem::StabilitySolvers solvers(model, MPI_COMM_WORLD, "study stability");  // one per effect list
-  const auto cases = a.quick ? fem::quick_stability_cases() : fem::stability_cases();
   const std::string rig = fem::imported_rig_file();  // the full set's imported cases
   const std::string imported = a.quick ? "not in the quick set" : rig.empty() ? "skipped: file absent" : rig;
   if (!a.quick) log::info("study stability: imported rig: %s", imported.c_str());
@@ -659,6 +678,7 @@ const std::vector<Study>& studies() {
          s->add_option("--cache", a.cache, "folder for the template's model.h5 and activation.h5 (reused when fresh)");
          s->add_flag("--quick", a.quick, "only the quick set (the ctest label stability runs it at level 3)");
          s->add_flag("--mouth-cut", a.mouth_cut, "cut the tets along the lip line (lhm/mouth_cut.hpp; the cache keeps the closed template)");
+         s->add_option("--cases", a.cases, "only these cases of the set, comma-separated (docs/stability.md)");
          s->allow_extras();
        },
        run_stability},

@@ -7,10 +7,12 @@
 
 #include "core/timer.hpp"
 #include "fem/activation.hpp"
+#include "fem/contact.hpp"
 #include "fem/expression_set.hpp"
 #include "fem/parameters.hpp"
 #include "fem/scene.hpp"
 #include "lhm/import.hpp"
+#include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
 
 namespace softdeca::fem {
@@ -129,8 +131,12 @@ StabilityCase imported(const std::string& rig, const std::string& name, const st
   return c;
 }
 
-// The model key: "" (template), the rig file, or the identity mode and sigma.
+// The model key: "" (template), "mouth-cut" (the cut template), the rig file, or the identity
+// mode and sigma.
 std::string identity_key(const StabilityCase& c) {
+  if (c.mouth_cut && (!c.rig_file.empty() || !c.identity_mode.empty()))
+    throw std::invalid_argument("stability case " + c.name + ": the mouth cut is for the template only");
+  if (c.mouth_cut) return "mouth-cut";
   if (!c.rig_file.empty()) return "import " + c.rig_file;
   return c.identity_mode.empty() ? "" : c.identity_mode + (c.identity_sigma >= 0 ? "+" : "") + format_number(c.identity_sigma);
 }
@@ -139,6 +145,14 @@ bool has_effect(const StabilityCase& c, const std::string& name) {
   for (const std::string& e : c.effects)
     if (e == name) return true;
   return false;
+}
+
+// Lip contact on the template cut along the lip line: SHAPE at 1 with effect contact.
+StabilityCase contact_case(const std::string& name, const std::string& w) {
+  StabilityCase c{name, "contact", {}, weights(w)};
+  c.effects = {"elasticity", "muscles", "jaw", "contact"};
+  c.mouth_cut = true;
+  return c;
 }
 
 }  // namespace
@@ -179,6 +193,8 @@ std::vector<StabilityCase> stability_cases() {
     out.push_back(imported(rig, "demo", "jawOpen=0.5, mouthSmileLeft=1, mouthSmileRight=1"));
     out.push_back(imported(rig, "all_52", "all"));
   }
+  out.push_back(contact_case("contact_mouth_close", "mouthClose=1"));
+  out.push_back(contact_case("contact_mouth_roll_upper", "mouthRollUpper=1"));
   return out;
 }
 
@@ -214,6 +230,13 @@ HeadSolver& StabilitySolvers::for_case(const StabilityCase& c) {
   const lhm::HeadModel* model = nullptr;
   for (const auto& [k, m] : identities_)
     if (k == id) model = m.get();
+  if (!model && c.mouth_cut && model_.tets.lip_side.size() != 0) model = &model_;  // the study's model is cut already
+  if (!model && c.mouth_cut) {
+    auto cut = std::make_unique<lhm::HeadModel>(model_);
+    lhm::apply_model_options(*cut, lhm::ModelOptions{true});
+    identities_.emplace_back(id, std::move(cut));
+    model = identities_.back().second.get();
+  }
   if (!model && !c.rig_file.empty()) {  // softdeca import's steps, automatic landmarks
     const lhm::ImportOptions options;
     const lhm::PreparedRig rig = lhm::prepare_rig(lhm::read_source_rig(c.rig_file), options);
@@ -278,6 +301,9 @@ Json StabilityOutcome::to_json() const {
           {"fat_volume_change_percent", fat_volume_change_percent},
           {"skin_volume_change_percent", skin_volume_change_percent},
           {"linear_skin_volume_change_percent", linear_skin_volume_change_percent},
+          {"lip_self_intersections", lip_self_intersections < 0 ? Json(nullptr) : Json(lip_self_intersections)},
+          {"linear_lip_self_intersections",
+           linear_lip_self_intersections < 0 ? Json(nullptr) : Json(linear_lip_self_intersections)},
           {"seconds", seconds}};
 }
 
@@ -337,6 +363,11 @@ StabilityOutcome run_stability_case(HeadSolver& solver, const StabilityCase& c, 
   o.skin_volume_change_percent = 100.0 * (enclosed_volume(skin) / rest_skin - 1.0);
   skin.V = r.linear;
   o.linear_skin_volume_change_percent = 100.0 * (enclosed_volume(skin) / rest_skin - 1.0);
+  if (has_effect(c, "contact")) {
+    const std::vector<int> lips = contact::lip_faces(h);
+    o.lip_self_intersections = contact::count_face_self_intersections(r.skin, h.skin.F, lips);
+    o.linear_lip_self_intersections = contact::count_face_self_intersections(r.linear, h.skin.F, lips);
+  }
   return o;
 }
 
@@ -350,6 +381,8 @@ bool stability_ok(const StabilityOutcome& o, std::string* why) {
     else if (!o.finite) w = "non-finite values";
     else if (!o.energy_decreased)
       w = "energy " + std::to_string(o.energy_solution) + " above the rest state's " + std::to_string(o.energy_rest);
+    else if (o.lip_self_intersections > 0)
+      w = std::to_string(o.lip_self_intersections) + " lip face pairs intersect with contact on";
   }
   if (why) *why = w;
   return w.empty();

@@ -41,6 +41,9 @@ struct StabilityCase {
   /// Imported rig (group "imported"): the model lhm::import_model builds from this rig file on
   /// the template ("" = none); takes precedence over identity_mode.
   std::string rig_file;
+  /// The template cut along the lip line (lhm::ModelOptions::mouth_cut; effect "contact" needs
+  /// it); only on the template, not with an identity or a rig.
+  bool mouth_cut = false;
 };
 
 /// The real rig of the imported cases: ../shared/data/external/ict_facekit_arkit53.glb beside the
@@ -59,7 +62,8 @@ std::vector<std::string> case_effects(const StabilityCase& c);
 /// at once (local materials, weight change, paralysis, gravity, inertia; a 50 ms jump to the demo);
 /// identities at +-3 sigma (head width +3, jaw width -3, soft tissue thickness +3 and -3, chin
 /// protrusion -3; fitted models, demo expression); the imported ICT rig (imported_rig_file(), when
-/// present): jawOpen = 1, the demo, all 52 at 1.
+/// present): jawOpen = 1, the demo, all 52 at 1; lip contact on the cut template (mouthClose = 1,
+/// mouthRollUpper = 1; effect contact).
 std::vector<StabilityCase> stability_cases();
 /// The quick set for CI: all 52 at 1, jawOpen = 1 with the smile, nu 0.49 and 0.495, fat 1000x
 /// softer than muscle, 10x muscle strength, 5 g gravity along +Z (face down), the paralysis under
@@ -108,6 +112,9 @@ struct StabilityOutcome {
   /// Volume changes against rest (%): FEM fat tets, the skin enclosed by the embedded FEM skin,
   /// and by the linear rig's skin for the same weights.
   double fat_volume_change_percent = 0.0, skin_volume_change_percent = 0.0, linear_skin_volume_change_percent = 0.0;
+  /// With effect "contact": face pairs of the lip surface that intersect (CGAL) in the output skin
+  /// and in the linear rig's; -1 without contact (not checked).
+  long long lip_self_intersections = -1, linear_lip_self_intersections = -1;
   double seconds = 0.0;
   Json to_json() const;
 };

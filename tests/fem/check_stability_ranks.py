@@ -33,6 +33,8 @@ for a, b in zip(one["cases"], two["cases"]):
     dj = abs(a["min_det_F"] - b["min_det_F"]) / abs(a["min_det_F"])
     check(dj <= 1e-4, "%s: min det F %.6g vs %.6g" % (n, a["min_det_F"], b["min_det_F"]))
     check(abs(a["rig_share"] - b["rig_share"]) <= 1e-4, "%s: rig share %.6f vs %.6f" % (n, a["rig_share"], b["rig_share"]))
+    check(a.get("lip_self_intersections") == b.get("lip_self_intersections"),
+          "%s: lip self-intersections %s on both" % (n, a.get("lip_self_intersections")))
     for k in ("fat_volume_change_percent", "skin_volume_change_percent"):
         check(abs(a[k] - b[k]) <= 1e-4, "%s: %s %.6f vs %.6f" % (n, k, a[k], b[k]))
 if failures:

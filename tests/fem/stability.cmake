@@ -7,12 +7,25 @@ softdeca_add_cli_test(NAME cli_study_stability_bad_level
   ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_bad --level 9
   EXIT 2 REGEX "--level: got 9, expected level in 1\\.\\.6"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_study_bad)
+softdeca_add_cli_test(NAME cli_study_stability_unknown_case
+  ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_bad --quick --cases all_52,nope
+  EXIT 2 REGEX "--cases: unknown case 'nope' in the quick set"
+  NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_study_bad)
 softdeca_add_cli_test(NAME cli_study_stability_quick
   ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick --level 2 --layers 1 --quick
   EXIT 0 REGEX "study stability: 9/9 ok" LABELS stability
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick/summary.json
   SUMMARY_CHECKS "study=stability" "cases_total=9" "cases_ok=9" "cases.0.name=all_52" "cases.0.newton_iterations>0")
 set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_stability_quick)
+# The full set's lip-contact cases (--cases; cut template, effect contact) at level 2: valid, and
+# the output skin's lips free of intersections where the linear rig's cross (mouthClose).
+softdeca_add_cli_test(NAME cli_study_stability_contact
+  ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact --level 2 --layers 1
+       --cases contact_mouth_close,contact_mouth_roll_upper
+  EXIT 0 REGEX "study stability: 2/2 ok, 2 valid" LABELS stability
+  FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact/summary.json
+  SUMMARY_CHECKS "cases_total=2" "cases.0.name=contact_mouth_close" "cases.0.lip_self_intersections=0"
+                 "cases.0.linear_lip_self_intersections>0" "cases.1.lip_self_intersections=0")
 # The same quick set on 2 ranks (mpiexec), then the results against the 1-rank run: equal within
 # the solver tolerance (check_stability_ranks.py).
 set(_stab2 ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick_2ranks)
