@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
 #include <vector>
 
@@ -62,6 +63,15 @@ struct FdProbe {
     const double fd = (Ep - Em) / (2 * h), exact = a.gather(g).dot(v);
     EXPECT_NEAR(fd, exact, 1e-6 * std::abs(exact));
   }
+  /// The energy at x with the term under test switched off by `off`, then back on by `on`.
+  double energy_without(const std::function<void()>& off, const std::function<void()>& on) {
+    off();
+    double E_rest_of_it = 0;
+    const bool ok = a.energy(x, &E_rest_of_it);
+    on();
+    EXPECT_TRUE(ok);
+    return E_rest_of_it;
+  }
   void expect_hessian_matches() {
     ASSERT_TRUE(a.gradient(xp, gp) && a.gradient(xm, gm));
     const Eigen::VectorXd Hfd = (a.gather(gp) - a.gather(gm)) / (2 * h);
@@ -98,27 +108,19 @@ TEST(InertiaTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
   for (int d = 0; d < n; ++d) model.inertia_target[d] = U(rng);
   FdProbe p(model, rng);
   p.expect_gradient_matches();
-  const Eigen::VectorXd& u = p.u;
-  const std::vector<char>& fixed = p.fixed;
-  Assembler& a = p.a;
-  VecHandle& x = p.x;
-  double E = p.E;
 
   // The term itself: 1/2 sum over free DOFs of q_a (u - ubar)^2, exactly.
   double term = 0.0;
   for (int d = 0; d < n; ++d)
-    if (!fixed[d]) term += 0.5 * model.inertia_weight[d / 3] * std::pow(u[d] - model.inertia_target[d], 2);
+    if (!p.fixed[d]) term += 0.5 * model.inertia_weight[d / 3] * std::pow(p.u[d] - model.inertia_target[d], 2);
   const Eigen::VectorXd q = model.inertia_weight;
-  model.inertia_weight.resize(0);
-  double E_elastic = 0;
-  ASSERT_TRUE(a.energy(x, &E_elastic));
-  EXPECT_NEAR(E - E_elastic, term, 1e-12 * term);
-  model.inertia_weight = q;
+  EXPECT_NEAR(p.E - p.energy_without([&] { model.inertia_weight.resize(0); }, [&] { model.inertia_weight = q; }), term,
+              1e-12 * term);
 
   p.expect_hessian_matches();
   // Wrong sizes are a programming error, not a silent no-op.
   model.inertia_target.resize(3);
-  EXPECT_THROW(a.energy(x, &E), std::invalid_argument);
+  EXPECT_THROW(p.a.energy(p.x, &p.E), std::invalid_argument);
 }
 
 TEST(StiffnessDampingTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
@@ -135,15 +137,10 @@ TEST(StiffnessDampingTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothP
   for (int d = 0; d < n; ++d) model.damping_target[d] = U(rng);
   FdProbe p(model, rng);
   p.expect_gradient_matches();
-  const Eigen::VectorXd& u = p.u;
-  const std::vector<char>& fixed = p.fixed;
-  Assembler& a = p.a;
-  VecHandle& x = p.x;
-  double E = p.E;
 
   // The term itself: 1/2 w (u - uv)^T K_0 (u - uv), K_0 assembled here from the element matrices
   // (constrained DOFs at their values: the term couples them as the elastic energy does).
-  const Eigen::VectorXd d = u - model.damping_target;
+  const Eigen::VectorXd d = p.u - model.damping_target;
   double term = 0.0;
   for (int t = 0; t < model.mesh.num_tets(); ++t) {
     Vec12 de;
@@ -152,11 +149,8 @@ TEST(StiffnessDampingTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothP
     term += 0.5 * model.damping_weight * de.dot(model.damping_matrix[t] * de);
   }
   EXPECT_GT(term, 0.0);  // K_0 is PSD and d has non-rigid parts
-  model.damping_weight = 0.0;
-  double E_elastic = 0;
-  ASSERT_TRUE(a.energy(x, &E_elastic));
-  EXPECT_NEAR(E - E_elastic, term, 1e-10 * term);
-  model.damping_weight = 0.7;
+  EXPECT_NEAR(p.E - p.energy_without([&] { model.damping_weight = 0.0; }, [&] { model.damping_weight = 0.7; }), term,
+              1e-10 * term);
 
   // K_0 at rest: symmetric, PSD, rigid translations in its null space.
   for (const Mat12& K : model.damping_matrix) {
@@ -169,7 +163,7 @@ TEST(StiffnessDampingTerm, EnergyGradientAndHessianMatchFiniteDifferencesOnBothP
 
   p.expect_hessian_matches();
   model.damping_target.resize(3);
-  EXPECT_THROW(a.energy(x, &E), std::invalid_argument);
+  EXPECT_THROW(p.a.energy(p.x, &p.E), std::invalid_argument);
 }
 
 TEST(InertiaTerm, LumpedMassesSumToTheBodysMass) {

@@ -167,6 +167,17 @@ struct TrainTiny : ::testing::Test {
   void SetUp() override { fs::create_directories(dir); }
   void TearDown() override { fs::remove_all(dir); }
 
+  /// Sets `ctx` to the identity and material of `row`; returns the row's 52 weights.
+  static std::vector<float> set_row(infer::Context& ctx, long long row) {
+    const auto& id = ds->identities[ds->identity[row]];
+    ctx.set_identity(id.neutral, id.deltas);
+    const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
+    ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
+    std::vector<float> w(52);
+    for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
+    return w;
+  }
+
   /// max |library correction - trainer correction| (mm) over the test rows of `r`: the library's
   /// add_correction after set_identity / set_material of the row, against basis^T c of the
   /// trainer's predicted coefficients c.
@@ -175,13 +186,7 @@ struct TrainTiny : ::testing::Test {
     const MatXd basis = r.model.corr_basis.cast<double>();
     double worst = 0;
     for (std::size_t k = 0; k < r.split.test.size(); ++k) {
-      const long long row = r.split.test[k];
-      const auto& id = ds->identities[ds->identity[row]];
-      ctx.set_identity(id.neutral, id.deltas);
-      const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
-      ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
-      std::vector<float> w(52);
-      for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
+      const std::vector<float> w = set_row(ctx, r.split.test[k]);
       Eigen::VectorXf corr_lib = Eigen::VectorXf::Zero(3 * kV);
       ctx.add_correction(ctx.correction_coefficients(w.data()), corr_lib.data());
       const Eigen::VectorXd corr_torch = basis.transpose() * c_torch.row(k).transpose();
@@ -467,11 +472,7 @@ TEST_F(TrainTiny, LibraryOutputEqualsTorchPrediction) {
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const long long row = rows[k];
     const auto& id = ds->identities[ds->identity[row]];
-    ctx.set_identity(id.neutral, id.deltas);
-    const Eigen::VectorXd p = ds->materials.row(ds->material[row]).transpose();
-    ctx.set_material(std::vector<double>(p.data(), p.data() + p.size()));
-    std::vector<float> w(52);
-    for (int s = 0; s < 52; ++s) w[s] = static_cast<float>(ds->weights(row, s));
+    const std::vector<float> w = set_row(ctx, row);
     // Trainer: the rig in double, the correction from libtorch's coefficients.
     const Eigen::VectorXd corr_torch = r.model.corr_mean.cast<double>() + U * c_torch.row(k).transpose();
     Eigen::VectorXd rig = id.neutral.cast<double>();
