@@ -130,14 +130,15 @@ double bony_head(const V3& p) {
   auto cap = [&](double d, const V3& q, const V3& a, const V3& b, double r, double k) {
     return smin_lazy(d, capsule_bound(q, a, b, r), k, [&] { return sd_capsule(q, a, b, r); });
   };
-  double d = sd_ellipsoid(p, {0, 18, -6}, {70, 88, 91});  // neurocranium
+  double d = sd_ellipsoid(p, {0, 16, -6}, {70, 84, 91});  // neurocranium (vertex y = 100)
   d = cap(d, p, {-40, 14, 80}, {40, 14, 80}, 7, 10);       // brow ridge
   d = ell(d, p, {0, -35, 40}, {42, 32, 46}, 14);           // maxilla
   d = ell(d, m, {45, -12, 48}, {20, 13, 24}, 10);          // zygomatic bodies
   d = cap(d, m, {55, -10, 40}, {62, -8, 0}, 6, 8);         // zygomatic arches
   d = ell(d, p, {0, -72, 30}, {50, 32, 56}, 14);           // mandible hull
+  d = cap(d, m, kCondyleL, kGonionL, kRamusRadius, 8);     // rami, condyle to angle
   d = ell(d, p, {0, -92, 70}, {18, 14, 14}, 8);            // chin
-  d = cap(d, p, {0, 5, 84}, {0, -21, 97}, 4, 6);           // nasal bones
+  d = cap(d, p, {0, 5, 84}, {0, -24, 99}, 4, 6);           // nasal bones (rhinion over their tip)
   d = cap(d, p, {0, -50, -28}, {0, -112, -32}, 46, 25);    // neck
   return d;
 }
@@ -251,6 +252,13 @@ double teeth(const V3& p, bool upper) {
   return d;
 }
 
+// The region of the spine: below the skull base and behind the jaw. Negative inside.
+static double below_skull_base(const V3& p) { return smax(p.y() - kSkullBaseY, p.z() - kSpineFrontZ, 3); }
+
+// The anterior nasal spine (cranium only, not in g: it gives the subnasale its bone without
+// moving the skin).
+static double nasal_spine(const V3& p) { return sd_capsule(p, {0, -46, 78}, {0, -46, 88}, 2.5); }
+
 double cranium(const V3& p) {
   const V3 m = mirror(p);
   double d = bony_head(p);
@@ -258,7 +266,9 @@ double cranium(const V3& p) {
                             sd_ellipsoid(m, kEyeCentreL + V3(0, 0, 14), {17.5, 9, 10.5}), 3);
   d = smax(d, -orbit, 2);
   d = smax(d, -sd_ellipsoid(p, {0, -30, 88}, {11, 16, 10}), 2);  // nasal aperture
+  d = smin(d, nasal_spine(p), 2);
   d = smax(d, 2.0 - jaw_region(p), 2);                            // jaw gap 2 mm
+  d = smax(d, 2.0 - below_skull_base(p), 2);                      // spine gap 2 mm
   d = carve_teeth(d, p, true, 1.2, 1);
   d = carve_teeth(d, p, false, 1.2, 1);
   return d;
@@ -274,8 +284,13 @@ double mandible(const V3& p) {
   return d;
 }
 
+double spine(const V3& p) {
+  double d = smax(bony_head(p), below_skull_base(p), 2);
+  return smax(d, 2.0 - jaw_region(p), 2);  // clear of the mandible by the jaw gap
+}
+
 double bone(const V3& p) {
-  double d = std::min(cranium(p), mandible(p));
+  double d = std::min({cranium(p), mandible(p), spine(p)});
   for (bool upper : {true, false})
     if (teeth_bound(p, upper) < d) d = std::min(d, teeth(p, upper));
   return d;

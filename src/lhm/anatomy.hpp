@@ -8,7 +8,8 @@
 // depth field t (Shepard interpolation of forensic landmark depths, Stephan & Simpson 2008,
 // De Greef et al. 2006), plus soft features (nose, lips, ears), minus eye sockets and the mouth
 // slit with its oral pocket. The skull parts are g carved by orbits, nasal aperture, the jaw gap
-// and the teeth; the mandible is a shell of g inside the jaw region.
+// and the teeth; the mandible is a shell of g inside the jaw region; g below the skull base and
+// behind the jaw is the spine (the neck's support, its own part).
 #include <Eigen/Core>
 #include <vector>
 
@@ -24,6 +25,15 @@ inline constexpr double kOcclusalY = -62.0;   ///< plane between upper and lower
 inline constexpr double kCondyleY = -18.0;    ///< top of the mandibular rami
 inline constexpr double kToothRadius = 4.0;
 inline constexpr double kUpperToothY = -57.2, kLowerToothY = -66.8;
+/// Ramus axis of the mandible (left; a capsule of radius kRamusRadius in g): condyle to the
+/// angle. Adult bigonial breadth 90-100 mm: the angle's outer surface at |x| ~ 48 mm (96 mm).
+inline const V3 kCondyleL{52.0, -24.0, -3.0};
+inline const V3 kGonionL{39.5, -86.0, -4.0};
+inline constexpr double kRamusRadius = 5.0;
+/// Skull base: bone below this height and behind kSpineFrontZ is the cervical column (part
+/// spine), the rest the cranium; a 2 mm gap separates them.
+inline constexpr double kSkullBaseY = -55.0;
+inline constexpr double kSpineFrontZ = -8.0;
 
 double bony_head(const V3& p);        ///< g
 double depth_field(const V3& p);      ///< t (mm), the wanted skin-to-bone depth
@@ -31,6 +41,7 @@ double skin_base(const V3& p);        ///< skin without eye sockets and mouth
 double skin(const V3& p);             ///< the skin field
 double cranium(const V3& p);
 double mandible(const V3& p);
+double spine(const V3& p);            ///< the cervical column (fixed like the cranium)
 double teeth(const V3& p, bool upper);  ///< capsule chain about the dental arch
 double bone(const V3& p);             ///< min over all skull parts
 /// Dental arch centreline (upper or lower), ordered from right (-X) to left (+X).

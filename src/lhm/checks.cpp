@@ -131,23 +131,23 @@ Json nesting(const char* inner_name, const TriMesh& inner, const char* outer_nam
 /// closer to the skin than the clearance pokes out): counts per part and the deepest point. A
 /// warning, not a problem: that bone counts as soft tissue in the FEM.
 Json skull_outside_wrap(const HeadModel& m, const SurfaceQuery& q_skull_wrap, std::vector<std::string>& warnings) {
-  static const char* kPart[] = {"cranium", "mandible", "upper_teeth", "lower_teeth"};
-  int count[4] = {0, 0, 0, 0}, total = 0;
+  int count[kNumSkullParts] = {}, total = 0;
   double depth = 0.0;
   for (int v = 0; v < m.skull.num_vertices(); ++v) {
     const Eigen::Vector3d p = m.skull.V.row(v).transpose();
     if (q_skull_wrap.inside(p)) continue;
     const int part = v < m.skull_part.size() ? m.skull_part[v] : 0;
-    ++count[std::clamp(part, 0, 3)];
+    ++count[std::clamp(part, 0, kNumSkullParts - 1)];
     ++total;
     depth = std::max(depth, q_skull_wrap.distance(p));
   }
   Json parts;
-  for (int k = 0; k < 4; ++k) parts[kPart[k]] = count[k];
+  for (int k = 0; k < kNumSkullParts; ++k) parts[kSkullPartNames[k]] = count[k];
   if (total > 0) {
-    char text[200];
-    std::snprintf(text, sizeof text, "%d skull vertices outside skull_wrap (cranium %d, mandible %d, teeth %d), up to %.2f mm",
-                  total, count[0], count[1], count[2] + count[3], depth);
+    char text[240];
+    std::snprintf(text, sizeof text,
+                  "%d skull vertices outside skull_wrap (cranium %d, mandible %d, teeth %d, spine %d), up to %.2f mm", total,
+                  count[kCranium], count[kMandible], count[kUpperTeeth] + count[kLowerTeeth], count[kSpine], depth);
     warnings.push_back(text);
   }
   return {{"vertices", total}, {"of", m.skull.num_vertices()}, {"by_part", parts}, {"max_depth_mm", depth},
@@ -157,7 +157,7 @@ Json skull_outside_wrap(const HeadModel& m, const SurfaceQuery& q_skull_wrap, st
 
 // Adult ranges of the skull measurements (mm): bigonial breadth of the dry mandible about
 // 90-100 (Martin's go-go; Farkas 1994 gives 94-104 mm on the living, over the soft tissue);
-// vertex-menton of the skull (cranium + mandible) about 190-210.
+// vertex-menton of the skull (cranium + mandible, no spine) about 190-210.
 constexpr double kBigonialRange[2] = {90.0, 100.0};
 constexpr double kVertexMentonRange[2] = {190.0, 210.0};
 
@@ -188,7 +188,8 @@ bool gonion(const HeadModel& m, int side, Eigen::Vector3d* out) {
 /// Skull measurements in the head frame (+Y up, +Z forward, +X the subject's left):
 ///   bigonial_breadth_mm  |gonion_L - gonion_R| (see gonion())
 ///   vertex_menton_mm     skull height along +Y: the highest cranium vertex (vertex) minus the
-///                        lowest mandible vertex (menton).
+///                        lowest mandible vertex (menton); the spine is not part of the skull.
+///   spine_y_extent_mm    the spine's height range (template version >= 3)
 /// Outside the adult ranges: a warning (soft target, like the landmark depths).
 Json skull_measurements(const HeadModel& m, std::vector<std::string>& warnings) {
   Json j;
@@ -217,11 +218,15 @@ Json skull_measurements(const HeadModel& m, std::vector<std::string>& warnings) 
     j["vertex_menton"]["vertex"] = point_json(m.skull.V.row(top).transpose());
     j["vertex_menton"]["menton"] = point_json(m.skull.V.row(bottom).transpose());
   }
+  double lo = 1e300, hi = -1e300;
+  for (int v = 0; v < m.skull.num_vertices(); ++v)
+    if (m.skull_part[v] == kSpine) lo = std::min(lo, m.skull.V(v, 1)), hi = std::max(hi, m.skull.V(v, 1));
+  if (hi >= lo) j["spine_y_extent_mm"] = {lo, hi};
   j["frame"] = "head frame: +Y up, +Z forward, +X the subject's left";
   j["measure"] =
       "bigonial: distance of the gonia, each the most lateral mandible vertex (|x| >= 10) within 2 mm of the "
       "extreme along (0,-1,-1)/sqrt2; vertex_menton: highest cranium vertex y minus lowest mandible vertex y "
-      "(teeth excluded)";
+      "(teeth and spine excluded)";
   return j;
 }
 
@@ -239,8 +244,8 @@ Json check_model(const HeadModel& m) {
   counts["eyes"] = vf(m.eyes);
   {
     Json skull = vf(m.skull);
-    const char* names[] = {"cranium", "mandible", "upper_teeth", "lower_teeth"};
-    for (int p = 0; p < 4; ++p) {
+    const auto& names = kSkullPartNames;
+    for (int p = 0; p < kNumSkullParts; ++p) {
       int nv = 0, nf = 0;
       for (int v = 0; v < m.skull_part.size(); ++v) nv += m.skull_part[v] == p;
       for (int f = 0; f < m.skull.num_faces(); ++f) nf += m.skull_part[m.skull.F(f, 0)] == p;
@@ -340,10 +345,22 @@ Json check_model(const HeadModel& m) {
       const std::vector<int> face = face_region(m, q_skin_wrap);
       for (int v : face) depth.push_back(tdv.along_normal[v]);
       Json td;
-      td["measure"] = "along the inward skin normal to the first skull hit (nearest bone where it misses)";
+      td["measure"] =
+          "along the inward skin normal to the first skull hit (nearest bone where it misses or leaves the skin "
+          "first); at the landmarks the normal of the skin within 3 mm";
       td["face"] = percentiles(depth);
       td["face"]["vertices"] = static_cast<int>(face.size());
       td["face"]["region"] = "skin vertices with normal z >= 0.3, between menton and forehead, within 10 mm of skin_wrap";
+      // The landmarks: landmark_tissue_depths' probe (the inward skin normal over a 3 mm footprint,
+      // not the one-ring vertex normal of soft_tissue_depth), on the landmarks with a valid vertex.
+      HeadModel probe;
+      probe.identity = m.identity;
+      probe.skin = m.skin;
+      probe.skull = m.skull;
+      for (const Landmark& l : m.landmarks)
+        if (l.skin_vertex >= 0 && l.skin_vertex < m.skin.num_vertices()) probe.landmarks.push_back(l);
+      std::map<std::string, LandmarkDepth> at;
+      for (const LandmarkDepth& x : landmark_tissue_depths(probe)) at[x.name] = x;
       Json lm = Json::array();
       int with_range = 0, inside = 0;
       for (const Landmark& l : m.landmarks) {
@@ -353,10 +370,11 @@ Json check_model(const HeadModel& m) {
           problems.push_back("landmark " + l.name + " has no valid skin vertex");
           continue;
         }
-        const double d = tdv.along_normal[l.skin_vertex];
+        const LandmarkDepth& x = at.at(l.name);
+        const double d = x.along_normal;
         e["depth_mm"] = d;
-        e["nearest_bone_mm"] = tdv.nearest[l.skin_vertex];
-        e["ray_hit"] = tdv.ray_hit[l.skin_vertex] == 1;
+        e["nearest_bone_mm"] = x.nearest;
+        e["ray_hit"] = x.ray_hit;
         if (auto r = forensic_range(l.name)) {
           const bool in = d >= r->lo && d <= r->hi;
           e["forensic_range_mm"] = {r->lo, r->hi};

@@ -12,10 +12,17 @@ namespace softdeca::lhm {
 
 /// Version of the template generator and of model.h5's layout; bump on any change that alters
 /// the generated geometry or the file layout.
-inline constexpr int kTemplateVersion = 2;  // 2: skull wrap kept below the visible skin
+inline constexpr int kTemplateVersion = 3;  // 2: skull wrap kept below the visible skin; 3: spine part, wider jaw (issue 11)
 
 /// Skull parts (per skull vertex and per skull-wrap node).
-enum SkullPart : int { kCranium = 0, kMandible = 1, kUpperTeeth = 2, kLowerTeeth = 3 };
+/// kSpine (template version >= 3): the cervical column below the skull base, its own part so
+/// that the skull (cranium + mandible) measures like a skull; fixed like the cranium (its
+/// skull-wrap vertices are kCranium, its tet nodes kCraniumNode).
+enum SkullPart : int { kCranium = 0, kMandible = 1, kUpperTeeth = 2, kLowerTeeth = 3, kSpine = 4 };
+inline constexpr int kNumSkullParts = 5;
+/// Part names as in skull.obj's groups and summary.json, indexed by SkullPart.
+inline constexpr const char* kSkullPartNames[kNumSkullParts] = {"cranium", "mandible", "upper_teeth",
+                                                                 "lower_teeth", "spine"};
 
 /// Tissue regions (per tet).
 enum Region : int { kFat = 0, kMuscleLayer = 1 };
@@ -89,7 +96,7 @@ struct HeadModel {
   std::string identity = "template";  ///< "template" or the identity's name
   TriMesh skin;          ///< detailed skin (template topology), with eye openings, mouth cavity
   TriMesh eyes;          ///< both eyeballs
-  TriMesh skull;         ///< cranium + mandible + teeth
+  TriMesh skull;         ///< cranium + mandible + teeth + spine
   Eigen::VectorXi skull_part;  ///< #skull.V SkullPart
   TriMesh muscles;       ///< all muscles in one mesh (face ranges per muscle)
   std::vector<Muscle> muscle_table;

@@ -194,7 +194,7 @@ void read_surfaces(hid_t f, const std::string& file, HeadModel& m) {
   m.skin = read_tri(f, "/skin", file);
   m.eyes = read_tri(f, "/eyes", file);
   m.skull = read_tri(f, "/skull", file);
-  m.skull_part = read_ids(f, "/skull/part", file, m.skull.V.rows(), "#skull.V", kCranium, kLowerTeeth,
+  m.skull_part = read_ids(f, "/skull/part", file, m.skull.V.rows(), "#skull.V", kCranium, kSpine,
                           "skull part");
   m.muscles = read_tri(f, "/muscles", file);
   m.skin_wrap = read_tri(f, "/wraps/skin", file);

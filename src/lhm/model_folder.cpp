@@ -19,7 +19,7 @@ namespace {
 /// The skull with its faces reordered by part (part of a face = part of its first vertex), so
 /// that each part is one OBJ group.
 void write_skull_obj(const std::filesystem::path& path, const HeadModel& m) {
-  const char* names[] = {"cranium", "mandible", "upper_teeth", "lower_teeth"};
+  const auto& names = kSkullPartNames;
   TriMesh sorted = m.skull;
   std::vector<int> order(m.skull.num_faces());
   std::iota(order.begin(), order.end(), 0);

@@ -1,7 +1,7 @@
 #pragma once
 // The viewable + machine-readable files of one model folder, shared by `softdeca template` and
 // `softdeca fit`: model.h5, skin.obj, eyes.obj, skull.obj (groups cranium, mandible,
-// upper_teeth, lower_teeth), muscles.obj (one group per muscle), skin_wrap.obj,
+// upper_teeth, lower_teeth, spine), muscles.obj (one group per muscle), skin_wrap.obj,
 // muscle_wrap.obj, skull_wrap.obj, tets.vtu (region, muscle, layer, volume, quality, fibre;
 // node_class) and skin.glb (the skin with its 52 ARKit morph targets, metres).
 #include <filesystem>

@@ -513,7 +513,7 @@ void place_landmarks(HeadModel& model) {
   };
   std::vector<L> pts = {
       {"forehead", front_hit(0, 50)},      {"glabella", front_hit(0, 13)},
-      {"nasion", front_hit(0, 2)},         {"rhinion", front_hit(0, -20)},
+      {"nasion", front_hit(0, 2)},         {"rhinion", front_hit(0, -18)},
       {"nose_tip", front_hit(0, -35)},     {"subnasale", front_hit(0, -47.5)},
       {"upper_lip", front_hit(0, -56.5)},  {"lower_lip", front_hit(0, -68)},
       {"chin", front_hit(0, -92)},
@@ -530,7 +530,9 @@ void place_landmarks(HeadModel& model) {
     const V3 eye(s * anatomy::kEyeCentreL.x(), anatomy::kEyeCentreL.y(), anatomy::kEyeCentreL.z());
     pts.push_back({"cheek" + suf, front_hit(s * 40, -32)});
     pts.push_back({"zygion" + suf, lateral(s, -8, 20)});
-    pts.push_back({"jaw_angle" + suf, along({s * 50, -84, -4}, {s * 0.8, -0.6, -0.1})});
+    // Over the gonion, from outside and slightly below (a steeper approach lands under the
+    // angle, where the inward normal passes beneath the mandible).
+    pts.push_back({"jaw_angle" + suf, along({s * 50, -82, -4}, {s * 0.95, -0.3, -0.1})});
     pts.push_back({"temple" + suf, lateral(s, 28, 40)});
     pts.push_back({"mouth_corner" + suf, front_hit(s * (anatomy::kMouthHalfWidth + 0.5), anatomy::kMouthY)});
     pts.push_back({"brow_inner" + suf, front_hit(s * 13, 17)});
@@ -573,12 +575,14 @@ void build_template_geometry(HeadModel& model, const TemplateOptions& options) {
     append(model.eyes, e);
   }
 
-  // Skull: cranium, mandible (Mesh_3: 4 and 3.5 mm facets, 0.5 mm facet distance), teeth
-  // (tubes about the dental arches).
+  // Skull: cranium, mandible, spine (Mesh_3: 4, 3.5 and 4 mm facets, 0.5 mm facet distance),
+  // teeth (tubes about the dental arches).
   TriMesh cranium = mesh_part(anatomy::cranium, {0, -20, -10}, 175, 4.0, 2);
   log::info("template: cranium %d vertices (%.2f s, cpu %.2f s)", cranium.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
   TriMesh mandible = mesh_part(anatomy::mandible, {0, -85, 55}, 140, 3.5, 3);
   log::info("template: mandible %d vertices (%.2f s, cpu %.2f s)", mandible.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
+  TriMesh spine = mesh_part(anatomy::spine, {0, -105, -40}, 95, 4.0, 4);
+  log::info("template: spine %d vertices (%.2f s, cpu %.2f s)", spine.num_vertices(), timer.seconds(), cpu_seconds() - cpu0);
   TriMesh upper = circular_tube(anatomy::dental_arch(true), anatomy::kToothRadius * 0.97);
   TriMesh lower = circular_tube(anatomy::dental_arch(false), anatomy::kToothRadius * 0.97);
   model.skull = TriMesh{};
@@ -591,6 +595,7 @@ void build_template_geometry(HeadModel& model, const TemplateOptions& options) {
   add_part(mandible, kMandible);
   add_part(upper, kUpperTeeth);
   add_part(lower, kLowerTeeth);
+  add_part(spine, kSpine);
   model.skull_part = Eigen::Map<Eigen::VectorXi>(part.data(), static_cast<int>(part.size()));
 
   build_muscles(model);

@@ -231,13 +231,14 @@ void enforce_gap(const Eigen::VectorXd& inner, Eigen::VectorXd& outer, double t,
   throw std::runtime_error("build_wraps: minimum layer thickness not reached after 100 sweeps");
 }
 
-// A point well inside the cranium: the centre of the cranium's bounding box, moved towards the
-// cranium's centroid until it is inside.
+// A point well inside the cranium: the centre of the bounding box of the fixed bone (cranium and
+// spine, so the centre does not depend on where the template splits them), moved towards their
+// centroid until it is inside.
 V3 wrap_centre(const HeadModel& model, const SurfaceQuery& skull) {
   V3 lo = V3::Constant(1e300), hi = V3::Constant(-1e300), mean = V3::Zero();
   int n = 0;
   for (int v = 0; v < model.skull.num_vertices(); ++v) {
-    if (model.skull_part(v) != kCranium) continue;
+    if (model.skull_part(v) != kCranium && model.skull_part(v) != kSpine) continue;  // the fixed bone
     const V3 p = model.skull.V.row(v);
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
@@ -317,7 +318,7 @@ void build_wraps(HeadModel& model, int level, double min_thickness_mm, double sk
   model.level = level;
 
   // Part per skull-wrap vertex: that of the nearest skull face's first vertex (lower teeth
-  // count as mandible, upper teeth as cranium).
+  // count as mandible, upper teeth and spine as cranium).
   model.skull_wrap_part.resize(D.rows());
   for (int i = 0; i < D.rows(); ++i) {
     int face = 0;

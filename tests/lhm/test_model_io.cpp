@@ -137,9 +137,19 @@ TEST(ModelIo, LabelsOutOfRange) {
   expect_rejected(corrupted("node_class", set_first("/tets/node_class", 3)), "/tets/node_class");
   expect_rejected(corrupted("region", set_first("/tets/region", 2)), "/tets/region");
   expect_rejected(corrupted("layer", set_first("/tets/layer", 2)), "/tets/layer");  // 1 layer per tissue: 0..1
-  expect_rejected(corrupted("skull_part", set_first("/skull/part", 4)), "/skull/part");
+  expect_rejected(corrupted("skull_part", set_first("/skull/part", lhm::kNumSkullParts)), "/skull/part");
   expect_rejected(corrupted("wrap_part", set_first("/wraps/skull_part", 2)), "/wraps/skull_part");
   expect_rejected(corrupted("side", set_first("/muscles/side_first_count", 2)), "/muscles/side_first_count");
+}
+
+// A model of an earlier template version (2: no spine part, the neck in the cranium) is refused
+// by name, not read with the old part meanings.
+TEST(ModelIo, OlderTemplateVersionRefused) {
+  const fs::path dir = corrupted("old_version", [](hid_t f) {
+    ASSERT_GE(H5Adelete(f, "template_version"), 0);
+    h5::write_attr(f, "template_version", static_cast<long long>(lhm::kTemplateVersion - 1));
+  });
+  expect_rejected(dir, "template_version");
 }
 
 TEST(ModelIo, BarycentricRows) {

@@ -198,3 +198,32 @@ TEST(Template, SkullMeasurements) {
     EXPECT_EQ(warned, !in) << name;
   }
 }
+
+// The anatomy figures of check_model (the code path of template, fit and import) in their adult
+// ranges: bigonial breadth 90-100 mm, skull vertex-menton 190-210 mm (spine excluded), every
+// landmark with a published range inside it (template version 3).
+TEST(Template, AnatomyFiguresInAdultRanges) {
+  const lhm::HeadModel m = with_tets(1);
+  const Json j = lhm::check_model(m);
+  const Json& s = j["skull_measurements"];
+  EXPECT_TRUE(s["bigonial_breadth"]["in_range"].get<bool>()) << s["bigonial_breadth"].dump();
+  EXPECT_TRUE(s["vertex_menton"]["in_range"].get<bool>()) << s["vertex_menton"].dump();
+  const Json& td = j["tissue_depth_mm"];
+  EXPECT_EQ(td["landmarks_with_range"].get<int>(), 26);
+  EXPECT_EQ(td["landmarks_in_range"].get<int>(), td["landmarks_with_range"].get<int>()) << td["landmarks"].dump(1);
+  for (const Json& l : td["landmarks"])
+    if (l.contains("in_range")) EXPECT_TRUE(l["in_range"].get<bool>()) << l.dump();
+  // The spine is fixed bone: skull-wrap vertices whose nearest bone is spine are cranium (fixed),
+  // as build_wraps assigns them (the part of the nearest skull face's first vertex).
+  EXPECT_GT(j["counts"]["skull"]["parts"]["spine"]["vertices"].get<int>(), 0);
+  const lhm::SurfaceQuery skull(m.skull);
+  int over_spine = 0;
+  for (int i = 0; i < m.skull_wrap.num_vertices(); ++i) {
+    int face = -1;
+    skull.distance(m.skull_wrap.V.row(i).transpose(), nullptr, &face);
+    if (m.skull_part[m.skull.F(face, 0)] != lhm::kSpine) continue;
+    ++over_spine;
+    EXPECT_EQ(m.skull_wrap_part[i], lhm::kCranium) << "wrap vertex " << i;
+  }
+  EXPECT_GT(over_spine, 0);
+}

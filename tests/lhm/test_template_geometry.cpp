@@ -2,6 +2,7 @@
 // proportions, landmarks with forensic soft-tissue depths, determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -81,8 +82,8 @@ TEST(TemplateGeometry, SkullPartsClosedDisjointInsideSkin) {
   const HeadModel& h = model();
   ASSERT_EQ(h.skull_part.size(), h.skull.num_vertices());
   std::set<int> parts(h.skull_part.data(), h.skull_part.data() + h.skull_part.size());
-  EXPECT_EQ(parts, (std::set<int>{lhm::kCranium, lhm::kMandible, lhm::kUpperTeeth, lhm::kLowerTeeth}));
-  for (int p = 0; p < 4; ++p) {
+  EXPECT_EQ(parts, (std::set<int>{lhm::kCranium, lhm::kMandible, lhm::kUpperTeeth, lhm::kLowerTeeth, lhm::kSpine}));
+  for (int p = 0; p < lhm::kNumSkullParts; ++p) {
     const TriMesh part = skull_part(h, p);
     EXPECT_NO_THROW(validate_closed_manifold(part, "skull part " + std::to_string(p)));
     EXPECT_GT(enclosed_volume(part), 0.0) << "part " << p;
@@ -216,6 +217,25 @@ TEST(TemplateGeometry, LandmarksAndTissueDepths) {
     EXPECT_LE(v, r.second) << name;
   }
   EXPECT_FALSE(d.at("nose_tip").ray_hit);  // no bone beneath the nose tip
+}
+
+// The cervical column is its own part below the skull base and behind the jaw: the cranium ends
+// at the skull base (no cranium bone low in the neck), the spine reaches down into the neck.
+TEST(TemplateGeometry, SpineBelowTheSkullBase) {
+  const HeadModel& h = model();
+  double cranium_lo = 1e300, spine_lo = 1e300, spine_hi = -1e300, spine_front = -1e300;
+  for (int v = 0; v < h.skull.num_vertices(); ++v) {
+    const double y = h.skull.V(v, 1);
+    if (h.skull_part(v) == lhm::kCranium) cranium_lo = std::min(cranium_lo, y);
+    if (h.skull_part(v) != lhm::kSpine) continue;
+    spine_lo = std::min(spine_lo, y);
+    spine_hi = std::max(spine_hi, y);
+    spine_front = std::max(spine_front, h.skull.V(v, 2));
+  }
+  EXPECT_GT(cranium_lo, -75.0);  // the occlusal region, not the neck (was -158 with the neck)
+  EXPECT_LT(spine_hi, -50.0);
+  EXPECT_LT(spine_lo, -130.0);
+  EXPECT_LT(spine_front, 0.0);   // behind the mandible
 }
 
 TEST(TemplateGeometry, JawPivotBetweenCondyles) {
