@@ -174,6 +174,10 @@ long long read_attr_int(hid_t obj, const std::string& name, const std::string& f
   return v;
 }
 
+long long read_attr_int_or(hid_t obj, const std::string& name, long long fallback, const std::string& file) {
+  return H5Aexists(obj, name.c_str()) > 0 ? read_attr_int(obj, name, file) : fallback;
+}
+
 void write_strings(hid_t loc, const std::string& name, const std::vector<std::string>& values) {
   std::vector<const char*> ptrs;
   for (const auto& s : values) ptrs.push_back(s.c_str());

@@ -15,6 +15,16 @@
 
 namespace softdeca::fem {
 
+/// Version of what a head sample computes: the FEM result of the same (identity, material,
+/// weights, spec) under this build. Bump it with any change that moves a default sample's skin by
+/// more than the solver tolerance (a material, a target, a constraint, a warm start that finds
+/// another equilibrium), so that results of different physics are never mixed: a sweep restart
+/// or merge refuses them, `softdeca train` refuses to train on them together. Results files
+/// record it as /meta/physics_version; files written before it existed read as 0.
+/// 1: the head FEM of 2026-12-20 (from commit 93beffa; an L3 sweep of 13:50 that day differs
+///    from it by 0.16 mm mean, 20 mm max on the same samples).
+inline constexpr int kPhysicsVersion = 1;
+
 /// Parameters of one material (units: E in kPa, density in kg/m^3). Validated on parse.
 struct MaterialParams {
   std::string model = "stable-neo-hookean";  ///< registered material name

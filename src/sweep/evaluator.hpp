@@ -23,6 +23,7 @@ struct ResultsLayout {
   RowMatX3i faces;                           ///< #F by 3 skin faces
   std::vector<std::string> blendshape_names; ///< 52 ARKit names, Apple's order
   int template_version = 0;
+  int physics_version = 0;                   ///< fem::kPhysicsVersion for "fem" (what a sample computes)
   std::string evaluator;                     ///< e.g. "fem" (recorded in /meta)
   std::vector<std::string> identity_code_names;  ///< C coefficient names of /identities/code
 };

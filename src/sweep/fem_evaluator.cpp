@@ -77,6 +77,7 @@ class FemEvaluator final : public SampleEvaluator {
     l.faces = skin.F;
     l.blendshape_names.assign(lhm::arkit_names().begin(), lhm::arkit_names().end());
     l.template_version = lhm::kTemplateVersion;
+    l.physics_version = fem::kPhysicsVersion;
     l.evaluator = "fem";
     l.identity_code_names = lhm::identity_mode_names();
     return l;

@@ -100,6 +100,21 @@ Dataset load_results(const std::vector<std::string>& files) {
     if (shapes.size() != 52) throw InputError(path, "/meta/blendshape_names", "expected 52 names");
     if (faces.cols() != 3 || faces.rows() == 0 || faces.minCoeff() < 0 || faces.maxCoeff() >= V)
       throw InputError(path, "/meta/skin_faces", "expected F by 3 indices < num_vertices");
+    // Rows of different FEM code or templates are different functions of the same inputs: one
+    // network cannot fit both (an L3 set of two code versions trained to 0.6 of the linear rig's
+    // error instead of 0.3).
+    const long long physics = h5::read_attr_int_or(meta, "physics_version", 0, path);
+    const long long template_version = h5::read_attr_int_or(meta, "template_version", 0, path);
+    if (ds.files.empty()) {
+      ds.physics_version = physics;
+      ds.template_version = template_version;
+    } else if (physics != ds.physics_version || template_version != ds.template_version) {
+      throw InputError(path, physics != ds.physics_version ? "/meta/physics_version" : "/meta/template_version",
+                       "is " + std::to_string(physics != ds.physics_version ? physics : template_version) + ", " +
+                           ds.files[0] + " has " +
+                           std::to_string(physics != ds.physics_version ? ds.physics_version : ds.template_version) +
+                           " (expected results of one FEM version and template; 0 = written before it was recorded)");
+    }
     if (ds.files.empty()) {
       ds.num_vertices = V;
       ds.faces = faces;

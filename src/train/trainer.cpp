@@ -268,7 +268,8 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
   S["files"] = ds.files;
   S["dataset"] = {{"rows_in_files", ds.rows_in_files}, {"usable_rows", ds.rows()}, {"rows_not_done", ds.rows_not_done},
                   {"rows_not_valid", ds.rows_not_valid}, {"vertices", V}, {"identities", identities},
-                  {"materials", ds.materials.rows()}};
+                  {"materials", ds.materials.rows()}, {"physics_version", ds.physics_version},
+                  {"template_version", ds.template_version}};
   S["split"] = split_json;
   S["sizes"] = {{"K", K},
                 {"correction_explained_variance", corr_pca.explained()},

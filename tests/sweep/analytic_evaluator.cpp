@@ -33,6 +33,7 @@ class AnalyticEvaluator final : public SampleEvaluator {
     l.faces = sphere_.F;
     for (int i = 0; i < 52; ++i) l.blendshape_names.push_back("shape" + std::to_string(i));
     l.template_version = 0;
+    l.physics_version = o_.physics_version;
     l.evaluator = "analytic-test";
     return l;
   }

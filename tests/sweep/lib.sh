@@ -35,14 +35,16 @@ wait_rows() {
 }
 
 # A --restart of FILE by the analytic sweep with SPEC that must be refused: exit 2, FILE
-# byte-identical, and the message matching each extended regex PATTERN.
+# byte-identical, and the message matching each extended regex PATTERN. The analytic program
+# gets the options in the array restart_args too (default none).
+restart_args=()
 #   refused_restart SPEC FILE PATTERN...
 refused_restart() {
   local spec_file=$1 file=$2 sum out rc
   shift 2
   sum=$(md5sum < "$file")
   set +e
-  out=$(mpirun -n 2 "$analytic" "$spec_file" --out "$file" --restart 2>&1); rc=$?
+  out=$(mpirun -n 2 "$analytic" "$spec_file" --out "$file" --restart "${restart_args[@]}" 2>&1); rc=$?
   set -e
   [ "$rc" = 2 ] || fail "restart of $file with $spec_file: exit $rc, expected 2 ($out)"
   local pattern

@@ -46,7 +46,7 @@ sweep_cli_test(NAME sweep_train_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inp
   --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "--out: is a directory \\(expected")
 
 # Shell-level tests of the driver through the analytic program (and softdeca merge/sweep-status).
-foreach(_t fault_kill signal_restart slurm_jobs fem_restart rtol_restart)
+foreach(_t fault_kill signal_restart slurm_jobs fem_restart rtol_restart physics_restart)
   if(_t STREQUAL "slurm_jobs")
     set(_labels "slurm")
     set(_timeout 900)

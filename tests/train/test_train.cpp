@@ -514,6 +514,27 @@ TEST(TrainInput, NoUsableRowIsAnInputError) {
   EXPECT_THROW(train::load_results({path}), InputError);
 }
 
+// Rows of different FEM code (or templates) are never trained together: /meta/physics_version.
+TEST(TrainInput, FilesOfDifferentPhysicsAreAnInputError) {
+  const std::string a = tiny_path() + ".a.h5", b = tiny_path() + ".b.h5";
+  write_tiny_results(a, true);
+  write_tiny_results(b, true);
+  EXPECT_EQ(train::load_results({a, b}).rows(), 192);
+  {
+    h5::Handle file = h5::open_file(b, true);
+    h5::Handle meta(H5Gopen2(file, "meta", H5P_DEFAULT));
+    h5::write_attr(meta, "physics_version", 7LL);
+  }
+  try {
+    train::load_results({a, b});
+    ADD_FAILURE() << "files of physics versions 0 and 7 trained together";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/meta/physics_version: is 7"), std::string::npos) << e.what();
+  }
+  fs::remove(a);
+  fs::remove(b);
+}
+
 TEST(TrainInput, ConfigKeysAreChecked) {
   const fs::path p = fs::temp_directory_path() / ("softdeca_train_cfg_" + std::to_string(::getpid()) + ".toml");
   auto with = [&](const std::string& text) {
