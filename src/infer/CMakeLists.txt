@@ -29,6 +29,7 @@ include(CMakePackageConfigHelpers)
 add_library(softdeca_infer
   src/model_file.cpp
   src/rig.cpp
+  src/fused.cpp
   src/c_api.cpp
   src/json.cpp)
 add_library(softdeca::infer ALIAS softdeca_infer)

@@ -420,10 +420,15 @@ TEST_F(TrainTiny, BasisEncodingInt16OrFloat32) {
     const std::string file = (dir / (std::string(encoding) + ".sdm")).string();
     train::write_sdm(file, r.model);
     if (!i16) EXPECT_THROW(infer::Model::load(file, infer::CorrectionKernel::support_i16), infer::Error);
-    const auto model = infer::Model::load(file, i16 ? infer::CorrectionKernel::support_i16 : infer::CorrectionKernel::automatic);
+    if (!i16) EXPECT_THROW(infer::Model::load(file, infer::CorrectionKernel::fused_i16), infer::Error);
     EXPECT_TRUE(train::read_sdm(file).corr_basis == r.model.corr_basis);
-    infer::Context ctx(model);
-    EXPECT_LT(worst_correction_gap(ctx, r), 1e-5) << encoding;
+    const std::vector<infer::CorrectionKernel> kernels =
+        i16 ? std::vector{infer::CorrectionKernel::support_i16, infer::CorrectionKernel::fused_i16}
+            : std::vector{infer::CorrectionKernel::automatic};
+    for (const auto kernel : kernels) {
+      infer::Context ctx(infer::Model::load(file, kernel));
+      EXPECT_LT(worst_correction_gap(ctx, r), 1e-5) << encoding << " kernel " << int(kernel);
+    }
   }
 }
 
@@ -462,14 +467,18 @@ TEST_F(TrainTiny, LibraryOutputEqualsTorchPrediction) {
   const train::TrainResult r = train::train_model(*ds, tiny_config(100, 2), "test");
   const std::string file = (dir / "model.sdm").string();
   train::write_sdm(file, r.model);
-  const auto model = train::load_model(file);
-  infer::Context ctx(model);
   const auto& rows = r.split.test;
   const MatXd c_torch = train::torch_predict_hypernet(r.hypernet, r.test_data.z, r.test_data.w);
   const Eigen::MatrixXd U = r.model.corr_basis.cast<double>().transpose();
   const int n3 = 3 * kV;
   double worst_correction = 0, worst_positions = 0;
+  // the automatic kernel and the fused rig + int16 pass (fused_i16)
+  ASSERT_GT(r.model.corr_scale.size(), 0);
+  const auto model = train::load_model(file);
+  infer::Context automatic(model), fused(infer::Model::load(file, infer::CorrectionKernel::fused_i16));
+  for (infer::Context* ctx_ptr : {&automatic, &fused})
   for (std::size_t k = 0; k < rows.size(); ++k) {
+    infer::Context& ctx = *ctx_ptr;
     const long long row = rows[k];
     const auto& id = ds->identities[ds->identity[row]];
     const std::vector<float> w = set_row(ctx, row);

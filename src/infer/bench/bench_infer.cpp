@@ -7,6 +7,7 @@
 // Compare ratios within one run: evaluate / rig alone (sparse) is the figure of merit.
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -155,6 +156,7 @@ const char* kernel_label(CorrectionKernel k) {
     case CorrectionKernel::support: return "support";
     case CorrectionKernel::sparse: return "sparse";
     case CorrectionKernel::support_i16: return "support_i16";
+    case CorrectionKernel::fused_i16: return "fused_i16";
     default: return "automatic";
   }
 }
@@ -179,13 +181,47 @@ void register_model_benchmarks(const std::string& path, const std::string& tag) 
       state.counters["prune_bound_mm"] = ctx.rig_prune_bound_mm();
     })->Unit(benchmark::kMillisecond);
   }
+  // set_identity (IDPCA projection, rig pruning and blocking, hypernetwork) and set_material
+  // (hypernetwork) with the automatic kernel; file_MB = the model file's size.
+  benchmark::RegisterBenchmark((tag + "set_identity").c_str(), [automatic, path](benchmark::State& state) {
+    Context ctx(automatic);
+    for (auto _ : state) ctx.set_identity(automatic->file().rig_neutral, automatic->file().rig_deltas);
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (f) {
+      std::fseek(f, 0, SEEK_END);
+      state.counters["file_MB"] = double(std::ftell(f)) / 1e6;
+      std::fclose(f);
+    }
+  })->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark((tag + "set_material").c_str(), [automatic](benchmark::State& state) {
+    Context ctx(automatic);
+    std::vector<double> p(ctx.material());
+    for (auto _ : state) {
+      p[0] *= 1.0 + 1e-6;
+      ctx.set_material(p);
+    }
+  })->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark((tag + "network").c_str(), [automatic](benchmark::State& state) {
     Context ctx(automatic);
     const auto w = frame_weights();
     for (auto _ : state) benchmark::DoNotOptimize(ctx.correction_coefficients(w.data()));
   })->Unit(benchmark::kMillisecond);
   std::vector<CorrectionKernel> kernels = {CorrectionKernel::dense, CorrectionKernel::support, CorrectionKernel::sparse};
-  if (automatic->file().corr_scale.size() > 0) kernels.push_back(CorrectionKernel::support_i16);
+  const bool int16_basis = automatic->file().corr_scale.size() > 0;
+  if (int16_basis) kernels.insert(kernels.end(), {CorrectionKernel::support_i16, CorrectionKernel::fused_i16});
+  // evaluate() with every int16 kernel that automatic did not pick (the rig pruned by default)
+  for (CorrectionKernel k : kernels) {
+    if (!int16_basis || k == automatic->correction_kernel() ||
+        (k != CorrectionKernel::support_i16 && k != CorrectionKernel::fused_i16))
+      continue;
+    const auto m = Model::load(path, k);
+    benchmark::RegisterBenchmark((tag + "evaluate/" + kernel_label(k)).c_str(), [m](benchmark::State& state) {
+      Context ctx(m);
+      const auto w = frame_weights();
+      for (auto _ : state) benchmark::DoNotOptimize(ctx.evaluate(w));
+      state.counters["K"] = double(m->num_corrections());
+    })->Unit(benchmark::kMillisecond);
+  }
   for (CorrectionKernel k : kernels) {
     const auto m = k == automatic->correction_kernel() ? automatic : Model::load(path, k);
     benchmark::RegisterBenchmark((tag + "correction/" + kernel_label(k)).c_str(), [m](benchmark::State& state) {
@@ -201,6 +237,7 @@ void register_model_benchmarks(const std::string& path, const std::string& tag) 
       state.counters["MB_read"] = m->correction_kernel() == CorrectionKernel::sparse
           ? 4e-6 * (double(m->correction_sparse().rows.size()) + double(m->correction_sparse().values.size()))
           : m->correction_kernel() == CorrectionKernel::support_i16 ? 2e-6 * double(m->correction_i16().size())
+          : m->correction_kernel() == CorrectionKernel::fused_i16   ? 2e-6 * double(m->correction_fused().q.size())
                                                                     : 4e-6 * double(m->correction_basis().size());
     })->Unit(benchmark::kMillisecond);
   }
@@ -218,6 +255,20 @@ void register_model_benchmarks(const std::string& path, const std::string& tag) 
       }
       state.counters["density"] = ctx.rig_density();
       state.counters["prune_bound_mm"] = ctx.rig_prune_bound_mm();
+    })->Unit(benchmark::kMillisecond);
+  }
+  // The rig alone in fused_i16's vertex-block layout (what evaluate() runs there, less U c).
+  if (int16_basis) {
+    const auto fused = Model::load(path, CorrectionKernel::fused_i16);
+    benchmark::RegisterBenchmark((tag + "rig/blocked").c_str(), [fused](benchmark::State& state) {
+      Context ctx(fused);
+      const auto w = frame_weights();
+      std::vector<float> out(3 * fused->num_vertices());
+      for (auto _ : state) {
+        ctx.linear_rig_blocked(w.data(), out.data());
+        benchmark::DoNotOptimize(out.data());
+      }
+      state.counters["density"] = ctx.rig_density();
     })->Unit(benchmark::kMillisecond);
   }
   benchmark::RegisterBenchmark((tag + "rig/dense").c_str(), [automatic](benchmark::State& state) {

@@ -164,6 +164,7 @@ const char* kernel_name(softdeca::infer::CorrectionKernel k) {
     case softdeca::infer::CorrectionKernel::support: return "support";
     case softdeca::infer::CorrectionKernel::sparse: return "sparse";
     case softdeca::infer::CorrectionKernel::support_i16: return "support_i16";
+    case softdeca::infer::CorrectionKernel::fused_i16: return "fused_i16";
     default: return "automatic";
   }
 }

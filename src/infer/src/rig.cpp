@@ -2,6 +2,8 @@
 // blendshape rig x(w) = N0 + sum_s w_s D_s + mean_corr + U f_theta(w).
 #include "softdeca/infer/rig.hpp"
 
+#include "i16_tiles.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -132,8 +134,9 @@ void Model::precompute(CorrectionKernel kernel) {
   }
   corr_density_ = double(rows) / (double(V) * double(K));
   const bool int16_basis = file_.corr_scale.size() > 0;
-  if (kernel == CorrectionKernel::support_i16 && !int16_basis)
-    throw Error(source_, "CORR", "encoding", "float32 (the support_i16 kernel needs an int16 basis)");
+  if ((kernel == CorrectionKernel::support_i16 || kernel == CorrectionKernel::fused_i16) && !int16_basis)
+    throw Error(source_, "CORR", "encoding", std::string("float32 (the ") +
+                (kernel == CorrectionKernel::fused_i16 ? "fused_i16" : "support_i16") + " kernel needs an int16 basis)");
   if (kernel == CorrectionKernel::automatic) {
     // support_i16 reads 2-byte values (half a float each) but converts every one: measured on
     // the 2-core build machine (docs/inference-model-format.md) it beats the float support GEMV
@@ -142,7 +145,11 @@ void Model::precompute(CorrectionKernel kernel) {
     const double dense = 3.0 * V * K, support = 3.0 * corr_support_.size() * (K + 2), sparse = 8.0 * rows;
     const bool i16_pays = int16_basis && 4.0 * 3.0 * double(corr_support_.size()) * double(K) > kI16MinFloatBytes;
     const double support_i16 = i16_pays ? 3.0 * corr_support_.size() * (0.5 * K + 2) : dense + support + sparse;
-    kernel = support_i16 < std::min({dense, support, sparse}) ? CorrectionKernel::support_i16
+    // fused_i16 (the rig and the int16 correction in one pass over 512-vertex blocks) beat every
+    // other kernel's evaluate() on the 840-row models at K = 18, 23 and 39 (docs/inference-model-format.md),
+    // so an int16 basis takes it unless its rows are sparse enough for the sparse kernel.
+    kernel = int16_basis && !(sparse < std::min(dense, support)) ? CorrectionKernel::fused_i16
+             : support_i16 < std::min({dense, support, sparse}) ? CorrectionKernel::support_i16
              : sparse < std::min(dense, support)              ? CorrectionKernel::sparse
              : support < dense                                ? CorrectionKernel::support
                                                               : CorrectionKernel::dense;
@@ -154,6 +161,8 @@ void Model::precompute(CorrectionKernel kernel) {
     corr_dense_.resize(Eigen::Index(3 * corr_support_.size()), K);
     for (std::size_t i = 0; i < corr_support_.size(); ++i)
       corr_dense_.middleRows(Eigen::Index(3 * i), 3) = B.middleCols(3 * Eigen::Index(corr_support_[i]), 3).transpose();
+  } else if (kernel_ == CorrectionKernel::fused_i16) {
+    corr_fused_.assign(B, file_.corr_scale, corr_support_, V);
   } else if (kernel_ == CorrectionKernel::support_i16) {
     // q = b / scale is an integer for every value of an int16 basis (ModelFile::validate).
     const std::size_t n = 3 * corr_support_.size(), R = kI16BlockRows, blocks = (n + R - 1) / R;
@@ -193,7 +202,8 @@ Context::Context(std::shared_ptr<const Model> model) : model_(std::move(model)) 
   layer_a_.resize(Eigen::Index(model_->max_layer_width()));
   layer_b_.resize(Eigen::Index(model_->max_layer_width()));
   if (model_->correction_kernel() == CorrectionKernel::support) support_values_.resize(model_->correction_basis().rows());
-  if (model_->correction_kernel() == CorrectionKernel::support_i16)
+  if (model_->correction_kernel() == CorrectionKernel::support_i16 ||
+      model_->correction_kernel() == CorrectionKernel::fused_i16)
     support_values_.resize(Eigen::Index(model_->num_corrections()));  // the scaled coefficients a_k
   positions_.resize(Eigen::Index(3ull * f.num_vertices));
   set_identity(f.rig_neutral, f.rig_deltas);
@@ -225,6 +235,7 @@ void Context::set_identity(const float* neutral, std::size_t neutral_size, const
       f.idpca_scale.cast<double>());
 
   rig_prune_bound_mm_ = rig_.assign(deltas, kNumShapes, f.num_vertices, rig_threshold_);
+  if (model_->correction_kernel() == CorrectionKernel::fused_i16) rig_fused_.assign(rig_, f.num_vertices);
   update_theta();
 }
 
@@ -310,6 +321,12 @@ void Context::evaluate(const float* weights, std::size_t n, float* out_positions
   check_weights(weights, n);
   if (!out_positions) throw Error("evaluate", "", "out_positions", "null (expected 3V floats)");
   const float* c = correction_coefficients(weights);
+  if (model_->correction_kernel() == CorrectionKernel::fused_i16) {
+    const float* scale = model_->file().corr_scale.data();
+    for (Eigen::Index k = 0; k < support_values_.size(); ++k) support_values_[k] = scale[k] * c[k];
+    fused_pass(weights, support_values_.data(), out_positions);
+    return;
+  }
   linear_rig_sparse(weights, out_positions);
   add_correction(c, out_positions);
 }
@@ -357,6 +374,9 @@ void Context::add_correction(const float* c, float* out) const {
     case CorrectionKernel::support_i16:
       add_correction_i16(c, out);
       return;
+    case CorrectionKernel::fused_i16:
+      add_correction_fused(c, out);
+      return;
     default:
       Eigen::Map<Eigen::VectorXf>(out, n3).noalias() += model_->correction_basis() * cv;
   }
@@ -371,28 +391,6 @@ void Context::set_rig_threshold(float mm) {
 // int16 support kernel: with a_k = scale_k c_k, each block of R support rows gets
 //   y_i = sum_k a_k q_k(i)   (y in L1, q read once in storage order; four vectors per pass)
 // and is scattered onto its vertices: out_{3 support[r / 3] + r % 3} += y_r.
-namespace {
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default")))  // 8-wide int16 -> float where the CPU has it
-#endif
-void i16_block_sums(const std::int16_t* q, const float* a, std::size_t K, float* y) {
-  constexpr std::size_t R = Model::kI16BlockRows;
-  std::fill(y, y + R, 0.0f);
-  std::size_t k = 0;
-  for (; k + 4 <= K; k += 4) {
-    const float a0 = a[k], a1 = a[k + 1], a2 = a[k + 2], a3 = a[k + 3];
-    const std::int16_t *q0 = q + k * R, *q1 = q0 + R, *q2 = q1 + R, *q3 = q2 + R;
-    for (std::size_t i = 0; i < R; ++i)
-      y[i] += a0 * float(q0[i]) + a1 * float(q1[i]) + a2 * float(q2[i]) + a3 * float(q3[i]);
-  }
-  for (; k < K; ++k) {
-    const float ak = a[k];
-    const std::int16_t* qk = q + k * R;
-    for (std::size_t i = 0; i < R; ++i) y[i] += ak * float(qk[i]);
-  }
-}
-}  // namespace
-
 void Context::add_correction_i16(const float* c, float* out) const {
   const std::size_t K = model_->num_corrections(), R = Model::kI16BlockRows;
   const auto& support = model_->correction_support();
@@ -403,7 +401,7 @@ void Context::add_correction_i16(const float* c, float* out) const {
   float y[Model::kI16BlockRows];
   const std::int16_t* q = model_->correction_i16().data();
   for (std::size_t first = 0; first < n; first += R, q += K * R) {
-    i16_block_sums(q, a, K, y);
+    detail::i16_tile_sums(q, a, K, R, y);
     const std::size_t rows = std::min(R, n - first);
     for (std::size_t i = 0; i < rows; ++i) out[3ull * support[(first + i) / 3] + (first + i) % 3] += y[i];
   }

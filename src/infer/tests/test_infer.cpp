@@ -438,6 +438,7 @@ TEST(InferRig, Int16BasisRoundTripsAndEveryKernelMatches) {
     m.write(f32_path);
     EXPECT_EQ(get_u64(read_bytes(f32_path), 8) & 0xFFFFFFFFu, 1u);
     EXPECT_THROW(Model::from_file(m, "m", CorrectionKernel::support_i16), Error);
+    EXPECT_THROW(Model::from_file(m, "m", CorrectionKernel::fused_i16), Error);
     const MatrixXfR before = m.corr_basis;
     m.corr_scale = quantize_basis_i16(m.corr_basis);
     for (Eigen::Index k = 0; k < m.corr_basis.rows(); ++k) {
@@ -454,17 +455,33 @@ TEST(InferRig, Int16BasisRoundTripsAndEveryKernelMatches) {
     EXPECT_TRUE(back.corr_scale == m.corr_scale);
     back.write(again);
     EXPECT_EQ(read_bytes(again), bytes);
-    // 500 vertices: the float rows are far under Model::kI16MinFloatBytes, so automatic keeps float
-    EXPECT_NE(Model::load(path)->correction_kernel(), CorrectionKernel::support_i16);
+    // an int16 basis whose rows are not sparse: automatic takes the fused pass
+    EXPECT_EQ(Model::load(path)->correction_kernel(), CorrectionKernel::fused_i16);
     Random rnd(13);
     const auto w = random_weights(rnd);
     const auto want = reference_positions(m, m.rig_neutral, m.rig_deltas, offsets(m), w);
     for (auto kernel : {CorrectionKernel::dense, CorrectionKernel::support, CorrectionKernel::sparse,
-                        CorrectionKernel::support_i16}) {
+                        CorrectionKernel::support_i16, CorrectionKernel::fused_i16}) {
       Context ctx(Model::load(path, kernel));
       EXPECT_EQ(ctx.model().correction_kernel(), kernel);
       EXPECT_LT(max_error(ctx.evaluate(w), want), 1e-5) << "kernel " << int(kernel) << " support " << support;
     }
+    // fused_i16's pieces: its blocked rig equals the sparse rig bitwise (same sums in the same
+    // order), its U c alone the reference correction; another identity re-blocks the rig.
+    Context fused(Model::load(path, CorrectionKernel::fused_i16)), plain(Model::load(path, CorrectionKernel::support_i16));
+    std::vector<float> rig_blocked(3 * m.num_vertices), rig_sparse(3 * m.num_vertices);
+    fused.linear_rig_blocked(w.data(), rig_blocked.data());
+    plain.linear_rig_sparse(w.data(), rig_sparse.data());
+    EXPECT_EQ(rig_blocked, rig_sparse);
+    EXPECT_THROW(plain.linear_rig_blocked(w.data(), rig_blocked.data()), Error);
+    std::vector<float> corr_fused(3 * m.num_vertices, 0.0f), corr_plain(3 * m.num_vertices, 0.0f);
+    fused.add_correction(fused.correction_coefficients(w.data()), corr_fused.data());
+    plain.add_correction(plain.correction_coefficients(w.data()), corr_plain.data());
+    EXPECT_LT(max_error(corr_fused.data(), std::vector<double>(corr_plain.begin(), corr_plain.end())), 1e-5);
+    const MatrixXfR other_deltas = 0.5f * m.rig_deltas;
+    fused.set_identity(m.rig_neutral, other_deltas);
+    EXPECT_LT(max_error(fused.evaluate(w), reference_positions(m, m.rig_neutral, other_deltas, offsets(m), w)), 1e-5)
+        << "support " << support;
     ModelFile off = m;
     off.corr_basis(0, 3) += 0.3f * off.corr_scale[0];
     EXPECT_THROW(off.validate("off"), Error);

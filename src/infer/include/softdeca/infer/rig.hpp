@@ -44,12 +44,47 @@ struct VertexRowColumns {
 
 /// How the per-frame correction U c is computed (chosen at load from the basis' zeros).
 enum class CorrectionKernel {
-  automatic,  ///< the cheapest of the three by bytes read per frame
+  automatic,  ///< fused_i16 for an int16 basis (unless its rows are sparse enough for sparse), else the
+              ///< cheapest of dense, support, sparse, support_i16 by bytes read per frame
   dense,      ///< one GEMV over 3V by K
   support,    ///< a GEMV over the rows of the vertices where the basis is non-zero, then a scatter
   sparse,     ///< per basis vector, its non-zero vertex rows (VertexRowColumns, as the rig)
   support_i16,  ///< support's rows as the file's int16 values times per-vector scales, in blocks
                 ///< of kI16BlockRows rows (a model with an int16 basis only; half support's bytes)
+  fused_i16,    ///< the rig and support_i16's correction in one pass over blocks of
+                ///< FusedCorrection::kBlockVertices consecutive vertices, each block's output
+                ///< rows written from L1 once (int16 basis only)
+};
+
+/// fused_i16's correction: the vertices in blocks of kBlockVertices consecutive indices; block b
+/// holds the int16 values of its support vertices' rows, vector after vector, padded to R_b rows
+/// (a multiple of 8): q_k(row i of block b) = q[q_start[b] + k * R_b + i], row i = 3 j + xyz of
+/// the block's j-th support vertex, at vertex first + local[local_start[b] + j].
+struct FusedCorrection {
+  static constexpr std::uint32_t kBlockVertices = 512;  // 6 kB of output rows: stay in L1
+  std::vector<std::uint32_t> q_start{0};      ///< blocks + 1 offsets into q
+  std::vector<std::uint32_t> local_start{0};  ///< blocks + 1 offsets into local
+  std::vector<std::uint16_t> local;           ///< support vertex - the block's first vertex
+  std::vector<std::int16_t> q;
+  std::size_t num_blocks() const { return q_start.size() - 1; }
+  std::size_t rows(std::size_t b, std::size_t K) const { return K ? (q_start[b + 1] - q_start[b]) / K : 0; }
+  /// From an int16 basis (K by 3V values on their grids, K scales) and its support (ascending).
+  void assign(const MatrixXfR& basis, const Eigen::VectorXf& scale, const std::vector<std::uint32_t>& support,
+              std::uint32_t V);
+};
+
+/// fused_i16's rig: the kept delta rows of each shape regrouped by vertex block; within block b
+/// the runs [run_start[b], run_start[b + 1]) in ascending shape order, run r of shape
+/// run_shape[r] over the entries [run_first[r], run_first[r + 1]), entry e at vertex
+/// (block's first vertex + local[e]) with delta values[3e .. 3e + 2].
+struct FusedRig {
+  std::vector<std::uint32_t> run_start{0};
+  std::vector<std::uint8_t> run_shape;
+  std::vector<std::uint32_t> run_first{0};
+  std::vector<std::uint16_t> local;
+  std::vector<float> values;
+  /// From the shape-major kept rows (VertexRowColumns, ascending vertices within each shape).
+  void assign(const VertexRowColumns& rig, std::uint32_t V);
 };
 
 class Model {
@@ -98,6 +133,8 @@ class Model {
   /// exceed this many bytes (below it they stay in cache and the float GEMV is faster).
   static constexpr double kI16MinFloatBytes = 6.5e6;
   const std::vector<std::int16_t>& correction_i16() const { return corr_i16_; }
+  /// fused_i16: the int16 rows by vertex block.
+  const FusedCorrection& correction_fused() const { return corr_fused_; }
   /// Offsets of W and b of MAIN's layers in theta.
   struct MainLayer { LayerShape shape; std::size_t w_offset, b_offset; };
   const std::vector<MainLayer>& main_layers() const { return main_layers_; }
@@ -116,6 +153,7 @@ class Model {
   double corr_density_ = 1.0;
   Eigen::MatrixXf corr_dense_;
   std::vector<std::int16_t> corr_i16_;
+  FusedCorrection corr_fused_;
   VertexRowColumns corr_sparse_;
   std::vector<MainLayer> main_layers_;
   std::size_t max_width_ = 0;
@@ -158,8 +196,11 @@ class Context {
   void evaluate(const float* weights, std::size_t n, float* out_positions);
 
   // ---- the pieces of evaluate(), unchecked weights (for benchmarks and tests) ----
-  /// out = N0 + mean_corr + sum_s w_s D_s with the per-shape sparse deltas (the fast kernel).
+  /// out = N0 + mean_corr + sum_s w_s D_s with the per-shape sparse deltas.
   void linear_rig_sparse(const float* weights, float* out) const;
+  /// The same rig in fused_i16's vertex-block layout, without the correction (fused_i16 models
+  /// only, else Error): the rig alone as evaluate() computes it there.
+  void linear_rig_blocked(const float* weights, float* out) const;
   /// c = f_theta(w) (K floats, valid until the next call).
   const float* correction_coefficients(const float* weights);
   /// out += U c.
@@ -184,11 +225,16 @@ class Context {
   void check_weights(const float* weights, std::size_t n) const;
   void update_theta();
   void add_correction_i16(const float* c, float* out) const;
+  void add_correction_fused(const float* c, float* out) const;
+  /// One pass over the vertex blocks: out = base + sum_s w_s D_s (weights non-null) + U c
+  /// (scaled coefficients a_k = scale_k c_k non-null).
+  void fused_pass(const float* weights, const float* a, float* out) const;
 
   std::shared_ptr<const Model> model_;
   // identity
   Eigen::VectorXf base_;                 // 3V: N0 + mean correction
   VertexRowColumns rig_;                 // the 52 deltas' vertex rows above the threshold
+  FusedRig rig_fused_;                   // the same rows by vertex block (fused_i16 only)
   float rig_threshold_ = kDefaultRigThreshold;
   double rig_prune_bound_mm_ = 0.0;
   Eigen::VectorXd z_id_;
