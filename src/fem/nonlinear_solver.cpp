@@ -169,6 +169,23 @@ void apply_linear_solver(const std::string& preset, SNES snes) {
     SOFTDECA_PETSC(PCGAMGSetNSmooths(pc, 0));  // plain aggregation: a fifth of the set-up's cost (measured)
   }
 }
+
+/// With a node-set term (the contact barrier): the Chebyshev smoothers estimate D^-1 H's extreme
+/// eigenvalues themselves, again whenever their matrix changes, instead of taking GAMG's
+/// smoothed-aggregation estimates. Within one SNES, GAMG keeps its first set-up's prolongators
+/// and those estimates (-info: "RAP after first solve"); once the lips touch, the barrier's pair
+/// blocks raise the largest eigenvalue of a coarse level's D^-1 A far past that bound (L2
+/// contact_mouth_close, 2 ranks: 1.83 estimated at rest, 10.3 in contact), the smoother amplifies
+/// those modes and CG stops with DIVERGED_INDEFINITE_PC (docs/stability.md).
+/// A no-op for the direct solvers; -pc_gamg_use_sa_esteig overrides it.
+void use_current_smoother_bounds(SNES snes) {
+  KSP ksp = nullptr;
+  PC pc = nullptr;
+  SOFTDECA_PETSC(SNESGetKSP(snes, &ksp));
+  SOFTDECA_PETSC(KSPGetPC(ksp, &pc));
+  SOFTDECA_PETSC(PCGAMGSetUseSAEstEig(pc, PETSC_FALSE));
+}
+
 /// "KSP/PC[/package]" of a SNES after SNESSetFromOptions (what the options database made of the preset).
 std::string ksp_pc_text(SNES snes) {
   KSP ksp = nullptr;
@@ -238,6 +255,7 @@ SNESHandle NonlinearSolver::make_snes(const char* type) const {
   SOFTDECA_PETSC(SNESGetLineSearch(snes, &ls));
   SOFTDECA_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHBT));
   apply_linear_solver(linear_solver_, snes);
+  if (model_.node_term) use_current_smoother_bounds(snes);
   SOFTDECA_PETSC(SNESSetFromOptions(snes));
   if (model_.node_term) {
     SOFTDECA_PETSC(SNESGetLineSearch(snes, &ls));  // after SetFromOptions: the line search it chose

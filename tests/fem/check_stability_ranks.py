@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """The same hard cases on 1 and 2 ranks agree within the solver tolerance (issue 13):
    check_stability_ranks.py ONE_RANK_DIR TWO_RANK_DIR
-both `softdeca study stability --quick` summaries: the same cases with the same status; at each
+both `softdeca study stability` summaries (--quick, or --cases on 2 ranks a subset of the 1-rank
+run's: the contact check): every 2-rank case run on 1 rank too, with the same status; at each
 solution the energy (relative 1e-6), min det F (relative 1e-4), the rig share (1e-4) and the fat
 and skin volume changes (1e-4 %) agree: head frames stop at Newton rtol 1e-5 (fem::kHeadFrameRtol),
 so two solutions of one case differ by up to about 2e-5 % in volume. Newton iterations may differ
@@ -22,10 +23,15 @@ def check(ok, what):
 
 
 check(one["ranks"] == 1 and two["ranks"] == 2, "ranks 1 and 2 (%s, %s)" % (one["ranks"], two["ranks"]))
-check([c["name"] for c in one["cases"]] == [c["name"] for c in two["cases"]], "the same cases")
-for a, b in zip(one["cases"], two["cases"]):
-    n = a["name"]
-    check(a["status"] == b["status"], "%s: status %s on both" % (n, a["status"]))
+by_name = {c["name"]: c for c in one["cases"]}
+names = [c["name"] for c in two["cases"]]
+check(len(names) > 0 and all(n in by_name for n in names), "the 2-rank cases %s run on 1 rank too" % names)
+for b in two["cases"]:
+    n = b["name"]
+    if n not in by_name:
+        continue
+    a = by_name[n]
+    check(a["status"] == b["status"], "%s: status %s / %s (1 / 2 ranks)" % (n, a["status"], b["status"]))
     if a["status"] != "valid" or b["status"] != "valid":
         continue
     de = abs(a["energy_solution"] - b["energy_solution"]) / max(abs(a["energy_solution"]), 1e-12)

@@ -26,6 +26,21 @@ softdeca_add_cli_test(NAME cli_study_stability_contact
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact/summary.json
   SUMMARY_CHECKS "cases_total=2" "cases.0.name=contact_mouth_close" "cases.0.lip_self_intersections=0"
                  "cases.0.linear_lip_self_intersections>0" "cases.1.lip_self_intersections=0")
+set_tests_properties(cli_study_stability_contact PROPERTIES FIXTURES_SETUP study_stability_contact)
+# Both on 2 ranks against that 1-rank run (check_stability_ranks.py): it ended
+# DIVERGED_LINEAR_SOLVE after 51 Newton its where 1 rank converged in 21, until the smoothers
+# estimated their eigenvalue bounds per matrix with contact (nonlinear_solver.cpp
+# use_current_smoother_bounds, docs/stability.md).
+set(_contact2 ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact_2ranks)
+add_test(NAME cli_study_stability_contact_2ranks COMMAND ${CMAKE_COMMAND} -DEXE=${MPIEXEC_EXECUTABLE}
+  "-DARGS=${MPIEXEC_NUMPROC_FLAG};2;${MPIEXEC_PREFLAGS};$<TARGET_FILE:softdeca>;study;stability;--out;${_contact2};--level;2;--layers;1;--cases;contact_mouth_close,contact_mouth_roll_upper"
+  -DEXPECT_EXIT=0 "-DREGEX=study stability: 2/2 ok, 2 valid" "-DFRESH=${_contact2}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
+set_tests_properties(cli_study_stability_contact_2ranks PROPERTIES LABELS "cli;mpi;stability" PROCESSORS 2 TIMEOUT 300
+  ENVIRONMENT "${SOFTDECA_MPI_ENV}" FIXTURES_SETUP study_stability_contact_2ranks)
+add_test(NAME study_stability_contact_ranks_check
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_stability_ranks.py ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact ${_contact2})
+set_tests_properties(study_stability_contact_ranks_check PROPERTIES LABELS "stability;verification"
+  FIXTURES_REQUIRED "study_stability_contact;study_stability_contact_2ranks")
 # The same quick set on 2 ranks (mpiexec), then the results against the 1-rank run: equal within
 # the solver tolerance (check_stability_ranks.py).
 set(_stab2 ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick_2ranks)
