@@ -415,6 +415,26 @@ double ContactTerm::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& 
   return t;
 }
 
+double crossing_free_fraction(NodeSetTerm& term, const TetMesh& mesh, const Eigen::VectorXd& u,
+                              const std::function<bool(double, const Eigen::VectorXd&)>& admissible, int halvings,
+                              Eigen::VectorXd* start) {
+  const std::vector<int>& nodes = term.nodes();
+  Eigen::VectorXd x(3 * nodes.size()), dx(3 * nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    x.segment<3>(3 * i) = mesh.V.row(nodes[i]).transpose();
+    dx.segment<3>(3 * i) = u.segment<3>(3 * nodes[i]);
+  }
+  double t = term.step_bound(x, dx);
+  for (int k = 0; k <= halvings && t > 0.0; ++k, t *= 0.5) {
+    Eigen::VectorXd v = t * u;
+    if (admissible(t, v)) {
+      *start = std::move(v);
+      return t;
+    }
+  }
+  return -1.0;
+}
+
 int count_face_self_intersections(const RowMatX3d& V, const RowMatX3i& F, const std::vector<int>& faces) {
   TriMesh sub;
   std::map<int, int> local;

@@ -24,6 +24,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <unordered_set>
 #include <limits>
 #include <string>
@@ -108,6 +109,16 @@ int count_face_self_intersections(const RowMatX3d& V, const RowMatX3i& F, const 
 /// reduced, *passes the passes run.
 int remove_detail_intersections(const RowMatX3d& embedded, RowMatX3d& skin, const RowMatX3i& F,
                                 const std::vector<int>& faces, int* passes);
+
+/// A partial warm start with contact: the largest fraction t of the start displacement u (3#N,
+/// every node of `mesh`, node-major) whose straight path from rest, X -> X + t u, the term's step
+/// bound (additive CCD) certifies free of crossings, halved while `admissible(t, t u)` is false
+/// (a crossing among the pairs the barrier leaves out, an inverted tet; at most `halvings`
+/// times). Returns t (< 0: none admissible) and sets *start = t u. The same on every rank (the
+/// inputs are; the term's counters count the bound as a limited step).
+double crossing_free_fraction(NodeSetTerm& term, const TetMesh& mesh, const Eigen::VectorXd& u,
+                              const std::function<bool(double, const Eigen::VectorXd&)>& admissible, int halvings,
+                              Eigen::VectorXd* start);
 
 /// The barrier and step bound on a ContactSurface as the model's node-set term.
 class ContactTerm : public NodeSetTerm {

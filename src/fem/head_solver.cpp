@@ -9,6 +9,7 @@
 #include "core/log.hpp"
 #include "core/timer.hpp"
 #include "fem/activation.hpp"
+#include "fem/contact.hpp"
 #include "fem/effects/effect.hpp"
 #include "fem/nonlinear_solver.hpp"
 #include "fem/petsc_util.hpp"
@@ -184,6 +185,7 @@ struct PartialStart {
   double beta = -1.0;  ///< the jaw's fraction; < 0: none admissible
   Eigen::VectorXd start;
   int folded = 0;  ///< inverted tets the untangling smoothed there
+  bool whole = false;  ///< beta scales the whole start, not only the jaw (contact: crossing_free_fraction)
 };
 
 /// The largest admissible fraction beta in [0, 1) of the jaw's prescribed motion for the warm
@@ -268,6 +270,14 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
         return I.solver->start_problem(v, [&](double, ElasticModel& m) { jaw_from(beta)(0.0, m); }).empty();
       };
       PartialStart partial = largest_admissible_fraction(start_at, admissible, partial_warm_steps());
+      // Contact: where no jaw fraction helps (the lips cross in sum_i w_i u_i itself), the
+      // largest fraction of the whole start whose path from rest crosses nothing (fem/contact.hpp).
+      if (partial.beta < 0.0 && I.model.node_term && partial_warm_steps() > 0) {
+        partial.beta = contact::crossing_free_fraction(*I.model.node_term, I.model.mesh, u, admissible,
+                                                       partial_warm_steps(), &partial.start);
+        partial.folded = folded;
+        partial.whole = true;
+      }
       if (partial.beta >= 0.0) {
         partial_load = jaw_from(partial.beta);
         partial_start = std::move(partial);
@@ -317,25 +327,27 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   // sample's other loads in full from the start.
   if (!solved && partial_start.beta >= 0.0) {
     const std::string beta = format_value("%.4g", partial_start.beta);
-    log::info("warm start not admissible (%s): warm start with the jaw at %s of its motion, then its continuation",
-              partial_problem.c_str(), beta.c_str());
+    const std::string what = (partial_start.whole ? "the warm start at " : "the jaw at ") + beta +
+                             (partial_start.whole ? " (a path from rest without crossings)" : " of its motion");
+    log::info("warm start not admissible (%s): %s, then the jaw's continuation", partial_problem.c_str(), what.c_str());
     // Near the solution (the sample's loads in full, only the jaw's rest to go): the whole
     // remainder as one step first (the predictor lifts it), cut back as any continuation; the
-    // linear solver of a warm start.
+    // linear solver of a warm start (contact, the whole start scaled: the continuation's, as
+    // Eisenstat-Walker's loose early solves against the barrier's stiff pairs cost Newton steps).
     SolveControls partial_controls = controls;
     partial_controls.initial_step = 1.0;
-    partial_controls.linear_solver = resolve_linear_solver(controls.linear_solver, I.model.num_dofs(), true);
+    partial_controls.linear_solver = resolve_linear_solver(controls.linear_solver, I.model.num_dofs(), !partial_start.whole);
     const SolveStats st = I.solver->solve_continuation_from(partial_start.start, partial_load, partial_controls);
     if (st.valid) {
       r.stats = with_prior(st, "warm");
       solved = true;
-      repaired = (failed_tries ? r.stats.start_note + "; " : std::string()) + "partial warm start: the jaw at " + beta +
-                 " of its motion, continued to 1 (full start: " + partial_problem + ")";
+      repaired = (failed_tries ? r.stats.start_note + "; " : std::string()) + "partial warm start: " + what +
+                 (partial_start.whole ? ", the jaw continued" : ", continued") + " to 1 (full start: " + partial_problem + ")";
       if (partial_start.folded)
         repaired += "; warm start untangled (" + std::to_string(partial_start.folded) + " inverted tets smoothed)";
       r.stats.start_note.clear();
     } else {
-      const std::string note = "partial warm start (jaw " + beta + ") " +
+      const std::string note = "partial warm start (" + std::string(partial_start.whole ? "whole " : "jaw ") + beta + ") " +
                                (st.converged ? "converged to " + std::to_string(st.inverted_tets) + " inverted tets"
                                              : "failed: " + st.snes_reason);
       record_failed_try(note, st);

@@ -18,14 +18,15 @@ softdeca_add_cli_test(NAME cli_study_stability_quick
   SUMMARY_CHECKS "study=stability" "cases_total=9" "cases_ok=9" "cases.0.name=all_52" "cases.0.newton_iterations>0")
 set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_stability_quick)
 # The full set's lip-contact cases (--cases; cut template, effect contact) at level 2: valid, and
-# the output skin's lips free of intersections where the linear rig's cross (mouthClose).
+# the output skin's lips free of intersections where the linear rig's cross (mouthClose);
+# mouthClose, whose warm start crosses, starts partially warm (contact::crossing_free_fraction).
 softdeca_add_cli_test(NAME cli_study_stability_contact
   ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact --level 2 --layers 1
        --cases contact_mouth_close,contact_mouth_roll_upper
   EXIT 0 REGEX "study stability: 2/2 ok, 2 valid" LABELS stability
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact/summary.json
   SUMMARY_CHECKS "cases_total=2" "cases.0.name=contact_mouth_close" "cases.0.lip_self_intersections=0"
-                 "cases.0.linear_lip_self_intersections>0" "cases.1.lip_self_intersections=0")
+                 "cases.0.linear_lip_self_intersections>0" "cases.1.lip_self_intersections=0" "cases.0.start=warm")
 set_tests_properties(cli_study_stability_contact PROPERTIES FIXTURES_SETUP study_stability_contact)
 # Both on 2 ranks against that 1-rank run (check_stability_ranks.py): it ended
 # DIVERGED_LINEAR_SOLVE after 51 Newton its where 1 rank converged in 21, until the smoothers

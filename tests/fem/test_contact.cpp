@@ -311,3 +311,30 @@ TEST(ContactTerm, PressedBlocksKeepTheirPatchesApartOnlyWithContact) {
     }
   }
 }
+
+TEST(ContactTerm, CrossingFreeFractionOfAStartStopsBeforeThePatchesMeet) {
+  // B tilted down, dz = -0.5 x (patches 0.3 apart, A's up to x = 0.8): the straight path makes
+  // them meet at t = 0.3 / 0.4 = 0.75 and ends with B's patch through A's.
+  TwoBlocks b(0.3, true, 0.1);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(b.model.num_dofs());
+  for (int n = b.model.mesh.num_nodes() / 2; n < b.model.mesh.num_nodes(); ++n) u[3 * n + 2] = -0.5 * b.model.mesh.V(n, 0);
+  ASSERT_NE(b.term->state_problem(b.term_positions(u)), "") << "the full start crosses";
+  auto no_crossing = [&](double, const Eigen::VectorXd& v) { return b.term->state_problem(b.term_positions(v)).empty(); };
+  Eigen::VectorXd start;
+  const double t = crossing_free_fraction(*b.term, b.model.mesh, u, no_crossing, 5, &start);
+  std::printf("crossing-free fraction %.4f (the patches meet at 0.75)\n", t);
+  EXPECT_GT(t, 0.3);
+  EXPECT_LT(t, 0.75);
+  EXPECT_LT((start - t * u).norm(), 1e-12);
+  const auto [za, zb] = b.centre_heights(start);
+  EXPECT_GT(zb - za, 0.0);
+  // Halved while the caller refuses it: the largest t / 2^k it accepts, none if it accepts none.
+  auto below_tenth = [](double s, const Eigen::VectorXd&) { return s < 0.1; };
+  const double halved = crossing_free_fraction(*b.term, b.model.mesh, u, below_tenth, 5, &start);
+  double expected = t;
+  while (expected >= 0.1) expected *= 0.5;
+  EXPECT_NEAR(halved, expected, 1e-12);
+  EXPECT_LT(expected, t / 2.0);
+  auto never = [](double, const Eigen::VectorXd&) { return false; };
+  EXPECT_LT(crossing_free_fraction(*b.term, b.model.mesh, u, never, 5, &start), 0.0);
+}
