@@ -1,10 +1,11 @@
 // Per-frame cost of the inference library at the default skin's size (V = 24,837), K = 32, rig
 // deltas 3.5 % non-zero (synthetic: the library cannot read the simulator's files), and with
 // --model=FILE.sdm the same pieces for a trained model (each correction kernel, the small
-// network alone, the linear rig alone, each with the rig pruned at the default threshold and
-// unpruned):
+// network alone, the linear rig alone in the sparse and the blocked layout, set_identity and
+// set_material, evaluate with the rig pruned at the default threshold and unpruned):
 //   bench_infer [--model=FILE.sdm ...] [--benchmark_out=infer.json --benchmark_out_format=json]
-// Compare ratios within one run: evaluate / rig alone (sparse) is the figure of merit.
+// Compare ratios within one run: evaluate / the faster of rig/sparse and rig/blocked is the
+// figure of merit (issue 10: at most 2).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
