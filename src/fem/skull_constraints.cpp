@@ -1,7 +1,9 @@
 #include "fem/skull_constraints.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <string>
 #include <vector>
@@ -11,8 +13,12 @@
 
 namespace softdeca::fem {
 
+const char* seam_metric_name(SeamMetric m) { return m == SeamMetric::kEuclidean ? "euclidean" : "wrap_edges"; }
+
 Json SkullConstraints::to_json() const {
   Json j;
+  j["seam_metric"] = seam_metric;
+  j["max_edge_share_step"] = max_edge_share_step;
   j["edge_length_mm"] = edge_length;
   j["freed_nodes"] = freed_nodes;
   j["lip_released_nodes"] = lip_released_nodes;
@@ -96,6 +102,49 @@ double polyline_distance(const Eigen::Vector3d& p, const std::vector<Eigen::Vect
   return best;
 }
 
+/// The skull wrap's edge graph: for each node, the wrap nodes it shares a tet edge with (both of
+/// class cranium or mandible in the model, freed ones included: the rings run along the wrap).
+/// Tet edges do not cross a mouth cut, so neither do the rings.
+std::vector<std::vector<int>> wrap_neighbours(const lhm::HeadModel& model) {
+  const RowMatX4i& T = model.tets.mesh.T;
+  const Eigen::VectorXi& cls = model.tets.node_class;
+  std::vector<std::vector<int>> nb(static_cast<std::size_t>(model.tets.mesh.V.rows()));
+  for (Eigen::Index e = 0; e < T.rows(); ++e)
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) {
+        const int i = T(e, a), j = T(e, b);
+        if (cls[i] == lhm::kFreeNode || cls[j] == lhm::kFreeNode) continue;
+        nb[static_cast<std::size_t>(i)].push_back(j);
+        nb[static_cast<std::size_t>(j)].push_back(i);
+      }
+  for (auto& v : nb) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  }
+  return nb;
+}
+
+/// Rings from every node to the nearest of `sources` along the graph `nb` (multi-source
+/// breadth-first search); INT_MAX where none is reachable.
+std::vector<int> rings_to(const std::vector<std::vector<int>>& nb, const std::vector<int>& sources) {
+  std::vector<int> k(nb.size(), INT_MAX);
+  std::deque<int> queue;
+  for (int n : sources) {
+    k[static_cast<std::size_t>(n)] = 0;
+    queue.push_back(n);
+  }
+  while (!queue.empty()) {
+    const int n = queue.front();
+    queue.pop_front();
+    for (int m : nb[static_cast<std::size_t>(n)])
+      if (k[static_cast<std::size_t>(m)] == INT_MAX) {
+        k[static_cast<std::size_t>(m)] = k[static_cast<std::size_t>(n)] + 1;
+        queue.push_back(m);
+      }
+  }
+  return k;
+}
+
 double smoothstep(double x) {
   x = std::clamp(x, 0.0, 1.0);
   return x * x * (3.0 - 2.0 * x);
@@ -149,18 +198,29 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
     cranium = still(cranium, lhm::kCraniumNode);
     mandible = still(mandible, lhm::kMandibleNode);
   }
-  // 1. jaw share: 1 on the mandible, 0 on the cranium, smooth across the seam.
+  // 1. jaw share: 1 on the mandible, 0 on the cranium, smooth across the seam. k = the distance to
+  // the other bone in edges (rings along the wrap, or straight distance / h), s = +-(k - 1/2),
+  // t = smoothstep((s + B) / (2 B)).
   for (int n : mandible) c.jaw_fraction[n] = 1.0;
-  const double w = o.seam_band * c.edge_length;
-  if (w > 0.0 && !cranium.empty() && !mandible.empty()) {
-    const Eigen::VectorXi& sides = model.tets.lip_side;
-    const Eigen::VectorXd d_to_cranium = nearest_distance_same_side(X, sides, mandible, cranium);
-    const Eigen::VectorXd d_to_mandible = nearest_distance_same_side(X, sides, cranium, mandible);
-    const double h2 = 0.5 * c.edge_length;
-    for (std::size_t k = 0; k < mandible.size(); ++k)
-      c.jaw_fraction[mandible[k]] = smoothstep((d_to_cranium[static_cast<Eigen::Index>(k)] - h2 + w) / (2.0 * w));
-    for (std::size_t k = 0; k < cranium.size(); ++k)
-      c.jaw_fraction[cranium[k]] = smoothstep((-(d_to_mandible[static_cast<Eigen::Index>(k)] - h2) + w) / (2.0 * w));
+  const double B = o.seam_band;
+  auto share = [B](double signed_edges) { return smoothstep((signed_edges + B) / (2.0 * B)); };
+  const std::vector<std::vector<int>> nb = wrap_neighbours(model);
+  if (B > 0.0 && c.edge_length > 0.0 && !cranium.empty() && !mandible.empty()) {
+    if (o.seam_metric == SeamMetric::kWrapEdges) {
+      const std::vector<int> to_cranium = rings_to(nb, cranium), to_mandible = rings_to(nb, mandible);
+      auto edges = [](int k) { return k == INT_MAX ? std::numeric_limits<double>::infinity() : static_cast<double>(k); };
+      for (int n : mandible) c.jaw_fraction[n] = share(edges(to_cranium[static_cast<std::size_t>(n)]) - 0.5);
+      for (int n : cranium) c.jaw_fraction[n] = share(-(edges(to_mandible[static_cast<std::size_t>(n)]) - 0.5));
+    } else {
+      const Eigen::VectorXi& sides = model.tets.lip_side;
+      const Eigen::VectorXd d_to_cranium = nearest_distance_same_side(X, sides, mandible, cranium);
+      const Eigen::VectorXd d_to_mandible = nearest_distance_same_side(X, sides, cranium, mandible);
+      const double h = c.edge_length;
+      for (std::size_t k = 0; k < mandible.size(); ++k)
+        c.jaw_fraction[mandible[k]] = share(d_to_cranium[static_cast<Eigen::Index>(k)] / h - 0.5);
+      for (std::size_t k = 0; k < cranium.size(); ++k)
+        c.jaw_fraction[cranium[k]] = share(-(d_to_mandible[static_cast<Eigen::Index>(k)] / h - 0.5));
+    }
   }
   // Nodes with a share of the jaw motion form the moving set; the rest of the wrap is fixed.
   for (Eigen::Index n = 0; n < N; ++n) {
@@ -168,6 +228,12 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
     c.node_class[n] = c.jaw_fraction[n] > 0.0 ? lhm::kMandibleNode : lhm::kCraniumNode;
     if (c.jaw_fraction[n] > 0.0 && c.jaw_fraction[n] < 1.0) ++c.blended_nodes;
   }
+  for (Eigen::Index n = 0; n < N; ++n)
+    if (c.node_class[n] != lhm::kFreeNode)
+      for (int m : nb[static_cast<std::size_t>(n)])
+        if (c.node_class[m] != lhm::kFreeNode)
+          c.max_edge_share_step = std::max(c.max_edge_share_step, std::abs(c.jaw_fraction[n] - c.jaw_fraction[m]));
+  c.seam_metric = seam_metric_name(o.seam_metric);
   return c;
 }
 

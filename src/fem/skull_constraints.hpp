@@ -6,12 +6,20 @@
 // teeth and lips at the mouth, so a hard cranium/mandible seam tears the tets across it apart when
 // the jaw rotates (jawOpen = 1 is 20 degrees): the demo scene ended with 48 inverted tets. Instead
 //   1. seam blend: every skull-wrap node follows a share t of the jaw motion, t = smoothstep of its
-//      signed distance to the seam over a band of half width h * seam_band (h = mean skull-wrap edge
-//      length):  s = +(d_cranium - h/2) on mandible nodes, -(d_mandible - h/2) on cranium nodes,
-//      t = smoothstep((s + w) / (2 w)), w = h * seam_band  (t = 1 on the mandible far from the seam,
-//      0 on the cranium far from it). The prescribed position is the jaw motion of weights t*s*w.
+//      signed distance to the seam over a band of half width seam_band, in skull-wrap edges:
+//      seam_metric "wrap_edges" (default): k = rings (edges along the wrap, breadth-first) to the
+//      nearest node of the other bone, s = +(k - 1/2) on mandible nodes, -(k - 1/2) on cranium nodes,
+//      t = smoothstep((s + B) / (2 B)), B = seam_band; "euclidean" (before): k = d / h with d the
+//      straight distance to the nearest node of the other bone and h the mean skull-wrap edge length.
+//      t = 1 on the mandible far from the seam, 0 on the cranium far from it; the prescribed
+//      position is the jaw motion of weights t*w. Why rings: under the chin the wrap folds into the
+//      floor of the mouth with edges of 20-50 mm (level 5), and a straight-distance band puts the
+//      whole blend on one such edge (t 0.38 -> 0.97 across it; the tets there are slivers, and
+//      jawOpen = 1 inverted 201 of them at L5-K1). Counted in rings, t changes by at most
+//      1.5 / (2 B) per wrap edge however long the edge (docs/stability.md).
 //      On a model cut along the lip line (lhm/mouth_cut.hpp, TetLayers::lip_side) the distances are
-//      not measured across the cut: a node of one lip's side does not see the other side's nodes.
+//      not measured across the cut: a node of one lip's side does not see the other side's nodes
+//      (the rings follow tet edges, which do not cross the cut).
 //   2. unsupported nodes: skull-wrap nodes farther than max_bone_distance (mm) from every skull
 //      vertex (the wrap spanning the mouth gap, not on bone) become free nodes (kFreeNode).
 //   3. the lips' drum: skull-wrap nodes closer than lip_release (mm) to the lip line (the skin's
@@ -26,6 +34,7 @@
 //      seam blend of 1 is measured.
 #include <Eigen/Core>
 #include <array>
+#include <string>
 
 #include "core/mesh.hpp"
 #include "core/summary.hpp"
@@ -33,8 +42,13 @@
 
 namespace softdeca::fem {
 
+/// How the seam blend measures a wrap node's distance to the seam (skull_constraints.hpp, item 1).
+enum class SeamMetric { kWrapEdges, kEuclidean };
+const char* seam_metric_name(SeamMetric m);  ///< "wrap_edges", "euclidean"
+
 struct SkullConstraintOptions {
-  double seam_band = 6.0;          ///< half width of the seam blend, in skull-wrap edge lengths (>= 0; 0: hard seam; 4 until issue 9 inverted 6 tets at jawOpen = 1, L4-K2)
+  SeamMetric seam_metric = SeamMetric::kWrapEdges;  ///< rings along the wrap (default) or straight distance / h
+  double seam_band = 6.0;          ///< half width of the seam blend, in skull-wrap edges as seam_metric counts them (>= 0; 0: hard seam; 4 until issue 9 inverted 6 tets at jawOpen = 1, L4-K2; 6 with rings: L4-K2 valid, L5-K1 69 inverted, docs/stability.md)
   double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
   double lip_release = 0.0;        ///< mm; wrap nodes closer to the lip line are freed (0: off; 22 measured in docs/fem-head.md; needs the landmarks mouth_corner_L/R, upper_lip, lower_lip)
 };
@@ -46,6 +60,8 @@ struct SkullConstraints {
   int freed_nodes = 0;           ///< wrap nodes made free (far from bone)
   int lip_released_nodes = 0;    ///< wrap nodes made free under the lips (lip_release)
   int blended_nodes = 0;         ///< wrap nodes with 0 < t < 1
+  double max_edge_share_step = 0.0;  ///< largest |t_a - t_b| over a skull-wrap edge (tet edge between two wrap nodes)
+  std::string seam_metric;       ///< seam_metric_name of the options used
   Json to_json() const;
 };
 

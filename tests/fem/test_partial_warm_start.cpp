@@ -57,13 +57,17 @@ TEST(PartialWarmStart, WideSidewaysJawStartsWarmAndReachesTheRestContinuationSta
   }
 }
 
-// The untangling held to its former reach (2 rings): the same frame's full start keeps 1 inverted
-// tet, so the solve starts from the extension with the jaw at the largest admissible fraction of
-// its motion (bisection) and continues the jaw to 1; it ends valid at the rest continuation's state.
+// The untangling held to its former reach (2 rings) and the former straight-distance seam
+// (seam_metric "euclidean"; with the default rings the full start is admissible): the same frame's
+// full start keeps 1 inverted tet, so the solve starts from the extension with the jaw at the
+// largest admissible fraction of its motion (bisection) and continues the jaw to 1; it ends valid
+// at the rest continuation's state.
 TEST(PartialWarmStart, InadmissibleFullStartStartsPartiallyWarm) {
   PetscSession petsc;
   PetscOptionsSetValue(nullptr, "-softdeca_untangle_rings", "2");
-  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  SkullConstraintOptions straight_seam;
+  straight_seam.seam_metric = SeamMetric::kEuclidean;
+  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF, "effects", straight_seam);
   const auto w = lhm::parse_weights("jawOpen=1, jawLeft=1", "test");
   const SampleResult warm = s.solve(HeadMaterials{}, w);
   SolveControls rest_start;
