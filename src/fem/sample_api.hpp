@@ -23,7 +23,9 @@ namespace softdeca::fem {
 /// record it as /meta/physics_version; files written before it existed read as 0.
 /// 1: the head FEM of 2026-12-20 (from commit 93beffa; an L3 sweep of 13:50 that day differs
 ///    from it by 0.16 mm mean, 20 mm max on the same samples).
-inline constexpr int kPhysicsVersion = 1;
+/// 2: the jaw share across the cranium/mandible seam counted in wrap-edge rings
+///    ([skull] seam_metric = "wrap_edges", commit dc54d11): frames with jaw motion move.
+inline constexpr int kPhysicsVersion = 2;
 
 /// Parameters of one material (units: E in kPa, density in kg/m^3). Validated on parse.
 struct MaterialParams {
