@@ -272,7 +272,13 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
       PartialStart partial = largest_admissible_fraction(start_at, admissible, partial_warm_steps());
       // Contact: where no jaw fraction helps (the lips cross in sum_i w_i u_i itself), the
       // largest fraction of the whole start whose path from rest crosses nothing (fem/contact.hpp).
-      if (partial.beta < 0.0 && I.model.node_term && partial_warm_steps() > 0) {
+      // Not where the jaw moves: its prescribed motion from t to 1 has no step bound (L3
+      // jawOpen=0.5 + mouthClose=1 ended with 7 lip face pairs crossing in the embedded skin).
+      auto jaw_moves = [&] {
+        load(1.0, I.model);
+        return I.model.prescribed_u.size() > 0 && I.model.prescribed_u.cwiseAbs().maxCoeff() > 0.0;
+      };
+      if (partial.beta < 0.0 && I.model.node_term && partial_warm_steps() > 0 && !jaw_moves()) {
         partial.beta = contact::crossing_free_fraction(*I.model.node_term, I.model.mesh, u, admissible,
                                                        partial_warm_steps(), &partial.start);
         partial.folded = folded;
