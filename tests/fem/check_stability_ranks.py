@@ -3,7 +3,7 @@
    check_stability_ranks.py ONE_RANK_DIR TWO_RANK_DIR
 both `softdeca study stability` summaries (--quick, or --cases on 2 ranks a subset of the 1-rank
 run's: the contact check): every 2-rank case run on 1 rank too, with the same status; at each
-solution the energy (relative 1e-6), min det F (relative 1e-4), the rig share (1e-4) and the fat
+solution the energy (1e-6 relative to the larger of |E| and |E_rest|), min det F (relative 1e-4), the rig share (1e-4) and the fat
 and skin volume changes (1e-4 %) agree: head frames stop at Newton rtol 1e-5 (fem::kHeadFrameRtol),
 so two solutions of one case differ by up to about 2e-5 % in volume. Newton iterations may differ
 (the parallel linear solves take other paths to the same minimum). Exits 1 with the failed checks listed."""
@@ -34,8 +34,13 @@ for b in two["cases"]:
     check(a["status"] == b["status"], "%s: status %s / %s (1 / 2 ranks)" % (n, a["status"], b["status"]))
     if a["status"] != "valid" or b["status"] != "valid":
         continue
-    de = abs(a["energy_solution"] - b["energy_solution"]) / max(abs(a["energy_solution"]), 1e-12)
-    check(de <= 1e-6, "%s: energy %.10g vs %.10g (relative %.1e)" % (n, a["energy_solution"], b["energy_solution"], de))
+    # Relative to the case's energy scale: the solution's energy can be near 0 (gravity's work
+    # cancels the elastic energy) while the rest state's is not (all_effects_jump_50ms: -110
+    # against 730), and a difference at the solver tolerance would look large against -110.
+    scale = max(abs(a["energy_solution"]), abs(a["energy_rest"]), 1e-12)
+    de = abs(a["energy_solution"] - b["energy_solution"]) / scale
+    check(de <= 1e-6, "%s: energy %.10g vs %.10g (relative to %.4g: %.1e)" %
+          (n, a["energy_solution"], b["energy_solution"], scale, de))
     dj = abs(a["min_det_F"] - b["min_det_F"]) / abs(a["min_det_F"])
     check(dj <= 1e-4, "%s: min det F %.6g vs %.6g" % (n, a["min_det_F"], b["min_det_F"]))
     check(abs(a["rig_share"] - b["rig_share"]) <= 1e-4, "%s: rig share %.6f vs %.6f" % (n, a["rig_share"], b["rig_share"]))
