@@ -44,6 +44,8 @@ sweep_cli_test(NAME sweep_demo_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inpu
   --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "--out: is a directory \\(expected")
 sweep_cli_test(NAME sweep_train_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/train.toml
   --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "--out: is a directory \\(expected")
+sweep_cli_test(NAME sweep_train_l3_spec_parses ARGS sweep ${PROJECT_SOURCE_DIR}/inputs/sweeps/train-l3.toml
+  --out ${CMAKE_CURRENT_BINARY_DIR} EXIT 2 REGEX "--out: is a directory \\(expected")
 
 # Shell-level tests of the driver through the analytic program (and softdeca merge/sweep-status).
 foreach(_t fault_kill signal_restart slurm_jobs fem_restart rtol_restart physics_restart)
