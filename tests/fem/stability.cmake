@@ -28,29 +28,32 @@ softdeca_add_cli_test(NAME cli_study_stability_contact
   SUMMARY_CHECKS "cases_total=2" "cases.0.name=contact_mouth_close" "cases.0.lip_self_intersections=0"
                  "cases.0.linear_lip_self_intersections>0" "cases.1.lip_self_intersections=0" "cases.0.start=warm")
 set_tests_properties(cli_study_stability_contact PROPERTIES FIXTURES_SETUP study_stability_contact)
+# `softdeca study stability STUDY_ARGS` on 2 ranks (test NAME, output ONE_RANK_2ranks),
+# then test CHECK: check_stability_ranks.py against the 1-rank run in ONE_RANK (fixture
+# ONE_RANK_FIXTURE): equal within the solver tolerance.
+function(stability_on_2_ranks)
+  cmake_parse_arguments(S "" "NAME;CHECK;ONE_RANK;ONE_RANK_FIXTURE;REGEX" "STUDY_ARGS" ${ARGN})
+  set(_out ${CMAKE_CURRENT_BINARY_DIR}/${S_ONE_RANK}_2ranks)
+  add_test(NAME ${S_NAME} COMMAND ${CMAKE_COMMAND} -DEXE=${MPIEXEC_EXECUTABLE}
+    "-DARGS=${MPIEXEC_NUMPROC_FLAG};2;${MPIEXEC_PREFLAGS};$<TARGET_FILE:softdeca>;study;stability;--out;${_out};${S_STUDY_ARGS}"
+    -DEXPECT_EXIT=0 "-DREGEX=${S_REGEX}" "-DFRESH=${_out}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
+  set_tests_properties(${S_NAME} PROPERTIES LABELS "cli;mpi;stability" PROCESSORS 2 TIMEOUT 300
+    ENVIRONMENT "${SOFTDECA_MPI_ENV}" FIXTURES_SETUP ${S_NAME})
+  add_test(NAME ${S_CHECK}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_stability_ranks.py ${CMAKE_CURRENT_BINARY_DIR}/${S_ONE_RANK} ${_out})
+  set_tests_properties(${S_CHECK} PROPERTIES LABELS "stability;verification"
+    FIXTURES_REQUIRED "${S_ONE_RANK_FIXTURE};${S_NAME}")
+endfunction()
+
 # Both on 2 ranks against that 1-rank run (check_stability_ranks.py): it ended
 # DIVERGED_LINEAR_SOLVE after 51 Newton its where 1 rank converged in 21, until the smoothers
 # estimated their eigenvalue bounds per matrix with contact (nonlinear_solver.cpp
 # use_current_smoother_bounds, docs/stability.md).
-set(_contact2 ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact_2ranks)
-add_test(NAME cli_study_stability_contact_2ranks COMMAND ${CMAKE_COMMAND} -DEXE=${MPIEXEC_EXECUTABLE}
-  "-DARGS=${MPIEXEC_NUMPROC_FLAG};2;${MPIEXEC_PREFLAGS};$<TARGET_FILE:softdeca>;study;stability;--out;${_contact2};--level;2;--layers;1;--cases;contact_mouth_close,contact_mouth_roll_upper"
-  -DEXPECT_EXIT=0 "-DREGEX=study stability: 2/2 ok, 2 valid" "-DFRESH=${_contact2}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
-set_tests_properties(cli_study_stability_contact_2ranks PROPERTIES LABELS "cli;mpi;stability" PROCESSORS 2 TIMEOUT 300
-  ENVIRONMENT "${SOFTDECA_MPI_ENV}" FIXTURES_SETUP study_stability_contact_2ranks)
-add_test(NAME study_stability_contact_ranks_check
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_stability_ranks.py ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact ${_contact2})
-set_tests_properties(study_stability_contact_ranks_check PROPERTIES LABELS "stability;verification"
-  FIXTURES_REQUIRED "study_stability_contact;study_stability_contact_2ranks")
+stability_on_2_ranks(NAME cli_study_stability_contact_2ranks CHECK study_stability_contact_ranks_check
+  ONE_RANK out_study_contact ONE_RANK_FIXTURE study_stability_contact REGEX "study stability: 2/2 ok, 2 valid"
+  STUDY_ARGS --level 2 --layers 1 --cases contact_mouth_close,contact_mouth_roll_upper)
 # The same quick set on 2 ranks (mpiexec), then the results against the 1-rank run: equal within
 # the solver tolerance (check_stability_ranks.py).
-set(_stab2 ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick_2ranks)
-add_test(NAME cli_study_stability_quick_2ranks COMMAND ${CMAKE_COMMAND} -DEXE=${MPIEXEC_EXECUTABLE}
-  "-DARGS=${MPIEXEC_NUMPROC_FLAG};2;${MPIEXEC_PREFLAGS};$<TARGET_FILE:softdeca>;study;stability;--out;${_stab2};--level;2;--layers;1;--quick"
-  -DEXPECT_EXIT=0 "-DREGEX=study stability: 9/9 ok" "-DFRESH=${_stab2}" -P ${PROJECT_SOURCE_DIR}/tests/run_cli.cmake)
-set_tests_properties(cli_study_stability_quick_2ranks PROPERTIES LABELS "cli;mpi;stability" PROCESSORS 2 TIMEOUT 300
-  ENVIRONMENT "${SOFTDECA_MPI_ENV}" FIXTURES_SETUP study_stability_quick_2ranks)
-add_test(NAME study_stability_ranks_check
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_stability_ranks.py ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick ${_stab2})
-set_tests_properties(study_stability_ranks_check PROPERTIES LABELS "stability;verification"
-  FIXTURES_REQUIRED "study_stability_quick;study_stability_quick_2ranks")
+stability_on_2_ranks(NAME cli_study_stability_quick_2ranks CHECK study_stability_ranks_check
+  ONE_RANK out_study_quick ONE_RANK_FIXTURE study_stability_quick REGEX "study stability: 9/9 ok"
+  STUDY_ARGS --level 2 --layers 1 --quick)
