@@ -101,20 +101,18 @@ Dataset load_results(const std::vector<std::string>& files) {
     if (faces.cols() != 3 || faces.rows() == 0 || faces.minCoeff() < 0 || faces.maxCoeff() >= V)
       throw InputError(path, "/meta/skin_faces", "expected F by 3 indices < num_vertices");
     // Rows of different FEM code or templates are different functions of the same inputs: one
-    // network cannot fit both (an L3 set of two code versions trained to 0.6 of the linear rig's
-    // error instead of 0.3).
-    const long long physics = h5::read_attr_int_or(meta, "physics_version", 0, path);
-    const long long template_version = h5::read_attr_int_or(meta, "template_version", 0, path);
-    if (ds.files.empty()) {
-      ds.physics_version = physics;
-      ds.template_version = template_version;
-    } else if (physics != ds.physics_version || template_version != ds.template_version) {
-      throw InputError(path, physics != ds.physics_version ? "/meta/physics_version" : "/meta/template_version",
-                       "is " + std::to_string(physics != ds.physics_version ? physics : template_version) + ", " +
-                           ds.files[0] + " has " +
-                           std::to_string(physics != ds.physics_version ? ds.physics_version : ds.template_version) +
-                           " (expected results of one FEM version and template; 0 = written before it was recorded)");
-    }
+    // network cannot fit both (an L3 set of two code versions trained to 0.60 of the linear rig's
+    // error, one version's rows alone to 0.22; docs/training.md "Data").
+    const auto same_version = [&](const char* name, long long& first) {
+      const long long v = h5::read_attr_int_or(meta, name, 0, path);
+      if (ds.files.empty()) first = v;
+      else if (v != first)
+        throw InputError(path, std::string("/meta/") + name,
+                         "is " + std::to_string(v) + ", " + ds.files[0] + " has " + std::to_string(first) +
+                             " (expected results of one FEM version and template; 0 = written before it was recorded)");
+    };
+    same_version("physics_version", ds.physics_version);
+    same_version("template_version", ds.template_version);
     if (ds.files.empty()) {
       ds.num_vertices = V;
       ds.faces = faces;
