@@ -1,6 +1,8 @@
 // Identity space (valid skins at +-3 sigma) and fitting the LHM to identities (check_model ok).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "core/error.hpp"
 #include "core/mesh_io.hpp"
 #include "lhm/geometry.hpp"
@@ -67,13 +69,16 @@ double max_move(const TriMesh& a, const TriMesh& b) {
 }  // namespace
 
 // fit_model on the template's own skin: the warp is the identity, so the anatomy changes only by
-// the skull placement, which pulls the template's landmark depths halfway to the published means
-// (template version 2: subnasale 22.4 -> 18.5 mm): skull, muscles and wraps move by at most the
-// largest of those corrections plus 1 mm (RBF overshoot between landmarks). Measured at level 2:
-// version 2 4.18 mm for a 3.96 mm correction (overshoot 0.22); version 3 (spine part, ramus
-// capsule, landmarks nearer the means) 2.63 mm for a 1.78 mm correction (overshoot 0.85, where
-// not traced), so the allowance went from 0.5 to 1 mm; the bound still fails if the fit moves
-// the anatomy by more than the placement's correction plus that overshoot.
+// the skull placement, which pulls the template's landmark depths halfway to the published means:
+// skull, muscles and wraps move by at most the largest of those corrections plus the RBF's
+// overshoot between landmarks. Measured at level 2: template version 2 moved 4.18 mm for a
+// 3.96 mm correction (subnasale 22.4 -> 18.5; overshoot 0.22). Version 3 (printed below,
+// 2026-12-21): largest correction 1.78 mm (lower lids 4.43 -> 6.22), the skull moves up to
+// 2.63 mm at (-4.9, -30.3, 79.1), the rim of the nasal aperture, between the rhinion (3.81 ->
+// 3.41), nose tip (21.03 -> 22.26) and subnasale (14.65 -> 14.58) placement points, whose
+// corrections pull in opposite directions 12-30 mm apart: an overshoot of 0.85 mm. The allowance
+// is that overshoot rounded up to 1 mm; the bound still fails if the fit moves the anatomy by
+// more than the placement's correction plus it.
 TEST(Fit, IdenticalSkinGivesTheTemplateAnatomyBack) {
   const auto& t = tmpl();
   Json report;
@@ -94,6 +99,15 @@ TEST(Fit, IdenticalSkinGivesTheTemplateAnatomyBack) {
   }
   ASSERT_GT(report["fit"]["skull_placement"].size(), 5u);
   const double tolerance = correction + 1.0;
+  {
+    Eigen::Index v = 0;
+    const double moved = (m.skull.V - t.skull.V).rowwise().norm().maxCoeff(&v);
+    std::printf("fit on its own skin: largest placement correction %.2f mm, skull moved up to %.2f mm at (%.1f, %.1f, %.1f), part %d\n",
+                correction, moved, t.skull.V(v, 0), t.skull.V(v, 1), t.skull.V(v, 2), t.skull_part[v]);
+    for (const Json& e : report["fit"]["skull_placement"])
+      std::printf("  %s: %.2f -> %.2f mm\n", e["landmark"].get<std::string>().c_str(), e["warped_depth_mm"].get<double>(),
+                  e["target_depth_mm"].get<double>());
+  }
   EXPECT_LT(max_move(m.skull, t.skull), tolerance);
   EXPECT_LT(max_move(m.muscles, t.muscles), tolerance);
   EXPECT_LT(max_move(m.skull_wrap, t.skull_wrap), tolerance);
