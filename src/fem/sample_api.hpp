@@ -25,7 +25,9 @@ namespace softdeca::fem {
 ///    from it by 0.16 mm mean, 20 mm max on the same samples).
 /// 2: the jaw share across the cranium/mandible seam counted in wrap-edge rings
 ///    ([skull] seam_metric = "wrap_edges", commit dc54d11): frames with jaw motion move.
-inline constexpr int kPhysicsVersion = 2;
+/// 3: the template of lhm::kTemplateVersion 3 (issue 11: ramus capsule, spine part, lower
+///    vertex, nasal bones): another skin, skull and tet mesh, so every sample moves.
+inline constexpr int kPhysicsVersion = 3;
 
 /// Parameters of one material (units: E in kPa, density in kg/m^3). Validated on parse.
 struct MaterialParams {

@@ -93,13 +93,13 @@ TEST_F(HeadTemplate, SmileMovesTheSkinTowardTheLinearRig) {
   expect_valid(r);
   const double rest_to_linear = mean_distance(m.skin.V, r.linear);
   const double sim_to_linear = mean_distance(r.skin, r.linear);
-  ASSERT_GT(rest_to_linear, 0.1);  // mm: the rig's smile is not trivial
-  EXPECT_LT(sim_to_linear, 0.6 * rest_to_linear) << "rest to linear " << rest_to_linear;
   const double gain = rig_share(m.skin.V, r.skin, r.linear);
-  EXPECT_GT(gain, 0.55);
-  EXPECT_LT(gain, 1.1);
   std::printf("smile: %d Newton its, rig gain %.3f, mean |sim - linear| %.4f mm (rest %.4f)\n",
               r.stats.newton_iterations, gain, sim_to_linear, rest_to_linear);
+  ASSERT_GT(rest_to_linear, 0.1);  // mm: the rig's smile is not trivial
+  EXPECT_LT(sim_to_linear, 0.6 * rest_to_linear) << "rest to linear " << rest_to_linear;
+  EXPECT_GT(gain, 0.55);
+  EXPECT_LT(gain, 1.1);
 
   HeadMaterials passive;
   passive.fat_targeting = 0.0;
