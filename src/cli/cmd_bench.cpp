@@ -10,7 +10,10 @@
 //          optional effect added alone (settings below), and with all of them: build seconds,
 //          median solve seconds and Newton iterations, each relative to the baseline. Cases with
 //          inertia solve a short sequence instead (static neutral, then the expression switched
-//          on for kInertiaSteps time steps): their figures are per time step.
+//          on for kInertiaSteps time steps): their figures are per time step. Effect contact
+//          needs the mouth cut and a lip frame (--lip-weights): its case runs on the cut
+//          template, against the cut template's own baseline "mouth-cut" (default effects), once
+//          between the lips and once with the teeth too ([contact] teeth).
 #include <mpi.h>
 
 #include <algorithm>
@@ -34,6 +37,7 @@
 #include "core/rank0.hpp"
 #include "core/summary.hpp"
 #include "core/timer.hpp"
+#include "fem/contact.hpp"
 #include "fem/expression_set.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/material.hpp"
@@ -322,6 +326,7 @@ int run_solve(CLI::App* sub) {
 
 struct EffectsArgs {
   std::string out, cache, weights = "mouthSmileLeft=1, mouthSmileRight=1, jawOpen=0.3";
+  std::string lip_weights = "mouthClose=1";  // the frame of the mouth-cut cases (contact)
   int level = 4, layers = 2, repeat = 3;
 };
 EffectsArgs& effects_args() {
@@ -335,6 +340,9 @@ EffectsArgs& effects_args() {
 struct EffectsCase {
   std::string name;
   std::vector<std::string> effects;
+  bool mouth_cut = false;  // on the cut template with --lip-weights, against its own baseline
+  std::size_t baseline = 0;  // the row it is compared with
+  bool teeth = false;  // [contact] teeth
   bool sequence() const { return std::find(effects.begin(), effects.end(), "inertia") != effects.end(); }
 };
 constexpr int kInertiaSteps = 4;  // time steps of a case with inertia (h: effects_materials)
@@ -348,7 +356,13 @@ std::vector<EffectsCase> effects_cases() {
     cases.push_back({e, with});
     all.emplace_back(e);
   }
-  cases.push_back({"all", all});
+  cases.push_back({"all", all});  // every effect but contact (which needs the cut template)
+  const std::size_t cut = cases.size();
+  cases.push_back({"mouth-cut", base, true, cut});
+  std::vector<std::string> contact = base;
+  contact.emplace_back("contact");
+  cases.push_back({"contact", contact, true, cut});
+  cases.push_back({"contact-teeth", contact, true, cut, true});
   return cases;
 }
 fem::HeadMaterials effects_materials() {
@@ -406,8 +420,13 @@ int run_effects(CLI::App*) {
   std::optional<StagedOutput> staged;
   staged.emplace(a.out);  // bad --out: exit 2 before any work
   Timer total;
+  const std::array<double, 52> lip_w = lhm::parse_weights(a.lip_weights, "--lip-weights");
   const lhm::HeadModel model = bench_head(head);
+  head.mouth_cut = true;
+  const lhm::HeadModel cut_model = bench_head(head);
   const fem::HeadMaterials materials = effects_materials();
+  fem::HeadMaterials teeth_materials = materials;
+  teeth_materials.contact.teeth = true;
   const std::vector<EffectsCase> cases = effects_cases();
   Json rows = Json::array();
   std::string table = "# bench effects: template level " + std::to_string(a.level) + ", " + std::to_string(a.layers) +
@@ -421,7 +440,8 @@ int run_effects(CLI::App*) {
   std::vector<double> build_seconds;
   for (const EffectsCase& k : cases) {
     Timer build;
-    solvers.push_back(std::make_unique<fem::HeadSolver>(model, k.effects, PETSC_COMM_SELF, "bench effects"));
+    solvers.push_back(
+        std::make_unique<fem::HeadSolver>(k.mouth_cut ? cut_model : model, k.effects, PETSC_COMM_SELF, "bench effects"));
     build_seconds.push_back(build.seconds());
   }
   solvers[0]->solve(materials, w);  // warm-up (first solve of the process), not timed
@@ -435,7 +455,7 @@ int run_effects(CLI::App*) {
         secs[c].push_back(run.seconds_per_step);
       } else {
         Timer t;
-        last[c] = solvers[c]->solve(materials, w);
+        last[c] = solvers[c]->solve(cases[c].teeth ? teeth_materials : materials, cases[c].mouth_cut ? lip_w : w);
         secs[c].push_back(t.seconds());
       }
       const std::size_t done = i * cases.size() + c + 1, all = a.repeat * cases.size();
@@ -443,13 +463,15 @@ int run_effects(CLI::App*) {
                 secs[c].back(), last[c].stats.newton_iterations, last[c].stats.valid ? "" : " INVALID",
                 total.seconds() / done * (all - done));
     }
-  const double base_solve = median(secs[0]), base_build = build_seconds[0];
-  const int base_its = last[0].stats.newton_iterations;
+  const std::vector<int> lips = fem::contact::lip_faces(cut_model);
+  std::string lip_notes;
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const EffectsCase& k = cases[c];
     const fem::SampleResult& r = last[c];
     const double solve = median(secs[c]);
-    const double change = (r.skin - last[0].skin).rowwise().norm().maxCoeff();
+    const double base_solve = median(secs[k.baseline]), base_build = build_seconds[k.baseline];
+    const int base_its = last[k.baseline].stats.newton_iterations;
+    const double change = (r.skin - last[k.baseline].skin).rowwise().norm().maxCoeff();
     rows.push_back({{"case", k.name}, {"effects", k.effects}, {"build_seconds", build_seconds[c]},
                     {"solve_seconds_median", solve}, {"solve_seconds", secs[c]},
                     {"solve_ratio_to_baseline", base_solve > 0 ? solve / base_solve : 0.0},
@@ -458,11 +480,24 @@ int run_effects(CLI::App*) {
                     {"newton_iterations_over_baseline", r.stats.newton_iterations - base_its},
                     {"start", r.stats.start}, {"valid", r.stats.valid},
                     {"time_steps", k.sequence() ? kInertiaSteps : 0},  // > 0: seconds and Newton its per step
-                    {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()}});
+                    {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()},
+                    {"baseline", cases[k.baseline].name}, {"mouth_cut", k.mouth_cut}});
+    if (k.mouth_cut) {  // intersecting lip face pairs (CGAL): output skin, embedded skin, linear rig
+      const auto& F = cut_model.skin.F;
+      const int skin = fem::contact::count_face_self_intersections(r.skin, F, lips);
+      const int embedded = fem::contact::count_face_self_intersections(r.embedded, F, lips);
+      const int linear = fem::contact::count_face_self_intersections(r.linear, F, lips);
+      rows.back()["lip_self_intersections"] = {{"skin", skin}, {"embedded", embedded}, {"linear", linear}};
+      lip_notes += " " + k.name + " " + std::to_string(skin) + " / " + std::to_string(embedded) + " / " +
+                   std::to_string(linear) + ";";
+    }
     table += "| " + k.name + " | " + format_value("%.2f", build_seconds[c]) + " | " + format_value("%.3f", solve) + " | " +
              format_value("%.2f", base_solve > 0 ? solve / base_solve : 0.0) + " | " + std::to_string(r.stats.newton_iterations) +
              " | " + (r.stats.valid ? "yes" : "no") + " | " + format_value("%.3f", change) + " |\n";
   }
+  table += "\nmouth-cut and contact: the template with the mouth cut and the frame \"" + a.lip_weights +
+           "\", each against mouth-cut (default effects); intersecting lip face pairs, skin / embedded / linear rig:" +
+           lip_notes + "\n";
   table += "\nThe baseline's build includes computing (or loading) the activation data; the others load it from "
            "the cache it wrote.\n";
   table += "\nSettings: gravity lying on the back (1 g along -Z; the effect applies g - g_ref), paralysis of the "
@@ -515,6 +550,7 @@ const std::vector<Bench>& benches() {
          add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--weights", a.weights, "the expression (\"name=value, ...\")")->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per case (median), 1..100")->capture_default_str();
+         s->add_option("--lip-weights", a.lip_weights, "the frame of the mouth-cut cases (contact)")->capture_default_str();
        },
        run_effects},
   };

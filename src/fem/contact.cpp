@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <stdexcept>
 
 #include "lhm/geometry.hpp"
 
@@ -231,7 +232,52 @@ ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>&
   return c;
 }
 
-ContactTerm::ContactTerm(ContactSurface surface) : surface_(std::move(surface)) {}
+ContactTerm::ContactTerm(ContactSurface surface)
+    : surface_(std::move(surface)), all_faces_(surface_.faces), all_edges_(surface_.edges) {}
+
+void ContactTerm::set_obstacle(const RowMatX3d& V, const RowMatX3i& F) {
+  obstacle_V_ = V;
+  obstacle_F_ = F;
+  const int P = static_cast<int>(surface_.skin_vertices.size());
+  all_faces_.resize(surface_.faces.rows() + F.rows(), 3);
+  all_faces_.topRows(surface_.faces.rows()) = surface_.faces;
+  all_faces_.bottomRows(F.rows()) = F.array() + P;
+  std::set<std::array<int, 2>> edges;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k) + P, b = F(f, (k + 1) % 3) + P;
+      edges.insert({std::min(a, b), std::max(a, b)});
+    }
+  all_edges_ = surface_.edges;
+  all_edges_.insert(all_edges_.end(), edges.begin(), edges.end());
+  cached_x_.resize(0);  // the cached broad phase is of the old obstacle
+}
+
+void ContactTerm::move_obstacle(const RowMatX3d& V) {
+  if (V.rows() != obstacle_V_.rows()) throw std::logic_error("ContactTerm::move_obstacle: vertex count changed");
+  if (V == obstacle_V_) return;
+  obstacle_V_ = V;
+  cached_x_.resize(0);
+}
+
+TriMesh ContactTerm::obstacle_mesh() const {
+  TriMesh m;
+  m.V = obstacle_V_;
+  m.F = obstacle_F_;
+  return m;
+}
+
+RowMatX3d ContactTerm::all_positions(const RowMatX3d& y) const {
+  if (obstacle_V_.rows() == 0) return y;
+  RowMatX3d out(y.rows() + obstacle_V_.rows(), 3);
+  out.topRows(y.rows()) = y;
+  out.bottomRows(obstacle_V_.rows()) = obstacle_V_;
+  return out;
+}
+
+bool ContactTerm::touches_obstacle(const Pair& p) const {
+  return std::any_of(p.v.begin(), p.v.end(), [&](int v) { return is_obstacle(v); });
+}
 
 std::uint64_t ContactTerm::pair_key(const Pair& p) {
   // PT: (p, face's first vertex, second, third); EE: both edges; 16 bits each is not enough for
@@ -242,6 +288,7 @@ std::uint64_t ContactTerm::pair_key(const Pair& p) {
 }
 
 bool ContactTerm::excluded(const Pair& p) const {
+  if (touches_obstacle(p)) return false;  // another body: never left out
   const int t = surface_.vertex_tet[p.v[0]];
   if (surface_.vertex_tet[p.v[1]] == t && surface_.vertex_tet[p.v[2]] == t && surface_.vertex_tet[p.v[3]] == t)
     return true;
@@ -250,8 +297,9 @@ bool ContactTerm::excluded(const Pair& p) const {
 
 int ContactTerm::exclude_rest_pairs(const Eigen::VectorXd& x_rest) {
   rest_excluded_.clear();
-  const RowMatX3d y = surface_positions(x_rest);
+  const RowMatX3d y = all_positions(surface_positions(x_rest));
   for (const Pair& p : candidates(y, nullptr, dhat_)) {
+    if (touches_obstacle(p)) continue;
     const Vec12 xp = pair_coordinates(y, p);
     const double s = p.edge_edge ? edge_edge_distance(xp, false).s : point_triangle_distance(xp, false).s;
     const int first = p.edge_edge ? 2 : 1;  // points of the first primitive
@@ -318,19 +366,20 @@ std::vector<ContactTerm::Pair> ContactTerm::candidates(const RowMatX3d& y, const
   };
   std::vector<Box> points, tris, edges;
   for (Eigen::Index v = 0; v < y.rows(); ++v) points.push_back(box_of({int(v)}, int(v)));
-  for (Eigen::Index f = 0; f < surface_.faces.rows(); ++f)
-    tris.push_back(box_of({surface_.faces(f, 0), surface_.faces(f, 1), surface_.faces(f, 2)}, int(f)));
-  for (size_t e = 0; e < surface_.edges.size(); ++e)
-    edges.push_back(box_of({surface_.edges[e][0], surface_.edges[e][1]}, int(e)));
+  for (Eigen::Index f = 0; f < all_faces_.rows(); ++f)
+    tris.push_back(box_of({all_faces_(f, 0), all_faces_(f, 1), all_faces_(f, 2)}, int(f)));
+  for (size_t e = 0; e < all_edges_.size(); ++e) edges.push_back(box_of({all_edges_[e][0], all_edges_[e][1]}, int(e)));
   std::vector<Pair> out;
   CGAL::box_intersection_d(points.begin(), points.end(), tris.begin(), tris.end(), [&](const Box& p, const Box& t) {
     const int v = p.info();
-    const auto f = surface_.faces.row(t.info());
+    const auto f = all_faces_.row(t.info());
+    if (is_obstacle(v) && is_obstacle(f[0])) return;  // the obstacle with itself: rigid
     if (f[0] != v && f[1] != v && f[2] != v) out.push_back({false, {v, f[0], f[1], f[2]}});
   });
   CGAL::box_self_intersection_d(edges.begin(), edges.end(), [&](const Box& a, const Box& b) {
-    const auto& ea = surface_.edges[a.info()];
-    const auto& eb = surface_.edges[b.info()];
+    const auto& ea = all_edges_[a.info()];
+    const auto& eb = all_edges_[b.info()];
+    if (is_obstacle(ea[0]) && is_obstacle(eb[0])) return;
     if (ea[0] != eb[0] && ea[0] != eb[1] && ea[1] != eb[0] && ea[1] != eb[1])
       out.push_back({true, {ea[0], ea[1], eb[0], eb[1]}});
   });
@@ -340,9 +389,9 @@ std::vector<ContactTerm::Pair> ContactTerm::candidates(const RowMatX3d& y, const
 bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd* g,
                            std::vector<Eigen::Triplet<double>>* H) {
   ++evaluations_;
-  const RowMatX3d y = surface_positions(x);
+  const RowMatX3d y = all_positions(surface_positions(x));
   const double s_hat = dhat_ * dhat_;
-  int active = 0;
+  int active = 0, active_obstacle = 0;
   double energy = 0.0;
   // The Hessian is summed densely over the term's nodes (few: the lips' tets), then emitted.
   const Eigen::Index n3 = x.size();
@@ -363,20 +412,32 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
     min_distance_ = std::min(min_distance_, std::sqrt(d.s));
     if (!(d.s > 0.0)) return false;
     ++active;
+    const bool obstacle = touches_obstacle(p);
+    if (obstacle) ++active_obstacle, min_obstacle_distance_ = std::min(min_obstacle_distance_, std::sqrt(d.s));
     const BarrierValue b = barrier(d.s, s_hat, kappa_);
     energy += b.b;
-    // Chain rule through the embedding: surface point k of the pair -> its 4 tet nodes.
+    // Chain rule through the embedding: surface point k of the pair -> its 4 tet nodes (an
+    // obstacle point has none: its position is data).
     if (g) {
       const Vec12 gy = b.d1 * d.grad;
-      for (int k = 0; k < 4; ++k)
+      for (int k = 0; k < 4; ++k) {
+        if (is_obstacle(p.v[k])) continue;
         for (int a = 0; a < 4; ++a)
           g->segment<3>(3 * surface_.vertex_node[p.v[k]][a]) += surface_.vertex_bary[p.v[k]][a] * gy.segment<3>(3 * k);
+      }
     }
     if (H) {
       const Mat12 Hb = b.d2 * d.grad * d.grad.transpose() + b.d1 * d.hess;
-      const Mat12 Hy = project_psd_ ? project_psd(Hb) : Hb;
+      // With an obstacle point the surface points' block alone (the obstacle's rows and
+      // columns dropped) is projected: the Hessian of E in the surface points.
+      Mat12 Hs = Hb;
+      if (obstacle)
+        for (int k = 0; k < 4; ++k)
+          if (is_obstacle(p.v[k])) Hs.middleRows<3>(3 * k).setZero(), Hs.middleCols<3>(3 * k).setZero();
+      const Mat12 Hy = project_psd_ ? project_psd(Hs) : Hs;
       for (int k = 0; k < 4; ++k)
-        for (int l = 0; l < 4; ++l)
+        for (int l = 0; l < 4; ++l) {
+          if (is_obstacle(p.v[k]) || is_obstacle(p.v[l])) continue;
           for (int a = 0; a < 4; ++a)
             for (int c = 0; c < 4; ++c) {
               const double w = surface_.vertex_bary[p.v[k]][a] * surface_.vertex_bary[p.v[l]][c];
@@ -384,6 +445,7 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
               const int na = surface_.vertex_node[p.v[k]][a], nc = surface_.vertex_node[p.v[l]][c];
               dense.block<3, 3>(3 * na, 3 * nc) += w * Hy.block<3, 3>(3 * k, 3 * l);
             }
+        }
     }
   }
   if (H && active > 0)
@@ -392,15 +454,20 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
         if (dense(r, c) != 0.0) H->emplace_back(static_cast<int>(r), static_cast<int>(c), dense(r, c));
   last_active_ = active;
   max_active_ = std::max(max_active_, active);
+  max_active_obstacle_ = std::max(max_active_obstacle_, active_obstacle);
   *E += energy;
   return std::isfinite(energy);
 }
 
 double ContactTerm::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) {
-  const RowMatX3d y = surface_positions(x);
-  const RowMatX3d dy = surface_positions(x + dx) - y;
-  const double L = dy.rowwise().norm().maxCoeff();
+  const RowMatX3d ys = surface_positions(x);
+  const RowMatX3d dys = surface_positions(x + dx) - ys;
+  const double L = dys.rowwise().norm().maxCoeff();
   if (!(L > 0.0)) return 1.0;
+  // The obstacle holds still within a step.
+  const RowMatX3d y = all_positions(ys);
+  RowMatX3d dy = RowMatX3d::Zero(y.rows(), 3);
+  dy.topRows(dys.rows()) = dys;
   // Swept boxes: a pair whose boxes over the whole step (grown by dhat / 10) do not meet stays
   // more than dhat / 10 apart all along it; the others get their CCD bound.
   double t = 1.0;
@@ -479,8 +546,13 @@ int remove_detail_intersections(const RowMatX3d& embedded, RowMatX3d& skin, cons
 }
 
 std::string ContactTerm::state_problem(const Eigen::VectorXd& x) {
-  const int n = lhm::count_self_intersections(surface_mesh(x));
-  return n > 0 ? "contact surface self-intersects (" + std::to_string(n) + " face pairs)" : std::string();
+  TriMesh m = surface_mesh(x);
+  const bool obstacle = obstacle_V_.rows() > 0;
+  if (obstacle) m.V = all_positions(m.V), m.F = all_faces_;
+  const int n = lhm::count_self_intersections(m);
+  if (n == 0) return std::string();
+  return std::string(obstacle ? "contact surface self-intersects or meets the obstacle (" : "contact surface self-intersects (") +
+         std::to_string(n) + " face pairs)";
 }
 
 Json ContactTerm::report() const {
@@ -489,7 +561,12 @@ Json ContactTerm::report() const {
           {"active_pairs_max", max_active_},
           {"min_distance_mm", std::isfinite(min_distance_) ? Json(min_distance_) : Json(nullptr)},
           {"limited_steps", limited_steps_},
-          {"min_step_fraction", min_step_}};
+          {"min_step_fraction", min_step_},
+          {"obstacle",
+           {{"vertices", obstacle_V_.rows()},
+            {"faces", obstacle_F_.rows()},
+            {"active_pairs_max", max_active_obstacle_},
+            {"min_distance_mm", std::isfinite(min_obstacle_distance_) ? Json(min_obstacle_distance_) : Json(nullptr)}}}};
 }
 
 }  // namespace softdeca::fem::contact

@@ -19,6 +19,13 @@
 //
 // Candidates: CGAL's box_intersection_d on the primitives' bounding boxes inflated by dhat
 // (rebuilt at every evaluation, i.e. at every Newton iterate and line-search trial).
+//
+// A rigid obstacle (the teeth, ContactTerm::set_obstacle) adds the same barrier on the pairs of a
+// surface primitive with an obstacle primitive (surface point / obstacle face, obstacle vertex /
+// surface face, surface edge / obstacle edge; never obstacle with obstacle). The obstacle's
+// positions z are data of the load step (the lower teeth follow the jaw), not unknowns: in
+// E(y(x), z) only the surface points carry derivatives, so a pair's gradient and Hessian are
+// those above restricted to its surface points (rows and columns of the obstacle's points dropped).
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
@@ -133,6 +140,13 @@ class ContactTerm : public NodeSetTerm {
   int exclude_rest_pairs(const Eigen::VectorXd& x_rest);
   /// Off: the pair Hessians as they are (the finite-difference tests); on by default.
   void set_project_psd(bool on) { project_psd_ = on; }
+  /// A rigid obstacle: faces F (#O by 3) over its vertices V (#Q by 3, mm, their current
+  /// positions). Replaces any earlier one; its pairs are never left out (another body).
+  void set_obstacle(const RowMatX3d& V, const RowMatX3i& F);
+  /// New positions of the obstacle's vertices (#Q by 3), e.g. the lower teeth at a load step.
+  void move_obstacle(const RowMatX3d& V);
+  /// The obstacle at its current positions (empty without one).
+  TriMesh obstacle_mesh() const;
 
   const std::vector<int>& nodes() const override { return surface_.nodes; }
   /// Every pair of nodes: any two surface points may come close.
@@ -143,7 +157,8 @@ class ContactTerm : public NodeSetTerm {
   /// bound; the other pairs stay more than dhat / 10 apart along the whole step (each primitive
   /// stays inside its swept box).
   double step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) override;
-  /// "contact surface self-intersects (n face pairs)" (CGAL, lhm::count_self_intersections).
+  /// "contact surface self-intersects (n face pairs)" (CGAL, lhm::count_self_intersections);
+  /// with an obstacle, of the surface and the obstacle together ("... or meets the obstacle").
   std::string state_problem(const Eigen::VectorXd& x) override;
 
   /// Surface vertex positions y (#P by 3) from the node positions x (3 #nodes).
@@ -160,11 +175,18 @@ class ContactTerm : public NodeSetTerm {
  private:
   struct Pair {
     bool edge_edge;
-    std::array<int, 4> v;  // surface vertices: (p, t0, t1, t2) or (a0, a1, b0, b1)
+    // Points (p, t0, t1, t2) or (a0, a1, b0, b1): surface vertices 0..#P-1, then the obstacle's
+    // vertices #P.. (#P + j: obstacle vertex j).
+    std::array<int, 4> v;
   };
   /// Pairs of primitives whose boxes, inflated by `radius`, overlap (CGAL box_intersection_d).
+  /// y and dy: #P + #Q rows (all_positions).
   std::vector<Pair> candidates(const RowMatX3d& y, const RowMatX3d* dy, double radius) const;
   Vec12 pair_coordinates(const RowMatX3d& y, const Pair& p) const;
+  /// The surface positions y (#P by 3) followed by the obstacle's (#Q by 3).
+  RowMatX3d all_positions(const RowMatX3d& y) const;
+  bool is_obstacle(int v) const { return v >= static_cast<int>(surface_.skin_vertices.size()); }
+  bool touches_obstacle(const Pair& p) const;
 
   /// Whether pair p is left out: its four points in one tet (the tet's affine map keeps them
   /// apart while det F > 0), or close at rest (exclude_rest_pairs).
@@ -172,6 +194,11 @@ class ContactTerm : public NodeSetTerm {
   static std::uint64_t pair_key(const Pair& p);
 
   ContactSurface surface_;
+  // The surface's faces and edges, then the obstacle's (vertex ids as in Pair::v).
+  RowMatX3i all_faces_;
+  std::vector<std::array<int, 2>> all_edges_;
+  RowMatX3d obstacle_V_;  // #Q by 3, current positions
+  RowMatX3i obstacle_F_;  // #O by 3, obstacle vertex ids
   std::unordered_set<std::uint64_t> rest_excluded_;
   Eigen::VectorXd cached_x_;  // the positions of the last broad phase and its pairs
   double cached_dhat_ = 0.0;
@@ -183,6 +210,8 @@ class ContactTerm : public NodeSetTerm {
   double min_distance_ = std::numeric_limits<double>::infinity();
   long limited_steps_ = 0;
   double min_step_ = 1.0;
+  int max_active_obstacle_ = 0;  // of the pairs with the obstacle
+  double min_obstacle_distance_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace softdeca::fem::contact

@@ -234,6 +234,8 @@ const std::vector<Param>& scene_parameters() {
              "barrier distance: skin pairs of the lips closer than it repel (effect contact)"),
         real("contact", "stiffness", "N mm", h.contact.stiffness, 0, true, 1e3, false, "head",
              "barrier stiffness kappa of b(s) = -kappa (s - dhat^2)^2 ln(s / dhat^2), s the squared distance (mm^2)"),
+        flag("contact", "teeth", h.contact.teeth, "head",
+             "the lips against the teeth too: upper teeth at rest, lower teeth with the jaw (effect contact)"),
         real("inertia", "frame_interval", "s", h.inertia.frame_interval, 0, true, 10, false, "head",
              "seconds between frames (absent: the sequence's frame times)"),
     };

@@ -1,5 +1,6 @@
 # softdeca bench effects at a small resolution: every case runs, stays valid and is reported
-# against the baseline (the figures themselves come from a run at the default L4-K2).
+# against its baseline (contact and contact-teeth against mouth-cut, on the cut template; their
+# lips do not cross in the embedded skin); the figures themselves come from a run at a larger level.
 set(_be ${PROJECT_BINARY_DIR}/tests/fem/cli_out/bench_effects)
 softdeca_add_cli_test(NAME cli_bench_effects_small
   ARGS bench effects --out ${_be} --level 2 --layers 1 --repeat 1
@@ -8,5 +9,8 @@ softdeca_add_cli_test(NAME cli_bench_effects_small
                  "cases.2.valid=true" "cases.3.valid=true" "cases.4.valid=true" "cases.5.case=inertia" "cases.5.valid=true"
                  "cases.5.time_steps=4" "cases.6.case=all" "cases.6.valid=true"
                  "cases.1.max_skin_change_vs_baseline_mm>0.1" "cases.2.max_skin_change_vs_baseline_mm>0.1"
+                 "cases.7.case=mouth-cut" "cases.7.valid=true" "cases.8.case=contact" "cases.8.valid=true"
+                 "cases.8.baseline=mouth-cut" "cases.8.lip_self_intersections.embedded=0"
+                 "cases.9.case=contact-teeth" "cases.9.valid=true" "cases.9.lip_self_intersections.embedded=0"
   REGEX "\\| all \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ \\|"
   LABELS pipeline)

@@ -5,12 +5,19 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_bad_dhat
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_bad_dhat.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_dhat
   EXIT 2 REGEX "contact_bad_dhat\\.toml: contact\\.dhat_mm: .*-0\\.5.*"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_dhat)
+softdeca_add_cli_test(NAME cli_simulate_head_contact_bad_teeth
+  ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_bad_teeth.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_teeth
+  EXIT 2 REGEX "contact_bad_teeth\\.toml: contact\\.teeth: expected true or false"
+  NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_teeth)
 # Example scene inputs/scenes/contact.toml (run by example_scenes.cmake, included after this
 # fragment): mouthClose at 1 at level 3, one layer, mouth cut. The linear rig's lips intersect
 # (CGAL, face pairs of the lip region), the FEM skin's do not, with and without the detail layer;
-# the barrier was active. About 35 s with a fresh template cache.
+# the barrier was active. With teeth = true no lip vertex ends inside the teeth (the detail layer
+# put one there, its detail is dropped). About 35 s with a fresh template cache.
 set(_checks_contact "frames.0.lip_self_intersections.linear>0" "frames.0.lip_self_intersections.embedded=0"
-    "frames.0.lip_self_intersections.skin=0" "effects.contact.active_pairs_max>0" "inverted_tets=0")
+    "frames.0.lip_self_intersections.skin=0" "effects.contact.active_pairs_max>0" "inverted_tets=0"
+    "effects.contact.teeth=true" "effects.contact.teeth_inside.0.lip_skin=0" "effects.contact.teeth_inside.0.lip_embedded=0"
+    "effects.contact.obstacle.faces>0")
 softdeca_add_cli_test(NAME cli_simulate_head_contact_no_mouth_cut
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_no_mouth_cut.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_no_mouth_cut
   EXIT 2 REGEX "contact_no_mouth_cut\\.toml: head\\.mouth_cut: effect 'contact' needs the upper and lower lip in different tets"

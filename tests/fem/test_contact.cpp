@@ -3,7 +3,8 @@
 // assembler's node-set term (energy, gradient, Hessian on both Hessian paths against finite
 // differences, its matrix pattern preallocated), and a solve of two blocks pressed together:
 // with the barrier the skin patches embedded in them stay apart (and the step limit shortens
-// Newton steps), without it they pass through each other.
+// Newton steps), without it they pass through each other; the same with one patch a rigid
+// obstacle (the teeth of effect contact).
 #include <gtest/gtest.h>
 #include <petscsys.h>
 
@@ -149,13 +150,16 @@ namespace {
 
 /// Two blocks 1 x 1 x 1 (4 x 4 x 4 cells) on top of each other with a gap, A at z in [0, 1] and
 /// B at z in [1.2, 2.2]; a 5 x 5 skin patch inside each near the gap, A's at z = 0.95 and B's at
-/// z = 0.95 + gap, embedded in their blocks. `contact` adds the barrier on both patches.
+/// z = 0.95 + gap, embedded in their blocks. `contact` adds the barrier on both patches; with
+/// `a_is_obstacle` the barrier's surface is B's patch alone and A's patch, at its rest positions,
+/// is the term's rigid obstacle (ContactTerm::set_obstacle).
 struct TwoBlocks {
   ElasticModel model;
   std::shared_ptr<ContactTerm> term;
   std::vector<int> bottom_nodes, top_nodes;  // A's z = 0 face, B's z = 2.2 face
   int patch_vertices = 0;
-  TwoBlocks(double patch_gap, bool contact, double dhat) {
+  bool a_is_obstacle = false;
+  TwoBlocks(double patch_gap, bool contact, double dhat, bool obstacle = false) : a_is_obstacle(obstacle) {
     FemMesh a = box_mesh({1, 1, 1}, {4, 4, 4});
     TetMesh m = a.mesh;
     const int nA = m.num_nodes(), tA = m.num_tets();
@@ -208,9 +212,15 @@ struct TwoBlocks {
         if (b.minCoeff() > best) best = b.minCoeff(), tet[v] = t, bary.row(v) = b.transpose();
       }
     }
-    std::vector<int> all(faces.size());
-    for (size_t f = 0; f < all.size(); ++f) all[f] = static_cast<int>(f);
-    term = std::make_shared<ContactTerm>(make_contact_surface(skin, all, tet, bary, m));
+    const size_t half = faces.size() / 2;  // A's faces, then B's
+    std::vector<int> surface_faces;
+    for (size_t f = obstacle ? half : 0; f < faces.size(); ++f) surface_faces.push_back(static_cast<int>(f));
+    term = std::make_shared<ContactTerm>(make_contact_surface(skin, surface_faces, tet, bary, m));
+    if (obstacle) {
+      RowMatX3i F(static_cast<Eigen::Index>(half), 3);
+      for (size_t f = 0; f < half; ++f) F.row(static_cast<Eigen::Index>(f)) = faces[f].transpose();
+      term->set_obstacle(skin.V.topRows(k * k), F);
+    }
     term->set_parameters(dhat, 1e-3);
     if (contact) model.node_term = term;
   }
@@ -226,6 +236,7 @@ struct TwoBlocks {
     const RowMatX3d y = term->surface_positions(term_positions(u));
     double za = 0, zb = 0;
     const int centre = 2 * 5 + 2;
+    if (a_is_obstacle) za = term->obstacle_mesh().V(centre, 2);
     for (Eigen::Index v = 0; v < y.rows(); ++v) {
       if (term->surface().skin_vertices[v] == centre) za = y(v, 2);
       if (term->surface().skin_vertices[v] == patch_vertices + centre) zb = y(v, 2);
@@ -236,9 +247,12 @@ struct TwoBlocks {
 
 }  // namespace
 
-TEST(ContactTerm, AssemblerEnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
+namespace {
+
+void expect_assembler_derivatives(bool obstacle) {
+  SCOPED_TRACE(obstacle ? "B's patch against A's as a rigid obstacle" : "both patches embedded");
   // Patches 0.3 apart with dhat 0.4: every vertex of one patch is in a pair with the other.
-  TwoBlocks b(0.3, true, 0.4);
+  TwoBlocks b(0.3, true, 0.4, obstacle);
   b.term->set_project_psd(false);  // compare the exact Hessian
   ElasticModel& model = b.model;
   const int n = model.num_dofs();
@@ -283,6 +297,52 @@ TEST(ContactTerm, AssemblerEnergyGradientAndHessianMatchFiniteDifferencesOnBothP
   // The rest state of the patches is admissible (no self-intersection).
   a.scatter(Eigen::VectorXd::Zero(n), x);
   EXPECT_EQ(a.node_term_state_problem(x), "");
+  if (obstacle) EXPECT_GT(b.term->report()["obstacle"]["active_pairs_max"].get<int>(), 40);
+}
+
+}  // namespace
+
+TEST(ContactTerm, AssemblerEnergyGradientAndHessianMatchFiniteDifferencesOnBothPaths) {
+  expect_assembler_derivatives(false);
+}
+
+TEST(ContactTerm, ObstacleTermMatchesFiniteDifferencesOnBothPaths) { expect_assembler_derivatives(true); }
+
+TEST(ContactTerm, PressedBlockStopsAtARigidObstacle) {
+  // B pushed down by 0.5: its patch would end 0.2 below A's; with A's patch as the obstacle it
+  // stays above it, within dhat, and meeting it is no admissible state.
+  TwoBlocks b(0.3, true, 0.1, true);
+  Eigen::VectorXd push = Eigen::VectorXd::Zero(b.model.num_dofs());
+  for (int n : b.top_nodes) push[3 * n + 2] = -0.5;
+  NonlinearSolver solver(b.model, PETSC_COMM_SELF);
+  SolveControls c;
+  c.linear_solver = "cholmod";
+  const SolveStats st = solver.solve(ScaledLoads{push, {}}, c);
+  ASSERT_TRUE(st.converged) << st.snes_reason;
+  const Eigen::VectorXd u = solver.assembler().gather(solver.displacement());
+  const auto [za, zb] = b.centre_heights(u);
+  const Json rep = b.term->report();
+  std::printf("obstacle: centre gap %.4f mm, %d Newton its, step_limited %d, %s\n", zb - za, st.newton_iterations,
+              st.step_limited, rep.dump().c_str());
+  EXPECT_DOUBLE_EQ(za, 0.95) << "the obstacle does not move";
+  EXPECT_GT(zb - za, 0.0);
+  EXPECT_LT(zb - za, 0.1);
+  EXPECT_GT(st.step_limited, 0);
+  EXPECT_GT(rep["obstacle"]["active_pairs_max"].get<int>(), 0);
+  EXPECT_EQ(b.term->state_problem(b.term_positions(u)), "");
+  // Tilted through B's patch (dz = 0.5 (x - 0.5): from -0.15 to +0.15), the obstacle meets the
+  // surface; back at rest it does not.
+  const RowMatX3d V = b.term->obstacle_mesh().V;
+  double E_rest = 0, E = 0;
+  ASSERT_TRUE(b.term->evaluate(b.term_positions(u), &E_rest, nullptr, nullptr));
+  RowMatX3d tilted = V;
+  tilted.col(2) += 0.5 * (V.col(0).array() - 0.5).matrix();
+  b.term->move_obstacle(tilted);
+  EXPECT_NE(b.term->state_problem(b.term_positions(u)).find("meets the obstacle"), std::string::npos);
+  b.term->evaluate(b.term_positions(u), &E, nullptr, nullptr);
+  EXPECT_NE(E, E_rest) << "a moved obstacle is a new broad phase, not the cached one";
+  b.term->move_obstacle(V);
+  EXPECT_EQ(b.term->state_problem(b.term_positions(u)), "");
 }
 
 TEST(ContactTerm, PressedBlocksKeepTheirPatchesApartOnlyWithContact) {

@@ -8,18 +8,28 @@
 // (model.hpp), and every Newton direction is shortened to its additive-CCD bound (the solver's
 // line-search pre-check), so no iterate passes the surface through itself. Constant over the load
 // steps (a barrier needs no ramp). A solve whose start self-intersects on this surface is not
-// admissible (the warm start falls back). Not in contact: the eyelids and the teeth (the skull's
-// teeth are no FEM surface).
+// admissible (the warm start falls back).
+//
+// Teeth ([contact] teeth = true): the model's upper and lower teeth (skull parts upper_teeth,
+// lower_teeth: lhm/head_model.hpp) are the term's rigid obstacle (fem/contact.hpp set_obstacle):
+// the same barrier and step bound between the lip surface and the teeth, the upper teeth at rest
+// with the cranium, the lower teeth moved at every load step s by the jaw's rigid motion
+// jaw_motion(weights, s) (fem/jaw.hpp) where effect "jaw" moves the mandible, so a lip cannot pass
+// into or through the teeth. The motion between load steps has no step bound (as the jaw's own
+// prescribed motion). Not in contact: the eyelids.
 //
 // The lips must lie in different tets ([head] mouth_cut = true, lhm/mouth_cut.hpp): on a model
 // without the cut (TetLayers::lip_side empty) the effect stops with an InputError saying so.
 #include <memory>
+#include <optional>
 
 #include "core/error.hpp"
 #include "fem/contact.hpp"
 #include "fem/effects/effect.hpp"
 #include "fem/effects/face_regions.hpp"
+#include "fem/jaw.hpp"
 #include "fem/parameters.hpp"
+#include "lhm/geometry.hpp"
 
 namespace softdeca::fem {
 namespace {
@@ -31,6 +41,47 @@ void check_mouth_cut(const lhm::HeadModel& h) {
     throw InputError("scene", "effects",
                      "effect 'contact' needs the upper and lower lip in different tets, but the model's mouth is not "
                      "cut: set [head] mouth_cut = true");
+}
+
+/// The skull faces whose three vertices are of part `part`, as a mesh of their own (empty if none).
+TriMesh skull_part_mesh(const lhm::HeadModel& h, int part) {
+  TriMesh m;
+  if (h.skull_part.size() != h.skull.V.rows()) return m;
+  std::vector<int> local(h.skull.V.rows(), -1), verts;
+  std::vector<Eigen::Vector3i> faces;
+  for (Eigen::Index f = 0; f < h.skull.F.rows(); ++f) {
+    const auto F = h.skull.F.row(f);
+    if (h.skull_part[F[0]] != part || h.skull_part[F[1]] != part || h.skull_part[F[2]] != part) continue;
+    Eigen::Vector3i g;
+    for (int k = 0; k < 3; ++k) {
+      if (local[F[k]] < 0) local[F[k]] = static_cast<int>(verts.size()), verts.push_back(F[k]);
+      g[k] = local[F[k]];
+    }
+    faces.push_back(g);
+  }
+  m.V.resize(static_cast<Eigen::Index>(verts.size()), 3);
+  for (size_t i = 0; i < verts.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = h.skull.V.row(verts[i]);
+  m.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t f = 0; f < faces.size(); ++f) m.F.row(static_cast<Eigen::Index>(f)) = faces[f].transpose();
+  return m;
+}
+
+/// The upper and lower teeth in one mesh (upper first) and the number of upper-teeth vertices.
+struct Teeth {
+  TriMesh mesh;  // at rest
+  Eigen::Index upper_vertices = 0;
+  bool empty() const { return mesh.F.rows() == 0; }
+};
+Teeth model_teeth(const lhm::HeadModel& h) {
+  const TriMesh upper = skull_part_mesh(h, lhm::kUpperTeeth), lower = skull_part_mesh(h, lhm::kLowerTeeth);
+  Teeth t;
+  if (upper.F.rows() == 0 || lower.F.rows() == 0) return t;
+  t.upper_vertices = upper.V.rows();
+  t.mesh.V.resize(upper.V.rows() + lower.V.rows(), 3);
+  t.mesh.V << upper.V, lower.V;
+  t.mesh.F.resize(upper.F.rows() + lower.F.rows(), 3);
+  t.mesh.F << upper.F, (lower.F.array() + static_cast<int>(upper.V.rows())).matrix();
+  return t;
 }
 
 }  // namespace
@@ -59,6 +110,7 @@ class Contact : public HeadEffect {
         p.head.skin, faces, p.head.embedding.tet, p.head.embedding.bary, p.model.mesh, p.head.tets.lip_side));
     p.model.node_term = term_;  // before the solver (and its matrix pattern) is built
     rest_problem_ = term_->state_problem(rest_positions(p));
+    teeth_ = model_teeth(p.head);
   }
 
   void begin_sample(HeadProblem& p, const SampleSetup& s) override {
@@ -70,16 +122,48 @@ class Contact : public HeadEffect {
       rest_excluded_ = term_->exclude_rest_pairs(rest_positions(p));
     }
     term_->set_parameters(c.dhat_mm, c.stiffness);
+    if (c.teeth && teeth_.empty())
+      throw InputError("materials", "contact.teeth",
+                       "the model has no teeth (skull parts upper_teeth and lower_teeth): set [contact] teeth = false");
+    if (c.teeth != teeth_on_) {
+      teeth_on_ = c.teeth;
+      term_->set_obstacle(teeth_on_ ? teeth_.mesh.V : RowMatX3d(), teeth_on_ ? teeth_.mesh.F : RowMatX3i());
+      if (teeth_on_ && rest_teeth_problem_.empty()) rest_teeth_problem_ = term_->state_problem(rest_positions(p));
+    }
+    weights_ = s.weights;
     settings_ = c;
+  }
+
+  // The lower teeth at load step s: the mandible's rigid motion where effect "jaw" moves it (its
+  // prescribed values, written before this effect's apply in registry order), else at rest.
+  void apply(double s, HeadProblem& p) override {
+    if (!teeth_on_) return;
+    RowMatX3d V = teeth_.mesh.V;
+    bool mandible_moves = false;
+    for (int n : p.mandible_nodes)
+      if (p.model.prescribed_u.size() > 0 && p.model.prescribed_u.segment<3>(3 * n).cwiseAbs().maxCoeff() > 0.0)
+        mandible_moves = true;
+    if (mandible_moves) {
+      const RigidMotion m = jaw_motion(p.head, weights_, s);
+      for (Eigen::Index v = teeth_.upper_vertices; v < V.rows(); ++v) V.row(v) = m.apply(V.row(v).transpose()).transpose();
+    }
+    term_->move_obstacle(V);
   }
 
   // The detail layer (rig motion the tets cannot carry) is no part of the barrier: where it makes
   // the lips' skin intersect, it is reduced (fem/contact.hpp remove_detail_intersections).
+  // With the teeth, first the detail of the lip vertices it puts inside them is dropped, then the
+  // lips' self-intersections are removed (dropping detail can make them intersect).
   void finish_skin(const HeadProblem& p, const RowMatX3d& embedded, RowMatX3d& skin) override {
+    const lhm::SurfaceQuery* teeth = nullptr;
+    std::optional<lhm::SurfaceQuery> query;
+    if (teeth_on_) teeth = &query.emplace(term_->obstacle_mesh());
+    const int dropped = teeth ? drop_detail_inside_teeth(*teeth, embedded, skin) : 0;
     int passes = 0;
     const int reduced = contact::remove_detail_intersections(embedded, skin, p.head.skin.F, faces_, &passes);
     detail_reduced_.push_back(reduced);
     detail_passes_ = std::max(detail_passes_, passes);
+    if (teeth) count_inside_teeth(*teeth, embedded, skin, dropped);
   }
 
   Json report() const override {
@@ -93,6 +177,11 @@ class Contact : public HeadEffect {
       j["rest_self_intersection"] = rest_problem_.empty() ? "none" : rest_problem_;
     }
     j["rest_close_pairs_excluded"] = rest_excluded_;
+    j["teeth"] = teeth_on_;
+    if (teeth_on_) {
+      j["teeth_inside"] = teeth_inside_;
+      j["rest_teeth_problem"] = rest_teeth_problem_.empty() ? "none" : rest_teeth_problem_;
+    }
     j["dhat_mm"] = settings_.dhat_mm;
     j["stiffness_N_mm"] = settings_.stiffness;
     return j;
@@ -106,7 +195,42 @@ class Contact : public HeadEffect {
     return x;
   }
 
+  /// Where the detail layer puts a lip vertex inside the teeth (CGAL Side_of_triangle_mesh, the
+  /// teeth where the solve ended) that the embedding keeps out, its detail is dropped (skin =
+  /// embedded there). Returns their number.
+  int drop_detail_inside_teeth(const lhm::SurfaceQuery& teeth, const RowMatX3d& embedded, RowMatX3d& skin) const {
+    int dropped = 0;
+    for (int v : term_->surface().skin_vertices)
+      if (teeth.inside(skin.row(v).transpose()) && !teeth.inside(embedded.row(v).transpose()))
+        skin.row(v) = embedded.row(v), ++dropped;
+    return dropped;
+  }
+  /// Skin vertices inside the teeth: the lip surface's in the embedded and in the output skin,
+  /// the others (no part of the barrier) in the output skin; per solve into the report.
+  void count_inside_teeth(const lhm::SurfaceQuery& teeth, const RowMatX3d& embedded, const RowMatX3d& skin,
+                          int dropped) {
+    std::vector<char> lip(skin.rows(), 0);
+    for (int v : term_->surface().skin_vertices) lip[v] = 1;
+    int lip_embedded = 0, lip_skin = 0, other = 0;
+    for (Eigen::Index v = 0; v < skin.rows(); ++v) {
+      const bool in_skin = teeth.inside(skin.row(v).transpose());
+      if (!lip[v]) {
+        other += in_skin;
+        continue;
+      }
+      lip_embedded += teeth.inside(embedded.row(v).transpose());
+      lip_skin += in_skin;
+    }
+    teeth_inside_.push_back({{"lip_embedded", lip_embedded}, {"lip_skin", lip_skin}, {"other_skin", other},
+                             {"detail_dropped", dropped}});
+  }
+
   std::shared_ptr<contact::ContactTerm> term_;
+  Teeth teeth_;  // at rest (empty: the model has none)
+  bool teeth_on_ = false;
+  std::array<double, 52> weights_{};
+  Json teeth_inside_ = Json::array();  // per solve (check_teeth)
+  std::string rest_teeth_problem_;
   std::vector<int> faces_;  // the lip faces (indices into head.skin.F)
   int rest_excluded_ = -1;  // pairs closer than dhat at rest (-1: not computed yet)
   std::vector<int> detail_reduced_;

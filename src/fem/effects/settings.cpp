@@ -86,9 +86,10 @@ void parse_weight_change(const toml::table& t, const std::string& file, WeightCh
 }
 
 void parse_contact(const toml::table& t, const std::string& file, ContactSettings& s) {
-  check_keys(t, {"dhat_mm", "stiffness"}, file, "contact.");
+  check_keys(t, {"dhat_mm", "stiffness", "teeth"}, file, "contact.");
   s.dhat_mm = param_at(t, scene_parameter("contact", "dhat_mm"), s.dhat_mm, file, "contact.dhat_mm");
   s.stiffness = param_at(t, scene_parameter("contact", "stiffness"), s.stiffness, file, "contact.stiffness");
+  s.teeth = param_at(t, scene_parameter("contact", "teeth"), s.teeth ? 1.0 : 0.0, file, "contact.teeth") != 0.0;
 }
 
 void parse_inertia(const toml::table& t, const std::string& file, InertiaSettings& s) {
@@ -214,8 +215,11 @@ Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>
     // Only where set, so the hashes of earlier specs stay as they were.
     if (in.stiffness_damping != din.stiffness_damping) j["inertia"]["stiffness_damping"] = in.stiffness_damping;
   }
-  if (listed(effects, "contact") && (m.contact.dhat_mm != d.contact.dhat_mm || m.contact.stiffness != d.contact.stiffness))
+  if (listed(effects, "contact") && (m.contact.dhat_mm != d.contact.dhat_mm || m.contact.stiffness != d.contact.stiffness ||
+                                     m.contact.teeth != d.contact.teeth)) {
     j["contact"] = {{"dhat_mm", m.contact.dhat_mm}, {"stiffness", m.contact.stiffness}};
+    if (m.contact.teeth) j["contact"]["teeth"] = true;  // only where set, so earlier hashes stay
+  }
   return j;
 }
 
