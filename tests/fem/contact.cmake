@@ -22,3 +22,17 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_no_mouth_cut
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_no_mouth_cut.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_no_mouth_cut
   EXIT 2 REGEX "contact_no_mouth_cut\\.toml: head\\.mouth_cut: effect 'contact' needs the upper and lower lip in different tets"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_contact_no_mouth_cut)
+# The lower teeth follow the jaw (tests/fem/scenes/contact_teeth_jaw.toml, jawForward = 1 at level
+# 3): the barrier's tooth pairs were active (at rest the teeth are 4 mm from the lips, so only
+# moved teeth reach them) and no lip vertex ends inside the teeth. Shares the example scenes'
+# template cache (their folder, after example_scene_contact). About 15 s with the cache.
+softdeca_add_cli_test(NAME cli_simulate_head_contact_teeth_jaw
+  ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_teeth_jaw.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_teeth_jaw
+  FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_contact_teeth_jaw SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_contact_teeth_jaw/summary.json
+  SUMMARY_CHECKS "converged=true" "valid=true" "effects.contact.teeth=true" "effects.contact.obstacle.active_pairs_max>0"
+                 "effects.contact.teeth_inside.0.lip_embedded=0" "effects.contact.teeth_inside.0.lip_skin=0"
+                 "frames.0.lip_self_intersections.embedded=0"
+  LABELS pipeline)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/example_scenes)
+set_tests_properties(cli_simulate_head_contact_teeth_jaw PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/example_scenes
+                     DEPENDS example_scene_contact)
