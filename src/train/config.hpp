@@ -19,7 +19,8 @@ struct TrainConfig {
   /// the components' variance (0: none), so that the library's sparse kernel applies.
   double correction_row_drop = 0.0;
   /// How the file stores the correction basis: "int16" (per-vector scale, half the bytes of
-  /// float32; every reported error is of the quantized basis) or "float32".
+  /// float32; every reported error is of the quantized basis), "bfloat16" (each value rounded
+  /// to 8 significant bits, half the bytes; the library's fused_bf16 kernel) or "float32".
   std::string basis_encoding = "int16";
   int identity_components = 16;     ///< cap on D_id (also <= training identities - 1)
   /// Whole identities and materials held out (docs/training.md "Splits"): "last", "random"

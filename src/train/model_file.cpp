@@ -60,6 +60,7 @@ inf::ModelFile to_library(const SdmModel& m) {
   f.corr_mean = m.corr_mean;
   f.corr_basis = m.corr_basis;
   f.corr_scale = m.corr_scale;
+  f.corr_bfloat16 = m.corr_bfloat16;
   for (const auto& l : m.hyper) f.hyper.push_back({l.activation, l.W, l.b});
   f.main = m.main;
   return f;
@@ -82,6 +83,7 @@ SdmModel from_library(const inf::ModelFile& f) {
   m.corr_mean = f.corr_mean;
   m.corr_basis = f.corr_basis;
   m.corr_scale = f.corr_scale;
+  m.corr_bfloat16 = f.corr_bfloat16;
   for (const auto& l : f.hyper) m.hyper.push_back({l.activation, l.W, l.b});
   m.main = f.main;
   return m;

@@ -40,7 +40,8 @@ struct SdmModel {
   Eigen::VectorXd matnorm_offset, matnorm_scale;  ///< D_mat each
   Eigen::VectorXf corr_mean;     ///< 3V
   MatXf corr_basis;              ///< K by 3V (the values; on the int16 grid when corr_scale is set)
-  Eigen::VectorXf corr_scale;    ///< K int16 steps (format version 2), or empty: float32
+  Eigen::VectorXf corr_scale;    ///< K int16 steps (format version 2), or empty: float32 or bfloat16
+  bool corr_bfloat16 = false;    ///< the basis values are bfloat16 (format version 3)
   std::vector<DenseLayer> hyper; ///< z (D_id + D_mat) -> theta
   std::vector<LayerShape> main;  ///< w (52) -> c (K)
 

@@ -74,6 +74,21 @@ MatXd target_coefficients(const SdmModel& m, const Dataset& ds, const std::vecto
   return c;
 }
 
+/// What storing the basis costs: per row's target coefficients c and vertex v, the length of
+/// sum_k c_k (B_stored - B_float)_kv (mm), i.e. the stored basis' reconstruction against the float
+/// basis' with the same coefficients. Rows in chunks of 64 (a 64 by 3V product each).
+ErrorStats quantization_errors_mm(const MatXf& delta, const MatXd& c) {
+  std::vector<double> e;
+  if ((delta.array() == 0.0f).all()) return error_stats(std::vector<double>(std::size_t(c.rows()) * std::size_t(delta.cols() / 3), 0.0));
+  for (Eigen::Index first = 0; first < c.rows(); first += 64) {
+    const Eigen::Index n = std::min<Eigen::Index>(64, c.rows() - first);
+    const MatXf change = c.middleRows(first, n).cast<float>() * delta;
+    for (Eigen::Index r = 0; r < n; ++r)
+      for (Eigen::Index v = 0; v < change.cols() / 3; ++v) e.push_back(double(change.block(r, 3 * v, 1, 3).norm()));
+  }
+  return error_stats(std::move(e));
+}
+
 /// Vertex errors of x = linear + corr_mean + sum_k c_k B_k against the FEM for `rows`.
 ErrorStats reconstruction_errors(const SdmModel& m, const Dataset& ds, const std::vector<long long>& rows,
                                  const MatXd& c) {
@@ -184,14 +199,16 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
   const double s = std::sqrt(corr_pca.variances.mean());
   m.corr_mean = corr_pca.mean.cast<float>();
   m.corr_basis = (s * corr_pca.basis).cast<float>();
-  // int16 storage: the basis is put on its grid before the targets and every error are computed,
-  // so the trainer's figures and predictions are those of the stored values.
-  double quantization_change = 0.0;
-  if (cfg.basis_encoding == "int16") {
-    const MatXf before = m.corr_basis;
-    m.corr_scale = infer::quantize_basis_i16(m.corr_basis);
-    quantization_change = double((m.corr_basis - before).cwiseAbs().maxCoeff());
+  // int16 or bfloat16 storage: the basis is put on its grid before the targets and every error
+  // are computed, so the trainer's figures and predictions are those of the stored values.
+  const MatXf float_basis = m.corr_basis;
+  if (cfg.basis_encoding == "int16") m.corr_scale = infer::quantize_basis_i16(m.corr_basis);
+  if (cfg.basis_encoding == "bfloat16") {
+    infer::quantize_basis_bf16(m.corr_basis);
+    m.corr_bfloat16 = true;
   }
+  const MatXf quantization_delta = m.corr_basis - float_basis;
+  const double quantization_change = double(quantization_delta.cwiseAbs().maxCoeff());
   timings["pca"] = timer.seconds();
   log::info("train: K = %d correction components (%.4f %% of the variance), D_id = %ld, D_mat = %ld", K,
             100 * corr_pca.explained(), static_cast<long>(m.idpca_basis.rows()), static_cast<long>(P));
@@ -203,6 +220,9 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
     R.test_data = {descriptors(m, ds, split.test), ds.weights(split.test, Eigen::all), target_coefficients(m, ds, split.test)};
   NetOptions opt = cfg.net;
   opt.loss_to_mm2 = s * s * K / V;
+  const Json quantization_errors = {{"train", quantization_errors_mm(quantization_delta, R.train_data.c).json()},
+                                    {"test", split.test.empty() ? Json(nullptr)
+                                                                : quantization_errors_mm(quantization_delta, R.test_data.c).json()}};
 
   const auto progress = [](const std::string& net, int epoch, int epochs, double tr, double va, double secs) {
     const double eta = secs / epoch * (epochs - epoch);
@@ -282,6 +302,7 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
                 {"correction_row_energy_dropped", row_drop.energy_dropped},
                 {"correction_basis_encoding", cfg.basis_encoding},
                 {"correction_quantization_max_change_mm", quantization_change},
+                {"correction_quantization_error_mm", quantization_errors},
                 {"correction_basis_density", double(row_drop.rows_kept) / double(std::max<long long>(row_drop.rows_total, 1))},
                 {"D_id", m.idpca_basis.rows()},
                 {"identity_explained_variance", id_pca.explained()},

@@ -400,31 +400,47 @@ TEST_F(TrainTiny, SparseBasisLibraryEqualsTorchPrediction) {
   }
 }
 
-// The basis is stored as int16 by default (on its grid before the targets are computed) and
-// as float32 on request; the library picks its int16 kernel and equals the trainer either way.
-TEST_F(TrainTiny, BasisEncodingInt16OrFloat32) {
-  for (const char* encoding : {"int16", "float32"}) {
+// The basis is stored as int16 by default (on its grid before the targets are computed), as
+// bfloat16 or float32 on request; the library picks the matching kernel and equals the trainer
+// in each case; summary.json reports what the storage costs against the float basis.
+TEST_F(TrainTiny, BasisEncodingInt16Bfloat16OrFloat32) {
+  for (const char* encoding : {"int16", "bfloat16", "float32"}) {
     train::TrainConfig cfg = tiny_config(20, 1);
     cfg.basis_encoding = encoding;
     const train::TrainResult r = train::train_model(*ds, cfg, "test");
-    const bool i16 = std::string(encoding) == "int16";
+    const bool i16 = std::string(encoding) == "int16", bf16 = std::string(encoding) == "bfloat16";
     EXPECT_EQ(r.model.corr_scale.size(), i16 ? Eigen::Index(r.model.k()) : 0);
+    EXPECT_EQ(r.model.corr_bfloat16, bf16);
     EXPECT_EQ(r.summary["sizes"]["correction_basis_encoding"].get<std::string>(), encoding);
     const double change = r.summary["sizes"]["correction_quantization_max_change_mm"].get<double>();
+    const auto& qerr = r.summary["sizes"]["correction_quantization_error_mm"];
     if (i16) {
       EXPECT_GT(change, 0.0);
       EXPECT_LE(change, 0.51 * r.model.corr_scale.maxCoeff());
+    } else if (bf16) {
+      EXPECT_GT(change, 0.0);
+      EXPECT_LE(change, std::ldexp(double(r.model.corr_basis.cwiseAbs().maxCoeff()), -8));
     } else {
       EXPECT_EQ(change, 0.0);
+    }
+    for (const char* part : {"train", "test"}) {
+      const double mean = qerr[part]["mean_mm"].get<double>(), max = qerr[part]["max_mm"].get<double>();
+      if (change == 0.0) EXPECT_EQ(max, 0.0) << encoding << " " << part;
+      else EXPECT_GT(max, 0.0) << encoding << " " << part;
+      EXPECT_LE(mean, max);
     }
     const std::string file = (dir / (std::string(encoding) + ".sdm")).string();
     train::write_sdm(file, r.model);
     if (!i16) EXPECT_THROW(infer::Model::load(file, infer::CorrectionKernel::support_i16), infer::Error);
     if (!i16) EXPECT_THROW(infer::Model::load(file, infer::CorrectionKernel::fused_i16), infer::Error);
+    if (!bf16) EXPECT_THROW(infer::Model::load(file, infer::CorrectionKernel::fused_bf16), infer::Error);
     EXPECT_TRUE(train::read_sdm(file).corr_basis == r.model.corr_basis);
+    EXPECT_EQ(train::read_sdm(file).corr_bfloat16, bf16);
     const std::vector<infer::CorrectionKernel> kernels =
-        i16 ? std::vector{infer::CorrectionKernel::support_i16, infer::CorrectionKernel::fused_i16}
-            : std::vector{infer::CorrectionKernel::automatic};
+        i16    ? std::vector{infer::CorrectionKernel::support_i16, infer::CorrectionKernel::fused_i16}
+        : bf16 ? std::vector{infer::CorrectionKernel::fused_bf16, infer::CorrectionKernel::support}
+               : std::vector{infer::CorrectionKernel::automatic};
+    if (bf16) EXPECT_EQ(infer::Model::load(file)->correction_kernel(), infer::CorrectionKernel::fused_bf16);
     for (const auto kernel : kernels) {
       infer::Context ctx(infer::Model::load(file, kernel));
       EXPECT_LT(worst_correction_gap(ctx, r), 1e-5) << encoding << " kernel " << int(kernel);

@@ -158,6 +158,7 @@ const char* kernel_label(CorrectionKernel k) {
     case CorrectionKernel::sparse: return "sparse";
     case CorrectionKernel::support_i16: return "support_i16";
     case CorrectionKernel::fused_i16: return "fused_i16";
+    case CorrectionKernel::fused_bf16: return "fused_bf16";
     default: return "automatic";
   }
 }
@@ -208,8 +209,9 @@ void register_model_benchmarks(const std::string& path, const std::string& tag) 
     for (auto _ : state) benchmark::DoNotOptimize(ctx.correction_coefficients(w.data()));
   })->Unit(benchmark::kMillisecond);
   std::vector<CorrectionKernel> kernels = {CorrectionKernel::dense, CorrectionKernel::support, CorrectionKernel::sparse};
-  const bool int16_basis = automatic->file().corr_scale.size() > 0;
+  const bool int16_basis = automatic->file().corr_scale.size() > 0, bf16_basis = automatic->file().corr_bfloat16;
   if (int16_basis) kernels.insert(kernels.end(), {CorrectionKernel::support_i16, CorrectionKernel::fused_i16});
+  if (bf16_basis) kernels.push_back(CorrectionKernel::fused_bf16);
   // evaluate() with every int16 kernel that automatic did not pick (the rig pruned by default)
   for (CorrectionKernel k : kernels) {
     if (!int16_basis || k == automatic->correction_kernel() ||
@@ -238,7 +240,7 @@ void register_model_benchmarks(const std::string& path, const std::string& tag) 
       state.counters["MB_read"] = m->correction_kernel() == CorrectionKernel::sparse
           ? 4e-6 * (double(m->correction_sparse().rows.size()) + double(m->correction_sparse().values.size()))
           : m->correction_kernel() == CorrectionKernel::support_i16 ? 2e-6 * double(m->correction_i16().size())
-          : m->correction_kernel() == CorrectionKernel::fused_i16   ? 2e-6 * double(m->correction_fused().q.size())
+          : m->fused()                                              ? 2e-6 * double(m->correction_fused().q.size())
                                                                     : 4e-6 * double(m->correction_basis().size());
     })->Unit(benchmark::kMillisecond);
   }
@@ -259,8 +261,8 @@ void register_model_benchmarks(const std::string& path, const std::string& tag) 
     })->Unit(benchmark::kMillisecond);
   }
   // The rig alone in fused_i16's vertex-block layout (what evaluate() runs there, less U c).
-  if (int16_basis) {
-    const auto fused = Model::load(path, CorrectionKernel::fused_i16);
+  if (int16_basis || bf16_basis) {
+    const auto fused = Model::load(path, bf16_basis ? CorrectionKernel::fused_bf16 : CorrectionKernel::fused_i16);
     benchmark::RegisterBenchmark((tag + "rig/blocked").c_str(), [fused](benchmark::State& state) {
       Context ctx(fused);
       const auto w = frame_weights();

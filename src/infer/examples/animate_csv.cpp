@@ -165,6 +165,7 @@ const char* kernel_name(softdeca::infer::CorrectionKernel k) {
     case softdeca::infer::CorrectionKernel::sparse: return "sparse";
     case softdeca::infer::CorrectionKernel::support_i16: return "support_i16";
     case softdeca::infer::CorrectionKernel::fused_i16: return "fused_i16";
+    case softdeca::infer::CorrectionKernel::fused_bf16: return "fused_bf16";
     default: return "automatic";
   }
 }

@@ -3,9 +3,15 @@
 //   x_v = base_v + sum_s w_s D_sv + sum_k a_k q_kv,   a_k = scale_k c_k
 // the block's 3n output floats are written from the base, then updated in L1 by the block's rig
 // rows (shape after shape) and by its correction rows (one dense int16 tile, K vectors), so each
-// output vertex leaves the cache once instead of once per kernel.
+// output vertex leaves the cache once instead of once per kernel. fused_bf16 is the same pass
+// with a bfloat16 tile (a_k = c_k; each value a float32 with zero lower 16 bits).
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "softdeca/infer/rig.hpp"
 
@@ -17,47 +23,143 @@ namespace {
 
 constexpr std::uint32_t kB = FusedCorrection::kBlockVertices;
 
-// y_i = sum_k a_k q_k(i), i < R (R a multiple of 8): four vectors per pass over y (in L1), each
-// value read once in storage order.
-inline __attribute__((always_inline)) void tile_sums_body(const std::int16_t* q, const float* a, std::size_t K,
-                                                          std::size_t R, float* y) {
-  std::fill(y, y + R, 0.0f);
-  std::size_t k = 0;
-  for (; k + 4 <= K; k += 4) {
-    const float a0 = a[k], a1 = a[k + 1], a2 = a[k + 2], a3 = a[k + 3];
-    const std::int16_t *q0 = q + k * R, *q1 = q0 + R, *q2 = q1 + R, *q3 = q2 + R;
-    for (std::size_t i = 0; i < R; ++i)
-      y[i] += a0 * float(q0[i]) + a1 * float(q1[i]) + a2 * float(q2[i]) + a3 * float(q3[i]);
-  }
-  for (; k < K; ++k) {
-    const float ak = a[k];
-    const std::int16_t* qk = q + k * R;
-    for (std::size_t i = 0; i < R; ++i) y[i] += ak * float(qk[i]);
+// y_i = sum_k a_k q_k(i), i < R (R a multiple of 8), the chunked layout of i16_tiles.hpp: per
+// chunk of w rows, y_first..first+w = sum_k a_k q_k, each vector's w values read once in
+// storage order. Portable version (the compiler vectorises the inner loop as it can).
+void tile_sums_default(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y) {
+  for (std::size_t first = 0; first < R; first += detail::kI16ChunkRows) {
+    const std::size_t w = std::min(detail::kI16ChunkRows, R - first);
+    float* yc = y + first;
+    std::fill(yc, yc + w, 0.0f);
+    for (std::size_t k = 0; k < K; ++k, q += w)
+      for (std::size_t i = 0; i < w; ++i) yc[i] += a[k] * float(q[i]);
   }
 }
 
-void tile_sums_default(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y) {
-  tile_sums_body(q, a, K, R, y);
+// bfloat16 b (16 bits) is the float32 with bits b << 16.
+inline float bf16_value(std::int16_t b) {
+  const std::uint32_t u = std::uint32_t(std::uint16_t(b)) << 16;
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
+// The same sums for a bfloat16 tile (R a multiple of 16): y = sum_k c_k b_k, portable version.
+void bf16_tile_sums_default(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y) {
+  for (std::size_t first = 0; first < R; first += detail::kI16ChunkRows) {
+    const std::size_t w = std::min(detail::kI16ChunkRows, R - first);
+    float* yc = y + first;
+    std::fill(yc, yc + w, 0.0f);
+    for (std::size_t k = 0; k < K; ++k, q += w)
+      for (std::size_t i = 0; i < w; ++i) yc[i] += a[k] * bf16_value(q[i]);
+  }
 }
 
 using TileSums = void (*)(const std::int16_t*, const float*, std::size_t, std::size_t, float*);
 
 #if defined(__GNUC__) && defined(__x86_64__)
-// 8-wide int16 -> float conversion and fused multiply-adds where the CPU has both (chosen once at
-// run time; the default path elsewhere).
+// One chunk of 8 N rows: N 8-wide sums s_n held in registers over all K vectors,
+//   s_n += a_k * float(q_k(8n .. 8n+7))   (sign-extend 8 int16, convert, one FMA),
+// so per 8 multiply-adds one load and no load or store of y; the former version (four vectors
+// per pass over y in L1) spent a load and a store of y per 32 multiply-adds and was slower
+// (docs/inference-model-format.md, "Speed of evaluate()").
+template <int N>
+__attribute__((target("avx2,fma"), always_inline)) inline void chunk_sums_avx2(const std::int16_t* q, const float* a,
+                                                                             std::size_t K, float* y) {
+  __m256 s[N];
+#pragma GCC unroll 8
+  for (int n = 0; n < N; ++n) s[n] = _mm256_setzero_ps();
+  for (std::size_t k = 0; k < K; ++k, q += 8 * N) {
+    const __m256 ak = _mm256_broadcast_ss(a + k);
+#pragma GCC unroll 8
+    for (int n = 0; n < N; ++n) {
+      const __m128i q16 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q + 8 * n));
+      s[n] = _mm256_fmadd_ps(ak, _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(q16)), s[n]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int n = 0; n < N; ++n) _mm256_storeu_ps(y + 8 * n, s[n]);
+}
+
 __attribute__((target("avx2,fma"))) void tile_sums_avx2_fma(const std::int16_t* q, const float* a, std::size_t K,
                                                             std::size_t R, float* y) {
-  tile_sums_body(q, a, K, R, y);
+  for (std::size_t first = 0; first < R; first += detail::kI16ChunkRows) {
+    const std::size_t w = std::min(detail::kI16ChunkRows, R - first);
+    switch (w / 8) {
+      case 8: chunk_sums_avx2<8>(q, a, K, y + first); break;
+      case 7: chunk_sums_avx2<7>(q, a, K, y + first); break;
+      case 6: chunk_sums_avx2<6>(q, a, K, y + first); break;
+      case 5: chunk_sums_avx2<5>(q, a, K, y + first); break;
+      case 4: chunk_sums_avx2<4>(q, a, K, y + first); break;
+      case 3: chunk_sums_avx2<3>(q, a, K, y + first); break;
+      case 2: chunk_sums_avx2<2>(q, a, K, y + first); break;
+      default: chunk_sums_avx2<1>(q, a, K, y + first); break;
+    }
+    q += K * w;
+  }
 }
-TileSums pick_tile_sums() {
+// One bfloat16 chunk of 16 M rows: 16 values per load become two 8-wide floats by interleaving
+// zero low halves in (unpacklo/hi_epi16: rows 0-3, 8-11 and 4-7, 12-15 of the 16), one FMA each;
+// the lanes are put back in row order once per chunk. Per 8 multiply-adds: half a load, one
+// shuffle, one FMA (the int16 chunk: a load, a sign extension and a conversion).
+template <int M>
+__attribute__((target("avx2,fma"), always_inline)) inline void chunk_sums_bf16_avx2(const std::int16_t* q,
+                                                                                  const float* a, std::size_t K,
+                                                                                  float* y) {
+  const __m256i zero = _mm256_setzero_si256();
+  __m256 lo[M], hi[M];
+#pragma GCC unroll 4
+  for (int m = 0; m < M; ++m) lo[m] = hi[m] = _mm256_setzero_ps();
+  for (std::size_t k = 0; k < K; ++k, q += 16 * M) {
+    const __m256 ak = _mm256_broadcast_ss(a + k);
+#pragma GCC unroll 4
+    for (int m = 0; m < M; ++m) {
+      const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + 16 * m));
+      lo[m] = _mm256_fmadd_ps(ak, _mm256_castsi256_ps(_mm256_unpacklo_epi16(zero, b)), lo[m]);
+      hi[m] = _mm256_fmadd_ps(ak, _mm256_castsi256_ps(_mm256_unpackhi_epi16(zero, b)), hi[m]);
+    }
+  }
+#pragma GCC unroll 4
+  for (int m = 0; m < M; ++m) {
+    _mm256_storeu_ps(y + 16 * m, _mm256_permute2f128_ps(lo[m], hi[m], 0x20));
+    _mm256_storeu_ps(y + 16 * m + 8, _mm256_permute2f128_ps(lo[m], hi[m], 0x31));
+  }
+}
+
+__attribute__((target("avx2,fma"))) void bf16_tile_sums_avx2_fma(const std::int16_t* q, const float* a,
+                                                                 std::size_t K, std::size_t R, float* y) {
+  for (std::size_t first = 0; first < R; first += detail::kI16ChunkRows) {
+    const std::size_t w = std::min(detail::kI16ChunkRows, R - first);
+    switch (w / 16) {
+      case 4: chunk_sums_bf16_avx2<4>(q, a, K, y + first); break;
+      case 3: chunk_sums_bf16_avx2<3>(q, a, K, y + first); break;
+      case 2: chunk_sums_bf16_avx2<2>(q, a, K, y + first); break;
+      default: chunk_sums_bf16_avx2<1>(q, a, K, y + first); break;
+    }
+    q += K * w;
+  }
+}
+
+bool has_avx2_fma() {
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? tile_sums_avx2_fma : tile_sums_default;
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
 }
+TileSums pick_tile_sums() { return has_avx2_fma() ? tile_sums_avx2_fma : tile_sums_default; }
+TileSums pick_bf16_tile_sums() { return has_avx2_fma() ? bf16_tile_sums_avx2_fma : bf16_tile_sums_default; }
 #else
 TileSums pick_tile_sums() { return tile_sums_default; }
+TileSums pick_bf16_tile_sums() { return bf16_tile_sums_default; }
 #endif
 
 const TileSums tile_sums = pick_tile_sums();
+const TileSums bf16_sums = pick_bf16_tile_sums();
+
+// The upper 16 bits of a bfloat16 value (a float32 whose lower 16 bits are zero).
+std::int16_t bf16_bits(float value) {
+  std::uint32_t u;
+  std::memcpy(&u, &value, 4);
+  return static_cast<std::int16_t>(std::uint16_t(u >> 16));
+}
 
 }  // namespace
 
@@ -65,9 +167,15 @@ void detail::i16_tile_sums(const std::int16_t* q, const float* a, std::size_t K,
   tile_sums(q, a, K, R, y);
 }
 
+void detail::bf16_tile_sums(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y) {
+  bf16_sums(q, a, K, R, y);
+}
+
 void FusedCorrection::assign(const MatrixXfR& basis, const Eigen::VectorXf& scale,
                              const std::vector<std::uint32_t>& support, std::uint32_t V) {
   const std::size_t K = std::size_t(basis.rows()), blocks = (V + kB - 1) / kB;
+  bf16 = scale.size() == 0;
+  const std::size_t pad = bf16 ? 16 : 8;  // a bfloat16 load takes 16 rows
   q_start.assign(1, 0);
   local_start.assign(1, 0);
   local.clear();
@@ -77,13 +185,13 @@ void FusedCorrection::assign(const MatrixXfR& basis, const Eigen::VectorXf& scal
     const std::uint32_t first = std::uint32_t(b * kB), end = std::min<std::uint32_t>(first + kB, V);
     const auto block_begin = s;
     while (s != support.end() && *s < end) local.push_back(std::uint16_t(*s++ - first));
-    const std::size_t n = std::size_t(s - block_begin), R = (3 * n + 7) / 8 * 8;
+    const std::size_t n = std::size_t(s - block_begin), R = (3 * n + pad - 1) / pad * pad;
     const std::size_t at = q.size();
     q.resize(at + K * R, 0);
     for (std::size_t k = 0; k < K; ++k)
       for (std::size_t i = 0; i < 3 * n; ++i) {
         const Eigen::Index col = 3 * Eigen::Index(block_begin[std::ptrdiff_t(i / 3)]) + Eigen::Index(i % 3);
-        q[at + k * R + i] = static_cast<std::int16_t>(std::nearbyint(basis(Eigen::Index(k), col) / scale[Eigen::Index(k)]));
+        q[at + detail::i16_tile_index(k, i, K, R)] = bf16 ? bf16_bits(basis(Eigen::Index(k), col)) : static_cast<std::int16_t>(std::nearbyint(basis(Eigen::Index(k), col) / scale[Eigen::Index(k)]));
       }
     q_start.push_back(std::uint32_t(q.size()));
     local_start.push_back(std::uint32_t(local.size()));
@@ -120,7 +228,8 @@ void Context::fused_pass(const float* weights, const float* a, float* out) const
   const std::uint32_t V = model_->num_vertices();
   const std::size_t K = model_->num_corrections();
   const FusedRig& rig = rig_fused_;
-  float y[3 * kB];
+  const TileSums sums = fc.bf16 ? bf16_sums : tile_sums;
+  float y[3 * kB + 16];
   for (std::size_t b = 0; b < fc.num_blocks(); ++b) {
     const std::uint32_t first = std::uint32_t(b * kB), n = std::min<std::uint32_t>(kB, V - first);
     float* x = out + 3ull * first;
@@ -139,7 +248,7 @@ void Context::fused_pass(const float* weights, const float* a, float* out) const
       }
     const std::size_t R = fc.rows(b, K);
     if (!a || R == 0) continue;
-    tile_sums(fc.q.data() + fc.q_start[b], a, K, R, y);
+    sums(fc.q.data() + fc.q_start[b], a, K, R, y);
     const std::uint32_t j0 = fc.local_start[b], m = fc.local_start[b + 1] - j0;
     if (m == n) {  // every vertex of the block in the support: rows in order
       for (std::size_t i = 0; i < 3ull * n; ++i) x[i] += y[i];
@@ -159,12 +268,13 @@ void Context::add_correction_fused(const float* c, float* out) const {
   const std::size_t K = model_->num_corrections();
   const float* scale = model_->file().corr_scale.data();
   float* a = support_values_.data();
-  for (std::size_t k = 0; k < K; ++k) a[k] = scale[k] * c[k];
-  float y[3 * kB];
+  for (std::size_t k = 0; k < K; ++k) a[k] = fc.bf16 ? c[k] : scale[k] * c[k];
+  const TileSums sums = fc.bf16 ? bf16_sums : tile_sums;
+  float y[3 * kB + 16];
   for (std::size_t b = 0; b < fc.num_blocks(); ++b) {
     const std::size_t R = fc.rows(b, K);
     if (R == 0) continue;
-    tile_sums(fc.q.data() + fc.q_start[b], a, K, R, y);
+    sums(fc.q.data() + fc.q_start[b], a, K, R, y);
     float* x = out + 3ull * b * kB;
     for (std::uint32_t j = 0, j0 = fc.local_start[b]; j0 + j < fc.local_start[b + 1]; ++j) {
       float* xv = x + 3 * fc.local[j0 + j];
@@ -176,8 +286,9 @@ void Context::add_correction_fused(const float* c, float* out) const {
 }
 
 void Context::linear_rig_blocked(const float* weights, float* out) const {
-  if (model_->correction_kernel() != CorrectionKernel::fused_i16)
-    throw Error("linear_rig_blocked", "", "kernel", "not fused_i16 (the blocked rig exists for fused_i16 models only)");
+  if (model_->correction_kernel() != CorrectionKernel::fused_i16 && model_->correction_kernel() != CorrectionKernel::fused_bf16)
+    throw Error("linear_rig_blocked", "", "kernel",
+                "not fused_i16 or fused_bf16 (the blocked rig exists for those models only)");
   fused_pass(weights, nullptr, out);
 }
 

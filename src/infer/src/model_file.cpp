@@ -339,6 +339,18 @@ void ModelFile::validate(const std::string& where) const {
   check_size(corr_basis.cols(), n3, where, "CORR", "basis columns", "3V");
   check_finite(corr_mean.data(), std::size_t(corr_mean.size()), where, "CORR", "mean");
   check_finite(corr_basis.data(), std::size_t(corr_basis.size()), where, "CORR", "basis");
+  if (corr_bfloat16) {  // bfloat16 basis: every value's lower 16 bits zero
+    if (corr_scale.size() > 0)
+      throw Error(where, "CORR", "scales", "given with a bfloat16 basis (expected int16 scales or bfloat16, not both)");
+    for (Eigen::Index r = 0; r < corr_basis.rows(); ++r)
+      for (Eigen::Index i = 0; i < corr_basis.cols(); ++i) {
+        std::uint32_t u;
+        std::memcpy(&u, &corr_basis(r, i), 4);
+        if (u & 0xFFFFu)
+          throw Error(where, "CORR", "basis[" + std::to_string(r) + "][" + std::to_string(i) + "]",
+                      "not a bfloat16 value (expected the lower 16 bits of the float32 zero)");
+      }
+  }
   if (corr_scale.size() > 0) {  // int16 basis: every value on its row's grid
     check_size(corr_scale.size(), k(), where, "CORR", "scales", "K");
     check_finite(corr_scale.data(), std::size_t(corr_scale.size()), where, "CORR", "scales");
@@ -396,7 +408,7 @@ void ModelFile::write(const std::string& path) const {
   Writer w;
   w.bytes(kModelMagic, 8);
   const bool int16_basis = corr_scale.size() > 0;
-  w.u32(int16_basis ? 2 : 1);  // the oldest version that holds the model
+  w.u32(corr_bfloat16 ? 3 : int16_basis ? 2 : 1);  // the oldest version that holds the model
   w.u32(8);
   auto section = [&w](const char* name, const auto& fill) {
     char tag[8];
@@ -438,8 +450,17 @@ void ModelFile::write(const std::string& path) const {
   });
   section("CORR", [&] {
     w.u32(k());
-    if (int16_basis) w.u32(1);  // version 2: the encoding, 1 = int16
+    if (int16_basis || corr_bfloat16) w.u32(int16_basis ? 1 : 2);  // versions 2 and 3: the encoding
     w.f32(corr_mean.data(), std::size_t(corr_mean.size()));
+    if (corr_bfloat16) {  // the upper halves of the float32 values
+      for (Eigen::Index i = 0; i < corr_basis.size(); ++i) {
+        std::uint32_t u;
+        std::memcpy(&u, corr_basis.data() + i, 4);
+        w.str() += char((u >> 16) & 0xFF);
+        w.str() += char(u >> 24);
+      }
+      return;
+    }
     if (!int16_basis) {
       w.f32(corr_basis.data(), std::size_t(corr_basis.size()));
       return;
@@ -488,6 +509,22 @@ Eigen::VectorXf quantize_basis_i16(MatrixXfR& basis) {
   return scale;
 }
 
+// bfloat16 rounding: u + 0x7FFF + (bit 16 of u), then the lower 16 bits cleared (ties to even).
+float quantize_basis_bf16(MatrixXfR& basis) {
+  float change = 0.0f;
+  for (Eigen::Index i = 0; i < basis.size(); ++i) {
+    float& b = basis.data()[i];
+    std::uint32_t u;
+    std::memcpy(&u, &b, 4);
+    u = (u + 0x7FFFu + ((u >> 16) & 1u)) & 0xFFFF0000u;
+    float rounded;
+    std::memcpy(&rounded, &u, 4);
+    change = std::max(change, std::abs(rounded - b));
+    b = rounded;
+  }
+  return change;
+}
+
 ModelFile ModelFile::read(const std::string& path) {
   const std::string bytes = read_whole_file(path);
   Reader header(path, "header", bytes.data(), bytes.size());
@@ -497,8 +534,8 @@ ModelFile ModelFile::read(const std::string& path) {
                              "\" (expected \"SDINFER\\0\": not a softdeca inference model)");
   header.text(8, "magic");
   const std::uint32_t version = header.u32("format_version");
-  if (version != 1 && version != 2)
-    header.fail("format_version", std::to_string(version) + " (this library reads versions 1 and 2)");
+  if (version < 1 || version > 3)
+    header.fail("format_version", std::to_string(version) + " (this library reads versions 1 to 3)");
   const std::uint32_t count = header.u32("section_count");
 
   // Section table: tag -> payload span. Unknown tags are skipped; a known one twice is an error.
@@ -576,10 +613,23 @@ ModelFile ModelFile::read(const std::string& path) {
     Reader r = reader("CORR");
     const std::uint32_t K = r.u32("K");
     const std::uint32_t encoding = version >= 2 ? r.u32("encoding") : 0;
-    if (encoding > 1) r.fail("encoding", std::to_string(encoding) + " (expected 0 float32 or 1 int16)");
+    const std::uint32_t max_encoding = version >= 3 ? 2 : 1;
+    if (encoding > max_encoding)
+      r.fail("encoding", std::to_string(encoding) + (version >= 3 ? " (expected 0 float32, 1 int16 or 2 bfloat16)"
+                                                                : " (expected 0 float32 or 1 int16 in format version 2)"));
     r.vector(m.corr_mean, n3, "mean");
     if (encoding == 0) {
       r.matrix(m.corr_basis, K, n3, "basis");
+    } else if (encoding == 2) {
+      m.corr_bfloat16 = true;
+      r.need(std::uint64_t(K) * n3 * 2, "basis");
+      m.corr_basis.resize(K, Eigen::Index(n3));
+      const std::string raw = r.text(std::uint64_t(K) * n3 * 2, "basis");
+      for (Eigen::Index i = 0; i < m.corr_basis.size(); ++i) {
+        const std::uint32_t u = (std::uint32_t(std::uint8_t(raw[2 * i])) << 16) |
+                                (std::uint32_t(std::uint8_t(raw[2 * i + 1])) << 24);
+        std::memcpy(m.corr_basis.data() + i, &u, 4);
+      }
     } else {
       r.vector(m.corr_scale, K, "scales");
       r.need(std::uint64_t(K) * n3 * 2, "basis");

@@ -133,10 +133,13 @@ void Model::precompute(CorrectionKernel kernel) {
     rows += used;
   }
   corr_density_ = double(rows) / (double(V) * double(K));
-  const bool int16_basis = file_.corr_scale.size() > 0;
+  const bool int16_basis = file_.corr_scale.size() > 0, bf16_basis = file_.corr_bfloat16;
   if ((kernel == CorrectionKernel::support_i16 || kernel == CorrectionKernel::fused_i16) && !int16_basis)
-    throw Error(source_, "CORR", "encoding", std::string("float32 (the ") +
+    throw Error(source_, "CORR", "encoding", std::string(bf16_basis ? "bfloat16" : "float32") + " (the " +
                 (kernel == CorrectionKernel::fused_i16 ? "fused_i16" : "support_i16") + " kernel needs an int16 basis)");
+  if (kernel == CorrectionKernel::fused_bf16 && !bf16_basis)
+    throw Error(source_, "CORR", "encoding", std::string(int16_basis ? "int16" : "float32") +
+                " (the fused_bf16 kernel needs a bfloat16 basis)");
   if (kernel == CorrectionKernel::automatic) {
     // support_i16 reads 2-byte values (half a float each) but converts every one: measured on
     // the 2-core build machine (docs/inference-model-format.md) it beats the float support GEMV
@@ -148,7 +151,9 @@ void Model::precompute(CorrectionKernel kernel) {
     // fused_i16 (the rig and the int16 correction in one pass over 512-vertex blocks) beat every
     // other kernel's evaluate() on the 840-row models at K = 18, 23 and 39 (docs/inference-model-format.md),
     // so an int16 basis takes it unless its rows are sparse enough for the sparse kernel.
-    kernel = int16_basis && !(sparse < std::min(dense, support)) ? CorrectionKernel::fused_i16
+    // A bfloat16 basis takes fused_bf16 likewise (fused_i16's pass with a cheaper conversion).
+    kernel = bf16_basis && !(sparse < std::min(dense, support))  ? CorrectionKernel::fused_bf16
+             : int16_basis && !(sparse < std::min(dense, support)) ? CorrectionKernel::fused_i16
              : support_i16 < std::min({dense, support, sparse}) ? CorrectionKernel::support_i16
              : sparse < std::min(dense, support)              ? CorrectionKernel::sparse
              : support < dense                                ? CorrectionKernel::support
@@ -161,7 +166,7 @@ void Model::precompute(CorrectionKernel kernel) {
     corr_dense_.resize(Eigen::Index(3 * corr_support_.size()), K);
     for (std::size_t i = 0; i < corr_support_.size(); ++i)
       corr_dense_.middleRows(Eigen::Index(3 * i), 3) = B.middleCols(3 * Eigen::Index(corr_support_[i]), 3).transpose();
-  } else if (kernel_ == CorrectionKernel::fused_i16) {
+  } else if (kernel_ == CorrectionKernel::fused_i16 || kernel_ == CorrectionKernel::fused_bf16) {
     corr_fused_.assign(B, file_.corr_scale, corr_support_, V);
   } else if (kernel_ == CorrectionKernel::support_i16) {
     // q = b / scale is an integer for every value of an int16 basis (ModelFile::validate).
@@ -170,7 +175,7 @@ void Model::precompute(CorrectionKernel kernel) {
     for (std::size_t row = 0; row < n; ++row) {
       const Eigen::Index col = 3 * Eigen::Index(corr_support_[row / 3]) + Eigen::Index(row % 3);
       for (Eigen::Index k = 0; k < K; ++k)
-        corr_i16_[((row / R) * std::size_t(K) + std::size_t(k)) * R + row % R] =
+        corr_i16_[(row / R) * std::size_t(K) * R + detail::i16_tile_index(std::size_t(k), row % R, std::size_t(K), R)] =
             static_cast<std::int16_t>(std::nearbyint(B(k, col) / file_.corr_scale[k]));
     }
   } else {
@@ -202,8 +207,7 @@ Context::Context(std::shared_ptr<const Model> model) : model_(std::move(model)) 
   layer_a_.resize(Eigen::Index(model_->max_layer_width()));
   layer_b_.resize(Eigen::Index(model_->max_layer_width()));
   if (model_->correction_kernel() == CorrectionKernel::support) support_values_.resize(model_->correction_basis().rows());
-  if (model_->correction_kernel() == CorrectionKernel::support_i16 ||
-      model_->correction_kernel() == CorrectionKernel::fused_i16)
+  if (model_->correction_kernel() == CorrectionKernel::support_i16 || model_->fused())
     support_values_.resize(Eigen::Index(model_->num_corrections()));  // the scaled coefficients a_k
   positions_.resize(Eigen::Index(3ull * f.num_vertices));
   set_identity(f.rig_neutral, f.rig_deltas);
@@ -235,7 +239,7 @@ void Context::set_identity(const float* neutral, std::size_t neutral_size, const
       f.idpca_scale.cast<double>());
 
   rig_prune_bound_mm_ = rig_.assign(deltas, kNumShapes, f.num_vertices, rig_threshold_);
-  if (model_->correction_kernel() == CorrectionKernel::fused_i16) rig_fused_.assign(rig_, f.num_vertices);
+  if (model_->fused()) rig_fused_.assign(rig_, f.num_vertices);
   update_theta();
 }
 
@@ -321,9 +325,10 @@ void Context::evaluate(const float* weights, std::size_t n, float* out_positions
   check_weights(weights, n);
   if (!out_positions) throw Error("evaluate", "", "out_positions", "null (expected 3V floats)");
   const float* c = correction_coefficients(weights);
-  if (model_->correction_kernel() == CorrectionKernel::fused_i16) {
+  if (model_->fused()) {  // a_k = scale_k c_k for int16, c_k for bfloat16
     const float* scale = model_->file().corr_scale.data();
-    for (Eigen::Index k = 0; k < support_values_.size(); ++k) support_values_[k] = scale[k] * c[k];
+    const bool bf16 = model_->correction_kernel() == CorrectionKernel::fused_bf16;
+    for (Eigen::Index k = 0; k < support_values_.size(); ++k) support_values_[k] = bf16 ? c[k] : scale[k] * c[k];
     fused_pass(weights, support_values_.data(), out_positions);
     return;
   }
@@ -375,6 +380,7 @@ void Context::add_correction(const float* c, float* out) const {
       add_correction_i16(c, out);
       return;
     case CorrectionKernel::fused_i16:
+    case CorrectionKernel::fused_bf16:
       add_correction_fused(c, out);
       return;
     default:
@@ -389,7 +395,7 @@ void Context::set_rig_threshold(float mm) {
 }
 
 // int16 support kernel: with a_k = scale_k c_k, each block of R support rows gets
-//   y_i = sum_k a_k q_k(i)   (y in L1, q read once in storage order; four vectors per pass)
+//   y_i = sum_k a_k q_k(i)   (detail::i16_tile_sums: q read once in storage order)
 // and is scattered onto its vertices: out_{3 support[r / 3] + r % 3} += y_r.
 void Context::add_correction_i16(const float* c, float* out) const {
   const std::size_t K = model_->num_corrections(), R = Model::kI16BlockRows;

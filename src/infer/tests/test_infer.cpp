@@ -2,6 +2,8 @@
 // double-precision reference, C vs C++ API, threads, identity files, name lookups.
 #include <gtest/gtest.h>
 
+#include "../src/i16_tiles.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <algorithm>
@@ -216,8 +218,8 @@ TEST_F(InferFile, WrongMagicAndVersionAreErrors) {
   b[0] = 'X';
   expect_error(b, "header", "magic");
   b = bytes;
-  put_u32(b, 8, 3);
-  expect_error(b, "header", "versions 1 and 2");
+  put_u32(b, 8, 4);
+  expect_error(b, "header", "versions 1 to 3");
 }
 
 TEST_F(InferFile, NonFiniteValuesAreErrorsNamingTheSection) {
@@ -488,6 +490,117 @@ TEST(InferRig, Int16BasisRoundTripsAndEveryKernelMatches) {
     off = m;
     off.corr_scale[1] = -1.0f;
     EXPECT_THROW(off.validate("off"), Error);
+  }
+}
+
+// The chunked tile layout (64-row chunks, each chunk's K vectors one after the other): the int16
+// and bfloat16 tile products equal a double-precision sum for every chunk width (8 .. 64 rows)
+// and K = 1 .. 9, so every register-count branch of the AVX2 versions is taken.
+TEST(InferRig, TileProductsEqualTheSumForEveryChunkWidth) {
+  Random rnd(5);
+  for (std::size_t K = 1; K <= 9; K += 4)
+    for (std::size_t R = 16; R <= 208; R += 16) {
+      std::vector<std::int16_t> q(K * R), b(K * R);
+      std::vector<float> a(K), y(R), yb(R);
+      std::vector<double> want(R, 0.0), want_b(R, 0.0);
+      for (auto& x : a) x = rnd.uniform(-2.0f, 2.0f);
+      for (std::size_t k = 0; k < K; ++k)
+        for (std::size_t i = 0; i < R; ++i) {
+          const std::size_t at = softdeca::infer::detail::i16_tile_index(k, i, K, R);
+          q[at] = std::int16_t(rnd.uniform(-32767.0f, 32767.0f));
+          MatrixXfR one(1, 1);
+          one(0, 0) = rnd.uniform(-3.0f, 3.0f);
+          quantize_basis_bf16(one);
+          std::uint32_t u;
+          std::memcpy(&u, &one(0, 0), 4);
+          b[at] = std::int16_t(std::uint16_t(u >> 16));
+          want[i] += double(a[k]) * q[at];
+          want_b[i] += double(a[k]) * one(0, 0);
+        }
+      softdeca::infer::detail::i16_tile_sums(q.data(), a.data(), K, R, y.data());
+      softdeca::infer::detail::bf16_tile_sums(b.data(), a.data(), K, R, yb.data());
+      for (std::size_t i = 0; i < R; ++i) {
+        EXPECT_NEAR(y[i], want[i], 1e-6 * 32767.0 * 2.0 * double(K)) << "K " << K << " R " << R << " row " << i;
+        EXPECT_NEAR(yb[i], want_b[i], 1e-5 * double(K)) << "K " << K << " R " << R << " row " << i;
+      }
+    }
+}
+
+// A bfloat16 basis (format version 3): quantize_basis_bf16 moves each value by at most 2^-8 of
+// itself and leaves the lower 16 bits zero; the file round-trips bitwise; automatic takes
+// fused_bf16, which equals the reference (and the float kernels) on the stored values; its
+// blocked rig is the sparse rig bitwise; the int16 kernels refuse it, fused_bf16 refuses other
+// bases; a value with low bits set, scales beside a bfloat16 basis and encoding 2 in a version-2
+// file are errors.
+TEST(InferRig, Bfloat16BasisRoundTripsAndTheFusedPassMatches) {
+  const fs::path dir = temp_dir();
+  for (double support : {0.2, 1.0}) {
+    SyntheticSpec spec;
+    spec.corr_support = support;
+    ModelFile m = synthetic_model(spec);
+    EXPECT_THROW(Model::from_file(m, "m", CorrectionKernel::fused_bf16), Error);
+    const MatrixXfR before = m.corr_basis;
+    const float change = quantize_basis_bf16(m.corr_basis);
+    m.corr_bfloat16 = true;
+    EXPECT_GT(change, 0.0f);
+    EXPECT_FLOAT_EQ(change, (m.corr_basis - before).cwiseAbs().maxCoeff());
+    for (Eigen::Index i = 0; i < m.corr_basis.size(); ++i) {
+      std::uint32_t u;
+      std::memcpy(&u, m.corr_basis.data() + i, 4);
+      ASSERT_EQ(u & 0xFFFFu, 0u);
+      ASSERT_LE(std::abs(m.corr_basis.data()[i] - before.data()[i]), std::ldexp(std::abs(before.data()[i]), -8));
+    }
+    const std::string path = (dir / "bf16.sdm").string(), again = (dir / "bf16-again.sdm").string();
+    m.write(path);
+    const std::string bytes = read_bytes(path);
+    EXPECT_EQ(get_u64(bytes, 8) & 0xFFFFFFFFu, 3u);
+    const ModelFile back = ModelFile::read(path);
+    EXPECT_TRUE(back.corr_bfloat16);
+    EXPECT_EQ(back.corr_scale.size(), 0);
+    EXPECT_TRUE(back.corr_basis == m.corr_basis);
+    back.write(again);
+    EXPECT_EQ(read_bytes(again), bytes);
+    EXPECT_EQ(Model::load(path)->correction_kernel(), CorrectionKernel::fused_bf16);
+    EXPECT_THROW(Model::load(path, CorrectionKernel::fused_i16), Error);
+    EXPECT_THROW(Model::load(path, CorrectionKernel::support_i16), Error);
+    Random rnd(17);
+    const auto w = random_weights(rnd);
+    const auto want = reference_positions(m, m.rig_neutral, m.rig_deltas, offsets(m), w);
+    for (auto kernel : {CorrectionKernel::dense, CorrectionKernel::support, CorrectionKernel::sparse,
+                        CorrectionKernel::fused_bf16}) {
+      Context ctx(Model::load(path, kernel));
+      EXPECT_LT(max_error(ctx.evaluate(w), want), 1e-5) << "kernel " << int(kernel) << " support " << support;
+    }
+    Context fused(Model::load(path)), plain(Model::load(path, CorrectionKernel::support));
+    std::vector<float> rig_blocked(3 * m.num_vertices), rig_sparse(3 * m.num_vertices);
+    fused.linear_rig_blocked(w.data(), rig_blocked.data());
+    plain.linear_rig_sparse(w.data(), rig_sparse.data());
+    EXPECT_EQ(rig_blocked, rig_sparse);
+    std::vector<float> corr_fused(3 * m.num_vertices, 0.0f), corr_plain(3 * m.num_vertices, 0.0f);
+    fused.add_correction(fused.correction_coefficients(w.data()), corr_fused.data());
+    plain.add_correction(plain.correction_coefficients(w.data()), corr_plain.data());
+    EXPECT_LT(max_error(corr_fused.data(), std::vector<double>(corr_plain.begin(), corr_plain.end())), 1e-5);
+    const MatrixXfR other_deltas = 0.5f * m.rig_deltas;
+    fused.set_identity(m.rig_neutral, other_deltas);
+    EXPECT_LT(max_error(fused.evaluate(w), reference_positions(m, m.rig_neutral, other_deltas, offsets(m), w)), 1e-5);
+    ModelFile off = m;
+    off.corr_basis(0, 3) = std::nextafter(off.corr_basis(0, 3), 1e9f);
+    EXPECT_THROW(off.validate("off"), Error);
+    off = m;
+    off.corr_scale = Eigen::VectorXf::Ones(m.k());
+    EXPECT_THROW(off.validate("off"), Error);
+    std::string v2 = bytes;
+    const std::uint32_t two = 2;
+    std::memcpy(&v2[8], &two, 4);
+    const std::string v2_path = (dir / "bf16-v2.sdm").string();
+    { std::ofstream(v2_path, std::ios::binary) << v2; }
+    try {
+      Model::load(v2_path);
+      ADD_FAILURE() << "loaded encoding 2 in a version-2 file";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.section(), "CORR") << e.what();
+      EXPECT_NE(std::string(e.what()).find("encoding"), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -1,4 +1,4 @@
-// The inference model file (.sdm, format versions 1 and 2) and the identity file (.sdrig, version 1):
+// The inference model file (.sdm, format versions 1 to 3) and the identity file (.sdrig, version 1):
 // value types, a writer and a validating reader. The byte layout is documented in
 // docs/inference-model-format.md.
 #pragma once
@@ -19,9 +19,10 @@ using MatrixXfR = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 using FacesMatrix = Eigen::Matrix<std::uint32_t, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 inline constexpr std::uint32_t kNumShapes = 52;
-/// The newest model format this library reads and writes (2: CORR may hold an int16 basis);
-/// version 1 files (float32 basis) are still read, and a float32 model is written as version 1.
-inline constexpr std::uint32_t kModelFormatVersion = 2;
+/// The newest model format this library reads and writes (3: CORR may hold a bfloat16 basis);
+/// versions 1 (float32 basis) and 2 (int16 basis) are still read, and each model is written as
+/// the oldest version that holds it (float32: 1, int16: 2, bfloat16: 3).
+inline constexpr std::uint32_t kModelFormatVersion = 3;
 inline constexpr std::uint32_t kIdentityFormatVersion = 1;
 
 /// Activation codes of the file (HYPER and MAIN layers).
@@ -67,9 +68,12 @@ struct ModelFile {
   // CORR: d = mean + sum_k c_k basis_k
   Eigen::VectorXf corr_mean;                  ///< 3V
   MatrixXfR corr_basis;                       ///< K by 3V (the values, also for an int16 file)
-  /// Empty: the basis is stored as float32 (format version 1). K values: stored as int16,
-  /// basis_ki = float(q_ki) * corr_scale_k exactly (format version 2; quantize_basis_i16()).
+  /// Empty: the basis is stored as float32 (format version 1) or bfloat16. K values: stored as
+  /// int16, basis_ki = float(q_ki) * corr_scale_k exactly (format version 2; quantize_basis_i16()).
   Eigen::VectorXf corr_scale;
+  /// The basis is stored as bfloat16, the upper 16 bits of each float32 value (format version 3;
+  /// every value's lower 16 bits zero, quantize_basis_bf16()); never with corr_scale.
+  bool corr_bfloat16 = false;
   // HYPER and MAIN
   std::vector<DenseLayer> hyper;              ///< z (D_id + D_mat) -> theta
   std::vector<LayerShape> main;               ///< w (52) -> c (K); weights in theta
@@ -92,6 +96,11 @@ struct ModelFile {
 /// row), q_ki = round(b_ki / scale_k), b_ki <- float(q_ki) * scale_k; returns the K scales (for
 /// ModelFile::corr_scale). The change per entry is at most scale_k / 2.
 Eigen::VectorXf quantize_basis_i16(MatrixXfR& basis);
+
+/// Rounds every value of `basis` to the nearest bfloat16 (8 significant bits: the float32 with
+/// its lower 16 bits rounded off, ties to even), so each entry moves by at most 2^-8 of itself (half a unit in the 8th bit);
+/// returns the largest change (mm per unit coefficient). For ModelFile::corr_bfloat16.
+float quantize_basis_bf16(MatrixXfR& basis);
 
 /// An identity for Context::set_identity: the neutral skin and the 52 deltas (.sdrig file).
 struct IdentityFile {

@@ -44,7 +44,8 @@ struct VertexRowColumns {
 
 /// How the per-frame correction U c is computed (chosen at load from the basis' zeros).
 enum class CorrectionKernel {
-  automatic,  ///< fused_i16 for an int16 basis (unless its rows are sparse enough for sparse), else the
+  automatic,  ///< fused_i16 for an int16 basis, fused_bf16 for a bfloat16 one (unless its rows are
+              ///< sparse enough for sparse), else the
               ///< cheapest of dense, support, sparse, support_i16 by bytes read per frame
   dense,      ///< one GEMV over 3V by K
   support,    ///< a GEMV over the rows of the vertices where the basis is non-zero, then a scatter
@@ -54,21 +55,27 @@ enum class CorrectionKernel {
   fused_i16,    ///< the rig and support_i16's correction in one pass over blocks of
                 ///< FusedCorrection::kBlockVertices consecutive vertices, each block's output
                 ///< rows written from L1 once (int16 basis only)
+  fused_bf16,   ///< fused_i16's pass for a bfloat16 basis (format version 3): a value becomes a
+                ///< float by one 16-bit shift, no conversion (bfloat16 basis only)
 };
 
 /// fused_i16's correction: the vertices in blocks of kBlockVertices consecutive indices; block b
-/// holds the int16 values of its support vertices' rows, vector after vector, padded to R_b rows
-/// (a multiple of 8): q_k(row i of block b) = q[q_start[b] + k * R_b + i], row i = 3 j + xyz of
-/// the block's j-th support vertex, at vertex first + local[local_start[b] + j].
+/// holds the int16 values of its support vertices' rows as one tile of K vectors, padded to R_b
+/// rows (a multiple of 8), in the chunked tile layout of the tile product (64-row chunks, each
+/// chunk's K vectors one after the other): q_k(row i of block b) = q[q_start[b] + t(k, i)],
+/// t = detail::i16_tile_index (src/infer/src/i16_tiles.hpp), row i = 3 j + xyz of the block's
+/// j-th support vertex, at vertex first + local[local_start[b] + j].
 struct FusedCorrection {
   static constexpr std::uint32_t kBlockVertices = 512;  // 6 kB of output rows: stay in L1
   std::vector<std::uint32_t> q_start{0};      ///< blocks + 1 offsets into q
   std::vector<std::uint32_t> local_start{0};  ///< blocks + 1 offsets into local
   std::vector<std::uint16_t> local;           ///< support vertex - the block's first vertex
-  std::vector<std::int16_t> q;
+  std::vector<std::int16_t> q;                ///< int16 values, or the bfloat16 bit patterns
+  bool bf16 = false;                          ///< q holds bfloat16 values (tiles padded to 16 rows)
   std::size_t num_blocks() const { return q_start.size() - 1; }
   std::size_t rows(std::size_t b, std::size_t K) const { return K ? (q_start[b + 1] - q_start[b]) / K : 0; }
-  /// From an int16 basis (K by 3V values on their grids, K scales) and its support (ascending).
+  /// From an int16 basis (K by 3V values on their grids, K scales) or a bfloat16 basis (scale
+  /// empty: every value's lower 16 bits zero) and its support (ascending).
   void assign(const MatrixXfR& basis, const Eigen::VectorXf& scale, const std::vector<std::uint32_t>& support,
               std::uint32_t V);
 };
@@ -117,6 +124,8 @@ class Model {
   // ---- precomputed forms used by Context (public for benchmarks and tests) ----
   /// The kernel in use (never automatic).
   CorrectionKernel correction_kernel() const { return kernel_; }
+  /// The kernel is one of the fused passes (fused_i16, fused_bf16).
+  bool fused() const { return kernel_ == CorrectionKernel::fused_i16 || kernel_ == CorrectionKernel::fused_bf16; }
   /// Vertices at which some basis vector is non-zero (ascending).
   const std::vector<std::uint32_t>& correction_support() const { return corr_support_; }
   /// Share of the basis' (vector, vertex) rows that are non-zero.
@@ -126,14 +135,14 @@ class Model {
   /// sparse: the K basis vectors' non-zero vertex rows.
   const VertexRowColumns& correction_sparse() const { return corr_sparse_; }
   /// support_i16: the 3n support rows in blocks of kI16BlockRows (the last one padded with
-  /// zeros); block b holds, vector after vector, its rows' int16 values:
-  ///   q[(b * K + k) * kI16BlockRows + i] = q_k(row b * kI16BlockRows + i)
+  /// zeros); block b is one tile of K vectors in the chunked layout of fused_i16's tiles:
+  ///   q[b * K * kI16BlockRows + t(k, i)] = q_k(row b * kI16BlockRows + i)
   static constexpr std::size_t kI16BlockRows = 384;  // 128 vertices: 1.5 kB of sums stay in L1
   /// automatic picks support_i16 (for an int16 basis) only when the float support rows would
   /// exceed this many bytes (below it they stay in cache and the float GEMV is faster).
   static constexpr double kI16MinFloatBytes = 6.5e6;
   const std::vector<std::int16_t>& correction_i16() const { return corr_i16_; }
-  /// fused_i16: the int16 rows by vertex block.
+  /// fused_i16, fused_bf16: the int16 or bfloat16 rows by vertex block.
   const FusedCorrection& correction_fused() const { return corr_fused_; }
   /// Offsets of W and b of MAIN's layers in theta.
   struct MainLayer { LayerShape shape; std::size_t w_offset, b_offset; };
@@ -198,8 +207,8 @@ class Context {
   // ---- the pieces of evaluate(), unchecked weights (for benchmarks and tests) ----
   /// out = N0 + mean_corr + sum_s w_s D_s with the per-shape sparse deltas.
   void linear_rig_sparse(const float* weights, float* out) const;
-  /// The same rig in fused_i16's vertex-block layout, without the correction (fused_i16 models
-  /// only, else Error): the rig alone as evaluate() computes it there.
+  /// The same rig in fused_i16's vertex-block layout, without the correction (fused_i16 and
+  /// fused_bf16 models only, else Error): the rig alone as evaluate() computes it there.
   void linear_rig_blocked(const float* weights, float* out) const;
   /// c = f_theta(w) (K floats, valid until the next call).
   const float* correction_coefficients(const float* weights);
@@ -227,7 +236,7 @@ class Context {
   void add_correction_i16(const float* c, float* out) const;
   void add_correction_fused(const float* c, float* out) const;
   /// One pass over the vertex blocks: out = base + sum_s w_s D_s (weights non-null) + U c
-  /// (scaled coefficients a_k = scale_k c_k non-null).
+  /// (a non-null: a_k = scale_k c_k for int16, c_k for bfloat16).
   void fused_pass(const float* weights, const float* a, float* out) const;
 
   std::shared_ptr<const Model> model_;
