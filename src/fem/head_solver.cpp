@@ -222,7 +222,10 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   for (double w : weights)
     if (!std::isfinite(w)) throw InputError("weights", "", "non-finite blendshape weight");
   const SampleSetup setup{materials, weights};
+  Timer phase;  // SampleResult::phase_seconds
   for (auto& e : I.effects) e.second->begin_sample(I.problem, setup);
+  const double effects_seconds = phase.seconds();
+  phase.reset();
   const int T = I.model.mesh.num_tets();
   LoadFunction load = [&I, T](double s, ElasticModel& m) {
     m.prescribed_u.setZero();
@@ -240,6 +243,7 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     starts.emplace_back("previous", Eigen::Map<const Eigen::VectorXd>(U.data(), U.size()));
   }
   std::string repaired;
+  bool warm_checked = false;  // the warm start is the first try, admissible at load(1)'s loads, set now
   PartialStart partial_start;  // where the full warm start is not admissible (beta >= 0)
   std::string partial_problem;
   LoadFunction partial_load;
@@ -263,8 +267,9 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
       return u;
     };
     int folded = 0;
-    Eigen::VectorXd u = start_at(1.0, folded);
-    const std::string problem = I.solver->start_problem(u, load);
+    Eigen::VectorXd u = start_at(1.0, folded);  // (applies load(1))
+    const std::string problem = I.solver->start_problem_at_current_loads(u);
+    warm_checked = problem.empty() && starts.empty();
     if (!problem.empty()) {
       auto admissible = [&](double beta, const Eigen::VectorXd& v) {
         return I.solver->start_problem(v, [&](double, ElasticModel& m) { jaw_from(beta)(0.0, m); }).empty();
@@ -293,6 +298,9 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     if (folded) repaired = "warm start untangled (" + std::to_string(folded) + " inverted tets smoothed)";
     if (partial_start.beta < 0.0) starts.emplace_back("warm", std::move(u));
   }
+  r.phase_seconds.effects = effects_seconds;
+  r.phase_seconds.start = phase.seconds();
+  phase.reset();
   SolveStats prior;  // summed figures of the tries that did not give a valid state
   int failed_tries = 0;
   auto with_prior = [&](SolveStats st, const char* start) {
@@ -318,7 +326,8 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   };
   bool solved = false;
   for (const auto& [name, start] : starts) {
-    const SolveStats st = I.solver->solve_from(start, load, controls);
+    const bool checked = warm_checked && &start == &starts.front().second;
+    const SolveStats st = checked ? I.solver->solve_from_checked(start, controls) : I.solver->solve_from(start, load, controls);
     if (st.valid) {
       r.stats = with_prior(st, name);
       solved = true;
@@ -367,6 +376,8 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   }
   if (!repaired.empty() && r.stats.start == "warm")
     r.stats.start_note += (r.stats.start_note.empty() ? "" : "; ") + repaired;
+  r.phase_seconds.solve = phase.seconds();
+  phase.reset();
   {  // effects with a state carried from solve to solve (inertia) record this one
     const Eigen::VectorXd u = I.solver->assembler().gather(I.solver->displacement());
     for (auto& e : I.effects) e.second->end_sample(I.problem, u, r.stats.valid);
@@ -389,6 +400,7 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     }
   }
   for (auto& e : I.effects) e.second->finish_skin(I.problem, r.embedded, r.skin);  // contact: no detail intersection
+  r.phase_seconds.skin = phase.seconds();
   return r;
 }
 

@@ -18,6 +18,13 @@ struct SolverContext {
   Assembler* assembler;
   std::string error;  ///< message of the last C++ exception a callback caught (empty: none)
   int limited_steps = 0;  ///< Newton directions the node-set term's step bound shortened (this solve)
+  // The last objective evaluation of this SNESSolve (the loads do not change inside one): the bt
+  // line search evaluates the objective at each Newton step's start, which is the point its
+  // last accepted trial evaluated (copied into the iterate). Off with remember_energy = false.
+  bool remember_energy = false;
+  bool energy_known = false;
+  double energy = 0.0;
+  VecHandle energy_at;
 };
 
 namespace {
@@ -37,8 +44,22 @@ PetscErrorCode objective_cb(SNES, Vec u, PetscReal* E, void* p) {
   PetscFunctionBeginUser;
   Ctx* ctx = static_cast<Ctx*>(p);
   try {
+    if (ctx->energy_known) {
+      PetscBool same = PETSC_FALSE;
+      PetscCall(VecEqual(u, ctx->energy_at, &same));  // bitwise, all ranks
+      if (same) {
+        *E = ctx->energy;
+        PetscFunctionReturn(0);
+      }
+    }
     double e = 0.0;
     *E = ctx->assembler->energy(u, &e) ? e : PETSC_INFINITY;
+    if (ctx->remember_energy) {
+      if (!ctx->energy_at) PetscCall(VecDuplicate(u, ctx->energy_at.out()));
+      PetscCall(VecCopy(u, ctx->energy_at));
+      ctx->energy = *E;
+      ctx->energy_known = true;
+    }
   } catch (const std::exception& e) {
     return callback_failed(ctx, "objective", e.what());
   } catch (...) {
@@ -123,6 +144,23 @@ int psd_phase_iterations() {
 /// off (-softdeca_psd_phase_its 0) or the stopping test comes from the command line.
 bool phases_on(bool projected) {
   return !projected && psd_phase_iterations() > 0 && !tolerances_from_command_line();
+}
+
+/// Whether the objective callback returns the energy it computed last for the same iterate
+/// (SolverContext): with SolveControls::keep_warm_solver, unless -softdeca_remember_objective 0.
+bool remember_objective(const SolveControls& c) {
+  PetscBool on = PETSC_TRUE, set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_remember_objective", &on, &set));
+  return c.keep_warm_solver && on;
+}
+
+/// Whether solve_from keeps its SNES (KSP, PC) for the next warm solve: asked for by the controls,
+/// not switched off by -softdeca_keep_warm_pc 0, and no node-set term (contact adds and drops
+/// pair blocks: the preconditioner's graph is not the same from frame to frame).
+bool keep_warm_solver(const SolveControls& c, const ElasticModel& model) {
+  PetscBool on = PETSC_TRUE, set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_keep_warm_pc", &on, &set));
+  return c.keep_warm_solver && on && !model.node_term;
 }
 
 }  // namespace
@@ -225,6 +263,29 @@ std::string resolve_linear_solver(const std::string& preset, int /*num_dofs*/, b
   return warm_start ? "cg-gamg-once" : "cg-gamg";
 }
 
+std::map<std::string, double> solver_event_seconds() {
+  static const char* const kEvents[] = {"SNESSolve",  "SNESJacobianEval", "SNESLineSearch",  "KSPSolve",
+                                        "PCSetUp",    "MatPtAPSymbolic",  "MatPtAPNumeric",  "MatCoarsen",
+                                        "SNESFunctionEval", "SNESObjectiveEval"};
+  PetscBool active = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscLogIsActive(&active));
+  if (!active) SOFTDECA_PETSC(PetscLogDefaultBegin());
+  // The packages register their events when first initialised.
+  SOFTDECA_PETSC(SNESInitializePackage());
+  SOFTDECA_PETSC(KSPInitializePackage());
+  SOFTDECA_PETSC(PCInitializePackage());
+  SOFTDECA_PETSC(MatInitializePackage());
+  std::map<std::string, double> out;
+  for (const char* name : kEvents) {
+    PetscLogEvent id = 0;
+    SOFTDECA_PETSC(PetscLogEventGetId(name, &id));
+    PetscEventPerfInfo info{};
+    SOFTDECA_PETSC(PetscLogEventGetPerfInfo(0, id, &info));
+    out[name] = info.time;
+  }
+  return out;
+}
+
 void check_linear_solver_name(const std::string& preset, const std::string& source, const std::string& field) {
   const auto& n = linear_solver_names();
   if (std::find(n.begin(), n.end(), preset) != n.end()) return;
@@ -276,6 +337,8 @@ bool NonlinearSolver::run_snes(SNESHandle& snes, const char* type, const SolveCo
   assembler_->apply_dirichlet(u_);
   const double assembly_before = assembler_->times().assembly;
   ctx_->error.clear();
+  ctx_->energy_known = false;  // the loads or the tangent kind may have changed since the last SNESSolve
+  ctx_->remember_energy = remember_objective(c);
   Timer timer;
   const PetscErrorCode ierr = SNESSolve(snes, nullptr, u_);  // an error is a failed step, not a throw
   const double inside = timer.seconds();
@@ -473,8 +536,36 @@ SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadF
     finish(stats, assembly0, total.seconds());
     return stats;
   }
+  return solve_from_admissible(controls, total, assembly0);
+}
+
+SolveStats NonlinearSolver::solve_from_checked(const Eigen::VectorXd& start, const SolveControls& controls) {
+  Timer total;
+  const double assembly0 = assembler_->times().assembly;
+  // u_start_ holds `start` with the Dirichlet values of these loads (admissible_start_problem);
+  // the vector given is the caller's promise that it is the one checked.
+  if (start.size() != model_.num_dofs()) throw std::invalid_argument("solve_from_checked: start must have 3#V entries");
+  return solve_from_admissible(controls, total, assembly0);
+}
+
+SolveStats NonlinearSolver::solve_from_admissible(const SolveControls& controls, Timer& total, double assembly0) {
+  SolveStats stats;
+  stats.start = "warm";
+  last_iterations_ = 0;
+  abs_tol_ = controls.atol * assembler_->force_scale();
+  linear_solver_ = resolve_linear_solver(controls.linear_solver, model_.num_dofs(), true);
+  stats.linear_solver = linear_solver_;
   SOFTDECA_PETSC(VecCopy(u_start_, u_));
-  snes_ = make_snes(SNESNEWTONLS);
+  // The last warm solve's SNES where kept: its PC's first set-up here (the first Newton step)
+  // reuses GAMG's aggregation and prolongators (-pc_gamg_reuse_interpolation) and computes only
+  // the Galerkin products and the smoothers' eigenvalue estimates (Chebyshev re-estimates for a
+  // changed matrix; its start vector is a fixed hash, not random). Plain aggregation builds them
+  // from the matrix graph (its pattern never changes) and the near-null space: measured, the
+  // result does not depend on the solves before (other weights and materials; bench solve's
+  // ":fresh" against the kept solver: skins bitwise equal on its 20 expressions, docs/fem.md).
+  const bool keep = keep_warm_solver(controls, model_);
+  if (keep && warm_snes_ && warm_snes_preset_ == linear_solver_) snes_ = std::move(warm_snes_);
+  else snes_ = make_snes(SNESNEWTONLS);
   const bool projected = model_.project_psd;
   bool ok = phases_on(projected) ? solve_phased(controls, psd_phase_iterations(), stats)
                                  : run_snes(snes_, SNESNEWTONLS, controls, stats);
@@ -482,6 +573,10 @@ SolveStats NonlinearSolver::solve_from(const Eigen::VectorXd& start, const LoadF
   if (!ok && !projected) {
     log::info("warm start: %s; retrying from the start with PSD-projected tangents", stats.snes_reason.c_str());
     ok = retry_projected_from_start(controls, stats);
+  }
+  if (keep && snes_) {  // (a PETSc error destroyed it: the next warm solve makes a new one)
+    warm_snes_ = std::move(snes_);
+    warm_snes_preset_ = linear_solver_;
   }
   snes_.reset();
   stats.converged = ok;

@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "core/timer.hpp"
 #include "fem/assembly.hpp"
 #include "fem/model.hpp"
 #include "fem/petsc_util.hpp"
@@ -74,6 +75,10 @@ class NonlinearSolver {
   /// projected solve from the start). The same fresh-SNES rule as solve(): the result depends only
   /// on the loads and `start`.
   SolveStats solve_from(const Eigen::VectorXd& start, const LoadFunction& load, const SolveControls& controls = {});
+  /// solve_from where the caller has just set load(1, model)'s loads and found `start` admissible
+  /// at them (start_problem or start_problem_at_current_loads, nothing solved or loaded since):
+  /// neither the loads nor the admissibility test are computed again. The same result.
+  SolveStats solve_from_checked(const Eigen::VectorXd& start, const SolveControls& controls = {});
 
   /// Load continuation from s = 0 to 1 as solve(), but from `start` (3#V displacement, model
   /// order; its constrained DOFs replaced by load(0, model)'s prescribed values) instead of the
@@ -85,6 +90,8 @@ class NonlinearSolver {
   /// load(1, model)'s loads (its constrained DOFs replaced by their prescribed values): "non-finite
   /// energy" or "<n> inverted tets"; empty if admissible. One energy evaluation; solves nothing.
   std::string start_problem(const Eigen::VectorXd& start, const LoadFunction& load);
+  /// start_problem at the loads the model has now (the caller just applied load(1, model)).
+  std::string start_problem_at_current_loads(const Eigen::VectorXd& start) { return admissible_start_problem(start); }
 
   /// Sets the displacement to zero (the rest state).
   void reset();
@@ -109,6 +116,8 @@ class NonlinearSolver {
   SNESHandle make_snes(const char* type) const;
   /// start_problem at the loads already set; leaves the start (Dirichlet values applied) in u_start_.
   std::string admissible_start_problem(const Eigen::VectorXd& start);
+  /// solve_from's solve from u_start_ (admissible, at load(1)'s loads).
+  SolveStats solve_from_admissible(const SolveControls& controls, Timer& total, double assembly0);
   /// The end of every solve: residual, det F, inverted tets and validity of u_, times.
   void finish(SolveStats& stats, double assembly0, double seconds);
   std::string linear_solver_ = "auto";  // preset of this solve (SolveControls::linear_solver)
@@ -118,6 +127,9 @@ class NonlinearSolver {
   std::unique_ptr<SolverContext> ctx_;
   // Per solve(): newtonls, and the newtontr retry (made on demand); destroyed at its end.
   SNESHandle snes_, snes_tr_;
+  // solve_from's SNES kept for the next warm solve (SolveControls::keep_warm_solver) and its preset.
+  SNESHandle warm_snes_;
+  std::string warm_snes_preset_;
   VecHandle u_, r_, u_start_;
   double abs_tol_ = 0.0;  // SNES absolute tolerance of this solve (N): atol * force scale
   int last_iterations_ = 0;
@@ -150,5 +162,13 @@ void set_default_linear_solver_options();
 const std::vector<std::string>& linear_solver_names();
 std::string resolve_linear_solver(const std::string& preset, int num_dofs, bool warm_start);
 void check_linear_solver_name(const std::string& preset, const std::string& source, const std::string& field);
+
+/// Seconds spent so far (main stage, wall) in PETSc's log events of a nonlinear solve, by event
+/// name: SNESSolve, and inside it SNESJacobianEval, SNESLineSearch (its objective and function
+/// evaluations), KSPSolve, PCSetUp (of it the Galerkin products MatPtAPSymbolic/Numeric and the
+/// aggregation MatCoarsen), plus SNESFunctionEval and SNESObjectiveEval wherever they ran.
+/// Starts PETSc's default logging if nothing logs yet (then everything before reads 0). A
+/// benchmark's breakdown is the difference of two calls (bench solve).
+std::map<std::string, double> solver_event_seconds();
 
 }  // namespace softdeca::fem

@@ -146,11 +146,20 @@ struct SolveStats {
   Json to_json() const;
 };
 
+/// Wall seconds of a head sample's phases (HeadSolver::solve; bench solve's breakdown).
+struct SamplePhaseSeconds {
+  double effects = 0.0;  ///< the effects' per-sample set-up (begin_sample: the muscles' blended targets)
+  double start = 0.0;    ///< the warm start: extension, untangling, admissibility, the partial start's bisection
+  double solve = 0.0;    ///< the nonlinear solves (SolveStats::seconds, the failed tries included)
+  double skin = 0.0;     ///< after the solve: embedded skin, linear rig, detail layer, effects' end of sample
+};
+
 struct SampleResult {
   RowMatX3d skin;       ///< #S by 3 simulated skin positions (mm), with the skin detail layer when on
   RowMatX3d embedded;   ///< #S by 3 skin through the embedding alone (FEM nodes, no detail layer)
   RowMatX3d linear;     ///< #S by 3 linear-rig positions for the same weights (mm)
   SolveStats stats;
+  SamplePhaseSeconds phase_seconds;
 };
 
 /// Share of the rig's motion the simulated skin reproduces:
@@ -186,6 +195,11 @@ struct SolveControls {
   SolveStart start = SolveStart::kShapes;  ///< head solves only
   /// Linear solver preset of the Newton steps ("auto": by problem size; fem/nonlinear_solver.hpp).
   std::string linear_solver = "auto";
+  /// Warm-started solves keep their SNES, KSP and preconditioner for the next warm solve of the
+  /// same solver (GAMG's aggregation and prolongators, which depend only on the matrix pattern:
+  /// NonlinearSolver::solve_from); false: a new one per solve (before issue 9's follow-up;
+  /// bench solve's ":fresh", -softdeca_keep_warm_pc 0).
+  bool keep_warm_solver = true;
 };
 
 /// One identity's FEM, built once (tets, activation data, PETSc objects) and reused for any

@@ -105,6 +105,32 @@ TEST(WarmStart, SequenceStartsFromThePreviousFrame) {
   EXPECT_THROW(s.solve(HeadMaterials{}, w2, with_start(SolveStart::kPrevious), &wrong), std::invalid_argument);
 }
 
+// A warm solve keeps its SNES, KSP and GAMG hierarchy for the next (SolveControls::
+// keep_warm_solver, the default): the next sample, with other weights and other materials, ends
+// bitwise where a solver that never solved before ends (the aggregation depends on the matrix
+// pattern only), with the same Newton iterations; ":fresh" (keep_warm_solver = false) is the same.
+TEST(WarmStart, KeptSolverGivesTheResultOfANewOne) {
+  PetscSession petsc;
+  HeadSolver kept(head(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  HeadSolver fresh(head(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  HeadMaterials stiffer;
+  stiffer.fat.youngs_kpa *= 3.0;
+  const SampleResult first = kept.solve(HeadMaterials{}, lhm::parse_weights("mouthSmileLeft=1", "test"));
+  ASSERT_TRUE(first.stats.valid) << first.stats.start_note;
+  const auto w = lhm::parse_weights("jawOpen=0.2, browInnerUp=1, mouthSmileRight=0.5", "test");
+  const SampleResult second = kept.solve(stiffer, w);
+  SolveControls new_solver;
+  new_solver.keep_warm_solver = false;
+  const SampleResult alone = fresh.solve(stiffer, w, new_solver);
+  ASSERT_TRUE(second.stats.valid) << second.stats.start_note;
+  ASSERT_TRUE(alone.stats.valid) << alone.stats.start_note;
+  EXPECT_EQ(second.stats.start, alone.stats.start);
+  EXPECT_EQ(second.stats.newton_iterations, alone.stats.newton_iterations);
+  EXPECT_EQ(max_distance(second.skin, alone.skin), 0.0);
+  const SampleResult again = fresh.solve(stiffer, w);  // kept from `alone` on
+  EXPECT_EQ(max_distance(again.skin, alone.skin), 0.0);
+}
+
 // The detail layer adds D(w) - B sum_i w_i u_i. A single shape at weight 1 whose every tet targets
 // its extension (fat_targeting 1, non-isochoric targets, no jaw) has the extension as its
 // zero-energy state, so FEM skin + layer = the rig.
