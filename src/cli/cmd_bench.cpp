@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -106,9 +107,10 @@ std::vector<Expression> only_expressions(const std::vector<Expression>& all, con
   return out;
 }
 
-/// A solver configuration "START:PRESET[:RTOL]", e.g. "shapes:auto" or "shapes:auto:1e-5"
+/// A solver configuration "START:PRESET[:RTOL][:fresh]", e.g. "shapes:auto" or "shapes:auto:1e-5"
 /// (START: shapes | rest; RTOL: the Newton tolerance SolveControls::rtol, default the head
-/// frames' fem::head_frame_controls().rtol).
+/// frames' fem::head_frame_controls().rtol; ":fresh": a new SNES and preconditioner for every
+/// warm solve, SolveControls::keep_warm_solver = false, the behaviour before it was kept).
 struct Config {
   std::string name;
   fem::SolveControls controls;
@@ -123,6 +125,10 @@ std::vector<Config> parse_configs(const std::string& text) {
     Config c{item, fem::head_frame_controls()};
     const std::string start = item.substr(0, colon);
     std::string preset = item.substr(colon + 1);
+    if (preset.size() > 6 && preset.compare(preset.size() - 6, 6, ":fresh") == 0) {
+      preset.resize(preset.size() - 6);
+      c.controls.keep_warm_solver = false;
+    }
     if (const auto second = preset.find(':'); second != std::string::npos) {
       const std::string rtol = preset.substr(second + 1);
       preset.resize(second);
@@ -147,6 +153,33 @@ lhm::HeadModel bench_head(const SolveArgs& a, Json* applied = nullptr) {
   lhm::ModelOptions options;
   options.mouth_cut = a.mouth_cut;
   return fem::cached_template(a.level, a.layers, a.cache, "bench", options, applied);
+}
+
+/// Where a sample's wall seconds went: its phases (HeadSolver::solve) and, inside the nonlinear
+/// solves, PETSc's events between `before` and `after` (fem::solver_event_seconds; the SNES
+/// figures include the failed tries and the partial start's continuation). "snes_other" is
+/// SNESSolve less its Jacobians, line searches, KSP solves and PC set-ups; "outside_snes" the
+/// sample less SNESSolve (effects, start, admissibility tests, predictors, skins).
+Json solve_breakdown(const fem::SampleResult& r, const std::map<std::string, double>& before,
+                     const std::map<std::string, double>& after) {
+  auto d = [&](const char* event) { return after.at(event) - before.at(event); };
+  const fem::SamplePhaseSeconds& p = r.phase_seconds;
+  const double sample = p.effects + p.start + p.solve + p.skin;
+  return {{"effects_setup", p.effects},
+          {"warm_start", p.start},
+          {"solves", p.solve},
+          {"skin", p.skin},
+          {"snes", d("SNESSolve")},
+          {"jacobian", d("SNESJacobianEval")},
+          {"line_search", d("SNESLineSearch")},
+          {"ksp_solve", d("KSPSolve")},
+          {"pc_setup", d("PCSetUp")},
+          {"pc_setup_ptap", d("MatPtAPSymbolic") + d("MatPtAPNumeric")},
+          {"pc_setup_coarsen", d("MatCoarsen")},
+          {"function_evaluations", d("SNESFunctionEval")},
+          {"objective_evaluations", d("SNESObjectiveEval")},
+          {"snes_other", d("SNESSolve") - d("SNESJacobianEval") - d("SNESLineSearch") - d("KSPSolve") - d("PCSetUp")},
+          {"outside_snes", sample - d("SNESSolve")}};
 }
 
 int run_solve(CLI::App* sub) {
@@ -191,21 +224,25 @@ int run_solve(CLI::App* sub) {
     double cpu_seconds = 0.0;                // process CPU seconds of the last repeat
     RowMatX3d skin;                          // of the last repeat
     double max_skin_change_vs_first = 0.0;   // mm, against the first configuration's skin
+    Json breakdown;                          // of the last repeat: where its seconds went
   };
   std::vector<std::vector<Run>> results(configs.size(), std::vector<Run>(exprs.size()));
   const std::size_t jobs = exprs.size() * configs.size() * static_cast<std::size_t>(a.repeat);
   std::size_t done = 0;
   Timer solving;
+  fem::solver_event_seconds();  // starts PETSc's logging (the breakdown's SNES/KSP/PC figures)
   // Expression-major, configurations interleaved: both see the same machine load.
   for (std::size_t e = 0; e < exprs.size(); ++e)
     for (int k = 0; k < a.repeat; ++k)
       for (std::size_t c = 0; c < configs.size(); ++c) {
         Timer t;
         const std::clock_t cpu0 = std::clock();  // process CPU time: comparable on a shared machine
+        const std::map<std::string, double> events0 = fem::solver_event_seconds();
         const fem::SampleResult r = solver.solve(materials, exprs[e].w, configs[c].controls);
         Run& run = results[c][e];
         run.seconds.push_back(t.seconds());
         run.cpu_seconds = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+        run.breakdown = solve_breakdown(r, events0, fem::solver_event_seconds());
         run.stats = r.stats;
         run.rig_share = fem::rig_share(model.skin.V, r.skin, r.linear);
         run.rig_share_without_detail = fem::rig_share(model.skin.V, r.embedded, r.linear);
@@ -244,10 +281,18 @@ int run_solve(CLI::App* sub) {
       warm += r.stats.start == "warm";
     }
     medians.push_back(median(secs));
+    Json breakdown = Json::object();  // per component: the median over the expressions
+    for (const auto& item : results[c].front().breakdown.items()) {
+      std::vector<double> v;
+      for (const Run& r : results[c]) v.push_back(r.breakdown[item.key()].get<double>());
+      breakdown[item.key()] = median(v);
+    }
     cfg_json.push_back({{"config", configs[c].name},
+                        {"median_breakdown_seconds", breakdown},
                         {"start", fem::solve_start_name(configs[c].controls.start)},
                         {"linear_solver", configs[c].controls.linear_solver},
                         {"rtol", configs[c].controls.rtol},
+                        {"keep_warm_solver", configs[c].controls.keep_warm_solver},
                         {"median_seconds", median(secs)},
                         {"median_newton_iterations", median(its)},
                         {"median_cpu_seconds", median(cpu)},
@@ -270,6 +315,7 @@ int run_solve(CLI::App* sub) {
                               {"assembly_seconds", r.stats.assembly_seconds},
                               {"linear_solve_seconds", r.stats.linear_solve_seconds},
                               {"outside_solver_seconds", r.seconds.back() - r.stats.seconds},
+                              {"breakdown_seconds", r.breakdown},
                               {"max_skin_change_vs_first_config_mm", r.max_skin_change_vs_first},
                               {"start", r.stats.start},
                               {"start_note", r.stats.start_note},
@@ -532,8 +578,9 @@ const std::vector<Bench>& benches() {
          SolveArgs& a = solve_args();
          add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--configs", a.configs,
-                       "comma-separated START:PRESET[:RTOL] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
-                           fem::format_number(fem::head_frame_controls().rtol) + ")")
+                       "comma-separated START:PRESET[:RTOL][:fresh] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
+                           fem::format_number(fem::head_frame_controls().rtol) +
+                           "; fresh: a new SNES and preconditioner for every warm solve, not the last one's)")
              ->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per expression and configuration (median), 1..100")->capture_default_str();
          s->add_option("--expressions", a.expressions, "only the first N expressions of the set")->capture_default_str();

@@ -35,3 +35,16 @@ softdeca_add_cli_test(NAME cli_bench_solve_only
                  "configs.1.valid=1")
 # The partial warm start on the template (level 3, one layer): a frame whose full warm start is not admissible.
 softdeca_add_test(NAME fem_warm_start_partial SOURCES test_partial_warm_start.cpp LIBS softdeca_fem LABELS unit TIMEOUT 120)
+# ":fresh" (a new SNES and preconditioner for every warm solve, the behaviour before they were
+# kept) beside the default that keeps them: the same skins bitwise, and each configuration's
+# median breakdown of a frame (phases, SNES, KSP, PC set-up) in the summary.
+softdeca_add_cli_test(NAME cli_bench_solve_fresh_and_kept
+  ARGS bench solve --out ${CMAKE_CURRENT_BINARY_DIR}/out_bench_fresh --level 2 --layers 1 --expressions 3
+       --configs shapes:auto:fresh,shapes:auto
+  EXIT 0 REGEX "shapes:auto:fresh" LABELS pipeline
+  FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_bench_fresh SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_bench_fresh/summary.json
+  SUMMARY_CHECKS "configs.0.keep_warm_solver=false" "configs.1.keep_warm_solver=true" "configs.0.valid=3"
+                 "configs.1.valid=3" "configs.1.median_breakdown_seconds.snes>0"
+                 "configs.1.median_breakdown_seconds.ksp_solve>0" "configs.1.median_breakdown_seconds.pc_setup>0"
+                 "expressions.1.configs.shapes:auto.max_skin_change_vs_first_config_mm<1e-12"
+                 "expressions.2.configs.shapes:auto.max_skin_change_vs_first_config_mm<1e-12")
