@@ -156,6 +156,10 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
     }
   }
   validate_effect_names(sc.effects, file);  // unknown names fail here, before any work
+  for (std::size_t i = 0; i < sc.frames.size(); ++i)  // muscles without jaw: no frame may move the jaw
+    check_jaw_weights(sc.effects, sc.frames[i].weights, file,
+                      sc.sequence ? "sequence" : t.get("weights") ? "weights" : "frames[" + std::to_string(i) + "].weights",
+                      "frame " + sc.frames[i].name);
   parse_effect_tables(t, sc.effects, path, sc.materials);  // [gravity], [paralysis], ... (effects/settings.hpp)
   if (std::find(sc.effects.begin(), sc.effects.end(), "inertia") != sc.effects.end())
     set_inertia_time_step(sc, file);

@@ -556,6 +556,17 @@ double declared(const Ctx& c, const toml::table& t, const std::string& table, co
   return decl.check(raw_number(c, *n, k), hi_value, c.file, k);
 }
 
+/// `muscles` without `jaw`: no expression and no sequence frame may move the jaw
+/// (fem::check_jaw_weights), so such a spec fails before any row is solved.
+void check_jaw_combination(const Ctx& c, const SweepSpec& spec) {
+  for (const ExpressionSpec& e : spec.expressions)
+    fem::check_jaw_weights(spec.effects, e.weights, c.file, "expressions", "expression " + e.name);
+  for (std::size_t i = 0; i < spec.sequences.size(); ++i)
+    for (std::size_t f = 0; f < spec.sequences[i].weights.size(); ++f)
+      fem::check_jaw_weights(spec.effects, spec.sequences[i].weights[f], c.file, "sequences[" + std::to_string(i) + "]",
+                             "frame " + std::to_string(f) + " of sequence " + spec.sequences[i].name);
+}
+
 void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   spec.name = get_string(c, root, "", "name", c.file.empty() ? "sweep" : fs::path(c.file).stem().string());
   // Absent: fem::default_effect_names() (as head scenes); given: checked now, so a typo fails here
@@ -704,6 +715,7 @@ SweepSpec parse_spec_text(const std::string& text, const fs::path& file) {
   parse_sequences(c, root, spec);
   parse_expressions(c, root, spec);
   parse_materials(c, root, spec);
+  check_jaw_combination(c, spec);
   spec.canonical = canonicalise(spec);
   spec.hash = hex64(Hasher().str(spec.canonical.dump()).value());
   return spec;

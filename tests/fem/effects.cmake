@@ -31,7 +31,8 @@ set(_bad_regex_factor "effects_bad_factor\\.toml: weight_change\\.fat_volume_fac
 set(_bad_regex_muscle "effects_bad_muscle\\.toml: paralysis\\.muscles: unknown muscle 'zygomaticus_maximus_L' \\(known: frontalis_L,")
 set(_bad_regex_map "effects_short_map\\.csv: youngs_factor: expected [0-9]+ rows \\(one per skin vertex of the head\\), got 3")
 set(_bad_regex_unlisted "effects_bad_unlisted\\.toml: gravity: \\[gravity\\] is given but the effect 'gravity' is not listed")
-foreach(_b gravity region factor muscle map unlisted)
+set(_bad_regex_nojaw "effects_bad_nojaw\\.toml: frames\\[1\\]\\.weights: 'frame open' moves the jaw, but effects list 'muscles' without 'jaw'")
+foreach(_b gravity region factor muscle map unlisted nojaw)
   softdeca_add_cli_test(NAME cli_simulate_effects_bad_${_b}
     ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/effects_bad_${_b}.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_effects_bad_${_b}
     EXIT 2 REGEX "${_bad_regex_${_b}}" NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_effects_bad_${_b})

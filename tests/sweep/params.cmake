@@ -16,6 +16,10 @@ params_cli_test(NAME sweep_bad_unknown_effect
   ARGS sweep ${CMAKE_CURRENT_LIST_DIR}/specs/bad-unknown-effect.toml --out ${CMAKE_CURRENT_BINARY_DIR}/bad-unknown-effect.h5
   OUT ${CMAKE_CURRENT_BINARY_DIR}/bad-unknown-effect.h5
   EXIT 2 REGEX "bad-unknown-effect.toml: effects: unknown effect 'muscels' \\(known: elasticity, muscles, jaw, [^)]*\\)")
+params_cli_test(NAME sweep_bad_muscles_without_jaw
+  ARGS sweep ${CMAKE_CURRENT_LIST_DIR}/specs/bad-muscles-without-jaw.toml --out ${CMAKE_CURRENT_BINARY_DIR}/bad-muscles-without-jaw.h5
+  OUT ${CMAKE_CURRENT_BINARY_DIR}/bad-muscles-without-jaw.h5
+  EXIT 2 REGEX "bad-muscles-without-jaw.toml: expressions: 'expression jawOpen@0.5' moves the jaw, but effects list 'muscles' without 'jaw'")
 
 # The table itself: softdeca info --parameters lists each key with default and range.
 softdeca_add_cli_test(NAME cli_info_parameters ARGS info --parameters

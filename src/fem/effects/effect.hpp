@@ -86,6 +86,14 @@ const std::vector<EffectEntry>& effect_registry();
 /// fails before any work.
 void validate_effect_names(const std::vector<std::string>& names, const std::string& source);
 
+/// The combination `muscles` without `jaw` with an expression that moves the jaw (jawOpen,
+/// jawLeft, jawRight, jawForward != 0): the muscles would pull the tissue toward the jaw shapes'
+/// stretches while the mandible stays at rest, so it is an InputError(source, field, ...) naming
+/// `expression` (list "jaw" too, or drop the jaw weights). Scene and sweep spec parsers call it
+/// per expression, before any work.
+void check_jaw_weights(const std::vector<std::string>& effects, const std::array<double, 52>& weights,
+                       const std::string& source, const std::string& field, const std::string& expression);
+
 /// The effects a head scene or sweep spec gets when it lists none: elasticity, muscles, jaw (the
 /// optional effects gravity, paralysis, weight-change, local-materials, inertia only when listed).
 std::vector<std::string> default_effect_names();

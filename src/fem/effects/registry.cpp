@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "core/timer.hpp"
 #include "fem/effects/effect.hpp"
+#include "fem/jaw.hpp"
 
 namespace softdeca::fem {
 
@@ -38,6 +39,15 @@ void validate_effect_names(const std::vector<std::string>& names, const std::str
     throw InputError(source, "effects", "'elasticity' must be listed (known: " + known + ")");
   if (listed("paralysis") && !listed("muscles"))
     throw InputError(source, "effects", "'paralysis' scales the activation of 'muscles': list 'muscles' too");
+}
+
+void check_jaw_weights(const std::vector<std::string>& effects, const std::array<double, 52>& weights,
+                       const std::string& source, const std::string& field, const std::string& expression) {
+  auto listed = [&](const char* n) { return std::find(effects.begin(), effects.end(), n) != effects.end(); };
+  if (listed("muscles") && !listed("jaw") && has_jaw_motion(weights))
+    throw InputError(source, field,
+                     "'" + expression + "' moves the jaw, but effects list 'muscles' without 'jaw': the muscles would "
+                     "target the jaw shapes' stretches while the mandible is held; list 'jaw' too or drop the jaw weights");
 }
 
 std::vector<std::string> default_effect_names() {
