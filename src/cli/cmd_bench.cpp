@@ -38,6 +38,7 @@
 #include "core/rank0.hpp"
 #include "core/summary.hpp"
 #include "core/timer.hpp"
+#include "fem/activation.hpp"
 #include "fem/contact.hpp"
 #include "fem/expression_set.hpp"
 #include "fem/head_solver.hpp"
@@ -46,6 +47,7 @@
 #include "fem/parameters.hpp"
 #include "fem/petsc_session.hpp"
 #include "fem/template_cache.hpp"
+#include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
 
 namespace softdeca::cli {
@@ -434,7 +436,7 @@ struct InertiaRun {
 };
 InertiaRun inertia_steps(fem::HeadSolver& solver, const fem::HeadMaterials& materials, const std::array<double, 52>& w) {
   solver.restart_sequence();
-  fem::SolveControls controls;
+  fem::SolveControls controls = fem::head_frame_controls();  // as softdeca simulate's sequence frames
   controls.start = fem::SolveStart::kPrevious;
   solver.solve(materials, std::array<double, 52>{}, controls);
   InertiaRun run;
@@ -468,8 +470,16 @@ int run_effects(CLI::App*) {
   Timer total;
   const std::array<double, 52> lip_w = lhm::parse_weights(a.lip_weights, "--lip-weights");
   const lhm::HeadModel model = bench_head(head);
-  head.mouth_cut = true;
-  const lhm::HeadModel cut_model = bench_head(head);
+  // The cut template: the same build with the mouth cut applied (not a second template build);
+  // each simulator's activation cache is its template's file (fem/template_cache.cpp).
+  lhm::HeadModel cut_model = model;
+  lhm::ModelOptions cut_options;
+  cut_options.mouth_cut = true;
+  lhm::apply_model_options(cut_model, cut_options);
+  auto activation_cache = [&](bool mouth_cut) {
+    return a.cache.empty() ? std::filesystem::path()
+                           : std::filesystem::path(a.cache) / (mouth_cut ? "activation-mouth-cut.h5" : "activation.h5");
+  };
   const fem::HeadMaterials materials = effects_materials();
   fem::HeadMaterials teeth_materials = materials;
   teeth_materials.contact.teeth = true;
@@ -486,11 +496,15 @@ int run_effects(CLI::App*) {
   std::vector<double> build_seconds;
   for (const EffectsCase& k : cases) {
     Timer build;
+    fem::set_activation_cache_file(activation_cache(k.mouth_cut));
     solvers.push_back(
         std::make_unique<fem::HeadSolver>(k.mouth_cut ? cut_model : model, k.effects, PETSC_COMM_SELF, "bench effects"));
     build_seconds.push_back(build.seconds());
   }
-  solvers[0]->solve(materials, w);  // warm-up (first solve of the process), not timed
+  // The head frames' solver settings of `softdeca simulate` (rtol fem::kHeadFrameRtol), not
+  // SolveControls{} (the mesh scenes' 1e-8): the figures are what a scene's frame costs.
+  const fem::SolveControls frame_controls = fem::head_frame_controls();
+  solvers[0]->solve(materials, w, frame_controls);  // warm-up (first solve of the process), not timed
   std::vector<std::vector<double>> secs(cases.size());
   std::vector<fem::SampleResult> last(cases.size());
   for (int i = 0; i < a.repeat; ++i)
@@ -501,7 +515,8 @@ int run_effects(CLI::App*) {
         secs[c].push_back(run.seconds_per_step);
       } else {
         Timer t;
-        last[c] = solvers[c]->solve(cases[c].teeth ? teeth_materials : materials, cases[c].mouth_cut ? lip_w : w);
+        last[c] = solvers[c]->solve(cases[c].teeth ? teeth_materials : materials, cases[c].mouth_cut ? lip_w : w,
+                                    frame_controls);
         secs[c].push_back(t.seconds());
       }
       const std::size_t done = i * cases.size() + c + 1, all = a.repeat * cases.size();
@@ -544,15 +559,17 @@ int run_effects(CLI::App*) {
   table += "\nmouth-cut and contact: the template with the mouth cut and the frame \"" + a.lip_weights +
            "\", each against mouth-cut (default effects); intersecting lip face pairs, skin / embedded / linear rig:" +
            lip_notes + "\n";
-  table += "\nThe baseline's build includes computing (or loading) the activation data; the others load it from "
-           "the cache it wrote.\n";
+  table += a.cache.empty() ? "\nEvery build includes computing the activation data (no --cache).\n"
+                           : "\nThe first build per template includes computing (or loading) the activation data; the "
+                             "others load it from the cache it wrote.\n";
   table += "\nSettings: gravity lying on the back (1 g along -Z; the effect applies g - g_ref), paralysis of the "
            "left side at level 1, weight-change fat volume x1.3, local-materials E x3 in both cheeks and muscle "
            "strength x2 in the lips, inertia bdf2 with h = 5 ms and damping 40/s: a static neutral face, then the "
            "expression switched on for " + std::to_string(kInertiaSteps) + " time steps (solve s and Newton its per "
-           "step, skin change of the last step: the tissue still on its way; 'all' includes inertia).\n";
+           "step, skin change of the last step: the tissue still on its way; 'all' includes inertia). Newton rtol " +
+           fem::format_number(frame_controls.rtol) + " (the head frames' default of softdeca simulate).\n";
   Json summary{{"bench", "effects"}, {"level", a.level}, {"layers", a.layers}, {"tets", model.tets.mesh.num_tets()},
-               {"weights", a.weights}, {"repeat", a.repeat}, {"ranks", 1}, {"cases", rows},
+               {"weights", a.weights}, {"repeat", a.repeat}, {"ranks", 1}, {"rtol", frame_controls.rtol}, {"cases", rows},
                {"wall_seconds", total.seconds()}};
   std::printf("%s", table.c_str());
   write_json_atomic(staged->path("summary.json"), summary);
