@@ -11,6 +11,8 @@
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
+#elif defined(__SSE2__)
+#include <emmintrin.h>
 #endif
 
 #include "softdeca/infer/rig.hpp"
@@ -161,6 +163,38 @@ std::int16_t bf16_bits(float value) {
   return static_cast<std::int16_t>(std::uint16_t(u >> 16));
 }
 
+// x_v += y_(3j .. 3j+2) for the block's j-th support vertex v = local[j], j < m. Four vertices
+// at a time, all their loads before their stores (x and y never overlap, which the compiler
+// cannot know): per vertex an 8-byte add of x, y and a 4-byte add of z, the same float additions
+// as three scalar ones. Measured on the K = 43 model (17,037 support vertices in 49 blocks, the
+// scatter alone, pinned, CPU time): 0.022 ms against 0.038 ms for one vertex after the other.
+inline void add_scattered(const float* __restrict y, const std::uint16_t* __restrict local, std::uint32_t m,
+                          float* __restrict x) {
+  std::uint32_t j = 0;
+#if defined(__SSE2__)
+  for (; j + 4 <= m; j += 4, y += 12) {
+    float* xv[4];
+    __m128 xy[4], z[4];
+    for (int t = 0; t < 4; ++t) {
+      xv[t] = x + 3 * std::size_t(local[j + t]);
+      const __m128 yv = _mm_loadu_ps(y + 3 * t);  // reads one float past vertex j + 3: y has spare room
+      xy[t] = _mm_add_ps(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(xv[t])), yv);
+      z[t] = _mm_add_ss(_mm_load_ss(xv[t] + 2), _mm_movehl_ps(yv, yv));
+    }
+    for (int t = 0; t < 4; ++t) {
+      _mm_storel_pi(reinterpret_cast<__m64*>(xv[t]), xy[t]);
+      _mm_store_ss(xv[t] + 2, z[t]);
+    }
+  }
+#endif
+  for (; j < m; ++j, y += 3) {
+    float* v = x + 3 * std::size_t(local[j]);
+    v[0] += y[0];
+    v[1] += y[1];
+    v[2] += y[2];
+  }
+}
+
 }  // namespace
 
 void detail::i16_tile_sums(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y) {
@@ -253,12 +287,7 @@ void Context::fused_pass(const float* weights, const float* a, float* out) const
     if (m == n) {  // every vertex of the block in the support: rows in order
       for (std::size_t i = 0; i < 3ull * n; ++i) x[i] += y[i];
     } else {
-      for (std::uint32_t j = 0; j < m; ++j) {
-        float* xv = x + 3 * fc.local[j0 + j];
-        xv[0] += y[3 * j];
-        xv[1] += y[3 * j + 1];
-        xv[2] += y[3 * j + 2];
-      }
+      add_scattered(y, fc.local.data() + j0, m, x);
     }
   }
 }
@@ -275,13 +304,8 @@ void Context::add_correction_fused(const float* c, float* out) const {
     const std::size_t R = fc.rows(b, K);
     if (R == 0) continue;
     sums(fc.q.data() + fc.q_start[b], a, K, R, y);
-    float* x = out + 3ull * b * kB;
-    for (std::uint32_t j = 0, j0 = fc.local_start[b]; j0 + j < fc.local_start[b + 1]; ++j) {
-      float* xv = x + 3 * fc.local[j0 + j];
-      xv[0] += y[3 * j];
-      xv[1] += y[3 * j + 1];
-      xv[2] += y[3 * j + 2];
-    }
+    add_scattered(y, fc.local.data() + fc.local_start[b], fc.local_start[b + 1] - fc.local_start[b],
+                  out + 3ull * b * kB);
   }
 }
 
