@@ -81,7 +81,7 @@ SequenceFrames frames_from_keys(const toml::array& keys, double fps, const std::
 SequenceFrames parse_sequence(const toml::table& t, const std::filesystem::path& scene_file, const std::string& where) {
   const std::string file = scene_file.string();
   const std::string w = where + ".";
-  check_keys(t, {"file", "fps", "start", "frames", "stride", "keys"}, file, w);
+  check_keys(t, {"file", "fps", "start", "frames", "stride", "keys", "missing_shapes"}, file, w);
   const bool has_file = t.contains("file"), has_keys = t.contains("keys");
   if (has_file == has_keys)
     throw InputError(file, where, "give either file = \"take.csv\" (Live Link Face) or keys = [...], exactly one");
@@ -89,7 +89,7 @@ SequenceFrames parse_sequence(const toml::table& t, const std::filesystem::path&
     const toml::array* keys = t["keys"].as_array();
     if (!keys || keys->empty()) throw InputError(file, w + "keys", "expected a non-empty array of {time, weights}");
     if (!t.contains("fps")) throw InputError(file, w + "fps", "missing (expected the frame rate of the keyed sequence)");
-    for (const char* k : {"start", "frames", "stride"})
+    for (const char* k : {"start", "frames", "stride", "missing_shapes"})
       if (t.contains(k)) throw InputError(file, w + k, "applies only to a take (" + w + "file)");
     return frames_from_keys(*keys, read_param(t, "fps", 30, file, where), file, where);
   }
@@ -101,6 +101,11 @@ SequenceFrames parse_sequence(const toml::table& t, const std::filesystem::path&
   o.start = static_cast<int>(read_param(t, "start", o.start, file, where));
   o.frames = static_cast<int>(read_param(t, "frames", o.frames, file, where));
   o.stride = static_cast<int>(read_param(t, "stride", o.stride, file, where));
+  // A take without a column for some shape is bad input unless the scene says to hold them at 0.
+  const std::string missing = get_string_or(t, "missing_shapes", "error", file, w + "missing_shapes");
+  if (missing != "error" && missing != "zero")
+    throw InputError(file, w + "missing_shapes", "got '" + missing + "' (expected \"error\" or \"zero\")");
+  o.require_all_shapes = missing == "error";
   lhm::LiveLinkTake tk;
   try {
     tk = lhm::read_live_link_take(take, o);

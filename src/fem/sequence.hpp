@@ -38,7 +38,8 @@ std::array<double, 52> parse_frame_weights(const toml::node& n, const std::strin
 /// Parses the [sequence] table of `scene_file` (a sweep spec: one [[sequences]] table, `where` =
 /// "sequences[i]", without its name). InputError(file, "WHERE.KEY", ...) on bad input
 /// (unknown keys, both or neither of file and keys, fps <= 0, times not increasing, a take the
-/// reader rejects: lhm::read_live_link_take names its line and column).
+/// reader rejects: lhm::read_live_link_take names its line and column). A take without a column
+/// for one of the 52 shapes is rejected too, unless missing_shapes = "zero" holds them at 0.
 SequenceFrames parse_sequence(const toml::table& sequence, const std::filesystem::path& scene_file,
                               const std::string& where = "sequence");
 

@@ -89,12 +89,16 @@ LiveLinkTake read_live_link_take(const std::filesystem::path& path, const LiveLi
   }
   if (rotations > 0)
     take.notes.push_back(std::to_string(rotations) + " head/eye rotation columns ignored (a blendshape rig has no head or eye pose)");
+  std::string missing;  // all shapes without a column, for one message naming them
+  int n_missing = 0;
   for (int s = 0; s < 52; ++s)
     if (!covered[s]) {
-      if (o.require_all_shapes)
-        throw InputError(file, "header", "no column for '" + arkit_names()[s] + "' (expected all 52 ARKit shapes)");
-      take.notes.push_back("no column for " + arkit_names()[s] + ": held at 0");
+      missing += (n_missing++ ? ", " : "") + arkit_names()[s];
+      if (!o.require_all_shapes) take.notes.push_back("no column for " + arkit_names()[s] + ": held at 0");
     }
+  if (o.require_all_shapes && n_missing > 0)
+    throw InputError(file, "header", "no column for " + std::to_string(n_missing) + " of the 52 ARKit shapes: " + missing +
+                                         " (expected all 52; missing_shapes = \"zero\" holds them at 0)");
 
   std::vector<long> seconds;
   int row = 0;

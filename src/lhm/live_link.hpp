@@ -21,6 +21,7 @@ struct LiveLinkOptions {
   int frames = 0;       ///< at most this many frames (0: all)
   int stride = 1;       ///< every stride-th row from `start`
   bool require_all_shapes = false;  ///< a take without a column for one of the 52 shapes is an error
+                                    ///< naming all missing ones (else they are held at 0, with a note)
 };
 
 struct LiveLinkTake {

@@ -273,13 +273,17 @@ void parse_expression_set(const Ctx& c, const toml::table& t, const std::string&
     e.weights = lhm::parse_weights(w, c.file + ": " + join(p, "weights"));
     out.push_back(e);
   } else if (kind == "csv") {
-    check_keys(c, t, p, {"kind", "file", "stride", "max_frames"});
+    check_keys(c, t, p, {"kind", "file", "stride", "max_frames", "missing_shapes"});
     const std::string f = get_string(c, t, p, "file", "");
     if (f.empty()) c.fail(join(p, "file"), "missing (expected a Live Link Face CSV path)");
     const int stride = static_cast<int>(get_int(c, t, p, "stride", 1, 1, 1000000));
     const int max_frames = static_cast<int>(get_int(c, t, p, "max_frames", 0, 0, 100000000));
+    // A take without a column for some shape is bad input unless the spec says to hold them at 0.
+    const std::string missing = get_string(c, t, p, "missing_shapes", "error");
+    if (missing != "error" && missing != "zero")
+      c.fail(join(p, "missing_shapes"), "got '" + missing + "' (expected \"error\" or \"zero\")");
     const fs::path path = fs::path(f).is_absolute() ? fs::path(f) : c.dir / f;
-    auto frames = read_live_link_csv(path, stride, max_frames);
+    auto frames = read_live_link_csv(path, stride, max_frames, missing == "error");
     if (frames.empty()) c.fail(join(p, "file"), "no frames in '" + path.string() + "'");
     out.insert(out.end(), frames.begin(), frames.end());
   } else {
@@ -857,8 +861,10 @@ std::vector<WorkUnit> work_units(const std::vector<Sample>& samples) {
 
 // ---- Live Link Face CSV ----
 
-std::vector<ExpressionSpec> read_live_link_csv(const fs::path& path, int stride, int max_frames) {
+std::vector<ExpressionSpec> read_live_link_csv(const fs::path& path, int stride, int max_frames,
+                                               bool require_all_shapes) {
   lhm::LiveLinkOptions o;
+  o.require_all_shapes = require_all_shapes;
   o.stride = stride;
   o.frames = max_frames;
   const lhm::LiveLinkTake take = lhm::read_live_link_take(path, o);

@@ -181,8 +181,9 @@ std::vector<Sample> expand_samples(const SweepSpec& spec);
 
 /// Live Link Face CSV (Timecode,BlendShapeCount,EyeBlinkLeft,...,HeadYaw,...): one frame per
 /// row, head and eye rotation columns ignored. `stride` keeps every stride-th frame, at most
-/// `max_frames` (0: all). InputError on unknown columns, bad numbers or weights outside 0..1.
+/// `max_frames` (0: all). InputError on unknown columns, bad numbers or weights outside 0..1, and
+/// (when `require_all_shapes`, a spec's default) a header without a column for one of the 52 shapes.
 std::vector<ExpressionSpec> read_live_link_csv(const std::filesystem::path& path, int stride,
-                                               int max_frames);
+                                               int max_frames, bool require_all_shapes = true);
 
 }  // namespace softdeca::sweep

@@ -79,6 +79,12 @@ endforeach()
 badinput_case(NAME scene_sequence_non_numeric ARGS simulate ${_in}/scene_sequence_non_numeric.toml --out ${_head}
   REGEX "take_non_numeric\\.csv: line 4, column [0-9]+ \\(JawOpen\\): not a number: '0\\.3x'" KEEP ${_head}
   NEEDS MySlate_3_Jason_Millers_iPhone.csv)
+badinput_case(NAME scene_sequence_missing_column ARGS simulate ${_in}/scene_sequence_missing_column.toml --out ${_head}
+  REGEX "take_missing_column\\.csv: header: no column for 2 of the 52 ARKit shapes: eyeBlinkLeft, jawOpen" KEEP ${_head}
+  NEEDS MySlate_3_Jason_Millers_iPhone.csv)
+badinput_case(NAME scene_sequence_missing_shapes_value ARGS simulate ${_in}/scene_sequence_missing_shapes_value.toml
+  --out ${_head} REGEX "sequence\\.missing_shapes: got 'hold' \\(expected .error. or .zero.\\)" KEEP ${_head}
+  NEEDS MySlate_3_Jason_Millers_iPhone.csv)
 badinput_case(NAME scene_sequence_keys_order ARGS simulate ${_in}/scene_sequence_keys_order.toml --out ${_head}
   REGEX "sequence\\.keys\\[1\\]\\.time: got 0\\.2 \\(expected times increasing" KEEP ${_head})
 badinput_case(NAME scene_sequence_and_weights ARGS simulate ${_in}/scene_sequence_and_weights.toml --out ${_head}
@@ -90,6 +96,7 @@ foreach(_case
     "take_non_numeric@MySlate_3_Jason_Millers_iPhone.csv@take_non_numeric\\.csv: line 4, column [0-9]+ \\(JawOpen\\): not a number: '0\\.3x'"
     "take_unknown_column@MySlate_3_Jason_Millers_iPhone.csv@take_unknown_column\\.csv: [^\n]*JawOpening"
     "take_short_row@MySlate_3_Jason_Millers_iPhone.csv@take_short_row\\.csv: line 6[^\n]*20"
+    "take_missing_column@MySlate_3_Jason_Millers_iPhone.csv@take_missing_column\\.csv: header: no column for 2 of the 52 ARKit shapes: eyeBlinkLeft, jawOpen"
     "missing_csv@@no_such_take\\.csv: [^\n]*(not exist|cannot open)"
     "syntax@@spec_syntax\\.toml: "
     "negative_stride@@stride[^\n]*expected")

@@ -197,16 +197,27 @@ if take is not None:
     header_bad = list(header)
     header_bad[jaw] = "JawOpening"
     write("take_unknown_column.csv", "\n".join([",".join(header_bad)] + rows[1:10]) + "\n")
+    drop = {jaw, header.index("EyeBlinkLeft")}  # a take without the JawOpen and EyeBlinkLeft columns
+    write("take_missing_column.csv", "\n".join(",".join(c for k, c in enumerate(r.split(",")) if k not in drop)
+                                               for r in rows[:10]) + "\n")
     short = rows[5].split(",")[:20]
     write("take_short_row.csv", "\n".join(rows[:5] + [",".join(short)] + rows[6:10]) + "\n")
     for csv, why in [("take_non_numeric.csv", "a Live Link Face take with '0.3x' in JawOpen on line 4"),
                      ("take_unknown_column.csv", "a take whose JawOpen column is named JawOpening"),
-                     ("take_short_row.csv", "a take whose line 6 has 20 of 63 cells")]:
+                     ("take_short_row.csv", "a take whose line 6 has 20 of 63 cells"),
+                     ("take_missing_column.csv", "a take without the JawOpen and EyeBlinkLeft columns")]:
         write("spec_" + os.path.splitext(csv)[0] + ".toml",
               SPEC.format(why=why, expr='[[expressions]]\nkind = "csv"\nfile = "{}"'.format(os.path.join(inp, csv))))
     write("scene_sequence_non_numeric.toml", HEAD.format(
         why="a head scene whose [sequence] take has '0.3x' in JawOpen on line 4", top="", model="template",
         level="level = 2\nlayers = 1", tables='[sequence]\nfile = "{}"'.format(os.path.join(inp, "take_non_numeric.csv"))))
+    write("scene_sequence_missing_column.toml", HEAD.format(
+        why="a head scene whose [sequence] take has no JawOpen or EyeBlinkLeft column", top="", model="template",
+        level="level = 2\nlayers = 1", tables='[sequence]\nfile = "{}"'.format(os.path.join(inp, "take_missing_column.csv"))))
+    write("scene_sequence_missing_shapes_value.toml", HEAD.format(
+        why="a [sequence] whose missing_shapes is neither error nor zero", top="", model="template",
+        level="level = 2\nlayers = 1",
+        tables='[sequence]\nfile = "{}"\nmissing_shapes = "hold"'.format(os.path.join(inp, "take_missing_column.csv"))))
 head_scene("scene_sequence_keys_order", "keys of a [sequence] whose times do not increase", top="",
            tables='[sequence]\nfps = 30\nkeys = [ { time = 0.5, weights = "" }, { time = 0.2, weights = "jawOpen=1" } ]')
 head_scene("scene_sequence_and_weights", "a scene with both weights and a [sequence]",

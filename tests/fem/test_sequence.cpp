@@ -174,6 +174,19 @@ TEST(Sequence, TakeRelativeToTheSceneWithItsRate) {
   EXPECT_NEAR(f.times[4], 24.0 / 60, 1e-12);
   const fem::SequenceFrames g = fem::parse_sequence(toml::parse("file = \"take.csv\"\nfps = 30\n"), d / "scene.toml");
   EXPECT_NEAR(g.times[30], 1.0, 1e-12);
+  // A take without a column for some shape: an error by default, held at 0 with missing_shapes = "zero".
+  write_text(d / "few.csv", "Timecode,BlendShapeCount,JawOpen\n10:00:00:00.000,1,0.5\n");
+  EXPECT_THROW(fem::parse_sequence(toml::parse("file = \"few.csv\"\nfps = 30\n"), d / "scene.toml"), InputError);
+  const fem::SequenceFrames z =
+      fem::parse_sequence(toml::parse("file = \"few.csv\"\nfps = 30\nmissing_shapes = \"zero\"\n"), d / "scene.toml");
+  ASSERT_EQ(z.weights.size(), 1u);
+  EXPECT_DOUBLE_EQ(z.weights[0][lhm::arkit_index("jawOpen")], 0.5);
+  try {
+    fem::parse_sequence(toml::parse("file = \"few.csv\"\nfps = 30\nmissing_shapes = \"hold\"\n"), d / "scene.toml");
+    ADD_FAILURE() << "missing_shapes = \"hold\" accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "sequence.missing_shapes") << e.what();
+  }
 }
 
 TEST(SequenceOutput, XdmfSeriesAndAnimationGlb) {

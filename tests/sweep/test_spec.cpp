@@ -188,8 +188,21 @@ TEST(LiveLinkCsv, RejectsBadWeightsAndColumns) {
   std::ofstream(dir / "big.csv") << "Timecode,BlendShapeCount,JawOpen,HeadYaw\n00:00:00:00.000,1,1.5,0.1\n";
   std::ofstream(dir / "nan.csv") << "Timecode,BlendShapeCount,JawOpen\n00:00:00:00.000,1,abc\n";
   std::ofstream(dir / "short.csv") << "Timecode,BlendShapeCount,JawOpen\n00:00:00:00.000,1\n";
-  for (const char* f : {"big.csv", "nan.csv", "short.csv"})
-    EXPECT_THROW(read_live_link_csv(dir / f, 1, 0), InputError) << f;
+  for (const char* f : {"big.csv", "nan.csv", "short.csv"})  // partial takes: the weights are the bad part
+    EXPECT_THROW(read_live_link_csv(dir / f, 1, 0, /*require_all_shapes=*/false), InputError) << f;
+  // A take with only JawOpen: an error naming the missing shapes by default, held at 0 on request.
+  std::ofstream(dir / "jaw.csv") << "Timecode,BlendShapeCount,JawOpen\n00:00:00:00.000,1,0.5\n";
+  try {
+    read_live_link_csv(dir / "jaw.csv", 1, 0);
+    ADD_FAILURE() << "a take without 51 shape columns loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("jaw.csv"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("51 of the 52"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("eyeBlinkLeft"), std::string::npos) << e.what();
+  }
+  const auto held = read_live_link_csv(dir / "jaw.csv", 1, 0, false);
+  ASSERT_EQ(held.size(), 1u);
+  EXPECT_DOUBLE_EQ(held[0].weights[lhm::arkit_index("jawOpen")], 0.5);
   fs::remove_all(dir);
 }
 
