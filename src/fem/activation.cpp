@@ -47,8 +47,13 @@ Vec6 sym_log(const Eigen::Matrix3d& S) {
 
 Eigen::Matrix3d sym_exp(const Vec6& L) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(unpack_sym(L));
-  const Eigen::Vector3d e = es.eigenvalues().array().exp();
-  return es.eigenvectors() * e.asDiagonal() * es.eigenvectors().transpose();
+  return sym_exp_of_eigen(es.eigenvectors(), es.eigenvalues());
+}
+
+// exp L = Q diag(exp lambda) Q^T for L = Q diag(lambda) Q^T.
+Eigen::Matrix3d sym_exp_of_eigen(const Eigen::Matrix3d& Q, const Eigen::Vector3d& lambda) {
+  const Eigen::Vector3d e = lambda.array().exp();
+  return Q * e.asDiagonal() * Q.transpose();
 }
 
 // S = sqrt(F^T F) = Q diag(sqrt(sigma)) Q^T with F^T F = Q diag(sigma) Q^T.

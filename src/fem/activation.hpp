@@ -54,6 +54,9 @@ using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
 Vec6 sym_log(const Eigen::Matrix3d& S);
 /// exp of the symmetric matrix given by (xx, yy, zz, xy, yz, xz).
 Eigen::Matrix3d sym_exp(const Vec6& L);
+/// exp of Q diag(lambda) Q^T (Q orthonormal): what sym_exp computes from its eigen-decomposition,
+/// bitwise, so a caller that already holds the decomposition need not solve it again.
+Eigen::Matrix3d sym_exp_of_eigen(const Eigen::Matrix3d& Q, const Eigen::Vector3d& lambda);
 /// Polar stretch sqrt(F^T F) with eigenvalues clamped to [lo, hi]; `clamped` set when it had to.
 Eigen::Matrix3d polar_stretch(const Eigen::Matrix3d& F, double lo, double hi, bool* clamped = nullptr);
 

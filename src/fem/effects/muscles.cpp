@@ -40,21 +40,36 @@ Vec6 pack(const Eigen::Matrix3d& M) {
   return v;
 }
 
+/// Eigen-decomposition L = Q diag(lambda) Q^T of a returned target, kept when it is exactly the
+/// one sym_exp(L) would solve for (the target left unchanged by P).
+struct TargetEigen {
+  Eigen::Matrix3d Q;
+  Eigen::Vector3d lambda;
+  bool valid = false;
+};
+
 /// The projection P of the file comment: deviatoric and scaled into [-log hi, log hi]
 /// (isochoric), or eigenvalues clamped to [log lo, log hi]. lo < 1 < hi.
-Vec6 plausible_target(Vec6 L, bool isochoric, double lo, double hi) {
+Vec6 plausible_target(Vec6 L, bool isochoric, double lo, double hi, TargetEigen& eig) {
+  eig.valid = false;
   if (isochoric) L.head<3>().array() -= L.head<3>().sum() / 3.0;
   if (L.isZero(0.0)) return L;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(unpack(L));
   const Eigen::Vector3d e = es.eigenvalues();
+  bool unchanged;
+  Vec6 target;
   if (isochoric) {
     const double limit = std::min(-std::log(lo), std::log(hi));
     const double largest = e.cwiseAbs().maxCoeff();
-    return largest > limit ? Vec6(L * (limit / largest)) : L;
+    unchanged = !(largest > limit);
+    target = unchanged ? L : Vec6(L * (limit / largest));
+  } else {
+    const Eigen::Vector3d c = e.cwiseMax(std::log(lo)).cwiseMin(std::log(hi));
+    unchanged = (c == e);
+    target = unchanged ? L : pack(es.eigenvectors() * c.asDiagonal() * es.eigenvectors().transpose());
   }
-  const Eigen::Vector3d c = e.cwiseMax(std::log(lo)).cwiseMin(std::log(hi));
-  if (c == e) return L;
-  return pack(es.eigenvectors() * c.asDiagonal() * es.eigenvectors().transpose());
+  if (unchanged) eig = {es.eigenvectors(), e, true};
+  return target;
 }
 
 class Muscles : public HeadEffect {
@@ -75,24 +90,30 @@ class Muscles : public HeadEffect {
       throw InputError("materials", "materials.fat_targeting", "expected 0 <= fat_targeting <= 1, got " + std::to_string(f));
     const Eigen::Index M = data_.targeted_tets.size();
     blended_log_ = RowMatX6d::Zero(M, 6);
+    target_eigen_.resize(static_cast<std::size_t>(M));
     for (int i = 0; i < 52; ++i)
       if (s.weights[i] != 0.0) blended_log_ += s.weights[i] * data_.log_stretch[i];
     const ActivationOptions range;
     for (Eigen::Index m = 0; m < M; ++m) {
       if (in_fat_[m]) blended_log_.row(m) *= f;
       const bool isochoric = in_fat_[m] ? s.materials.isochoric_fat : s.materials.isochoric_muscle;
-      blended_log_.row(m) =
-          plausible_target(blended_log_.row(m).transpose(), isochoric, range.min_stretch, range.max_stretch).transpose();
+      blended_log_.row(m) = plausible_target(blended_log_.row(m).transpose(), isochoric, range.min_stretch,
+                                             range.max_stretch, target_eigen_[static_cast<std::size_t>(m)])
+                                .transpose();
     }
   }
-  // Multiplies A_e into the rest transform (identity unless another effect wrote one).
+  // Multiplies A_e into the rest transform (identity unless another effect wrote one). At
+  // s a = 1 (the warm start's single load step, no paralysis) L is the target itself, whose
+  // eigen-decomposition begin_sample kept: exp from it is bitwise sym_exp(L), one 3x3 eigen-solve
+  // per tet fewer.
   void apply(double s, HeadProblem& p) override {
     for (Eigen::Index m = 0; m < blended_log_.rows(); ++m) {
       const double a = p.activation_scale.empty() ? 1.0 : p.activation_scale[data_.targeted_tets[m]];  // "paralysis"
       const Vec6 L = s * a * blended_log_.row(m).transpose();
       if (L.isZero(0.0)) continue;
+      const TargetEigen& eig = target_eigen_[static_cast<std::size_t>(m)];
       Mat3& A = p.model.rest_transform[data_.targeted_tets[m]];
-      A = sym_exp(L) * A;
+      A = (s * a == 1.0 && eig.valid ? sym_exp_of_eigen(eig.Q, eig.lambda) : sym_exp(L)) * A;
     }
   }
   bool uses_rest_transform() const override { return true; }
@@ -108,6 +129,7 @@ class Muscles : public HeadEffect {
   ActivationData data_;
   std::vector<char> in_fat_;  ///< per targeted tet: 1 for fat (follows the share fat_targeting)
   RowMatX6d blended_log_;
+  std::vector<TargetEigen> target_eigen_;  ///< per targeted tet: blended_log_'s decomposition where kept
 };
 
 }  // namespace
