@@ -27,6 +27,7 @@
 #include "fem/template_cache.hpp"
 #include "fem/contact.hpp"
 #include "lhm/mouth_cut.hpp"
+#include "lhm/pipeline.hpp"
 
 namespace softdeca::fem {
 
@@ -250,14 +251,26 @@ Json nonzero_weights(const std::array<double, 52>& w) {
 
 double percent_change(double now, double rest) { return rest != 0.0 ? 100.0 * (now - rest) / rest : 0.0; }
 
-/// Linear rig's fat-layer volume: the linear skin displacement extended into the volume by the
-/// same harmonic extension as the activation data (mandible moved by the jaw weights).
-double linear_fat_volume(const HeadSolver& solver, const RowMatX3d& linear, const std::array<double, 52>& w) {
+/// Linear rig's fat-layer volume of every frame: the linear skin displacement (lhm::linear_rig, as
+/// the solver's r.linear) extended into the volume by the same harmonic extension as the activation
+/// data (mandible moved by the jaw weights). The extension factorises its matrix once per call and
+/// solves each displacement with that factor, so the frames go in batches: one Cholesky per
+/// kBatch frames instead of one per frame, the same figures (a reported metric, not a solve input).
+std::vector<double> linear_fat_volumes(const HeadSolver& solver, const std::vector<HeadFrame>& frames) {
+  constexpr std::size_t kBatch = 16;  // frames per factorisation; memory: 2 x #nodes x 3 doubles each
   const lhm::HeadModel& h = solver.head();
   const RowMatX3d& X = h.tets.mesh.V;
-  const RowMatX3d skull = skull_displacements(h, solver.skull(), w);
-  const auto u = extend_skin_displacements(h, {linear - h.skin.V}, {skull}, {}, &solver.skull());
-  return solver.fat_volume(X + u[0]);
+  std::vector<double> volumes;
+  for (std::size_t b = 0; b < frames.size(); b += kBatch) {
+    std::vector<RowMatX3d> skin, skull;
+    for (std::size_t i = b; i < std::min(frames.size(), b + kBatch); ++i) {
+      skin.push_back(lhm::linear_rig(h, frames[i].weights) - h.skin.V);
+      skull.push_back(skull_displacements(h, solver.skull(), frames[i].weights));
+    }
+    for (const RowMatX3d& u : extend_skin_displacements(h, skin, skull, {}, &solver.skull()))
+      volumes.push_back(solver.fat_volume(X + u));
+  }
+  return volumes;
 }
 
 }  // namespace
@@ -303,6 +316,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
       lip_check || std::find(sc.effects.begin(), sc.effects.end(), "contact") != sc.effects.end();
   const std::vector<int> lips = contact_on ? contact::lip_faces(model) : std::vector<int>();
   const double rest_fat = solver.fat_volume(model.tets.mesh.V);
+  const std::vector<double> linear_fat = linear_fat_volumes(solver, sc.frames);
   const double rest_skin = enclosed_volume(model.skin);
   Json frames = Json::array();
   bool all_converged = true, all_valid = true;
@@ -353,7 +367,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
                                      {"linear", contact::count_face_self_intersections(r.linear, model.skin.F, lips)}};
     }
     j["fat_volume_change_percent"] = percent_change(solver.fat_volume(X), rest_fat);
-    j["linear_fat_volume_change_percent"] = percent_change(linear_fat_volume(solver, r.linear, f.weights), rest_fat);
+    j["linear_fat_volume_change_percent"] = percent_change(linear_fat[index], rest_fat);
     TriMesh skin = model.skin, lin = model.skin;
     skin.V = r.skin;
     lin.V = r.linear;
