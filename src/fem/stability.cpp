@@ -195,6 +195,9 @@ std::vector<StabilityCase> stability_cases() {
   }
   out.push_back(contact_case("contact_mouth_close", "mouthClose=1"));
   out.push_back(contact_case("contact_mouth_roll_upper", "mouthRollUpper=1"));
+  out.push_back(contact_case("contact_mouth_roll_lower", "mouthRollLower=1"));
+  out.push_back(contact_case("contact_mouth_press_left", "mouthPressLeft=1"));
+  out.push_back(contact_case("contact_mouth_press_right", "mouthPressRight=1"));
   return out;
 }
 

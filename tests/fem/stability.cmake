@@ -17,16 +17,20 @@ softdeca_add_cli_test(NAME cli_study_stability_quick
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick/summary.json
   SUMMARY_CHECKS "study=stability" "cases_total=9" "cases_ok=9" "cases.0.name=all_52" "cases.0.newton_iterations>0")
 set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_stability_quick)
-# The full set's lip-contact cases (--cases; cut template, effect contact) at level 2: valid, and
-# the output skin's lips free of intersections where the linear rig's cross (mouthClose);
+# The full set's five lip-contact cases (--cases; cut template, effect contact) at level 2
+# (issue 12's frames mouthClose, mouthRollUpper/Lower, mouthPressLeft/Right at 1): valid, and
+# the output skin's lips free of intersections in each, where the linear rig's cross in
+# mouthClose (478 face pairs; at this level the rig's lips do not cross in the other four);
 # mouthClose, whose warm start crosses, starts partially warm (contact::crossing_free_fraction).
 softdeca_add_cli_test(NAME cli_study_stability_contact
   ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact --level 2 --layers 1
-       --cases contact_mouth_close,contact_mouth_roll_upper
-  EXIT 0 REGEX "study stability: 2/2 ok, 2 valid" LABELS stability
+       --cases contact_mouth_close,contact_mouth_roll_upper,contact_mouth_roll_lower,contact_mouth_press_left,contact_mouth_press_right
+  EXIT 0 REGEX "study stability: 5/5 ok, 5 valid" LABELS stability
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact/summary.json
-  SUMMARY_CHECKS "cases_total=2" "cases.0.name=contact_mouth_close" "cases.0.lip_self_intersections=0"
-                 "cases.0.linear_lip_self_intersections>0" "cases.1.lip_self_intersections=0" "cases.0.start=warm")
+  SUMMARY_CHECKS "cases_total=5" "cases.0.name=contact_mouth_close" "cases.0.lip_self_intersections=0"
+                 "cases.0.linear_lip_self_intersections>0" "cases.1.lip_self_intersections=0"
+                 "cases.2.lip_self_intersections=0" "cases.3.lip_self_intersections=0"
+                 "cases.4.lip_self_intersections=0" "cases.0.start=warm")
 set_tests_properties(cli_study_stability_contact PROPERTIES FIXTURES_SETUP study_stability_contact)
 # `softdeca study stability STUDY_ARGS` on 2 ranks (test NAME, output ONE_RANK_2ranks),
 # then test CHECK: check_stability_ranks.py against the 1-rank run in ONE_RANK (fixture
