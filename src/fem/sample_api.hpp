@@ -196,9 +196,9 @@ struct SolveControls {
   /// Linear solver preset of the Newton steps ("auto": by problem size; fem/nonlinear_solver.hpp).
   std::string linear_solver = "auto";
   /// Warm-started solves keep their SNES, KSP and preconditioner for the next warm solve of the
-  /// same solver (GAMG's aggregation and prolongators, which depend only on the matrix pattern:
-  /// NonlinearSolver::solve_from); false: a new one per solve (before issue 9's follow-up;
-  /// bench solve's ":fresh", -softdeca_keep_warm_pc 0).
+  /// same solver (GAMG's plain aggregation and prolongators, built from the matrix graph and the
+  /// near-null space; measured: results bitwise equal to a new solver's, NonlinearSolver::
+  /// solve_from); false: a new one per solve (bench solve's ":fresh", -softdeca_keep_warm_pc 0).
   bool keep_warm_solver = true;
 };
 
