@@ -104,9 +104,9 @@ const std::vector<Key>& keys() {
       real_key("pca.correction_row_drop", 0.0, 0.0, 0.1, false,
                "share of the components' variance given up by zeroing each basis vector's smallest vertex rows",
                [](TrainConfig& c, double v) { c.correction_row_drop = v; }),
-      {{"pca.basis_encoding", "\"int16\"", "\"int16\", \"bfloat16\" or \"float32\"",
-        "storage of the correction basis in the model file (int16: per-vector scale, half the bytes; "
-        "bfloat16: 8 significant bits, half the bytes, the fastest kernel)"},
+      {{"pca.basis_encoding", "\"bfloat16\"", "\"int16\", \"bfloat16\" or \"float32\"",
+        "storage of the correction basis in the model file (bfloat16: 8 significant bits, half the bytes, "
+        "the fastest kernel, format version 3; int16: per-vector scale, half the bytes, version 2)"},
        [](const toml::node& n, TrainConfig& c, const std::string& f) {
          const auto s = n.value<std::string>();
          if (!s || (*s != "int16" && *s != "bfloat16" && *s != "float32"))

@@ -21,7 +21,7 @@ struct TrainConfig {
   /// How the file stores the correction basis: "int16" (per-vector scale, half the bytes of
   /// float32; every reported error is of the quantized basis), "bfloat16" (each value rounded
   /// to 8 significant bits, half the bytes; the library's fused_bf16 kernel) or "float32".
-  std::string basis_encoding = "int16";
+  std::string basis_encoding = "bfloat16";
   int identity_components = 16;     ///< cap on D_id (also <= training identities - 1)
   /// Whole identities and materials held out (docs/training.md "Splits"): "last", "random"
   /// (drawn with split_seed), "none" or an index. The test ones are chosen first and never used for

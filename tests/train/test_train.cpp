@@ -400,8 +400,8 @@ TEST_F(TrainTiny, SparseBasisLibraryEqualsTorchPrediction) {
   }
 }
 
-// The basis is stored as int16 by default (on its grid before the targets are computed), as
-// bfloat16 or float32 on request; the library picks the matching kernel and equals the trainer
+// The basis is stored as bfloat16 by default (rounded before the targets are computed), as int16
+// (per-vector grid) or float32 on request; the library picks the matching kernel and equals the trainer
 // in each case; summary.json reports what the storage costs against the float basis.
 TEST_F(TrainTiny, BasisEncodingInt16Bfloat16OrFloat32) {
   for (const char* encoding : {"int16", "bfloat16", "float32"}) {
@@ -480,7 +480,9 @@ TEST_F(TrainTiny, RegularisedTrainingIsReproducible) {
 // to 1e-5 mm; the whole positions (the library sums the rig in float32 at coordinates of up to
 // 140 mm, float32 spacing 1.5e-5 mm there) to 1e-4 mm.
 TEST_F(TrainTiny, LibraryOutputEqualsTorchPrediction) {
-  const train::TrainResult r = train::train_model(*ds, tiny_config(100, 2), "test");
+  train::TrainConfig cfg = tiny_config(100, 2);
+  cfg.basis_encoding = "int16";  // this test's kernels are the int16 ones (bfloat16: BasisEncoding...)
+  const train::TrainResult r = train::train_model(*ds, cfg, "test");
   const std::string file = (dir / "model.sdm").string();
   train::write_sdm(file, r.model);
   const auto& rows = r.split.test;
