@@ -25,16 +25,18 @@ namespace {
 
 constexpr std::uint32_t kB = FusedCorrection::kBlockVertices;
 
-// y_i = sum_k a_k q_k(i), i < R (R a multiple of 8), the chunked layout of i16_tiles.hpp: per
-// chunk of w rows, y_first..first+w = sum_k a_k q_k, each vector's w values read once in
-// storage order. Portable version (the compiler vectorises the inner loop as it can).
-void tile_sums_default(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y) {
+// y_i = sum_k a_k v(q_k(i)), i < R, the chunked layout of i16_tiles.hpp: per chunk of w rows,
+// y_first..first+w = sum_k a_k v(q_k), each vector's w values read once in storage order; v the
+// stored 16 bits' value (int16 or bfloat16). Portable version (the compiler vectorises the inner
+// loop as it can).
+template <class Value>
+void chunked_tile_sums(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y, Value v) {
   for (std::size_t first = 0; first < R; first += detail::kI16ChunkRows) {
     const std::size_t w = std::min(detail::kI16ChunkRows, R - first);
     float* yc = y + first;
     std::fill(yc, yc + w, 0.0f);
     for (std::size_t k = 0; k < K; ++k, q += w)
-      for (std::size_t i = 0; i < w; ++i) yc[i] += a[k] * float(q[i]);
+      for (std::size_t i = 0; i < w; ++i) yc[i] += a[k] * v(q[i]);
   }
 }
 
@@ -46,15 +48,14 @@ inline float bf16_value(std::int16_t b) {
   return f;
 }
 
-// The same sums for a bfloat16 tile (R a multiple of 16): y = sum_k c_k b_k, portable version.
+// An int16 tile (R a multiple of 8): y = sum_k a_k q_k.
+void tile_sums_default(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y) {
+  chunked_tile_sums(q, a, K, R, y, [](std::int16_t x) { return float(x); });
+}
+
+// A bfloat16 tile (R a multiple of 16): y = sum_k c_k b_k.
 void bf16_tile_sums_default(const std::int16_t* q, const float* a, std::size_t K, std::size_t R, float* y) {
-  for (std::size_t first = 0; first < R; first += detail::kI16ChunkRows) {
-    const std::size_t w = std::min(detail::kI16ChunkRows, R - first);
-    float* yc = y + first;
-    std::fill(yc, yc + w, 0.0f);
-    for (std::size_t k = 0; k < K; ++k, q += w)
-      for (std::size_t i = 0; i < w; ++i) yc[i] += a[k] * bf16_value(q[i]);
-  }
+  chunked_tile_sums(q, a, K, R, y, bf16_value);
 }
 
 using TileSums = void (*)(const std::int16_t*, const float*, std::size_t, std::size_t, float*);

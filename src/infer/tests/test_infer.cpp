@@ -171,6 +171,19 @@ class InferFile : public ::testing::Test {
   std::string path, bytes;
 };
 
+// A fused kernel's pieces against a plain context of the same model: its blocked rig equals the
+// sparse rig bitwise (same sums in the same order), its U c the plain correction to 1e-5 mm.
+void expect_fused_pieces_match(Context& fused, Context& plain, const std::vector<float>& w, std::size_t num_vertices) {
+  std::vector<float> rig_blocked(3 * num_vertices), rig_sparse(3 * num_vertices);
+  fused.linear_rig_blocked(w.data(), rig_blocked.data());
+  plain.linear_rig_sparse(w.data(), rig_sparse.data());
+  EXPECT_EQ(rig_blocked, rig_sparse);
+  std::vector<float> corr_fused(3 * num_vertices, 0.0f), corr_plain(3 * num_vertices, 0.0f);
+  fused.add_correction(fused.correction_coefficients(w.data()), corr_fused.data());
+  plain.add_correction(plain.correction_coefficients(w.data()), corr_plain.data());
+  EXPECT_LT(max_error(corr_fused.data(), std::vector<double>(corr_plain.begin(), corr_plain.end())), 1e-5);
+}
+
 }  // namespace
 
 TEST_F(InferFile, WriteReadWriteIsBitwiseIdentical) {
@@ -471,15 +484,9 @@ TEST(InferRig, Int16BasisRoundTripsAndEveryKernelMatches) {
     // fused_i16's pieces: its blocked rig equals the sparse rig bitwise (same sums in the same
     // order), its U c alone the reference correction; another identity re-blocks the rig.
     Context fused(Model::load(path, CorrectionKernel::fused_i16)), plain(Model::load(path, CorrectionKernel::support_i16));
-    std::vector<float> rig_blocked(3 * m.num_vertices), rig_sparse(3 * m.num_vertices);
-    fused.linear_rig_blocked(w.data(), rig_blocked.data());
-    plain.linear_rig_sparse(w.data(), rig_sparse.data());
-    EXPECT_EQ(rig_blocked, rig_sparse);
+    expect_fused_pieces_match(fused, plain, w, m.num_vertices);
+    std::vector<float> rig_blocked(3 * m.num_vertices);
     EXPECT_THROW(plain.linear_rig_blocked(w.data(), rig_blocked.data()), Error);
-    std::vector<float> corr_fused(3 * m.num_vertices, 0.0f), corr_plain(3 * m.num_vertices, 0.0f);
-    fused.add_correction(fused.correction_coefficients(w.data()), corr_fused.data());
-    plain.add_correction(plain.correction_coefficients(w.data()), corr_plain.data());
-    EXPECT_LT(max_error(corr_fused.data(), std::vector<double>(corr_plain.begin(), corr_plain.end())), 1e-5);
     const MatrixXfR other_deltas = 0.5f * m.rig_deltas;
     fused.set_identity(m.rig_neutral, other_deltas);
     EXPECT_LT(max_error(fused.evaluate(w), reference_positions(m, m.rig_neutral, other_deltas, offsets(m), w)), 1e-5)
@@ -572,14 +579,7 @@ TEST(InferRig, Bfloat16BasisRoundTripsAndTheFusedPassMatches) {
       EXPECT_LT(max_error(ctx.evaluate(w), want), 1e-5) << "kernel " << int(kernel) << " support " << support;
     }
     Context fused(Model::load(path)), plain(Model::load(path, CorrectionKernel::support));
-    std::vector<float> rig_blocked(3 * m.num_vertices), rig_sparse(3 * m.num_vertices);
-    fused.linear_rig_blocked(w.data(), rig_blocked.data());
-    plain.linear_rig_sparse(w.data(), rig_sparse.data());
-    EXPECT_EQ(rig_blocked, rig_sparse);
-    std::vector<float> corr_fused(3 * m.num_vertices, 0.0f), corr_plain(3 * m.num_vertices, 0.0f);
-    fused.add_correction(fused.correction_coefficients(w.data()), corr_fused.data());
-    plain.add_correction(plain.correction_coefficients(w.data()), corr_plain.data());
-    EXPECT_LT(max_error(corr_fused.data(), std::vector<double>(corr_plain.begin(), corr_plain.end())), 1e-5);
+    expect_fused_pieces_match(fused, plain, w, m.num_vertices);
     const MatrixXfR other_deltas = 0.5f * m.rig_deltas;
     fused.set_identity(m.rig_neutral, other_deltas);
     EXPECT_LT(max_error(fused.evaluate(w), reference_positions(m, m.rig_neutral, other_deltas, offsets(m), w)), 1e-5);
