@@ -10,7 +10,10 @@
 //          optional effect added alone (settings below), and with all of them: build seconds,
 //          median solve seconds and Newton iterations, each relative to the baseline. Cases with
 //          inertia solve a short sequence instead (static neutral, then the expression switched
-//          on for kInertiaSteps time steps): their figures are per time step.
+//          on for kInertiaSteps time steps): their figures are per time step. Effect contact
+//          needs the mouth cut and a lip frame (--lip-weights): its case runs on the cut
+//          template, against the cut template's own baseline "mouth-cut" (default effects), once
+//          between the lips and once with the teeth too ([contact] teeth).
 #include <mpi.h>
 
 #include <algorithm>
@@ -20,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -34,6 +38,8 @@
 #include "core/rank0.hpp"
 #include "core/summary.hpp"
 #include "core/timer.hpp"
+#include "fem/activation.hpp"
+#include "fem/contact.hpp"
 #include "fem/expression_set.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/material.hpp"
@@ -41,6 +47,7 @@
 #include "fem/parameters.hpp"
 #include "fem/petsc_session.hpp"
 #include "fem/template_cache.hpp"
+#include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
 
 namespace softdeca::cli {
@@ -102,9 +109,10 @@ std::vector<Expression> only_expressions(const std::vector<Expression>& all, con
   return out;
 }
 
-/// A solver configuration "START:PRESET[:RTOL]", e.g. "shapes:auto" or "shapes:auto:1e-5"
+/// A solver configuration "START:PRESET[:RTOL][:fresh]", e.g. "shapes:auto" or "shapes:auto:1e-5"
 /// (START: shapes | rest; RTOL: the Newton tolerance SolveControls::rtol, default the head
-/// frames' fem::head_frame_controls().rtol).
+/// frames' fem::head_frame_controls().rtol; ":fresh": a new SNES and preconditioner for every
+/// warm solve, SolveControls::keep_warm_solver = false, the behaviour before it was kept).
 struct Config {
   std::string name;
   fem::SolveControls controls;
@@ -119,6 +127,10 @@ std::vector<Config> parse_configs(const std::string& text) {
     Config c{item, fem::head_frame_controls()};
     const std::string start = item.substr(0, colon);
     std::string preset = item.substr(colon + 1);
+    if (preset.size() > 6 && preset.compare(preset.size() - 6, 6, ":fresh") == 0) {
+      preset.resize(preset.size() - 6);
+      c.controls.keep_warm_solver = false;
+    }
     if (const auto second = preset.find(':'); second != std::string::npos) {
       const std::string rtol = preset.substr(second + 1);
       preset.resize(second);
@@ -143,6 +155,33 @@ lhm::HeadModel bench_head(const SolveArgs& a, Json* applied = nullptr) {
   lhm::ModelOptions options;
   options.mouth_cut = a.mouth_cut;
   return fem::cached_template(a.level, a.layers, a.cache, "bench", options, applied);
+}
+
+/// Where a sample's wall seconds went: its phases (HeadSolver::solve) and, inside the nonlinear
+/// solves, PETSc's events between `before` and `after` (fem::solver_event_seconds; the SNES
+/// figures include the failed tries and the partial start's continuation). "snes_other" is
+/// SNESSolve less its Jacobians, line searches, KSP solves and PC set-ups; "outside_snes" the
+/// sample less SNESSolve (effects, start, admissibility tests, predictors, skins).
+Json solve_breakdown(const fem::SampleResult& r, const std::map<std::string, double>& before,
+                     const std::map<std::string, double>& after) {
+  auto d = [&](const char* event) { return after.at(event) - before.at(event); };
+  const fem::SamplePhaseSeconds& p = r.phase_seconds;
+  const double sample = p.effects + p.start + p.solve + p.skin;
+  return {{"effects_setup", p.effects},
+          {"warm_start", p.start},
+          {"solves", p.solve},
+          {"skin", p.skin},
+          {"snes", d("SNESSolve")},
+          {"jacobian", d("SNESJacobianEval")},
+          {"line_search", d("SNESLineSearch")},
+          {"ksp_solve", d("KSPSolve")},
+          {"pc_setup", d("PCSetUp")},
+          {"pc_setup_ptap", d("MatPtAPSymbolic") + d("MatPtAPNumeric")},
+          {"pc_setup_coarsen", d("MatCoarsen")},
+          {"function_evaluations", d("SNESFunctionEval")},
+          {"objective_evaluations", d("SNESObjectiveEval")},
+          {"snes_other", d("SNESSolve") - d("SNESJacobianEval") - d("SNESLineSearch") - d("KSPSolve") - d("PCSetUp")},
+          {"outside_snes", sample - d("SNESSolve")}};
 }
 
 int run_solve(CLI::App* sub) {
@@ -187,21 +226,25 @@ int run_solve(CLI::App* sub) {
     double cpu_seconds = 0.0;                // process CPU seconds of the last repeat
     RowMatX3d skin;                          // of the last repeat
     double max_skin_change_vs_first = 0.0;   // mm, against the first configuration's skin
+    Json breakdown;                          // of the last repeat: where its seconds went
   };
   std::vector<std::vector<Run>> results(configs.size(), std::vector<Run>(exprs.size()));
   const std::size_t jobs = exprs.size() * configs.size() * static_cast<std::size_t>(a.repeat);
   std::size_t done = 0;
   Timer solving;
+  fem::solver_event_seconds();  // starts PETSc's logging (the breakdown's SNES/KSP/PC figures)
   // Expression-major, configurations interleaved: both see the same machine load.
   for (std::size_t e = 0; e < exprs.size(); ++e)
     for (int k = 0; k < a.repeat; ++k)
       for (std::size_t c = 0; c < configs.size(); ++c) {
         Timer t;
         const std::clock_t cpu0 = std::clock();  // process CPU time: comparable on a shared machine
+        const std::map<std::string, double> events0 = fem::solver_event_seconds();
         const fem::SampleResult r = solver.solve(materials, exprs[e].w, configs[c].controls);
         Run& run = results[c][e];
         run.seconds.push_back(t.seconds());
         run.cpu_seconds = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+        run.breakdown = solve_breakdown(r, events0, fem::solver_event_seconds());
         run.stats = r.stats;
         run.rig_share = fem::rig_share(model.skin.V, r.skin, r.linear);
         run.rig_share_without_detail = fem::rig_share(model.skin.V, r.embedded, r.linear);
@@ -240,10 +283,18 @@ int run_solve(CLI::App* sub) {
       warm += r.stats.start == "warm";
     }
     medians.push_back(median(secs));
+    Json breakdown = Json::object();  // per component: the median over the expressions
+    for (const auto& item : results[c].front().breakdown.items()) {
+      std::vector<double> v;
+      for (const Run& r : results[c]) v.push_back(r.breakdown[item.key()].get<double>());
+      breakdown[item.key()] = median(v);
+    }
     cfg_json.push_back({{"config", configs[c].name},
+                        {"median_breakdown_seconds", breakdown},
                         {"start", fem::solve_start_name(configs[c].controls.start)},
                         {"linear_solver", configs[c].controls.linear_solver},
                         {"rtol", configs[c].controls.rtol},
+                        {"keep_warm_solver", configs[c].controls.keep_warm_solver},
                         {"median_seconds", median(secs)},
                         {"median_newton_iterations", median(its)},
                         {"median_cpu_seconds", median(cpu)},
@@ -266,6 +317,7 @@ int run_solve(CLI::App* sub) {
                               {"assembly_seconds", r.stats.assembly_seconds},
                               {"linear_solve_seconds", r.stats.linear_solve_seconds},
                               {"outside_solver_seconds", r.seconds.back() - r.stats.seconds},
+                              {"breakdown_seconds", r.breakdown},
                               {"max_skin_change_vs_first_config_mm", r.max_skin_change_vs_first},
                               {"start", r.stats.start},
                               {"start_note", r.stats.start_note},
@@ -322,6 +374,7 @@ int run_solve(CLI::App* sub) {
 
 struct EffectsArgs {
   std::string out, cache, weights = "mouthSmileLeft=1, mouthSmileRight=1, jawOpen=0.3";
+  std::string lip_weights = "mouthClose=1";  // the frame of the mouth-cut cases (contact)
   int level = 4, layers = 2, repeat = 3;
 };
 EffectsArgs& effects_args() {
@@ -335,6 +388,9 @@ EffectsArgs& effects_args() {
 struct EffectsCase {
   std::string name;
   std::vector<std::string> effects;
+  bool mouth_cut = false;  // on the cut template with --lip-weights, against its own baseline
+  std::size_t baseline = 0;  // the row it is compared with
+  bool teeth = false;  // [contact] teeth
   bool sequence() const { return std::find(effects.begin(), effects.end(), "inertia") != effects.end(); }
 };
 constexpr int kInertiaSteps = 4;  // time steps of a case with inertia (h: effects_materials)
@@ -348,7 +404,13 @@ std::vector<EffectsCase> effects_cases() {
     cases.push_back({e, with});
     all.emplace_back(e);
   }
-  cases.push_back({"all", all});
+  cases.push_back({"all", all});  // every effect but contact (which needs the cut template)
+  const std::size_t cut = cases.size();
+  cases.push_back({"mouth-cut", base, true, cut});
+  std::vector<std::string> contact = base;
+  contact.emplace_back("contact");
+  cases.push_back({"contact", contact, true, cut});
+  cases.push_back({"contact-teeth", contact, true, cut, true});
   return cases;
 }
 fem::HeadMaterials effects_materials() {
@@ -374,7 +436,7 @@ struct InertiaRun {
 };
 InertiaRun inertia_steps(fem::HeadSolver& solver, const fem::HeadMaterials& materials, const std::array<double, 52>& w) {
   solver.restart_sequence();
-  fem::SolveControls controls;
+  fem::SolveControls controls = fem::head_frame_controls();  // as softdeca simulate's sequence frames
   controls.start = fem::SolveStart::kPrevious;
   solver.solve(materials, std::array<double, 52>{}, controls);
   InertiaRun run;
@@ -406,8 +468,21 @@ int run_effects(CLI::App*) {
   std::optional<StagedOutput> staged;
   staged.emplace(a.out);  // bad --out: exit 2 before any work
   Timer total;
+  const std::array<double, 52> lip_w = lhm::parse_weights(a.lip_weights, "--lip-weights");
   const lhm::HeadModel model = bench_head(head);
+  // The cut template: the same build with the mouth cut applied (not a second template build);
+  // each simulator's activation cache is its template's file (fem/template_cache.cpp).
+  lhm::HeadModel cut_model = model;
+  lhm::ModelOptions cut_options;
+  cut_options.mouth_cut = true;
+  lhm::apply_model_options(cut_model, cut_options);
+  auto activation_cache = [&](bool mouth_cut) {
+    return a.cache.empty() ? std::filesystem::path()
+                           : std::filesystem::path(a.cache) / (mouth_cut ? "activation-mouth-cut.h5" : "activation.h5");
+  };
   const fem::HeadMaterials materials = effects_materials();
+  fem::HeadMaterials teeth_materials = materials;
+  teeth_materials.contact.teeth = true;
   const std::vector<EffectsCase> cases = effects_cases();
   Json rows = Json::array();
   std::string table = "# bench effects: template level " + std::to_string(a.level) + ", " + std::to_string(a.layers) +
@@ -421,10 +496,15 @@ int run_effects(CLI::App*) {
   std::vector<double> build_seconds;
   for (const EffectsCase& k : cases) {
     Timer build;
-    solvers.push_back(std::make_unique<fem::HeadSolver>(model, k.effects, PETSC_COMM_SELF, "bench effects"));
+    fem::set_activation_cache_file(activation_cache(k.mouth_cut));
+    solvers.push_back(
+        std::make_unique<fem::HeadSolver>(k.mouth_cut ? cut_model : model, k.effects, PETSC_COMM_SELF, "bench effects"));
     build_seconds.push_back(build.seconds());
   }
-  solvers[0]->solve(materials, w);  // warm-up (first solve of the process), not timed
+  // The head frames' solver settings of `softdeca simulate` (rtol fem::kHeadFrameRtol), not
+  // SolveControls{} (the mesh scenes' 1e-8): the figures are what a scene's frame costs.
+  const fem::SolveControls frame_controls = fem::head_frame_controls();
+  solvers[0]->solve(materials, w, frame_controls);  // warm-up (first solve of the process), not timed
   std::vector<std::vector<double>> secs(cases.size());
   std::vector<fem::SampleResult> last(cases.size());
   for (int i = 0; i < a.repeat; ++i)
@@ -435,7 +515,8 @@ int run_effects(CLI::App*) {
         secs[c].push_back(run.seconds_per_step);
       } else {
         Timer t;
-        last[c] = solvers[c]->solve(materials, w);
+        last[c] = solvers[c]->solve(cases[c].teeth ? teeth_materials : materials, cases[c].mouth_cut ? lip_w : w,
+                                    frame_controls);
         secs[c].push_back(t.seconds());
       }
       const std::size_t done = i * cases.size() + c + 1, all = a.repeat * cases.size();
@@ -443,13 +524,15 @@ int run_effects(CLI::App*) {
                 secs[c].back(), last[c].stats.newton_iterations, last[c].stats.valid ? "" : " INVALID",
                 total.seconds() / done * (all - done));
     }
-  const double base_solve = median(secs[0]), base_build = build_seconds[0];
-  const int base_its = last[0].stats.newton_iterations;
+  const std::vector<int> lips = fem::contact::lip_faces(cut_model);
+  std::string lip_notes;
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const EffectsCase& k = cases[c];
     const fem::SampleResult& r = last[c];
     const double solve = median(secs[c]);
-    const double change = (r.skin - last[0].skin).rowwise().norm().maxCoeff();
+    const double base_solve = median(secs[k.baseline]), base_build = build_seconds[k.baseline];
+    const int base_its = last[k.baseline].stats.newton_iterations;
+    const double change = (r.skin - last[k.baseline].skin).rowwise().norm().maxCoeff();
     rows.push_back({{"case", k.name}, {"effects", k.effects}, {"build_seconds", build_seconds[c]},
                     {"solve_seconds_median", solve}, {"solve_seconds", secs[c]},
                     {"solve_ratio_to_baseline", base_solve > 0 ? solve / base_solve : 0.0},
@@ -458,20 +541,35 @@ int run_effects(CLI::App*) {
                     {"newton_iterations_over_baseline", r.stats.newton_iterations - base_its},
                     {"start", r.stats.start}, {"valid", r.stats.valid},
                     {"time_steps", k.sequence() ? kInertiaSteps : 0},  // > 0: seconds and Newton its per step
-                    {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()}});
+                    {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()},
+                    {"baseline", cases[k.baseline].name}, {"mouth_cut", k.mouth_cut}});
+    if (k.mouth_cut) {  // intersecting lip face pairs (CGAL): output skin, embedded skin, linear rig
+      const auto& F = cut_model.skin.F;
+      const int skin = fem::contact::count_face_self_intersections(r.skin, F, lips);
+      const int embedded = fem::contact::count_face_self_intersections(r.embedded, F, lips);
+      const int linear = fem::contact::count_face_self_intersections(r.linear, F, lips);
+      rows.back()["lip_self_intersections"] = {{"skin", skin}, {"embedded", embedded}, {"linear", linear}};
+      lip_notes += " " + k.name + " " + std::to_string(skin) + " / " + std::to_string(embedded) + " / " +
+                   std::to_string(linear) + ";";
+    }
     table += "| " + k.name + " | " + format_value("%.2f", build_seconds[c]) + " | " + format_value("%.3f", solve) + " | " +
              format_value("%.2f", base_solve > 0 ? solve / base_solve : 0.0) + " | " + std::to_string(r.stats.newton_iterations) +
              " | " + (r.stats.valid ? "yes" : "no") + " | " + format_value("%.3f", change) + " |\n";
   }
-  table += "\nThe baseline's build includes computing (or loading) the activation data; the others load it from "
-           "the cache it wrote.\n";
+  table += "\nmouth-cut and contact: the template with the mouth cut and the frame \"" + a.lip_weights +
+           "\", each against mouth-cut (default effects); intersecting lip face pairs, skin / embedded / linear rig:" +
+           lip_notes + "\n";
+  table += a.cache.empty() ? "\nEvery build includes computing the activation data (no --cache).\n"
+                           : "\nThe first build per template includes computing (or loading) the activation data; the "
+                             "others load it from the cache it wrote.\n";
   table += "\nSettings: gravity lying on the back (1 g along -Z; the effect applies g - g_ref), paralysis of the "
            "left side at level 1, weight-change fat volume x1.3, local-materials E x3 in both cheeks and muscle "
            "strength x2 in the lips, inertia bdf2 with h = 5 ms and damping 40/s: a static neutral face, then the "
            "expression switched on for " + std::to_string(kInertiaSteps) + " time steps (solve s and Newton its per "
-           "step, skin change of the last step: the tissue still on its way; 'all' includes inertia).\n";
+           "step, skin change of the last step: the tissue still on its way; 'all' includes inertia). Newton rtol " +
+           fem::format_number(frame_controls.rtol) + " (the head frames' default of softdeca simulate).\n";
   Json summary{{"bench", "effects"}, {"level", a.level}, {"layers", a.layers}, {"tets", model.tets.mesh.num_tets()},
-               {"weights", a.weights}, {"repeat", a.repeat}, {"ranks", 1}, {"cases", rows},
+               {"weights", a.weights}, {"repeat", a.repeat}, {"ranks", 1}, {"rtol", frame_controls.rtol}, {"cases", rows},
                {"wall_seconds", total.seconds()}};
   std::printf("%s", table.c_str());
   write_json_atomic(staged->path("summary.json"), summary);
@@ -497,8 +595,9 @@ const std::vector<Bench>& benches() {
          SolveArgs& a = solve_args();
          add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--configs", a.configs,
-                       "comma-separated START:PRESET[:RTOL] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
-                           fem::format_number(fem::head_frame_controls().rtol) + ")")
+                       "comma-separated START:PRESET[:RTOL][:fresh] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
+                           fem::format_number(fem::head_frame_controls().rtol) +
+                           "; fresh: a new SNES and preconditioner for every warm solve, not the last one's)")
              ->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per expression and configuration (median), 1..100")->capture_default_str();
          s->add_option("--expressions", a.expressions, "only the first N expressions of the set")->capture_default_str();
@@ -515,6 +614,7 @@ const std::vector<Bench>& benches() {
          add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--weights", a.weights, "the expression (\"name=value, ...\")")->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per case (median), 1..100")->capture_default_str();
+         s->add_option("--lip-weights", a.lip_weights, "the frame of the mouth-cut cases (contact)")->capture_default_str();
        },
        run_effects},
   };

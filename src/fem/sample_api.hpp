@@ -91,6 +91,7 @@ struct InertiaSettings {
 struct ContactSettings {
   double dhat_mm = 0.5;   ///< barrier distance dhat (mm): pairs closer than it repel
   double stiffness = 1e-3;  ///< kappa (N mm): b(s) = -kappa (s - dhat^2)^2 ln(s / dhat^2), s in mm^2
+  bool teeth = false;       ///< the lips against the model's teeth too (a rigid obstacle)
 };
 
 /// Materials of a head: per region, optionally per named local region later.
@@ -147,11 +148,20 @@ struct SolveStats {
   Json to_json() const;
 };
 
+/// Wall seconds of a head sample's phases (HeadSolver::solve; bench solve's breakdown).
+struct SamplePhaseSeconds {
+  double effects = 0.0;  ///< the effects' per-sample set-up (begin_sample: the muscles' blended targets)
+  double start = 0.0;    ///< the warm start: extension, untangling, admissibility, the partial start's bisection
+  double solve = 0.0;    ///< the nonlinear solves (SolveStats::seconds, the failed tries included)
+  double skin = 0.0;     ///< after the solve: embedded skin, linear rig, detail layer, effects' end of sample
+};
+
 struct SampleResult {
   RowMatX3d skin;       ///< #S by 3 simulated skin positions (mm), with the skin detail layer when on
   RowMatX3d embedded;   ///< #S by 3 skin through the embedding alone (FEM nodes, no detail layer)
   RowMatX3d linear;     ///< #S by 3 linear-rig positions for the same weights (mm)
   SolveStats stats;
+  SamplePhaseSeconds phase_seconds;
 };
 
 /// Share of the rig's motion the simulated skin reproduces:
@@ -187,6 +197,11 @@ struct SolveControls {
   SolveStart start = SolveStart::kShapes;  ///< head solves only
   /// Linear solver preset of the Newton steps ("auto": by problem size; fem/nonlinear_solver.hpp).
   std::string linear_solver = "auto";
+  /// Warm-started solves keep their SNES, KSP and preconditioner for the next warm solve of the
+  /// same solver (GAMG's plain aggregation and prolongators, built from the matrix graph and the
+  /// near-null space; measured: results bitwise equal to a new solver's, NonlinearSolver::
+  /// solve_from); false: a new one per solve (bench solve's ":fresh", -softdeca_keep_warm_pc 0).
+  bool keep_warm_solver = true;
 };
 
 /// One identity's FEM, built once (tets, activation data, PETSc objects) and reused for any

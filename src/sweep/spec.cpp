@@ -273,13 +273,17 @@ void parse_expression_set(const Ctx& c, const toml::table& t, const std::string&
     e.weights = lhm::parse_weights(w, c.file + ": " + join(p, "weights"));
     out.push_back(e);
   } else if (kind == "csv") {
-    check_keys(c, t, p, {"kind", "file", "stride", "max_frames"});
+    check_keys(c, t, p, {"kind", "file", "stride", "max_frames", "missing_shapes"});
     const std::string f = get_string(c, t, p, "file", "");
     if (f.empty()) c.fail(join(p, "file"), "missing (expected a Live Link Face CSV path)");
     const int stride = static_cast<int>(get_int(c, t, p, "stride", 1, 1, 1000000));
     const int max_frames = static_cast<int>(get_int(c, t, p, "max_frames", 0, 0, 100000000));
+    // A take without a column for some shape is bad input unless the spec says to hold them at 0.
+    const std::string missing = get_string(c, t, p, "missing_shapes", "error");
+    if (missing != "error" && missing != "zero")
+      c.fail(join(p, "missing_shapes"), "got '" + missing + "' (expected \"error\" or \"zero\")");
     const fs::path path = fs::path(f).is_absolute() ? fs::path(f) : c.dir / f;
-    auto frames = read_live_link_csv(path, stride, max_frames);
+    auto frames = read_live_link_csv(path, stride, max_frames, missing == "error");
     if (frames.empty()) c.fail(join(p, "file"), "no frames in '" + path.string() + "'");
     out.insert(out.end(), frames.begin(), frames.end());
   } else {
@@ -556,6 +560,17 @@ double declared(const Ctx& c, const toml::table& t, const std::string& table, co
   return decl.check(raw_number(c, *n, k), hi_value, c.file, k);
 }
 
+/// `muscles` without `jaw`: no expression and no sequence frame may move the jaw
+/// (fem::check_jaw_weights), so such a spec fails before any row is solved.
+void check_jaw_combination(const Ctx& c, const SweepSpec& spec) {
+  for (const ExpressionSpec& e : spec.expressions)
+    fem::check_jaw_weights(spec.effects, e.weights, c.file, "expressions", "expression " + e.name);
+  for (std::size_t i = 0; i < spec.sequences.size(); ++i)
+    for (std::size_t f = 0; f < spec.sequences[i].weights.size(); ++f)
+      fem::check_jaw_weights(spec.effects, spec.sequences[i].weights[f], c.file, "sequences[" + std::to_string(i) + "]",
+                             "frame " + std::to_string(f) + " of sequence " + spec.sequences[i].name);
+}
+
 void parse_rest(const Ctx& c, const toml::table& root, SweepSpec& spec) {
   spec.name = get_string(c, root, "", "name", c.file.empty() ? "sweep" : fs::path(c.file).stem().string());
   // Absent: fem::default_effect_names() (as head scenes); given: checked now, so a typo fails here
@@ -704,6 +719,7 @@ SweepSpec parse_spec_text(const std::string& text, const fs::path& file) {
   parse_sequences(c, root, spec);
   parse_expressions(c, root, spec);
   parse_materials(c, root, spec);
+  check_jaw_combination(c, spec);
   spec.canonical = canonicalise(spec);
   spec.hash = hex64(Hasher().str(spec.canonical.dump()).value());
   return spec;
@@ -845,8 +861,10 @@ std::vector<WorkUnit> work_units(const std::vector<Sample>& samples) {
 
 // ---- Live Link Face CSV ----
 
-std::vector<ExpressionSpec> read_live_link_csv(const fs::path& path, int stride, int max_frames) {
+std::vector<ExpressionSpec> read_live_link_csv(const fs::path& path, int stride, int max_frames,
+                                               bool require_all_shapes) {
   lhm::LiveLinkOptions o;
+  o.require_all_shapes = require_all_shapes;
   o.stride = stride;
   o.frames = max_frames;
   const lhm::LiveLinkTake take = lhm::read_live_link_take(path, o);
