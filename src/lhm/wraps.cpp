@@ -59,6 +59,13 @@ int nearest_direction(const RowMatX3d& D, const Adjacency& adj, const V3& u, int
   return cur;
 }
 
+// The skin vertex of the landmark `name`, -1 if the model has none.
+int landmark_skin_vertex(const HeadModel& model, const std::string& name) {
+  for (const Landmark& l : model.landmarks)
+    if (l.name == name) return l.skin_vertex;
+  return -1;
+}
+
 // Raw radius per direction covering `surface`: every surface vertex q raises the radius of its
 // nearest direction and that direction's 1-ring to |q - c|; the farthest ray hit along each
 // direction counts too. Directions the surface never reaches get -1.
@@ -231,24 +238,42 @@ void enforce_gap(const Eigen::VectorXd& inner, Eigen::VectorXd& outer, double t,
   throw std::runtime_error("build_wraps: minimum layer thickness not reached after 100 sweeps");
 }
 
-// A point well inside the cranium: the centre of the bounding box of the fixed bone (cranium and
-// spine, so the centre does not depend on where the template splits them), moved towards their
-// centroid until it is inside.
-V3 wrap_centre(const HeadModel& model, const SurfaceQuery& skull) {
-  V3 lo = V3::Constant(1e300), hi = V3::Constant(-1e300), mean = V3::Zero();
+// The wrap centre, from the skin and the eyes, not from the bone: in the mid-sagittal plane at
+// the eyes' height (e = the centre of the eyeballs' bounding box, the midpoint between the two
+// eyeball centres; without eyeballs the midpoint of the eye_centre_L/R landmarks), halfway
+// between the front and the back of the skin along the face's axis +Z through e (the head's
+// length at eye level, nasion to occiput). The head is longest and roughly round there, so the
+// rays from this point meet the skin, the muscles and the skull about squarely, and the point
+// lies in the braincase behind the orbits, about level with the ear canals. It follows the skin
+// and eyes the wraps are built around (template, fit and import alike) and does not move when the
+// bone is edited (template version 3 lowered the vertex and cut the spine off the cranium: the
+// former centre, from the fixed bone's bounding box, moved 2-4 mm with that and changed the tets
+// at the mouth; docs/model-format.md). If that point is not well inside the skull it moves
+// towards the cranium's centroid until it is.
+V3 wrap_centre(const HeadModel& model, const SurfaceQuery& skull, const SurfaceQuery& skin) {
+  V3 e;
+  if (model.eyes.num_vertices() > 0) {
+    e = 0.5 * (model.eyes.V.colwise().minCoeff() + model.eyes.V.colwise().maxCoeff()).transpose();
+  } else {
+    const int eye_l = landmark_skin_vertex(model, "eye_centre_L"), eye_r = landmark_skin_vertex(model, "eye_centre_R");
+    if (eye_l < 0 || eye_r < 0)
+      throw std::invalid_argument("build_wraps: the model has neither eyeballs nor eye_centre_L / eye_centre_R landmarks (the wrap centre)");
+    e = 0.5 * (V3(model.skin.V.row(eye_l)) + V3(model.skin.V.row(eye_r)));
+  }
+  const V3 axis(0, 0, 1);
+  const double front = skin.ray_hit(e, axis, true), back = skin.ray_hit(e, -axis, true);
+  if (front < 0 || back < 0)
+    throw std::invalid_argument("build_wraps: the face's axis through the eyes' midpoint misses the skin (the wrap centre)");
+  V3 c = e + 0.5 * (front - back) * axis;
+  V3 mean = V3::Zero();
   int n = 0;
   for (int v = 0; v < model.skull.num_vertices(); ++v) {
-    if (model.skull_part(v) != kCranium && model.skull_part(v) != kSpine) continue;  // the fixed bone
-    const V3 p = model.skull.V.row(v);
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-    mean += p;
+    if (model.skull_part(v) != kCranium) continue;
+    mean += V3(model.skull.V.row(v));
     ++n;
   }
   if (n == 0) throw std::invalid_argument("build_wraps: skull has no cranium vertices");
   mean /= n;
-  // Upper-middle of the braincase (above the jaw, clear of orbits and the neck).
-  V3 c(0.5 * (lo.x() + hi.x()), lo.y() + 0.6 * (hi.y() - lo.y()), 0.5 * (lo.z() + hi.z()));
   for (int it = 0; it <= 20; ++it) {
     const V3 p = c + (mean - c) * it / 20.0;
     if (skull.inside(p) && skull.distance(p) > 5.0) return p;
@@ -269,7 +294,7 @@ void build_wraps(HeadModel& model, int level, double min_thickness_mm, double sk
   const RowMatX3i& F = sphere.F;
   const Adjacency adj = vertex_neighbours(sphere);
   const SurfaceQuery q_skull(model.skull), q_skin(model.skin);
-  const V3 c = wrap_centre(model, q_skull);
+  const V3 c = wrap_centre(model, q_skull, q_skin);
   constexpr double kOffset = 0.5;  // clearance between a wrap and its surface (mm)
   const double edge_angle = std::acos(D.row(F(0, 0)).dot(D.row(F(0, 1))));
 

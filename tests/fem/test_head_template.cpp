@@ -85,8 +85,11 @@ TEST_F(HeadTemplate, RestStateIsExact) {
 // The smile: every visible skin vertex lies in the tets (the skull wrap keeps below the skin), so
 // the FEM skin follows the rig. What limits the share at level 4 is the tets' resolution (7.6 mm
 // edges against the mouth corner's ~1 cm motion, upper and lower lip in the same tets): the
-// volumetric extension itself reaches ~72 % (level 5: 83 %); the FEM ~69 % (level 5: 74 %).
-// With passive fat (fat_targeting = 0) the skin follows less.
+// volumetric extension itself reaches ~72 % (level 5: 83 %); the FEM ~69 % (level 5: 74 %)
+// (template version 2). Version 3 (2026-12-21): 0.627; a quarter of the rig's motion is in the
+// mouth slit near the corner, where the tets carry 13 % of it and the detail layer the rest
+// (slit share 0.89), outside the slit 0.55 (docs/model-format.md). With passive fat
+// (fat_targeting = 0) the skin follows less.
 TEST_F(HeadTemplate, SmileMovesTheSkinTowardTheLinearRig) {
   const lhm::HeadModel& m = *model_;
   const SampleResult r = solver_->solve(HeadMaterials{}, weights("mouthSmileLeft=1"));

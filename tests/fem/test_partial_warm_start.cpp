@@ -31,9 +31,9 @@ const lhm::HeadModel& small_template() {
 double max_distance(const RowMatX3d& a, const RowMatX3d& b) { return (a - b).rowwise().norm().maxCoeff(); }
 }  // namespace
 
-// jawOpen=1 with jawLeft=1: the jaw's prescribed motion folds 79 tets of the full warm start; the
-// untangling with at most 2 smoothed rings left 1 inverted (measured 2026-12-20: "warm start not
-// admissible: 1 inverted tets", then the rest continuation), the growing region clears it.
+// jawOpen=1 with jawLeft=1: the jaw's prescribed motion folds 79 tets of the full warm start
+// (template version 3, 2026-12-21); the untangling's growing region clears them (on version 2 at
+// most 2 smoothed rings left 1 inverted; on version 3 1 ring with the euclidean seam does).
 TEST(PartialWarmStart, WideSidewaysJawStartsWarmAndReachesTheRestContinuationState) {
   PetscSession petsc;
   HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
@@ -57,18 +57,22 @@ TEST(PartialWarmStart, WideSidewaysJawStartsWarmAndReachesTheRestContinuationSta
   }
 }
 
-// The untangling held to its former reach (2 rings) and the former straight-distance seam
-// (seam_metric "euclidean"; with the default rings the full start is admissible): the same frame's
+// The untangling held to one ring and the former straight-distance seam (seam_metric
+// "euclidean"; with the default rings the full start is admissible): jawOpen=1 with jawRight=1's
 // full start keeps 1 inverted tet, so the solve starts from the extension with the jaw at the
 // largest admissible fraction of its motion (bisection) and continues the jaw to 1; it ends valid
-// at the rest continuation's state.
+// at the rest continuation's state. On template version 3 (2026-12-21, L3-K1, 43 jaw frames:
+// jawOpen 0.7 / 1 with jawLeft, jawRight, jawForward, smiles, funnel, stretch) no frame takes
+// this path with 2 rings (every full start untangles); with 1 ring jawOpen=1 + jawRight=1 (with
+// and without smile, funnel or stretch) and jawOpen=1 + jawLeft=1 + smile do, jaw at 0.9688; with
+// 0 rings the start at jaw fraction 0 is not admissible either (the rest continuation).
 TEST(PartialWarmStart, InadmissibleFullStartStartsPartiallyWarm) {
   PetscSession petsc;
-  PetscOptionsSetValue(nullptr, "-softdeca_untangle_rings", "2");
+  PetscOptionsSetValue(nullptr, "-softdeca_untangle_rings", "1");
   SkullConstraintOptions straight_seam;
   straight_seam.seam_metric = SeamMetric::kEuclidean;
   HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF, "effects", straight_seam);
-  const auto w = lhm::parse_weights("jawOpen=1, jawLeft=1", "test");
+  const auto w = lhm::parse_weights("jawOpen=1, jawRight=1", "test");
   const SampleResult warm = s.solve(HeadMaterials{}, w);
   SolveControls rest_start;
   rest_start.start = SolveStart::kRest;

@@ -2,6 +2,8 @@
 // containment of their surfaces; on the template and on an anisotropically scaled head.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "core/mesh_io.hpp"
 #include "lhm/geometry.hpp"
 #include "lhm/pipeline.hpp"
@@ -75,10 +77,18 @@ void check_wraps(const HeadModel& h, double t, bool level4) {
     // orbit rims, the chin) may poke out: a few percent of the skull vertices, by up to ~1 cm at
     // level 4 (6.3 mm with the default 3 mm skin). Level-3 wraps (8 degree faces) are too coarse
     // for this (DESIGN: use level >= 4): there only the skin side is checked.
-    int bone_out = 0;
+    int bone_out = 0, deepest = -1;
     double bone_depth = 0.0;
-    for (int v = 0; v < h.skull.num_vertices(); ++v)
-      if (!bw.inside(h.skull.V.row(v))) ++bone_out, bone_depth = std::max(bone_depth, bw.distance(h.skull.V.row(v)));
+    for (int v = 0; v < h.skull.num_vertices(); ++v) {
+      if (bw.inside(h.skull.V.row(v))) continue;
+      ++bone_out;
+      const double d = bw.distance(h.skull.V.row(v));
+      if (d > bone_depth) bone_depth = d, deepest = v;
+    }
+    if (deepest >= 0)
+      std::printf("bone outside the skull wrap: %d of %d vertices, deepest %.2f mm at (%.1f, %.1f, %.1f), part %d\n", bone_out,
+                  h.skull.num_vertices(), bone_depth, h.skull.V(deepest, 0), h.skull.V(deepest, 1), h.skull.V(deepest, 2),
+                  h.skull_part(deepest));
     EXPECT_LT(bone_out, h.skull.num_vertices() / 30);
     EXPECT_LT(bone_depth, 12.0);
   }
