@@ -1,10 +1,12 @@
 # softdeca bench effects at a small resolution: every case runs, stays valid and is reported
 # against its baseline (contact and contact-teeth against mouth-cut, on the cut template; their
 # lips do not cross in the embedded skin), with the head frames' Newton tolerance of softdeca simulate
-# (rtol 1e-5); the figures themselves come from a run at a larger level.
+# (rtol 1e-5); the figures themselves come from a run at a larger level. Level 3 since template
+# version 3: at level 2 the mouth cut found 3 cut faces and the contact rows took 1,292 and 1,308
+# Newton its (265 and 218 s; 2026-12-21).
 set(_be ${PROJECT_BINARY_DIR}/tests/fem/cli_out/bench_effects)
 softdeca_add_cli_test(NAME cli_bench_effects_small
-  ARGS bench effects --out ${_be} --level 2 --layers 1 --repeat 1
+  ARGS bench effects --out ${_be} --level 3 --layers 1 --repeat 1
   FRESH ${_be} SUMMARY ${_be}/summary.json
   SUMMARY_CHECKS "bench=effects" "rtol>0.0000099" "rtol<0.0000101" "cases.0.case=baseline" "cases.0.valid=true" "cases.1.case=gravity" "cases.1.valid=true"
                  "cases.2.valid=true" "cases.3.valid=true" "cases.4.valid=true" "cases.5.case=inertia" "cases.5.valid=true"

@@ -17,13 +17,15 @@ softdeca_add_cli_test(NAME cli_study_stability_quick
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick/summary.json
   SUMMARY_CHECKS "study=stability" "cases_total=9" "cases_ok=9" "cases.0.name=all_52" "cases.0.newton_iterations>0")
 set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_stability_quick)
-# The full set's five lip-contact cases (--cases; cut template, effect contact) at level 2
-# (issue 12's frames mouthClose, mouthRollUpper/Lower, mouthPressLeft/Right at 1): valid, and
-# the output skin's lips free of intersections in each, where the linear rig's cross in
-# mouthClose (478 face pairs; at this level the rig's lips do not cross in the other four);
-# mouthClose, whose warm start crosses, starts partially warm (contact::crossing_free_fraction).
+# The full set's five lip-contact cases (--cases; cut template, effect contact) at level 3, one
+# layer (issue 12's frames mouthClose, mouthRollUpper/Lower, mouthPressLeft/Right at 1): valid,
+# and the output skin's lips free of intersections in each, where the linear rig's cross in
+# mouthClose (404 face pairs; the rig's lips do not cross in the other four); mouthClose starts
+# warm. Level 3 since template version 3: at level 2 (162-vertex wraps, 16-degree faces) the
+# mouth cut found 3 cut faces (version 2: 6) and mouthClose took 1,292 Newton its from the
+# fallback (457 s); at level 3 13 cut faces, 26 its warm, 8 s (2026-12-21).
 softdeca_add_cli_test(NAME cli_study_stability_contact
-  ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact --level 2 --layers 1
+  ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact --level 3 --layers 1
        --cases contact_mouth_close,contact_mouth_roll_upper,contact_mouth_roll_lower,contact_mouth_press_left,contact_mouth_press_right
   EXIT 0 REGEX "study stability: 5/5 ok, 5 valid" LABELS stability
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact/summary.json
@@ -55,7 +57,7 @@ endfunction()
 # use_current_smoother_bounds, docs/stability.md).
 stability_on_2_ranks(NAME cli_study_stability_contact_2ranks CHECK study_stability_contact_ranks_check
   ONE_RANK out_study_contact ONE_RANK_FIXTURE study_stability_contact REGEX "study stability: 2/2 ok, 2 valid"
-  STUDY_ARGS --level 2 --layers 1 --cases contact_mouth_close,contact_mouth_roll_upper)
+  STUDY_ARGS --level 3 --layers 1 --cases contact_mouth_close,contact_mouth_roll_upper)
 # The same quick set on 2 ranks (mpiexec), then the results against the 1-rank run: equal within
 # the solver tolerance (check_stability_ranks.py).
 stability_on_2_ranks(NAME cli_study_stability_quick_2ranks CHECK study_stability_ranks_check

@@ -75,7 +75,10 @@ void check_wraps(const HeadModel& h, double t, bool level4) {
   if (level4) {
     // The skull wrap keeps below the visible skin, so a little bone next to thin skin (nose sides,
     // orbit rims, the chin) may poke out: a few percent of the skull vertices, by up to ~1 cm at
-    // level 4 (6.3 mm with the default 3 mm skin). Level-3 wraps (8 degree faces) are too coarse
+    // level 4 (template version 2: 6.3 mm with the default 3 mm skin). Version 3's nasal bones
+    // reach y = -24 under the rhinion's ~4 mm of skin and their tip pokes out most: 12.35 mm here
+    // (4 mm skin), 12.49 mm with the default skin (2026-12-21; 10.80 with the former bone-box wrap
+    // centre, the figure follows the wrap's faces over the nose). Level-3 wraps (8 degree faces) are too coarse
     // for this (DESIGN: use level >= 4): there only the skin side is checked.
     int bone_out = 0, deepest = -1;
     double bone_depth = 0.0;
@@ -90,7 +93,7 @@ void check_wraps(const HeadModel& h, double t, bool level4) {
                   h.skull.num_vertices(), bone_depth, h.skull.V(deepest, 0), h.skull.V(deepest, 1), h.skull.V(deepest, 2),
                   h.skull_part(deepest));
     EXPECT_LT(bone_out, h.skull.num_vertices() / 30);
-    EXPECT_LT(bone_depth, 12.0);
+    EXPECT_LT(bone_depth, 13.0);
   }
   for (int v = 0; v < h.muscles.num_vertices(); v += 5) ASSERT_TRUE(mw.inside(h.muscles.V.row(v)));
   // Parts: cranium and mandible only, both present.
