@@ -3,11 +3,12 @@
 # Neo-Hookean (E 10 kPa, nu 0.45), face x = 0 clamped, face x = 100 moved 50 mm along +x (ux only,
 # free laterally: stretched to 1.5), Newton rtol 1e-9, on the box mesher's 16^3 and 24^3 cells x 6 tets
 # (24,576 and 82,944 tets), 1 and 2 ranks, one linear solver preset after another (PETSc options,
-# the same presets as fem/nonlinear_solver.hpp). Per run: wall seconds of the solve, Newton
-# iterations, the reaction force on x = 100 (N; it must not depend on the solver: 38.662376 and
-# 38.487822 N before issue 9). Writes OUT/summary.json and OUT/table.md.
+# the same presets as fem/nonlinear_solver.hpp). Per run: wall and process CPU seconds of the
+# solve, Newton iterations, load steps, the reaction force on x = 100 (N; it must not depend on the
+# solver: 38.662376 and 38.487822 N before issue 9). Writes OUT/summary.json and OUT/table.md.
 #   jobs/bench-block.sh [OUT]        (default outputs/bench/block)
-#   SOFTDECA_BENCH_CELLS="16 24"  SOFTDECA_BENCH_RANKS="1 2"  SOFTDECA_BENCH_PRESETS="default noreuse ew lag cholmod mumps"
+#   SOFTDECA_BENCH_CELLS="16 24"  SOFTDECA_BENCH_RANKS="1 2"  SOFTDECA_BENCH_PRESETS="default before"
+#   (more presets: plain-lag cg-gamg noreuse ew lag cholmod mumps)
 # DOLFINx 0.5.2 on the same problem (issue 9): 3.7 s (24,576 tets) and 17 s (82,944), 1 rank.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,14 +18,21 @@ exe="${SOFTDECA_BUILD_DIR:-$root/build}/src/cli/softdeca"
 out="$(realpath -m "${1:-$root/outputs/bench/block}")"
 cells_list=${SOFTDECA_BENCH_CELLS:-"16 24"}
 ranks_list=${SOFTDECA_BENCH_RANKS:-"1 2"}
-presets=${SOFTDECA_BENCH_PRESETS:-"default noreuse ew lag cholmod mumps"}
+presets=${SOFTDECA_BENCH_PRESETS:-"default before"}
 mkdir -p "$out"
-# Preset -> PETSc options. "default": the project's "auto", which in the continuation is CG + GAMG,
-# the same as before issue 9 (GAMG reuses its interpolation by PETSc's default); "noreuse": CG +
-# GAMG rebuilding its interpolation at every Newton step.
+# Preset -> PETSc options. "default": the mesh scenes' defaults (fem/scene.hpp
+# mesh_scene_controls(): the whole load as the first continuation step, CG + GAMG with plain
+# aggregation and KSP rtol 1e-4); "before": the defaults before (3 load steps from initial_step
+# 0.25, CG + GAMG with smoothed aggregation and KSP rtol 1e-6: the scene sets initial_step, the
+# options the rest); "cg-gamg": the former linear solver with the new load step; "plain-lag": the
+# default with the preconditioner rebuilt every 2nd Newton step, also across load steps; "noreuse":
+# CG + GAMG rebuilding its interpolation at every Newton step. The others (ew, lag, cholmod, mumps)
+# with the default load steps.
 options_for() {
   case "$1" in
     default) echo "" ;;
+    before|cg-gamg) echo "-pc_gamg_agg_nsmooths 1 -ksp_rtol 1e-6" ;;
+    plain-lag) echo "-snes_lag_preconditioner 2 -snes_lag_preconditioner_persists" ;;
     noreuse) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation false -snes_ksp_ew false" ;;
     ew) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation true -snes_ksp_ew" ;;
     lag) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation true -snes_ksp_ew -snes_lag_preconditioner 2" ;;
@@ -35,8 +43,11 @@ options_for() {
 }
 runs=()
 for cells in $cells_list; do
+  for step in default 0.25; do
   scene="$out/block$cells.toml"
-  cat > "$scene" <<SCENE
+  [ "$step" = default ] || scene="$out/block$cells-step$step.toml"
+  {
+  cat <<SCENE
 kind = "mesh"
 [mesh.box]
 size = [100.0, 100.0, 100.0]
@@ -54,12 +65,17 @@ ux = 50.0
 [solver]
 rtol = 1e-9
 SCENE
+  [ "$step" = default ] || echo "initial_step = $step"
+  } > "$scene"
+  done
   for ranks in $ranks_list; do
     for preset in $presets; do
       [ "$ranks" -gt 1 ] && [ "$preset" = cholmod ] && continue  # CHOLMOD is sequential
       run="$out/c$cells-r$ranks-$preset"
       rm -rf "$run"
       echo "== $cells^3 cells, $ranks rank(s), $preset"
+      scene="$out/block$cells.toml"
+      [ "$preset" = before ] && scene="$out/block$cells-step0.25.toml"
       # shellcheck disable=SC2046
       mpirun --allow-run-as-root --oversubscribe -np "$ranks" "$exe" simulate "$scene" --out "$run" $(options_for "$preset") \
         > "$run.log" 2>&1 || true
@@ -82,18 +98,19 @@ for r in runs:
     rows.append({"cells": int(cells), "tets": 6 * int(cells) ** 3, "ranks": int(ranks), "preset": preset,
                  "linear_solver": s.get("linear_solver", ""), "ksp_pc": s.get("ksp_pc", ""), "converged": s["converged"],
                  "newton_iterations": s["newton_iterations"], "load_steps": s["load_steps"],
-                 "solve_seconds": s["wall_seconds"], "linear_solve_seconds": s["wall_seconds_split"]["linear_solve"],
+                 "solve_seconds": s["wall_seconds"], "solve_cpu_seconds": s.get("cpu_seconds", float("nan")),
+                 "linear_solve_seconds": s["wall_seconds_split"]["linear_solve"],
                  "reaction_x_N": react[0]})
 peer = {16: 3.7, 24: 17.0}
 lines = ["# Block problem (100 mm cube, classic NH 10 kPa, nu 0.45, stretched to 1.5, rtol 1e-9)", "",
-         "| tets | ranks | preset | Newton its | load steps | solve s | linear solve s | DOLFINx 1-rank s / ours | reaction x (N) |",
-         "|---|---|---|---|---|---|---|---|---|"]
+         "| tets | ranks | preset | Newton its | load steps | solve s | solve CPU s (all ranks) | linear solve s | DOLFINx 1-rank s / ours | reaction x (N) |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
 for w in rows:
     if w.get("failed"):
-        lines.append(f"| {6 * w['cells'] ** 3} | {w['ranks']} | {w['preset']} | failed | | | | | |"); continue
+        lines.append(f"| {6 * w['cells'] ** 3} | {w['ranks']} | {w['preset']} | failed | | | | | | |"); continue
     ratio = peer.get(w["cells"], float("nan")) / w["solve_seconds"]
     lines.append(f"| {w['tets']} | {w['ranks']} | {w['preset']} | {w['newton_iterations']} | {w['load_steps']} | "
-                 f"{w['solve_seconds']:.2f} | {w['linear_solve_seconds']:.2f} | {ratio:.2f} | {w['reaction_x_N']:.6f} |")
+                 f"{w['solve_seconds']:.2f} | {w['solve_cpu_seconds']:.2f} | {w['linear_solve_seconds']:.2f} | {ratio:.2f} | {w['reaction_x_N']:.6f} |")
 json.dump({"bench": "block", "dolfinx_1_rank_seconds": {"24576": 3.7, "82944": 17.0}, "runs": rows},
           open(os.path.join(out, "summary.json"), "w"), indent=2)
 open(os.path.join(out, "table.md"), "w").write("\n".join(lines) + "\n")

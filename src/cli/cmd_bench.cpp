@@ -1,6 +1,7 @@
 // softdeca bench KIND --out DIR ...: benchmarks that write DIR/summary.json and DIR/table.md,
 // with progress and ETA. Each kind is one entry of benches() below (name, help, options, run), so
-// `bench effects` is one more entry.
+// `bench effects` is one more entry. "One core": one rank, and OpenBLAS at one thread whatever the
+// environment says (use_one_blas_thread(); summary.json blas_threads).
 //   solve  head solve time per expression (the fixed set of bench_expressions() below) at a
 //          template resolution, one core, for each solver configuration START:PRESET given to
 //          --configs (default: the new default "shapes:auto" and the previous default
@@ -14,6 +15,7 @@
 //          needs the mouth cut and a lip frame (--lip-weights): its case runs on the cut
 //          template, against the cut template's own baseline "mouth-cut" (default effects), once
 //          between the lips and once with the teeth too ([contact] teeth).
+#include <dlfcn.h>
 #include <mpi.h>
 
 #include <algorithm>
@@ -60,6 +62,29 @@ struct Bench {
   std::function<void(CLI::App*)> options;
   std::function<int(CLI::App*)> run;
 };
+
+/// The benches time one core: OpenBLAS (PETSc's BLAS, MUMPS, CHOLMOD) at one thread, whatever
+/// OPENBLAS_NUM_THREADS says. OpenBLAS reads that variable once, when it is loaded (before main),
+/// so setting it here would be too late: openblas_set_num_threads() resizes its pool at run time.
+/// Looked up in the loaded libraries (another BLAS has no such call). Returns the BLAS threads
+/// now in use (openblas_get_num_threads()), -1 where the BLAS is not OpenBLAS (summary.json's
+/// blas_threads; null there).
+int use_one_blas_thread() {
+  using SetThreads = void (*)(int);
+  using GetThreads = int (*)();
+  auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  auto get = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  if (!set || !get) return -1;
+  set(1);
+  return get();
+}
+
+int& blas_threads() {
+  static int n = -1;
+  return n;
+}
+
+Json blas_threads_json() { return blas_threads() > 0 ? Json(blas_threads()) : Json(nullptr); }
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -268,6 +293,7 @@ int run_solve(CLI::App* sub) {
   summary["material"] = a.material;
   summary["repeat"] = a.repeat;
   summary["ranks"] = 1;
+  summary["blas_threads"] = blas_threads_json();
   summary["setup_seconds"] = setup_seconds;
   summary["notes"] = notes;
   Json cfg_json = Json::array(), expr_json = Json::array();
@@ -569,7 +595,8 @@ int run_effects(CLI::App*) {
            "step, skin change of the last step: the tissue still on its way; 'all' includes inertia). Newton rtol " +
            fem::format_number(frame_controls.rtol) + " (the head frames' default of softdeca simulate).\n";
   Json summary{{"bench", "effects"}, {"level", a.level}, {"layers", a.layers}, {"tets", model.tets.mesh.num_tets()},
-               {"weights", a.weights}, {"repeat", a.repeat}, {"ranks", 1}, {"rtol", frame_controls.rtol}, {"cases", rows},
+               {"weights", a.weights}, {"repeat", a.repeat}, {"ranks", 1}, {"blas_threads", blas_threads_json()},
+               {"rtol", frame_controls.rtol}, {"cases", rows},
                {"wall_seconds", total.seconds()}};
   std::printf("%s", table.c_str());
   write_json_atomic(staged->path("summary.json"), summary);
@@ -595,7 +622,7 @@ const std::vector<Bench>& benches() {
          SolveArgs& a = solve_args();
          add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--configs", a.configs,
-                       "comma-separated START:PRESET[:RTOL][:fresh] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
+                       "comma-separated START:PRESET[:RTOL][:fresh] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-plain|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
                            fem::format_number(fem::head_frame_controls().rtol) +
                            "; fresh: a new SNES and preconditioner for every warm solve, not the last one's)")
              ->capture_default_str();
@@ -628,7 +655,9 @@ void register_bench(Registrar& r) {
   bench = r.add("bench", "benchmarks (bench KIND --out DIR; summary.json, table.md); extra -options go to PETSc", [] {
     for (const Bench& b : benches()) {
       CLI::App* sub = bench->get_subcommand(b.name);
-      if (sub->parsed()) return b.run(sub);
+      if (!sub->parsed()) continue;
+      blas_threads() = use_one_blas_thread();
+      return b.run(sub);
     }
     return static_cast<int>(kExitBadInput);
   });

@@ -169,14 +169,21 @@ void set_default_linear_solver_options() {
   // Shared by the presets (which set KSP and PC types through the API, see apply_linear_solver):
   // GAMG's Chebyshev smoothers with a 20-iteration eigenvalue estimate and a 1.2 safety factor
   // (PETSc's default estimate let CG report an "indefinite" preconditioner on stretched steps).
-  set_default_option("-ksp_rtol", "1e-6");
+  // (KSP rtol: per preset, through the API in apply_linear_solver, so -ksp_rtol overrides it.)
   set_default_option("-ksp_max_it", "2000");
   set_default_option("-mg_levels_ksp_chebyshev_esteig", "0,0.2,0,1.2");
   set_default_option("-pc_gamg_esteig_ksp_max_it", "20");  // GAMG computes the estimate itself
 }
 
 namespace {
-const char* const kPresets[] = {"auto", "cg-gamg", "cg-gamg-ew", "cg-gamg-lag", "cg-gamg-once", "cholmod", "mumps"};
+const char* const kPresets[] = {"auto",         "cg-gamg",  "cg-gamg-plain", "cg-gamg-ew", "cg-gamg-lag",
+                                "cg-gamg-once", "cholmod", "mumps"};
+
+/// KSP relative tolerance of the iterative presets (Eisenstat-Walker's replace it), and the looser
+/// one of cg-gamg-plain: Newton's convergence did not need more (block problem: the same Newton
+/// its at 1e-4 as at 1e-6; 1e-3 added Newton its; docs/fem.md, "Measured").
+constexpr PetscReal kKspRtol = 1e-6;
+constexpr PetscReal kKspRtolPlain = 1e-4;
 
 /// cg-gamg-once's preconditioner lag: larger than any Newton step count, so SNES rebuilds the
 /// preconditioner only at the first step of each SNESSolve ((iteration) mod lag == 0; the lag does
@@ -198,7 +205,16 @@ void apply_linear_solver(const std::string& preset, SNES snes) {
   }
   SOFTDECA_PETSC(KSPSetType(ksp, KSPCG));
   SOFTDECA_PETSC(PCSetType(pc, PCGAMG));
+  const bool plain = preset == "cg-gamg-plain";
+  SOFTDECA_PETSC(KSPSetTolerances(ksp, plain ? kKspRtolPlain : kKspRtol, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
   if (preset == "cg-gamg") return;
+  if (plain) {
+    // Plain aggregation: P is the aggregates' rigid-body modes, sparser than the smoothed P, so the
+    // Galerkin products of every Newton step's set-up cost a fifth (block: PCSetUp 2.5 -> 0.6 s)
+    // for 2x the CG iterations at 82,944 tets.
+    SOFTDECA_PETSC(PCGAMGSetNSmooths(pc, 0));
+    return;
+  }
   SOFTDECA_PETSC(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
   SOFTDECA_PETSC(SNESKSPSetUseEW(snes, PETSC_TRUE));
   if (preset == "cg-gamg-lag") SOFTDECA_PETSC(SNESSetLagPreconditioner(snes, 2));
@@ -256,7 +272,8 @@ const std::vector<std::string>& linear_solver_names() {
 // near the solution) GAMG with Eisenstat-Walker tolerances, plain aggregation and one
 // preconditioner per solve is fastest (half the time of cg-gamg-lag, the default before it, over
 // the 20 bench expressions at L4-K2); inside the continuation Eisenstat-Walker's loose early
-// solves doubled the Newton iterations (8 -> 15 on the head), so there plain CG + GAMG stays.
+// solves doubled the Newton iterations (8 -> 15 on the head), so there plain CG + GAMG stays
+// (mesh scenes default to cg-gamg-plain instead: fem/scene.hpp mesh_scene_controls()).
 // Sparse Cholesky lost at every size measured (reference BLAS).
 std::string resolve_linear_solver(const std::string& preset, int /*num_dofs*/, bool warm_start) {
   if (preset != "auto") return preset;

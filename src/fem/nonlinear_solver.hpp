@@ -135,14 +135,17 @@ class NonlinearSolver {
   int last_iterations_ = 0;
 };
 
-/// Sets the project's default linear solver options that every preset shares (-ksp_rtol,
-/// -ksp_max_it, GAMG's Chebyshev eigenvalue estimate) where the user gave none. Called by
+/// Sets the project's default linear solver options that every preset shares (-ksp_max_it,
+/// GAMG's Chebyshev eigenvalue estimate; the KSP rtol is the preset's, 1e-6 or 1e-4) where the user gave none. Called by
 /// NonlinearSolver; exposed for benchmarks.
 void set_default_linear_solver_options();
 
 /// Linear solver presets of the Newton steps (SolveControls::linear_solver), measured in
 /// docs/fem.md, "Linear solver":
-///   "cg-gamg"     CG + GAMG (the default before issue 9)
+///   "cg-gamg"     CG + GAMG (the default before issue 9), KSP rtol 1e-6
+///   "cg-gamg-plain" CG + GAMG with plain (unsmoothed) aggregation (-pc_gamg_agg_nsmooths 0) and
+///                 KSP rtol 1e-4: cheaper Galerkin products at every Newton step's set-up (the
+///                 mesh scenes' default)
 ///   "cg-gamg-ew"  CG + GAMG reusing its interpolation over the Newton steps of a solve
 ///                 (-pc_gamg_reuse_interpolation) and Eisenstat-Walker KSP tolerances (-snes_ksp_ew)
 ///   "cg-gamg-lag" cg-gamg-ew with the preconditioner rebuilt every 2nd Newton step
@@ -156,7 +159,8 @@ void set_default_linear_solver_options();
 ///                 never changes), an indefinite tangent fails and takes the PSD-projected retry
 ///   "auto"        the measured default (resolve_linear_solver): cg-gamg-once for a warm-started
 ///                 solve (solve_from), cg-gamg inside the load continuation (solve), at every size
-///                 measured (docs/fem.md)
+///                 measured on the head (docs/fem.md); mesh scenes default to cg-gamg-plain
+///                 (fem/scene.hpp mesh_scene_controls(), measured on the block problem)
 /// Applied through the API before SNESSetFromOptions, so -ksp_type, -pc_type, ... override it.
 /// InputError(source, field) for an unknown name.
 const std::vector<std::string>& linear_solver_names();

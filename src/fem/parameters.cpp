@@ -172,7 +172,7 @@ const std::vector<Param>& scene_parameters() {
         flag("materials", "isochoric_fat", h.isochoric_fat, "head, sweep",
              "fat targets keep volume (deviatoric log-stretch, det A = 1)"),
         real("solver", "initial_step", "", s.initial_step, 0, true, 1, false, all,
-             "first pseudo-time step of the load continuation"),
+             "first pseudo-time step of the load continuation (default 1 in mesh scenes: mesh_scene_controls())"),
         real("solver", "min_step", "", s.min_step, 0, true, 1, false, all,
              "smallest step before the solve is recorded as failed"),
         real("solver", "rtol", "", s.rtol, 0, true, 1, true, all,
@@ -243,6 +243,9 @@ const std::vector<Param>& scene_parameters() {
       if (q.full_key() == "solver.min_step") q.hi_key = "initial_step";
       else if (q.full_key() == "solver.rtol")
         q.derived_default = format_number(s.rtol) + " (mesh), " + format_number(kHeadFrameRtol) + " (head, sweep)";
+      else if (q.full_key() == "solver.initial_step")
+        q.derived_default = format_number(mesh_scene_controls().initial_step) + " (mesh), " +
+                            format_number(s.initial_step) + " (head, sweep)";
       else if (q.full_key() == "inertia.frame_interval") q.derived_default = "the sequence's frame times";
     return p;
   }();

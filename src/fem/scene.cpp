@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <optional>
 #include <sstream>
 
@@ -170,6 +171,13 @@ std::string names_of(const std::map<std::string, BoundarySet>& sets) {
   return s.empty() ? "none" : s;
 }
 }  // namespace
+
+SolveControls mesh_scene_controls() {
+  SolveControls c;
+  c.initial_step = 1.0;
+  c.linear_solver = "cg-gamg-plain";
+  return c;
+}
 
 MeshScene parse_mesh_scene(const toml::table& t, const std::filesystem::path& path) {
   const std::string file = path.string();
@@ -350,7 +358,12 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
   log::info("simulate: %d nodes, %d tets, %zu Dirichlet sets", model.mesh.num_nodes(), model.mesh.num_tets(),
             model.dirichlet.size());
   NonlinearSolver solver(model, comm);
+  // Process CPU seconds of the solve, summed over the ranks (on a shared machine the wall time
+  // also counts the waits for a core).
+  const std::clock_t cpu0 = std::clock();
   const SolveStats stats = solver.solve(loads, sc.controls);
+  double solve_cpu_seconds = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  MPI_Allreduce(MPI_IN_PLACE, &solve_cpu_seconds, 1, MPI_DOUBLE, MPI_SUM, comm);
   const Eigen::VectorXd u = solver.assembler().gather(solver.displacement());
   std::vector<double> detF, psi;
   solver.assembler().tet_fields(solver.displacement(), &detF, &psi);
@@ -378,6 +391,7 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
     j["ranks"] = [&] { int s = 1; MPI_Comm_size(comm, &s); return s; }();
     const Json sj = stats.to_json();
     for (const auto& [k, v] : sj.items()) j[k] = v;
+    j["cpu_seconds"] = solve_cpu_seconds;
     j["converged"] = converged;
     j["inverted_tets"] = inverted;
     j["valid"] = valid;

@@ -76,6 +76,14 @@ struct TractionSpec {
   Eigen::Vector3d traction_mpa = Eigen::Vector3d::Zero();  ///< at s = 1
 };
 
+/// SolveControls{} with the mesh scenes' defaults: the whole load as the continuation's first step
+/// (initial_step 1, halved where it fails) and the linear solver cg-gamg-plain (CG + GAMG with
+/// plain aggregation, KSP rtol 1e-4). Measured on the block problem of issue 9 (classic NH
+/// stretched to 1.5, 24,576 and 82,944 tets): 3 load steps / 9-10 Newton its -> 1 / 4, and the
+/// solve 3.5x faster with the same reaction force (docs/fem.md, "Measured"). An explicit [solver]
+/// initial_step and the PETSc options (-ksp_rtol, -pc_gamg_agg_nsmooths, ...) still win.
+SolveControls mesh_scene_controls();
+
 struct MeshScene {
   std::filesystem::path file;                     ///< the scene file
   FemMesh mesh;
@@ -83,7 +91,7 @@ struct MeshScene {
   std::vector<DirichletSpec> dirichlet;
   std::vector<TractionSpec> tractions;
   Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  ///< mm/s^2 (0 = off)
-  SolveControls controls;
+  SolveControls controls = mesh_scene_controls();
   bool project_psd = false;
 };
 

@@ -32,7 +32,9 @@ softdeca_add_cli_test(NAME cli_bench_solve_only
   EXIT 0 REGEX "brow_inner_up" LABELS pipeline
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_bench_only SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_bench_only/summary.json
   SUMMARY_CHECKS "expressions.0.name=brow_inner_up" "configs.1.config=shapes:auto:1e-5" "configs.0.valid=1"
-                 "configs.1.valid=1")
+                 "configs.1.valid=1" "blas_threads=1")
+# "One core" whatever the environment asks of OpenBLAS (bench sets one BLAS thread itself).
+set_tests_properties(cli_bench_solve_only PROPERTIES ENVIRONMENT "${SOFTDECA_MPI_ENV};OPENBLAS_NUM_THREADS=2")
 # The partial warm start on the template (level 3, one layer): a frame whose full warm start is not admissible.
 softdeca_add_test(NAME fem_warm_start_partial SOURCES test_partial_warm_start.cpp LIBS softdeca_fem LABELS unit TIMEOUT 120)
 # ":fresh" (a new SNES and preconditioner for every warm solve, the behaviour before they were

@@ -179,7 +179,8 @@ TEST(Parameters, ScenesAndSpecsRejectTheSameValuesAlike) {
   expect_same_rejection("solver", "solver", "solver", "rtol = 1", "got 1, expected 0 < rtol < 1");
   expect_same_rejection("solver", "solver", "solver", "atol = -1e-12", "got -1e-12, expected atol >= 0");
   expect_same_rejection("solver", "solver", "solver", "initial_step = 1.5", "got 1.5, expected 0 < initial_step <= 1");
-  expect_same_rejection("solver", "solver", "solver", "min_step = 0.5",
+  // (initial_step given: its default is 1 in mesh scenes, 0.25 in head scenes and specs)
+  expect_same_rejection("solver", "solver", "solver", "min_step = 0.5\ninitial_step = 0.25",
                         "got 0.5 (initial_step = 0.25), expected 0 < min_step <= initial_step");
   expect_same_rejection("", "head", "resolution", "level = 7", "got 7, expected level in 1..6");
 }
