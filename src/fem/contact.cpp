@@ -233,7 +233,35 @@ ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>&
 }
 
 ContactTerm::ContactTerm(ContactSurface surface)
-    : surface_(std::move(surface)), all_faces_(surface_.faces), all_edges_(surface_.edges) {}
+    : surface_(std::move(surface)), all_faces_(surface_.faces), all_edges_(surface_.edges) {
+  for (int g : surface_.vertex_group) num_groups_ = std::max(num_groups_, g + 1);
+  std::vector<bool> active(static_cast<size_t>(num_groups_), false);
+  active[0] = true;
+  set_active_groups(active);
+}
+
+void ContactTerm::set_active_groups(const std::vector<bool>& active) {
+  if (static_cast<int>(active.size()) != num_groups_)
+    throw std::logic_error("ContactTerm::set_active_groups: expected one flag per group");
+  active_groups_ = active;
+  // The dense Hessian of evaluate() spans the nodes of the active groups only.
+  dense_index_.assign(surface_.nodes.size(), -1);
+  dense_nodes_ = 0;
+  for (size_t i = 0; i < surface_.vertex_node.size(); ++i)
+    if (active_groups_[group(static_cast<int>(i))])
+      for (int k = 0; k < 4; ++k) dense_index_[surface_.vertex_node[i][k]] = 0;
+  for (int& d : dense_index_)
+    if (d == 0) d = dense_nodes_++;
+  cached_x_.resize(0);  // the cached broad phase is of the old groups
+}
+
+bool ContactTerm::in_active_group(const Pair& p) const {
+  const int g = group(p.v[0]);
+  if (!active_groups_[g]) return false;
+  for (int k = 1; k < 4; ++k)
+    if (group(p.v[k]) != g) return false;
+  return true;
+}
 
 void ContactTerm::set_obstacle(const RowMatX3d& V, const RowMatX3i& F) {
   obstacle_V_ = V;
@@ -298,7 +326,11 @@ bool ContactTerm::excluded(const Pair& p) const {
 int ContactTerm::exclude_rest_pairs(const Eigen::VectorXd& x_rest) {
   rest_excluded_.clear();
   const RowMatX3d y = all_positions(surface_positions(x_rest));
-  for (const Pair& p : candidates(y, nullptr, dhat_)) {
+  const std::vector<bool> active = active_groups_;
+  set_active_groups(std::vector<bool>(active.size(), true));  // every group's rest pairs, on or off
+  const std::vector<Pair> pairs = candidates(y, nullptr, dhat_);
+  set_active_groups(active);
+  for (const Pair& p : pairs) {
     if (touches_obstacle(p)) continue;
     const Vec12 xp = pair_coordinates(y, p);
     const double s = p.edge_edge ? edge_edge_distance(xp, false).s : point_triangle_distance(xp, false).s;
@@ -321,11 +353,15 @@ void ContactTerm::set_parameters(double dhat_mm, double kappa) {
 }
 
 std::vector<std::pair<int, int>> ContactTerm::coupled_pairs() const {
-  std::vector<std::pair<int, int>> out;
+  // Bit g of a node's mask: a surface vertex of group g embeds in one of its tets.
   const int n = static_cast<int>(surface_.nodes.size());
-  out.reserve(static_cast<size_t>(n) * (n + 1) / 2);
+  std::vector<std::uint32_t> mask(static_cast<size_t>(n), 0u);
+  for (size_t i = 0; i < surface_.vertex_node.size(); ++i)
+    for (int k = 0; k < 4; ++k) mask[surface_.vertex_node[i][k]] |= 1u << group(static_cast<int>(i));
+  std::vector<std::pair<int, int>> out;
   for (int i = 0; i < n; ++i)
-    for (int j = i; j < n; ++j) out.push_back({i, j});
+    for (int j = i; j < n; ++j)
+      if (mask[i] & mask[j]) out.push_back({i, j});
   return out;
 }
 
@@ -364,37 +400,93 @@ std::vector<ContactTerm::Pair> ContactTerm::candidates(const RowMatX3d& y, const
       }
     return Box(lo, hi, info);
   };
+  // Primitives of the groups switched off get no box (a primitive's group: its first vertex's).
+  const auto on = [&](int v) { return active_groups_[group(v)]; };
   std::vector<Box> points, tris, edges;
-  for (Eigen::Index v = 0; v < y.rows(); ++v) points.push_back(box_of({int(v)}, int(v)));
+  for (Eigen::Index v = 0; v < y.rows(); ++v)
+    if (on(int(v))) points.push_back(box_of({int(v)}, int(v)));
   for (Eigen::Index f = 0; f < all_faces_.rows(); ++f)
-    tris.push_back(box_of({all_faces_(f, 0), all_faces_(f, 1), all_faces_(f, 2)}, int(f)));
-  for (size_t e = 0; e < all_edges_.size(); ++e) edges.push_back(box_of({all_edges_[e][0], all_edges_[e][1]}, int(e)));
+    if (on(all_faces_(f, 0))) tris.push_back(box_of({all_faces_(f, 0), all_faces_(f, 1), all_faces_(f, 2)}, int(f)));
+  for (size_t e = 0; e < all_edges_.size(); ++e)
+    if (on(all_edges_[e][0])) edges.push_back(box_of({all_edges_[e][0], all_edges_[e][1]}, int(e)));
   std::vector<Pair> out;
+  auto keep = [&](const Pair& p) {
+    if (in_active_group(p)) out.push_back(p);  // pieces of different groups never meet
+  };
   CGAL::box_intersection_d(points.begin(), points.end(), tris.begin(), tris.end(), [&](const Box& p, const Box& t) {
     const int v = p.info();
     const auto f = all_faces_.row(t.info());
     if (is_obstacle(v) && is_obstacle(f[0])) return;  // the obstacle with itself: rigid
-    if (f[0] != v && f[1] != v && f[2] != v) out.push_back({false, {v, f[0], f[1], f[2]}});
+    if (f[0] != v && f[1] != v && f[2] != v) keep({false, {v, f[0], f[1], f[2]}});
   });
   CGAL::box_self_intersection_d(edges.begin(), edges.end(), [&](const Box& a, const Box& b) {
     const auto& ea = all_edges_[a.info()];
     const auto& eb = all_edges_[b.info()];
     if (is_obstacle(ea[0]) && is_obstacle(eb[0])) return;
-    if (ea[0] != eb[0] && ea[0] != eb[1] && ea[1] != eb[0] && ea[1] != eb[1])
-      out.push_back({true, {ea[0], ea[1], eb[0], eb[1]}});
+    if (ea[0] != eb[0] && ea[0] != eb[1] && ea[1] != eb[0] && ea[1] != eb[1]) keep({true, {ea[0], ea[1], eb[0], eb[1]}});
   });
   return out;
+}
+
+void ContactTerm::set_prescribed_nodes(const std::vector<int>& model_nodes) {
+  prescribed_local_.clear();
+  for (int n : model_nodes) {
+    const auto it = std::lower_bound(surface_.nodes.begin(), surface_.nodes.end(), n);
+    if (it != surface_.nodes.end() && *it == n) prescribed_local_.push_back(static_cast<int>(it - surface_.nodes.begin()));
+  }
+  std::sort(prescribed_local_.begin(), prescribed_local_.end());
+}
+
+void ContactTerm::reset_reference() {
+  reference_x_.resize(0);
+  reference_obstacle_.resize(0, 3);
+  poison_x_.resize(0);
 }
 
 bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd* g,
                            std::vector<Eigen::Triplet<double>>* H) {
   ++evaluations_;
+  // A jump of the prescribed nodes or the obstacle since the reference with the other nodes where
+  // they were (a load step's new Dirichlet values): certified or inadmissible. A state at the
+  // prescribed values of a rejected jump stays inadmissible (the load step's other tries).
+  if (reference_x_.size() == x.size() && reference_solver_state_) {
+    const auto prescribed_differ = [&](const Eigen::VectorXd& r, const RowMatX3d& z) {
+      if (z.rows() != obstacle_V_.rows() || z != obstacle_V_) return true;
+      for (int i : prescribed_local_)
+        if (x.segment<3>(3 * i) != r.segment<3>(3 * i)) return true;
+      return false;
+    };
+    if (poison_x_.size() == x.size() && !prescribed_differ(poison_x_, poison_obstacle_)) return false;
+    bool jumped = prescribed_differ(reference_x_, reference_obstacle_);
+    if (jumped) {  // only the prescribed nodes moved?
+      std::vector<char> prescribed(x.size() / 3, 0);
+      for (int i : prescribed_local_) prescribed[i] = 1;
+      for (Eigen::Index i = 0; jumped && i < x.size() / 3; ++i)
+        if (!prescribed[i] && x.segment<3>(3 * i) != reference_x_.segment<3>(3 * i)) jumped = false;  // a new start
+    }
+    if (jumped) {
+      const RowMatX3d y0 = surface_positions(reference_x_);
+      const RowMatX3d dz = reference_obstacle_.rows() == obstacle_V_.rows() ? RowMatX3d(obstacle_V_ - reference_obstacle_)
+                                                                            : RowMatX3d::Zero(obstacle_V_.rows(), 3);
+      const RowMatX3d z0 = obstacle_V_ - dz;
+      const double t = path_bound(y0, surface_positions(x) - y0, z0, dz);
+      ++jumps_checked_;
+      min_jump_fraction_ = std::min(min_jump_fraction_, t);
+      if (t < 1.0) {
+        ++jumps_rejected_;
+        poison_x_ = x;
+        poison_obstacle_ = obstacle_V_;
+        return false;
+      }
+    }
+  }
   const RowMatX3d y = all_positions(surface_positions(x));
   const double s_hat = dhat_ * dhat_;
   int active = 0, active_obstacle = 0;
   double energy = 0.0;
-  // The Hessian is summed densely over the term's nodes (few: the lips' tets), then emitted.
-  const Eigen::Index n3 = x.size();
+  // The Hessian is summed densely over the active groups' nodes (few: the lips' and lids' tets),
+  // then emitted at the term's node indices.
+  const Eigen::Index n3 = 3 * static_cast<Eigen::Index>(dense_nodes_);
   Eigen::MatrixXd dense;
   if (H) dense.setZero(n3, n3);
   // SNES asks for the objective, the gradient and the Hessian at the same iterate: one broad phase.
@@ -410,7 +502,7 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
     const PairDistance d = p.edge_edge ? edge_edge_distance(xp, H != nullptr) : point_triangle_distance(xp, H != nullptr);
     if (d.s >= s_hat) continue;
     min_distance_ = std::min(min_distance_, std::sqrt(d.s));
-    if (!(d.s > 0.0)) return false;
+    if (!(d.s > 0.0)) return false;  // (no reference update: not admissible)
     ++active;
     const bool obstacle = touches_obstacle(p);
     if (obstacle) ++active_obstacle, min_obstacle_distance_ = std::min(min_obstacle_distance_, std::sqrt(d.s));
@@ -442,21 +534,32 @@ bool ContactTerm::evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd*
             for (int c = 0; c < 4; ++c) {
               const double w = surface_.vertex_bary[p.v[k]][a] * surface_.vertex_bary[p.v[l]][c];
               if (w == 0.0) continue;
-              const int na = surface_.vertex_node[p.v[k]][a], nc = surface_.vertex_node[p.v[l]][c];
+              const int na = dense_index_[surface_.vertex_node[p.v[k]][a]];
+              const int nc = dense_index_[surface_.vertex_node[p.v[l]][c]];
               dense.block<3, 3>(3 * na, 3 * nc) += w * Hy.block<3, 3>(3 * k, 3 * l);
             }
         }
     }
   }
-  if (H && active > 0)
+  if (H && active > 0) {
+    std::vector<int> node_of(static_cast<size_t>(dense_nodes_));
+    for (size_t n = 0; n < dense_index_.size(); ++n)
+      if (dense_index_[n] >= 0) node_of[dense_index_[n]] = static_cast<int>(n);
+    const auto dof = [&](Eigen::Index i) { return 3 * node_of[i / 3] + static_cast<int>(i % 3); };
     for (Eigen::Index c = 0; c < n3; ++c)
       for (Eigen::Index r = 0; r < n3; ++r)
-        if (dense(r, c) != 0.0) H->emplace_back(static_cast<int>(r), static_cast<int>(c), dense(r, c));
+        if (dense(r, c) != 0.0) H->emplace_back(dof(r), dof(c), dense(r, c));
+  }
   last_active_ = active;
   max_active_ = std::max(max_active_, active);
   max_active_obstacle_ = std::max(max_active_obstacle_, active_obstacle);
   *E += energy;
-  return std::isfinite(energy);
+  if (!std::isfinite(energy)) return false;
+  reference_x_ = x;
+  reference_obstacle_ = obstacle_V_;
+  reference_solver_state_ = g != nullptr || H != nullptr;
+  poison_x_.resize(0);
+  return true;
 }
 
 double ContactTerm::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) {
@@ -465,9 +568,17 @@ double ContactTerm::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& 
   const double L = dys.rowwise().norm().maxCoeff();
   if (!(L > 0.0)) return 1.0;
   // The obstacle holds still within a step.
-  const RowMatX3d y = all_positions(ys);
-  RowMatX3d dy = RowMatX3d::Zero(y.rows(), 3);
+  const double t = path_bound(ys, dys, obstacle_V_, RowMatX3d());
+  if (t < 1.0) ++limited_steps_, min_step_ = std::min(min_step_, t);
+  return t;
+}
+
+double ContactTerm::path_bound(const RowMatX3d& ys, const RowMatX3d& dys, const RowMatX3d& z, const RowMatX3d& dz) {
+  RowMatX3d y(ys.rows() + z.rows(), 3), dy = RowMatX3d::Zero(ys.rows() + z.rows(), 3);
+  y.topRows(ys.rows()) = ys;
+  y.bottomRows(z.rows()) = z;
   dy.topRows(dys.rows()) = dys;
+  if (dz.rows() == z.rows()) dy.bottomRows(z.rows()) = dz;
   // Swept boxes: a pair whose boxes over the whole step (grown by dhat / 10) do not meet stays
   // more than dhat / 10 apart all along it; the others get their CCD bound.
   double t = 1.0;
@@ -478,7 +589,6 @@ double ContactTerm::step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& 
     for (int k = 0; k < 4; ++k) dp.segment<3>(3 * k) = dy.row(p.v[k]).transpose();
     t = std::min(t, additive_ccd(xp, dp, p.edge_edge, t));
   }
-  if (t < 1.0) ++limited_steps_, min_step_ = std::min(min_step_, t);
   return t;
 }
 
@@ -546,10 +656,11 @@ int remove_detail_intersections(const RowMatX3d& embedded, RowMatX3d& skin, cons
 }
 
 std::string ContactTerm::state_problem(const Eigen::VectorXd& x) {
-  TriMesh m = surface_mesh(x);
-  const bool obstacle = obstacle_V_.rows() > 0;
-  if (obstacle) m.V = all_positions(m.V), m.F = all_faces_;
-  const int n = lhm::count_self_intersections(m);
+  const bool obstacle = obstacle_V_.rows() > 0 && active_groups_[0];
+  std::vector<int> faces;  // of the active groups (with the obstacle where group 0 is on)
+  for (Eigen::Index f = 0; f < all_faces_.rows(); ++f)
+    if (active_groups_[group(all_faces_(f, 0))]) faces.push_back(static_cast<int>(f));
+  const int n = count_face_self_intersections(all_positions(surface_positions(x)), all_faces_, faces);
   if (n == 0) return std::string();
   return std::string(obstacle ? "contact surface self-intersects or meets the obstacle (" : "contact surface self-intersects (") +
          std::to_string(n) + " face pairs)";
@@ -562,6 +673,8 @@ Json ContactTerm::report() const {
           {"min_distance_mm", std::isfinite(min_distance_) ? Json(min_distance_) : Json(nullptr)},
           {"limited_steps", limited_steps_},
           {"min_step_fraction", min_step_},
+          {"prescribed_jumps",
+           {{"checked", jumps_checked_}, {"rejected", jumps_rejected_}, {"min_fraction", min_jump_fraction_}}},
           {"obstacle",
            {{"vertices", obstacle_V_.rows()},
             {"faces", obstacle_F_.rows()},

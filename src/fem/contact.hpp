@@ -17,6 +17,26 @@
 // sin(angle) < 1e-3 are left to the point-triangle pairs of their end points (their distance
 // Hessian is singular there; IPC mollifies it instead).
 //
+// Groups: the surface may hold several pieces that never meet each other (the lips, the left
+// eye's lids, the right eye's lids: ContactSurface::vertex_group). Only pairs whose four points
+// are of one group count, only the groups switched on (ContactTerm::set_active_groups), and the
+// Hessian pattern couples only nodes of one group.
+//
+// Prescribed jumps (the jaw between load steps): the continuation moves the mandible's skull-wrap
+// nodes (prescribed values) and the lower teeth (the obstacle) from one load step's values to the
+// next in one jump, outside any Newton step and its step bound. So an evaluation whose prescribed
+// nodes (set_prescribed_nodes) or obstacle differ from those of the last admissible evaluation
+// (the reference) while every other node is where it was (the new load step's first state) is
+// certified by the same additive CCD along the straight path from the reference, all points
+// moving (y_ref -> y, z_ref -> z), where the reference asked for a gradient or Hessian (an iterate
+// of a solve: a load step's last state, the predictor's linearisation point; start checks ask for
+// the energy alone, and their candidates are no path of the solve). A path it cannot certify whole makes the state inadmissible
+// (evaluate returns false), and so is every later state at those prescribed values until an
+// admissible evaluation elsewhere: the solver cuts the load step back and tries a smaller jump.
+// A state where the free nodes moved too is a new start (a warm start, a start check), whose
+// admissibility is the caller's (state_problem); reset_reference (a solve's s = 0, a new sample)
+// forgets the reference.
+//
 // Candidates: CGAL's box_intersection_d on the primitives' bounding boxes inflated by dhat
 // (rebuilt at every evaluation, i.e. at every Newton iterate and line-search trial).
 //
@@ -91,6 +111,7 @@ struct ContactSurface {
   std::vector<std::array<double, 4>> vertex_bary;  ///< #P: the barycentrics
   std::vector<int> vertex_tet;     ///< #P: the embedding tet
   std::vector<int> vertex_side;    ///< #P: +1 upper lip, -1 lower lip, 0 else (sign of its tet's lip_side sum)
+  std::vector<int> vertex_group;   ///< #P: the piece (0 lips, 1 left eyelids, 2 right eyelids); empty: all 0
   RowMatX3d rest_offset;           ///< #P by 3: S_v - sum_k b_vk X_{n_vk}
 };
 
@@ -103,6 +124,13 @@ ContactSurface make_contact_surface(const TriMesh& skin, const std::vector<int>&
 /// Skin faces (indices into head.skin.F) whose three vertices lie in the face region "lips": the
 /// contact surface of effect "contact" (effects/contact.cpp).
 std::vector<int> lip_faces(const lhm::HeadModel& head);
+/// Skin faces whose three vertices lie, for either eye, within 2.25 r of the eyeball's centre
+/// (head.eyes split at x = 0; c the mean of its vertices, r their mean distance to c): the lids,
+/// their slit, the socket lining behind them and the crease below the brow; with [contact]
+/// eyelids = true part of the contact surface. `left`: per face, 1 for the subject's left eye
+/// (+X). None without both eyeballs. (The template's lower_lid landmarks lie in the socket, 30 mm
+/// behind the upper ones, so the lids' landmarks do not bound them.)
+std::vector<int> eyelid_faces(const lhm::HeadModel& head, std::vector<char>* left = nullptr);
 
 /// Intersecting pairs among the faces `faces` (indices into F) of the mesh (V, F), by CGAL
 /// (lhm::count_self_intersections on the sub-mesh).
@@ -133,6 +161,16 @@ class ContactTerm : public NodeSetTerm {
   explicit ContactTerm(ContactSurface surface);
   void set_parameters(double dhat_mm, double kappa);
   double dhat() const { return dhat_; }
+  /// Which groups of ContactSurface::vertex_group take part (default: group 0 only); pairs of
+  /// the others are skipped everywhere (barrier, step bound, state_problem).
+  void set_active_groups(const std::vector<bool>& active);
+  int num_groups() const { return num_groups_; }
+  /// Model nodes whose positions a load step prescribes (skull-wrap nodes): a change of theirs
+  /// between evaluations is a jump that evaluate() certifies by CCD (see above). Nodes not in
+  /// the term are ignored.
+  void set_prescribed_nodes(const std::vector<int>& model_nodes);
+  /// Forget the reference state: the next evaluation starts a new path (a new solve or start).
+  void reset_reference();
   /// Pairs closer than dhat at the rest positions x_rest (3 #nodes) are left out from now on,
   /// except pairs across the lips (an upper-lip point against a lower-lip one): neighbours on one
   /// side (a vertex and a face of its 2-ring), which a rest state must not push apart. Returns
@@ -149,7 +187,7 @@ class ContactTerm : public NodeSetTerm {
   TriMesh obstacle_mesh() const;
 
   const std::vector<int>& nodes() const override { return surface_.nodes; }
-  /// Every pair of nodes: any two surface points may come close.
+  /// Every pair of nodes of one group: any two surface points of a group may come close.
   std::vector<std::pair<int, int>> coupled_pairs() const override;
   bool evaluate(const Eigen::VectorXd& x, double* E, Eigen::VectorXd* g,
                 std::vector<Eigen::Triplet<double>>* H) override;
@@ -157,6 +195,9 @@ class ContactTerm : public NodeSetTerm {
   /// bound; the other pairs stay more than dhat / 10 apart along the whole step (each primitive
   /// stays inside its swept box).
   double step_bound(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) override;
+  /// The CCD bound of the straight path from the surface positions y to y + dy together with the
+  /// obstacle from z to z + dz (#Q by 3; empty: it holds still): the pairs' smallest.
+  double path_bound(const RowMatX3d& y, const RowMatX3d& dy, const RowMatX3d& z, const RowMatX3d& dz);
   /// "contact surface self-intersects (n face pairs)" (CGAL, lhm::count_self_intersections);
   /// with an obstacle, of the surface and the obstacle together ("... or meets the obstacle").
   std::string state_problem(const Eigen::VectorXd& x) override;
@@ -187,6 +228,9 @@ class ContactTerm : public NodeSetTerm {
   RowMatX3d all_positions(const RowMatX3d& y) const;
   bool is_obstacle(int v) const { return v >= static_cast<int>(surface_.skin_vertices.size()); }
   bool touches_obstacle(const Pair& p) const;
+  int group(int v) const { return is_obstacle(v) || surface_.vertex_group.empty() ? 0 : surface_.vertex_group[v]; }
+  /// The pair's four points are of one active group (an obstacle point counts as group 0).
+  bool in_active_group(const Pair& p) const;
 
   /// Whether pair p is left out: its four points in one tet (the tet's affine map keeps them
   /// apart while det F > 0), or close at rest (exclude_rest_pairs).
@@ -199,6 +243,10 @@ class ContactTerm : public NodeSetTerm {
   std::vector<std::array<int, 2>> all_edges_;
   RowMatX3d obstacle_V_;  // #Q by 3, current positions
   RowMatX3i obstacle_F_;  // #O by 3, obstacle vertex ids
+  int num_groups_ = 1;
+  std::vector<bool> active_groups_{true};
+  std::vector<int> dense_index_;  // per term node: its row block in evaluate's dense Hessian (-1: no active group)
+  int dense_nodes_ = 0;
   std::unordered_set<std::uint64_t> rest_excluded_;
   Eigen::VectorXd cached_x_;  // the positions of the last broad phase and its pairs
   double cached_dhat_ = 0.0;
@@ -211,6 +259,14 @@ class ContactTerm : public NodeSetTerm {
   long limited_steps_ = 0;
   double min_step_ = 1.0;
   int max_active_obstacle_ = 0;  // of the pairs with the obstacle
+  std::vector<int> prescribed_local_;  // term node indices of the prescribed nodes
+  Eigen::VectorXd reference_x_;        // the last admissible evaluation's nodes (empty: none)
+  RowMatX3d reference_obstacle_;       // and its obstacle positions
+  bool reference_solver_state_ = false;  // it asked for a gradient or Hessian (a solver's iterate)
+  Eigen::VectorXd poison_x_;           // the state of the last rejected jump (empty: none since)
+  RowMatX3d poison_obstacle_;
+  long jumps_checked_ = 0, jumps_rejected_ = 0;
+  double min_jump_fraction_ = 1.0;
   double min_obstacle_distance_ = std::numeric_limits<double>::infinity();
 };
 

@@ -315,6 +315,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   const bool contact_on =
       lip_check || std::find(sc.effects.begin(), sc.effects.end(), "contact") != sc.effects.end();
   const std::vector<int> lips = contact_on ? contact::lip_faces(model) : std::vector<int>();
+  const std::vector<int> lids = contact_on ? contact::eyelid_faces(model) : std::vector<int>();  // both eyes
   const double rest_fat = solver.fat_volume(model.tets.mesh.V);
   const std::vector<double> linear_fat = linear_fat_volumes(solver, sc.frames);
   const double rest_skin = enclosed_volume(model.skin);
@@ -365,6 +366,9 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
       j["lip_self_intersections"] = {{"skin", contact::count_face_self_intersections(r.skin, model.skin.F, lips)},
                                      {"embedded", contact::count_face_self_intersections(r.embedded, model.skin.F, lips)},
                                      {"linear", contact::count_face_self_intersections(r.linear, model.skin.F, lips)}};
+      j["eyelid_self_intersections"] = {{"skin", contact::count_face_self_intersections(r.skin, model.skin.F, lids)},
+                                        {"embedded", contact::count_face_self_intersections(r.embedded, model.skin.F, lids)},
+                                        {"linear", contact::count_face_self_intersections(r.linear, model.skin.F, lids)}};
     }
     j["fat_volume_change_percent"] = percent_change(solver.fat_volume(X), rest_fat);
     j["linear_fat_volume_change_percent"] = percent_change(linear_fat[index], rest_fat);

@@ -236,6 +236,8 @@ const std::vector<Param>& scene_parameters() {
              "barrier stiffness kappa of b(s) = -kappa (s - dhat^2)^2 ln(s / dhat^2), s the squared distance (mm^2)"),
         flag("contact", "teeth", h.contact.teeth, "head",
              "the lips against the teeth too: upper teeth at rest, lower teeth with the jaw (effect contact)"),
+        flag("contact", "eyelids", h.contact.eyelids, "head",
+             "the eyelids too: upper against lower lid and each lid against itself, per eye (effect contact)"),
         real("inertia", "frame_interval", "s", h.inertia.frame_interval, 0, true, 10, false, "head",
              "seconds between frames (absent: the sequence's frame times)"),
     };

@@ -90,6 +90,7 @@ struct ContactSettings {
   double dhat_mm = 0.5;   ///< barrier distance dhat (mm): pairs closer than it repel
   double stiffness = 1e-3;  ///< kappa (N mm): b(s) = -kappa (s - dhat^2)^2 ln(s / dhat^2), s in mm^2
   bool teeth = false;       ///< the lips against the model's teeth too (a rigid obstacle)
+  bool eyelids = false;     ///< the eyelids too: upper against lower lid and each lid's folds, per eye
 };
 
 /// Materials of a head: per region, optionally per named local region later.

@@ -9,6 +9,10 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_bad_teeth
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_bad_teeth.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_teeth
   EXIT 2 REGEX "contact_bad_teeth\\.toml: contact\\.teeth: expected true or false"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_teeth)
+softdeca_add_cli_test(NAME cli_simulate_head_contact_bad_eyelids
+  ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_bad_eyelids.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_eyelids
+  EXIT 2 REGEX "contact_bad_eyelids\\.toml: contact\\.eyelids: expected true or false"
+  NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_contact_bad_eyelids)
 # Example scene inputs/scenes/contact.toml (run by example_scenes.cmake, included after this
 # fragment): mouthClose at 1 at level 3, one layer, mouth cut. The linear rig's lips intersect
 # (CGAL, face pairs of the lip region), the FEM skin's do not, with and without the detail layer;
@@ -35,4 +39,17 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_teeth_jaw
   LABELS pipeline)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/example_scenes)
 set_tests_properties(cli_simulate_head_contact_teeth_jaw PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/example_scenes
+                     DEPENDS example_scene_contact)
+# The eyelids (tests/fem/scenes/contact_eyelids.toml: eyeBlink and eyeSquint, both sides, at 1,
+# level 3, [contact] eyelids = true): the linear rig's lid faces cross (CGAL), the FEM skin's do
+# not, embedded or with the detail layer (whose crossings in the upper lid's crease it removes).
+# About 4 s with the example scenes' template cache (their folder, after example_scene_contact).
+softdeca_add_cli_test(NAME cli_simulate_head_contact_eyelids
+  ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_eyelids.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_eyelids
+  FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_contact_eyelids SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_contact_eyelids/summary.json
+  SUMMARY_CHECKS "converged=true" "valid=true" "effects.contact.eyelids=true" "frames.0.eyelid_self_intersections.linear>0"
+                 "frames.0.eyelid_self_intersections.embedded=0" "frames.0.eyelid_self_intersections.skin=0"
+                 "effects.contact.eyelid_surface.faces>0"
+  LABELS pipeline)
+set_tests_properties(cli_simulate_head_contact_eyelids PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/example_scenes
                      DEPENDS example_scene_contact)

@@ -152,14 +152,19 @@ namespace {
 /// B at z in [1.2, 2.2]; a 5 x 5 skin patch inside each near the gap, A's at z = 0.95 and B's at
 /// z = 0.95 + gap, embedded in their blocks. `contact` adds the barrier on both patches; with
 /// `a_is_obstacle` the barrier's surface is B's patch alone and A's patch, at its rest positions,
-/// is the term's rigid obstacle (ContactTerm::set_obstacle).
+/// is the term's rigid obstacle (ContactTerm::set_obstacle). With `groups` (the eyelids' layout,
+/// effects/contact.cpp) a third patch C lies deep in A at z = 0.3 as group 0 (the lips: switched
+/// off), A's and B's patches are group 1 (one eye's upper and lower lid), or A's 1 and B's 2 with
+/// `split_groups` (pieces that must never pair).
 struct TwoBlocks {
   ElasticModel model;
   std::shared_ptr<ContactTerm> term;
   std::vector<int> bottom_nodes, top_nodes;  // A's z = 0 face, B's z = 2.2 face
   int patch_vertices = 0;
   bool a_is_obstacle = false;
-  TwoBlocks(double patch_gap, bool contact, double dhat, bool obstacle = false) : a_is_obstacle(obstacle) {
+  TwoBlocks(double patch_gap, bool contact, double dhat, bool obstacle = false, bool groups = false,
+            bool split_groups = false)
+      : a_is_obstacle(obstacle) {
     FemMesh a = box_mesh({1, 1, 1}, {4, 4, 4});
     TetMesh m = a.mesh;
     const int nA = m.num_nodes(), tA = m.num_tets();
@@ -182,14 +187,15 @@ struct TwoBlocks {
     model.dirichlet = {fixed, pushed};
     // The patches: 5 x 5 vertices over [0.2, 0.8]^2 (B's shifted by 0.03 so no vertex faces a vertex).
     TriMesh skin;
-    const int k = 5;
-    skin.V.resize(2 * k * k, 3);
-    for (int p = 0; p < 2; ++p)
+    const int k = 5, patches = groups ? 3 : 2;
+    skin.V.resize(patches * k * k, 3);
+    for (int p = 0; p < patches; ++p)
       for (int i = 0; i < k; ++i)
         for (int j = 0; j < k; ++j)
-          skin.V.row(p * k * k + i * k + j) << 0.2 + 0.15 * i + 0.03 * p, 0.2 + 0.15 * j + 0.03 * p, 0.95 + p * patch_gap;
+          skin.V.row(p * k * k + i * k + j) << 0.2 + 0.15 * i + 0.03 * p, 0.2 + 0.15 * j + 0.03 * p,
+              p < 2 ? 0.95 + p * patch_gap : 0.3;
     std::vector<Eigen::Vector3i> faces;
-    for (int p = 0; p < 2; ++p)
+    for (int p = 0; p < patches; ++p)
       for (int i = 0; i + 1 < k; ++i)
         for (int j = 0; j + 1 < k; ++j) {
           const int v = p * k * k + i * k + j;
@@ -212,10 +218,22 @@ struct TwoBlocks {
         if (b.minCoeff() > best) best = b.minCoeff(), tet[v] = t, bary.row(v) = b.transpose();
       }
     }
-    const size_t half = faces.size() / 2;  // A's faces, then B's
+    const size_t half = static_cast<size_t>((k - 1) * (k - 1) * 2);  // A's faces, then B's (then C's)
     std::vector<int> surface_faces;
     for (size_t f = obstacle ? half : 0; f < faces.size(); ++f) surface_faces.push_back(static_cast<int>(f));
-    term = std::make_shared<ContactTerm>(make_contact_surface(skin, surface_faces, tet, bary, m));
+    ContactSurface surface = make_contact_surface(skin, surface_faces, tet, bary, m);
+    if (groups) {
+      for (int v : surface.skin_vertices) {
+        const int patch = v / (k * k);
+        surface.vertex_group.push_back(patch == 2 ? 0 : patch == 1 && split_groups ? 2 : 1);
+      }
+    }
+    term = std::make_shared<ContactTerm>(std::move(surface));
+    if (groups) {
+      std::vector<bool> on(static_cast<size_t>(term->num_groups()), true);
+      on[0] = false;
+      term->set_active_groups(on);
+    }
     if (obstacle) {
       RowMatX3i F(static_cast<Eigen::Index>(half), 3);
       for (size_t f = 0; f < half; ++f) F.row(static_cast<Eigen::Index>(f)) = faces[f].transpose();
@@ -249,10 +267,11 @@ struct TwoBlocks {
 
 namespace {
 
-void expect_assembler_derivatives(bool obstacle) {
-  SCOPED_TRACE(obstacle ? "B's patch against A's as a rigid obstacle" : "both patches embedded");
+void expect_assembler_derivatives(bool obstacle, bool groups = false) {
+  SCOPED_TRACE(obstacle ? "B's patch against A's as a rigid obstacle"
+                        : groups ? "both patches one group, a third patch in a group switched off" : "both patches embedded");
   // Patches 0.3 apart with dhat 0.4: every vertex of one patch is in a pair with the other.
-  TwoBlocks b(0.3, true, 0.4, obstacle);
+  TwoBlocks b(0.3, true, 0.4, obstacle, groups);
   b.term->set_project_psd(false);  // compare the exact Hessian
   ElasticModel& model = b.model;
   const int n = model.num_dofs();
@@ -307,6 +326,41 @@ TEST(ContactTerm, AssemblerEnergyGradientAndHessianMatchFiniteDifferencesOnBothP
 }
 
 TEST(ContactTerm, ObstacleTermMatchesFiniteDifferencesOnBothPaths) { expect_assembler_derivatives(true); }
+
+// The eyelids' layout (effects/contact.cpp): the upper and the lower lid of one eye as one group
+// of the surface beside a group switched off (the lips in a scene without them would be group 0;
+// here C, whose nodes stay in the term's pattern but out of its dense Hessian).
+TEST(ContactTerm, GroupTermMatchesFiniteDifferencesOnBothPaths) { expect_assembler_derivatives(false, true); }
+
+TEST(ContactTerm, PiecesOfDifferentGroupsNeverPair) {
+  // E and active pairs of a term at rest with the groups `on`.
+  const auto at_rest = [](TwoBlocks& b, const std::vector<bool>& on) {
+    b.term->set_active_groups(on);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(3 * b.term->nodes().size());
+    double E = 0;
+    EXPECT_TRUE(b.term->evaluate(b.term_positions(Eigen::VectorXd::Zero(b.model.num_dofs())), &E, &g, nullptr));
+    return std::make_pair(E, b.term->report()["active_pairs_last"].get<int>());
+  };
+  // A's patch group 1, B's group 2 (the left and the right eye), 0.3 apart with dhat 0.4: the
+  // term is the sum of each patch's own pairs (neighbours within a patch), none across.
+  TwoBlocks split(0.3, true, 0.4, false, true, true);
+  const auto both = at_rest(split, {false, true, true});
+  const auto a_only = at_rest(split, {false, true, false});
+  const auto b_only = at_rest(split, {false, false, true});
+  EXPECT_NEAR(both.first, a_only.first + b_only.first, 1e-12 * both.first);
+  EXPECT_EQ(both.second, a_only.second + b_only.second);
+  // One group (the lids of one eye): the pairs across the patches add to them; switched off, none.
+  TwoBlocks one(0.3, true, 0.4, false, true);
+  const auto joined = at_rest(one, {false, true});
+  EXPECT_GT(joined.second, both.second + 40);
+  EXPECT_GT(joined.first, both.first);
+  EXPECT_EQ(at_rest(one, {false, false}).first, 0.0);
+  one.term->set_active_groups({false, true});
+  // The pattern couples only nodes of one group: C's nodes (group 0) with none of A's or B's.
+  const auto pairs = one.term->coupled_pairs();
+  const size_t n = one.term->nodes().size();
+  EXPECT_LT(pairs.size(), n * (n + 1) / 2);
+}
 
 TEST(ContactTerm, PressedBlockStopsAtARigidObstacle) {
   // B pushed down by 0.5: its patch would end 0.2 below A's; with A's patch as the obstacle it

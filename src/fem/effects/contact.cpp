@@ -15,8 +15,17 @@
 // the same barrier and step bound between the lip surface and the teeth, the upper teeth at rest
 // with the cranium, the lower teeth moved at every load step s by the jaw's rigid motion
 // jaw_motion(weights, s) (fem/jaw.hpp) where effect "jaw" moves the mandible, so a lip cannot pass
-// into or through the teeth. The motion between load steps has no step bound (as the jaw's own
-// prescribed motion). Not in contact: the eyelids.
+// into or through the teeth. The motion between load steps (the teeth's and the mandible's
+// skull-wrap nodes') is certified by the term's CCD on every jump (fem/contact.hpp "Prescribed
+// jumps"): a load step whose jump it cannot certify is inadmissible and cut back.
+//
+// Eyelids ([contact] eyelids = true): per eye the skin faces within 2.25 r of the eyeball's centre
+// (the model's eyes; r its mean radius): both lids, the slit, the socket lining behind them and
+// the crease below the brow, where the upper lid folds in a squint. They are two more
+// groups of the same surface (fem/contact.hpp: a group's pairs only among its own points), so the
+// same barrier and step bound keep the upper lid from passing through the lower one and a lid's
+// fold from passing through itself (blink and squint). Their nodes are always in the term's Hessian pattern (the effect is built
+// before the settings are known); with eyelids = false their pairs are skipped.
 //
 // The lips must lie in different tets ([head] mouth_cut = true, lhm/mouth_cut.hpp): on a model
 // without the cut (TetLayers::lip_side empty) the effect stops with an InputError saying so.
@@ -86,6 +95,40 @@ Teeth model_teeth(const lhm::HeadModel& h) {
 
 }  // namespace
 
+std::vector<int> contact::eyelid_faces(const lhm::HeadModel& head, std::vector<char>* left) {
+  // Per eyeball (the model's eyes, split at x = 0; +X the subject's left) its centre c (the mean
+  // of its vertices) and radius r (their mean distance to c); the surface: the skin within 2.25 r
+  // of c, which holds both lids, their slit, the socket lining and the crease below the brow.
+  std::array<Eigen::Vector3d, 2> centre{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  std::array<double, 2> radius{};
+  std::array<int, 2> count{};
+  const RowMatX3d& E = head.eyes.V;
+  for (Eigen::Index v = 0; v < E.rows(); ++v) {
+    const int e = E(v, 0) > 0.0 ? 0 : 1;
+    centre[e] += E.row(v).transpose(), ++count[e];
+  }
+  if (count[0] == 0 || count[1] == 0) return {};
+  for (int e = 0; e < 2; ++e) centre[e] /= count[e];
+  for (Eigen::Index v = 0; v < E.rows(); ++v) {
+    const int e = E(v, 0) > 0.0 ? 0 : 1;
+    radius[e] += (E.row(v).transpose() - centre[e]).norm() / count[e];
+  }
+  std::vector<int> faces;
+  if (left) left->clear();
+  const RowMatX3i& F = head.skin.F;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int e = 0; e < 2; ++e) {
+      bool inside = true;
+      for (int k = 0; k < 3; ++k)
+        inside = inside && (head.skin.V.row(F(f, k)).transpose() - centre[e]).norm() < 2.25 * radius[e];
+      if (!inside) continue;
+      faces.push_back(static_cast<int>(f));
+      if (left) left->push_back(e == 0 ? 1 : 0);
+      break;
+    }
+  return faces;
+}
+
 std::vector<int> contact::lip_faces(const lhm::HeadModel& head) {
   const FaceRegions regions = face_regions(head);
   const int lips = face_region_index("lips", "model", "face regions");
@@ -106,8 +149,28 @@ class Contact : public HeadEffect {
     faces_ = contact::lip_faces(p.head);
     const std::vector<int>& faces = faces_;
     if (faces.empty()) throw InputError("model", "skin", "effect 'contact': no skin face in the face region 'lips'");
-    term_ = std::make_shared<contact::ContactTerm>(contact::make_contact_surface(
-        p.head.skin, faces, p.head.embedding.tet, p.head.embedding.bary, p.model.mesh, p.head.tets.lip_side));
+    std::vector<char> left;
+    lid_faces_ = contact::eyelid_faces(p.head, &left);
+    std::vector<int> all = faces;
+    all.insert(all.end(), lid_faces_.begin(), lid_faces_.end());
+    contact::ContactSurface surface = contact::make_contact_surface(p.head.skin, all, p.head.embedding.tet,
+                                                                    p.head.embedding.bary, p.model.mesh, p.head.tets.lip_side);
+    // Groups: 0 the lips, 1 the left eye's lids, 2 the right eye's (regions hold each skin vertex once).
+    surface.vertex_group.assign(surface.skin_vertices.size(), 0);
+    for (size_t f = 0; f < lid_faces_.size(); ++f)
+      for (int k = 0; k < 3; ++k) surface.vertex_group[surface.faces(faces.size() + f, k)] = left[f] ? 1 : 2;
+    for (Eigen::Index f = 0; f < surface.faces.rows(); ++f)  // the lids of an eye must form one group
+      if (surface.vertex_group[surface.faces(f, 0)] != surface.vertex_group[surface.faces(f, 1)] ||
+          surface.vertex_group[surface.faces(f, 0)] != surface.vertex_group[surface.faces(f, 2)])
+        throw InputError("model", "skin", "effect 'contact': skin face " + std::to_string(all[f]) +
+                                              " joins two pieces of the contact surface (lips, left or right eyelids)");
+    for (int g = 1; g <= 2; ++g)
+      for (size_t i = 0; i < surface.skin_vertices.size(); ++i)
+        if (surface.vertex_group[i] == g) ++lid_vertices_[g - 1];
+    term_ = std::make_shared<contact::ContactTerm>(std::move(surface));
+    std::vector<int> prescribed = p.mandible_nodes;  // the jaw's motion jumps between load steps
+    prescribed.insert(prescribed.end(), p.cranium_nodes.begin(), p.cranium_nodes.end());
+    term_->set_prescribed_nodes(prescribed);
     p.model.node_term = term_;  // before the solver (and its matrix pattern) is built
     rest_problem_ = term_->state_problem(rest_positions(p));
     teeth_ = model_teeth(p.head);
@@ -125,6 +188,15 @@ class Contact : public HeadEffect {
     if (c.teeth && teeth_.empty())
       throw InputError("materials", "contact.teeth",
                        "the model has no teeth (skull parts upper_teeth and lower_teeth): set [contact] teeth = false");
+    if (c.eyelids && (lid_vertices_[0] == 0 || lid_vertices_[1] == 0))
+      throw InputError("materials", "contact.eyelids",
+                       "the model has no eyeballs (HeadModel::eyes, one on each side of x = 0) to find the eyelids by: "
+                       "set [contact] eyelids = false");
+    if (c.eyelids != eyelids_on_) {
+      eyelids_on_ = c.eyelids;
+      term_->set_active_groups({true, eyelids_on_, eyelids_on_});
+      if (eyelids_on_ && rest_lid_problem_.empty()) rest_lid_problem_ = lid_problem(rest_positions(p));
+    }
     if (c.teeth != teeth_on_) {
       teeth_on_ = c.teeth;
       term_->set_obstacle(teeth_on_ ? teeth_.mesh.V : RowMatX3d(), teeth_on_ ? teeth_.mesh.F : RowMatX3i());
@@ -132,11 +204,14 @@ class Contact : public HeadEffect {
     }
     weights_ = s.weights;
     settings_ = c;
+    term_->reset_reference();
   }
 
   // The lower teeth at load step s: the mandible's rigid motion where effect "jaw" moves it (its
   // prescribed values, written before this effect's apply in registry order), else at rest.
+  // At s = 0 a continuation (re)starts: its start has no reference for the jump check.
   void apply(double s, HeadProblem& p) override {
+    if (s == 0.0) term_->reset_reference();
     if (!teeth_on_) return;
     RowMatX3d V = teeth_.mesh.V;
     bool mandible_moves = false;
@@ -163,6 +238,10 @@ class Contact : public HeadEffect {
     const int reduced = contact::remove_detail_intersections(embedded, skin, p.head.skin.F, faces_, &passes);
     detail_reduced_.push_back(reduced);
     detail_passes_ = std::max(detail_passes_, passes);
+    if (eyelids_on_) {  // the lids' own crossings the detail layer makes, the same way
+      lid_detail_reduced_.push_back(contact::remove_detail_intersections(embedded, skin, p.head.skin.F, lid_faces_, &passes));
+      detail_passes_ = std::max(detail_passes_, passes);
+    }
     if (teeth) count_inside_teeth(*teeth, embedded, skin, dropped);
   }
 
@@ -178,6 +257,13 @@ class Contact : public HeadEffect {
     }
     j["rest_close_pairs_excluded"] = rest_excluded_;
     j["teeth"] = teeth_on_;
+    j["eyelids"] = eyelids_on_;
+    if (eyelids_on_) {
+      j["eyelid_surface"] = {{"faces", lid_faces_.size()}, {"vertices_left", lid_vertices_[0]},
+                             {"vertices_right", lid_vertices_[1]},
+                             {"rest_self_intersection", rest_lid_problem_}};
+      j["eyelid_detail_reduced_vertices"] = lid_detail_reduced_;  // per solve
+    }
     if (teeth_on_) {
       j["teeth_inside"] = teeth_inside_;
       j["rest_teeth_problem"] = rest_teeth_problem_.empty() ? "none" : rest_teeth_problem_;
@@ -193,6 +279,15 @@ class Contact : public HeadEffect {
     Eigen::VectorXd x(3 * nodes.size());
     for (size_t i = 0; i < nodes.size(); ++i) x.segment<3>(3 * i) = p.model.mesh.V.row(nodes[i]).transpose();
     return x;
+  }
+
+  /// "none", or the lid faces' self-intersections at node positions x (the term's order).
+  std::string lid_problem(const Eigen::VectorXd& x) const {
+    const RowMatX3d y = term_->surface_positions(x);
+    std::vector<int> faces(lid_faces_.size());
+    for (size_t f = 0; f < faces.size(); ++f) faces[f] = static_cast<int>(faces_.size() + f);
+    const int n = contact::count_face_self_intersections(y, term_->surface().faces, faces);
+    return n == 0 ? "none" : std::to_string(n) + " face pairs";
   }
 
   /// Where the detail layer puts a lip vertex inside the teeth (CGAL Side_of_triangle_mesh, the
@@ -232,6 +327,11 @@ class Contact : public HeadEffect {
   Json teeth_inside_ = Json::array();  // per solve (check_teeth)
   std::string rest_teeth_problem_;
   std::vector<int> faces_;  // the lip faces (indices into head.skin.F)
+  std::vector<int> lid_faces_;  // the eyelid faces of both eyes (indices into head.skin.F)
+  std::array<int, 2> lid_vertices_{};  // surface vertices of the left and the right eye's lids
+  bool eyelids_on_ = false;
+  std::string rest_lid_problem_;
+  std::vector<int> lid_detail_reduced_;
   int rest_excluded_ = -1;  // pairs closer than dhat at rest (-1: not computed yet)
   std::vector<int> detail_reduced_;
   int detail_passes_ = 0;

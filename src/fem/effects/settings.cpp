@@ -86,10 +86,12 @@ void parse_weight_change(const toml::table& t, const std::string& file, WeightCh
 }
 
 void parse_contact(const toml::table& t, const std::string& file, ContactSettings& s) {
-  check_keys(t, {"dhat_mm", "stiffness", "teeth"}, file, "contact.");
+  check_keys(t, {"dhat_mm", "stiffness", "teeth", "eyelids"}, file, "contact.");
   s.dhat_mm = param_at(t, scene_parameter("contact", "dhat_mm"), s.dhat_mm, file, "contact.dhat_mm");
   s.stiffness = param_at(t, scene_parameter("contact", "stiffness"), s.stiffness, file, "contact.stiffness");
   s.teeth = param_at(t, scene_parameter("contact", "teeth"), s.teeth ? 1.0 : 0.0, file, "contact.teeth") != 0.0;
+  s.eyelids =
+      param_at(t, scene_parameter("contact", "eyelids"), s.eyelids ? 1.0 : 0.0, file, "contact.eyelids") != 0.0;
 }
 
 void parse_inertia(const toml::table& t, const std::string& file, InertiaSettings& s) {
@@ -216,9 +218,10 @@ Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>
     if (in.stiffness_damping != din.stiffness_damping) j["inertia"]["stiffness_damping"] = in.stiffness_damping;
   }
   if (listed(effects, "contact") && (m.contact.dhat_mm != d.contact.dhat_mm || m.contact.stiffness != d.contact.stiffness ||
-                                     m.contact.teeth != d.contact.teeth)) {
+                                     m.contact.teeth != d.contact.teeth || m.contact.eyelids != d.contact.eyelids)) {
     j["contact"] = {{"dhat_mm", m.contact.dhat_mm}, {"stiffness", m.contact.stiffness}};
     if (m.contact.teeth) j["contact"]["teeth"] = true;  // only where set, so earlier hashes stay
+    if (m.contact.eyelids) j["contact"]["eyelids"] = true;
   }
   return j;
 }
