@@ -100,6 +100,7 @@ struct SolveArgs {
   int level = 4, layers = 2, repeat = 1, expressions = 20;
   std::string only;  // comma-separated expression names (empty: all)
   std::string live_link = fem::default_live_link_take();
+  std::string missing_shapes = "error";  // --live-link without a column for one of the 52 shapes: error or zero
   bool mouth_cut = false;  // lhm::ModelOptions::mouth_cut
 };
 SolveArgs& solve_args() {
@@ -110,9 +111,9 @@ SolveArgs& solve_args() {
 using Expression = fem::NamedExpression;
 
 /// The documented set of fem/expression_set.hpp; its notes (the Live Link frame) into `notes`.
-std::vector<Expression> bench_expressions(const std::string& csv, Json& notes) {
+std::vector<Expression> bench_expressions(const std::string& csv, Json& notes, const std::string& missing_shapes = "error") {
   std::vector<std::string> lines;
-  std::vector<Expression> out = fem::expression_set(csv, lines);
+  std::vector<Expression> out = fem::expression_set(csv, lines, missing_shapes, "--missing-shapes zero");
   for (const std::string& l : lines) notes.push_back(l);
   return out;
 }
@@ -227,7 +228,7 @@ int run_solve(CLI::App* sub) {
   staged.emplace(a.out);  // bad --out: exit 2 before any work
   Timer total;
   Json notes = Json::array();
-  std::vector<Expression> exprs = bench_expressions(a.live_link, notes);
+  std::vector<Expression> exprs = bench_expressions(a.live_link, notes, a.missing_shapes);
   if (static_cast<int>(exprs.size()) > a.expressions) exprs.resize(static_cast<std::size_t>(a.expressions));
   if (!a.only.empty()) exprs = only_expressions(exprs, a.only);
 
@@ -631,6 +632,9 @@ const std::vector<Bench>& benches() {
          s->add_option("--only", a.only, "only these expressions (comma-separated names of the set)");
          s->add_option("--material", a.material, "material of fat and muscle")->capture_default_str();
          s->add_option("--live-link", a.live_link, "Live Link Face CSV for the last expression")->capture_default_str();
+         s->add_option("--missing-shapes", a.missing_shapes,
+                       "--live-link without a column for one of the 52 shapes: error, or zero (held at 0)")
+             ->capture_default_str();
          s->add_flag("--mouth-cut", a.mouth_cut, "cut the tets along the lip line (lhm/mouth_cut.hpp; the cache keeps the closed template)");
          s->allow_extras();
        },

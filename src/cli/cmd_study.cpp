@@ -204,6 +204,7 @@ struct AccuracyArgs {
   int sequence_frames = 12, sequence_take_start = 0;
   double sequence_interval = 0.01, sequence_damping = 40.0, sequence_ramp = 0.03;
   double sequence_take_fps = 0.0, sequence_stiffness_damping = 0.0;
+  std::string missing_shapes = "error";  // a take (--live-link, --sequence-take) without a shape column: error or zero
 };
 AccuracyArgs& accuracy_args() {
   static AccuracyArgs a;
@@ -336,7 +337,10 @@ void read_sequence_take(const AccuracyArgs& a, fem::TimeStepDesign& d) {
     throw InputError("", "--sequence-take-start", "got " + std::to_string(a.sequence_take_start) + ", expected >= 0");
   lhm::LiveLinkOptions o;
   o.start = a.sequence_take_start;
+  o.require_all_shapes = fem::require_all_shapes(a.missing_shapes, "--missing-shapes");
+  o.zero_option = "--missing-shapes zero";
   lhm::LiveLinkTake take = lhm::read_live_link_take(a.sequence_take, o);  // InputError naming the file
+  for (const std::string& n : take.notes) log::info("study accuracy: %s: %s", a.sequence_take.c_str(), n.c_str());
   d.take_fps = a.sequence_take_fps > 0.0 ? a.sequence_take_fps : take.rows_per_second;
   if (!(d.take_fps > 0.0))
     throw InputError(a.sequence_take, "--sequence-take-fps", "the take is too short to measure its frame rate: give it");
@@ -395,7 +399,7 @@ std::optional<fem::TimeStepDesign> time_step_design(const AccuracyArgs& a) {
 
 /// The frames named in `list` ("all": the whole set), in the set's order.
 std::vector<fem::NamedExpression> accuracy_frames(const AccuracyArgs& a, std::vector<std::string>& notes) {
-  const std::vector<fem::NamedExpression> set = fem::expression_set(a.live_link, notes);
+  const std::vector<fem::NamedExpression> set = fem::expression_set(a.live_link, notes, a.missing_shapes, "--missing-shapes zero");
   const std::vector<std::string> names = split_list(a.frames);
   if (names.empty()) throw InputError("", "--frames", "empty (expected names of the expression set, or all)");
   if (names.size() == 1 && names[0] == "all") return set;
@@ -718,6 +722,9 @@ const std::vector<Study>& studies() {
          s->add_option("--sequence-take-start", a.sequence_take_start, "first data row of --sequence-take used (t = 0)")
              ->capture_default_str();
          s->add_option("--sequence-take-fps", a.sequence_take_fps, "frames per second of --sequence-take (0: measured from its timecodes)")
+             ->capture_default_str();
+         s->add_option("--missing-shapes", a.missing_shapes,
+                       "a take (--live-link, --sequence-take) without a column for one of the 52 shapes: error, or zero (held at 0)")
              ->capture_default_str();
          s->add_option("--sequence-stiffness-damping", a.sequence_stiffness_damping,
                        "stiffness-proportional damping beta (s), [0, 10], every run")

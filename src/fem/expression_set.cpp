@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "core/error.hpp"
 #include "lhm/live_link.hpp"
 #include "lhm/pipeline.hpp"
 
@@ -43,7 +44,17 @@ const std::vector<Fixed>& fixed_expressions() {
 
 const char* default_live_link_take() { return SOFTDECA_EXTERNAL_DATA_DIR "/MySlate_3_Jason_Millers_iPhone.csv"; }
 
-std::vector<NamedExpression> expression_set(const std::filesystem::path& take, std::vector<std::string>& notes) {
+bool require_all_shapes(const std::string& value, const std::string& option) {
+  if (value != "error" && value != "zero")
+    throw InputError("", option, "got '" + value + "' (expected error or zero)");
+  return value == "error";
+}
+
+std::vector<NamedExpression> expression_set(const std::filesystem::path& take, std::vector<std::string>& notes,
+                                            const std::string& missing_shapes, const std::string& option) {
+  lhm::LiveLinkOptions o;
+  o.require_all_shapes = require_all_shapes(missing_shapes, option.substr(0, option.find(' ')));  // "--missing-shapes"
+  o.zero_option = option;
   std::vector<NamedExpression> out;
   for (const Fixed& f : fixed_expressions())
     out.push_back({f.name, f.weights, lhm::parse_weights(f.weights, std::string("expression ") + f.name)});
@@ -51,7 +62,9 @@ std::vector<NamedExpression> expression_set(const std::filesystem::path& take, s
     notes.push_back("live_link skipped: " + take.string() + " not found");
     return out;
   }
-  const lhm::LiveLinkTake frames = lhm::read_live_link_take(take);
+  const lhm::LiveLinkTake frames = lhm::read_live_link_take(take, o);
+  for (const std::string& n : frames.notes)
+    if (n.rfind("no column for ", 0) == 0) notes.push_back("live_link: " + n);
   std::size_t best = 0;
   double best_sum = -1.0;
   for (std::size_t f = 0; f < frames.weights.size(); ++f) {

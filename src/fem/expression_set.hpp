@@ -23,8 +23,16 @@ const char* default_live_link_take();
 /// smile_both, demo (jawOpen 0.5 + smile L/R), jaw_wide_smile, brow_squint, press_roll,
 /// jaw_forward_close, stretch_dimple, speech_o (combinations), live_link (the frame of `take`
 /// with the largest weight sum; skipped with a note when the file is absent). `notes` gets one
-/// line on the Live Link frame.
-std::vector<NamedExpression> expression_set(const std::filesystem::path& take, std::vector<std::string>& notes);
+/// line on the Live Link frame. A take without a column for one of the 52 shapes is an InputError
+/// naming them (lhm::read_live_link_take) unless `missing_shapes` is "zero" (held at 0, with a
+/// note per shape); `option` names the caller's opt-out in the message (e.g. "--missing-shapes zero").
+std::vector<NamedExpression> expression_set(const std::filesystem::path& take, std::vector<std::string>& notes,
+                                            const std::string& missing_shapes = "error",
+                                            const std::string& option = "--missing-shapes zero");
+
+/// `value` of a --missing-shapes option: true for "error" (the default: a missing column is bad
+/// input), false for "zero"; InputError("", option, ...) for anything else.
+bool require_all_shapes(const std::string& value, const std::string& option);
 
 /// The group of an expression of the set: "single", "jaw", "combination" or "live_link".
 std::string expression_group(const std::string& name);

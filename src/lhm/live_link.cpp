@@ -98,7 +98,7 @@ LiveLinkTake read_live_link_take(const std::filesystem::path& path, const LiveLi
     }
   if (o.require_all_shapes && n_missing > 0)
     throw InputError(file, "header", "no column for " + std::to_string(n_missing) + " of the 52 ARKit shapes: " + missing +
-                                         " (expected all 52; missing_shapes = \"zero\" holds them at 0)");
+                                         " (expected all 52; " + o.zero_option + " holds them at 0)");
 
   std::vector<long> seconds;
   int row = 0;

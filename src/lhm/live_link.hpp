@@ -22,6 +22,7 @@ struct LiveLinkOptions {
   int stride = 1;       ///< every stride-th row from `start`
   bool require_all_shapes = false;  ///< a take without a column for one of the 52 shapes is an error
                                     ///< naming all missing ones (else they are held at 0, with a note)
+  std::string zero_option = "missing_shapes = \"zero\"";  ///< what the message names as the opt-out
 };
 
 struct LiveLinkTake {

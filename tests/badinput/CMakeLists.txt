@@ -85,6 +85,16 @@ badinput_case(NAME scene_sequence_missing_column ARGS simulate ${_in}/scene_sequ
 badinput_case(NAME scene_sequence_missing_shapes_value ARGS simulate ${_in}/scene_sequence_missing_shapes_value.toml
   --out ${_head} REGEX "sequence\\.missing_shapes: got 'hold' \\(expected .error. or .zero.\\)" KEEP ${_head}
   NEEDS MySlate_3_Jason_Millers_iPhone.csv)
+# The takes of study accuracy --sequence-take and bench solve --live-link: the same rule (exit 2
+# naming the missing shapes; --missing-shapes zero holds them at 0), before any work.
+badinput_case(NAME study_sequence_take_missing_column ARGS study accuracy --sequence-take ${_in}/take_missing_column.csv
+  --out ${_b}/out_study_missing REGEX "take_missing_column\\.csv: header: no column for 2 of the 52 ARKit shapes: eyeBlinkLeft, jawOpen \\(expected all 52; --missing-shapes zero"
+  NO_OUTPUT ${_b}/out_study_missing NEEDS MySlate_3_Jason_Millers_iPhone.csv)
+badinput_case(NAME bench_live_link_missing_column ARGS bench solve --live-link ${_in}/take_missing_column.csv
+  --out ${_b}/out_bench_missing REGEX "take_missing_column\\.csv: header: no column for 2 of the 52 ARKit shapes: eyeBlinkLeft, jawOpen \\(expected all 52; --missing-shapes zero"
+  NO_OUTPUT ${_b}/out_bench_missing NEEDS MySlate_3_Jason_Millers_iPhone.csv)
+badinput_case(NAME bench_missing_shapes_value ARGS bench solve --missing-shapes hold --out ${_b}/out_bench_missing_value
+  REGEX "--missing-shapes: got 'hold' \\(expected error or zero\\)" NO_OUTPUT ${_b}/out_bench_missing_value)
 badinput_case(NAME scene_sequence_keys_order ARGS simulate ${_in}/scene_sequence_keys_order.toml --out ${_head}
   REGEX "sequence\\.keys\\[1\\]\\.time: got 0\\.2 \\(expected times increasing" KEEP ${_head})
 badinput_case(NAME scene_sequence_and_weights ARGS simulate ${_in}/scene_sequence_and_weights.toml --out ${_head}

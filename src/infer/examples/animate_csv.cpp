@@ -1,11 +1,13 @@
 // softdeca-animate MODEL.sdm TAKE.csv --out DIR [--rig FILE.sdrig] [--stride n] [--frames n]
+//                  [--missing-shapes error|zero]
 // Animates a Live Link Face CSV take (header Timecode,BlendShapeCount,EyeBlinkLeft,...) with a
 // trained model and writes one OBJ per frame (DIR/frame_NNNNNN.obj, the model's faces) and
 // DIR/summary.json (frames, evaluate() ms per frame mean / p95 / min, model sizes, output files).
 // Output is staged as by the softdeca commands: frames go into a hidden folder beside DIR, which
 // replaces DIR (only if DIR is absent, empty or holds a summary.json) when every frame is written.
 // Exit codes: 0 done, 1 a failure while running, 2 bad input (the message names the file, the
-// line and the column).
+// line and the column). A take without a column for one of the model's shapes is bad input naming
+// them all, unless --missing-shapes zero holds them at 0 (a note per shape).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -36,6 +38,7 @@ struct BadInput : std::runtime_error {
 struct Options {
   std::string model, take, out, rig;
   long stride = 1, frames = -1;
+  bool zero_missing_shapes = false;  // --missing-shapes zero
 };
 
 long positive(const std::string& flag, const char* text) {
@@ -58,6 +61,11 @@ Options parse_args(int argc, char** argv) {
     else if (a == "--rig") o.rig = value();
     else if (a == "--stride") o.stride = positive(a, value());
     else if (a == "--frames") o.frames = positive(a, value());
+    else if (a == "--missing-shapes") {
+      const std::string v = value();
+      if (v != "error" && v != "zero") throw BadInput(a + ": '" + v + "' (expected error or zero)");
+      o.zero_missing_shapes = v == "zero";
+    }
     else if (a == "-h" || a == "--help") throw BadInput("");
     else if (!a.empty() && a[0] == '-') throw BadInput("unknown option " + a);
     else positional.push_back(a);
@@ -86,7 +94,8 @@ bool is_pose_column(const std::string& name) {
   return false;
 }
 
-/// The take's frames as 52 weights each (shapes without a column stay 0).
+/// The take's frames as 52 weights each (shapes without a column: bad input, or 0 with
+/// --missing-shapes zero).
 std::vector<std::vector<float>> read_take(const Options& o, const Model& model) {
   std::ifstream in(o.take);
   if (!in) throw BadInput(o.take + ": cannot open the file");
@@ -106,8 +115,16 @@ std::vector<std::vector<float>> read_take(const Options& o, const Model& model) 
     covered[std::size_t(column_shape[c])] = true;
   }
   if (ignored > 0) std::cout << "note: " << ignored << " head/eye rotation columns ignored (the rig has no head or eye pose)\n";
+  std::string missing;
+  std::size_t n_missing = 0;
   for (std::size_t s = 0; s < covered.size(); ++s)
-    if (!covered[s]) std::cout << "note: no column for " << model.blendshape_names()[s] << ", held at 0\n";
+    if (!covered[s]) {
+      missing += (n_missing++ ? ", " : "") + model.blendshape_names()[s];
+      if (o.zero_missing_shapes) std::cout << "note: no column for " << model.blendshape_names()[s] << ", held at 0\n";
+    }
+  if (n_missing > 0 && !o.zero_missing_shapes)
+    throw BadInput(o.take + ": line 1: no column for " + std::to_string(n_missing) + " of the model's " +
+                   std::to_string(covered.size()) + " shapes: " + missing + " (--missing-shapes zero holds them at 0)");
 
   std::vector<std::vector<float>> frames;
   long row = 0;
@@ -250,7 +267,8 @@ int main(int argc, char** argv) {
     r.load_s = std::chrono::duration<double>(clock::now() - start).count();
   } catch (const BadInput& e) {
     if (*e.what()) std::cerr << "error: " << e.what() << "\n";
-    std::cerr << "usage: softdeca-animate MODEL.sdm TAKE.csv --out DIR [--rig FILE.sdrig] [--stride n] [--frames n]\n";
+    std::cerr << "usage: softdeca-animate MODEL.sdm TAKE.csv --out DIR [--rig FILE.sdrig] [--stride n] [--frames n]"
+                 " [--missing-shapes error|zero]\n";
     return 2;
   } catch (const Error& e) {
     std::cerr << "error: " << e.what() << "\n";

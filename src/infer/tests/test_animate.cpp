@@ -5,6 +5,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -78,6 +81,37 @@ TEST(InferAnimate, LiveLinkFaceTakeToObjFrames) {
   EXPECT_NE(slurp(dir / "log2").find("line 2, column 3 (EyeBlinkLeft): weight 1.5 (expected 0..1)"), std::string::npos)
       << slurp(dir / "log2");
   EXPECT_FALSE(fs::exists(dir / "bad"));
+
+  // a take without the JawOpen column (the first 4 rows): bad input naming it, held at 0 with
+  // --missing-shapes zero
+  {
+    std::ifstream in(csv);
+    std::ofstream out(dir / "few.csv");
+    std::string line;
+    long drop = -1;
+    for (int row = 0; row < 5 && std::getline(in, line); ++row) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+      if (row == 0) drop = std::find(cells.begin(), cells.end(), "JawOpen") - cells.begin();
+      ASSERT_LT(drop, static_cast<long>(cells.size()));
+      cells.erase(cells.begin() + drop);
+      for (std::size_t c = 0; c < cells.size(); ++c) out << (c ? "," : "") << cells[c];
+      out << "\n";
+    }
+  }
+  EXPECT_EQ(run((dir / "m.sdm").string() + " " + (dir / "few.csv").string() + " --out " + (dir / "few").string(),
+                dir / "log4"), 2);
+  EXPECT_NE(slurp(dir / "log4").find("few.csv: line 1: no column for 1 of the model's 52 shapes: jawOpen (--missing-shapes zero"),
+            std::string::npos) << slurp(dir / "log4");
+  EXPECT_FALSE(fs::exists(dir / "few"));
+  EXPECT_EQ(run((dir / "m.sdm").string() + " " + (dir / "few.csv").string() + " --out " + (dir / "few").string() +
+                    " --missing-shapes zero", dir / "log5"), 0) << slurp(dir / "log5");
+  EXPECT_NE(slurp(dir / "log5").find("note: no column for jawOpen, held at 0"), std::string::npos) << slurp(dir / "log5");
+  EXPECT_TRUE(fs::exists(dir / "few/frame_000003.obj"));
+  EXPECT_EQ(run((dir / "m.sdm").string() + " " + (dir / "few.csv").string() + " --out " + (dir / "few2").string() +
+                    " --missing-shapes hold", dir / "log6"), 2);
+  EXPECT_NE(slurp(dir / "log6").find("--missing-shapes: 'hold' (expected error or zero)"), std::string::npos) << slurp(dir / "log6");
   fs::remove_all(dir);
 }
 #endif
