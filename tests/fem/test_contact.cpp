@@ -452,3 +452,36 @@ TEST(ContactTerm, CrossingFreeFractionOfAStartStopsBeforeThePatchesMeet) {
   auto never = [](double, const Eigen::VectorXd&) { return false; };
   EXPECT_LT(crossing_free_fraction(*b.term, b.model.mesh, u, never, 5, &start), 0.0);
 }
+
+// The jaw between load steps (fem/contact.hpp "Prescribed jumps"): B's patch nodes as the
+// prescribed ones. After a solver iterate (an evaluation with a gradient), a jump of those nodes
+// alone through A's patch is inadmissible, and so is every later state at those values; a jump
+// that stays clear is certified; a state where the free nodes moved too is a new start.
+TEST(ContactTerm, PrescribedJumpThroughTheOtherPatchIsInadmissible) {
+  TwoBlocks b(0.3, true, 0.1);  // patches 0.3 apart, beyond dhat: no pair active at rest
+  ContactTerm& t = *b.term;
+  const std::vector<int>& nodes = t.nodes();
+  std::vector<int> prescribed;  // the nodes of B's block (z >= 1.2)
+  for (int n : nodes)
+    if (b.model.mesh.V(n, 2) > 1.1) prescribed.push_back(n);
+  ASSERT_FALSE(prescribed.empty());
+  t.set_prescribed_nodes(prescribed);
+  const auto moved = [&](double dz, bool free_too) {
+    Eigen::VectorXd x = b.term_positions(Eigen::VectorXd::Zero(b.model.num_dofs()));
+    for (size_t i = 0; i < nodes.size(); ++i)
+      if (b.model.mesh.V(nodes[i], 2) > 1.1) x[3 * i + 2] += dz;
+      else if (free_too) x[3 * i + 2] += 1e-3;
+    return x;
+  };
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(3 * nodes.size());
+  double E = 0;
+  ASSERT_TRUE(t.evaluate(moved(0.0, false), &E, &g, nullptr));      // the reference: a solver iterate
+  EXPECT_FALSE(t.evaluate(moved(-0.6, false), &E, nullptr, nullptr));  // B's patch 0.3 below A's
+  EXPECT_FALSE(t.evaluate(moved(-0.6, false), &E, &g, nullptr));       // still at those values
+  EXPECT_EQ(t.report()["prescribed_jumps"]["rejected"].get<int>(), 1);
+  EXPECT_TRUE(t.evaluate(moved(-0.1, false), &E, &g, nullptr));        // 0.2 apart: certified
+  EXPECT_TRUE(t.evaluate(moved(-0.6, true), &E, nullptr, nullptr));    // free nodes moved: a start
+  EXPECT_EQ(t.report()["prescribed_jumps"]["checked"].get<int>(), 2);
+  t.reset_reference();
+  EXPECT_TRUE(t.evaluate(moved(-0.6, false), &E, &g, nullptr));        // no reference: a start
+}
