@@ -172,7 +172,7 @@ const std::vector<Param>& scene_parameters() {
         flag("materials", "isochoric_fat", h.isochoric_fat, "head, sweep",
              "fat targets keep volume (deviatoric log-stretch, det A = 1)"),
         real("solver", "initial_step", "", s.initial_step, 0, true, 1, false, all,
-             "first pseudo-time step of the load continuation"),
+             "first pseudo-time step of the load continuation (default 1 in mesh scenes: mesh_scene_controls())"),
         real("solver", "min_step", "", s.min_step, 0, true, 1, false, all,
              "smallest step before the solve is recorded as failed"),
         real("solver", "rtol", "", s.rtol, 0, true, 1, true, all,
@@ -236,6 +236,8 @@ const std::vector<Param>& scene_parameters() {
              "barrier stiffness kappa of b(s) = -kappa (s - dhat^2)^2 ln(s / dhat^2), s the squared distance (mm^2)"),
         flag("contact", "teeth", h.contact.teeth, "head",
              "the lips against the teeth too: upper teeth at rest, lower teeth with the jaw (effect contact)"),
+        flag("contact", "eyelids", h.contact.eyelids, "head",
+             "the eyelids too: upper against lower lid and each lid against itself, per eye (effect contact)"),
         real("inertia", "frame_interval", "s", h.inertia.frame_interval, 0, true, 10, false, "head",
              "seconds between frames (absent: the sequence's frame times)"),
     };
@@ -243,6 +245,9 @@ const std::vector<Param>& scene_parameters() {
       if (q.full_key() == "solver.min_step") q.hi_key = "initial_step";
       else if (q.full_key() == "solver.rtol")
         q.derived_default = format_number(s.rtol) + " (mesh), " + format_number(kHeadFrameRtol) + " (head, sweep)";
+      else if (q.full_key() == "solver.initial_step")
+        q.derived_default = format_number(mesh_scene_controls().initial_step) + " (mesh), " +
+                            format_number(s.initial_step) + " (head, sweep)";
       else if (q.full_key() == "inertia.frame_interval") q.derived_default = "the sequence's frame times";
     return p;
   }();
