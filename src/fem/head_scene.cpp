@@ -173,13 +173,14 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   if (sc.sequence && !head->contains("start")) sc.controls.start = SolveStart::kPrevious;  // frames follow each other
   // [skull]: how the skull wrap is constrained (fem/skull_constraints.hpp).
   if (const toml::table* s = get_table(t, "skull", file, "skull")) {
-    check_keys(*s, {"seam_metric", "seam_band", "max_bone_distance", "lip_release"}, file, "skull.");
+    check_keys(*s, {"seam_metric", "seam_band", "seam_width", "max_bone_distance", "lip_release"}, file, "skull.");
     const std::string metric = scene_parameter("skull", "seam_metric")
                                    .check_name(get_string_or(*s, "seam_metric", seam_metric_name(sc.skull.seam_metric), file,
                                                              "skull.seam_metric"),
                                                file, "skull.seam_metric");
     sc.skull.seam_metric = metric == "euclidean" ? SeamMetric::kEuclidean : SeamMetric::kWrapEdges;
     sc.skull.seam_band = read(*s, "skull", "seam_band", sc.skull.seam_band);
+    sc.skull.seam_width = read(*s, "skull", "seam_width", sc.skull.seam_width);
     sc.skull.max_bone_distance = read(*s, "skull", "max_bone_distance", sc.skull.max_bone_distance);
     sc.skull.lip_release = read(*s, "skull", "lip_release", sc.skull.lip_release);
   }

@@ -20,6 +20,7 @@ Json SkullConstraints::to_json() const {
   j["seam_metric"] = seam_metric;
   j["max_edge_share_step"] = max_edge_share_step;
   j["edge_length_mm"] = edge_length;
+  j["seam_band_edges"] = seam_band;
   j["freed_nodes"] = freed_nodes;
   j["lip_released_nodes"] = lip_released_nodes;
   j["blended_nodes"] = blended_nodes;
@@ -156,6 +157,8 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
                                          const std::string& source) {
   if (!(o.seam_band >= 0.0) || !std::isfinite(o.seam_band))
     throw InputError(source, "seam_band", "must be a finite number >= 0 (skull-wrap edge lengths)");
+  if (!(o.seam_width >= 0.0) || !std::isfinite(o.seam_width))
+    throw InputError(source, "seam_width", "must be a finite number >= 0 (mm; 0 = seam_band alone)");
   if (!(o.max_bone_distance >= 0.0) || !std::isfinite(o.max_bone_distance))
     throw InputError(source, "max_bone_distance", "must be a finite number >= 0 (mm; 0 = off)");
   if (!(o.lip_release >= 0.0) || !std::isfinite(o.lip_release))
@@ -200,9 +203,11 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
   }
   // 1. jaw share: 1 on the mandible, 0 on the cranium, smooth across the seam. k = the distance to
   // the other bone in edges (rings along the wrap, or straight distance / h), s = +-(k - 1/2),
-  // t = smoothstep((s + B) / (2 B)).
+  // t = smoothstep((s + B) / (2 B)), B = max(seam_band, seam_width / h): at least seam_band edges and
+  // at least seam_width mm, whatever the level.
   for (int n : mandible) c.jaw_fraction[n] = 1.0;
-  const double B = o.seam_band;
+  const double B = c.edge_length > 0.0 ? std::max(o.seam_band, o.seam_width / c.edge_length) : o.seam_band;
+  c.seam_band = B;
   auto share = [B](double signed_edges) { return smoothstep((signed_edges + B) / (2.0 * B)); };
   const std::vector<std::vector<int>> nb = wrap_neighbours(model);
   if (B > 0.0 && c.edge_length > 0.0 && !cranium.empty() && !mandible.empty()) {

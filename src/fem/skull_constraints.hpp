@@ -9,7 +9,11 @@
 //      signed distance to the seam over a band of half width seam_band, in skull-wrap edges:
 //      seam_metric "wrap_edges" (default): k = rings (edges along the wrap, breadth-first) to the
 //      nearest node of the other bone, s = +(k - 1/2) on mandible nodes, -(k - 1/2) on cranium nodes,
-//      t = smoothstep((s + B) / (2 B)), B = seam_band; "euclidean" (before): k = d / h with d the
+//      t = smoothstep((s + B) / (2 B)), B = max(seam_band, seam_width / h) with h the mean skull-wrap
+//      edge length: at least seam_band rings (bounds t's step per wrap edge, the mesh side) and at least
+//      seam_width mm (bounds the share's slope in mm, the jaw's side: the chin rotates far from the
+//      condyle, and a band fixed in edges halves in mm at each level; 6 rings at L4 held, the same 6
+//      at L5 inverted 69 tets under the chin, docs/stability.md); "euclidean" (before): k = d / h with d the
 //      straight distance to the nearest node of the other bone and h the mean skull-wrap edge length.
 //      t = 1 on the mandible far from the seam, 0 on the cranium far from it; the prescribed
 //      position is the jaw motion of weights t*w. Why rings: under the chin the wrap folds into the
@@ -48,7 +52,8 @@ const char* seam_metric_name(SeamMetric m);  ///< "wrap_edges", "euclidean"
 
 struct SkullConstraintOptions {
   SeamMetric seam_metric = SeamMetric::kWrapEdges;  ///< rings along the wrap (default) or straight distance / h
-  double seam_band = 6.0;          ///< half width of the seam blend, in skull-wrap edges as seam_metric counts them (>= 0; 0: hard seam; 4 until issue 9 inverted 6 tets at jawOpen = 1, L4-K2; 6 with rings: L4-K2 valid, L5-K1 69 inverted, docs/stability.md)
+  double seam_band = 6.0;          ///< half width of the seam blend, in skull-wrap edges as seam_metric counts them (>= 0; seam_band = seam_width = 0: hard seam; 4 until issue 9 inverted 6 tets at jawOpen = 1, L4-K2; 6 with rings: L4-K2 valid, L5-K1 69 inverted, docs/stability.md)
+  double seam_width = 45.0;        ///< mm; the band is at least seam_width / h edges (0: off; 45 = 6 edges at L4's h = 7.65 mm, rounded down so L3 and L4 keep seam_band's 6; L5 gets 11.6)
   double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
   double lip_release = 0.0;        ///< mm; wrap nodes closer to the lip line are freed (0: off; 22 measured in docs/fem-head.md; needs the landmarks mouth_corner_L/R, upper_lip, lower_lip)
 };
@@ -57,6 +62,7 @@ struct SkullConstraints {
   Eigen::VectorXi node_class;    ///< #N effective NodeClass (kFreeNode, kCraniumNode, kMandibleNode)
   Eigen::VectorXd jaw_fraction;  ///< #N share t in [0, 1] of the jaw motion (0 on free and fixed nodes)
   double edge_length = 0.0;      ///< mean skull-wrap edge length h (mm)
+  double seam_band = 0.0;        ///< the band used, B = max(seam_band, seam_width / h) (edges)
   int freed_nodes = 0;           ///< wrap nodes made free (far from bone)
   int lip_released_nodes = 0;    ///< wrap nodes made free under the lips (lip_release)
   int blended_nodes = 0;         ///< wrap nodes with 0 < t < 1
@@ -65,7 +71,7 @@ struct SkullConstraints {
   Json to_json() const;
 };
 
-/// Throws InputError(source, "seam_band" / "max_bone_distance" / "lip_release") on negative or
+/// Throws InputError(source, "seam_band" / "seam_width" / "max_bone_distance" / "lip_release") on negative or
 /// non-finite options.
 SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const SkullConstraintOptions& options = {},
                                          const std::string& source = "skull");

@@ -70,8 +70,10 @@ TEST(SeamShare, RangeOneOnTheMandibleZeroOnTheCraniumAwayFromTheSeam) {
   // seam_band 2: at level 3 (15 mm edges) the mandible is only a few rings across.
   SkullConstraintOptions o;
   o.seam_band = 2.0;
+  o.seam_width = 0.0;  // the band in edges alone (SeamWidthIsAFloorInMm: the mm floor)
   const SkullConstraints c = build_skull_constraints(m, o);
   EXPECT_EQ(c.seam_metric, "wrap_edges");
+  EXPECT_EQ(c.seam_band, 2.0);
   const auto edges = wrap_edges(m);
   const std::vector<int> to_cranium = rings_to_class(m, edges, lhm::kCraniumNode);
   const std::vector<int> to_mandible = rings_to_class(m, edges, lhm::kMandibleNode);
@@ -116,6 +118,7 @@ TEST(SeamShare, PerEdgeStepBoundedInRingsNotByEdgeLength) {
   for (double band : {2.0, 6.0, 10.0}) {
     SkullConstraintOptions rings, straight;
     rings.seam_band = straight.seam_band = band;
+    rings.seam_width = straight.seam_width = 0.0;
     straight.seam_metric = SeamMetric::kEuclidean;
     const SkullConstraints r = build_skull_constraints(m, rings), e = build_skull_constraints(m, straight);
     // smoothstep's slope is at most 3/2 and s changes by at most 1 per ring: |dt| <= 3 / (4 B).
@@ -123,6 +126,34 @@ TEST(SeamShare, PerEdgeStepBoundedInRingsNotByEdgeLength) {
     EXPECT_NEAR(r.max_edge_share_step, max_step(r), 1e-12);
     std::printf("seam_band %g at L3-K1: largest share step per wrap edge: rings %.3f, straight distance %.3f\n", band,
                 max_step(r), max_step(e));
+  }
+}
+
+// B = max(seam_band, seam_width / h): the band is at least seam_width mm wide whatever the level's
+// edge length h (L3 15 mm, L4 7.65, L5 3.87), and never narrower than seam_band edges.
+TEST(SeamShare, SeamWidthIsAFloorInMm) {
+  const lhm::HeadModel& m = small_template();
+  const SkullConstraintOptions defaults;
+  const SkullConstraints d = build_skull_constraints(m, defaults);
+  ASSERT_GT(d.edge_length, 0.0);
+  EXPECT_EQ(d.seam_band, std::max(defaults.seam_band, defaults.seam_width / d.edge_length));
+  EXPECT_EQ(d.seam_band, defaults.seam_band) << "at L3 the 45 mm floor is below 6 edges, h = " << d.edge_length;
+  SkullConstraintOptions wide, same;
+  wide.seam_band = 2.0;
+  wide.seam_width = 8.0 * d.edge_length;  // the floor wins: 8 edges
+  same.seam_band = 8.0;
+  same.seam_width = 0.0;
+  const SkullConstraints w = build_skull_constraints(m, wide), s = build_skull_constraints(m, same);
+  EXPECT_NEAR(w.seam_band, 8.0, 1e-12);
+  EXPECT_LT((w.jaw_fraction - s.jaw_fraction).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(w.blended_nodes, s.blended_nodes);
+  SkullConstraintOptions bad;
+  bad.seam_width = -1.0;
+  try {
+    build_skull_constraints(m, bad, "t.toml");
+    ADD_FAILURE() << "seam_width -1 accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "seam_width");
   }
 }
 
