@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "core/mesh.hpp"
 #include "fem/activation.hpp"
 #include "fem/assembly.hpp"
 #include "fem/effects/effect.hpp"
@@ -105,6 +107,49 @@ TEST(EffectGravity, PotentialMatchesFiniteDifferencesAndTheLumpedWeight) {
   Eigen::VectorXd Hx = a.gather(Hv);
   for (int d : fixed.dofs) Hx[d] = 0.0;
   EXPECT_LT((Hx - Hfd).norm(), 1e-6 * Hfd.norm());
+}
+
+// The gravity load's mass is the tet shell's, measured independently of the tets: the prism
+// split tiles the region between the wraps exactly, so
+//     |sum_a f_a| = (rho_fat (V_skin_wrap - V_muscle_wrap) + rho_muscle (V_muscle_wrap - V_skull_wrap)) |g - g_ref|
+// with V_w the volume enclosed by wrap w (divergence theorem on its triangles), at every
+// resolution. The shell itself depends on the wraps' level: the polyhedral wraps converge to
+// the spheres from inside, so the mass grows towards rho 4/3 pi (80^3 - 60^3) with the level
+// (on the template the covering wraps converge from outside: docs/stability.md, "Gravity").
+TEST(EffectGravity, TotalForceIsTheShellMassTimesTheChangeAtTwoResolutions) {
+  PetscSession petsc;
+  HeadMaterials mat;
+  mat.fat.density = 900.0;  // different densities: a layer mix-up shows
+  mat.muscle.density = 1100.0;
+  mat.gravity.acceleration = {0.0, 0.0, -2 * units::kStandardGravity};
+  const Eigen::Vector3d dg = Eigen::Vector3d(0.0, 0.0, -2 * units::kStandardGravity) - reference_gravity();
+  const double rho_fat = units::tonne_per_mm3_from_kg_per_m3(mat.fat.density);
+  const double rho_muscle = units::tonne_per_mm3_from_kg_per_m3(mat.muscle.density);
+  const std::array<double, 52> w{};
+  double previous_mass = 0.0;
+  for (const int level : {2, 3}) {
+    const lhm::HeadModel head = test::sphere_head(level, 2);
+    ElasticModel model;
+    model.mesh = head.tets.mesh;
+    HeadProblem p{head, model, MPI_COMM_SELF, {}, {}, {}, {}};
+    auto gravity = make_gravity_effect();
+    gravity->build(p);
+    gravity->begin_sample(p, SampleSetup{mat, w});
+    gravity->apply(1.0, p);
+    Eigen::Vector3d total = Eigen::Vector3d::Zero();
+    for (int n = 0; n < model.mesh.num_nodes(); ++n) total += model.external_force.segment<3>(3 * n);
+    const double v_skin = enclosed_volume(head.skin_wrap), v_muscle = enclosed_volume(head.muscle_wrap),
+                 v_skull = enclosed_volume(head.skull_wrap);
+    const double shell_mass = rho_fat * (v_skin - v_muscle) + rho_muscle * (v_muscle - v_skull);  // t
+    EXPECT_LT((total - shell_mass * dg).norm(), 1e-9 * shell_mass * dg.norm()) << "level " << level;
+    EXPECT_NEAR(gravity->report()["soft_tissue_mass_kg"].get<double>(), shell_mass * 1e3, 1e-9 * shell_mass * 1e3);
+    // Towards the spherical shell from below; the load follows the mesh's own domain.
+    const double sphere_mass = 4.0 / 3.0 * M_PI *
+                               (rho_fat * (std::pow(80.0, 3) - std::pow(70.0, 3)) + rho_muscle * (std::pow(70.0, 3) - std::pow(60.0, 3)));
+    EXPECT_LT(shell_mass, sphere_mass);
+    EXPECT_GT(shell_mass, previous_mass);
+    previous_mass = shell_mass;
+  }
 }
 
 TEST(EffectSettings, NamesAndRangesAreCheckedOnParse) {
