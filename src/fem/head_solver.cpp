@@ -249,20 +249,21 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
   LoadFunction partial_load;
   if (controls.start != SolveStart::kRest && I.extensions) {
     const Eigen::VectorXd extension = blended_extension(*I.extensions, weights);
-    // The sample's loads at s = 1 with the prescribed displacements (the jaw's motion; the
-    // cranium's are zero) scaled by beta0 + (1 - beta0) s: a straight line to the exact end.
+    // The sample's loads at s = 1 with the jaw at fraction beta0 + (1 - beta0) s of its motion (the
+    // mandible nodes and the lower teeth alike: HeadProblem::jaw_fraction): a straight line to the exact end.
     auto jaw_from = [&](double beta0) -> LoadFunction {
-      return [&load, beta0](double s, ElasticModel& m) {
+      return [&load, &I, beta0](double s, ElasticModel& m) {
+        I.problem.jaw_fraction = beta0 + (1.0 - beta0) * s;
         load(1.0, m);
-        m.prescribed_u *= beta0 + (1.0 - beta0) * s;
+        I.problem.jaw_fraction = 1.0;
       };
     };
     // The start: sum_i w_i u_i on the free DOFs, the jaw at fraction beta on the skull wrap, untangled.
     auto start_at = [&](double beta, int& folded) {
       Eigen::VectorXd u = extension;
-      load(1.0, I.model);
+      jaw_from(beta)(0.0, I.model);
       for (const DirichletSet& d : I.model.dirichlet)
-        for (int dof : d.dofs) u[dof] = beta * I.model.prescribed_u[dof];
+        for (int dof : d.dofs) u[dof] = I.model.prescribed_u[dof];
       folded = untangle_start(I.model.mesh, I.node_neighbours, I.problem.skull.node_class, u);
       return u;
     };

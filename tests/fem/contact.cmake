@@ -27,13 +27,15 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_no_mouth_cut
   EXIT 2 REGEX "contact_no_mouth_cut\\.toml: head\\.mouth_cut: effect 'contact' needs the upper and lower lip in different tets"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_contact_no_mouth_cut)
 # The lower teeth follow the jaw (tests/fem/scenes/contact_teeth_jaw.toml, jawForward = 1 at level
-# 3): the barrier's tooth pairs were active (at rest the teeth are 4 mm from the lips, so only
-# moved teeth reach them) and no lip vertex ends inside the teeth. Shares the example scenes'
-# template cache (their folder, after example_scene_contact). About 15 s with the cache.
+# 3): the moved teeth are the obstacle and no lip vertex ends inside them. The rest continuation
+# keeps every tooth pair beyond dhat (the lips move with the jaw; with -softdeca_partial_warm_steps 0
+# too): the active tooth pairs this test checked came from the partial warm start's checks that put
+# the teeth at the full motion with the mandible at beta (fixed: HeadProblem::jaw_fraction).
+# Shares the example scenes' template cache (their folder, after example_scene_contact).
 softdeca_add_cli_test(NAME cli_simulate_head_contact_teeth_jaw
   ARGS simulate ${CMAKE_CURRENT_SOURCE_DIR}/scenes/contact_teeth_jaw.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out_contact_teeth_jaw
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_contact_teeth_jaw SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_contact_teeth_jaw/summary.json
-  SUMMARY_CHECKS "converged=true" "valid=true" "effects.contact.teeth=true" "effects.contact.obstacle.active_pairs_max>0"
+  SUMMARY_CHECKS "converged=true" "valid=true" "effects.contact.teeth=true" "effects.contact.obstacle.faces>0"
                  "effects.contact.teeth_inside.0.lip_embedded=0" "effects.contact.teeth_inside.0.lip_skin=0"
                  "frames.0.lip_self_intersections.embedded=0"
   LABELS pipeline)

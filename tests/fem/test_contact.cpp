@@ -14,8 +14,12 @@
 #include <vector>
 
 #include "fem/contact.hpp"
+#include "fem/effects/effect.hpp"
+#include "fem/jaw.hpp"
 #include "fem/nonlinear_solver.hpp"
 #include "fem_test_util.hpp"
+#include "lhm/mouth_cut.hpp"
+#include "lhm/pipeline.hpp"
 
 using namespace softdeca;
 using namespace softdeca::fem;
@@ -484,4 +488,68 @@ TEST(ContactTerm, PrescribedJumpThroughTheOtherPatchIsInadmissible) {
   EXPECT_EQ(t.report()["prescribed_jumps"]["checked"].get<int>(), 2);
   t.reset_reference();
   EXPECT_TRUE(t.evaluate(moved(-0.6, false), &E, &g, nullptr));        // no reference: a start
+}
+
+// Effect "contact" with teeth on the template (level 3, one layer, mouth cut), jawOpen = 1: the
+// lower teeth follow the same fraction f of the jaw's motion as the mandible nodes
+// (HeadProblem::jaw_fraction, the partial warm start's beta0 + (1 - beta0) s; before, the teeth
+// were placed at the full motion while the mandible nodes were at beta): at f = 0.5 both are
+// half way, at f = 0 both at rest.
+TEST(ContactEffect, LowerTeethFollowTheMandiblesFractionOfTheJawMotion) {
+  lhm::TemplateOptions o;
+  o.level = 3;
+  o.layers = 1;
+  lhm::HeadModel head = lhm::build_template(o);
+  lhm::cut_mouth(head);
+  ElasticModel model;
+  model.mesh = head.tets.mesh;
+  HeadProblem p{head, model, MPI_COMM_SELF, build_skull_constraints(head), {}, {}, {}};
+  DirichletSet cranium{"cranium", {}}, mandible{"mandible", {}};
+  for (int n = 0; n < model.mesh.num_nodes(); ++n) {
+    const int c = p.skull.node_class[n];
+    if (c == lhm::kFreeNode) continue;
+    (c == lhm::kMandibleNode ? p.mandible_nodes : p.cranium_nodes).push_back(n);
+    for (int k = 0; k < 3; ++k) (c == lhm::kMandibleNode ? mandible : cranium).dofs.push_back(3 * n + k);
+  }
+  model.dirichlet = {cranium, mandible};
+  model.prescribed_u = Eigen::VectorXd::Zero(model.num_dofs());
+  auto jaw = make_jaw_effect();
+  auto contact = make_contact_effect();
+  jaw->build(p);
+  contact->build(p);
+  auto* term = dynamic_cast<ContactTerm*>(model.node_term.get());
+  ASSERT_NE(term, nullptr);
+  HeadMaterials mat;
+  mat.contact.teeth = true;
+  std::array<double, 52> w{};
+  w[kJawOpenIndex] = 1.0;
+  const SampleSetup setup{mat, w};
+  jaw->begin_sample(p, setup);
+  contact->begin_sample(p, setup);
+  // The mandible's prescribed values and the teeth at load step s = 1, jaw fraction f (effects in registry order).
+  auto place = [&](double f, Eigen::VectorXd& u, RowMatX3d& teeth) {
+    p.jaw_fraction = f;
+    model.prescribed_u.setZero();
+    jaw->apply(1.0, p);
+    contact->apply(1.0, p);
+    p.jaw_fraction = 1.0;
+    u = model.prescribed_u;
+    teeth = term->obstacle_mesh().V;
+  };
+  Eigen::VectorXd u0, u_half, u1;
+  RowMatX3d rest, half, full;
+  place(0.0, u0, rest);
+  place(0.5, u_half, half);
+  place(1.0, u1, full);
+  const double teeth_motion = (full - rest).rowwise().norm().maxCoeff();
+  ASSERT_GT(teeth_motion, 1.0);  // mm: jawOpen = 1 moves the lower teeth
+  ASSERT_GT(u1.cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_LT((u_half - 0.5 * u1).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(u0.cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LT((half - rest - 0.5 * (full - rest)).rowwise().norm().maxCoeff(), 1e-9 * teeth_motion);
+  // The lower teeth's motion at f is the mandible's rigid motion's: equal to x + f (m(x) - x).
+  const RigidMotion m = jaw_motion(head, w, 1.0);
+  const Eigen::Index first_lower = rest.rows() - 1;
+  const Eigen::Vector3d x = rest.row(first_lower).transpose();
+  EXPECT_LT((half.row(first_lower).transpose() - (x + 0.5 * (m.apply(x) - x))).norm(), 1e-9);
 }

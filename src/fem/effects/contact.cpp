@@ -207,8 +207,9 @@ class Contact : public HeadEffect {
     term_->reset_reference();
   }
 
-  // The lower teeth at load step s: the mandible's rigid motion where effect "jaw" moves it (its
-  // prescribed values, written before this effect's apply in registry order), else at rest.
+  // The lower teeth at load step s: the mandible's rigid motion, at the mandible's fraction
+  // HeadProblem::jaw_fraction, where effect "jaw" moves it (its prescribed values, written before
+  // this effect's apply in registry order), else at rest.
   // At s = 0 a continuation (re)starts: its start has no reference for the jump check.
   void apply(double s, HeadProblem& p) override {
     if (s == 0.0) term_->reset_reference();
@@ -219,8 +220,12 @@ class Contact : public HeadEffect {
       if (p.model.prescribed_u.size() > 0 && p.model.prescribed_u.segment<3>(3 * n).cwiseAbs().maxCoeff() > 0.0)
         mandible_moves = true;
     if (mandible_moves) {
+      // x + f (m_s(x) - x): the same fraction f of the motion as the mandible nodes (HeadProblem::jaw_fraction).
       const RigidMotion m = jaw_motion(p.head, weights_, s);
-      for (Eigen::Index v = teeth_.upper_vertices; v < V.rows(); ++v) V.row(v) = m.apply(V.row(v).transpose()).transpose();
+      for (Eigen::Index v = teeth_.upper_vertices; v < V.rows(); ++v) {
+        const Eigen::Vector3d x = V.row(v).transpose();
+        V.row(v) = (x + p.jaw_fraction * (m.apply(x) - x)).transpose();
+      }
     }
     term_->move_obstacle(V);
   }

@@ -41,6 +41,11 @@ struct HeadProblem {
   /// Empty, or #T factors on each tet's shape target (effect "paralysis" writes it in
   /// begin_sample, effect "muscles" scales its log-stretch by it in apply).
   std::vector<double> activation_scale;
+  /// The fraction f of the jaw's motion at the load step that is prescribed: effect "jaw" moves a
+  /// mandible node by f u_n(s), effect "contact" a lower-teeth vertex x by f (m_s(x) - x), so the
+  /// teeth stay with the bone. 1 but in the partial warm start (HeadSolver::solve sets it there,
+  /// beta0 + (1 - beta0) s, the one place that decides it).
+  double jaw_fraction = 1.0;
   /// Material slots in model.materials / model.tet_material.
   static constexpr int kFatMaterial = 0, kMuscleMaterial = 1, kActuatedMaterial = 2;
 };

@@ -14,7 +14,7 @@ class Jaw : public HeadEffect {
   void apply(double s, HeadProblem& p) override {
     if (!has_jaw_motion(weights_)) return;
     const RowMatX3d u = skull_displacements(p.head, p.skull, weights_, s);
-    for (int n : p.mandible_nodes) p.model.prescribed_u.segment<3>(3 * n) = u.row(n).transpose();
+    for (int n : p.mandible_nodes) p.model.prescribed_u.segment<3>(3 * n) = p.jaw_fraction * u.row(n).transpose();
   }
 
  private:
