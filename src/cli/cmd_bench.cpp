@@ -113,7 +113,7 @@ using Expression = fem::NamedExpression;
 /// The documented set of fem/expression_set.hpp; its notes (the Live Link frame) into `notes`.
 std::vector<Expression> bench_expressions(const std::string& csv, Json& notes, const std::string& missing_shapes = "error") {
   std::vector<std::string> lines;
-  std::vector<Expression> out = fem::expression_set(csv, lines, missing_shapes, "--missing-shapes zero");
+  std::vector<Expression> out = fem::expression_set(csv, lines, missing_shapes, "--missing-shapes");
   for (const std::string& l : lines) notes.push_back(l);
   return out;
 }

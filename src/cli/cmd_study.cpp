@@ -335,10 +335,8 @@ void read_sequence_take(const AccuracyArgs& a, fem::TimeStepDesign& d) {
     throw InputError("", "--sequence-take-fps", "got " + fem::format_number(a.sequence_take_fps) + ", expected [0, 1000] (0: measured)");
   if (a.sequence_take_start < 0)
     throw InputError("", "--sequence-take-start", "got " + std::to_string(a.sequence_take_start) + ", expected >= 0");
-  lhm::LiveLinkOptions o;
+  lhm::LiveLinkOptions o = fem::missing_shapes_options(a.missing_shapes, "--missing-shapes");
   o.start = a.sequence_take_start;
-  o.require_all_shapes = fem::require_all_shapes(a.missing_shapes, "--missing-shapes");
-  o.zero_option = "--missing-shapes zero";
   lhm::LiveLinkTake take = lhm::read_live_link_take(a.sequence_take, o);  // InputError naming the file
   for (const std::string& n : take.notes) log::info("study accuracy: %s: %s", a.sequence_take.c_str(), n.c_str());
   d.take_fps = a.sequence_take_fps > 0.0 ? a.sequence_take_fps : take.rows_per_second;
@@ -399,7 +397,7 @@ std::optional<fem::TimeStepDesign> time_step_design(const AccuracyArgs& a) {
 
 /// The frames named in `list` ("all": the whole set), in the set's order.
 std::vector<fem::NamedExpression> accuracy_frames(const AccuracyArgs& a, std::vector<std::string>& notes) {
-  const std::vector<fem::NamedExpression> set = fem::expression_set(a.live_link, notes, a.missing_shapes, "--missing-shapes zero");
+  const std::vector<fem::NamedExpression> set = fem::expression_set(a.live_link, notes, a.missing_shapes, "--missing-shapes");
   const std::vector<std::string> names = split_list(a.frames);
   if (names.empty()) throw InputError("", "--frames", "empty (expected names of the expression set, or all)");
   if (names.size() == 1 && names[0] == "all") return set;

@@ -44,17 +44,18 @@ const std::vector<Fixed>& fixed_expressions() {
 
 const char* default_live_link_take() { return SOFTDECA_EXTERNAL_DATA_DIR "/MySlate_3_Jason_Millers_iPhone.csv"; }
 
-bool require_all_shapes(const std::string& value, const std::string& option) {
+lhm::LiveLinkOptions missing_shapes_options(const std::string& value, const std::string& option) {
   if (value != "error" && value != "zero")
     throw InputError("", option, "got '" + value + "' (expected error or zero)");
-  return value == "error";
+  lhm::LiveLinkOptions o;
+  o.require_all_shapes = value == "error";
+  o.zero_option = option + " zero";
+  return o;
 }
 
 std::vector<NamedExpression> expression_set(const std::filesystem::path& take, std::vector<std::string>& notes,
                                             const std::string& missing_shapes, const std::string& option) {
-  lhm::LiveLinkOptions o;
-  o.require_all_shapes = require_all_shapes(missing_shapes, option.substr(0, option.find(' ')));  // "--missing-shapes"
-  o.zero_option = option;
+  const lhm::LiveLinkOptions o = missing_shapes_options(missing_shapes, option);
   std::vector<NamedExpression> out;
   for (const Fixed& f : fixed_expressions())
     out.push_back({f.name, f.weights, lhm::parse_weights(f.weights, std::string("expression ") + f.name)});

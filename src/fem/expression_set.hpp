@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "lhm/live_link.hpp"
+
 namespace softdeca::fem {
 
 struct NamedExpression {
@@ -25,14 +27,16 @@ const char* default_live_link_take();
 /// with the largest weight sum; skipped with a note when the file is absent). `notes` gets one
 /// line on the Live Link frame. A take without a column for one of the 52 shapes is an InputError
 /// naming them (lhm::read_live_link_take) unless `missing_shapes` is "zero" (held at 0, with a
-/// note per shape); `option` names the caller's opt-out in the message (e.g. "--missing-shapes zero").
+/// note per shape); `option` is the caller's flag, named in the messages (missing_shapes_options).
 std::vector<NamedExpression> expression_set(const std::filesystem::path& take, std::vector<std::string>& notes,
                                             const std::string& missing_shapes = "error",
-                                            const std::string& option = "--missing-shapes zero");
+                                            const std::string& option = "--missing-shapes");
 
-/// `value` of a --missing-shapes option: true for "error" (the default: a missing column is bad
-/// input), false for "zero"; InputError("", option, ...) for anything else.
-bool require_all_shapes(const std::string& value, const std::string& option);
+/// Live Link reading options for the value of a command's `option` (e.g. "--missing-shapes"):
+/// "error" (the default: a take without a column for one of the 52 shapes is bad input, the
+/// message naming "OPTION zero" as the opt-out) or "zero" (held at 0, a note per shape);
+/// InputError("", option, ...) for anything else.
+lhm::LiveLinkOptions missing_shapes_options(const std::string& value, const std::string& option);
 
 /// The group of an expression of the set: "single", "jaw", "combination" or "live_link".
 std::string expression_group(const std::string& name);
