@@ -41,7 +41,8 @@ else
 fi
 
 if [ "${SOFTDECA_SKIP_BUILD:-0}" = 1 ]; then exit 0; fi
-jobs=$(nproc)
+# the cores, not OMP_NUM_THREADS (GNU nproc reports it; jobs/env.sh sets 1)
+jobs=$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)
 cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >"$build_dir.cmake.log" 2>&1 \
   || { cat "$build_dir.cmake.log"; exit 1; }
 echo "[setup] building in $build_dir with $jobs jobs"
