@@ -9,6 +9,9 @@
 #   jobs/bench-block.sh [OUT]        (default outputs/bench/block)
 #   SOFTDECA_BENCH_CELLS="16 24"  SOFTDECA_BENCH_RANKS="1 2"  SOFTDECA_BENCH_PRESETS="default before"
 #   (more presets: plain-lag cg-gamg noreuse ew lag cholmod mumps)
+#   SOFTDECA_BENCH_PEER=dolfinx|none (default: dolfinx where python3-dolfinx imports): the same
+#   problem solved by DOLFINx (jobs/peer-dolfinx-block.py) on each mesh and rank count, in the same
+#   run, so that the ratio compares like with like on a shared machine.
 # DOLFINx 0.5.2 on the same problem (issue 9): 3.7 s (24,576 tets) and 17 s (82,944), 1 rank.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -20,6 +23,11 @@ cells_list=${SOFTDECA_BENCH_CELLS:-"16 24"}
 ranks_list=${SOFTDECA_BENCH_RANKS:-"1 2"}
 presets=${SOFTDECA_BENCH_PRESETS:-"default before"}
 mkdir -p "$out"
+peer=${SOFTDECA_BENCH_PEER:-}
+if [ -z "$peer" ]; then
+  /usr/bin/python3 -c "import dolfinx" 2>/dev/null && peer=dolfinx || peer=none
+fi
+case "$peer" in dolfinx|none) ;; *) echo "bench-block: SOFTDECA_BENCH_PEER=$peer, expected dolfinx or none" >&2; exit 2 ;; esac
 # Preset -> PETSc options. "default": the mesh scenes' defaults (fem/scene.hpp
 # mesh_scene_controls(): the whole load as the first continuation step, CG + GAMG with plain
 # aggregation and KSP rtol 1e-4); "before": the defaults before (3 load steps from initial_step
@@ -82,6 +90,13 @@ SCENE
       [ -f "$run/summary.json" ] || { tail -5 "$run.log" >&2; }
       runs+=("$cells:$ranks:$preset:$run")
     done
+    if [ "$peer" = dolfinx ]; then
+      echo "== $cells^3 cells, $ranks rank(s), DOLFINx"
+      OMP_NUM_THREADS=1 mpirun --allow-run-as-root --oversubscribe -np "$ranks" /usr/bin/python3 \
+        "$root/jobs/peer-dolfinx-block.py" --cells "$cells" --out "$out/c$cells-r$ranks-dolfinx.json" \
+        > "$out/c$cells-r$ranks-dolfinx.log" 2>&1 || tail -5 "$out/c$cells-r$ranks-dolfinx.log" >&2
+      runs+=("$cells:$ranks:dolfinx:$out/c$cells-r$ranks-dolfinx.json")
+    fi
   done
 done
 /usr/bin/python3 - "$out" "${runs[@]}" <<'PY'
@@ -90,6 +105,17 @@ out, runs = sys.argv[1], sys.argv[2:]
 rows = []
 for r in runs:
     cells, ranks, preset, path = r.split(":", 3)
+    if preset == "dolfinx":
+        if os.path.exists(path):
+            d = json.load(open(path))
+            rows.append({"cells": int(cells), "tets": d["tets"], "ranks": int(ranks), "preset": "dolfinx " + d["version"],
+                         "linear_solver": "cg + gamg (peer)", "ksp_pc": "cg/gamg", "converged": d["converged"],
+                         "newton_iterations": d["newton_iterations"], "load_steps": d["load_steps"],
+                         "solve_seconds": d["solve_seconds"], "solve_cpu_seconds": d["solve_cpu_seconds"],
+                         "linear_solve_seconds": float("nan"), "reaction_x_N": d["reaction_x_N"], "peer": True})
+        else:
+            rows.append({"cells": int(cells), "ranks": int(ranks), "preset": "dolfinx", "failed": True})
+        continue
     f = os.path.join(path, "summary.json")
     if not os.path.exists(f):
         rows.append({"cells": int(cells), "ranks": int(ranks), "preset": preset, "failed": True}); continue
@@ -101,17 +127,20 @@ for r in runs:
                  "solve_seconds": s["wall_seconds"], "solve_cpu_seconds": s.get("cpu_seconds", float("nan")),
                  "linear_solve_seconds": s["wall_seconds_split"]["linear_solve"],
                  "reaction_x_N": react[0]})
-peer = {16: 3.7, 24: 17.0}
+peer = {16: 3.7, 24: 17.0}  # the issue's DOLFINx figures, 1 rank
+measured = {(w["cells"], w["ranks"]): w["solve_seconds"] for w in rows if w.get("peer") and w.get("converged")}
 lines = ["# Block problem (100 mm cube, classic NH 10 kPa, nu 0.45, stretched to 1.5, rtol 1e-9)", "",
-         "| tets | ranks | preset | Newton its | load steps | solve s | solve CPU s (all ranks) | linear solve s | DOLFINx 1-rank s / ours | reaction x (N) |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+         "| tets | ranks | preset | Newton its | load steps | solve s | solve CPU s (all ranks) | linear solve s | DOLFINx 1-rank s (issue) / ours | DOLFINx s (this run) / ours | reaction x (N) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
 for w in rows:
     if w.get("failed"):
-        lines.append(f"| {6 * w['cells'] ** 3} | {w['ranks']} | {w['preset']} | failed | | | | | | |"); continue
+        lines.append(f"| {6 * w['cells'] ** 3} | {w['ranks']} | {w['preset']} | failed | | | | | | | |"); continue
     ratio = peer.get(w["cells"], float("nan")) / w["solve_seconds"]
+    here = measured.get((w["cells"], w["ranks"]), float("nan")) / w["solve_seconds"]
     lines.append(f"| {w['tets']} | {w['ranks']} | {w['preset']} | {w['newton_iterations']} | {w['load_steps']} | "
-                 f"{w['solve_seconds']:.2f} | {w['solve_cpu_seconds']:.2f} | {w['linear_solve_seconds']:.2f} | {ratio:.2f} | {w['reaction_x_N']:.6f} |")
-json.dump({"bench": "block", "dolfinx_1_rank_seconds": {"24576": 3.7, "82944": 17.0}, "runs": rows},
+                 f"{w['solve_seconds']:.2f} | {w['solve_cpu_seconds']:.2f} | {w['linear_solve_seconds']:.2f} | {ratio:.2f} | {here:.2f} | {w['reaction_x_N']:.6f} |")
+json.dump({"bench": "block", "dolfinx_1_rank_seconds": {"24576": 3.7, "82944": 17.0},
+           "peer_seconds_this_run": {f"{6 * c ** 3}:{r}": t for (c, r), t in measured.items()}, "runs": rows},
           open(os.path.join(out, "summary.json"), "w"), indent=2)
 open(os.path.join(out, "table.md"), "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))

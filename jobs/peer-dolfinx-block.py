@@ -1,0 +1,157 @@
+#!/usr/bin/env python3
+"""The block problem of issue 9 solved by DOLFINx (Debian 12's python3-dolfinx 0.5.2), the peer
+that jobs/bench-block.sh compares against.
+
+The same problem as bench-block.sh's scenes: a 100 mm cube of classic Neo-Hookean
+    Psi = mu/2 (|F|^2 - 3) - mu ln J + lambda/2 (ln J)^2,  E 10 kPa (0.01 MPa), nu 0.45,
+face x = 0 clamped, face x = 100 moved 50 mm along +x (ux only, free laterally), P1 tets from
+create_box (n^3 cells x 6 tets), Newton on the residual with rtol 1e-9, the whole load in one
+Newton solve (halved load steps only where it diverges), CG + GAMG (KSP rtol 1e-6) with the rigid
+body modes as GAMG's near null space, as DOLFINx's own elasticity demos set it.
+
+    mpirun -np R python3 jobs/peer-dolfinx-block.py --cells 16 [--out FILE.json]
+
+Prints and writes: tets, ranks, Newton iterations, load steps, the solve's wall seconds (forms
+compiled before the clock starts), process CPU seconds summed over ranks, and the reaction force
+on x = 100 in N. Not part of the test suite: python3-dolfinx is not a project dependency.
+"""
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+import ufl
+from dolfinx import fem, la, mesh
+from dolfinx.fem.petsc import NonlinearProblem
+from dolfinx.nls.petsc import NewtonSolver
+from mpi4py import MPI
+from petsc4py import PETSc
+
+
+def rigid_body_modes(V):
+    """The six rigid body modes of a P1 vector space, orthonormalised: GAMG's near null space."""
+    index_map = V.dofmap.index_map
+    bs = V.dofmap.index_map_bs
+    n_local = index_map.size_local
+    x = V.tabulate_dof_coordinates()[:n_local]
+    basis = [la.create_petsc_vector(index_map, bs) for _ in range(6)]
+    with ExitStackOfArrays(basis) as b:
+        for k in range(3):
+            b[k][k::3] = 1.0  # translations
+        b[3][0::3], b[3][1::3] = -x[:, 1], x[:, 0]  # rotations
+        b[4][0::3], b[4][2::3] = x[:, 2], -x[:, 0]
+        b[5][2::3], b[5][1::3] = x[:, 1], -x[:, 2]
+    la.orthonormalize(basis)
+    return PETSc.NullSpace().create(vectors=basis)
+
+
+class ExitStackOfArrays:
+    """Opens the local arrays of several PETSc vectors for writing."""
+
+    def __init__(self, vectors):
+        self.vectors = vectors
+
+    def __enter__(self):
+        self.arrays = [v.getArray() for v in self.vectors]
+        return self.arrays
+
+    def __exit__(self, *exc):
+        for v, a in zip(self.vectors, self.arrays):
+            v.setArray(a)
+        return False
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cells", type=int, default=16, help="cells per edge (16: 24,576 tets; 24: 82,944)")
+    parser.add_argument("--out", help="JSON file for the figures")
+    args = parser.parse_args()
+    if not 1 <= args.cells <= 64:
+        print(f"peer-dolfinx-block: --cells {args.cells} outside [1, 64]", file=sys.stderr)
+        return 2
+    comm = MPI.COMM_WORLD
+    n = args.cells
+    domain = mesh.create_box(comm, [np.zeros(3), np.full(3, 100.0)], [n, n, n], mesh.CellType.tetrahedron)
+    V = fem.VectorFunctionSpace(domain, ("CG", 1))
+    u = fem.Function(V)
+    v = ufl.TestFunction(V)
+
+    E, nu = 0.01, 0.45  # MPa
+    mu = E / (2 * (1 + nu))
+    lmbda = E * nu / ((1 + nu) * (1 - 2 * nu))
+    F = ufl.variable(ufl.Identity(3) + ufl.grad(u))
+    lnJ = ufl.ln(ufl.det(F))
+    psi = mu / 2 * (ufl.inner(F, F) - 3) - mu * lnJ + lmbda / 2 * lnJ**2
+    P = ufl.diff(psi, F)
+    residual = ufl.inner(P, ufl.grad(v)) * ufl.dx
+
+    fdim = domain.topology.dim - 1
+    xmin = mesh.locate_entities_boundary(domain, fdim, lambda x: np.isclose(x[0], 0.0))
+    xmax = mesh.locate_entities_boundary(domain, fdim, lambda x: np.isclose(x[0], 100.0))
+    clamp = fem.dirichletbc(np.zeros(3, dtype=PETSc.ScalarType),
+                            fem.locate_dofs_topological(V, fdim, xmin), V)
+    pull_value = fem.Constant(domain, PETSc.ScalarType(0.0))
+    pull = fem.dirichletbc(pull_value, fem.locate_dofs_topological(V.sub(0), fdim, xmax), V.sub(0))
+
+    problem = NonlinearProblem(residual, u, [clamp, pull])  # compiles the forms (JIT, cached)
+    solver = NewtonSolver(comm, problem)
+    solver.convergence_criterion = "residual"
+    solver.rtol = 1e-9
+    solver.atol = 1e-12
+    solver.max_it = 20
+    solver.report = False
+    ksp = solver.krylov_solver
+    opts = PETSc.Options()
+    prefix = ksp.getOptionsPrefix()
+    opts[f"{prefix}ksp_type"] = "cg"
+    opts[f"{prefix}ksp_rtol"] = 1e-6
+    opts[f"{prefix}pc_type"] = "gamg"
+    ksp.setFromOptions()
+    solver.A.setNearNullSpace(rigid_body_modes(V))
+
+    comm.Barrier()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    newton_its, load_steps, done, step = 0, 0, 0.0, 1.0
+    u_saved = u.x.array.copy()
+    while done < 1.0 - 1e-12:
+        s = min(1.0, done + step)
+        pull_value.value = 50.0 * s
+        try:
+            its, converged = solver.solve(u)
+        except RuntimeError:
+            its, converged = solver.max_it, False
+        newton_its += its
+        if converged:
+            done, load_steps = s, load_steps + 1
+            u_saved[:] = u.x.array
+        else:
+            step /= 2
+            u.x.array[:] = u_saved
+            if step < 1e-3:
+                break
+    wall = time.perf_counter() - wall0
+    cpu = comm.allreduce(time.process_time() - cpu0, op=MPI.SUM)
+
+    # Reaction on x = 100: the x-component of the assembled residual without the pull's BC,
+    # summed over the pulled face's dofs.
+    r = fem.petsc.assemble_vector(fem.form(residual))
+    r.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    pulled = fem.locate_dofs_topological(V.sub(0), fdim, xmax)
+    owned = pulled[pulled < V.dofmap.index_map.size_local * V.dofmap.index_map_bs]
+    reaction = comm.allreduce(float(np.sum(r.array[owned])), op=MPI.SUM)
+    tets = domain.topology.index_map(3).size_global
+    figures = {"peer": "dolfinx", "version": __import__("dolfinx").__version__, "tets": tets,
+               "ranks": comm.size, "converged": done >= 1.0 - 1e-12, "newton_iterations": newton_its,
+               "load_steps": load_steps, "solve_seconds": wall, "solve_cpu_seconds": cpu,
+               "reaction_x_N": reaction}
+    if comm.rank == 0:
+        print(json.dumps(figures))
+        if args.out:
+            with open(args.out, "w") as f:
+                json.dump(figures, f, indent=2)
+    return 0 if figures["converged"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
