@@ -92,7 +92,9 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
 
   // [materials]
   if (const toml::table* m = get_table(t, "materials", file, "materials")) {
-    check_keys(*m, {"fat", "muscle", "muscle_strength", "fat_targeting", "isochoric_muscle", "isochoric_fat"}, file,
+    check_keys(*m, {"fat", "muscle", "muscle_strength", "fat_targeting", "isochoric_muscle", "isochoric_fat",
+                    "isochoric_projection"},
+               file,
                "materials.");
     if (const toml::table* f = get_table(*m, "fat", file, "materials.fat"))
       sc.materials.fat = parse_material(*f, sc.materials.fat, file, "materials.fat");
@@ -102,6 +104,11 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
     sc.materials.fat_targeting = read(*m, "materials", "fat_targeting", sc.materials.fat_targeting);
     sc.materials.isochoric_muscle = read(*m, "materials", "isochoric_muscle", sc.materials.isochoric_muscle) != 0.0;
     sc.materials.isochoric_fat = read(*m, "materials", "isochoric_fat", sc.materials.isochoric_fat) != 0.0;
+    sc.materials.isochoric_projection =
+        scene_parameter("materials", "isochoric_projection")
+            .check_name(get_string_or(*m, "isochoric_projection", sc.materials.isochoric_projection, file,
+                                      "materials.isochoric_projection"),
+                        file, "materials.isochoric_projection");
   }
   validate_material_params(sc.materials.fat, file, "materials.fat");
   validate_material_params(sc.materials.muscle, file, "materials.muscle");

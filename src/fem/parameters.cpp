@@ -171,6 +171,9 @@ const std::vector<Param>& scene_parameters() {
              "muscle-layer targets keep volume (deviatoric log-stretch, det A = 1)"),
         flag("materials", "isochoric_fat", h.isochoric_fat, "head, sweep",
              "fat targets keep volume (deviatoric log-stretch, det A = 1)"),
+        name("materials", "isochoric_projection", h.isochoric_projection, {"deviatoric", "thickness"}, "head",
+             "how isochoric targets drop the volume change tr(L): a third in every direction, or all "
+             "through the layers' thickness"),
         real("solver", "initial_step", "", s.initial_step, 0, true, 1, false, all,
              "first pseudo-time step of the load continuation (default 1 in mesh scenes: mesh_scene_controls())"),
         real("solver", "min_step", "", s.min_step, 0, true, 1, false, all,

@@ -111,6 +111,11 @@ struct HeadMaterials {
   /// "Isochoric targets").
   bool isochoric_muscle = true;
   bool isochoric_fat = false;
+  /// How an isochoric target sheds the blended log-stretch's volume change tr(L):
+  /// "deviatoric": L - tr(L)/3 I (every direction gives up a third); "thickness": L - tr(L) n n^T
+  /// with n the tet's through-the-layers direction (the tissue keeps the extension's stretch
+  /// along the layers and thins or thickens for it, as incompressible soft tissue does).
+  std::string isochoric_projection = "deviatoric";
   // Settings of the optional effects; each is read only by its effect, when the scene lists it.
   GravitySettings gravity;
   ParalysisSettings paralysis;

@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
+#include "core/error.hpp"
 #include "fem/activation.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/petsc_session.hpp"
@@ -84,4 +85,35 @@ TEST(Targets, IsochoricTargetsChangeTheVolumeLess) {
               100 * dv[0], 100 * dv[1], 100 * dv_fat[0], 100 * dv_fat[1]);
   EXPECT_LT(std::abs(dv[1]), std::abs(dv[0]));
   EXPECT_LT(std::abs(dv_fat[1]), std::abs(dv_fat[0]));
+}
+
+// Isochoric targets drop the extension's volume change tr(L): "deviatoric" takes a third from
+// every direction, so a tet the extension stretches along the layers gets only a third of that
+// stretch; "thickness" takes it all from the direction through the layers and keeps the stretch
+// along them. On the sphere head's smile the thickness projection keeps volume as the deviatoric
+// one does (det A = 1 either way) and the FEM skin follows the rig more closely.
+TEST(Targets, ThicknessProjectionKeepsTheStretchAlongTheLayers) {
+  PetscSession petsc;
+  const lhm::HeadModel m = test::sphere_head(2, 1);
+  HeadSolver s(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  s.set_skin_detail(false);
+  const auto w = lhm::parse_weights("mouthSmileLeft=1", "test");
+  const double rest = soft_tissue_volume(m, m.tets.mesh.V);
+  double share[3], dv[3];
+  for (int k = 0; k < 3; ++k) {  // volumetric, deviatoric, thickness
+    HeadMaterials mat;
+    mat.isochoric_muscle = mat.isochoric_fat = k > 0;
+    mat.isochoric_projection = k == 2 ? "thickness" : "deviatoric";
+    const SampleResult r = s.solve(mat, w);
+    ASSERT_TRUE(r.stats.valid) << r.stats.snes_reason;
+    share[k] = rig_share(m.skin.V, r.embedded, r.linear);
+    dv[k] = soft_tissue_volume(m, s.node_positions()) / rest - 1.0;
+  }
+  std::printf("rig share volumetric %.4f, deviatoric %.4f, thickness %.4f; volume change %.4f / %.4f / %.4f %%\n",
+              share[0], share[1], share[2], 100 * dv[0], 100 * dv[1], 100 * dv[2]);
+  EXPECT_GT(share[2], share[1]);
+  EXPECT_LT(std::abs(dv[2]), std::abs(dv[0]));
+  HeadMaterials bad;
+  bad.isochoric_projection = "radial";
+  EXPECT_THROW(s.solve(bad, w), InputError);
 }

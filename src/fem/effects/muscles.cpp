@@ -7,9 +7,13 @@
 // of fem/muscle_term.hpp. f = 0: passive fat dragged by the muscle layer; f = 1: the whole soft
 // tissue targets the blendshape (volumetric blendshapes, Ichim et al. 2016).
 // P (per region, per sample) keeps the blend tissue-plausible:
-//     isochoric:  L -> c dev(L),  dev(L) = L - tr(L)/3 I   (det A = 1; materials.isochoric_muscle
-//                 (default on), isochoric_fat (default off)), c = min(1, log(max_stretch) /
-//                 max |eig dev(L)|) (a scale, so the trace stays 0)
+//     isochoric:  L -> c Q(L)   (det A = 1; materials.isochoric_muscle (default on), isochoric_fat
+//                 (default off)), c = min(1, log(max_stretch) / max |eig Q(L)|) (a scale, so the
+//                 trace stays 0), Q per materials.isochoric_projection:
+//                   "deviatoric": Q(L) = L - tr(L)/3 I
+//                   "thickness":  Q(L) = L - tr(L) n n^T, n = grad(phi)/|grad(phi)| on the tet, phi
+//                                 the node's shell index (0 skull wrap .. 2K skin wrap): t^T Q t =
+//                                 t^T L t for every t orthogonal to n, n^T Q n = L_nn - tr(L)
 //     otherwise:  eigenvalues of L clamped to [log min_stretch, log max_stretch]
 // with [min_stretch, max_stretch] the activation's range (ActivationOptions): each shape's target
 // lies in it, a sum of many shapes (all 52 at 1) would not.
@@ -25,6 +29,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/log.hpp"
 
 namespace softdeca::fem {
 namespace {
@@ -48,11 +53,17 @@ struct TargetEigen {
   bool valid = false;
 };
 
-/// The projection P of the file comment: deviatoric and scaled into [-log hi, log hi]
-/// (isochoric), or eigenvalues clamped to [log lo, log hi]. lo < 1 < hi.
-Vec6 plausible_target(Vec6 L, bool isochoric, double lo, double hi, TargetEigen& eig) {
+/// The projection P of the file comment: trace-free (Q(L)) and scaled into [-log hi, log hi]
+/// (isochoric), or eigenvalues clamped to [log lo, log hi]. lo < 1 < hi. thickness: the unit
+/// direction n of Q "thickness", or null for "deviatoric".
+Vec6 plausible_target(Vec6 L, bool isochoric, const Eigen::Vector3d* thickness, double lo, double hi,
+                      TargetEigen& eig) {
   eig.valid = false;
-  if (isochoric) L.head<3>().array() -= L.head<3>().sum() / 3.0;
+  if (isochoric) {
+    const double trace = L.head<3>().sum();
+    if (thickness) L -= trace * pack(*thickness * thickness->transpose());
+    else L.head<3>().array() -= trace / 3.0;
+  }
   if (L.isZero(0.0)) return L;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(unpack(L));
   const Eigen::Vector3d e = es.eigenvalues();
@@ -72,6 +83,48 @@ Vec6 plausible_target(Vec6 L, bool isochoric, double lo, double hi, TargetEigen&
   return target;
 }
 
+/// Shell index phi of every node of a layered model (build_tet_layers: node s * nw + v is wrap
+/// vertex v on shell s, 0 = skull wrap .. 2K = skin wrap; the mouth cut appends copies at the
+/// position of their original). Empty when the nodes do not have that structure.
+std::vector<double> shell_index(const lhm::HeadModel& head) {
+  const RowMatX3d& V = head.tets.mesh.V;
+  const Eigen::Index nw = head.skull_wrap.num_vertices(), layered = nw * (2 * head.tets.layers_per_tissue + 1);
+  if (nw == 0 || V.rows() < layered) return {};
+  std::vector<double> phi(static_cast<std::size_t>(V.rows()), -1.0);
+  for (Eigen::Index i = 0; i < layered; ++i) phi[static_cast<std::size_t>(i)] = static_cast<double>(i / nw);
+  for (Eigen::Index c = layered; c < V.rows(); ++c) {  // the cut's copies: tens of nodes
+    for (Eigen::Index i = 0; i < layered && phi[static_cast<std::size_t>(c)] < 0.0; ++i)
+      if (V.row(i) == V.row(c)) phi[static_cast<std::size_t>(c)] = phi[static_cast<std::size_t>(i)];
+    if (phi[static_cast<std::size_t>(c)] < 0.0) return {};
+  }
+  return phi;
+}
+
+/// Per targeted tet the unit through-the-layers direction n = grad(phi) / |grad(phi)|, with
+/// grad(phi) = Dm^-T (phi_1 - phi_0, phi_2 - phi_0, phi_3 - phi_0), Dm = [x_1 - x_0, x_2 - x_0,
+/// x_3 - x_0]. Empty (Q falls back to "deviatoric", with a warning) for a model without shells.
+std::vector<Eigen::Vector3d> thickness_directions(const lhm::HeadModel& head, const Eigen::VectorXi& tets) {
+  const std::vector<double> phi = shell_index(head);
+  if (phi.empty()) {
+    log::warn("muscles: the model's nodes are not layered shells; isochoric_projection \"thickness\" acts as \"deviatoric\"");
+    return {};
+  }
+  const RowMatX3d& V = head.tets.mesh.V;
+  std::vector<Eigen::Vector3d> n(static_cast<std::size_t>(tets.size()));
+  for (Eigen::Index m = 0; m < tets.size(); ++m) {
+    const auto T = head.tets.mesh.T.row(tets[m]);
+    Eigen::Matrix3d Dm;
+    Eigen::Vector3d dphi;
+    for (int k = 0; k < 3; ++k) {
+      Dm.col(k) = (V.row(T[k + 1]) - V.row(T[0])).transpose();
+      dphi[k] = phi[static_cast<std::size_t>(T[k + 1])] - phi[static_cast<std::size_t>(T[0])];
+    }
+    const Eigen::Vector3d g = Dm.transpose().partialPivLu().solve(dphi);
+    n[static_cast<std::size_t>(m)] = g.norm() > 0.0 ? Eigen::Vector3d(g.normalized()) : Eigen::Vector3d::Zero();
+  }
+  return n;
+}
+
 class Muscles : public HeadEffect {
  public:
   void build(HeadProblem& p) override {
@@ -83,11 +136,17 @@ class Muscles : public HeadEffect {
       if (p.head.tets.region[e] == lhm::kMuscleLayer) p.model.tet_material[e] = HeadProblem::kActuatedMaterial;
       else in_fat_[m] = 1;
     }
+    thickness_ = thickness_directions(p.head, data_.targeted_tets);
   }
   void begin_sample(HeadProblem&, const SampleSetup& s) override {
     const double f = s.materials.fat_targeting;
     if (!(f >= 0.0 && f <= 1.0))
       throw InputError("materials", "materials.fat_targeting", "expected 0 <= fat_targeting <= 1, got " + std::to_string(f));
+    const std::string& projection = s.materials.isochoric_projection;
+    if (projection != "deviatoric" && projection != "thickness")
+      throw InputError("materials", "materials.isochoric_projection",
+                       "expected \"deviatoric\" or \"thickness\", got \"" + projection + "\"");
+    const bool along_thickness = projection == "thickness" && !thickness_.empty();
     const Eigen::Index M = data_.targeted_tets.size();
     blended_log_ = RowMatX6d::Zero(M, 6);
     target_eigen_.resize(static_cast<std::size_t>(M));
@@ -97,7 +156,8 @@ class Muscles : public HeadEffect {
     for (Eigen::Index m = 0; m < M; ++m) {
       if (in_fat_[m]) blended_log_.row(m) *= f;
       const bool isochoric = in_fat_[m] ? s.materials.isochoric_fat : s.materials.isochoric_muscle;
-      blended_log_.row(m) = plausible_target(blended_log_.row(m).transpose(), isochoric, range.min_stretch,
+      const Eigen::Vector3d* n = along_thickness ? &thickness_[static_cast<std::size_t>(m)] : nullptr;
+      blended_log_.row(m) = plausible_target(blended_log_.row(m).transpose(), isochoric, n, range.min_stretch,
                                              range.max_stretch, target_eigen_[static_cast<std::size_t>(m)])
                                 .transpose();
     }
@@ -130,6 +190,7 @@ class Muscles : public HeadEffect {
   std::vector<char> in_fat_;  ///< per targeted tet: 1 for fat (follows the share fat_targeting)
   RowMatX6d blended_log_;
   std::vector<TargetEigen> target_eigen_;  ///< per targeted tet: blended_log_'s decomposition where kept
+  std::vector<Eigen::Vector3d> thickness_;  ///< per targeted tet: n of Q "thickness" (empty: not layered)
 };
 
 }  // namespace
