@@ -882,6 +882,7 @@ int run_sweep(const SweepOptions& o, const sweep::EvaluatorFactory& make_evaluat
   RankFigures fig;
   Timer t;
   std::unique_ptr<sweep::SampleEvaluator> evaluator = make_evaluator(spec, g.comm);
+  evaluator->use_cache_dir(identity_cache_dir(o));
   const sweep::ResultsLayout layout = evaluator->layout();
   run.evaluator = layout.evaluator;
   fig.evaluator_setup_seconds = t.seconds();

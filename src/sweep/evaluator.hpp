@@ -44,6 +44,9 @@ struct IdentityRig {
 class SampleEvaluator {
  public:
   virtual ~SampleEvaluator() = default;
+  /// The run's identity cache folder (empty: none), given once by the driver before layout();
+  /// an evaluator may keep what every identity shares there too (the FEM evaluator: the template).
+  virtual void use_cache_dir(const std::filesystem::path& /*cache_dir*/) {}
   virtual ResultsLayout layout() = 0;
   /// True when prepare_identity() is costly and caches its result in `cache_dir`: the driver
   /// then prepares each identity once, on one group, before the samples run (the other groups

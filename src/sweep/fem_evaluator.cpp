@@ -9,7 +9,10 @@
 // there. The model is always loaded from the file, also by the group that just built it, so a
 // sample's result cannot depend on which group built its identity. With [resolution] mouth_cut
 // the entry's model.h5 stays closed: the cut is applied after loading (lhm::apply_model_options)
-// and its activation is activation-mouth-cut.h5.
+// and its activation is activation-mouth-cut.h5. The template every fit starts from is cached
+// the same way, in `CACHE/template-L<level>-K<layers>-v<template version>/`, and loaded from there
+// by every rank (built only when the entry is missing and only when needed), so a restarted or
+// repeated sweep with every identity cached builds no template.
 #include <unistd.h>
 
 #include <cstdio>
@@ -62,17 +65,13 @@ class FemEvaluator final : public SampleEvaluator {
     // constructs its evaluator at once, not lazily in the first HeadSimulator (groups build
     // those at different times and would deadlock).
     fem::ensure_petsc_initialized();
-    if (uses_model_folders(spec)) return;  // identities.models: the folders hold everything
-    lhm::TemplateOptions options;
-    options.level = spec.level;
-    options.layers = spec.layers;
-    // Deterministic: every rank builds the same template, so no broadcast is needed.
-    template_ = lhm::build_template(options);
   }
+
+  void use_cache_dir(const fs::path& cache_dir) override { cache_dir_ = cache_dir; }
 
   ResultsLayout layout() override {
     ResultsLayout l;
-    const TriMesh skin = uses_model_folders(spec_) ? common_model_skin() : template_.skin;
+    const TriMesh skin = uses_model_folders(spec_) ? common_model_skin() : template_model().skin;
     l.num_vertices = skin.num_vertices();
     l.faces = skin.F;
     l.blendshape_names.assign(lhm::arkit_names().begin(), lhm::arkit_names().end());
@@ -194,19 +193,61 @@ class FemEvaluator final : public SampleEvaluator {
     return first;
   }
 
+  /// The template at the spec's resolution, built once per evaluator (identities.models: never
+  /// asked for). With a cache folder it is the entry's model.h5 (written first when missing: every
+  /// rank of the group builds it, deterministically; the group's rank 0 writes), loaded also by the
+  /// group that built it, so a fit never depends on whether the template came from the cache.
+  const lhm::HeadModel& template_model() {
+    if (template_ready_) return template_;
+    lhm::TemplateOptions options;
+    options.level = spec_.level;
+    options.layers = spec_.layers;
+    if (cache_dir_.empty()) {
+      template_ = lhm::build_template(options);
+    } else {
+      char name[64];
+      std::snprintf(name, sizeof name, "template-L%d-K%d-v%d", spec_.level, spec_.layers, lhm::kTemplateVersion);
+      const fs::path entry = cache_dir_ / name;
+      int fresh = fs::exists(entry / "model.h5");
+      MPI_Bcast(&fresh, 1, MPI_INT, 0, group_);
+      if (!fresh) {
+        const lhm::HeadModel built = lhm::build_template(options);
+        int ok = 1;
+        std::string error;
+        if (group_rank_ == 0) {
+          try {
+            fs::create_directories(cache_dir_);
+            save_model_entry(built, entry);
+          } catch (const std::exception& e) {
+            ok = 0;
+            error = e.what();
+          }
+        }
+        MPI_Bcast(&ok, 1, MPI_INT, 0, group_);
+        if (!ok) throw std::runtime_error(error.empty() ? "template cache not written (see the group's rank 0)" : error);
+      }
+      template_ = lhm::load_model(entry);
+      log::info("template: loaded %s", entry.c_str());
+    }
+    template_ready_ = true;
+    return template_;
+  }
+
   /// The head model of `id`: the template, or the template fitted to the identity's skin.
   lhm::HeadModel build_model(const IdentitySpec& id) {
+    if (id.kind == IdentitySpec::Kind::kModel) return lhm::load_model(id.file);  // no template needed
+    const lhm::HeadModel& tmpl = template_model();
     switch (id.kind) {
       case IdentitySpec::Kind::kTemplate:
-        return template_;
+        return tmpl;
       case IdentitySpec::Kind::kProcedural:
-        return lhm::fit_model(template_, lhm::identity_skin(template_, identity_code(id)), id.name);
+        return lhm::fit_model(tmpl, lhm::identity_skin(tmpl, identity_code(id)), id.name);
       case IdentitySpec::Kind::kFile: {
         TriMesh skin = read_surface(id.file);
-        if (skin.num_vertices() != template_.skin.num_vertices() || skin.F != template_.skin.F)
+        if (skin.num_vertices() != tmpl.skin.num_vertices() || skin.F != tmpl.skin.F)
           throw InputError(id.file.string(), "skin", "not in template topology (expected " +
-                                                         std::to_string(template_.skin.num_vertices()) + " vertices, same faces)");
-        return lhm::fit_model(template_, skin, id.name);
+                                                         std::to_string(tmpl.skin.num_vertices()) + " vertices, same faces)");
+        return lhm::fit_model(tmpl, skin, id.name);
       }
       case IdentitySpec::Kind::kModel:
         return lhm::load_model(id.file);
@@ -217,7 +258,9 @@ class FemEvaluator final : public SampleEvaluator {
   const SweepSpec& spec_;
   MPI_Comm group_;
   int group_rank_ = 0;
-  lhm::HeadModel template_;
+  fs::path cache_dir_;             ///< the run's identity cache (empty: none)
+  lhm::HeadModel template_;        ///< valid once template_ready_ (template_model())
+  bool template_ready_ = false;
   lhm::HeadModel model_;
   Eigen::VectorXd code_;
   std::unique_ptr<fem::HeadSimulator> sim_;
