@@ -146,6 +146,14 @@ bool phases_on(bool projected) {
   return !projected && psd_phase_iterations() > 0 && !tolerances_from_command_line();
 }
 
+/// -softdeca_log_load_steps: log every failed load step of a continuation (its retries and its
+/// cut), as well as the one summary line of a continuation that had to cut its step.
+bool log_load_steps() {
+  PetscBool on = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_log_load_steps", &on, nullptr));
+  return on == PETSC_TRUE;
+}
+
 /// Whether the objective callback returns the energy it computed last for the same iterate
 /// (SolverContext): with SolveControls::keep_warm_solver, unless -softdeca_remember_objective 0.
 bool remember_objective(const SolveControls& c) {
@@ -454,6 +462,15 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
   snes_tr_.reset();
   double s = 0.0, ds = std::clamp(controls.initial_step, controls.min_step, 1.0);
   bool failed = false;
+  // The per-step lines go to -softdeca_log_load_steps; by default one summary line (below).
+  const bool step_lines = log_load_steps();
+  quiet_steps_ = !step_lines;
+  struct QuietSteps {  // back to false also when a step throws
+    bool& quiet;
+    ~QuietSteps() { quiet = false; }
+  } quiet_while_solving{quiet_steps_};
+  double smallest_failed_step = 1.0;
+  std::string first_failure;
   while (s < 1.0 && !failed) {
     double s_try = std::min(1.0, s + ds);
     if (1.0 - s_try < 1e-12) s_try = 1.0;
@@ -477,12 +494,13 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
     // (an indefinite Hessian is the usual reason CG fails inside Newton under compression or
     // large rotation), (2) newtontr, also projected.
     if (!ok && options.retry_with_psd_projection && !projected) {
-      log::info("load step s=%.4g: %s; retrying with PSD-projected tangents", s_try, stats.snes_reason.c_str());
+      if (step_lines)
+        log::info("load step s=%.4g: %s; retrying with PSD-projected tangents", s_try, stats.snes_reason.c_str());
       ok = retry_projected_from_start(controls, stats);
     }
     // (not with a node-set term: newtontr's steps bypass the line search and its step limit)
     if (!ok && options.retry_trust_region && !model_.node_term) {
-      log::info("load step s=%.4g: %s; retrying with newtontr", s_try, stats.snes_reason.c_str());
+      if (step_lines) log::info("load step s=%.4g: %s; retrying with newtontr", s_try, stats.snes_reason.c_str());
       SOFTDECA_PETSC(VecCopy(u_start_, u_));
       model_.project_psd = options.retry_with_psd_projection || projected;
       ok = run_snes(snes_tr_, SNESNEWTONTR, controls, stats);
@@ -497,10 +515,25 @@ SolveStats NonlinearSolver::solve(const LoadFunction& load, const SolveControls&
     SOFTDECA_PETSC(VecCopy(u_start_, u_));
     load(s, model_);  // back to the loads of the last converged state
     ++stats.cutbacks;
+    smallest_failed_step = std::min(smallest_failed_step, s_try - s);
+    if (first_failure.empty()) first_failure = stats.snes_reason;
     ds *= 0.5;
-    log::info("load step s=%.4g failed (%s): cutting the step to %.4g", s_try, stats.snes_reason.c_str(), ds);
+    if (step_lines)
+      log::info("load step s=%.4g failed (%s): cutting the step to %.4g", s_try, stats.snes_reason.c_str(), ds);
     if (ds < controls.min_step) failed = true;
   }
+  quiet_steps_ = false;  // the Newton phases of whatever follows log again
+  // One line per continuation that cut its step: how often, the smallest step that failed, the
+  // last failure's SNES reason and the first one's where it differs (each step:
+  // -softdeca_log_load_steps).
+  const std::string first_note = first_failure == stats.snes_reason ? "" : "; the first failure " + first_failure;
+  if (failed)
+    log::info("load continuation failed at s=%.4g after %d cutbacks: the smallest step tried %.4g failed (%s%s), "
+              "half of it is below min_step %.4g%s", s, stats.cutbacks, smallest_failed_step, stats.snes_reason.c_str(),
+              first_note.c_str(), controls.min_step, step_lines ? "" : "; -softdeca_log_load_steps logs each step");
+  else if (stats.cutbacks > 0)
+    log::info("load continuation: %d load steps after %d cutbacks (the smallest failed step %.4g, the first failure %s)",
+              stats.load_steps, stats.cutbacks, smallest_failed_step, first_failure.c_str());
   snes_.reset();
   snes_tr_.reset();
   if (failed) load(s, model_);  // the loads the returned state is in equilibrium with
@@ -661,11 +694,13 @@ bool NonlinearSolver::solve_phased(const SolveControls& c, int phase, SolveStats
       break;  // an error is the caller's to retry (from its start), not the next phase's
     }
     if (use_projection && last_iterations_ == 0) break;  // no projected step accepted: stalled
-    if (!use_projection)
-      log::info("Newton: %s after %d exact steps; %d with PSD-projected tangents", stats.snes_reason.c_str(),
-                last_iterations_, std::min(projected_left, phase));
-    else
+    if (!use_projection) {
+      if (!quiet_steps_)
+        log::info("Newton: %s after %d exact steps; %d with PSD-projected tangents", stats.snes_reason.c_str(),
+                  last_iterations_, std::min(projected_left, phase));
+    } else {
       phase = std::min(2 * phase, c.max_newton);
+    }
     use_projection = !use_projection;
   }
   last_iterations_ = stats.newton_iterations - iterations_before;  // the step's, for the step growth

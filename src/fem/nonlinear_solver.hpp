@@ -133,6 +133,9 @@ class NonlinearSolver {
   VecHandle u_, r_, u_start_;
   double abs_tol_ = 0.0;  // SNES absolute tolerance of this solve (N): atol * force scale
   int last_iterations_ = 0;
+  // Inside solve() without -softdeca_log_load_steps: its load steps' failures, retries and Newton
+  // phase switches are summed up in one line at the end instead of logged one by one.
+  bool quiet_steps_ = false;
 };
 
 /// Sets the project's default linear solver options that every preset shares (-ksp_max_it,
