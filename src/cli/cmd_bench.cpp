@@ -14,7 +14,8 @@
 //          on for kInertiaSteps time steps): their figures are per time step. Effect contact
 //          needs the mouth cut and a lip frame (--lip-weights): its case runs on the cut
 //          template, against the cut template's own baseline "mouth-cut" (default effects), once
-//          between the lips and once with the teeth too ([contact] teeth).
+//          between the lips and once with the teeth too ([contact] teeth); the eyelids
+//          ([contact] eyelids) on an eye frame (--eye-weights) against "mouth-cut-eyes".
 #include <dlfcn.h>
 #include <mpi.h>
 
@@ -402,6 +403,7 @@ int run_solve(CLI::App* sub) {
 struct EffectsArgs {
   std::string out, cache, weights = "mouthSmileLeft=1, mouthSmileRight=1, jawOpen=0.3";
   std::string lip_weights = "mouthClose=1";  // the frame of the mouth-cut cases (contact)
+  std::string eye_weights = "eyeBlinkLeft=1, eyeBlinkRight=1, eyeSquintLeft=1, eyeSquintRight=1";  // eyelid cases
   int level = 4, layers = 2, repeat = 3;
 };
 EffectsArgs& effects_args() {
@@ -418,6 +420,8 @@ struct EffectsCase {
   bool mouth_cut = false;  // on the cut template with --lip-weights, against its own baseline
   std::size_t baseline = 0;  // the row it is compared with
   bool teeth = false;  // [contact] teeth
+  bool eyes = false;   // the frame --eye-weights (the eyelid cases, on the cut template)
+  bool eyelids = false;  // [contact] eyelids
   bool sequence() const { return std::find(effects.begin(), effects.end(), "inertia") != effects.end(); }
 };
 constexpr int kInertiaSteps = 4;  // time steps of a case with inertia (h: effects_materials)
@@ -438,6 +442,9 @@ std::vector<EffectsCase> effects_cases() {
   contact.emplace_back("contact");
   cases.push_back({"contact", contact, true, cut});
   cases.push_back({"contact-teeth", contact, true, cut, true});
+  const std::size_t eyes = cases.size();
+  cases.push_back({"mouth-cut-eyes", base, true, eyes, false, true});
+  cases.push_back({"contact-eyelids", contact, true, eyes, false, true, true});
   return cases;
 }
 fem::HeadMaterials effects_materials() {
@@ -508,8 +515,10 @@ int run_effects(CLI::App*) {
                            : std::filesystem::path(a.cache) / (mouth_cut ? "activation-mouth-cut.h5" : "activation.h5");
   };
   const fem::HeadMaterials materials = effects_materials();
-  fem::HeadMaterials teeth_materials = materials;
+  fem::HeadMaterials teeth_materials = materials, eyelid_materials = materials;
   teeth_materials.contact.teeth = true;
+  eyelid_materials.contact.eyelids = true;
+  const std::array<double, 52> eye_w = lhm::parse_weights(a.eye_weights, "--eye-weights");
   const std::vector<EffectsCase> cases = effects_cases();
   Json rows = Json::array();
   std::string table = "# bench effects: template level " + std::to_string(a.level) + ", " + std::to_string(a.layers) +
@@ -542,8 +551,9 @@ int run_effects(CLI::App*) {
         secs[c].push_back(run.seconds_per_step);
       } else {
         Timer t;
-        last[c] = solvers[c]->solve(cases[c].teeth ? teeth_materials : materials, cases[c].mouth_cut ? lip_w : w,
-                                    frame_controls);
+        const EffectsCase& k = cases[c];
+        last[c] = solvers[c]->solve(k.teeth ? teeth_materials : k.eyelids ? eyelid_materials : materials,
+                                    k.eyes ? eye_w : k.mouth_cut ? lip_w : w, frame_controls);
         secs[c].push_back(t.seconds());
       }
       const std::size_t done = i * cases.size() + c + 1, all = a.repeat * cases.size();
@@ -552,7 +562,8 @@ int run_effects(CLI::App*) {
                 total.seconds() / done * (all - done));
     }
   const std::vector<int> lips = fem::contact::lip_faces(cut_model);
-  std::string lip_notes;
+  const std::vector<int> lids = fem::contact::eyelid_faces(cut_model);
+  std::string lip_notes, lid_notes;
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const EffectsCase& k = cases[c];
     const fem::SampleResult& r = last[c];
@@ -569,8 +580,16 @@ int run_effects(CLI::App*) {
                     {"start", r.stats.start}, {"valid", r.stats.valid},
                     {"time_steps", k.sequence() ? kInertiaSteps : 0},  // > 0: seconds and Newton its per step
                     {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()},
-                    {"baseline", cases[k.baseline].name}, {"mouth_cut", k.mouth_cut}});
-    if (k.mouth_cut) {  // intersecting lip face pairs (CGAL): output skin, embedded skin, linear rig
+                    {"baseline", cases[k.baseline].name}, {"mouth_cut", k.mouth_cut}, {"contact_eyelids", k.eyelids}});
+    if (k.eyes) {  // intersecting eyelid face pairs (CGAL): output skin, embedded skin, linear rig
+      const auto& F = cut_model.skin.F;
+      const int skin = fem::contact::count_face_self_intersections(r.skin, F, lids);
+      const int embedded = fem::contact::count_face_self_intersections(r.embedded, F, lids);
+      const int linear = fem::contact::count_face_self_intersections(r.linear, F, lids);
+      rows.back()["eyelid_self_intersections"] = {{"skin", skin}, {"embedded", embedded}, {"linear", linear}};
+      lid_notes += " " + k.name + " " + std::to_string(skin) + " / " + std::to_string(embedded) + " / " +
+                   std::to_string(linear) + ";";
+    } else if (k.mouth_cut) {  // intersecting lip face pairs (CGAL): output skin, embedded skin, linear rig
       const auto& F = cut_model.skin.F;
       const int skin = fem::contact::count_face_self_intersections(r.skin, F, lips);
       const int embedded = fem::contact::count_face_self_intersections(r.embedded, F, lips);
@@ -586,6 +605,9 @@ int run_effects(CLI::App*) {
   table += "\nmouth-cut and contact: the template with the mouth cut and the frame \"" + a.lip_weights +
            "\", each against mouth-cut (default effects); intersecting lip face pairs, skin / embedded / linear rig:" +
            lip_notes + "\n";
+  table += "\nmouth-cut-eyes and contact-eyelids ([contact] eyelids = true): the cut template and the frame \"" +
+           a.eye_weights + "\", against mouth-cut-eyes; intersecting eyelid face pairs, skin / embedded / linear rig:" +
+           lid_notes + "\n";
   table += a.cache.empty() ? "\nEvery build includes computing the activation data (no --cache).\n"
                            : "\nThe first build per template includes computing (or loading) the activation data; the "
                              "others load it from the cache it wrote.\n";
@@ -646,6 +668,8 @@ const std::vector<Bench>& benches() {
          s->add_option("--weights", a.weights, "the expression (\"name=value, ...\")")->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per case (median), 1..100")->capture_default_str();
          s->add_option("--lip-weights", a.lip_weights, "the frame of the mouth-cut cases (contact)")->capture_default_str();
+         s->add_option("--eye-weights", a.eye_weights, "the frame of the eyelid cases (mouth-cut-eyes, contact-eyelids)")
+             ->capture_default_str();
        },
        run_effects},
   };

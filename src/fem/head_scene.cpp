@@ -66,7 +66,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   // [head]
   const toml::table* head = get_table(t, "head", file, "head");
   if (!head) throw InputError(file, "head", "missing [head] table (model = \"template\" or a model folder)");
-  check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache", "skin_detail", "start", "mouth_cut"},
+  check_keys(*head, {"model", "level", "layers", "skin_edge_mm", "cache", "skin_detail", "start", "mouth_cut", "linear_fat_volume"},
              file, "head.");
   sc.head = get_string_or(*head, "model", "template", file, "head.model");
   // Declared keys (fem/parameters.cpp): range-checked, defaults from the structs.
@@ -79,6 +79,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
   opt.skin_edge_mm = read(*head, "head", "skin_edge_mm", opt.skin_edge_mm);
   sc.cache = get_string_or(*head, "cache", "", file, "head.cache");
   sc.skin_detail = read(*head, "head", "skin_detail", sc.skin_detail ? 1.0 : 0.0) != 0.0;
+  sc.linear_fat_volume = read(*head, "head", "linear_fat_volume", sc.linear_fat_volume ? 1.0 : 0.0) != 0.0;
   sc.model_options.mouth_cut = read(*head, "head", "mouth_cut", sc.model_options.mouth_cut ? 1.0 : 0.0) != 0.0;
   const std::string start = scene_parameter("head", "start")
                                 .check_name(get_string_or(*head, "start", "shapes", file, "head.start"), file, "head.start");
@@ -316,16 +317,24 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   log::info("head: %d nodes, %d tets; effects built in %.2f s", model.tets.mesh.num_nodes(),
             model.tets.mesh.num_tets(), solver.build_seconds());
 
-  // Effect "contact": the lip faces whose self-intersections each frame reports (fem/contact.hpp).
-  // (also without it with the option -softdeca_lip_intersections, for comparisons)
-  PetscBool lip_check = PETSC_FALSE;
+  // Effect "contact": the lip faces whose self-intersections each frame reports (fem/contact.hpp)
+  // (also without it with the option -softdeca_lip_intersections, for comparisons). The eyelid
+  // faces' crossings (three CGAL self-intersection tests over ~2,100 faces at L3 per frame) only
+  // with [contact] eyelids = true or the option -softdeca_eyelid_intersections.
+  PetscBool lip_check = PETSC_FALSE, eyelid_check = PETSC_FALSE;
   PetscOptionsHasName(nullptr, nullptr, "-softdeca_lip_intersections", &lip_check);
-  const bool contact_on =
-      lip_check || std::find(sc.effects.begin(), sc.effects.end(), "contact") != sc.effects.end();
+  PetscOptionsHasName(nullptr, nullptr, "-softdeca_eyelid_intersections", &eyelid_check);
+  const bool contact_listed = std::find(sc.effects.begin(), sc.effects.end(), "contact") != sc.effects.end();
+  const bool contact_on = lip_check || contact_listed;
+  const bool eyelids_on = eyelid_check || (contact_listed && sc.materials.contact.eyelids);
   const std::vector<int> lips = contact_on ? contact::lip_faces(model) : std::vector<int>();
-  const std::vector<int> lids = contact_on ? contact::eyelid_faces(model) : std::vector<int>();  // both eyes
+  const std::vector<int> lids = eyelids_on ? contact::eyelid_faces(model) : std::vector<int>();  // both eyes
   const double rest_fat = solver.fat_volume(model.tets.mesh.V);
-  const std::vector<double> linear_fat = linear_fat_volumes(solver, sc.frames);
+  // The linear rig's fat volume costs a harmonic extension (a Cholesky factorisation per 16
+  // frames): only with [head] linear_fat_volume = true, its seconds in summary.json.
+  Timer linear_fat_timer;
+  const std::vector<double> linear_fat = sc.linear_fat_volume ? linear_fat_volumes(solver, sc.frames) : std::vector<double>();
+  const double linear_fat_seconds = sc.linear_fat_volume ? linear_fat_timer.seconds() : 0.0;
   const double rest_skin = enclosed_volume(model.skin);
   Json frames = Json::array();
   bool all_converged = true, all_valid = true;
@@ -370,16 +379,16 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     if (j["converged"].get<bool>() && !valid)
       log::warn("frame %s: converged but NOT valid (%lld inverted tets, min det F %.3g)", f.name.c_str(),
                 j["inverted_tets"].get<long long>(), r.stats.min_det_F);
-    if (contact_on) {  // face pairs of the lip surface that intersect (CGAL)
+    if (contact_on)  // face pairs of the lip surface that intersect (CGAL)
       j["lip_self_intersections"] = {{"skin", contact::count_face_self_intersections(r.skin, model.skin.F, lips)},
                                      {"embedded", contact::count_face_self_intersections(r.embedded, model.skin.F, lips)},
                                      {"linear", contact::count_face_self_intersections(r.linear, model.skin.F, lips)}};
+    if (eyelids_on)
       j["eyelid_self_intersections"] = {{"skin", contact::count_face_self_intersections(r.skin, model.skin.F, lids)},
                                         {"embedded", contact::count_face_self_intersections(r.embedded, model.skin.F, lids)},
                                         {"linear", contact::count_face_self_intersections(r.linear, model.skin.F, lids)}};
-    }
     j["fat_volume_change_percent"] = percent_change(solver.fat_volume(X), rest_fat);
-    j["linear_fat_volume_change_percent"] = percent_change(linear_fat[index], rest_fat);
+    if (sc.linear_fat_volume) j["linear_fat_volume_change_percent"] = percent_change(linear_fat[index], rest_fat);
     TriMesh skin = model.skin, lin = model.skin;
     skin.V = r.skin;
     lin.V = r.linear;
@@ -447,7 +456,10 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
                         "linear_skin_volume_change_percent", "max_displacement_mm", "mean_distance_to_linear_mm",
                         "max_distance_to_linear_mm", "mean_distance_rest_to_linear_mm", "rig_share",
                         "rig_share_without_detail", "skin_detail"})
-    summary[k] = frames.back()[k];
+    if (frames.back().contains(k)) summary[k] = frames.back()[k];
+  summary["linear_fat_volume"] = sc.linear_fat_volume;  // [head] linear_fat_volume: the figure above and its cost
+  summary["linear_fat_volume_seconds"] = linear_fat_seconds;
+  summary["intersection_checks"] = {{"lips", contact_on}, {"eyelids", eyelids_on}};  // per frame, CGAL
   summary["effects"] = solver.report();
   summary["frames"] = frames;
   if (sc.sequence) {
@@ -465,7 +477,8 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
                                    {"linear_solve", linear_solve},
                                    {"other", std::max(0.0, wall - assembly - linear_solve)},
                                    {"head_model", head_info["seconds"]},
-                                   {"effects_build", solver.build_seconds()}};
+                                   {"effects_build", solver.build_seconds()},
+                                   {"linear_fat_volume", linear_fat_seconds}};
   if (rank == 0) {
     write_json_atomic(staged->path("summary.json"), summary);
     staged->commit();

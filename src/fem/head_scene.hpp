@@ -44,6 +44,7 @@ struct HeadScene {
   SkullConstraintOptions skull;           ///< [skull]: seam_band, max_bone_distance
   lhm::ModelOptions model_options;        ///< [head] mouth_cut: the tets cut along the lip line (lhm/mouth_cut.hpp)
   bool skin_detail = true;                ///< [head] skin_detail (HeadSolver::set_skin_detail); start: controls.start
+  bool linear_fat_volume = false;         ///< [head] linear_fat_volume: report the linear rig's fat volume (a solve)
   bool sequence = false;                  ///< frames come from [sequence] (fem/sequence.hpp)
   std::vector<double> frame_times;        ///< [sequence]: each frame's time (s)
   Json sequence_info;                     ///< [sequence]: source, fps, frames, duration_s, notes

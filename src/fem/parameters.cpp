@@ -192,6 +192,8 @@ const std::vector<Param>& scene_parameters() {
              "target edge length of the detailed skin"),
         flag("head", "skin_detail", true, "head",
              "output skin = FEM skin + the rig's motion the tets cannot carry (D(w) - B sum_i w_i u_i)"),
+        flag("head", "linear_fat_volume", false, "head",
+             "report the linear rig's fat volume per frame (linear_fat_volume_change_percent: a harmonic extension, one Cholesky per 16 frames)"),
         flag("head", "mouth_cut", false, "head",
              "cut the tet layers along the lip line: upper and lower lip in different tets (lhm/mouth_cut.hpp)"),
         name("head", "start", solve_start_name(s.start), {"shapes", "previous", "rest"}, "head",

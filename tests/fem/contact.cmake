@@ -38,6 +38,7 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_teeth_jaw
   SUMMARY_CHECKS "converged=true" "valid=true" "effects.contact.teeth=true" "effects.contact.obstacle.faces>0"
                  "effects.contact.teeth_inside.0.lip_embedded=0" "effects.contact.teeth_inside.0.lip_skin=0"
                  "frames.0.lip_self_intersections.embedded=0"
+                 "intersection_checks.lips=true" "intersection_checks.eyelids=false" "linear_fat_volume=false"
   LABELS pipeline)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/example_scenes)
 set_tests_properties(cli_simulate_head_contact_teeth_jaw PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/example_scenes
@@ -51,7 +52,7 @@ softdeca_add_cli_test(NAME cli_simulate_head_contact_eyelids
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_contact_eyelids SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_contact_eyelids/summary.json
   SUMMARY_CHECKS "converged=true" "valid=true" "effects.contact.eyelids=true" "frames.0.eyelid_self_intersections.linear>0"
                  "frames.0.eyelid_self_intersections.embedded=0" "frames.0.eyelid_self_intersections.skin=0"
-                 "effects.contact.eyelid_surface.faces>0"
+                 "effects.contact.eyelid_surface.faces>0" "intersection_checks.eyelids=true"
   LABELS pipeline)
 set_tests_properties(cli_simulate_head_contact_eyelids PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/example_scenes
                      DEPENDS example_scene_contact)
