@@ -28,6 +28,7 @@
 #include "core/rank0.hpp"
 #include "mpi/signals.hpp"
 #include "mpi/work_queue.hpp"
+#include "fem/effects/settings.hpp"
 #include "sweep/results.hpp"
 
 namespace fs = std::filesystem;
@@ -240,6 +241,9 @@ RunRows rows_to_run(const SweepOptions& o, const SweepPlan& plan, const sweep::R
   int has_identities = 0;
   std::vector<char> identity_done(plan.spec.identities.size(), 0);
   rank0_check(world, [&] {
+    // A per-vertex material map of the spec's [local_materials] must fit the results' skin: exit 2
+    // naming the map file and column before anything is written (every row would fail).
+    fem::check_local_material_maps(plan.spec.effect_settings.local_materials, layout.num_vertices);
     sweep::ResultsInfo info;
     if (!exists) {
       sweep::create_results(o.out, plan.spec, plan.samples, layout);

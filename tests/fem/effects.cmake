@@ -5,9 +5,11 @@ softdeca_add_test(NAME fem_effects_template SOURCES test_effects_template.cpp LI
 
 # Checks of the example scenes inputs/scenes/{gravity,palsy,weight,local-material}.toml, run by
 # example_scenes.cmake (this fragment is included before it: fragments are globbed in order).
-# gravity: lying on the back, the change (0, +1 g, -1 g) on ~2.5 kg of soft tissue moves the skin.
+# gravity: lying on the back, the change (0, +1 g, -1 g) on the 0.82 kg of soft tissue inside the
+# skin (a third of the 2.5 kg tet shell at level 3) moves the skin.
 set(_checks_gravity "effects.gravity.change_mm_s2.1>9809" "effects.gravity.change_mm_s2.2<-9809"
-    "effects.gravity.total_force_N>20" "max_displacement_mm>0.5" "max_displacement_mm<10" "inverted_tets=0"
+    "effects.gravity.total_force_N>8" "effects.gravity.total_force_N<16" "effects.gravity.inside_skin_share<0.5"
+    "effects.gravity.shell_mass_kg>2" "max_displacement_mm>0.1" "max_displacement_mm<10" "inverted_tets=0"
     "effects.gravity.seconds.frames.0>0")
 # palsy: the left half of the tissue gets no activation, so the smile reproduces well under the
 # healthy scene's share (0.70 with the same settings, measured).

@@ -56,12 +56,13 @@ TEST(EffectGravity, PotentialMatchesFiniteDifferencesAndTheLumpedWeight) {
   gravity->begin_sample(p, setup);
   gravity->apply(0.7, p);
   ASSERT_EQ(model.external_force.size(), model.num_dofs());
-  // Lumped: the nodal forces sum to 0.7 M (g - g_ref), M the soft tissue's mass.
+  // Lumped: the nodal forces sum to 0.7 M (g - g_ref), M the soft tissue's mass inside the skin.
   double mass = 0.0;
+  const std::vector<double> share = tet_shares_inside(model.mesh, head.skin);
   for (int e = 0; e < model.mesh.num_tets(); ++e) {
     const auto& T = model.mesh.T;
     const double rho = units::tonne_per_mm3_from_kg_per_m3(head.tets.region[e] == lhm::kFat ? mat.fat.density : mat.muscle.density);
-    mass += rho * tet_signed_volume(model.mesh.V.row(T(e, 0)), model.mesh.V.row(T(e, 1)), model.mesh.V.row(T(e, 2)),
+    mass += rho * share[static_cast<std::size_t>(e)] * tet_signed_volume(model.mesh.V.row(T(e, 0)), model.mesh.V.row(T(e, 1)), model.mesh.V.row(T(e, 2)),
                                     model.mesh.V.row(T(e, 3)));
   }
   const Eigen::Vector3d dg = Eigen::Vector3d(3000.0, -500.0, -9810.0) - reference_gravity();
@@ -109,26 +110,30 @@ TEST(EffectGravity, PotentialMatchesFiniteDifferencesAndTheLumpedWeight) {
   EXPECT_LT((Hx - Hfd).norm(), 1e-6 * Hfd.norm());
 }
 
-// The gravity load's mass is the tet shell's, measured independently of the tets: the prism
-// split tiles the region between the wraps exactly, so
-//     |sum_a f_a| = (rho_fat (V_skin_wrap - V_muscle_wrap) + rho_muscle (V_muscle_wrap - V_skull_wrap)) |g - g_ref|
-// with V_w the volume enclosed by wrap w (divergence theorem on its triangles), at every
-// resolution. The shell itself depends on the wraps' level: the polyhedral wraps converge to
-// the spheres from inside, so the mass grows towards rho 4/3 pi (80^3 - 60^3) with the level
-// (on the template the covering wraps converge from outside: docs/stability.md, "Gravity").
-TEST(EffectGravity, TotalForceIsTheShellMassTimesTheChangeAtTwoResolutions) {
+// The gravity load counts the tissue inside the skin only (the tets between skin and skin wrap
+// are no tissue): on a sphere head whose skin (r = 77 mm, the same icosphere at both levels)
+// lies in the outer fat layer, measured independently of the tets (divergence theorem on the
+// wraps' and the skin's triangles),
+//     |sum_a f_a| = (rho_fat (V_skin - V_muscle_wrap) + rho_muscle (V_muscle_wrap - V_skull_wrap)) |g - g_ref|
+// at two resolutions, and per region: the muscle layer wholly inside (exact), the fat layer cut
+// by the skin (the share's linear cut per sub-tet: within 0.5 % at level 2, 0.1 % at level 3). Different densities, so a
+// layer mix-up shows; the whole shell (every tet whole) is heavier by rho_fat (V_skin_wrap - V_skin).
+TEST(EffectGravity, TotalForceIsTheInsideSkinMassTimesTheChangeAtTwoResolutions) {
   PetscSession petsc;
   HeadMaterials mat;
-  mat.fat.density = 900.0;  // different densities: a layer mix-up shows
+  mat.fat.density = 900.0;
   mat.muscle.density = 1100.0;
   mat.gravity.acceleration = {0.0, 0.0, -2 * units::kStandardGravity};
   const Eigen::Vector3d dg = Eigen::Vector3d(0.0, 0.0, -2 * units::kStandardGravity) - reference_gravity();
   const double rho_fat = units::tonne_per_mm3_from_kg_per_m3(mat.fat.density);
   const double rho_muscle = units::tonne_per_mm3_from_kg_per_m3(mat.muscle.density);
   const std::array<double, 52> w{};
-  double previous_mass = 0.0;
+  TriMesh skin = lhm::icosphere(4);
+  skin.V *= 77.0;
+  const double v_skin = enclosed_volume(skin);
   for (const int level : {2, 3}) {
-    const lhm::HeadModel head = test::sphere_head(level, 2);
+    lhm::HeadModel head = test::sphere_head(level, 2);
+    head.skin = skin;  // the share reads the skin only (no embedding needed)
     ElasticModel model;
     model.mesh = head.tets.mesh;
     HeadProblem p{head, model, MPI_COMM_SELF, {}, {}, {}, {}};
@@ -138,18 +143,43 @@ TEST(EffectGravity, TotalForceIsTheShellMassTimesTheChangeAtTwoResolutions) {
     gravity->apply(1.0, p);
     Eigen::Vector3d total = Eigen::Vector3d::Zero();
     for (int n = 0; n < model.mesh.num_nodes(); ++n) total += model.external_force.segment<3>(3 * n);
-    const double v_skin = enclosed_volume(head.skin_wrap), v_muscle = enclosed_volume(head.muscle_wrap),
+    const double v_wrap = enclosed_volume(head.skin_wrap), v_muscle = enclosed_volume(head.muscle_wrap),
                  v_skull = enclosed_volume(head.skull_wrap);
-    const double shell_mass = rho_fat * (v_skin - v_muscle) + rho_muscle * (v_muscle - v_skull);  // t
-    EXPECT_LT((total - shell_mass * dg).norm(), 1e-9 * shell_mass * dg.norm()) << "level " << level;
-    EXPECT_NEAR(gravity->report()["soft_tissue_mass_kg"].get<double>(), shell_mass * 1e3, 1e-9 * shell_mass * 1e3);
-    // Towards the spherical shell from below; the load follows the mesh's own domain.
-    const double sphere_mass = 4.0 / 3.0 * M_PI *
-                               (rho_fat * (std::pow(80.0, 3) - std::pow(70.0, 3)) + rho_muscle * (std::pow(70.0, 3) - std::pow(60.0, 3)));
-    EXPECT_LT(shell_mass, sphere_mass);
-    EXPECT_GT(shell_mass, previous_mass);
-    previous_mass = shell_mass;
+    const double fat_mass = rho_fat * (v_skin - v_muscle), muscle_mass = rho_muscle * (v_muscle - v_skull);  // t
+    const double inside_mass = fat_mass + muscle_mass;
+    const double tol = level == 2 ? 5e-3 : 1e-3;  // the skin's curvature per leaf sub-tet: falls with the level
+    EXPECT_LT((total - inside_mass * dg).norm(), tol * fat_mass * dg.norm()) << "level " << level;
+    EXPECT_NEAR(total.normalized().dot(dg.normalized()), 1.0, 1e-12);
+    const Json r = gravity->report();
+    EXPECT_NEAR(r["soft_tissue_mass_kg"].get<double>(), total.norm() / dg.norm() * 1e3, 1e-9 * inside_mass * 1e3);
+    EXPECT_NEAR(r["mass_kg_by_region"]["muscle"].get<double>(), muscle_mass * 1e3, 1e-9 * muscle_mass * 1e3);
+    EXPECT_NEAR(r["mass_kg_by_region"]["fat"].get<double>(), fat_mass * 1e3, tol * fat_mass * 1e3);
+    const double shell_mass = rho_fat * (v_wrap - v_muscle) + muscle_mass;
+    EXPECT_NEAR(r["shell_mass_kg"].get<double>(), shell_mass * 1e3, 1e-9 * shell_mass * 1e3);
+    EXPECT_GT(shell_mass - inside_mass, 0.5 * rho_fat * (v_wrap - v_skin));  // what the share removes
   }
+}
+
+// A tet's share inside a plane-bounded surface is exact: a large box whose top is the plane
+// z = 0.3 (12 triangles), tets straddling it with three, one and two corners below; with z's
+// barycentric form on each tet the share below is P(b_3 < 0.3), P(b_0 > 0.7), P(b_2 + b_3 < 0.3)
+// of a uniform point (Dirichlet(1, 1, 1, 1)).
+TEST(EffectGravity, InsideShareOfACutTetIsExactForAPlane) {
+  TriMesh box;
+  box.V.resize(8, 3);
+  for (int i = 0; i < 8; ++i) box.V.row(i) << (i & 1 ? 50.0 : -50.0), (i & 2 ? 50.0 : -50.0), (i & 4 ? 0.3 : -50.0);
+  box.F.resize(12, 3);
+  box.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
+  TetMesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;  // three corners below
+  m.T.resize(1, 4);
+  m.T << 0, 1, 2, 3;
+  EXPECT_NEAR(tet_shares_inside(m, box)[0], 1.0 - std::pow(0.7, 3), 1e-10);
+  m.V << 0, 0, 0, 1, 0, 1, 0, 1, 1, 0, 0, 1;  // one corner below
+  EXPECT_NEAR(tet_shares_inside(m, box)[0], std::pow(0.3, 3), 1e-10);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 1;  // two below, two above: z = b_2 + b_3 ~ Beta(2, 2)
+  EXPECT_NEAR(tet_shares_inside(m, box)[0], 3 * 0.3 * 0.3 - 2 * std::pow(0.3, 3), 1e-10);
 }
 
 TEST(EffectSettings, NamesAndRangesAreCheckedOnParse) {
@@ -210,6 +240,43 @@ TEST(EffectSettings, PerVertexMapsReportLineAndColumn) {
 
 // The sweep spec takes the same tables: every sample carries them, and they enter the spec hash
 // and the sample ids only when set (earlier specs keep their hashes).
+// A sweep spec's fixed per-vertex map: every sample carries its values, the map's content enters
+// the spec hash and every row's id (another map of the same length: other ids; the same text and
+// file again, a restart: the same ids), and a map of another length than the skin is an
+// InputError naming the file and column (the sweep checks it before writing anything).
+TEST(EffectSettings, SweepSpecCarriesAPerVertexMapIntoEveryRowId) {
+  const auto dir = std::filesystem::path(SOFTDECA_BINARY_DIR) / "tests" / "fem" / "effects_sweep_maps";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "a.csv") << "youngs_factor,strength_factor\n1,2\n0.5,1\n3,1\n";
+  std::ofstream(dir / "b.csv") << "youngs_factor,strength_factor\n1,2\n0.5,1\n3,1.5\n";
+  const std::string base = "name = \"t\"\neffects = [\"elasticity\", \"muscles\", \"jaw\", \"local-materials\"]\n"
+                           "[identities]\ntemplate = true\n[[expressions]]\nkind = \"neutral\"\n";
+  auto spec = [&](const char* map) {
+    return sweep::parse_spec_text(base + "[local_materials]\nmap_file = \"" + map + "\"\n", dir / "spec.toml");
+  };
+  const sweep::SweepSpec a = spec("a.csv"), b = spec("b.csv");
+  const auto rows_a = sweep::expand_samples(a), rows_b = sweep::expand_samples(b);
+  ASSERT_FALSE(rows_a.empty());
+  ASSERT_TRUE(rows_a[0].materials.local_materials.maps);
+  EXPECT_EQ(rows_a[0].materials.local_materials.maps->youngs, (std::vector<double>{1, 0.5, 3}));
+  EXPECT_EQ(a.canonical["effect_settings"]["local_materials"]["maps"]["rows"].get<int>(), 3);
+  EXPECT_NE(a.hash, b.hash);
+  EXPECT_NE(rows_a[0].id, rows_b[0].id);
+  const sweep::SweepSpec again = spec("a.csv");
+  EXPECT_EQ(again.hash, a.hash);
+  EXPECT_EQ(sweep::expand_samples(again)[0].id, rows_a[0].id);
+  EXPECT_NO_THROW(check_local_material_maps(a.effect_settings.local_materials, 3));
+  try {
+    check_local_material_maps(a.effect_settings.local_materials, 4);
+    FAIL() << "a 3-row map on a 4-vertex skin";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("a.csv"), std::string::npos) << what;
+    EXPECT_NE(what.find("youngs_factor"), std::string::npos) << what;
+    EXPECT_NE(what.find("expected 4 rows"), std::string::npos) << what;
+  }
+}
+
 TEST(EffectSettings, SweepSpecCarriesTheSettingsIntoEverySample) {
   const std::string base = "name = \"t\"\neffects = [\"elasticity\", \"weight-change\", \"gravity\"]\n"
                            "[identities]\ntemplate = true\n[[expressions]]\nkind = \"neutral\"\n";

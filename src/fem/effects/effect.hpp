@@ -113,6 +113,10 @@ std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> make_effects(
 /// "gravity" applies the change from it.
 Eigen::Vector3d reference_gravity();
 
+/// Per tet of `mesh`, the share of its volume inside the closed surface `skin` (0..1): the
+/// gravity load counts tissue inside the skin only (effects/gravity.cpp).
+std::vector<double> tet_shares_inside(const TetMesh& mesh, const TriMesh& skin);
+
 // Factories (one per file in src/fem/effects/).
 std::unique_ptr<HeadEffect> make_elasticity_effect();
 std::unique_ptr<HeadEffect> make_muscles_effect();

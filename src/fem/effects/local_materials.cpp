@@ -9,6 +9,7 @@
 // elasticity and muscles set up their slots (registry order).
 #include "fem/effects/effect.hpp"
 #include "fem/effects/face_regions.hpp"
+#include "fem/effects/settings.hpp"
 
 #include <map>
 #include <optional>
@@ -39,12 +40,10 @@ class LocalMaterials : public HeadEffect {
         region_multipliers(cfg.youngs_factor, scene_parameter("local_materials.youngs", "REGION"), "local_materials.youngs");
     const std::vector<double> strength = region_multipliers(
         cfg.strength_factor, scene_parameter("local_materials.strength", "REGION"), "local_materials.strength");
-    const int S = p.head.skin.num_vertices();
     static const std::vector<double> none;
     const std::vector<double>& youngs_map = cfg.maps ? cfg.maps->youngs : none;
     const std::vector<double>& strength_map = cfg.maps ? cfg.maps->strength : none;
-    check_map(youngs_map, S, cfg.map_file, "youngs_factor");
-    check_map(strength_map, S, cfg.map_file, "strength_factor");
+    check_local_material_maps(cfg, p.head.skin.num_vertices());
     const bool any = !cfg.youngs_factor.empty() || !cfg.strength_factor.empty() || !youngs_map.empty() ||
                      !strength_map.empty();
     p.model.tet_material = base_slot_;
@@ -89,16 +88,6 @@ class LocalMaterials : public HeadEffect {
   }
 
  private:
-  /// A per-vertex map: empty, or one multiplier per skin vertex inside the declared range.
-  static void check_map(const std::vector<double>& map, int S, const std::string& file, const std::string& column) {
-    if (map.empty()) return;
-    if (static_cast<int>(map.size()) != S)
-      throw InputError(file, column, "expected " + std::to_string(S) + " rows (one per skin vertex of the head), got " +
-                                         std::to_string(map.size()));
-    const Param& p = scene_parameter("local_materials.youngs", "REGION");
-    for (std::size_t v = 0; v < map.size(); ++v) p.check(map[v], file, column + " of skin vertex " + std::to_string(v));
-  }
-
   std::vector<int> base_slot_;  ///< per tet: the slot elasticity/muscles gave it
   std::optional<FaceRegions> regions_;
   LocalMaterialSettings settings_;

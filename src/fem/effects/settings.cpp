@@ -177,6 +177,20 @@ void read_local_material_maps(const std::filesystem::path& path, LocalMaterialSe
   s.map_file = file;
 }
 
+void check_local_material_maps(const LocalMaterialSettings& s, int skin_vertices) {
+  if (!s.maps) return;
+  const Param& range = scene_parameter("local_materials.youngs", "REGION");
+  for (const auto& [column, map] : {std::pair<const char*, const std::vector<double>*>{"youngs_factor", &s.maps->youngs},
+                                    {"strength_factor", &s.maps->strength}}) {
+    if (map->empty()) continue;
+    if (static_cast<int>(map->size()) != skin_vertices)
+      throw InputError(s.map_file, column, "expected " + std::to_string(skin_vertices) +
+                                               " rows (one per skin vertex of the head), got " + std::to_string(map->size()));
+    for (std::size_t v = 0; v < map->size(); ++v)
+      range.check((*map)[v], s.map_file, std::string(column) + " of skin vertex " + std::to_string(v));
+  }
+}
+
 Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>& effects) {
   const HeadMaterials d;
   Json j = Json::object();

@@ -35,4 +35,10 @@ void copy_effect_settings(const HeadMaterials& from, HeadMaterials& to);
 /// and column of a non-numeric cell, an unknown or repeated column, or a file without rows.
 void read_local_material_maps(const std::filesystem::path& file, LocalMaterialSettings& s);
 
+/// The per-vertex maps of `s` (none: nothing to check) against a skin of `skin_vertices`
+/// vertices: InputError(map file, column, "expected N rows ...") for a map of another length, or
+/// naming the skin vertex of a value outside the declared range. Effect local-materials checks
+/// them against each head; the sweep against the results' skin before it writes anything.
+void check_local_material_maps(const LocalMaterialSettings& s, int skin_vertices);
+
 }  // namespace softdeca::fem
