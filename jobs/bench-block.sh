@@ -8,7 +8,7 @@
 # solver: 38.662376 and 38.487822 N before issue 9). Writes OUT/summary.json and OUT/table.md.
 #   jobs/bench-block.sh [OUT]        (default outputs/bench/block)
 #   SOFTDECA_BENCH_CELLS="16 24"  SOFTDECA_BENCH_RANKS="1 2"  SOFTDECA_BENCH_PRESETS="default before"
-#   (more presets: plain-lag cg-gamg noreuse ew lag cholmod mumps)
+#   (more presets: plain-lag exact-first cg-gamg noreuse ew lag cholmod mumps)
 #   SOFTDECA_BENCH_PEER=dolfinx|none (default: dolfinx where python3-dolfinx imports): the same
 #   problem solved by DOLFINx (jobs/peer-dolfinx-block.py) on each mesh and rank count, in the same
 #   run, so that the ratio compares like with like on a shared machine.
@@ -33,7 +33,8 @@ case "$peer" in dolfinx|none) ;; *) echo "bench-block: SOFTDECA_BENCH_PEER=$peer
 # aggregation and KSP rtol 1e-4); "before": the defaults before (3 load steps from initial_step
 # 0.25, CG + GAMG with smoothed aggregation and KSP rtol 1e-6: the scene sets initial_step, the
 # options the rest); "cg-gamg": the former linear solver with the new load step; "plain-lag": the
-# default with the preconditioner rebuilt every 2nd Newton step, also across load steps; "noreuse":
+# default with the preconditioner rebuilt every 2nd Newton step, also across load steps;
+# "exact-first": the default, but the phased Newton begins with exact steps (before 2026-12-21); "noreuse":
 # CG + GAMG rebuilding its interpolation at every Newton step. The others (ew, lag, cholmod, mumps)
 # with the default load steps.
 options_for() {
@@ -41,6 +42,7 @@ options_for() {
     default) echo "" ;;
     before|cg-gamg) echo "-pc_gamg_agg_nsmooths 1 -ksp_rtol 1e-6" ;;
     plain-lag) echo "-snes_lag_preconditioner 2 -snes_lag_preconditioner_persists" ;;
+    exact-first) echo "-softdeca_psd_first 0" ;;
     noreuse) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation false -snes_ksp_ew false" ;;
     ew) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation true -snes_ksp_ew" ;;
     lag) echo "-ksp_type cg -pc_type gamg -pc_gamg_reuse_interpolation true -snes_ksp_ew -snes_lag_preconditioner 2" ;;

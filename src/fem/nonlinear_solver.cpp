@@ -139,6 +139,14 @@ int psd_phase_iterations() {
   return static_cast<int>(n);
 }
 
+/// Whether solve_phased begins with its PSD-projected phase: SolveControls::projected_first,
+/// unless -softdeca_psd_first says otherwise.
+bool psd_phase_first(const SolveControls& c) {
+  PetscBool first = c.projected_first ? PETSC_TRUE : PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_psd_first", &first, nullptr));
+  return first == PETSC_TRUE;
+}
+
 /// Newton with PSD-projected phases where exact Newton fails (solve_phased), rather than the
 /// former retry: unless the tangents are projected anyway (`projected`), the phases are switched
 /// off (-softdeca_psd_phase_its 0) or the stopping test comes from the command line.
@@ -666,7 +674,7 @@ bool NonlinearSolver::solve_phased(const SolveControls& c, int phase, SolveStats
   const double stop = std::isfinite(g0) ? std::max(abs_tol_, c.rtol * g0) : abs_tol_;
   const bool projected = model_.project_psd;
   int exact_left = c.max_newton, projected_left = c.max_newton;
-  bool use_projection = false;
+  bool use_projection = psd_phase_first(c);
   bool ok = false;
   const VecHandle last = assembler_->create_vector();
   const int iterations_before = stats.newton_iterations;

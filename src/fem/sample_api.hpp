@@ -208,6 +208,10 @@ struct SolveControls {
   /// near-null space; measured: results bitwise equal to a new solver's, NonlinearSolver::
   /// solve_from); false: a new one per solve (bench solve's ":fresh", -softdeca_keep_warm_pc 0).
   bool keep_warm_solver = true;
+  /// The phased Newton (NonlinearSolver::solve_phased) begins with its PSD-projected phase
+  /// instead of exact Newton: for starts far from the solution, where the first exact tangent is
+  /// indefinite and its CG fails (mesh scenes' whole load from rest; -softdeca_psd_first overrides).
+  bool projected_first = false;
 };
 
 /// One identity's FEM, built once (tets, activation data, PETSc objects) and reused for any

@@ -176,6 +176,7 @@ SolveControls mesh_scene_controls() {
   SolveControls c;
   c.initial_step = 1.0;
   c.linear_solver = "cg-gamg-plain";
+  c.projected_first = true;  // the first exact step from rest failed its CG as indefinite (docs/fem.md)
   return c;
 }
 

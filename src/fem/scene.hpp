@@ -80,7 +80,8 @@ struct TractionSpec {
 /// (initial_step 1, halved where it fails) and the linear solver cg-gamg-plain (CG + GAMG with
 /// plain aggregation, KSP rtol 1e-4). Measured on the block problem of issue 9 (classic NH
 /// stretched to 1.5, 24,576 and 82,944 tets): 3 load steps / 9-10 Newton its -> 1 / 4, and the
-/// solve 3.5x faster with the same reaction force (docs/fem.md, "Measured"). An explicit [solver]
+/// solve 3.5x faster with the same reaction force (docs/fem.md, "Measured"); and the phased Newton
+/// begins projected (projected_first), which saves the failed first exact step. An explicit [solver]
 /// initial_step and the PETSc options (-ksp_rtol, -pc_gamg_agg_nsmooths, ...) still win.
 SolveControls mesh_scene_controls();
 
