@@ -153,6 +153,16 @@ void create_results(const std::string& path, const SweepSpec& spec, const std::v
     for (const auto& q : spec.sequences) sequences.push_back(q.name);
     h5::write_strings(meta, "sequence_names", sequences);
     h5::write_matrix(meta, "skin_faces", layout.faces.data(), layout.faces.rows(), 3);
+    // The spec's fixed per-vertex material maps ([local_materials] map_file): every row uses them
+    // (its id carries their content hash), so they are stored once, one value per skin vertex,
+    // for whoever learns from the rows: /meta/local_material_maps/{youngs_factor,strength_factor}.
+    if (const auto& maps = spec.effect_settings.local_materials.maps) {
+      h5::Handle mg = h5::ensure_group(meta, "local_material_maps");
+      h5::write_attr(mg, "file", fs::path(spec.effect_settings.local_materials.map_file).filename().string());
+      if (!maps->youngs.empty()) h5::write_matrix(mg, "youngs_factor", maps->youngs.data(), maps->youngs.size(), 0);
+      if (!maps->strength.empty())
+        h5::write_matrix(mg, "strength_factor", maps->strength.data(), maps->strength.size(), 0);
+    }
 
     h5::Handle g = h5::ensure_group(f, "samples");
     const hsize_t N = samples.size(), V = layout.num_vertices, P = spec.materials.params.size();

@@ -65,6 +65,27 @@ TEST_F(Fixture, CreateThenInspect) {
   EXPECT_EQ(chunk[1], 4u);
 }
 
+// A spec's fixed per-vertex material maps are stored once under /meta (every row uses them);
+// a spec without maps writes no such group.
+TEST_F(Fixture, PerVertexMaterialMapsAreStoredWithTheRows) {
+  create_results(path("plain.h5"), spec, samples, layout);
+  EXPECT_FALSE(h5::exists(h5::open_file(path("plain.h5"), false), "meta/local_material_maps"));
+  SweepSpec mapped = spec;
+  auto maps = std::make_shared<fem::LocalMaterialSettings::VertexMaps>();
+  maps->youngs = {1.0, 2.0, 0.5, 4.0};
+  mapped.effect_settings.local_materials.maps = maps;
+  mapped.effect_settings.local_materials.map_file = "/some/where/cheeks.csv";
+  create_results(path("mapped.h5"), mapped, samples, layout);
+  h5::Handle f = h5::open_file(path("mapped.h5"), false);
+  const auto youngs = h5::read_matrix_d(f, "meta/local_material_maps/youngs_factor", path("mapped.h5"));
+  ASSERT_EQ(youngs.rows(), 4);
+  EXPECT_EQ(youngs(1, 0), 2.0);
+  EXPECT_EQ(youngs(2, 0), 0.5);
+  EXPECT_FALSE(h5::exists(f, "meta/local_material_maps/strength_factor"));
+  h5::Handle g(H5Gopen2(f, "meta/local_material_maps", H5P_DEFAULT));
+  EXPECT_EQ(h5::read_attr_string(g, "file", path("mapped.h5")), "cheeks.csv");
+}
+
 TEST_F(Fixture, RowsAndStatus) {
   create_results(path("a.h5"), spec, samples, layout);
   write_rows(path("a.h5"), 0, 10);
