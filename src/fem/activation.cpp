@@ -237,8 +237,6 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
 
 // ---- per-tet stretches --------------------------------------------------------------------
 
-namespace {
-
 /// Face neighbours of every tet (up to 4 tet indices; -1 where the face is on the boundary).
 std::vector<std::array<int, 4>> tet_face_neighbours(const RowMatX4i& T) {
   struct Face {
@@ -298,8 +296,6 @@ int fill_from_neighbours(RowMatX6d& L, std::vector<char> known, const std::vecto
     filled += static_cast<int>(front.size());
   }
 }
-
-}  // namespace
 
 namespace {
 

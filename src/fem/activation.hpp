@@ -57,6 +57,12 @@ Eigen::Matrix3d sym_exp(const Vec6& L);
 /// exp of Q diag(lambda) Q^T (Q orthonormal): what sym_exp computes from its eigen-decomposition,
 /// bitwise, so a caller that already holds the decomposition need not solve it again.
 Eigen::Matrix3d sym_exp_of_eigen(const Eigen::Matrix3d& Q, const Eigen::Vector3d& lambda);
+/// Face neighbours of every tet (up to 4 tet indices; -1 where the face is on the boundary).
+std::vector<std::array<int, 4>> tet_face_neighbours(const RowMatX4i& T);
+/// Fills the rows of L whose `known` flag is 0 from their face neighbours, front by front (the
+/// mean log-stretch of the known neighbours; tets no known tet reaches keep their row). Returns
+/// the number of rows filled.
+int fill_from_neighbours(RowMatX6d& L, std::vector<char> known, const std::vector<std::array<int, 4>>& nb);
 /// Polar stretch sqrt(F^T F) with eigenvalues clamped to [lo, hi]; `clamped` set when it had to.
 Eigen::Matrix3d polar_stretch(const Eigen::Matrix3d& F, double lo, double hi, bool* clamped = nullptr);
 

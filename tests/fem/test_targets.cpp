@@ -4,6 +4,7 @@
 // the tissue's volume less than the volumetric extension's own targets.
 #include <gtest/gtest.h>
 #include <mpi.h>
+#include <petscsys.h>
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
@@ -116,4 +117,40 @@ TEST(Targets, ThicknessProjectionKeepsTheStretchAlongTheLayers) {
   HeadMaterials bad;
   bad.isochoric_projection = "radial";
   EXPECT_THROW(s.solve(bad, w), InputError);
+}
+
+// The "extension" blend (effects/muscles.cpp, the default) targets the stretch of the blended
+// extension sum_i w_i u_i, bounded per tet by its strongest weighted shape: a shape given twice
+// (two slots with the same skin motion, both at 1) targets about what the shape alone does, where
+// the sum of log-stretches ("sum", before) doubles it. A single shape at weight 1 keeps its target
+// bitwise; a bad option value is an InputError naming it.
+TEST(Targets, ExtensionBlendIsBoundedByTheStrongestShape) {
+  PetscSession petsc;
+  lhm::HeadModel m = test::sphere_head(2, 1);
+  const auto single = lhm::parse_weights("mouthSmileLeft=1", "test");
+  auto twice = lhm::parse_weights("mouthSmileLeft=1, cheekPuff=1", "test");
+  const auto puff = lhm::parse_weights("cheekPuff=1", "test");
+  for (int i = 0; i < 52; ++i)
+    if (puff[i] != 0.0)
+      for (int j = 0; j < 52; ++j)
+        if (single[j] != 0.0) m.blendshapes.deltas[i] = m.blendshapes.deltas[j];
+  RowMatX3d x[2][2];  // [sum, extension][single, twice]
+  for (int k = 0; k < 2; ++k) {
+    if (k == 0) PetscOptionsSetValue(nullptr, "-softdeca_target_blend", "sum");
+    HeadSolver s(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+    PetscOptionsClearValue(nullptr, "-softdeca_target_blend");
+    for (int c = 0; c < 2; ++c) {
+      const SampleResult r = s.solve(HeadMaterials{}, c == 0 ? single : twice);
+      ASSERT_TRUE(r.stats.valid) << r.stats.snes_reason;
+      x[k][c] = s.node_positions();
+    }
+  }
+  const double sum_gap = (x[0][1] - x[0][0]).norm(), extension_gap = (x[1][1] - x[1][0]).norm();
+  std::printf("|x(twice) - x(single)|: sum %.4f mm, extension %.4f mm\n", sum_gap, extension_gap);
+  EXPECT_EQ((x[1][0] - x[0][0]).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(sum_gap, 0.0);
+  EXPECT_LT(extension_gap, 0.2 * sum_gap);
+  PetscOptionsSetValue(nullptr, "-softdeca_target_blend", "mean");
+  EXPECT_THROW(HeadSolver(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF), InputError);
+  PetscOptionsClearValue(nullptr, "-softdeca_target_blend");
 }

@@ -1,8 +1,8 @@
 // Effect "muscles": shape targeting. Every muscle-layer tet (not only those with a muscle id, see
 // fem/activation.hpp for why) gets the rest-shape change
-//     A_e(s w) = exp(s P_m(sum_i w_i log S_ie))                 (muscle layer, stiffness k_m E)
+//     A_e(s w) = exp(s P_m(L_e(w)))                             (muscle layer, stiffness k_m E)
 // and every fat tet the share f = materials.fat_targeting of it
-//     A_e(s w) = exp(s P_f(f sum_i w_i log S_ie))               (fat, its own passive material)
+//     A_e(s w) = exp(s P_f(f L_e(w)))                           (fat, its own passive material)
 // at load parameter s (activation data: fem/activation.hpp), i.e. the energy det(A) Psi(F A^-1)
 // of fem/muscle_term.hpp. f = 0: passive fat dragged by the muscle layer; f = 1: the whole soft
 // tissue targets the blendshape (volumetric blendshapes, Ichim et al. 2016).
@@ -17,6 +17,17 @@
 //     otherwise:  eigenvalues of L clamped to [log min_stretch, log max_stretch]
 // with [min_stretch, max_stretch] the activation's range (ActivationOptions): each shape's target
 // lies in it, a sum of many shapes (all 52 at 1) would not.
+// The blend L_e(w) (-softdeca_target_blend, default "extension"; docs/stability.md):
+//     "extension": the target of the blended volumetric extension u(w) = sum_i w_i u_i,
+//                  L~_e = log polar_stretch(I + grad u(w))  (stretches clamped to the range, tets
+//                  with det(I + grad u(w)) <= 0 filled from their face neighbours as in the
+//                  activation), then bounded by the strongest weighted shape of the tet:
+//                  L_e = L~_e min(1, max_i |w_i| |log S_ie|_F / |L~_e|_F).
+//                  One displacement field gives targets compatible with one another (the
+//                  sum of log-stretches is the stretch of no field: on the imported ICT rig the
+//                  52 shapes' co-directional compressions over the mandible's border summed to
+//                  log-stretch -5.45); a single shape at weight 1 keeps its stored target.
+//     "sum":       L_e = sum_i w_i log S_ie (before 2026-12-21).
 // The activation data is computed (or loaded from activation_cache_file()) in build(), so scenes
 // without muscles never pay for it.
 #include "fem/activation.hpp"
@@ -30,6 +41,7 @@
 
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "fem/petsc_util.hpp"
 
 namespace softdeca::fem {
 namespace {
@@ -38,6 +50,10 @@ Eigen::Matrix3d unpack(const Vec6& v) {
   Eigen::Matrix3d M;
   M << v[0], v[3], v[5], v[3], v[1], v[4], v[5], v[4], v[2];
   return M;
+}
+/// ||L||_F of a packed symmetric 3x3 (off-diagonals counted twice).
+double frobenius(const Eigen::Ref<const Vec6>& L) {
+  return std::sqrt(L.head<3>().squaredNorm() + 2.0 * L.tail<3>().squaredNorm());
 }
 Vec6 pack(const Eigen::Matrix3d& M) {
   Vec6 v;
@@ -81,6 +97,24 @@ Vec6 plausible_target(Vec6 L, bool isochoric, const Eigen::Vector3d* thickness, 
   }
   if (unchanged) eig = {es.eigenvectors(), e, true};
   return target;
+}
+
+/// -softdeca_target_blend: "extension" (default) or "sum" (the file comment).
+bool blend_from_extension() {
+  char v[32] = "extension";
+  PetscBool set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetString(nullptr, nullptr, "-softdeca_target_blend", v, sizeof v, &set));
+  const std::string name(v);
+  if (name != "extension" && name != "sum")
+    throw InputError("options", "-softdeca_target_blend", "expected \"extension\" or \"sum\", got \"" + name + "\"");
+  return name == "extension";
+}
+
+/// The targeted tets' rows of T (index m of the activation's targeted_tets).
+RowMatX4i targeted_rows(const RowMatX4i& T, const Eigen::VectorXi& targeted) {
+  RowMatX4i out(targeted.size(), 4);
+  for (Eigen::Index m = 0; m < targeted.size(); ++m) out.row(m) = T.row(targeted[m]);
+  return out;
 }
 
 /// Shell index phi of every node of a layered model (build_tet_layers: node s * nw + v is wrap
@@ -137,8 +171,51 @@ class Muscles : public HeadEffect {
       else in_fat_[m] = 1;
     }
     thickness_ = thickness_directions(p.head, data_.targeted_tets);
+    from_extension_ = blend_from_extension();
+    if (!from_extension_) return;
+    shape_norm_.resize(M, 52);
+    for (int i = 0; i < 52; ++i)
+      for (Eigen::Index m = 0; m < M; ++m) shape_norm_(m, i) = frobenius(data_.log_stretch[i].row(m).transpose());
+    neighbours_ = tet_face_neighbours(targeted_rows(p.head.tets.mesh.T, data_.targeted_tets));
   }
-  void begin_sample(HeadProblem&, const SampleSetup& s) override {
+  // "extension" blend of the file comment into blended_log_: per targeted tet F = Ds Dm^-1 of
+  // the blended extension, L~ = log polar_stretch(F) (clamped), inverted tets filled from their
+  // neighbours, then L = L~ min(1, max_i |w_i| |log S_i|_F / |L~|_F).
+  void blend_extension(const HeadProblem& p, const std::array<double, 52>& w) {
+    const RowMatX3d u = data_.blend_extensions(w);
+    const RowMatX3d& X = p.head.tets.mesh.V;
+    const RowMatX4i& T = p.head.tets.mesh.T;
+    const ActivationOptions range;
+    const Eigen::Index M = data_.targeted_tets.size();
+    std::vector<char> valid(static_cast<std::size_t>(M), 1);
+    for (Eigen::Index m = 0; m < M; ++m) {
+      const Eigen::RowVector4i t = T.row(data_.targeted_tets[m]);
+      Eigen::Matrix3d Dm, Ds;
+      for (int a = 0; a < 3; ++a) {
+        Dm.col(a) = (X.row(t[a + 1]) - X.row(t[0])).transpose();
+        Ds.col(a) = Dm.col(a) + (u.row(t[a + 1]) - u.row(t[0])).transpose();
+      }
+      const Eigen::Matrix3d F = Ds * Dm.inverse();
+      if (!(F.determinant() > 0.0)) {
+        valid[static_cast<std::size_t>(m)] = 0;
+        continue;
+      }
+      blended_log_.row(m) = sym_log(polar_stretch(F, range.min_stretch, range.max_stretch)).transpose();
+    }
+    fill_from_neighbours(blended_log_, valid, neighbours_);
+    bounded_tets_ = 0;
+    for (Eigen::Index m = 0; m < M; ++m) {
+      double strongest = 0.0;
+      for (int i = 0; i < 52; ++i) strongest = std::max(strongest, std::abs(w[i]) * shape_norm_(m, i));
+      const double norm = frobenius(blended_log_.row(m).transpose());
+      // The tolerance keeps a single shape at weight 1 bitwise (its L~ is its stored target).
+      if (norm > strongest * (1.0 + 1e-12)) {
+        blended_log_.row(m) *= strongest / norm;
+        ++bounded_tets_;
+      }
+    }
+  }
+  void begin_sample(HeadProblem& p, const SampleSetup& s) override {
     const double f = s.materials.fat_targeting;
     if (!(f >= 0.0 && f <= 1.0))
       throw InputError("materials", "materials.fat_targeting", "expected 0 <= fat_targeting <= 1, got " + std::to_string(f));
@@ -150,8 +227,10 @@ class Muscles : public HeadEffect {
     const Eigen::Index M = data_.targeted_tets.size();
     blended_log_ = RowMatX6d::Zero(M, 6);
     target_eigen_.resize(static_cast<std::size_t>(M));
-    for (int i = 0; i < 52; ++i)
-      if (s.weights[i] != 0.0) blended_log_ += s.weights[i] * data_.log_stretch[i];
+    if (from_extension_) blend_extension(p, s.weights);
+    else
+      for (int i = 0; i < 52; ++i)
+        if (s.weights[i] != 0.0) blended_log_ += s.weights[i] * data_.log_stretch[i];
     const ActivationOptions range;
     for (Eigen::Index m = 0; m < M; ++m) {
       if (in_fat_[m]) blended_log_.row(m) *= f;
@@ -182,6 +261,8 @@ class Muscles : public HeadEffect {
     const long long fat = std::count(in_fat_.begin(), in_fat_.end(), 1);
     j["actuated_tets"] = static_cast<long long>(in_fat_.size()) - fat;  // muscle layer, k_m E_muscle
     j["fat_tets"] = fat;                                                // follow fat_targeting
+    j["target_blend"] = from_extension_ ? "extension" : "sum";
+    j["blend_bounded_tets"] = bounded_tets_;  // last sample: tets scaled to their strongest shape
     return j;
   }
 
@@ -189,6 +270,10 @@ class Muscles : public HeadEffect {
   ActivationData data_;
   std::vector<char> in_fat_;  ///< per targeted tet: 1 for fat (follows the share fat_targeting)
   RowMatX6d blended_log_;
+  bool from_extension_ = true;                  ///< -softdeca_target_blend extension (else sum)
+  Eigen::MatrixXd shape_norm_;                  ///< #M by 52: |log S_im|_F ("extension" only)
+  std::vector<std::array<int, 4>> neighbours_;  ///< face neighbours by targeted index m
+  long long bounded_tets_ = 0;                  ///< tets of the last sample scaled to their strongest shape
   std::vector<TargetEigen> target_eigen_;  ///< per targeted tet: blended_log_'s decomposition where kept
   std::vector<Eigen::Vector3d> thickness_;  ///< per targeted tet: n of Q "thickness" (empty: not layered)
 };
