@@ -27,7 +27,10 @@ namespace softdeca::fem {
 ///    ([skull] seam_metric = "wrap_edges", commit dc54d11): frames with jaw motion move.
 /// 3: the template of lhm::kTemplateVersion 3 (issue 11: ramus capsule, spine part, lower
 ///    vertex, nasal bones): another skin, skull and tet mesh, so every sample moves.
-inline constexpr int kPhysicsVersion = 3;
+/// 4: combinations target the stretch of their blended extension, bounded per tet by the
+///    strongest weighted shape (effects/muscles.cpp, -softdeca_target_blend "extension"): frames
+///    of two or more shapes (or a weight other than 0 and 1) move; one shape at 1 does not.
+inline constexpr int kPhysicsVersion = 4;
 
 /// Parameters of one material (units: E in kPa, density in kg/m^3). Validated on parse.
 struct MaterialParams {
