@@ -24,8 +24,12 @@ set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_s
 # warm. Level 3 since template version 3: at level 2 (162-vertex wraps, 16-degree faces) the
 # mouth cut found 3 cut faces (version 2: 6) and mouthClose took 1,292 Newton its from the
 # fallback (457 s); at level 3 13 cut faces, 26 its warm, 8 s (2026-12-21).
+# The level-3 template (model.h5 and its activations) comes from the example scenes' cache, which
+# example_scene_contact fills (tests/fem/example_scenes.cmake; DEPENDS: after it when both run,
+# else the study builds it there), instead of each level-3 study and bench building its own.
+set(_l3_cache ${CMAKE_CURRENT_BINARY_DIR}/example_scenes/outputs/cache/template-L3-l1)
 softdeca_add_cli_test(NAME cli_study_stability_contact
-  ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact --level 3 --layers 1
+  ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact --level 3 --layers 1 --cache ${_l3_cache}
        --cases contact_mouth_close,contact_mouth_roll_upper,contact_mouth_roll_lower,contact_mouth_press_left,contact_mouth_press_right
   EXIT 0 REGEX "study stability: 5/5 ok, 5 valid" LABELS stability
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact/summary.json
@@ -33,7 +37,8 @@ softdeca_add_cli_test(NAME cli_study_stability_contact
                  "cases.0.linear_lip_self_intersections>0" "cases.1.lip_self_intersections=0"
                  "cases.2.lip_self_intersections=0" "cases.3.lip_self_intersections=0"
                  "cases.4.lip_self_intersections=0" "cases.0.start=warm")
-set_tests_properties(cli_study_stability_contact PROPERTIES FIXTURES_SETUP study_stability_contact)
+set_tests_properties(cli_study_stability_contact PROPERTIES FIXTURES_SETUP study_stability_contact
+                     DEPENDS example_scene_contact)
 # `softdeca study stability STUDY_ARGS` on 2 ranks (test NAME, output ONE_RANK_2ranks),
 # then test CHECK: check_stability_ranks.py against the 1-rank run in ONE_RANK (fixture
 # ONE_RANK_FIXTURE): equal within the solver tolerance.
@@ -54,10 +59,13 @@ endfunction()
 # Both on 2 ranks against that 1-rank run (check_stability_ranks.py): it ended
 # DIVERGED_LINEAR_SOLVE after 51 Newton its where 1 rank converged in 21, until the smoothers
 # estimated their eigenvalue bounds per matrix with contact (nonlinear_solver.cpp
-# use_current_smoother_bounds, docs/stability.md).
+# use_current_smoother_bounds, docs/stability.md). On 2 ranks only contact_mouth_close, the case
+# that diverged there (mouthRollUpper, 6 Newton its, added 10 s on the loaded machine; the full
+# set on 2 ranks: mpiexec -n 2 softdeca study stability).
 stability_on_2_ranks(NAME cli_study_stability_contact_2ranks CHECK study_stability_contact_ranks_check
-  ONE_RANK out_study_contact ONE_RANK_FIXTURE study_stability_contact REGEX "study stability: 2/2 ok, 2 valid"
-  STUDY_ARGS --level 3 --layers 1 --cases contact_mouth_close,contact_mouth_roll_upper)
+  ONE_RANK out_study_contact ONE_RANK_FIXTURE study_stability_contact REGEX "study stability: 1/1 ok, 1 valid"
+  STUDY_ARGS --level 3 --layers 1 --cache ${_l3_cache} --cases contact_mouth_close)
+set_tests_properties(cli_study_stability_contact_2ranks PROPERTIES DEPENDS example_scene_contact)
 # The same quick set on 2 ranks (mpiexec), then the results against the 1-rank run: equal within
 # the solver tolerance (check_stability_ranks.py).
 stability_on_2_ranks(NAME cli_study_stability_quick_2ranks CHECK study_stability_ranks_check
