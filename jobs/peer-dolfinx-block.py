@@ -5,9 +5,12 @@ that jobs/bench-block.sh compares against.
 The same problem as bench-block.sh's scenes: a 100 mm cube of classic Neo-Hookean
     Psi = mu/2 (|F|^2 - 3) - mu ln J + lambda/2 (ln J)^2,  E 10 kPa (0.01 MPa), nu 0.45,
 face x = 0 clamped, face x = 100 moved 50 mm along +x (ux only, free laterally), P1 tets from
-create_box (n^3 cells x 6 tets), Newton on the residual with rtol 1e-9, the whole load in one
-Newton solve (halved load steps only where it diverges), CG + GAMG (KSP rtol 1e-6) with the rigid
-body modes as GAMG's near null space, as DOLFINx's own elasticity demos set it.
+create_box (n^3 cells x 6 tets, the same mesh as softdeca's box mesher). PETSc's SNES (newtonls,
+backtracking line search, rtol 1e-9 on the residual) on DOLFINx's assembled residual and
+Jacobian, as DOLFINx's own SNES tests drive it: DOLFINx's NewtonSolver has no line search, and
+from rest it diverges at 82,944 tets. The whole load in one solve (halved load steps only where
+SNES fails), CG + GAMG (KSP rtol 1e-6) with the rigid body modes as GAMG's near null space, as
+DOLFINx's elasticity demos set it.
 
     mpirun -np R python3 jobs/peer-dolfinx-block.py --cells 16 [--out FILE.json]
 
@@ -23,8 +26,8 @@ import time
 import numpy as np
 import ufl
 from dolfinx import fem, la, mesh
-from dolfinx.fem.petsc import NonlinearProblem
-from dolfinx.nls.petsc import NewtonSolver
+from dolfinx.fem.petsc import (apply_lifting, assemble_matrix, assemble_vector, create_matrix,
+                               create_vector, set_bc)
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -62,6 +65,30 @@ class ExitStackOfArrays:
         return False
 
 
+class SnesProblem:
+    """Residual and Jacobian callbacks of PETSc's SNES on DOLFINx forms, with the Dirichlet values
+    lifted into the residual (DOLFINx's tests, NonlinearPDE_SNESProblem)."""
+
+    def __init__(self, residual, jacobian, u, bcs):
+        self.L, self.a, self.u, self.bcs = fem.form(residual), fem.form(jacobian), u, bcs
+
+    def F(self, snes, x, b):
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        x.copy(self.u.vector)
+        self.u.vector.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        with b.localForm() as b_local:
+            b_local.set(0.0)
+        assemble_vector(b, self.L)
+        apply_lifting(b, [self.a], bcs=[self.bcs], x0=[x], scale=-1.0)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        set_bc(b, self.bcs, x, -1.0)
+
+    def J(self, snes, x, A, P):
+        A.zeroEntries()
+        assemble_matrix(A, self.a, bcs=self.bcs)
+        A.assemble()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cells", type=int, default=16, help="cells per edge (16: 24,576 tets; 24: 82,944)")
@@ -94,21 +121,26 @@ def main():
     pull_value = fem.Constant(domain, PETSc.ScalarType(0.0))
     pull = fem.dirichletbc(pull_value, fem.locate_dofs_topological(V.sub(0), fdim, xmax), V.sub(0))
 
-    problem = NonlinearProblem(residual, u, [clamp, pull])  # compiles the forms (JIT, cached)
-    solver = NewtonSolver(comm, problem)
-    solver.convergence_criterion = "residual"
-    solver.rtol = 1e-9
-    solver.atol = 1e-12
-    solver.max_it = 20
-    solver.report = False
-    ksp = solver.krylov_solver
-    opts = PETSc.Options()
-    prefix = ksp.getOptionsPrefix()
-    opts[f"{prefix}ksp_type"] = "cg"
-    opts[f"{prefix}ksp_rtol"] = 1e-6
-    opts[f"{prefix}pc_type"] = "gamg"
-    ksp.setFromOptions()
-    solver.A.setNearNullSpace(rigid_body_modes(V))
+    jacobian = ufl.derivative(residual, u, ufl.TrialFunction(V))
+    problem = SnesProblem(residual, jacobian, u, [clamp, pull])  # compiles the forms (JIT, cached)
+    b_vec, A = create_vector(problem.L), create_matrix(problem.a)
+    A.setNearNullSpace(rigid_body_modes(V))
+    snes = PETSc.SNES().create(comm)
+    snes.setFunction(problem.F, b_vec)
+    snes.setJacobian(problem.J, A)
+    snes.setType("newtonls")
+    snes.setOptionsPrefix("peer_")
+    PETSc.Options()["peer_snes_linesearch_type"] = "bt"
+    # Newton goes on with the direction CG had where it meets negative curvature, as DOLFINx's
+    # NewtonSolver does (it does not check the KSP): SNES would stop there.
+    PETSc.Options()["peer_snes_max_linear_solve_fail"] = 1000
+    snes.setTolerances(rtol=1e-9, atol=1e-12, max_it=50)
+    ksp = snes.getKSP()
+    ksp.setType("cg")
+    ksp.setTolerances(rtol=1e-6)
+    ksp.getPC().setType("gamg")
+    snes.setFromOptions()
+    x = u.vector.copy()
 
     comm.Barrier()
     wall0, cpu0 = time.perf_counter(), time.process_time()
@@ -117,10 +149,12 @@ def main():
     while done < 1.0 - 1e-12:
         s = min(1.0, done + step)
         pull_value.value = 50.0 * s
-        try:
-            its, converged = solver.solve(u)
-        except RuntimeError:
-            its, converged = solver.max_it, False
+        u.x.array[:] = u_saved
+        u.vector.copy(x)  # the last converged state: the first Newton step lifts the new Dirichlet values
+        snes.solve(None, x)
+        its, converged = snes.getIterationNumber(), snes.getConvergedReason() > 0
+        x.copy(u.vector)
+        u.vector.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         newton_its += its
         if converged:
             done, load_steps = s, load_steps + 1
