@@ -457,7 +457,7 @@ fem::HeadMaterials effects_materials() {
   m.local_materials.strength_factor = {{"lips", 2.0}};
   m.inertia.scheme = "bdf2";
   m.inertia.damping = 40.0;
-  m.inertia.time_step = 0.005;  // s (inputs/scenes/dynamics.toml: 100 fps, 2 substeps)
+  m.inertia.time_step = 0.005;  // s (100 fps, 2 substeps; inputs/scenes/dynamics.toml now steps 2.5 ms)
   return m;
 }
 

@@ -29,14 +29,18 @@ const char* time_scheme_name(TimeScheme s) {
   return "?";
 }
 
-Eigen::VectorXd lumped_node_masses(const ElasticModel& model) {
+Eigen::VectorXd lumped_node_masses(const ElasticModel& model, const std::vector<double>& tet_share) {
   const TetMesh& m = model.mesh;
+  if (!tet_share.empty() && tet_share.size() != static_cast<std::size_t>(m.num_tets()))
+    throw std::invalid_argument("lumped_node_masses: " + std::to_string(tet_share.size()) + " tet shares for " +
+                                std::to_string(m.num_tets()) + " tets");
   Eigen::VectorXd mass = Eigen::VectorXd::Zero(m.num_nodes());
   for (int t = 0; t < m.num_tets(); ++t) {
     const double V = std::abs(tet_signed_volume(m.V.row(m.T(t, 0)), m.V.row(m.T(t, 1)), m.V.row(m.T(t, 2)),
                                                 m.V.row(m.T(t, 3))));
+    const double share = tet_share.empty() ? 1.0 : tet_share[static_cast<std::size_t>(t)];
     const double rho = model.materials[model.tet_material[t]]->density();
-    for (int a = 0; a < 4; ++a) mass[m.T(t, a)] += 0.25 * rho * V;
+    for (int a = 0; a < 4; ++a) mass[m.T(t, a)] += 0.25 * rho * share * V;
   }
   return mass;
 }

@@ -22,7 +22,7 @@
 // so one step is one minimisation by the existing solver, with the terms in the assembler
 // (ElasticModel::inertia_weight / inertia_target: lumped, diagonal; damping_matrix (K_0 per
 // tet) / damping_weight (beta c_v) / damping_target (xv): per element). m_a = sum over the tets
-// at node a of rho_e V_e / 4 (lumped). Both damping terms dissipate: the damping force's power
+// at node a of rho_e c_e V_e / 4 (lumped; c_e the tet's tissue share, 1 but on a head). Both damping terms dissipate: the damping force's power
 // v^T C v >= 0 (K_0 is PSD). Steps are uniform
 // (bdf2 and newmark assume the same h as the last step). Positions enter as displacements
 // u = x - X (the same affine relations). Dirichlet DOFs get no term (their motion is prescribed).
@@ -43,9 +43,11 @@ const std::vector<std::string>& time_scheme_names();
 TimeScheme time_scheme_from_name(const std::string& name);
 const char* time_scheme_name(TimeScheme s);
 
-/// Lumped nodal masses (t): m_a = sum over the tets at node a of rho_e V_e / 4, rho_e the
-/// density of the tet's material (t/mm^3). Returns #V.
-Eigen::VectorXd lumped_node_masses(const ElasticModel& model);
+/// Lumped nodal masses (t): m_a = sum over the tets at node a of rho_e c_e V_e / 4, rho_e the
+/// density of the tet's material (t/mm^3), c_e = tet_share[e] in [0, 1] the share of the tet
+/// that is tissue (a head: inside the skin, effects' inside_skin_shares), 1 for every tet when
+/// tet_share is empty. Returns #V; std::invalid_argument for a share list of another length.
+Eigen::VectorXd lumped_node_masses(const ElasticModel& model, const std::vector<double>& tet_share = {});
 
 /// Element stiffness matrices at rest, K_0 = sum_e K_e (N/mm), for stiffness-proportional
 /// damping: K_e = V_e B_e^T (dP/dF at F = I) B_e, each tet's material at its reference shape

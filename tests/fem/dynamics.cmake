@@ -6,9 +6,11 @@ softdeca_add_test(NAME fem_inertia SOURCES test_inertia.cpp LIBS softdeca_fem so
 softdeca_add_test(NAME fem_inertia_head SOURCES test_inertia_head.cpp LIBS softdeca_fem softdeca_lhm LABELS pipeline
   TIMEOUT 300)
 
-# dynamics: every frame after the first two time steps (20 frames), no restart, rung down at the end.
+# dynamics: every frame after the first two time steps (20 frames), no restart, rung down at the end;
+# the lumped masses count the tissue inside the skin (0.83 kg, a third of the 2.51 kg tet shell).
 set(_checks_dynamics "effects.inertia.steps=40" "effects.inertia.restarts=0" "effects.inertia.peak_kinetic_energy_mJ>0"
-    "effects.inertia.final_to_peak_kinetic_energy<0.01" "effects.inertia.seconds.frames.1>0" "inverted_tets=0")
+    "effects.inertia.final_to_peak_kinetic_energy<0.01" "effects.inertia.seconds.frames.1>0" "inverted_tets=0"
+    "effects.inertia.inside_skin_share<0.5" "effects.inertia.shell_mass_kg>2" "effects.inertia.mass_kg>0.5")
 set(_labels_dynamics pipeline)
 # all-effects: every effect ran and reported (contact does not exist).
 set(_checks_all-effects "effects.inertia.steps>4" "effects.gravity.total_force_N>10"

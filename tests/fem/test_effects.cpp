@@ -160,6 +160,53 @@ TEST(EffectGravity, TotalForceIsTheInsideSkinMassTimesTheChangeAtTwoResolutions)
   }
 }
 
+// Inertia's lumped masses count the same tissue as gravity: on a sphere head whose skin (r 77)
+// lies inside the outer fat layer, the masses' total is the inside-skin mass gravity reports and
+// the enclosed volumes give, per region too; the shares are computed once (gravity's build) and
+// inertia's build reuses them.
+TEST(EffectInertia, LumpedMassIsTheInsideSkinMassGravityReports) {
+  PetscSession petsc;
+  HeadMaterials mat;
+  mat.fat.density = 900.0;
+  mat.muscle.density = 1100.0;
+  mat.inertia.time_step = 0.005;
+  const std::array<double, 52> w{};
+  lhm::HeadModel head = test::sphere_head(2, 2);
+  TriMesh skin = lhm::icosphere(4);
+  skin.V *= 77.0;
+  head.skin = skin;
+  ElasticModel model;
+  model.mesh = head.tets.mesh;
+  HeadProblem p{head, model, MPI_COMM_SELF, {}, {}, {}, {}};
+  auto elasticity = make_elasticity_effect();
+  auto gravity = make_gravity_effect();
+  auto inertia = make_inertia_effect();
+  elasticity->build(p);
+  gravity->build(p);
+  ASSERT_EQ(p.inside_skin_share.size(), static_cast<std::size_t>(model.mesh.num_tets()));
+  const double* shares = p.inside_skin_share.data();
+  inertia->build(p);
+  EXPECT_EQ(p.inside_skin_share.data(), shares);  // not computed again
+  const SampleSetup setup{mat, w};
+  elasticity->begin_sample(p, setup);  // the materials' densities
+  gravity->begin_sample(p, setup);
+  inertia->begin_sample(p, setup);
+  const Json g = gravity->report(), r = inertia->report();
+  const double mass = r["mass_kg"].get<double>();
+  EXPECT_NEAR(mass, g["soft_tissue_mass_kg"].get<double>(), 1e-12 * mass);
+  EXPECT_NEAR(r["shell_mass_kg"].get<double>(), g["shell_mass_kg"].get<double>(), 1e-12 * mass);
+  for (const char* region : {"fat", "muscle"})
+    EXPECT_NEAR(r["mass_kg_by_region"][region].get<double>(), g["mass_kg_by_region"][region].get<double>(), 1e-12 * mass);
+  EXPECT_NEAR(r["inside_skin_share"].get<double>(), g["inside_skin_share"].get<double>(), 1e-12);
+  const double fat = units::tonne_per_mm3_from_kg_per_m3(mat.fat.density) * (enclosed_volume(skin) - enclosed_volume(head.muscle_wrap));
+  const double muscle = units::tonne_per_mm3_from_kg_per_m3(mat.muscle.density) *
+                        (enclosed_volume(head.muscle_wrap) - enclosed_volume(head.skull_wrap));
+  EXPECT_NEAR(mass, (fat + muscle) * 1e3, 5e-3 * fat * 1e3);  // level 2's tolerance (gravity's test)
+  EXPECT_LT(r["inside_skin_share"].get<double>(), 0.99);       // the air between skin and wrap is left out
+  std::printf("sphere head L2-K2, skin r 77: lumped mass %.5f kg (gravity %.5f kg, volumes %.5f kg), shell %.5f kg\n", mass,
+              g["soft_tissue_mass_kg"].get<double>(), (fat + muscle) * 1e3, r["shell_mass_kg"].get<double>());
+}
+
 // A tet's share inside a plane-bounded surface is exact: a large box whose top is the plane
 // z = 0.3 (12 triangles), tets straddling it with three, one and two corners below; with z's
 // barycentric form on each tet the share below is P(b_3 < 0.3), P(b_0 > 0.7), P(b_2 + b_3 < 0.3)

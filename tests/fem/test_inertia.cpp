@@ -300,6 +300,44 @@ TEST(TimeIntegration, UndampedFreeVibrationDoesNotGainEnergy) {
   EXPECT_LT(finals[0], finals[1]);  // implicit Euler dissipates far more than BDF2 at the same h
 }
 
+// A head's lumped masses count only the tissue inside the skin (c_e = 0 for air tets): the bar's
+// part beyond x = 30 mm is "outside" (its nodes massless but for the tets they share), the part at
+// 20..30 mm half inside. Undamped, still no step of euler or bdf2 gains energy, and Newmark's
+// energy stays at its start (the massless nodes follow the elastic equilibrium).
+TEST(TimeIntegration, UndampedFreeVibrationWithTissueSharesDoesNotGainEnergy) {
+  Cantilever bar;
+  const TetMesh& m = bar.model.mesh;
+  std::vector<double> share(static_cast<std::size_t>(m.num_tets()));
+  for (int e = 0; e < m.num_tets(); ++e) {
+    const double x = 0.25 * (m.V(m.T(e, 0), 0) + m.V(m.T(e, 1), 0) + m.V(m.T(e, 2), 0) + m.V(m.T(e, 3), 0));
+    share[static_cast<std::size_t>(e)] = x > 30 ? 0.0 : x > 20 ? 0.5 : 1.0;
+  }
+  const Eigen::VectorXd whole = bar.mass;
+  bar.mass = lumped_node_masses(bar.model, share);
+  EXPECT_NEAR(bar.mass.sum(), 0.625 * whole.sum(), 1e-9 * whole.sum());  // 20 + 5 of the bar's 40 mm
+  int massless = 0;
+  for (int n = 0; n < bar.mass.size(); ++n) {  // a0 = -M^-1 grad W(u0) with the new masses, 0 where m_a = 0
+    const double scale = bar.mass[n] > 0 ? whole[n] / bar.mass[n] : 0.0;
+    bar.a0.segment<3>(3 * n) *= scale;
+    massless += bar.mass[n] == 0.0;
+  }
+  EXPECT_GT(massless, 0);
+  for (TimeScheme s : {TimeScheme::kImplicitEuler, TimeScheme::kBdf2, TimeScheme::kNewmark}) {
+    const Trajectory t = integrate(bar, s, kPeriod / 20, 40);
+    const double E0 = t.energy.front();
+    double Emax = E0, max_rise = 0.0;
+    for (std::size_t k = 1; k < t.energy.size(); ++k) {
+      Emax = std::max(Emax, t.energy[k]);
+      max_rise = std::max(max_rise, t.energy[k] - t.energy[k - 1]);
+    }
+    std::printf("%-8s shares 1 / 0.5 / 0, h = T/20, 2 periods: E / E0 - 1 at most %.3g, final %.4g; largest rise in one step / E0 %.3g\n",
+                time_scheme_name(s), Emax / E0 - 1, t.energy.back() / E0 - 1, max_rise / E0);
+    if (s == TimeScheme::kNewmark) EXPECT_LT(Emax / E0 - 1, 5e-3);
+    else EXPECT_LE(max_rise, 1e-9 * E0) << time_scheme_name(s);
+  }
+  EXPECT_THROW(lumped_node_masses(bar.model, std::vector<double>(3, 1.0)), std::invalid_argument);
+}
+
 TEST(TimeIntegration, MassDampingDissipatesEnergy) {
   Cantilever bar;
   const Trajectory t = integrate(bar, TimeScheme::kNewmark, kPeriod / 20, 40, 20.0);

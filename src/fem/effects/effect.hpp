@@ -46,6 +46,9 @@ struct HeadProblem {
   /// teeth stay with the bone. 1 but in the partial warm start (HeadSolver::solve sets it there,
   /// beta0 + (1 - beta0) s, the one place that decides it).
   double jaw_fraction = 1.0;
+  /// Empty, or per tet its share of volume inside the rest skin (tet_shares_inside): filled once
+  /// per identity by inside_skin_shares(), the first time gravity or inertia asks.
+  std::vector<double> inside_skin_share = {};
   /// Material slots in model.materials / model.tet_material.
   static constexpr int kFatMaterial = 0, kMuscleMaterial = 1, kActuatedMaterial = 2;
 };
@@ -114,8 +117,12 @@ std::vector<std::pair<std::string, std::unique_ptr<HeadEffect>>> make_effects(
 Eigen::Vector3d reference_gravity();
 
 /// Per tet of `mesh`, the share of its volume inside the closed surface `skin` (0..1): the
-/// gravity load counts tissue inside the skin only (effects/gravity.cpp).
+/// gravity load and inertia's lumped masses count tissue inside the skin only (effects/gravity.cpp).
 std::vector<double> tet_shares_inside(const TetMesh& mesh, const TriMesh& skin);
+
+/// p.inside_skin_share: tet_shares_inside(p.model.mesh, p.head.skin), computed on the first call
+/// per identity (gravity's and inertia's build share it) and again only if the mesh changed size.
+const std::vector<double>& inside_skin_shares(HeadProblem& p);
 
 // Factories (one per file in src/fem/effects/).
 std::unique_ptr<HeadEffect> make_elasticity_effect();

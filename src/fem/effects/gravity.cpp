@@ -81,7 +81,7 @@ const Eigen::Vector3d kReferenceGravity = reference_gravity();
 class Gravity : public HeadEffect {
  public:
   // Once per identity: each tet's share inside the skin (the rest skin, model order).
-  void build(HeadProblem& p) override { share_ = tet_shares_inside(p.model.mesh, p.head.skin); }
+  void build(HeadProblem& p) override { inside_skin_shares(p); }
   void begin_sample(HeadProblem& p, const SampleSetup& s) override {
     const auto& a = s.materials.gravity.acceleration;
     g_ = Eigen::Vector3d(a[0], a[1], a[2]);
@@ -90,14 +90,14 @@ class Gravity : public HeadEffect {
     const double rho_muscle = units::tonne_per_mm3_from_kg_per_m3(s.materials.muscle.density);
     const TetMesh& m = p.model.mesh;
     const Eigen::Vector3d dg = g_ - kReferenceGravity;
-    if (share_.size() != static_cast<std::size_t>(m.num_tets())) share_ = tet_shares_inside(m, p.head.skin);
+    const std::vector<double>& share = inside_skin_shares(p);
     force_ = Eigen::VectorXd::Zero(3 * m.num_nodes());
     mass_ = shell_mass_ = fat_mass_ = muscle_mass_ = 0.0;
     for (int e = 0; e < m.num_tets(); ++e) {
       const bool fat = p.head.tets.region[e] == lhm::kFat;
       const double rho = fat ? rho_fat : rho_muscle;
       const double V = tet_signed_volume(m.V.row(m.T(e, 0)), m.V.row(m.T(e, 1)), m.V.row(m.T(e, 2)), m.V.row(m.T(e, 3)));
-      const double tissue = rho * share_[static_cast<std::size_t>(e)] * V;
+      const double tissue = rho * share[static_cast<std::size_t>(e)] * V;
       mass_ += tissue;
       (fat ? fat_mass_ : muscle_mass_) += tissue;
       shell_mass_ += rho * V;
@@ -124,7 +124,6 @@ class Gravity : public HeadEffect {
  private:
   Eigen::Vector3d g_ = kReferenceGravity;
   Eigen::VectorXd force_;
-  std::vector<double> share_;  // per tet, inside the skin
   double mass_ = 0.0, shell_mass_ = 0.0, fat_mass_ = 0.0, muscle_mass_ = 0.0;  // t
 };
 
@@ -149,6 +148,12 @@ std::vector<double> tet_shares_inside(const TetMesh& mesh, const TriMesh& skin) 
     share[static_cast<std::size_t>(e)] = V > 0 ? std::clamp(inside_volume(x, f, kShareRefinement, q) / V, 0.0, 1.0) : 0.0;
   }
   return share;
+}
+
+const std::vector<double>& inside_skin_shares(HeadProblem& p) {
+  if (p.inside_skin_share.size() != static_cast<std::size_t>(p.model.mesh.num_tets()))
+    p.inside_skin_share = tet_shares_inside(p.model.mesh, p.head.skin);
+  return p.inside_skin_share;
 }
 
 std::unique_ptr<HeadEffect> make_gravity_effect() { return std::make_unique<Gravity>(); }

@@ -1,8 +1,10 @@
 // Effect "inertia": the frames of a [sequence] as time steps of an implicit integrator
 // (fem/time_integration.hpp). Each solve minimises the incremental potential
 //     E(u) = W(u) + 1/2 sum_a q_a |u_a - ubar_a|^2,   q_a = m_a (c_a + alpha c_v)
-// (lumped masses m_a = sum_e rho_e V_e / 4 from the tets' materials, alpha the mass-proportional
-// damping; c_a, c_v, ubar per scheme: euler, bdf2, newmark), written into the model's lumped
+// (lumped masses m_a = sum_e rho_e c_e V_e / 4 from the tets' materials, c_e the tet's share
+// inside the rest skin as gravity counts it (inside_skin_shares, once per identity, shared with
+// gravity): the tets between the skin and its covering wrap are air and carry no mass; alpha the
+// mass-proportional damping; c_a, c_v, ubar per scheme: euler, bdf2, newmark), written into the model's lumped
 // mass term (ElasticModel::inertia_weight / inertia_target) once per solve, plus with
 // stiffness_damping beta > 0 the term 1/2 beta c_v (u - uv)^T K_0 (u - uv) (K_0 the stiffness at
 // rest of the sample's materials, rebuilt each solve: ElasticModel::damping_*); constant over the
@@ -27,6 +29,8 @@ namespace {
 
 class Inertia : public HeadEffect {
  public:
+  // Once per identity: each tet's share inside the rest skin (shared with gravity).
+  void build(HeadProblem& p) override { inside_skin_shares(p); }
   void begin_sample(HeadProblem& p, const SampleSetup& s) override {
     const InertiaSettings& cfg = s.materials.inertia;
     if (!(cfg.time_step >= 0.0) || !std::isfinite(cfg.time_step))
@@ -53,7 +57,9 @@ class Inertia : public HeadEffect {
       if (last) integrator_->start(*last);
     }
     settings_ = cfg;
-    node_mass_ = lumped_node_masses(p.model);  // the sample's densities (materials set by elasticity)
+    // The sample's densities (materials set by elasticity), the tissue inside the skin only.
+    node_mass_ = lumped_node_masses(p.model, inside_skin_shares(p));
+    count_masses(p);
     if (integrator_->started()) {
       integrator_->set_step_term(node_mass_, p.model);
       // K_0 from the sample's materials (set by elasticity and local-materials before this effect).
@@ -82,7 +88,10 @@ class Inertia : public HeadEffect {
     last_kinetic_ = kinetic;
     double speed = 0.0;
     const Eigen::VectorXd& v = integrator_->velocity();
-    for (Eigen::Index n = 0; n < node_mass_.size(); ++n) speed = std::max(speed, v.segment<3>(3 * n).norm());
+    // Nodes with tissue only: a node of air tets only (m_a = 0) follows the elastic equilibrium, and
+    // its difference velocity carries no energy (Newmark's rings undamped there).
+    for (Eigen::Index n = 0; n < node_mass_.size(); ++n)
+      if (node_mass_[n] > 0.0) speed = std::max(speed, v.segment<3>(3 * n).norm());
     max_speed_ = std::max(max_speed_, speed);
     last_speed_ = speed;
   }
@@ -99,7 +108,10 @@ class Inertia : public HeadEffect {
             {"substeps", settings_.substeps},
             {"damping_per_s", settings_.damping},
             {"stiffness_damping_s", settings_.stiffness_damping},
-            {"mass_kg", node_mass_.sum() * 1e3},
+            {"mass_kg", node_mass_.sum() * 1e3},  // what the term uses: inside the skin
+            {"mass_kg_by_region", {{"fat", fat_mass_ * 1e3}, {"muscle", muscle_mass_ * 1e3}}},
+            {"shell_mass_kg", shell_mass_ * 1e3},  // every tet whole, inside the skin or not
+            {"inside_skin_share", shell_mass_ > 0 ? node_mass_.sum() / shell_mass_ : 0.0},
             {"steps", steps_},
             {"restarts", restarts_},
             {"peak_kinetic_energy_mJ", peak_kinetic_},
@@ -118,10 +130,25 @@ class Inertia : public HeadEffect {
     m.damping_matrix.clear();
   }
 
+  /// The report's figures: the mass inside the skin per tissue layer (HeadModel tet region) and
+  /// the whole tet shell's, from the same densities and shares as node_mass_.
+  void count_masses(HeadProblem& p) {
+    const TetMesh& m = p.model.mesh;
+    const std::vector<double>& share = inside_skin_shares(p);
+    fat_mass_ = muscle_mass_ = shell_mass_ = 0.0;
+    for (int e = 0; e < m.num_tets(); ++e) {
+      const double rho_V = p.model.materials[p.model.tet_material[e]]->density() *
+                           std::abs(tet_signed_volume(m.V.row(m.T(e, 0)), m.V.row(m.T(e, 1)), m.V.row(m.T(e, 2)), m.V.row(m.T(e, 3))));
+      (p.head.tets.region[e] == lhm::kFat ? fat_mass_ : muscle_mass_) += share[static_cast<std::size_t>(e)] * rho_V;
+      shell_mass_ += rho_V;
+    }
+  }
+
   std::optional<TimeIntegrator> integrator_;
   InertiaSettings settings_;
   bool lone_static_ = false;  // time_step 0: this solve is a static frame of its own
   Eigen::VectorXd node_mass_;  // t
+  double fat_mass_ = 0.0, muscle_mass_ = 0.0, shell_mass_ = 0.0;  // t
   int steps_ = 0, restarts_ = 0;
   double peak_kinetic_ = 0.0, last_kinetic_ = 0.0, max_speed_ = 0.0, last_speed_ = 0.0;  // mJ, mm/s
 };
