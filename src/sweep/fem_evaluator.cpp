@@ -95,25 +95,7 @@ class FemEvaluator final : public SampleEvaluator {
       fem::set_activation_cache_file({});
     } else {
       const fs::path entry = cache_dir / cache_entry_name(id, spec_.level, spec_.layers);
-      int fresh = fs::exists(entry / "model.h5");
-      MPI_Bcast(&fresh, 1, MPI_INT, 0, group_);
-      if (!fresh) {
-        // Every rank of the group builds (deterministic), the group's rank 0 writes.
-        const lhm::HeadModel built = build_model(id);
-        int ok = 1;
-        std::string error;
-        if (group_rank_ == 0) {
-          try {
-            fs::create_directories(cache_dir);
-            save_model_entry(built, entry);
-          } catch (const std::exception& e) {
-            ok = 0;
-            error = e.what();
-          }
-        }
-        MPI_Bcast(&ok, 1, MPI_INT, 0, group_);
-        if (!ok) throw std::runtime_error(error.empty() ? "identity cache not written (see the group's rank 0)" : error);
-      }
+      ensure_cache_entry(entry, "identity", [&] { return build_model(id); });
       // The entry holds the closed model; the cut is applied on load (deterministic), its
       // activation has its own file.
       model_ = lhm::load_model(entry);
@@ -193,6 +175,30 @@ class FemEvaluator final : public SampleEvaluator {
     return first;
   }
 
+  /// Writes the cache entry `entry` (model.h5, save_model_entry) with `build`'s model unless the
+  /// group's rank 0 finds it there: every rank of the group builds (deterministic), the group's
+  /// rank 0 writes, and a failed write throws on every rank. Collective over the group.
+  template <class Build>
+  void ensure_cache_entry(const fs::path& entry, const char* what, Build&& build) {
+    int fresh = fs::exists(entry / "model.h5");
+    MPI_Bcast(&fresh, 1, MPI_INT, 0, group_);
+    if (fresh) return;
+    const lhm::HeadModel built = build();
+    int ok = 1;
+    std::string error;
+    if (group_rank_ == 0) {
+      try {
+        fs::create_directories(entry.parent_path());
+        save_model_entry(built, entry);
+      } catch (const std::exception& e) {
+        ok = 0;
+        error = e.what();
+      }
+    }
+    MPI_Bcast(&ok, 1, MPI_INT, 0, group_);
+    if (!ok) throw std::runtime_error(error.empty() ? std::string(what) + " cache not written (see the group's rank 0)" : error);
+  }
+
   /// The template at the spec's resolution, built once per evaluator (identities.models: never
   /// asked for). With a cache folder it is the entry's model.h5 (written first when missing: every
   /// rank of the group builds it, deterministically; the group's rank 0 writes), loaded also by the
@@ -208,24 +214,7 @@ class FemEvaluator final : public SampleEvaluator {
       char name[64];
       std::snprintf(name, sizeof name, "template-L%d-K%d-v%d", spec_.level, spec_.layers, lhm::kTemplateVersion);
       const fs::path entry = cache_dir_ / name;
-      int fresh = fs::exists(entry / "model.h5");
-      MPI_Bcast(&fresh, 1, MPI_INT, 0, group_);
-      if (!fresh) {
-        const lhm::HeadModel built = lhm::build_template(options);
-        int ok = 1;
-        std::string error;
-        if (group_rank_ == 0) {
-          try {
-            fs::create_directories(cache_dir_);
-            save_model_entry(built, entry);
-          } catch (const std::exception& e) {
-            ok = 0;
-            error = e.what();
-          }
-        }
-        MPI_Bcast(&ok, 1, MPI_INT, 0, group_);
-        if (!ok) throw std::runtime_error(error.empty() ? "template cache not written (see the group's rank 0)" : error);
-      }
+      ensure_cache_entry(entry, "template", [&] { return lhm::build_template(options); });
       template_ = lhm::load_model(entry);
       log::info("template: loaded %s", entry.c_str());
     }
