@@ -581,23 +581,19 @@ int run_effects(CLI::App*) {
                     {"time_steps", k.sequence() ? kInertiaSteps : 0},  // > 0: seconds and Newton its per step
                     {"max_skin_change_vs_baseline_mm", change}, {"effect_reports", solvers[c]->report()},
                     {"baseline", cases[k.baseline].name}, {"mouth_cut", k.mouth_cut}, {"contact_eyelids", k.eyelids}});
-    if (k.eyes) {  // intersecting eyelid face pairs (CGAL): output skin, embedded skin, linear rig
+    // Intersecting face pairs (CGAL) of the eyelids (eye frames) or the lips (cut frames): output
+    // skin, embedded skin, linear rig.
+    const auto count_crossings = [&](const auto& faces, const char* field, std::string& notes) {
       const auto& F = cut_model.skin.F;
-      const int skin = fem::contact::count_face_self_intersections(r.skin, F, lids);
-      const int embedded = fem::contact::count_face_self_intersections(r.embedded, F, lids);
-      const int linear = fem::contact::count_face_self_intersections(r.linear, F, lids);
-      rows.back()["eyelid_self_intersections"] = {{"skin", skin}, {"embedded", embedded}, {"linear", linear}};
-      lid_notes += " " + k.name + " " + std::to_string(skin) + " / " + std::to_string(embedded) + " / " +
-                   std::to_string(linear) + ";";
-    } else if (k.mouth_cut) {  // intersecting lip face pairs (CGAL): output skin, embedded skin, linear rig
-      const auto& F = cut_model.skin.F;
-      const int skin = fem::contact::count_face_self_intersections(r.skin, F, lips);
-      const int embedded = fem::contact::count_face_self_intersections(r.embedded, F, lips);
-      const int linear = fem::contact::count_face_self_intersections(r.linear, F, lips);
-      rows.back()["lip_self_intersections"] = {{"skin", skin}, {"embedded", embedded}, {"linear", linear}};
-      lip_notes += " " + k.name + " " + std::to_string(skin) + " / " + std::to_string(embedded) + " / " +
-                   std::to_string(linear) + ";";
-    }
+      const int skin = fem::contact::count_face_self_intersections(r.skin, F, faces);
+      const int embedded = fem::contact::count_face_self_intersections(r.embedded, F, faces);
+      const int linear = fem::contact::count_face_self_intersections(r.linear, F, faces);
+      rows.back()[field] = {{"skin", skin}, {"embedded", embedded}, {"linear", linear}};
+      notes += " " + k.name + " " + std::to_string(skin) + " / " + std::to_string(embedded) + " / " +
+               std::to_string(linear) + ";";
+    };
+    if (k.eyes) count_crossings(lids, "eyelid_self_intersections", lid_notes);
+    else if (k.mouth_cut) count_crossings(lips, "lip_self_intersections", lip_notes);
     table += "| " + k.name + " | " + format_value("%.2f", build_seconds[c]) + " | " + format_value("%.3f", solve) + " | " +
              format_value("%.2f", base_solve > 0 ? solve / base_solve : 0.0) + " | " + std::to_string(r.stats.newton_iterations) +
              " | " + (r.stats.valid ? "yes" : "no") + " | " + format_value("%.3f", change) + " |\n";
