@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/mesh.hpp"
 #include "fem/units.hpp"
 #include "lhm/geometry.hpp"
 
@@ -27,7 +28,7 @@ namespace {
 using Corner = std::array<Eigen::Vector3d, 4>;
 
 double tet_volume(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, const Eigen::Vector3d& d) {
-  return std::abs((b - a).dot((c - a).cross(d - a))) / 6.0;
+  return std::abs(tet_signed_volume(a, b, c, d));  // core/mesh.hpp
 }
 
 /// Volume of {x in tet : phi(x) < 0} for phi linear with values phi[k] at the corners x[k]:
