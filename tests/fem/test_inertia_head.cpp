@@ -1,7 +1,8 @@
 // Effect "inertia" on the head: the example scene inputs/scenes/dynamics.toml (level 3, one layer
 // per tissue; an abrupt smile held for the rest of the sequence) overshoots the smile's static
 // equilibrium and settles on it. The static equilibrium is the same solver's next solve after
-// restart_sequence() (a static solve by definition of the effect).
+// restart_sequence() (a static solve by definition of the effect); started from the sample's own
+// warm start instead of the last state it reaches the same equilibrium (no mass, no history).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -47,6 +48,16 @@ TEST(InertiaHead, AnAbruptSmileOvershootsAndSettles) {
   solver.restart_sequence();
   const SampleResult equilibrium = solver.solve(sc.materials, sc.frames.back().weights, sc.controls, &*previous);
   ASSERT_TRUE(equilibrium.stats.valid);
+  // The same static solve without the last state (the shapes' warm start, HeadSolver::solve):
+  // no mass and no history may enter it, so both starts reach one equilibrium, and the largest
+  // static skin motion below is that of the scene's static problem (materials, targets, skull).
+  solver.restart_sequence();
+  const SampleResult from_shapes = solver.solve(sc.materials, sc.frames.back().weights, sc.controls, nullptr);
+  ASSERT_TRUE(from_shapes.stats.valid);
+  const double start_gap = (from_shapes.embedded - equilibrium.embedded).rowwise().norm().maxCoeff();
+  std::printf("static equilibrium from the last state / from the shapes' warm start: %d / %d Newton its, largest gap %.2e mm\n",
+              equilibrium.stats.newton_iterations, from_shapes.stats.newton_iterations, start_gap);
+  EXPECT_LT(start_gap, 1e-3);
 
   // Progress toward the equilibrium per frame: sum_v (x_v - X_v) . d_v / sum_v |d_v|^2, d = the
   // equilibrium's displacement (1 = there; rig_share's formula with the equilibrium as target).
