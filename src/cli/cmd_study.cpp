@@ -26,6 +26,7 @@
 #include "core/error.hpp"
 #include "core/format.hpp"
 #include "core/log.hpp"
+#include "core/mesh_io.hpp"
 #include "core/rank0.hpp"
 #include "core/summary.hpp"
 #include "core/timer.hpp"
@@ -63,6 +64,7 @@ struct StabilityArgs {
   int layers = lhm::TemplateOptions{}.layers;
   bool quick = false;
   bool mouth_cut = false;  // lhm::ModelOptions::mouth_cut
+  bool skins = false;      // write each case's output skin, DIR/skins/CASE.obj
   std::string cases;       // comma-separated case names of the set ("" = all of it)
 };
 StabilityArgs& stability_args() {
@@ -180,6 +182,10 @@ int run_stability(CLI::App* sub) {
     std::printf("%s", table.c_str());
     write_json_atomic(staged->path("summary.json"), summary);
     std::ofstream(staged->path("table.md")) << table;
+    if (a.skins) {  // e.g. to compare 1 and 2 ranks vertex by vertex (docs/stability.md)
+      std::filesystem::create_directories(staged->path("skins"));
+      for (const auto& o : rows) write_obj(staged->path("skins") / (o.name + ".obj"), o.skin);
+    }
     staged->commit();
   }
   log::info("study stability: %d/%zu ok, %d valid, %.0f s (%s)", ok_count, cases.size(), valid_count, total.seconds(),
@@ -680,6 +686,7 @@ const std::vector<Study>& studies() {
          s->add_option("--cache", a.cache, "folder for the template's model.h5 and activation.h5 (reused when fresh)");
          s->add_flag("--quick", a.quick, "only the quick set (the ctest label stability runs it at level 3)");
          s->add_flag("--mouth-cut", a.mouth_cut, "cut the tets along the lip line (lhm/mouth_cut.hpp; the cache keeps the closed template)");
+         s->add_flag("--skins", a.skins, "write each case's output skin as DIR/skins/CASE.obj");
          s->add_option("--cases", a.cases, "only these cases of the set, comma-separated (docs/stability.md)");
          s->allow_extras();
        },

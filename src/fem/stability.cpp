@@ -357,6 +357,8 @@ StabilityOutcome run_stability_case(HeadSolver& solver, const StabilityCase& c, 
     o.reason = start_failure + (o.reason.empty() ? "" : "; ") + o.reason;
   }
   const lhm::HeadModel& h = solver.head();
+  o.skin = h.skin;
+  o.skin.V = r.skin;
   o.rig_share = rig_share(h.skin.V, r.embedded, r.linear);
   const RowMatX3d X = solver.node_positions();
   o.fat_volume_change_percent = 100.0 * (solver.fat_volume(X) / solver.fat_volume(h.tets.mesh.V) - 1.0);

@@ -116,6 +116,7 @@ struct StabilityOutcome {
   /// and in the linear rig's; -1 without contact (not checked).
   long long lip_self_intersections = -1, linear_lip_self_intersections = -1;
   double seconds = 0.0;
+  TriMesh skin;  ///< the output skin (SampleResult::skin, mm; the case's head's faces), `study stability --skins`
   Json to_json() const;
 };
 
