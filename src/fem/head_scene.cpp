@@ -208,22 +208,7 @@ lhm::HeadModel obtain_head(const HeadScene& sc, Json& info) {
     info["source"] = "folder";
   } else {
     bool loaded = false;
-    if (!sc.cache.empty() && std::filesystem::exists(sc.cache / "model.h5")) {
-      try {
-        model = lhm::load_model(sc.cache);
-        loaded = model.level == sc.template_options.level &&
-                 model.tets.layers_per_tissue == sc.template_options.layers;
-      } catch (const InputError& e) {
-        log::warn("template cache %s not usable (%s): rebuilding", sc.cache.c_str(), e.what());
-      }
-    }
-    if (!loaded) {
-      log::info("head: building the template (level %d, %d layers)", sc.template_options.level,
-                sc.template_options.layers);
-      model = lhm::build_template(sc.template_options);
-      // Write-then-rename: readers and concurrently writing ranks never see a half-written file.
-      if (!sc.cache.empty()) lhm::replace_model(model, sc.cache);
-    }
+    model = closed_template(sc.template_options, sc.cache, "head", &loaded);  // keyed (template_cache.hpp)
     info["source"] = loaded ? "template cache" : "template built";
     set_activation_cache_file(sc.cache.empty() ? std::filesystem::path() : sc.cache / activation_file_name(sc.model_options));
   }

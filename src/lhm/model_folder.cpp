@@ -11,6 +11,7 @@
 
 #include "core/mesh_io.hpp"
 #include "lhm/gltf.hpp"
+#include "lhm/template_key.hpp"
 #include "lhm/tet_layers.hpp"
 
 namespace softdeca::lhm {
@@ -66,7 +67,7 @@ void write_model_folder(const HeadModel& model, const std::filesystem::path& dir
   write_rig_glb(dir / "skin.glb", model.skin, model.blendshapes);
 }
 
-void replace_model(const HeadModel& model, const std::filesystem::path& dir) {
+void replace_model(const HeadModel& model, const std::filesystem::path& dir, const std::string& template_key) {
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   // Staged inside DIR: same file system, so the rename below is atomic.
@@ -81,6 +82,7 @@ void replace_model(const HeadModel& model, const std::filesystem::path& dir) {
   } cleanup{staging};
   fs::create_directories(staging);
   save_model(model, staging);
+  if (!template_key.empty()) store_template_key(staging, template_key);
   fs::rename(staging / "model.h5", dir / "model.h5");
 }
 

@@ -5,6 +5,7 @@
 // muscle_wrap.obj, skull_wrap.obj, tets.vtu (region, muscle, layer, volume, quality, fibre;
 // node_class) and skin.glb (the skin with its 52 ARKit morph targets, metres).
 #include <filesystem>
+#include <string>
 
 #include "lhm/head_model.hpp"
 
@@ -18,7 +19,8 @@ void write_model_folder(const HeadModel& model, const std::filesystem::path& dir
 /// staging folder inside DIR, then renamed over DIR/model.h5. A reader never sees a half-written
 /// model, a writer killed midway leaves the previous one (and a `.staging-*` folder), and of
 /// concurrent writers the last rename wins, each leaving a complete file. Other files in DIR
-/// (e.g. activation.h5, keyed by the model's hash) are kept.
-void replace_model(const HeadModel& model, const std::filesystem::path& dir);
+/// (e.g. activation.h5, keyed by the model's hash) are kept. A non-empty `template_key`
+/// (lhm/template_key.hpp) is stored on the file before the rename.
+void replace_model(const HeadModel& model, const std::filesystem::path& dir, const std::string& template_key = "");
 
 }  // namespace softdeca::lhm

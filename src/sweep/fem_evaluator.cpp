@@ -4,15 +4,18 @@
 // Identity cache: an identity's head model (template, the template fitted to its skin, or a model
 // folder's model as it is) and its activation data (the 52 volumetric extensions' log-stretches)
 // cost seconds to minutes to build and are the same for every sample of that identity. With a cache folder, each identity is built
-// once, into `CACHE/identity-<key>-L<level>-K<layers>-v<template version>/` (model.h5 and
+// once, into `CACHE/identity-<key>-L<level>-K<layers>-v<template version>-t<template key>/` (model.h5 and
 // activation.h5, each written to a temporary name and renamed), and every rank group loads it from
 // there. The model is always loaded from the file, also by the group that just built it, so a
 // sample's result cannot depend on which group built its identity. With [resolution] mouth_cut
 // the entry's model.h5 stays closed: the cut is applied after loading (lhm::apply_model_options)
 // and its activation is activation-mouth-cut.h5. The template every fit starts from is cached
-// the same way, in `CACHE/template-L<level>-K<layers>-v<template version>/`, and loaded from there
-// by every rank (built only when the entry is missing and only when needed), so a restarted or
-// repeated sweep with every identity cached builds no template.
+// the same way, in `CACHE/template-L<level>-K<layers>-v<template version>-t<template key>/`, and loaded
+// from there by every rank (built only when the entry is missing and only when needed), so a
+// restarted or repeated sweep with every identity cached builds no template. The template key
+// (lhm/template_key.hpp: a hash of src/lhm's sources, the resolution and the format version) is
+// in both names and stored on each entry's model.h5: an entry of another template generator is
+// never found, and one whose stored key differs from its name is refused (InputError) on load.
 #include <unistd.h>
 
 #include <cstdio>
@@ -26,6 +29,7 @@
 #include "fem/template_cache.hpp"
 #include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
+#include "lhm/template_key.hpp"
 #include "sweep/evaluator.hpp"
 
 namespace fs = std::filesystem;
@@ -33,22 +37,51 @@ namespace fs = std::filesystem;
 namespace softdeca::sweep {
 namespace {
 
+/// The template the spec's resolution builds (and every fit starts from).
+lhm::TemplateOptions template_options(const SweepSpec& spec) {
+  lhm::TemplateOptions options;
+  options.level = spec.level;
+  options.layers = spec.layers;
+  return options;
+}
+
 /// Folder name of an identity's cache entry: the identity's key and everything else its model
-/// depends on (resolution, template generator version).
-std::string cache_entry_name(const IdentitySpec& id, int level, int layers) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "identity-%016llx-L%d-K%d-v%d", static_cast<unsigned long long>(id.key), level,
-                layers, lhm::kTemplateVersion);
+/// depends on (resolution, template generator version and key).
+std::string cache_entry_name(const IdentitySpec& id, const lhm::TemplateOptions& options) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "identity-%016llx-L%d-K%d-v%d-t%s", static_cast<unsigned long long>(id.key),
+                options.level, options.layers, lhm::kTemplateVersion, lhm::template_key(options).c_str());
   return buf;
 }
 
-/// Saves `model` as DIR/model.h5, atomically: into a private temporary folder, renamed to DIR.
-/// A concurrent writer that got there first wins (its folder holds the same model).
-void save_model_entry(const lhm::HeadModel& model, const fs::path& dir) {
+/// The template's cache entry name (its key as in cache_entry_name).
+std::string template_entry_name(const lhm::TemplateOptions& options) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "template-L%d-K%d-v%d-t%s", options.level, options.layers, lhm::kTemplateVersion,
+                lhm::template_key(options).c_str());
+  return buf;
+}
+
+/// The model of cache entry `dir`, which must carry `key`: InputError naming the file and the
+/// attribute otherwise (an entry renamed or written by hand; never used).
+lhm::HeadModel load_cache_entry(const fs::path& dir, const std::string& key) {
+  std::string why;
+  auto m = lhm::load_keyed_model(dir, key, &why);
+  if (!m)
+    throw InputError((dir / "model.h5").string(), "template_key",
+                     why + ": refusing this cache entry (delete it and the sweep rebuilds it)");
+  return std::move(*m);
+}
+
+/// Saves `model` as DIR/model.h5 with the template key `key`, atomically: into a private
+/// temporary folder, renamed to DIR. A concurrent writer that got there first wins (its folder
+/// holds the same model).
+void save_model_entry(const lhm::HeadModel& model, const fs::path& dir, const std::string& key) {
   const fs::path tmp = dir.string() + ".tmp-" + std::to_string(::getpid());
   fs::remove_all(tmp);
   fs::create_directories(tmp);
   lhm::save_model(model, tmp);
+  lhm::store_template_key(tmp, key);
   std::error_code ec;
   fs::rename(tmp, dir, ec);
   if (ec) {
@@ -94,11 +127,12 @@ class FemEvaluator final : public SampleEvaluator {
       lhm::apply_model_options(model_, options);
       fem::set_activation_cache_file({});
     } else {
-      const fs::path entry = cache_dir / cache_entry_name(id, spec_.level, spec_.layers);
+      const lhm::TemplateOptions topt = template_options(spec_);
+      const fs::path entry = cache_dir / cache_entry_name(id, topt);
       ensure_cache_entry(entry, "identity", [&] { return build_model(id); });
       // The entry holds the closed model; the cut is applied on load (deterministic), its
       // activation has its own file.
-      model_ = lhm::load_model(entry);
+      model_ = load_cache_entry(entry, lhm::template_key(topt));
       lhm::apply_model_options(model_, options);
       fem::set_activation_cache_file(entry / fem::activation_file_name(options));
     }
@@ -189,7 +223,7 @@ class FemEvaluator final : public SampleEvaluator {
     if (group_rank_ == 0) {
       try {
         fs::create_directories(entry.parent_path());
-        save_model_entry(built, entry);
+        save_model_entry(built, entry, lhm::template_key(template_options(spec_)));
       } catch (const std::exception& e) {
         ok = 0;
         error = e.what();
@@ -205,17 +239,13 @@ class FemEvaluator final : public SampleEvaluator {
   /// group that built it, so a fit never depends on whether the template came from the cache.
   const lhm::HeadModel& template_model() {
     if (template_ready_) return template_;
-    lhm::TemplateOptions options;
-    options.level = spec_.level;
-    options.layers = spec_.layers;
+    const lhm::TemplateOptions options = template_options(spec_);
     if (cache_dir_.empty()) {
       template_ = lhm::build_template(options);
     } else {
-      char name[64];
-      std::snprintf(name, sizeof name, "template-L%d-K%d-v%d", spec_.level, spec_.layers, lhm::kTemplateVersion);
-      const fs::path entry = cache_dir_ / name;
+      const fs::path entry = cache_dir_ / template_entry_name(options);
       ensure_cache_entry(entry, "template", [&] { return lhm::build_template(options); });
-      template_ = lhm::load_model(entry);
+      template_ = load_cache_entry(entry, lhm::template_key(options));
       log::info("template: loaded %s", entry.c_str());
     }
     template_ready_ = true;

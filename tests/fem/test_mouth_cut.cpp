@@ -20,8 +20,10 @@
 #include "fem/petsc_session.hpp"
 #include "fem/skull_constraints.hpp"
 #include "fem/template_cache.hpp"
+#include "lhm/model_folder.hpp"
 #include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
+#include "lhm/template_key.hpp"
 #include "lhm/tet_layers.hpp"
 #include "template_fixture.hpp"
 
@@ -159,7 +161,10 @@ TEST(MouthCut, ModelOptionsApplyTheCutOnLoad) {
   EXPECT_EQ(activation_file_name(lhm::ModelOptions{true}), "activation-mouth-cut.h5");
   const std::filesystem::path cache = std::filesystem::temp_directory_path() / ("softdeca-mouth-cut-" + std::to_string(::getpid()));
   std::filesystem::remove_all(cache);
-  lhm::save_model(small_template(), cache);
+  lhm::TemplateOptions closed;
+  closed.level = 3;
+  closed.layers = 1;
+  lhm::replace_model(small_template(), cache, lhm::template_key(closed));  // as cached_template writes it
   Json info;
   const lhm::HeadModel loaded = cached_template(3, 1, cache, "test", lhm::ModelOptions{true}, &info);
   EXPECT_EQ(loaded.tets.mesh.T, cut_template().model.tets.mesh.T);
