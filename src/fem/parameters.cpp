@@ -229,6 +229,8 @@ const std::vector<Param>& scene_parameters() {
              "multiplier of E in a face region (also each per-vertex map value)"),
         real("local_materials.strength", "REGION", "", 1.0, 0.01, false, 100, false, "head",
              "multiplier of the muscle strength k_m in a face region (also each per-vertex map value)"),
+        real("local_materials", "map_scale", "", 1.0, 0, false, 2, false, "head, sweep",
+             "exponent s of the per-vertex maps: a map value m enters as m^s (0 no map, 1 the map)"),
         name("inertia", "scheme", h.inertia.scheme, time_scheme_names(), "head",
              "time integrator of a [sequence]: euler (implicit, order 1), bdf2, newmark (order 2)"),
         real("inertia", "damping", "1/s", h.inertia.damping, 0, false, 1e6, false, "head",

@@ -73,6 +73,9 @@ struct LocalMaterialSettings {
   };
   std::shared_ptr<const VertexMaps> maps;  ///< null = none
   std::string map_file;                    ///< where the maps were read ("" = none)
+  /// Exponent s of the maps: a map value m enters as m^s (0: no map, 1: the map as read; a sweep
+  /// can sample it per row, [materials.local_materials] map_scale).
+  double map_scale = 1.0;
 };
 
 /// Settings of effect "inertia" (effects/inertia.cpp, fem/time_integration.hpp): the frames of a

@@ -422,8 +422,9 @@ const toml::node* fixed_setting(const toml::table& root, const std::string& tabl
 }
 
 /// [materials.gravity] g, [materials.paralysis] level, [materials.weight_change]
-/// fat_volume_factor and regions.REGION, [materials.local_materials] youngs.REGION and
-/// strength.REGION: effect settings sampled with the materials (a number: fixed; [min, max] or
+/// fat_volume_factor and regions.REGION, [materials.local_materials] youngs.REGION,
+/// strength.REGION and map_scale (the exponent of the fixed [local_materials] map_file's values):
+/// effect settings sampled with the materials (a number: fixed; [min, max] or
 /// {min, max, scale}: a range in the setting's declared range), one column of /samples/params
 /// each, named as the scene key ("weight_change.fat_volume_factor", "local_materials.youngs.lips").
 /// The effect must be listed, and the same setting must not also be fixed in the effect's table.
@@ -489,7 +490,7 @@ void parse_effect_ranges(const Ctx& c, const toml::table& root, const toml::tabl
     regions(*w, "weight_change", "regions", fem::scene_parameter("weight_change.regions", "REGION"),
             EffectParam::Field::kFatRegionFactor);
   }
-  if (const toml::table* l = table_of("local_materials", "local-materials", {"youngs", "strength"})) {
+  if (const toml::table* l = table_of("local_materials", "local-materials", {"youngs", "strength", "map_scale"})) {
     regions(*l, "local_materials", "youngs", fem::scene_parameter("local_materials.youngs", "REGION"),
             EffectParam::Field::kYoungsRegion);
     if (l->get("strength") && !listed(spec, "muscles"))
@@ -497,6 +498,14 @@ void parse_effect_ranges(const Ctx& c, const toml::table& root, const toml::tabl
              "muscle-strength multipliers act on the tets of the effect 'muscles': list it too");
     regions(*l, "local_materials", "strength", fem::scene_parameter("local_materials.strength", "REGION"),
             EffectParam::Field::kStrengthRegion);
+    if (l->get("map_scale")) {  // column "local_materials.map_scale"
+      if (!spec.effect_settings.local_materials.maps)
+        c.fail("materials.local_materials.map_scale",
+               "scales the per-vertex maps: give [local_materials] map_file (the maps every row uses)");
+      EffectParam e;
+      e.field = EffectParam::Field::kMapScale;
+      add(*l, "local_materials", "", "map_scale", fem::scene_parameter("local_materials", "map_scale"), e);
+    }
   }
 }
 
@@ -692,6 +701,7 @@ void EffectParam::apply(double value, fem::HeadMaterials& m) const {
     case Field::kFatRegionFactor: m.weight_change.region_factor[region] = value; return;
     case Field::kYoungsRegion: m.local_materials.youngs_factor[region] = value; return;
     case Field::kStrengthRegion: m.local_materials.strength_factor[region] = value; return;
+    case Field::kMapScale: m.local_materials.map_scale = value; return;
   }
 }
 

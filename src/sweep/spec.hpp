@@ -61,10 +61,10 @@ enum class MaterialSampling { kSobol, kLatinHypercube, kGrid };
 
 /// A setting of an optional effect sampled like a material parameter ([materials.gravity] g,
 /// [materials.paralysis] level, [materials.weight_change] fat_volume_factor and regions.REGION,
-/// [materials.local_materials] youngs.REGION and strength.REGION): which field of
+/// [materials.local_materials] youngs.REGION, strength.REGION and map_scale): which field of
 /// fem::HeadMaterials a column of /samples/params sets.
 struct EffectParam {
-  enum class Field { kGravityG, kParalysisLevel, kFatVolumeFactor, kFatRegionFactor, kYoungsRegion, kStrengthRegion };
+  enum class Field { kGravityG, kParalysisLevel, kFatVolumeFactor, kFatRegionFactor, kYoungsRegion, kStrengthRegion, kMapScale };
   Field field = Field::kGravityG;
   std::string region;  ///< face region of the *Region fields
   /// Gravity: the unit direction of the spec's [gravity] (default -Y), scaled by g * 9810 mm/s^2.

@@ -15,6 +15,17 @@
 namespace softdeca::train {
 namespace {
 
+/// /meta/local_material_maps/NAME of an open results file as V values (empty where absent).
+std::vector<double> read_map(hid_t file, const char* name, int V, const std::string& path) {
+  const std::string at = std::string("meta/local_material_maps/") + name;
+  if (!h5::exists(file, "meta/local_material_maps") || !h5::exists(file, at)) return {};
+  const auto m = h5::read_matrix_d(file, at, path);
+  if (m.size() != V || m.cols() != 1)
+    throw InputError(path, "/" + at, "expected " + std::to_string(V) + " values (one per skin vertex), got " +
+                                         std::to_string(m.size()));
+  return std::vector<double>(m.data(), m.data() + m.size());
+}
+
 /// Reads `count` rows of a float32 dataset of shape (N, rest...) starting at `row`, flattened.
 void read_f32_rows(hid_t dset, hsize_t row, hsize_t count, float* out, const std::string& file,
                    const std::string& name) {
@@ -123,6 +134,24 @@ Dataset load_results(const std::vector<std::string>& files) {
                params != ds.param_names) {
       throw InputError(path, "/meta", "vertices, faces, blendshape or parameter names differ from " + ds.files[0] +
                        " (expected results of one template topology)");
+    }
+    // The fixed per-vertex maps: rows of other maps are other functions of the same parameters.
+    {
+      std::vector<double> youngs = read_map(file, "youngs_factor", V, path), strength = read_map(file, "strength_factor", V, path);
+      std::string map_file;
+      if (h5::exists(file, "meta/local_material_maps")) {
+        h5::Handle mg(H5Gopen2(file, "meta/local_material_maps", H5P_DEFAULT));
+        map_file = h5::read_attr_string(mg, "file", path);
+      }
+      if (ds.files.empty()) {
+        ds.youngs_map = std::move(youngs), ds.strength_map = std::move(strength), ds.map_file = map_file;
+      } else if (youngs != ds.youngs_map || strength != ds.strength_map) {
+        const auto name = [](const std::string& f) { return f.empty() ? std::string("none") : f; };
+        throw InputError(path, "/meta/local_material_maps",
+                         "per-vertex material maps (" + name(map_file) + ") differ from " + ds.files[0] + "'s (" +
+                             name(ds.map_file) + "; expected the same maps in every file: the rows' parameters "
+                             "do not say which map they ran with)");
+      }
     }
     ds.files.push_back(path);
     const auto valid_col = std::find(stats_cols.begin(), stats_cols.end(), "valid");

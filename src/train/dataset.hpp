@@ -33,6 +33,12 @@ struct Dataset {
   std::vector<std::string> param_names;       ///< P
   std::vector<IdentityData> identities;  ///< every identity that has a usable row
   MatXd materials;                       ///< M by P distinct material parameter rows (first-seen order)
+  /// The sweeps' fixed per-vertex material maps (/meta/local_material_maps, [local_materials]
+  /// map_file): V values each, empty where the files have none. Every row ran with them (their
+  /// per-row exponent and the region multipliers are columns of `materials`:
+  /// local_materials.map_scale, local_materials.youngs.REGION), so every file must carry the same.
+  std::vector<double> youngs_map, strength_map;
+  std::string map_file;  ///< the maps' file name as stored ("" = none)
 
   MatXd weights;                 ///< n by 52
   std::vector<int> identity;     ///< n: index into identities

@@ -290,6 +290,14 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
                   {"rows_not_valid", ds.rows_not_valid}, {"vertices", V}, {"identities", identities},
                   {"materials", ds.materials.rows()}, {"physics_version", ds.physics_version},
                   {"template_version", ds.template_version}};
+  // The fixed per-vertex material maps every row ran with (their exponent and the region
+  // multipliers are material parameters, in material_names): null where the sweeps had none.
+  const Json maps = ds.map_file.empty() && ds.youngs_map.empty() && ds.strength_map.empty()
+                        ? Json(nullptr)
+                        : Json{{"file", ds.map_file},
+                               {"youngs_factor_values", ds.youngs_map.size()},
+                               {"strength_factor_values", ds.strength_map.size()}};
+  S["dataset"]["local_material_maps"] = maps;
   S["split"] = split_json;
   S["sizes"] = {{"K", K},
                 {"correction_explained_variance", corr_pca.explained()},
@@ -333,6 +341,7 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
 
   Json meta = {{"blendshape_names", ds.blendshape_names}, {"units", "mm"}, {"material_names", ds.param_names},
                {"training", {{"K", K}, {"explained_variance", corr_pca.explained()}, {"split", split_json},
+                             {"local_material_maps", maps},
                              {"validation_errors_mm", errors["validation"]["hypernet"]},
                              {"test_errors_mm", split.test.empty() ? Json(nullptr) : errors["test"]["hypernet"]}}},
                {"created_by", created_by}};

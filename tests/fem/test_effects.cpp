@@ -10,6 +10,7 @@
 #include <fstream>
 #include <memory>
 #include <random>
+#include <set>
 
 #include "core/error.hpp"
 #include "core/mesh.hpp"
@@ -322,6 +323,62 @@ TEST(EffectSettings, SweepSpecCarriesAPerVertexMapIntoEveryRowId) {
     EXPECT_NE(what.find("youngs_factor"), std::string::npos) << what;
     EXPECT_NE(what.find("expected 4 rows"), std::string::npos) << what;
   }
+}
+
+// [materials.local_materials] map_scale: the maps' exponent sampled per row, one column of
+// /samples/params ("local_materials.map_scale") that every row runs with; the same spec again
+// gives the same rows (a restart reproduces them). Bad input names the file and field: a scale
+// without a map, outside [0, 2], or also fixed in [local_materials].
+TEST(EffectSettings, SweepSamplesTheMapScalePerRow) {
+  const auto dir = std::filesystem::path(SOFTDECA_BINARY_DIR) / "tests" / "fem" / "effects_sweep_maps";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "scale.csv") << "youngs_factor\n1\n0.5\n3\n";
+  const std::string base = "name = \"t\"\neffects = [\"elasticity\", \"muscles\", \"jaw\", \"local-materials\"]\n"
+                           "[identities]\ntemplate = true\n[[expressions]]\nkind = \"neutral\"\n";
+  const std::string sampled = base + "[local_materials]\nmap_file = \"scale.csv\"\n[materials]\ncount = 4\n"
+                                     "[materials.local_materials]\nmap_scale = [0.0, 2.0]\n";
+  const sweep::SweepSpec a = sweep::parse_spec_text(sampled, dir / "spec.toml");
+  ASSERT_EQ(a.materials.params.size(), 9u);
+  EXPECT_EQ(a.materials.params[8].name, "local_materials.map_scale");
+  const auto rows = sweep::expand_samples(a), again = sweep::expand_samples(sweep::parse_spec_text(sampled, dir / "spec.toml"));
+  ASSERT_EQ(rows.size(), 4u);
+  std::set<double> scales;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].materials.local_materials.map_scale, rows[i].params[8]);
+    EXPECT_GE(rows[i].params[8], 0.0);
+    EXPECT_LE(rows[i].params[8], 2.0);
+    EXPECT_EQ(rows[i].id, again[i].id);
+    EXPECT_EQ(rows[i].params, again[i].params);
+    scales.insert(rows[i].params[8]);
+  }
+  EXPECT_EQ(scales.size(), 4u);
+  const auto field = [&](const std::string& text) {
+    try {
+      sweep::parse_spec_text(text, dir / "spec.toml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(field(base + "[materials.local_materials]\nmap_scale = [0.0, 2.0]\n").find("materials.local_materials.map_scale"),
+            std::string::npos);  // no map to scale
+  EXPECT_NE(field(base + "[local_materials]\nmap_file = \"scale.csv\"\n[materials.local_materials]\nmap_scale = [0.0, 3.0]\n")
+                .find("materials.local_materials.map_scale"),
+            std::string::npos);  // beyond 2
+  EXPECT_NE(field(base + "[local_materials]\nmap_file = \"scale.csv\"\nmap_scale = 0.5\n[materials.local_materials]\n"
+                         "map_scale = [0.0, 1.0]\n")
+                .find("also set in [local_materials] map_scale"),
+            std::string::npos);
+  // A scene: a fixed map_scale needs the map, and its range is checked.
+  HeadMaterials m;
+  const std::vector<std::string> fx = {"elasticity", "local-materials"};
+  EXPECT_THROW(parse_effect_tables(toml::parse("[local_materials]\nmap_scale = 0.5\n"), fx, dir / "scene.toml", m),
+               InputError);
+  EXPECT_THROW(parse_effect_tables(toml::parse("[local_materials]\nmap_file = \"scale.csv\"\nmap_scale = -1\n"), fx,
+                                   dir / "scene.toml", m),
+               InputError);
+  parse_effect_tables(toml::parse("[local_materials]\nmap_file = \"scale.csv\"\nmap_scale = 0.5\n"), fx, dir / "scene.toml", m);
+  EXPECT_EQ(m.local_materials.map_scale, 0.5);
 }
 
 TEST(EffectSettings, SweepSpecCarriesTheSettingsIntoEverySample) {

@@ -203,6 +203,17 @@ TEST_F(EffectsTemplate, StifferRegionSagsLessAndMapsMustFitTheSkin) {
   m.local_materials.maps = maps;
   const SampleResult mapped = fem_solve(*s, m, "");
   EXPECT_LT((mapped.skin - stiff.skin).cwiseAbs().maxCoeff(), 1e-6);
+  // The maps' exponent (local_materials.map_scale, sampled per sweep row): a map of 2 at s = 2 is
+  // the factor 4 again, and s = 0 is no map.
+  auto half_maps = std::make_shared<LocalMaterialSettings::VertexMaps>(*maps);
+  for (double& f : half_maps->youngs) f = f == 4.0 ? 2.0 : 1.0;
+  m.local_materials.maps = half_maps;
+  m.local_materials.map_scale = 2.0;
+  EXPECT_LT((fem_solve(*s, m, "").skin - stiff.skin).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(s->report()["local-materials"]["max_multiplier"].get<double>(), 4.0);
+  m.local_materials.map_scale = 0.0;
+  EXPECT_LT((fem_solve(*s, m, "").skin - plain.skin).cwiseAbs().maxCoeff(), 1e-6);
+  m.local_materials.map_scale = 1.0;
   auto short_maps = std::make_shared<LocalMaterialSettings::VertexMaps>(*maps);
   short_maps->youngs.pop_back();
   m.local_materials.maps = short_maps;

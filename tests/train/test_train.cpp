@@ -562,6 +562,44 @@ TEST(TrainInput, FilesOfDifferentPhysicsAreAnInputError) {
   fs::remove(b);
 }
 
+// The sweeps' fixed per-vertex material maps (/meta/local_material_maps) come with the data set;
+// files with other maps (or none beside some) are an InputError naming the field, since the rows'
+// parameters do not say which map they ran with.
+TEST(TrainInput, PerVertexMaterialMapsAreReadAndMustAgree) {
+  const std::string a = tiny_path() + ".ma.h5", b = tiny_path() + ".mb.h5";
+  write_tiny_results(a, true);
+  write_tiny_results(b, true);
+  const auto add_map = [](const std::string& path, double scale) {
+    h5::Handle file = h5::open_file(path, true);
+    h5::Handle g = h5::ensure_group(file, "meta/local_material_maps");
+    std::vector<double> youngs(kV);
+    for (int v = 0; v < kV; ++v) youngs[v] = scale * (1.0 + 0.01 * v);
+    h5::write_matrix(g, "youngs_factor", youngs.data(), youngs.size(), 0);
+    h5::write_attr(g, "file", std::string("cheeks.csv"));
+  };
+  EXPECT_TRUE(train::load_results({a}).youngs_map.empty());
+  add_map(b, 1.0);
+  const train::Dataset one = train::load_results({b});
+  ASSERT_EQ(one.youngs_map.size(), static_cast<std::size_t>(kV));
+  EXPECT_DOUBLE_EQ(one.youngs_map[3], 1.03);
+  EXPECT_TRUE(one.strength_map.empty());
+  EXPECT_EQ(one.map_file, "cheeks.csv");
+  const auto refused = [](const std::vector<std::string>& files) {
+    try {
+      train::load_results(files);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refused({a, b}).find("/meta/local_material_maps: per-vertex material maps (cheeks.csv) differ"),
+            std::string::npos) << refused({a, b});
+  add_map(a, 2.0);  // the same file name, other values
+  EXPECT_NE(refused({a, b}).find("/meta/local_material_maps"), std::string::npos) << refused({a, b});
+  fs::remove(a);
+  fs::remove(b);
+}
+
 TEST(TrainInput, ConfigKeysAreChecked) {
   const fs::path p = fs::temp_directory_path() / ("softdeca_train_cfg_" + std::to_string(::getpid()) + ".toml");
   auto with = [&](const std::string& text) {

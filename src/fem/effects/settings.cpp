@@ -108,7 +108,7 @@ void parse_inertia(const toml::table& t, const std::string& file, InertiaSetting
 void parse_local_materials(const toml::table& t, const std::vector<std::string>& effects,
                            const std::filesystem::path& path, LocalMaterialSettings& s) {
   const std::string file = path.string();
-  check_keys(t, {"youngs", "strength", "map_file"}, file, "local_materials.");
+  check_keys(t, {"youngs", "strength", "map_file", "map_scale"}, file, "local_materials.");
   s.youngs_factor = region_values(t, "youngs", scene_parameter("local_materials.youngs", "REGION"), file,
                                   "local_materials.youngs");
   s.strength_factor = region_values(t, "strength", scene_parameter("local_materials.strength", "REGION"), file,
@@ -119,6 +119,12 @@ void parse_local_materials(const toml::table& t, const std::vector<std::string>&
     if (!std::filesystem::is_regular_file(map))
       throw InputError(file, "local_materials.map_file", "no such file: " + map.string());
     read_local_material_maps(map, s);
+  }
+  if (t.get("map_scale")) {
+    if (!s.maps)
+      throw InputError(file, "local_materials.map_scale", "scales the per-vertex maps: give map_file too");
+    s.map_scale = param_at(t, scene_parameter("local_materials", "map_scale"), s.map_scale, file,
+                           "local_materials.map_scale");
   }
   if ((!s.strength_factor.empty() || (s.maps && !s.maps->strength.empty())) && !listed(effects, "muscles"))
     throw InputError(file, "local_materials.strength",
@@ -220,6 +226,7 @@ Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>
                     {"rows", std::max(l.maps->youngs.size(), l.maps->strength.size())},
                     {"youngs_hash", map_hash(l.maps->youngs)},
                     {"strength_hash", map_hash(l.maps->strength)}};
+    if (l.map_scale != 1.0) lj["map_scale"] = l.map_scale;  // only where set, so earlier hashes stay
     j["local_materials"] = lj;
   }
   const InertiaSettings& in = m.inertia, din = d.inertia;
