@@ -168,9 +168,9 @@ const std::vector<Param>& scene_parameters() {
         real("materials", "fat_targeting", "", h.fat_targeting, 0, false, 1, false, "head, sweep",
              "share of the blendshape's volume change the fat targets (0 passive, 1 volumetric blendshape)"),
         flag("materials", "isochoric_muscle", h.isochoric_muscle, "head, sweep",
-             "muscle-layer targets keep volume (deviatoric log-stretch, det A = 1)"),
+             "muscle-layer targets keep volume (det A = 1, as isochoric_projection drops tr(L))"),
         flag("materials", "isochoric_fat", h.isochoric_fat, "head, sweep",
-             "fat targets keep volume (deviatoric log-stretch, det A = 1)"),
+             "fat targets keep volume (det A = 1, as isochoric_projection drops tr(L))"),
         name("materials", "isochoric_projection", h.isochoric_projection, {"deviatoric", "thickness"}, "head",
              "how isochoric targets drop the volume change tr(L): a third in every direction, or all "
              "through the layers' thickness"),

@@ -30,7 +30,11 @@ namespace softdeca::fem {
 /// 4: combinations target the stretch of their blended extension, bounded per tet by the
 ///    strongest weighted shape (effects/muscles.cpp, -softdeca_target_blend "extension"): frames
 ///    of two or more shapes (or a weight other than 0 and 1) move; one shape at 1 does not.
-inline constexpr int kPhysicsVersion = 4;
+/// 5: the defaults of issue 9 items 3, 5, 6 (docs/fem-head.md, "The defaults"): volumetric
+///    muscle-layer targets, isochoric fat through the thickness ([materials] isochoric_muscle =
+///    false, isochoric_fat = true, isochoric_projection = "thickness"), [skull] seam_width 60 mm
+///    (was 45) and lip_release 22 mm (was 0): every sample moves.
+inline constexpr int kPhysicsVersion = 5;
 
 /// Parameters of one material (units: E in kPa, density in kg/m^3). Validated on parse.
 struct MaterialParams {
@@ -110,18 +114,20 @@ struct HeadMaterials {
   /// (effect "muscles"): 0 = passive fat dragged by the muscle layer, 1 = the whole soft tissue
   /// targets the blendshape (volumetric blendshapes). In [0, 1].
   double fat_targeting = 1.0;
-  /// Isochoric shape targets (effect "muscles"): the region targets only the deviatoric part of
-  /// the blended log-stretch, L - tr(L)/3 I, so det A = 1 (the harmonic extension is not
-  /// volume-preserving; soft tissue nearly is). Default: the muscle layer only; the demo's fat
-  /// keeps its volume better than the rig's only with isochoric_fat too (docs/fem-head.md,
-  /// "Isochoric targets").
-  bool isochoric_muscle = true;
-  bool isochoric_fat = false;
+  /// Isochoric shape targets (effect "muscles"): the region's target drops the volume change
+  /// tr(L) of the blended log-stretch (isochoric_projection), so det A = 1 (the harmonic
+  /// extension is not volume-preserving; soft tissue nearly is). Default (issue 9, physics
+  /// version 5): the fat only, through the thickness; the muscle layer targets the volumetric
+  /// extension. Measured at L4-K2 (docs/fem-head.md, "Defaults"): the smile's rig share 0.428 ->
+  /// 0.777 and the demo's fat volume -0.11 % against the rig's -0.23 % (the former default,
+  /// isochoric muscle: 0.428 and a fat change larger than the rig's).
+  bool isochoric_muscle = false;
+  bool isochoric_fat = true;
   /// How an isochoric target sheds the blended log-stretch's volume change tr(L):
   /// "deviatoric": L - tr(L)/3 I (every direction gives up a third); "thickness": L - tr(L) n n^T
   /// with n the tet's through-the-layers direction (the tissue keeps the extension's stretch
   /// along the layers and thins or thickens for it, as incompressible soft tissue does).
-  std::string isochoric_projection = "deviatoric";
+  std::string isochoric_projection = "thickness";
   // Settings of the optional effects; each is read only by its effect, when the scene lists it.
   GravitySettings gravity;
   ParalysisSettings paralysis;

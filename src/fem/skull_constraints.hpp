@@ -32,9 +32,10 @@
 //      which slide over the teeth rather than being held by them; clamped, those nodes held the
 //      deep lip skin and the mouth corners still (mouthSmileLeft at L4-K2, FEM skin without the
 //      detail layer: 41 % of the rig's motion clamped, 64 % released with lip_release = 22;
-//      jawOpen 86 % -> 92 %). Off by default: with the skin detail layer the output smile gets
-//      worse (share 0.69 -> 0.65), since the isochoric muscle targets keep the FEM further from
-//      the (now larger) extension. Freed nodes (2, 3) leave the cranium/mandible sets before the
+//      jawOpen 86 % -> 92 %). 22 mm by default since physics version 5 (with volumetric muscle
+//      targets; with the former isochoric muscle targets and the skin detail layer the output
+//      smile got worse, 0.69 -> 0.65); it also removes the inverted tets in front of the mandible
+//      at L5-K1 jawOpen = 1 (docs/fem-head.md, "Seam"). Freed nodes (2, 3) leave the cranium/mandible sets before the
 //      seam blend of 1 is measured.
 #include <Eigen/Core>
 #include <array>
@@ -53,9 +54,9 @@ const char* seam_metric_name(SeamMetric m);  ///< "wrap_edges", "euclidean"
 struct SkullConstraintOptions {
   SeamMetric seam_metric = SeamMetric::kWrapEdges;  ///< rings along the wrap (default) or straight distance / h
   double seam_band = 6.0;          ///< half width of the seam blend, in skull-wrap edges as seam_metric counts them (>= 0; seam_band = seam_width = 0: hard seam; 4 until issue 9 inverted 6 tets at jawOpen = 1, L4-K2; 6 with rings: L4-K2 valid, L5-K1 69 inverted, docs/stability.md)
-  double seam_width = 45.0;        ///< mm; the band is at least seam_width / h edges (0: off; 45 = 6 edges at L4's h = 7.65 mm, rounded down so L3 and L4 keep seam_band's 6; L5 gets 11.6)
+  double seam_width = 60.0;        ///< mm; the band is at least seam_width / h edges (0: off; 60 since physics version 5: L5-K1 jawOpen = 1 valid with lip_release 22; 45 left 2 inverted tets under the chin; 60 = 7.8 edges at L4's h = 7.65 mm, 15.5 at L5)
   double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
-  double lip_release = 0.0;        ///< mm; wrap nodes closer to the lip line are freed (0: off; 22 measured in docs/fem-head.md; needs the landmarks mouth_corner_L/R, upper_lip, lower_lip)
+  double lip_release = 22.0;       ///< mm; wrap nodes closer to the lip line are freed (0: off; 22 since physics version 5, measured in docs/fem-head.md; needs the landmarks mouth_corner_L/R, upper_lip, lower_lip)
 };
 
 struct SkullConstraints {

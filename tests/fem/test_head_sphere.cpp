@@ -57,6 +57,12 @@ TEST(HeadSphere, RestJawAndSmile) {
 
 // The smile through the whole soft tissue (fat_targeting = 1, the default): the FEM reaches the
 // rig up to the sphere's coarse tets; with passive fat it reaches less, stronger muscles more.
+// The output skin (with the detail layer) departs from the rig by exactly the FEM skin's departure
+// from the shape's extension (docs/fem-head.md, "Skin detail layer"). With volumetric fat targets
+// the extension is the targets' equilibrium, so the skin is the rig's (physics version 4, fat
+// volumetric: within 0.5 of the rest distance). The default isochoric fat (physics version 5)
+// keeps the fat's thickness where the extension changes it: mean 0.053 mm from the rig against
+// 0.081 mm at rest (0.65; 2026-12-21), so that claim is 0.7 now, and volumetric fat is closer.
 TEST(HeadSphere, SmileMovesTowardTheRig) {
   PetscSession petsc;
   const lhm::HeadModel& m = head();
@@ -65,7 +71,15 @@ TEST(HeadSphere, SmileMovesTowardTheRig) {
   const SampleResult r = s.solve(HeadMaterials{}, w);
   ASSERT_TRUE(r.stats.valid);
   const double rest = mean_distance(m.skin.V, r.linear);
-  EXPECT_LT(mean_distance(r.skin, r.linear), 0.5 * rest);
+  EXPECT_LT(mean_distance(r.skin, r.linear), 0.7 * rest);
+  HeadMaterials volumetric_fat;
+  volumetric_fat.isochoric_fat = false;
+  const SampleResult v = s.solve(volumetric_fat, w);
+  ASSERT_TRUE(v.stats.valid);
+  EXPECT_LT(mean_distance(v.skin, v.linear), 0.5 * rest);
+  EXPECT_LT(mean_distance(v.skin, v.linear), mean_distance(r.skin, r.linear));
+  std::printf("smile: mean |skin - rig| %.4f mm (default), %.4f mm (volumetric fat), rest %.4f mm\n",
+              mean_distance(r.skin, r.linear), mean_distance(v.skin, v.linear), rest);
   HeadMaterials passive;
   passive.fat_targeting = 0.0;
   const SampleResult p = s.solve(passive, w);

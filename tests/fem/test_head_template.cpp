@@ -100,7 +100,17 @@ TEST_F(HeadTemplate, SmileMovesTheSkinTowardTheLinearRig) {
   std::printf("smile: %d Newton its, rig gain %.3f, mean |sim - linear| %.4f mm (rest %.4f)\n",
               r.stats.newton_iterations, gain, sim_to_linear, rest_to_linear);
   ASSERT_GT(rest_to_linear, 0.1);  // mm: the rig's smile is not trivial
-  EXPECT_LT(sim_to_linear, 0.6 * rest_to_linear) << "rest to linear " << rest_to_linear;
+  // Physics version 5's isochoric fat keeps the fat's thickness where the smile's extension
+  // changes it, and the output skin departs from the rig by the FEM skin's departure from the
+  // extension (the detail layer): 0.0636 mm against 0.1025 mm at rest (0.62; version 4, fat
+  // volumetric: below 0.6); with volumetric fat targets it is below 0.6 (checked below).
+  EXPECT_LT(sim_to_linear, 0.7 * rest_to_linear) << "rest to linear " << rest_to_linear;
+  HeadMaterials volumetric_fat;
+  volumetric_fat.isochoric_fat = false;
+  const SampleResult v = solver_->solve(volumetric_fat, weights("mouthSmileLeft=1"));
+  expect_valid(v);
+  EXPECT_LT(mean_distance(v.skin, v.linear), 0.6 * rest_to_linear);
+  std::printf("smile, volumetric fat: mean |sim - linear| %.4f mm\n", mean_distance(v.skin, v.linear));
   EXPECT_GT(gain, 0.55);
   EXPECT_LT(gain, 1.1);
 

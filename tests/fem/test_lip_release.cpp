@@ -1,6 +1,6 @@
-// Skull constraints under the lips (fem/skull_constraints.hpp, step 3 "lip_release", off by
-// default), on the template at level 3 with one layer per tissue: the skull-wrap nodes near the
-// lip line and no others become free, bad values are input errors, a model without the lip
+// Skull constraints under the lips (fem/skull_constraints.hpp, step 3 "lip_release", 22 mm by
+// default since physics version 5), on the template at level 3 with one layer per tissue: the
+// skull-wrap nodes near the lip line and no others become free, bad values are input errors, a model without the lip
 // landmarks keeps its wrap, and freeing the drum under the mouth lets the harmonic extension of mouthSmileLeft
 // carry more of the rig's skin motion (the clamped drum held the deep lip skin still).
 #include <gtest/gtest.h>
@@ -24,6 +24,13 @@ namespace {
 constexpr double kRelease = 22.0;  // mm, the value measured in docs/fem-head.md
 
 const lhm::HeadModel& small_template() { return fixtures::template_model(3, 1); }
+
+/// The drum clamped: lip_release 0 (the default until physics version 5).
+SkullConstraintOptions drum_clamped() {
+  SkullConstraintOptions o;
+  o.lip_release = 0.0;
+  return o;
+}
 
 Eigen::Vector3d landmark(const lhm::HeadModel& m, const std::string& name) {
   for (const lhm::Landmark& l : m.landmarks)
@@ -66,7 +73,7 @@ TEST(LipRelease, FreesTheSkullWrapNearTheLipLineAndNothingElse) {
   const lhm::HeadModel& m = small_template();
   SkullConstraintOptions on;
   on.lip_release = kRelease;
-  const SkullConstraints clamped = build_skull_constraints(m);  // default: off
+  const SkullConstraints clamped = build_skull_constraints(m, drum_clamped());
   const SkullConstraints released = build_skull_constraints(m, on);
   const double r = kRelease;
   EXPECT_EQ(clamped.lip_released_nodes, 0);
@@ -89,6 +96,7 @@ TEST(LipRelease, FreesTheSkullWrapNearTheLipLineAndNothingElse) {
   EXPECT_EQ(freed, near);
   EXPECT_EQ(released.lip_released_nodes, near);
   EXPECT_EQ(released.to_json()["lip_released_nodes"].get<int>(), near);
+  EXPECT_EQ(build_skull_constraints(m).lip_released_nodes, near);  // the default releases 22 mm
 }
 
 TEST(LipRelease, BadValuesAreInputErrorsAndNoLandmarksNoRelease) {
@@ -113,7 +121,7 @@ TEST(LipRelease, RaisesTheShareOfTheSmileTheExtensionCarries) {
   const lhm::HeadModel& m = small_template();
   SkullConstraintOptions on;
   on.lip_release = kRelease;
-  const double clamped = extension_share(m, build_skull_constraints(m));
+  const double clamped = extension_share(m, build_skull_constraints(m, drum_clamped()));
   const double released = extension_share(m, build_skull_constraints(m, on));
   std::printf("mouthSmileLeft extension share at L3-K1: clamped drum %.3f, released %.3f\n", clamped, released);
   EXPECT_GT(released, clamped + 0.05);

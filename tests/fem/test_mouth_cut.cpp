@@ -124,7 +124,9 @@ TEST(MouthCut, SplitWrapNodesFollowTheBoneOfTheirSide) {
   const lhm::TetLayers& t = h.model.tets;
   const int N0 = small_template().tets.mesh.num_nodes();
   ASSERT_EQ(t.lip_side.size(), t.mesh.num_nodes());
-  const SkullConstraints skull = build_skull_constraints(h.model);
+  SkullConstraintOptions clamped;
+  clamped.lip_release = 0.0;  // the drum's split nodes stay on their bones
+  const SkullConstraints skull = build_skull_constraints(h.model, clamped);
   int pairs = 0;
   for (int c = N0; c < t.mesh.num_nodes(); ++c) {
     if (t.node_class[c] == lhm::kFreeNode) continue;

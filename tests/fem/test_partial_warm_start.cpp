@@ -71,6 +71,13 @@ TEST(PartialWarmStart, InadmissibleFullStartStartsPartiallyWarm) {
   PetscOptionsSetValue(nullptr, "-softdeca_untangle_rings", "1");
   SkullConstraintOptions straight_seam;
   straight_seam.seam_metric = SeamMetric::kEuclidean;
+  // The skull constraints the case was found with (physics version 4's defaults). With version
+  // 5's (seam_width 60 mm, the drum under the lips released at 22 mm) the full start still keeps
+  // 1 inverted tet, but so does the start with the jaw at 0 (the extension alone), so no fraction
+  // is admissible and the solve falls back to the rest continuation (valid, the same state;
+  // measured 2026-12-21): the path this test is for is not taken there.
+  straight_seam.seam_width = 45.0;
+  straight_seam.lip_release = 0.0;
   HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF, "effects", straight_seam);
   const auto w = lhm::parse_weights("jawOpen=1, jawRight=1", "test");
   const SampleResult warm = s.solve(HeadMaterials{}, w);

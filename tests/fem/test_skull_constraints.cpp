@@ -71,6 +71,7 @@ TEST(SeamShare, RangeOneOnTheMandibleZeroOnTheCraniumAwayFromTheSeam) {
   SkullConstraintOptions o;
   o.seam_band = 2.0;
   o.seam_width = 0.0;  // the band in edges alone (SeamWidthIsAFloorInMm: the mm floor)
+  o.lip_release = 0.0;  // the model's wrap classes, no node freed under the lips
   const SkullConstraints c = build_skull_constraints(m, o);
   EXPECT_EQ(c.seam_metric, "wrap_edges");
   EXPECT_EQ(c.seam_band, 2.0);
@@ -119,6 +120,7 @@ TEST(SeamShare, PerEdgeStepBoundedInRingsNotByEdgeLength) {
     SkullConstraintOptions rings, straight;
     rings.seam_band = straight.seam_band = band;
     rings.seam_width = straight.seam_width = 0.0;
+    rings.lip_release = straight.lip_release = 0.0;
     straight.seam_metric = SeamMetric::kEuclidean;
     const SkullConstraints r = build_skull_constraints(m, rings), e = build_skull_constraints(m, straight);
     // smoothstep's slope is at most 3/2 and s changes by at most 1 per ring: |dt| <= 3 / (4 B).
@@ -161,6 +163,7 @@ TEST(SeamShare, EuclideanIsTheFormerStraightDistanceBlend) {
   const lhm::HeadModel& m = small_template();
   SkullConstraintOptions o;
   o.seam_metric = SeamMetric::kEuclidean;
+  o.lip_release = 0.0;
   const SkullConstraints c = build_skull_constraints(m, o);
   EXPECT_EQ(c.seam_metric, "euclidean");
   const RowMatX3d& X = m.tets.mesh.V;

@@ -32,9 +32,10 @@ SolveControls with_start(SolveStart s) {
 }
 }  // namespace
 
-// With volumetric targets (isochoric_muscle = false) the start X + sum_i w_i u_i is the shape the
-// targets ask for, and Newton needs fewer iterations from it than the continuation. With the
-// default isochoric muscle targets the start is farther off: on this sphere head the smile took
+// With volumetric targets (isochoric_muscle = isochoric_fat = false) the start X + sum_i w_i u_i
+// is the shape the targets ask for, and Newton needs fewer iterations from it than the
+// continuation. With isochoric targets (the muscle layer's until physics version 5, the fat's
+// since) the start is farther off: on this sphere head the smile took
 // 12 warm iterations against 6 of the continuation (measured 2026-12-17), so for the default only
 // the state is checked (WarmStart.DefaultTargetsReachTheSameState); at L4-K2 the warm start is
 // still 3.1x faster (docs/fem-head.md, bench solve).
@@ -42,7 +43,7 @@ TEST(WarmStart, SameStateAsTheRestContinuationInFewerNewtonIterations) {
   PetscSession petsc;
   HeadSolver s(head(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
   HeadMaterials volumetric;
-  volumetric.isochoric_muscle = false;
+  volumetric.isochoric_muscle = volumetric.isochoric_fat = false;
   for (const char* text : {"mouthSmileLeft=1", "jawOpen=0.3, mouthSmileLeft=0.7"}) {
     SCOPED_TRACE(text);
     const auto w = lhm::parse_weights(text, "test");
