@@ -8,11 +8,14 @@ face x = 0 clamped, face x = 100 moved 50 mm along +x (ux only, free laterally),
 create_box (n^3 cells x 6 tets, the same mesh as softdeca's box mesher). PETSc's SNES (newtonls,
 backtracking line search, rtol 1e-9 on the residual) on DOLFINx's assembled residual and
 Jacobian, as DOLFINx's own SNES tests drive it: DOLFINx's NewtonSolver has no line search, and
-from rest it diverges at 82,944 tets. The whole load in one solve (halved load steps only where
-SNES fails), CG + GAMG (KSP rtol 1e-6) with the rigid body modes as GAMG's near null space, as
-DOLFINx's elasticity demos set it.
+from rest it diverges at 82,944 tets. The whole load in one solve (--load-steps N: N equal steps,
+each from the last converged state; halved load steps only where SNES fails), CG + GAMG (KSP
+rtol 1e-6) with the rigid body modes as GAMG's near null space, as DOLFINx's elasticity demos set
+it, and GAMG's Chebyshev smoothers with softdeca's eigenvalue estimate (20 iterations, safety
+factor 1.2): with PETSc's defaults the whole load did not converge at 82,944 tets. Further
+arguments are PETSc options (prefix peer_, e.g. -peer_snes_monitor).
 
-    mpirun -np R python3 jobs/peer-dolfinx-block.py --cells 16 [--out FILE.json]
+    mpirun -np R python3 jobs/peer-dolfinx-block.py --cells 16 [--load-steps N] [--out FILE.json] [PETSc options]
 
 Prints and writes: tets, ranks, Newton iterations, load steps, the solve's wall seconds (forms
 compiled before the clock starts), process CPU seconds summed over ranks, and the reaction force
@@ -92,10 +95,20 @@ class SnesProblem:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cells", type=int, default=16, help="cells per edge (16: 24,576 tets; 24: 82,944)")
+    parser.add_argument("--load-steps", type=int, default=1,
+                        help="equal load steps, each Newton solve started from the last converged state "
+                             "(halved where SNES fails); 1 = the whole load at once")
     parser.add_argument("--out", help="JSON file for the figures")
-    args = parser.parse_args()
+    args, petsc_args = parser.parse_known_args()  # the rest: PETSc options (-peer_snes_monitor, ...)
+    for i, word in enumerate(petsc_args):
+        if word.startswith("-") and not word[1:2].isdigit():
+            value = petsc_args[i + 1] if i + 1 < len(petsc_args) and not petsc_args[i + 1].startswith("-") else None
+            PETSc.Options()[word[1:]] = value if value is not None else ""
     if not 1 <= args.cells <= 64:
         print(f"peer-dolfinx-block: --cells {args.cells} outside [1, 64]", file=sys.stderr)
+        return 2
+    if not 1 <= args.load_steps <= 64:
+        print(f"peer-dolfinx-block: --load-steps {args.load_steps} outside [1, 64]", file=sys.stderr)
         return 2
     comm = MPI.COMM_WORLD
     n = args.cells
@@ -134,6 +147,13 @@ def main():
     # Newton goes on with the direction CG had where it meets negative curvature, as DOLFINx's
     # NewtonSolver does (it does not check the KSP): SNES would stop there.
     PETSc.Options()["peer_snes_max_linear_solve_fail"] = 1000
+    # GAMG's Chebyshev smoothers as softdeca sets them (set_default_linear_solver_options): a
+    # 20-iteration eigenvalue estimate and a 1.2 safety factor. With PETSc's defaults (estimate
+    # from the first set-up, factor 1.1) CG stopped with DIVERGED_INDEFINITE_PC near the full
+    # load at 82,944 tets and the line search stalled at a residual of 1e-3 to 1e-4.
+    for key, value in (("peer_pc_gamg_esteig_ksp_max_it", "20"), ("peer_mg_levels_ksp_chebyshev_esteig", "0,0.2,0,1.2")):
+        if not PETSc.Options().hasName(key):
+            PETSc.Options()[key] = value
     snes.setTolerances(rtol=1e-9, atol=1e-12, max_it=50)
     ksp = snes.getKSP()
     ksp.setType("cg")
@@ -144,10 +164,12 @@ def main():
 
     comm.Barrier()
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    newton_its, load_steps, done, step = 0, 0, 0.0, 1.0
+    newton_its, load_steps, done, step = 0, 0, 0.0, 1.0 / args.load_steps
     u_saved = u.x.array.copy()
     while done < 1.0 - 1e-12:
         s = min(1.0, done + step)
+        if s > 1.0 - 1e-9:  # equal steps that sum to 1 up to rounding end on the full load
+            s = 1.0
         pull_value.value = 50.0 * s
         u.x.array[:] = u_saved
         u.vector.copy(x)  # the last converged state: the first Newton step lifts the new Dirichlet values
@@ -177,7 +199,7 @@ def main():
     tets = domain.topology.index_map(3).size_global
     figures = {"peer": "dolfinx", "version": __import__("dolfinx").__version__, "tets": tets,
                "ranks": comm.size, "converged": done >= 1.0 - 1e-12, "newton_iterations": newton_its,
-               "load_steps": load_steps, "solve_seconds": wall, "solve_cpu_seconds": cpu,
+               "load_steps": load_steps, "load_steps_asked": args.load_steps, "solve_seconds": wall, "solve_cpu_seconds": cpu,
                "reaction_x_N": reaction}
     if comm.rank == 0:
         print(json.dumps(figures))
