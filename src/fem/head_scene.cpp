@@ -190,7 +190,7 @@ HeadScene parse_head_scene(const toml::table& t, const std::filesystem::path& pa
     sc.skull.seam_band = read(*s, "skull", "seam_band", sc.skull.seam_band);
     sc.skull.seam_width = read(*s, "skull", "seam_width", sc.skull.seam_width);
     sc.skull.max_bone_distance = read(*s, "skull", "max_bone_distance", sc.skull.max_bone_distance);
-    sc.skull.lip_release = read(*s, "skull", "lip_release", sc.skull.lip_release);
+    if (s->contains("lip_release")) sc.skull.lip_release = read(*s, "skull", "lip_release", kDefaultLipRelease);
   }
   return sc;
 }

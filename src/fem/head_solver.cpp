@@ -68,7 +68,9 @@ HeadSolver::HeadSolver(const lhm::HeadModel& model, const std::vector<std::strin
   }
   I.model.mesh = I.head.tets.mesh;
   const int N = I.model.mesh.num_nodes();
-  I.problem.skull = build_skull_constraints(I.head, skull, source);
+  SkullConstraintOptions held = skull;  // contact holds the lips' drum unless the scene says otherwise
+  if (!held.lip_release && std::find(I.names.begin(), I.names.end(), "contact") != I.names.end()) held.lip_release = 0.0;
+  I.problem.skull = build_skull_constraints(I.head, held, source);
   DirichletSet cranium{"cranium", {}}, mandible{"mandible", {}};
   for (int n = 0; n < N; ++n) {
     const int c = I.problem.skull.node_class[n];

@@ -206,8 +206,8 @@ const std::vector<Param>& scene_parameters() {
              "the seam blend's half width is at least this many mm: max(seam_band, seam_width / mean wrap edge) edges (0 off)"),
         real("skull", "max_bone_distance", "mm", k.max_bone_distance, 0, false, kInf, true, "head",
              "wrap nodes farther from every skull vertex are freed (0 off)"),
-        real("skull", "lip_release", "mm", k.lip_release, 0, false, 100, false, "head",
-             "wrap nodes closer to the lip line (mouth corners through the stomion) are freed (0 off)"),
+        real("skull", "lip_release", "mm", kDefaultLipRelease, 0, false, 100, false, "head",
+             "wrap nodes closer to the lip line (mouth corners through the stomion) are freed (0 off; unset with effect contact: 0)"),
         // [sequence] of head scenes (fem/sequence.hpp).
         real("sequence", "fps", "1/s", 30, 0, true, 1000, false, "head",
              "frames per second (a take: default measured from its timecodes)"),

@@ -161,7 +161,8 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
     throw InputError(source, "seam_width", "must be a finite number >= 0 (mm; 0 = seam_band alone)");
   if (!(o.max_bone_distance >= 0.0) || !std::isfinite(o.max_bone_distance))
     throw InputError(source, "max_bone_distance", "must be a finite number >= 0 (mm; 0 = off)");
-  if (!(o.lip_release >= 0.0) || !std::isfinite(o.lip_release))
+  const double lip_release = lip_release_mm(o);
+  if (!(lip_release >= 0.0) || !std::isfinite(lip_release))
     throw InputError(source, "lip_release", "must be a finite number >= 0 (mm; 0 = off)");
   const RowMatX3d& X = model.tets.mesh.V;
   const Eigen::Index N = X.rows();
@@ -175,7 +176,7 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
     if (c.node_class[n] == lhm::kMandibleNode) mandible.push_back(static_cast<int>(n));
   }
   // 2. wrap nodes not supported by bone and 3. the wrap under the lips become unknowns.
-  const std::vector<Eigen::Vector3d> lips = o.lip_release > 0.0 ? lip_line(model) : std::vector<Eigen::Vector3d>{};
+  const std::vector<Eigen::Vector3d> lips = lip_release > 0.0 ? lip_line(model) : std::vector<Eigen::Vector3d>{};
   if ((o.max_bone_distance > 0.0 && model.skull.V.rows()) || !lips.empty()) {
     std::vector<int> wrap = cranium;
     wrap.insert(wrap.end(), mandible.begin(), mandible.end());
@@ -188,7 +189,7 @@ SkullConstraints build_skull_constraints(const lhm::HeadModel& model, const Skul
         }
     }
     for (int n : wrap)
-      if (!lips.empty() && c.node_class[n] != lhm::kFreeNode && polyline_distance(X.row(n).transpose(), lips) < o.lip_release) {
+      if (!lips.empty() && c.node_class[n] != lhm::kFreeNode && polyline_distance(X.row(n).transpose(), lips) < lip_release) {
         c.node_class[n] = lhm::kFreeNode;
         ++c.lip_released_nodes;
       }

@@ -39,6 +39,7 @@
 //      seam blend of 1 is measured.
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 
 #include "core/mesh.hpp"
@@ -56,8 +57,19 @@ struct SkullConstraintOptions {
   double seam_band = 6.0;          ///< half width of the seam blend, in skull-wrap edges as seam_metric counts them (>= 0; seam_band = seam_width = 0: hard seam; 4 until issue 9 inverted 6 tets at jawOpen = 1, L4-K2; 6 with rings: L4-K2 valid, L5-K1 69 inverted, docs/stability.md)
   double seam_width = 60.0;        ///< mm; the band is at least seam_width / h edges (0: off; 60 since physics version 5: L5-K1 jawOpen = 1 valid with lip_release 22; 45 left 2 inverted tets under the chin; 60 = 7.8 edges at L4's h = 7.65 mm, 15.5 at L5)
   double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
-  double lip_release = 22.0;       ///< mm; wrap nodes closer to the lip line are freed (0: off; 22 since physics version 5, measured in docs/fem-head.md; needs the landmarks mouth_corner_L/R, upper_lip, lower_lip)
+  /// mm; wrap nodes closer to the lip line are freed (0: off; needs the landmarks mouth_corner_L/R,
+  /// upper_lip, lower_lip). Unset: kDefaultLipRelease, except with the effect "contact", where the
+  /// HeadSolver holds the drum (0): pressed lips with a free drum under them did not converge
+  /// (mouthClose at L3-K1: no solution after 150 s, DIVERGED_LINEAR_SOLVE and DIVERGED_MAX_IT,
+  /// against 20 Newton its in 7.4 s held). A value given in a scene is used as given.
+  std::optional<double> lip_release;
 };
+
+/// The lips' drum release of a closed mouth since physics version 5 (mm; docs/fem-head.md).
+inline constexpr double kDefaultLipRelease = 22.0;
+
+/// The release in mm that `o` asks for: its lip_release, or kDefaultLipRelease when unset.
+inline double lip_release_mm(const SkullConstraintOptions& o) { return o.lip_release.value_or(kDefaultLipRelease); }
 
 struct SkullConstraints {
   Eigen::VectorXi node_class;    ///< #N effective NodeClass (kFreeNode, kCraniumNode, kMandibleNode)

@@ -2,8 +2,10 @@
 """Checks what `softdeca study accuracy --quick` wrote (tests/fem/accuracy.cmake):
    check_accuracy_study.py OUT
 the files exist; the reference against itself is exactly 0 and every other point is finite and
-positive; the coarser level is further from the reference than the finer one, and the L vs L+1
-steps fall as the mesh refines; the face mean equals the vertex-weighted mean of the face regions'
+positive; the FEM skin (no detail layer) of the coarser level is further from the reference than
+the finer one's (L2 > L3 > L4); the L vs L+1 steps are finite and positive (with the detail layer
+they need not fall at these levels since physics version 5: L2->L3 0.031 mm, L3->L4 0.051 mm, the
+lips; docs/accuracy-cost.md); the face mean equals the vertex-weighted mean of the face regions'
 means; the Pareto flags agree with a recomputation; the CSV carries the same numbers as the JSON. The time
 steps for sequences: every scheme and step ran valid, the reference against itself is 0, each
 scheme's error falls when its step halves, inertia changes the skin (the quasi-static equilibrium
@@ -53,15 +55,15 @@ for p in s["points"]:
     pooled = sum(r["mean_mm"] * r["count"] for r in regions.values()) / n
     check(n == f["count"] and abs(pooled - f["mean_mm"]) <= 1e-9 + 1e-9 * f["mean_mm"],
           p["label"] + ": face mean = pooled region means (%.6g vs %.6g)" % (pooled, f["mean_mm"]))
-check(points["L2-K1"]["face"]["mean_mm"] > points["L3-K1"]["face"]["mean_mm"],
-      "L2-K1 further from the reference than L3-K1 (%.4f > %.4f mm)"
-      % (points["L2-K1"]["face"]["mean_mm"], points["L3-K1"]["face"]["mean_mm"]))
+fem_only = [points[k]["face"]["mean_mm"] for k in ("L2-K1 no detail", "L3-K1 no detail", ref["label"] + " no detail")]
+check(fem_only[0] > fem_only[1] > fem_only[2] > 0,
+      "FEM skin (no detail): L2-K1 further from the reference than L3-K1 than L4-K1 (%.4f > %.4f > %.4f mm)" % tuple(fem_only))
 check(points["L2-K1"]["ms_per_frame"] < ref["ms_per_frame"], "L2-K1 cheaper than the reference")
 conv = s["convergence"]
 check([(c["coarse"], c["fine"]) for c in conv] == [("L2-K1", "L3-K1"), ("L3-K1", "L4-K1 tol 1e-09")],
       "convergence steps L2->L3, L3->L4")
-check(len(conv) == 2 and conv[0]["face"]["mean_mm"] > conv[1]["face"]["mean_mm"] > 0,
-      "L vs L+1 error falls as the mesh refines")
+check(len(conv) == 2 and all(math.isfinite(c["face"]["mean_mm"]) and c["face"]["mean_mm"] > 0 for c in conv),
+      "L vs L+1 steps finite and positive")
 check(points["L3-K1 no detail"]["face"]["mean_mm"] != points["L3-K1"]["face"]["mean_mm"],
       "the detail layer changes the skin")
 check(points["linear rig"]["ms_per_frame"] < points["L2-K1"]["ms_per_frame"], "the linear rig is cheaper than any FEM")

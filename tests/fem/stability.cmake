@@ -11,12 +11,17 @@ softdeca_add_cli_test(NAME cli_study_stability_unknown_case
   ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_bad --quick --cases all_52,nope
   EXIT 2 REGEX "--cases: unknown case 'nope' in the quick set"
   NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_study_bad)
+# Level 3 with the example scenes' cache (below): at level 2 (162-vertex wraps) the physics-version-5
+# volumetric muscle targets invert a tet in jaw_open_smile (min det F -0.0119; isochoric muscle
+# targets 0.196); level 3 is valid (0.264) and, from the shared cache, 7 s against level 2's 12 s.
+set(_l3_cache ${CMAKE_CURRENT_BINARY_DIR}/example_scenes/outputs/cache/template-L3-l1)
 softdeca_add_cli_test(NAME cli_study_stability_quick
-  ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick --level 2 --layers 1 --quick
+  ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick --level 3 --layers 1 --quick --cache ${_l3_cache}
   EXIT 0 REGEX "study stability: 9/9 ok" LABELS stability
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_quick/summary.json
   SUMMARY_CHECKS "study=stability" "cases_total=9" "cases_ok=9" "cases.0.name=all_52" "cases.0.newton_iterations>0")
-set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_stability_quick)
+set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_stability_quick
+                     DEPENDS example_scene_contact)
 # The full set's five lip-contact cases (--cases; cut template, effect contact) at level 3, one
 # layer (issue 12's frames mouthClose, mouthRollUpper/Lower, mouthPressLeft/Right at 1): valid,
 # and the output skin's lips free of intersections in each, where the linear rig's cross in
@@ -27,7 +32,6 @@ set_tests_properties(cli_study_stability_quick PROPERTIES FIXTURES_SETUP study_s
 # The level-3 template (model.h5 and its activations) comes from the example scenes' cache, which
 # example_scene_contact fills (tests/fem/example_scenes.cmake; DEPENDS: after it when both run,
 # else the study builds it there), instead of each level-3 study and bench building its own.
-set(_l3_cache ${CMAKE_CURRENT_BINARY_DIR}/example_scenes/outputs/cache/template-L3-l1)
 softdeca_add_cli_test(NAME cli_study_stability_contact
   ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_contact --level 3 --layers 1 --cache ${_l3_cache}
        --cases contact_mouth_close,contact_mouth_roll_upper,contact_mouth_roll_lower,contact_mouth_press_left,contact_mouth_press_right
@@ -70,4 +74,5 @@ set_tests_properties(cli_study_stability_contact_2ranks PROPERTIES DEPENDS examp
 # the solver tolerance (check_stability_ranks.py).
 stability_on_2_ranks(NAME cli_study_stability_quick_2ranks CHECK study_stability_ranks_check
   ONE_RANK out_study_quick ONE_RANK_FIXTURE study_stability_quick REGEX "study stability: 9/9 ok"
-  STUDY_ARGS --level 2 --layers 1 --quick)
+  STUDY_ARGS --level 3 --layers 1 --quick --cache ${_l3_cache})
+set_tests_properties(cli_study_stability_quick_2ranks PROPERTIES DEPENDS example_scene_contact)

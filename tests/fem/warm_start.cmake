@@ -40,8 +40,11 @@ softdeca_add_test(NAME fem_warm_start_partial SOURCES test_partial_warm_start.cp
 # ":fresh" (a new SNES and preconditioner for every warm solve, the behaviour before they were
 # kept) beside the default that keeps them: the same skins bitwise, and each configuration's
 # median breakdown of a frame (phases, SNES, KSP, PC set-up) in the summary.
+# Level 3 from the example scenes' cache: at level 2 jaw_wide inverts a tet with physics version
+# 5's volumetric muscle targets (cli_study_stability_quick's note).
 softdeca_add_cli_test(NAME cli_bench_solve_fresh_and_kept
-  ARGS bench solve --out ${CMAKE_CURRENT_BINARY_DIR}/out_bench_fresh --level 2 --layers 1 --expressions 3
+  ARGS bench solve --out ${CMAKE_CURRENT_BINARY_DIR}/out_bench_fresh --level 3 --layers 1 --expressions 3
+       --cache ${CMAKE_CURRENT_BINARY_DIR}/example_scenes/outputs/cache/template-L3-l1
        --configs shapes:auto:fresh,shapes:auto
   EXIT 0 REGEX "shapes:auto:fresh" LABELS pipeline
   FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_bench_fresh SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_bench_fresh/summary.json
@@ -50,3 +53,4 @@ softdeca_add_cli_test(NAME cli_bench_solve_fresh_and_kept
                  "configs.1.median_breakdown_seconds.ksp_solve>0" "configs.1.median_breakdown_seconds.pc_setup>0"
                  "expressions.1.configs.shapes:auto.max_skin_change_vs_first_config_mm<1e-12"
                  "expressions.2.configs.shapes:auto.max_skin_change_vs_first_config_mm<1e-12")
+set_tests_properties(cli_bench_solve_fresh_and_kept PROPERTIES DEPENDS example_scene_contact)
