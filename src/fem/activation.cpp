@@ -16,6 +16,7 @@
 
 #include "core/error.hpp"
 #include "core/h5.hpp"
+#include "core/hash.hpp"
 #include "core/log.hpp"
 #include "core/timer.hpp"
 #include "fem/jaw.hpp"
@@ -400,20 +401,6 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
 // ---- cache --------------------------------------------------------------------------------
 
 namespace {
-struct Fnv1a {
-  std::uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, std::size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ c[i]) * 1099511628211ull;
-  }
-  template <class Derived>
-  void eigen(const Eigen::DenseBase<Derived>& m) {
-    const auto r = m.derived().eval();
-    const long long dims[2] = {static_cast<long long>(r.rows()), static_cast<long long>(r.cols())};
-    bytes(dims, sizeof dims);
-    bytes(r.data(), sizeof(typename Derived::Scalar) * static_cast<std::size_t>(r.size()));
-  }
-};
 std::filesystem::path& cache_file_setting() {
   static std::filesystem::path p;
   return p;
@@ -421,7 +408,7 @@ std::filesystem::path& cache_file_setting() {
 }  // namespace
 
 std::string activation_model_hash(const lhm::HeadModel& model, const SkullConstraints& skull) {
-  Fnv1a f;
+  Fnv1a64 f;
   const int versions[2] = {lhm::kTemplateVersion, kActivationVersion};
   f.bytes(versions, sizeof versions);
   f.eigen(model.tets.mesh.V);
@@ -436,9 +423,7 @@ std::string activation_model_hash(const lhm::HeadModel& model, const SkullConstr
   for (const auto& d : model.blendshapes.deltas) f.eigen(d);
   f.eigen(model.jaw_pivot);
   f.eigen(model.jaw_axis);
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(f.h));
-  return hex;
+  return f.hex();
 }
 
 void save_activation(const ActivationData& data, const std::filesystem::path& file) {

@@ -7,27 +7,14 @@
 #include <cstring>
 
 #include "core/error.hpp"
+#include "core/hash.hpp"
 #include "core/h5.hpp"
 #include "lhm/generator_sources_hash.hpp"  // generated: kGeneratorSourcesHash
 
 namespace softdeca::lhm {
-namespace {
-
-// FNV-1a 64: h = (h xor byte) * 1099511628211 over the bytes, from 1469598103934665603.
-struct Fnv1a {
-  std::uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, std::size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ c[i]) * 1099511628211ull;
-  }
-  void integer(long long v) { bytes(&v, sizeof v); }
-  void text(const char* s) { bytes(s, std::strlen(s) + 1); }
-};
-
-}  // namespace
 
 std::string template_key(const TemplateOptions& options) {
-  Fnv1a f;
+  Fnv1a64 f;
   f.text("softdeca-template");
   f.integer(kTemplateVersion);
   f.integer(options.level);
@@ -35,9 +22,7 @@ std::string template_key(const TemplateOptions& options) {
   f.bytes(&options.skin_edge_mm, sizeof options.skin_edge_mm);
   f.text(kGeneratorSourcesHash);
   f.integer(static_cast<long long>(CGAL_VERSION_NR));
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(f.h));
-  return hex;
+  return f.hex();
 }
 
 std::string stored_template_key(const std::filesystem::path& dir) {

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/hash.hpp"
 #include "fem/effects/face_regions.hpp"
 #include "fem/parameters.hpp"
 #include "fem/scene.hpp"
@@ -212,14 +213,9 @@ Json effect_settings_json(const HeadMaterials& m, const std::vector<std::string>
       (!l.youngs_factor.empty() || !l.strength_factor.empty() || l.maps)) {
     Json lj = {{"youngs", l.youngs_factor}, {"strength", l.strength_factor}};
     auto map_hash = [](const std::vector<double>& v) {  // FNV-1a 64 over the values' bytes
-      std::uint64_t h = 1469598103934665603ull;
-      for (double x : v) {
-        const auto* b = reinterpret_cast<const unsigned char*>(&x);
-        for (std::size_t i = 0; i < sizeof x; ++i) h = (h ^ b[i]) * 1099511628211ull;
-      }
-      char buf[17];
-      std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-      return std::string(buf);
+      Fnv1a64 f;
+      f.bytes(v.data(), v.size() * sizeof(double));
+      return f.hex();
     };
     if (l.maps)
       lj["maps"] = {{"file", std::filesystem::path(l.map_file).filename().string()},
