@@ -62,14 +62,14 @@ HeadSolver::HeadSolver(const lhm::HeadModel& model, const std::vector<std::strin
   impl_ = std::make_unique<Impl>(model, comm);
   Impl& I = *impl_;
   I.effects = std::move(fx);
+  SkullConstraintOptions held = skull;  // an effect may hold the lips' drum unless the scene says otherwise
   for (const auto& e : I.effects) {
     I.names.push_back(e.first);
     I.rest_transforms = I.rest_transforms || e.second->uses_rest_transform();
+    if (!skull.lip_release && e.second->holds_lip_drum()) held.lip_release = 0.0;
   }
   I.model.mesh = I.head.tets.mesh;
   const int N = I.model.mesh.num_nodes();
-  SkullConstraintOptions held = skull;  // contact holds the lips' drum unless the scene says otherwise
-  if (!held.lip_release && std::find(I.names.begin(), I.names.end(), "contact") != I.names.end()) held.lip_release = 0.0;
   I.problem.skull = build_skull_constraints(I.head, held, source);
   DirichletSet cranium{"cranium", {}}, mandible{"mandible", {}};
   for (int n = 0; n < N; ++n) {

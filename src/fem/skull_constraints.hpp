@@ -58,8 +58,8 @@ struct SkullConstraintOptions {
   double seam_width = 60.0;        ///< mm; the band is at least seam_width / h edges (0: off; 60 since physics version 5: L5-K1 jawOpen = 1 valid with lip_release 22; 45 left 2 inverted tets under the chin; 60 = 7.8 edges at L4's h = 7.65 mm, 15.5 at L5)
   double max_bone_distance = 0.0;  ///< mm; wrap nodes farther from every skull vertex are freed (0: off)
   /// mm; wrap nodes closer to the lip line are freed (0: off; needs the landmarks mouth_corner_L/R,
-  /// upper_lip, lower_lip). Unset: kDefaultLipRelease, except with the effect "contact", where the
-  /// HeadSolver holds the drum (0): pressed lips with a free drum under them did not converge
+  /// upper_lip, lower_lip). Unset: kDefaultLipRelease, except with an effect that holds_lip_drum()
+  /// (contact), where the HeadSolver holds the drum (0): pressed lips with a free drum under them did not converge
   /// (mouthClose at L3-K1: no solution after 150 s, DIVERGED_LINEAR_SOLVE and DIVERGED_MAX_IT,
   /// against 20 Newton its in 7.4 s held). A value given in a scene is used as given.
   std::optional<double> lip_release;

@@ -211,6 +211,7 @@ class Contact : public HeadEffect {
   // HeadProblem::jaw_fraction, where effect "jaw" moves it (its prescribed values, written before
   // this effect's apply in registry order), else at rest.
   // At s = 0 a continuation (re)starts: its start has no reference for the jump check.
+  bool holds_lip_drum() const override { return true; }  // a free drum: no solution (skull_constraints.hpp)
   void apply(double s, HeadProblem& p) override {
     if (s == 0.0) term_->reset_reference();
     if (!teeth_on_) return;

@@ -73,6 +73,9 @@ class HeadEffect {
   virtual void finish_skin(const HeadProblem&, const RowMatX3d& /*embedded*/, RowMatX3d& /*skin*/) {}
   /// True if apply() writes model.rest_transform (multiplying into it, so effects compose).
   virtual bool uses_rest_transform() const { return false; }
+  /// True if the skull wrap under the lips stays clamped when the scene leaves [skull]
+  /// lip_release unset (contact: pressed lips need it; skull_constraints.hpp).
+  virtual bool holds_lip_drum() const { return false; }
   /// Figures of this effect's data for summary.json (e.g. activation precompute time).
   virtual Json report() const { return Json::object(); }
 };

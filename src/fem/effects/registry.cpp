@@ -94,6 +94,7 @@ class TimedEffect : public HeadEffect {
   }
   void restart() override { inner_->restart(); }
   bool uses_rest_transform() const override { return inner_->uses_rest_transform(); }
+  bool holds_lip_drum() const override { return inner_->holds_lip_drum(); }
   Json report() const override {
     Json j = inner_->report();
     double total = build_seconds_;
