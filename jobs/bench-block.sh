@@ -5,7 +5,9 @@
 # (24,576 and 82,944 tets), 1 and 2 ranks, one linear solver preset after another (PETSc options,
 # the same presets as fem/nonlinear_solver.hpp). Per run: wall and process CPU seconds of the
 # solve, Newton iterations, load steps, the reaction force on x = 100 (N; it must not depend on the
-# solver: 38.662376 and 38.487822 N before issue 9). Writes OUT/summary.json and OUT/table.md.
+# solver: 38.662376 and 38.487822 N before issue 9), and per rank the partition's owned and ghost
+# nodes, tets assembled and counted and assembly seconds (summary.json's per_rank). Writes
+# OUT/summary.json and OUT/table.md.
 #   jobs/bench-block.sh [OUT]        (default outputs/bench/block)
 #   SOFTDECA_BENCH_CELLS="16 24"  SOFTDECA_BENCH_RANKS="1 2"  SOFTDECA_BENCH_PRESETS="default before"
 #   (more presets: plain-lag exact-first cg-gamg noreuse ew lag cholmod mumps)
@@ -128,7 +130,7 @@ for r in runs:
                  "newton_iterations": s["newton_iterations"], "load_steps": s["load_steps"],
                  "solve_seconds": s["wall_seconds"], "solve_cpu_seconds": s.get("cpu_seconds", float("nan")),
                  "linear_solve_seconds": s["wall_seconds_split"]["linear_solve"],
-                 "reaction_x_N": react[0]})
+                 "reaction_x_N": react[0], "per_rank": s.get("per_rank")})
 peer = {16: 3.7, 24: 17.0}  # the issue's DOLFINx figures, 1 rank
 measured = {(w["cells"], w["ranks"]): w["solve_seconds"] for w in rows if w.get("peer") and w.get("converged")}
 lines = ["# Block problem (100 mm cube, classic NH 10 kPa, nu 0.45, stretched to 1.5, rtol 1e-9)", "",

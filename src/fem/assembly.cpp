@@ -10,6 +10,7 @@
 
 #include <Eigen/SparseCore>
 
+#include "core/error.hpp"
 #include "core/timer.hpp"
 
 namespace softdeca::fem {
@@ -29,13 +30,15 @@ double mean_element_stiffness(const ElasticModel& model) {
   return nT ? sum / nT : 1.0;
 }
 
-// METIS dual-graph partition of the tets (neighbours share a face). Rank 0 computes, all receive.
-std::vector<int> partition_tets(const TetMesh& mesh, int parts, MPI_Comm comm, int rank) {
-  const int nT = mesh.num_tets();
-  std::vector<int> part(nT, 0);
+// METIS partition of the mesh into `parts` (rank 0 computes, all receive): the nodes' parts
+// (nodal graph: balanced nodes, the fewest node pairs across parts) or, with `dual`, the tets'
+// (dual graph: neighbours share a face), as #V or #T entries.
+std::vector<int> partition_mesh(const TetMesh& mesh, int parts, bool dual, MPI_Comm comm, int rank) {
+  const int nT = mesh.num_tets(), nV = mesh.num_nodes();
+  std::vector<int> part(dual ? nT : nV, 0);
   if (parts <= 1) return part;
   if (rank == 0) {
-    idx_t ne = nT, nn = mesh.num_nodes(), ncommon = 3, nparts = parts, objval = 0;
+    idx_t ne = nT, nn = nV, ncommon = 3, nparts = parts, objval = 0;
     std::vector<idx_t> eptr(nT + 1), eind(4 * nT), epart(nT), npart(nn);
     for (int t = 0; t <= nT; ++t) eptr[t] = 4 * t;
     for (int t = 0; t < nT; ++t)
@@ -43,13 +46,26 @@ std::vector<int> partition_tets(const TetMesh& mesh, int parts, MPI_Comm comm, i
     idx_t options[METIS_NOPTIONS];
     METIS_SetDefaultOptions(options);
     options[METIS_OPTION_SEED] = 1;
-    const int rc = METIS_PartMeshDual(&ne, &nn, eptr.data(), eind.data(), nullptr, nullptr, &ncommon, &nparts,
-                                      nullptr, options, &objval, epart.data(), npart.data());
-    if (rc != METIS_OK) throw std::runtime_error("METIS_PartMeshDual failed");
-    for (int t = 0; t < nT; ++t) part[t] = static_cast<int>(epart[t]);
+    const int rc = dual ? METIS_PartMeshDual(&ne, &nn, eptr.data(), eind.data(), nullptr, nullptr, &ncommon, &nparts,
+                                             nullptr, options, &objval, epart.data(), npart.data())
+                        : METIS_PartMeshNodal(&ne, &nn, eptr.data(), eind.data(), nullptr, nullptr, &nparts, nullptr,
+                                              options, &objval, epart.data(), npart.data());
+    if (rc != METIS_OK) throw std::runtime_error(dual ? "METIS_PartMeshDual failed" : "METIS_PartMeshNodal failed");
+    for (size_t i = 0; i < part.size(); ++i) part[i] = static_cast<int>(dual ? epart[i] : npart[i]);
   }
-  MPI_Bcast(part.data(), nT, MPI_INT, 0, comm);
+  MPI_Bcast(part.data(), static_cast<int>(part.size()), MPI_INT, 0, comm);
   return part;
+}
+
+/// -softdeca_partition nodes (default) | tets: what METIS partitions on > 1 rank (assembly.hpp).
+bool partition_tets_option() {
+  char value[16] = "nodes";
+  PetscBool set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetString(nullptr, nullptr, "-softdeca_partition", value, sizeof value, &set));
+  const std::string v = value;
+  if (v != "nodes" && v != "tets")
+    throw InputError("-softdeca_partition", "-softdeca_partition", "got '" + v + "', expected nodes or tets");
+  return v == "tets";
 }
 
 // PETSc block indices of a tet's nodes.
@@ -90,14 +106,26 @@ Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), 
   const int nV = m.num_nodes(), nT = m.num_tets();
   if (static_cast<int>(model.tet_material.size()) != nT) throw std::invalid_argument("tet_material size != #T");
 
-  // Ownership: tets by METIS, nodes by the lowest rank among their tets (orphans to rank 0).
-  const std::vector<int> tet_part = partition_tets(m, size_, comm_, rank_);
-  std::vector<int> node_owner(nV, size_);
+  // Ownership: nodes by METIS (or, -softdeca_partition tets, tets by METIS and each node to the
+  // lowest rank among its tets); orphan nodes (in no tet) to rank 0.
+  std::vector<int> tets_of_node(nV, 0);
   for (int t = 0; t < nT; ++t)
-    for (int a = 0; a < 4; ++a) node_owner[m.T(t, a)] = std::min(node_owner[m.T(t, a)], tet_part[t]);
+    for (int a = 0; a < 4; ++a) ++tets_of_node[m.T(t, a)];
+  const bool by_tets = size_ > 1 && partition_tets_option();
+  std::vector<int> node_owner(nV, 0), tet_counter(nT, 0);  // tet_counter: the rank counting the tet once
+  if (by_tets) {
+    tet_counter = partition_mesh(m, size_, true, comm_, rank_);
+    node_owner.assign(nV, size_);
+    for (int t = 0; t < nT; ++t)
+      for (int a = 0; a < 4; ++a) node_owner[m.T(t, a)] = std::min(node_owner[m.T(t, a)], tet_counter[t]);
+  } else if (size_ > 1) {
+    node_owner = partition_mesh(m, size_, false, comm_, rank_);
+  }
   std::vector<char> orphan(nV, 0);
   for (int n = 0; n < nV; ++n)
-    if (node_owner[n] == size_) node_owner[n] = 0, orphan[n] = 1;
+    if (tets_of_node[n] == 0) node_owner[n] = 0, orphan[n] = 1;
+  if (!by_tets)
+    for (int t = 0; t < nT; ++t) tet_counter[t] = node_owner[m.T(t, 0)];
   node_to_petsc_.assign(nV, -1);
   petsc_to_node_.assign(nV, -1);
   int next = 0;
@@ -108,13 +136,18 @@ Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), 
     if (r == rank_) owned_end_ = next;
   }
 
-  // My tets and the nodes whose positions I need.
+  // My tets (those touching a node I own, and those I count) and the nodes whose positions I need.
   std::vector<char> needed(nV, 0);
-  for (int t = 0; t < nT; ++t)
-    if (tet_part[t] == rank_) {
-      my_tets_.push_back(t);
-      for (int a = 0; a < 4; ++a) needed[m.T(t, a)] = 1;
-    }
+  for (int t = 0; t < nT; ++t) {
+    bool touches = false;
+    for (int a = 0; a < 4; ++a) touches = touches || node_owner[m.T(t, a)] == rank_;
+    const bool counts = tet_counter[t] == rank_;
+    if (!touches && !counts) continue;
+    if (touches) assembled_.push_back(static_cast<int>(my_tets_.size()));
+    if (counts) counted_.push_back(static_cast<int>(my_tets_.size()));
+    my_tets_.push_back(t);
+    for (int a = 0; a < 4; ++a) needed[m.T(t, a)] = 1;
+  }
   for (int p = owned_begin_; p < owned_end_; ++p) needed[petsc_to_node_[p]] = 1;
   if (model.node_term && rank_ == 0)  // rank 0 evaluates the node-set term: it needs all its nodes
     for (int n : model.node_term->nodes()) needed.at(n) = 1;
@@ -299,7 +332,7 @@ bool Assembler::energy(Vec u, double* E) {
   ElementEval ev;
   const bool damped = has_damping_term();
   const std::string element_error = run_elements([&] {
-    for (int lt = 0; lt < num_local_tets(); ++lt) {
+    for (int lt : counted_) {
       const int t = my_tets_[lt];
       const Mat34 x = element_positions(lt);
       p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), x, kEnergy, false, ev);
@@ -329,16 +362,29 @@ bool Assembler::energy(Vec u, double* E) {
   return std::isfinite(*E);
 }
 
+void Assembler::add_owned(PetscScalar* a, int lt, const Vec12& v, bool constrained_too) const {
+  const int t = my_tets_[lt];
+  for (int i = 0; i < 4; ++i) {
+    const int n = model_.mesh.T(t, i);
+    const int p = node_to_petsc_[n];
+    if (!owns(p)) continue;
+    PetscScalar* dst = a + 3 * (p - owned_begin_);
+    for (int k = 0; k < 3; ++k)
+      if (constrained_too || !constrained_[3 * n + k]) dst[k] += v[3 * i + k];
+  }
+}
+
 bool Assembler::gradient(Vec u, Vec g) {
   Timer timer;
   localize(u);
   SOFTDECA_PETSC(VecZeroEntries(g));
   int ok = 1;
   ElementEval ev;
-  PetscInt idx[4];
   const bool damped = has_damping_term();
+  PetscScalar* a = nullptr;
+  SOFTDECA_PETSC(VecGetArray(g, &a));
   std::string error = run_elements([&] {
-    for (int lt = 0; lt < num_local_tets(); ++lt) {
+    for (int lt : assembled_) {
       const int t = my_tets_[lt];
       const Mat34 x = element_positions(lt);
       if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), x, kStress, false, ev)) {
@@ -346,19 +392,17 @@ bool Assembler::gradient(Vec u, Vec g) {
         continue;
       }
       if (damped) add_damping_term(lt, x, kStress, ev);
-      for (int a = 0; a < 4; ++a)
-        for (int k = 0; k < 3; ++k)
-          if (constrained_[3 * model_.mesh.T(t, a) + k]) ev.gradient[3 * a + k] = 0.0;
-      block_indices(model_.mesh, node_to_petsc_, t, idx);
-      SOFTDECA_PETSC(VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES));
+      add_owned(a, lt, ev.gradient, false);
     }
   });
-  std::string term_error;
-  if (!add_node_term(nullptr, g, nullptr, &term_error)) ok = 0;
-  if (error.empty() && !term_error.empty()) error = term_error;
-  SOFTDECA_PETSC(VecAssemblyBegin(g));
-  SOFTDECA_PETSC(VecAssemblyEnd(g));
-  PetscScalar* a = nullptr;
+  SOFTDECA_PETSC(VecRestoreArray(g, &a));
+  if (model_.node_term) {  // rank 0 adds its entries into other ranks' rows too
+    std::string term_error;
+    if (!add_node_term(nullptr, g, nullptr, &term_error)) ok = 0;
+    if (error.empty() && !term_error.empty()) error = term_error;
+    SOFTDECA_PETSC(VecAssemblyBegin(g));
+    SOFTDECA_PETSC(VecAssemblyEnd(g));
+  }
   SOFTDECA_PETSC(VecGetArray(g, &a));
   const bool have_f = model_.external_force.size() == model_.num_dofs();
   const bool have_q = has_inertia_term();
@@ -379,44 +423,92 @@ bool Assembler::gradient(Vec u, Vec g) {
   return collective_ok(ok == 1, error, comm_);
 }
 
-bool Assembler::setup_csr_offsets() {
-  PetscBool seqaij = PETSC_FALSE;
+void Assembler::csr_parts(Mat* diag, Mat* offdiag) const {
+  *diag = *offdiag = nullptr;
+  PetscBool seqaij = PETSC_FALSE, mpiaij = PETSC_FALSE;
   SOFTDECA_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(H_.get()), MATSEQAIJ, &seqaij));
-  if (!seqaij) return false;
-  PetscInt n = 0;
-  const PetscInt *ia = nullptr, *ja = nullptr;
+  SOFTDECA_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(H_.get()), MATMPIAIJ, &mpiaij));
+  if (seqaij) *diag = H_;
+  if (mpiaij) SOFTDECA_PETSC(MatMPIAIJGetSeqAIJ(H_, diag, offdiag, nullptr));
+}
+
+bool Assembler::setup_csr_offsets() {
+  Mat A = nullptr, B = nullptr;
+  csr_parts(&A, &B);
+  if (!A) return false;
+  // One part's CSR rows (a copy of the row starts) and a column search in them.
+  struct Part {
+    PetscInt n = 0;
+    const PetscInt *ia = nullptr, *ja = nullptr;
+    int find(PetscInt row, PetscInt col) const {
+      const PetscInt* b = ja + ia[row];
+      const PetscInt* e = ja + ia[row + 1];
+      const PetscInt* it = std::lower_bound(b, e, col);
+      return (it != e && *it == col) ? static_cast<int>(it - b) : -1;
+    }
+  } pa_, pb_;
   PetscBool done = PETSC_FALSE;
-  SOFTDECA_PETSC(MatGetRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done));
+  SOFTDECA_PETSC(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &pa_.n, &pa_.ia, &pa_.ja, &done));
   if (!done) return false;
-  csr_rowptr_.assign(ia, ia + n + 1);
-  auto find = [&](PetscInt row, PetscInt col) -> int {
-    const PetscInt* b = ja + ia[row];
-    const PetscInt* e = ja + ia[row + 1];
-    const PetscInt* it = std::lower_bound(b, e, col);
-    return (it != e && *it == col) ? static_cast<int>(it - b) : -1;
+  const PetscInt* garray = nullptr;  // off-diagonal part: its local column -> global column (ascending)
+  PetscInt ngarray = 0;
+  if (B) {
+    SOFTDECA_PETSC(MatGetRowIJ(B, 0, PETSC_FALSE, PETSC_FALSE, &pb_.n, &pb_.ia, &pb_.ja, &done));
+    if (!done) {
+      SOFTDECA_PETSC(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &pa_.n, &pa_.ia, &pa_.ja, &done));
+      return false;
+    }
+    Mat Ad = nullptr, Ao = nullptr;
+    SOFTDECA_PETSC(MatMPIAIJGetSeqAIJ(H_, &Ad, &Ao, &garray));
+    SOFTDECA_PETSC(MatGetSize(B, nullptr, &ngarray));
+  }
+  csr_rowptr_.assign(pa_.ia, pa_.ia + pa_.n + 1);
+  csr_rowptr_off_.clear();
+  if (B) csr_rowptr_off_.assign(pb_.ia, pb_.ia + pb_.n + 1);
+  // Offset of global column `col` in local row `row`: >= 0 in the diagonal part, -2 - offset in the
+  // off-diagonal part, kMissing when the pattern lacks it.
+  constexpr int kMissing = std::numeric_limits<int>::min();
+  auto locate = [&](PetscInt row, PetscInt col) -> int {
+    const PetscInt first = 3 * static_cast<PetscInt>(owned_begin_), last = 3 * static_cast<PetscInt>(owned_end_);
+    if (col >= first && col < last) {
+      const int off = pa_.find(row, col - first);
+      return off >= 0 ? off : kMissing;
+    }
+    if (!B) return kMissing;
+    const PetscInt* it = std::lower_bound(garray, garray + ngarray, col);
+    if (it == garray + ngarray || *it != col) return kMissing;
+    const int off = pb_.find(row, static_cast<PetscInt>(it - garray));
+    return off >= 0 ? -2 - off : kMissing;
   };
   bool ok = true;
-  csr_offsets_.resize(16 * my_tets_.size());
-  for (int lt = 0; lt < num_local_tets(); ++lt)
-    for (int a = 0; a < 4; ++a)
+  csr_offsets_.assign(16 * my_tets_.size(), -1);
+  for (int lt : assembled_)
+    for (int a = 0; a < 4; ++a) {
+      const PetscInt pa = node_to_petsc_[model_.mesh.T(my_tets_[lt], a)];
+      if (!owns(static_cast<int>(pa))) continue;  // another rank's row: -1
+      const PetscInt row = 3 * (pa - owned_begin_);
       for (int b = 0; b < 4; ++b) {
-        const PetscInt pa = node_to_petsc_[model_.mesh.T(my_tets_[lt], a)];
         const PetscInt pb = node_to_petsc_[model_.mesh.T(my_tets_[lt], b)];
-        const int off = find(3 * pa, 3 * pb);
-        ok = ok && off >= 0 && find(3 * pa + 1, 3 * pb) == off && find(3 * pa + 2, 3 * pb) == off;
+        const int off = locate(row, 3 * pb);
+        // The node's 3 rows have the block at the same offset, its 3 columns adjacent.
+        ok = ok && off != kMissing && locate(row + 1, 3 * pb) == off && locate(row + 2, 3 * pb) == off &&
+             locate(row, 3 * pb + 2) == (off >= 0 ? off + 2 : off - 2);
         csr_offsets_[16 * lt + 4 * a + b] = off;
       }
+    }
   constrained_diag_.clear();
   free_diag_.clear();
   for (int p = owned_begin_; p < owned_end_; ++p)
     for (int k = 0; k < 3; ++k) {
-      const int off = find(3 * p + k, 3 * p + k);
+      const PetscInt row = 3 * (p - owned_begin_) + k;
+      const int off = locate(row, 3 * static_cast<PetscInt>(p) + k);
       ok = ok && off >= 0;
-      const int pos = static_cast<int>(ia[3 * p + k]) + off;
+      const int pos = static_cast<int>(pa_.ia[row]) + off;
       if (constrained_[3 * petsc_to_node_[p] + k]) constrained_diag_.push_back(pos);
       else free_diag_.push_back({pos, petsc_to_node_[p]});
     }
-  SOFTDECA_PETSC(MatRestoreRowIJ(H_, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done));
+  SOFTDECA_PETSC(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &pa_.n, &pa_.ia, &pa_.ja, &done));
+  if (B) SOFTDECA_PETSC(MatRestoreRowIJ(B, 0, PETSC_FALSE, PETSC_FALSE, &pb_.n, &pb_.ia, &pb_.ja, &done));
   return ok;
 }
 
@@ -442,19 +534,22 @@ void Assembler::insert_element(Mat H, int lt, const Mat12& Ke) {
   block_indices(model_.mesh, node_to_petsc_, my_tets_[lt], idx);
   int order[4] = {0, 1, 2, 3};
   std::sort(order, order + 4, [&](int a, int b) { return idx[a] < idx[b]; });
-  PetscInt dofs[12];
+  PetscInt dofs[12], rows[12];  // rows of other ranks' nodes: -1 (MatSetValues skips them)
   for (int a = 0; a < 4; ++a)
-    for (int k = 0; k < 3; ++k) dofs[3 * a + k] = 3 * idx[order[a]] + k;
+    for (int k = 0; k < 3; ++k) {
+      dofs[3 * a + k] = 3 * idx[order[a]] + k;
+      rows[3 * a + k] = owns(static_cast<int>(idx[order[a]])) ? dofs[3 * a + k] : -1;
+    }
   Mat12 sorted;
   for (int b = 0; b < 4; ++b)
     for (int a = 0; a < 4; ++a) sorted.block<3, 3>(3 * a, 3 * b) = Ke.block<3, 3>(3 * order[a], 3 * order[b]);
-  SOFTDECA_PETSC(MatSetValues(H, 12, dofs, 12, dofs, sorted.data(), ADD_VALUES));
+  SOFTDECA_PETSC(MatSetValues(H, 12, rows, 12, dofs, sorted.data(), ADD_VALUES));
 }
 
 void Assembler::assemble_pattern() {
   // Zeros in every element block and on every owned diagonal (orphan nodes have no element).
   const Mat12 zero = Mat12::Zero();
-  for (int lt = 0; lt < num_local_tets(); ++lt) insert_element(H_, lt, zero);
+  for (int lt : assembled_) insert_element(H_, lt, zero);
   for (int i = 3 * owned_begin_; i < 3 * owned_end_; ++i) SOFTDECA_PETSC(MatSetValue(H_, i, i, 0.0, ADD_VALUES));
   // The node-set term's blocks (rank 0 inserts them all, as it does their values later).
   if (rank_ == 0) {
@@ -466,6 +561,9 @@ void Assembler::assemble_pattern() {
   }
   SOFTDECA_PETSC(MatAssemblyBegin(H_, MAT_FINAL_ASSEMBLY));
   SOFTDECA_PETSC(MatAssemblyEnd(H_, MAT_FINAL_ASSEMBLY));
+  // Every rank adds only into its own rows, except rank 0's node-set term: the assemblies of the
+  // Hessians skip the stash's communication.
+  if (!model_.node_term) SOFTDECA_PETSC(MatSetOption(H_, MAT_NO_OFF_PROC_ENTRIES, PETSC_TRUE));
   csr_ready_ = setup_csr_offsets();
 }
 
@@ -476,12 +574,18 @@ bool Assembler::hessian(Vec u, Mat H) {
   ElementEval ev;
   std::string error;
   if (H == H_ && csr_ready_) {
-    // Fast path (sequential AIJ): add into the value array through the per-tet CSR offsets.
-    PetscScalar* v = nullptr;
-    SOFTDECA_PETSC(MatSeqAIJGetArray(H_, &v));
+    // Fast path (AIJ): add into the value arrays through the per-tet CSR offsets.
+    Mat A = nullptr, B = nullptr;
+    csr_parts(&A, &B);
+    PetscScalar *v = nullptr, *w = nullptr;  // diagonal and off-diagonal part's values
+    SOFTDECA_PETSC(MatSeqAIJGetArray(A, &v));
     std::fill(v, v + csr_rowptr_.back(), 0.0);
+    if (B) {
+      SOFTDECA_PETSC(MatSeqAIJGetArray(B, &w));
+      std::fill(w, w + csr_rowptr_off_.back(), 0.0);
+    }
     error = run_elements([&] {
-      for (int lt = 0; lt < num_local_tets(); ++lt) {
+      for (int lt : assembled_) {
         const int t = my_tets_[lt];
         if (!constrained_element_tangent(lt, ev)) {
           ok = 0;
@@ -490,10 +594,14 @@ bool Assembler::hessian(Vec u, Mat H) {
         const int* off = &csr_offsets_[16 * lt];
         for (int a = 0; a < 4; ++a) {
           const int pa = node_to_petsc_[model_.mesh.T(t, a)];
+          if (!owns(pa)) continue;
           for (int k = 0; k < 3; ++k) {
-            PetscScalar* row = v + csr_rowptr_[3 * pa + k];
+            const int row = 3 * (pa - owned_begin_) + k;
+            PetscScalar* row_diag = v + csr_rowptr_[row];
+            PetscScalar* row_off = w ? w + csr_rowptr_off_[row] : nullptr;
             for (int b = 0; b < 4; ++b) {
-              PetscScalar* dst = row + off[4 * a + b];
+              const int o = off[4 * a + b];
+              PetscScalar* dst = o >= 0 ? row_diag + o : row_off + (-2 - o);
               dst[0] += ev.hessian(3 * a + k, 3 * b);
               dst[1] += ev.hessian(3 * a + k, 3 * b + 1);
               dst[2] += ev.hessian(3 * a + k, 3 * b + 2);
@@ -505,11 +613,12 @@ bool Assembler::hessian(Vec u, Mat H) {
     for (int pos : constrained_diag_) v[pos] += dirichlet_diagonal_;
     if (has_inertia_term())
       for (const auto& [pos, node] : free_diag_) v[pos] += model_.inertia_weight[node];
-    SOFTDECA_PETSC(MatSeqAIJRestoreArray(H_, &v));
+    SOFTDECA_PETSC(MatSeqAIJRestoreArray(A, &v));
+    if (B) SOFTDECA_PETSC(MatSeqAIJRestoreArray(B, &w));
   } else {
     SOFTDECA_PETSC(MatZeroEntries(H));
     error = run_elements([&] {
-      for (int lt = 0; lt < num_local_tets(); ++lt) {
+      for (int lt : assembled_) {
         if (!constrained_element_tangent(lt, ev)) {
           ok = 0;
           continue;
@@ -624,10 +733,11 @@ bool Assembler::dirichlet_coupling(Vec u, const Eigen::VectorXd& delta, Vec out)
   SOFTDECA_PETSC(VecZeroEntries(out));
   int ok = 1;
   ElementEval ev;
-  PetscInt idx[4];
   const bool damped = has_damping_term();
+  PetscScalar* o = nullptr;
+  SOFTDECA_PETSC(VecGetArray(out, &o));
   const std::string error = run_elements([&] {
-    for (int lt = 0; lt < num_local_tets(); ++lt) {
+    for (int lt : assembled_) {
       const int t = my_tets_[lt];
       Vec12 d = Vec12::Zero();
       bool any = false;
@@ -643,16 +753,10 @@ bool Assembler::dirichlet_coupling(Vec u, const Eigen::VectorXd& delta, Vec out)
         continue;
       }
       if (damped) add_damping_term(lt, x, kTangent, ev);
-      Vec12 r = ev.hessian * d;
-      for (int a = 0; a < 4; ++a)
-        for (int k = 0; k < 3; ++k)
-          if (constrained_[3 * model_.mesh.T(t, a) + k]) r[3 * a + k] = 0.0;
-      block_indices(model_.mesh, node_to_petsc_, t, idx);
-      SOFTDECA_PETSC(VecSetValuesBlocked(out, 4, idx, r.data(), ADD_VALUES));
+      add_owned(o, lt, ev.hessian * d, false);
     }
   });
-  SOFTDECA_PETSC(VecAssemblyBegin(out));
-  SOFTDECA_PETSC(VecAssemblyEnd(out));
+  SOFTDECA_PETSC(VecRestoreArray(out, &o));
   times_.assembly += timer.seconds();
   return collective_ok(ok == 1, error, comm_);
 }
@@ -674,17 +778,16 @@ std::map<std::string, Eigen::Vector3d> Assembler::reactions(Vec u) {
   // Full (unconstrained) gradient, summed per set over the DOFs each rank owns.
   const VecHandle g = create_vector();
   ElementEval ev;
-  PetscInt idx[4];
+  PetscScalar* ga = nullptr;
+  SOFTDECA_PETSC(VecGetArray(g, &ga));
   const std::string error = run_elements([&] {
-    for (int lt = 0; lt < num_local_tets(); ++lt) {
+    for (int lt : assembled_) {
       const int t = my_tets_[lt];
       p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), element_positions(lt), kStress, false, ev);
-      block_indices(model_.mesh, node_to_petsc_, t, idx);
-      SOFTDECA_PETSC(VecSetValuesBlocked(g, 4, idx, ev.gradient.data(), ADD_VALUES));
+      add_owned(ga, lt, ev.gradient, true);
     }
   });
-  SOFTDECA_PETSC(VecAssemblyBegin(g));
-  SOFTDECA_PETSC(VecAssemblyEnd(g));
+  SOFTDECA_PETSC(VecRestoreArray(g, &ga));
   collective_ok(true, error, comm_);
   const PetscScalar* a = nullptr;
   SOFTDECA_PETSC(VecGetArrayRead(g, &a));
@@ -738,7 +841,7 @@ void Assembler::tet_fields(Vec u, std::vector<double>* det_F, std::vector<double
   std::vector<double> d(nT, 0.0), e(nT, 0.0);
   ElementEval ev;
   const std::string error = run_elements([&] {
-    for (int lt = 0; lt < num_local_tets(); ++lt) {
+    for (int lt : counted_) {
       const int t = my_tets_[lt];
       const TetShape s = shape(lt);
       p1_element_eval(*model_.materials[model_.tet_material[t]], s, element_positions(lt), kEnergy, false, ev);
@@ -754,7 +857,7 @@ void Assembler::tet_fields(Vec u, std::vector<double>* det_F, std::vector<double
 double Assembler::min_det_F(Vec u) {
   localize(u);
   double local = std::numeric_limits<double>::infinity(), global = 0.0;
-  for (int lt = 0; lt < num_local_tets(); ++lt)
+  for (int lt : counted_)
     local = std::min(local, p1_deformation_gradient(shapes_[lt], element_positions(lt)).determinant());
   MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, comm_);
   return global;
@@ -763,7 +866,7 @@ double Assembler::min_det_F(Vec u) {
 int Assembler::inverted_tets(Vec u) {
   localize(u);
   int local = 0, global = 0;
-  for (int lt = 0; lt < num_local_tets(); ++lt)
+  for (int lt : counted_)
     if (!(p1_deformation_gradient(shapes_[lt], element_positions(lt)).determinant() > 0.0)) ++local;
   MPI_Allreduce(&local, &global, 1, MPI_INT, MPI_SUM, comm_);
   return global;

@@ -10,9 +10,15 @@
 // the diagonal (done per element before insertion, so no extra communication). A Newton step
 // therefore never moves a constrained DOF, and the reduced system is the free-DOF system.
 //
-// Parallel: tets are partitioned with METIS (rank groups > 1); a node is owned by the lowest rank
-// among its tets; nodes are renumbered so each rank owns a contiguous block. Each rank assembles
-// its own tets with MatSetValuesBlocked / VecSetValuesBlocked (ADD_VALUES).
+// Parallel (rank groups > 1): the nodes are partitioned with METIS (the nodal graph: balanced
+// DOFs, the fewest coupled node pairs across ranks) and renumbered so each rank owns a contiguous
+// block. Each rank evaluates every tet that touches a node it owns (the tets along the partition
+// boundary on both sides) and adds only into its own rows of the gradient and the Hessian, so
+// neither needs communication beyond the ghost positions, and every owned entry is the sum over
+// its tets in tet order, as on one rank (bitwise the 1-rank gradient and Hessian). Once-per-tet
+// quantities (energy, det F) count each tet on one rank: the owner of its first node. The
+// Hessian is added straight into the CSR value arrays (SeqAIJ; MPIAIJ's diagonal and
+// off-diagonal parts) through per-tet offsets; other matrix types go through MatSetValues.
 #include <mpi.h>
 
 #include <Eigen/Core>
@@ -92,7 +98,14 @@ class Assembler {
   std::string node_term_state_problem(Vec u);
 
   const AssemblyTimes& times() const { return times_; }
-  int num_local_tets() const { return static_cast<int>(my_tets_.size()); }
+  /// Tets this rank counts once (energy, det F): over the ranks they sum to the mesh's tets.
+  int num_local_tets() const { return static_cast<int>(counted_.size()); }
+  /// Tets this rank evaluates for its rows of the gradient and Hessian (those touching a node it
+  /// owns; the boundary tets of the partition are evaluated on both sides).
+  int num_assembled_tets() const { return static_cast<int>(assembled_.size()); }
+  /// Nodes (DOF blocks) this rank owns, and the other ranks' nodes whose positions it needs.
+  int num_owned_nodes() const { return owned_end_ - owned_begin_; }
+  int num_ghost_nodes() const { return static_cast<int>(local_nodes_.size()) - num_owned_nodes(); }
 
  private:
   void localize(Vec u);  // u -> x_local_ (positions of the nodes this rank touches)
@@ -105,7 +118,9 @@ class Assembler {
   int owned_begin_ = 0, owned_end_ = 0;   // owned node range (PETSc numbering)
   std::vector<int> node_to_petsc_;        // model node -> PETSc node
   std::vector<int> petsc_to_node_;
-  std::vector<int> my_tets_;              // model tet ids assembled here
+  std::vector<int> my_tets_;              // model tet ids this rank evaluates (ascending): local tet lt
+  std::vector<int> assembled_;            // local tets touching an owned node (gradient, Hessian)
+  std::vector<int> counted_;              // local tets counted here once (energy, det F, fields)
   std::vector<int> local_nodes_;          // model node ids whose positions this rank needs
   std::vector<int> node_to_local_;        // model node -> index in local_nodes_ or -1
   std::vector<TetShape> shapes_;          // per my tet, reference shape
@@ -120,19 +135,29 @@ class Assembler {
   // constructor: later assemblies only add values, so neither an element outside its material's
   // domain nor an exception can shrink it, and on one rank every Hessian takes the fast path.
   void assemble_pattern();
-  /// Adds element matrix Ke (12 by 12, node-major) of local tet `lt` into H with MatSetValues.
+  /// Adds element matrix Ke (12 by 12, node-major) of local tet `lt` into H's owned rows with
+  /// MatSetValues (the rows of other ranks' nodes are left to them).
   void insert_element(Mat H, int lt, const Mat12& Ke);
-  // Sequential AIJ fast path: per tet and node pair (a, b) the index of column 3 pb in row 3 pa's
-  // CSR pattern (the same for all 3 rows of a node), so Hessians add into the value array
-  // directly instead of searching rows in MatSetValues (the same sums in the same order).
+  bool owns(int petsc_node) const { return petsc_node >= owned_begin_ && petsc_node < owned_end_; }
+  /// Adds a local tet's 12-vector into the owned entries of a vector's local array `a`, skipping
+  /// constrained DOFs unless `constrained_too`.
+  void add_owned(PetscScalar* a, int lt, const Vec12& v, bool constrained_too) const;
+  // CSR fast path (SeqAIJ, or MPIAIJ's two SeqAIJ parts): per tet and node pair (a, b) with pa
+  // owned, the index of column 3 pb in row 3 pa's CSR pattern (the same for all 3 rows of a
+  // node) in the diagonal part (>= 0) or the off-diagonal part (-2 - index), -1 for rows of
+  // another rank; Hessians add into the value arrays directly instead of searching rows in
+  // MatSetValues (the same sums in the same order).
   bool setup_csr_offsets();
+  /// The CSR parts of H_ (diagonal part; off-diagonal part or null on one rank).
+  void csr_parts(Mat* diag, Mat* offdiag) const;
   /// Tangent of local tet `lt` with the rows and columns of constrained dofs zeroed (their
   /// equations u = prescribed live on the diagonal). False when the element is outside its
   /// material's domain or its tangent is not finite.
   bool constrained_element_tangent(int lt, ElementEval& ev) const;
   bool csr_ready_ = false;
-  std::vector<int> csr_offsets_;      // 16 per my tet
-  std::vector<PetscInt> csr_rowptr_;  // CSR row starts (copy)
+  std::vector<int> csr_offsets_;      // 16 per local tet
+  std::vector<PetscInt> csr_rowptr_;  // CSR row starts of the diagonal part (copy)
+  std::vector<PetscInt> csr_rowptr_off_;  // and of the off-diagonal part (empty on one rank)
   std::vector<int> constrained_diag_; // value-array position of each constrained owned DOF's diagonal
   std::vector<std::pair<int, int>> free_diag_;  // (value-array position, model node) of each free owned DOF's diagonal
   /// True when the model has the lumped mass term (model.hpp); std::invalid_argument on bad sizes.

@@ -364,6 +364,16 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
   const std::clock_t cpu0 = std::clock();
   const SolveStats stats = solver.solve(loads, sc.controls);
   double solve_cpu_seconds = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  // Per rank (partition balance): owned nodes, ghost nodes, tets assembled, tets counted, the
+  // solve's assembly seconds and process CPU seconds.
+  const Assembler& assembler = solver.assembler();
+  const double mine[6] = {double(assembler.num_owned_nodes()), double(assembler.num_ghost_nodes()),
+                          double(assembler.num_assembled_tets()), double(assembler.num_local_tets()),
+                          stats.assembly_seconds, solve_cpu_seconds};
+  int ranks = 1;
+  MPI_Comm_size(comm, &ranks);
+  std::vector<double> per_rank(6 * ranks);
+  MPI_Gather(mine, 6, MPI_DOUBLE, per_rank.data(), 6, MPI_DOUBLE, 0, comm);
   MPI_Allreduce(MPI_IN_PLACE, &solve_cpu_seconds, 1, MPI_DOUBLE, MPI_SUM, comm);
   const Eigen::VectorXd u = solver.assembler().gather(solver.displacement());
   std::vector<double> detF, psi;
@@ -393,6 +403,18 @@ int run_mesh_scene(const toml::table& table, const std::filesystem::path& scene_
     const Json sj = stats.to_json();
     for (const auto& [k, v] : sj.items()) j[k] = v;
     j["cpu_seconds"] = solve_cpu_seconds;
+    {
+      static const char* const kPerRank[6] = {"owned_nodes",    "ghost_nodes",      "assembled_tets",
+                                              "counted_tets",   "assembly_seconds", "cpu_seconds"};
+      Json pr = Json::object();
+      for (int k = 0; k < 6; ++k) {
+        Json column = Json::array();
+        for (int r = 0; r < ranks; ++r)
+          column.push_back(k < 4 ? Json(static_cast<long long>(per_rank[6 * r + k])) : Json(per_rank[6 * r + k]));
+        pr[kPerRank[k]] = column;
+      }
+      j["per_rank"] = pr;
+    }
     j["converged"] = converged;
     j["inverted_tets"] = inverted;
     j["valid"] = valid;
