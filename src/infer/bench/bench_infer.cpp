@@ -1,4 +1,5 @@
-// Per-frame cost of the inference library at the default skin's size (V = 24,837), K = 32, rig
+// Per-frame cost of the inference library at about the default skin's size (V = 24,837, the skin
+// when docs/inference-model-format.md's tables were measured; today's template skin has 24,269), K = 32, rig
 // deltas 3.5 % non-zero (synthetic: the library cannot read the simulator's files), and with
 // --model=FILE.sdm the same pieces for a trained model (each correction kernel, the small
 // network alone, the linear rig alone in the sparse and the blocked layout, set_identity and
