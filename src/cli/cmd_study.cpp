@@ -497,12 +497,14 @@ std::string plot_accuracy(const std::filesystem::path& dir, const std::string& s
 }
 
 /// The sequence part of the study: the step response by every scheme and time step against the
-/// reference integration, at the design's resolution (from CACHE/L<l>-K<k> when given).
-fem::TimeStepTables run_time_step_study(const fem::TimeStepDesign& d, const std::string& cache, int ranks) {
+/// reference integration, at the design's resolution (from CACHE/L<l>-K<k> when given), with the
+/// same model options (the mouth cut) as the frames' FEM settings; `applied` gets what they did.
+fem::TimeStepTables run_time_step_study(const fem::TimeStepDesign& d, const std::string& cache, int ranks,
+                                        const lhm::ModelOptions& model_options, Json& applied) {
   const std::string res = "L" + std::to_string(d.level) + "-K" + std::to_string(d.layers);
   const lhm::HeadModel head =
       fem::cached_template(d.level, d.layers, cache.empty() ? std::filesystem::path() : std::filesystem::path(cache) / res,
-                           "study accuracy");
+                           "study accuracy", model_options, &applied);
   // ETA: a run costs about its time steps (the quasi-static run: one solve per frame, about a step each).
   double steps_total = d.frames * (1.0 + d.reference_substeps), steps_done = 0.0;
   for (int k : d.substeps) steps_total += static_cast<double>(d.schemes.size()) * d.frames * k;
@@ -642,8 +644,9 @@ int run_accuracy(CLI::App* sub) {
                       std::to_string(time_steps->level) + "-K" + std::to_string(time_steps->layers) + " against " +
                       time_steps->reference_scheme + " with " + std::to_string(time_steps->reference_substeps) +
                       " substeps, " + std::to_string(size) + " rank(s)";
-    const fem::TimeStepTables ts = run_time_step_study(*time_steps, a.cache, size);
-    summary["sequence"] = {{"design", time_steps->to_json()}, {"rows", ts.rows}};
+    Json model_options;
+    const fem::TimeStepTables ts = run_time_step_study(*time_steps, a.cache, size, lhm::ModelOptions{a.mouth_cut}, model_options);
+    summary["sequence"] = {{"design", time_steps->to_json()}, {"model_options", model_options}, {"rows", ts.rows}};
     time_step_md = ts.markdown;
     if (rank == 0) std::ofstream(staged->path("time_steps.csv")) << ts.csv;
   } else {

@@ -54,3 +54,12 @@ softdeca_add_cli_test(NAME cli_study_accuracy_bad_sequence_take
 softdeca_add_cli_test(NAME cli_study_accuracy_bad_sequence_stiffness_damping
   ARGS study accuracy --out ${_acc}/bad --sequence-stiffness-damping 20
   EXIT 2 REGEX "--sequence-stiffness-damping: got 20, expected \\[0, 10\\] s")
+# --mouth-cut reaches the time-step part too: its template is cut like the frames' FEM settings
+# (summary.json sequence.model_options says what was applied); one L2-K1 frame, one euler run.
+softdeca_add_cli_test(NAME cli_study_accuracy_mouth_cut_sequence
+  ARGS study accuracy --out ${_acc}/cut --cache ${_acc}/cache_cut --reference 2:1 --resolutions 2:1 --tolerances 1e-3
+       --solvers cg-gamg --base 2:1 --frames smile_left --sequence 2:1 --sequence-frames 1 --sequence-substeps 1
+       --sequence-reference euler:2 --sequence-schemes euler --mouth-cut
+  EXIT 0 FRESH ${_acc}/cut SUMMARY ${_acc}/cut/summary.json LABELS pipeline
+  SUMMARY_CHECKS "mouth_cut=true" "sequence.model_options.mouth_cut.applied=true"
+                 "sequence.model_options.mouth_cut.duplicated_nodes>0")
