@@ -7,10 +7,12 @@
 #include <petscsys.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.hpp"
 #include "fem/activation.hpp"
+#include "fem/effects/effect.hpp"
 #include "fem/head_solver.hpp"
 #include "fem/petsc_session.hpp"
 #include "lhm/pipeline.hpp"
@@ -153,4 +155,30 @@ TEST(Targets, ExtensionBlendIsBoundedByTheStrongestShape) {
   PetscOptionsSetValue(nullptr, "-softdeca_target_blend", "mean");
   EXPECT_THROW(HeadSolver(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF), InputError);
   PetscOptionsClearValue(nullptr, "-softdeca_target_blend");
+}
+
+// -softdeca_target_inside_skin 1 (effects/muscles.cpp): the targets of tets outside the rest skin
+// are scaled by their inside share; the default targets every tet whole. The report counts the
+// tets partly outside the skin as tet_shares_inside does, and the solution moves only if there are any.
+TEST(Targets, InsideSkinOptionScalesTheTargetsOfTetsOutsideTheSkin) {
+  PetscSession petsc;
+  const lhm::HeadModel m = test::sphere_head(2, 1);
+  const auto w = lhm::parse_weights("mouthSmileLeft=1", "test");
+  HeadSolver plain(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  PetscOptionsSetValue(nullptr, "-softdeca_target_inside_skin", "1");
+  HeadSolver inside(m, {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF);
+  PetscOptionsClearValue(nullptr, "-softdeca_target_inside_skin");
+  ASSERT_TRUE(plain.solve(HeadMaterials{}, w).stats.valid);
+  const RowMatX3d x0 = plain.node_positions();
+  ASSERT_TRUE(inside.solve(HeadMaterials{}, w).stats.valid);
+  const RowMatX3d x1 = inside.node_positions();
+  const std::vector<double> share = tet_shares_inside(m.tets.mesh, m.skin);
+  const long long outside = std::count_if(share.begin(), share.end(), [](double c) { return c < 1.0; });
+  EXPECT_EQ(plain.report()["muscles"]["target_inside_skin"].get<bool>(), false);
+  EXPECT_EQ(inside.report()["muscles"]["target_inside_skin"].get<bool>(), true);
+  EXPECT_EQ(inside.report()["muscles"]["outside_skin_tets"].get<long long>(), outside);
+  std::printf("tets partly outside the skin: %lld of %zu, |x(inside) - x(default)| %.4f mm\n", outside, share.size(),
+              (x1 - x0).norm());
+  if (outside > 0) EXPECT_GT((x1 - x0).cwiseAbs().maxCoeff(), 0.0);
+  else EXPECT_EQ((x1 - x0).cwiseAbs().maxCoeff(), 0.0);
 }

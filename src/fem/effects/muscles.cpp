@@ -28,6 +28,14 @@
 //                  52 shapes' co-directional compressions over the mandible's border summed to
 //                  log-stretch -5.45); a single shape at weight 1 keeps its stored target.
 //     "sum":       L_e = sum_i w_i log S_ie (before 2026-12-21).
+// -softdeca_target_inside_skin 1 (default 0: every tet whole): tets outside the rest skin (the
+// covering skin wrap bridges the face's concavities, so the tets between skin and wrap are no
+// tissue) target only their share inside it, L_e -> c_e L_e, c_e = inside_skin_shares (as gravity
+// weights its mass). Why: no skin vertex constrains their extension, which there extrapolates the
+// tissue's gradient beyond the skin; where the skin lies 4 mm over a wrap moving 11-14 mm (the
+// imported ICT rig's angle of the mandible) it moved a node outside the skin 14 mm forward and
+// inverted the extension and the solution there. Opt-in: it costs the template's jaw frames rig
+// share (docs/stability.md, "Tets outside the skin").
 // The activation data is computed (or loaded from activation_cache_file()) in build(), so scenes
 // without muscles never pay for it.
 #include "fem/activation.hpp"
@@ -171,6 +179,18 @@ class Muscles : public HeadEffect {
       else in_fat_[m] = 1;
     }
     thickness_ = thickness_directions(p.head, data_.targeted_tets);
+    PetscBool inside = PETSC_FALSE, set = PETSC_FALSE;
+    SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_target_inside_skin", &inside, &set));
+    inside_share_.clear();
+    outside_skin_tets_ = 0;
+    if (inside) {
+      const std::vector<double>& share = inside_skin_shares(p);
+      inside_share_.resize(static_cast<std::size_t>(M));
+      for (Eigen::Index m = 0; m < M; ++m) {
+        inside_share_[static_cast<std::size_t>(m)] = share[static_cast<std::size_t>(data_.targeted_tets[m])];
+        if (inside_share_[static_cast<std::size_t>(m)] < 1.0) ++outside_skin_tets_;
+      }
+    }
     from_extension_ = blend_from_extension();
     if (!from_extension_) return;
     shape_norm_.resize(M, 52);
@@ -234,6 +254,7 @@ class Muscles : public HeadEffect {
     const ActivationOptions range;
     for (Eigen::Index m = 0; m < M; ++m) {
       if (in_fat_[m]) blended_log_.row(m) *= f;
+      if (!inside_share_.empty()) blended_log_.row(m) *= inside_share_[static_cast<std::size_t>(m)];
       const bool isochoric = in_fat_[m] ? s.materials.isochoric_fat : s.materials.isochoric_muscle;
       const Eigen::Vector3d* n = along_thickness ? &thickness_[static_cast<std::size_t>(m)] : nullptr;
       blended_log_.row(m) = plausible_target(blended_log_.row(m).transpose(), isochoric, n, range.min_stretch,
@@ -263,6 +284,8 @@ class Muscles : public HeadEffect {
     j["fat_tets"] = fat;                                                // follow fat_targeting
     j["target_blend"] = from_extension_ ? "extension" : "sum";
     j["blend_bounded_tets"] = bounded_tets_;  // last sample: tets scaled to their strongest shape
+    j["target_inside_skin"] = !inside_share_.empty();
+    j["outside_skin_tets"] = outside_skin_tets_;  // targeted tets partly or wholly outside the rest skin
     return j;
   }
 
@@ -274,6 +297,8 @@ class Muscles : public HeadEffect {
   Eigen::MatrixXd shape_norm_;                  ///< #M by 52: |log S_im|_F ("extension" only)
   std::vector<std::array<int, 4>> neighbours_;  ///< face neighbours by targeted index m
   long long bounded_tets_ = 0;                  ///< tets of the last sample scaled to their strongest shape
+  std::vector<double> inside_share_;            ///< per targeted tet: its share inside the rest skin (empty: 1)
+  long long outside_skin_tets_ = 0;             ///< targeted tets with inside_share_ < 1
   std::vector<TargetEigen> target_eigen_;  ///< per targeted tet: blended_log_'s decomposition where kept
   std::vector<Eigen::Vector3d> thickness_;  ///< per targeted tet: n of Q "thickness" (empty: not layered)
 };
