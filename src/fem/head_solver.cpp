@@ -183,6 +183,23 @@ int partial_warm_steps() {
   return static_cast<int>(std::max<PetscInt>(n, 0));
 }
 
+/// Whether a partial warm start whose one continuation step fails is relaxed at its jaw fraction
+/// first (HeadSolver::solve; -softdeca_partial_relax 0: cut back from the start, as before), and
+/// the Newton tolerance of that relaxation, relative to the start's residual: an intermediate
+/// state, the continuation after it solves to the sample's tolerance (measured, demo sweep
+/// jawOpen 0.8, classic NH: 1e-2 12-13 Newton its in all, the sample's own rtol 15-19, the same
+/// state; -softdeca_partial_relax_rtol overrides it).
+bool partial_relax() {
+  PetscBool on = PETSC_TRUE;
+  SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_partial_relax", &on, nullptr));
+  return on == PETSC_TRUE;
+}
+double partial_relax_rtol() {
+  PetscReal r = 1e-2;
+  SOFTDECA_PETSC(PetscOptionsGetReal(nullptr, nullptr, "-softdeca_partial_relax_rtol", &r, nullptr));
+  return r;
+}
+
 struct PartialStart {
   double beta = -1.0;  ///< the jaw's fraction; < 0: none admissible
   Eigen::VectorXd start;
@@ -355,12 +372,47 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     SolveControls partial_controls = controls;
     partial_controls.initial_step = 1.0;
     partial_controls.linear_solver = resolve_linear_solver(controls.linear_solver, I.model.num_dofs(), !partial_start.whole);
-    const SolveStats st = I.solver->solve_continuation_from(partial_start.start, partial_load, partial_controls);
+    // The one step first, without cutbacks. Where it fails, the start is the cause: the largest
+    // admissible fraction sits at the edge of admissibility (the untangling stops at the first
+    // pass without an inverted tet, so tets next to the mandible are nearly flat) and the start
+    // is not in equilibrium, so the predictor cannot lift the jaw's remainder into the free nodes
+    // and any further jaw motion inverts those tets (classic NH: ln J undefined, every cut-back
+    // step DIVERGED_FUNCTION_DOMAIN at its first iterate; the demo sweep's jawOpen 0.8: 6-8
+    // cutbacks, 46-62 Newton its). Then: relax at the fraction's loads (Newton, warm solver),
+    // and continue the jaw from that equilibrium.
+    const bool relax_on_failure = partial_relax();
+    SolveControls one_step = partial_controls;
+    if (relax_on_failure) one_step.min_step = 1.0;
+    SolveStats st = I.solver->solve_continuation_from(partial_start.start, partial_load, one_step);
+    bool relaxed = false;
+    if (!st.valid && relax_on_failure) {
+      const SolveStats direct = st;
+      const LoadFunction at_fraction = [&partial_load](double, ElasticModel& m) { partial_load(0.0, m); };
+      SolveControls relax_controls = controls;
+      relax_controls.rtol = std::max(controls.rtol, partial_relax_rtol());
+      st = I.solver->solve_from(partial_start.start, at_fraction, relax_controls);
+      if (st.valid) {
+        relaxed = true;
+        const SolveStats relax = st;
+        const Eigen::VectorXd equilibrium = I.solver->assembler().gather(I.solver->displacement());
+        st = I.solver->solve_continuation_from(equilibrium, partial_load, partial_controls);
+        st.newton_iterations += relax.newton_iterations;
+        st.seconds += relax.seconds;
+        st.assembly_seconds += relax.assembly_seconds;
+        st.linear_solve_seconds += relax.linear_solve_seconds;
+      }
+      st.newton_iterations += direct.newton_iterations;
+      st.cutbacks += direct.cutbacks;
+      st.seconds += direct.seconds;
+      st.assembly_seconds += direct.assembly_seconds;
+      st.linear_solve_seconds += direct.linear_solve_seconds;
+    }
     if (st.valid) {
       r.stats = with_prior(st, "warm");
       solved = true;
       repaired = (failed_tries ? r.stats.start_note + "; " : std::string()) + "partial warm start: " + what +
-                 (partial_start.whole ? ", the jaw continued" : ", continued") + " to 1 (full start: " + partial_problem + ")";
+                 (relaxed ? ", relaxed there" : "") + (partial_start.whole ? ", the jaw continued" : ", continued") +
+                 " to 1 (full start: " + partial_problem + ")";
       if (partial_start.folded)
         repaired += "; warm start untangled (" + std::to_string(partial_start.folded) + " inverted tets smoothed)";
       r.stats.start_note.clear();

@@ -96,3 +96,46 @@ TEST(PartialWarmStart, InadmissibleFullStartStartsPartiallyWarm) {
               warm.stats.start_note.c_str(), warm.stats.newton_iterations, warm.stats.seconds, warm.stats.load_steps,
               rest.stats.newton_iterations, rest.stats.seconds, max_distance(warm.embedded, rest.embedded));
 }
+
+// The demo sweep's material (inputs/sweeps/demo.toml: classic neo-Hookean in fat and muscle, its
+// first Sobol row), whose jawOpen 0.8 at L4-K2 starts partially warm: the largest admissible jaw
+// fraction's start has nearly flat tets by the mandible (the untangling stops at the first pass
+// without an inverted tet), so the jaw's remaining motion inverts them at once (ln J undefined:
+// DIVERGED_FUNCTION_DOMAIN at every cut-back step's first iterate; there 6-8 cutbacks, 46-62
+// Newton its). The solve relaxes at the fraction's loads first and continues the jaw from there:
+// the same state as the former cut-back continuation (-softdeca_partial_relax 0), in fewer Newton
+// iterations (2026-12-21: jaw at 0.9688, 14 its against 33 with 3 cutbacks, 2.8e-7 mm apart).
+TEST(PartialWarmStart, ClassicNeoHookeanJawRelaxesAtItsFractionFirst) {
+  PetscSession petsc;
+  // At L3-K1 with the default untangling the full start is admissible; held to one ring with
+  // the straight seam of the test above the start is partial (jawOpen=1 + jawRight=1).
+  PetscOptionsSetValue(nullptr, "-softdeca_untangle_rings", "1");
+  SkullConstraintOptions straight_seam;
+  straight_seam.seam_metric = SeamMetric::kEuclidean;
+  straight_seam.seam_width = 45.0;
+  straight_seam.lip_release = 0.0;
+  HeadMaterials m;
+  m.fat = {"neo-hookean", 3.72708, 0.45, 1000.0};
+  m.muscle = {"neo-hookean", 20.0369, 0.47, 1000.0};
+  m.muscle_strength = 0.786167;
+  m.fat_targeting = 0.54967;
+  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF, "effects", straight_seam);
+  const auto w = lhm::parse_weights("jawOpen=1, jawRight=1", "test");
+  const SampleResult relaxed = s.solve(m, w);
+  PetscOptionsSetValue(nullptr, "-softdeca_partial_relax", "0");
+  const SampleResult cut_back = s.solve(m, w);
+  PetscOptionsClearValue(nullptr, "-softdeca_partial_relax");
+  PetscOptionsClearValue(nullptr, "-softdeca_untangle_rings");
+  ASSERT_TRUE(relaxed.stats.valid) << relaxed.stats.snes_reason << " " << relaxed.stats.start_note;
+  ASSERT_TRUE(cut_back.stats.valid) << cut_back.stats.snes_reason << " " << cut_back.stats.start_note;
+  EXPECT_EQ(relaxed.stats.start, "warm") << relaxed.stats.start_note;
+  EXPECT_NE(relaxed.stats.start_note.find("relaxed there"), std::string::npos) << relaxed.stats.start_note;
+  EXPECT_EQ(cut_back.stats.start_note.find("relaxed there"), std::string::npos) << cut_back.stats.start_note;
+  EXPECT_LT(relaxed.stats.newton_iterations, cut_back.stats.newton_iterations);
+  EXPECT_LT(max_distance(relaxed.embedded, cut_back.embedded), 1e-4);  // mm: both within the solver tolerance
+  std::printf("relaxed: %s; %d Newton its, %d cutbacks, %.2f s; cut back (%s): %d its, %d cutbacks, %.2f s; "
+              "max |relaxed - cut back| %.2e mm\n",
+              relaxed.stats.start_note.c_str(), relaxed.stats.newton_iterations, relaxed.stats.cutbacks,
+              relaxed.stats.seconds, cut_back.stats.start.c_str(), cut_back.stats.newton_iterations,
+              cut_back.stats.cutbacks, cut_back.stats.seconds, max_distance(relaxed.embedded, cut_back.embedded));
+}
