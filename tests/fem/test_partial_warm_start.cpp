@@ -66,19 +66,26 @@ TEST(PartialWarmStart, WideSidewaysJawStartsWarmAndReachesTheRestContinuationSta
 // this path with 2 rings (every full start untangles); with 1 ring jawOpen=1 + jawRight=1 (with
 // and without smile, funnel or stretch) and jawOpen=1 + jawLeft=1 + smile do, jaw at 0.9688; with
 // 0 rings the start at jaw fraction 0 is not admissible either (the rest continuation).
+namespace {
+/// The skull constraints the partial-start cases were found with: the former straight-distance
+/// seam (seam_metric "euclidean") at physics version 4's width, the drum under the lips held.
+/// With version 5's (seam_width 60 mm, the drum released at 22 mm) the full start of the first
+/// case still keeps 1 inverted tet, but so does the start with the jaw at 0 (the extension alone),
+/// so no fraction is admissible and the solve falls back to the rest continuation (valid, the
+/// same state; measured 2026-12-21): the path these tests are for is not taken there.
+SkullConstraintOptions straight_seam_v4() {
+  SkullConstraintOptions o;
+  o.seam_metric = SeamMetric::kEuclidean;
+  o.seam_width = 45.0;
+  o.lip_release = 0.0;
+  return o;
+}
+}  // namespace
+
 TEST(PartialWarmStart, InadmissibleFullStartStartsPartiallyWarm) {
   PetscSession petsc;
   PetscOptionsSetValue(nullptr, "-softdeca_untangle_rings", "1");
-  SkullConstraintOptions straight_seam;
-  straight_seam.seam_metric = SeamMetric::kEuclidean;
-  // The skull constraints the case was found with (physics version 4's defaults). With version
-  // 5's (seam_width 60 mm, the drum under the lips released at 22 mm) the full start still keeps
-  // 1 inverted tet, but so does the start with the jaw at 0 (the extension alone), so no fraction
-  // is admissible and the solve falls back to the rest continuation (valid, the same state;
-  // measured 2026-12-21): the path this test is for is not taken there.
-  straight_seam.seam_width = 45.0;
-  straight_seam.lip_release = 0.0;
-  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF, "effects", straight_seam);
+  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF, "effects", straight_seam_v4());
   const auto w = lhm::parse_weights("jawOpen=1, jawRight=1", "test");
   const SampleResult warm = s.solve(HeadMaterials{}, w);
   SolveControls rest_start;
@@ -110,16 +117,12 @@ TEST(PartialWarmStart, ClassicNeoHookeanJawRelaxesAtItsFractionFirst) {
   // At L3-K1 with the default untangling the full start is admissible; held to one ring with
   // the straight seam of the test above the start is partial (jawOpen=1 + jawRight=1).
   PetscOptionsSetValue(nullptr, "-softdeca_untangle_rings", "1");
-  SkullConstraintOptions straight_seam;
-  straight_seam.seam_metric = SeamMetric::kEuclidean;
-  straight_seam.seam_width = 45.0;
-  straight_seam.lip_release = 0.0;
   HeadMaterials m;
   m.fat = {"neo-hookean", 3.72708, 0.45, 1000.0};
   m.muscle = {"neo-hookean", 20.0369, 0.47, 1000.0};
   m.muscle_strength = 0.786167;
   m.fat_targeting = 0.54967;
-  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF, "effects", straight_seam);
+  HeadSolver s(small_template(), {"elasticity", "muscles", "jaw"}, MPI_COMM_SELF, "effects", straight_seam_v4());
   const auto w = lhm::parse_weights("jawOpen=1, jawRight=1", "test");
   const SampleResult relaxed = s.solve(m, w);
   PetscOptionsSetValue(nullptr, "-softdeca_partial_relax", "0");
