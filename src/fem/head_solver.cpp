@@ -200,6 +200,15 @@ double partial_relax_rtol() {
   return r;
 }
 
+/// Adds the work of `from` to `into`: Newton iterations, seconds, assembly and linear-solve
+/// seconds (the figures a solve's tries sum to; cutbacks and the start stay the caller's).
+void add_work(SolveStats& into, const SolveStats& from) {
+  into.newton_iterations += from.newton_iterations;
+  into.seconds += from.seconds;
+  into.assembly_seconds += from.assembly_seconds;
+  into.linear_solve_seconds += from.linear_solve_seconds;
+}
+
 struct PartialStart {
   double beta = -1.0;  ///< the jaw's fraction; < 0: none admissible
   Eigen::VectorXd start;
@@ -328,20 +337,14 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     if (failed_tries == 0) return st;
     st.start_note = prior.start_note;
     st.start_newton_iterations = prior.newton_iterations;
-    st.newton_iterations += prior.newton_iterations;
-    st.seconds += prior.seconds;
-    st.assembly_seconds += prior.assembly_seconds;
-    st.linear_solve_seconds += prior.linear_solve_seconds;
+    add_work(st, prior);
     return st;
   };
   // A try that gave no valid state: its note and work go into `prior`.
   auto record_failed_try = [&](const std::string& note, const SolveStats& st) {
     log::info("%s: continuing", note.c_str());
     prior.start_note += (prior.start_note.empty() ? "" : "; ") + note;
-    prior.newton_iterations += st.newton_iterations;
-    prior.seconds += st.seconds;
-    prior.assembly_seconds += st.assembly_seconds;
-    prior.linear_solve_seconds += st.linear_solve_seconds;
+    add_work(prior, st);
     ++failed_tries;
   };
   bool solved = false;
@@ -386,6 +389,8 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
     SolveStats st = I.solver->solve_continuation_from(partial_start.start, partial_load, one_step);
     bool relaxed = false;
     if (!st.valid && relax_on_failure) {
+      log::info("partial warm start: the remainder in one step failed (%s), so the state is relaxed first at %s",
+                st.snes_reason.c_str(), what.c_str());
       const SolveStats direct = st;
       const LoadFunction at_fraction = [&partial_load](double, ElasticModel& m) { partial_load(0.0, m); };
       SolveControls relax_controls = controls;
@@ -396,16 +401,10 @@ SampleResult HeadSolver::solve(const HeadMaterials& materials, const std::array<
         const SolveStats relax = st;
         const Eigen::VectorXd equilibrium = I.solver->assembler().gather(I.solver->displacement());
         st = I.solver->solve_continuation_from(equilibrium, partial_load, partial_controls);
-        st.newton_iterations += relax.newton_iterations;
-        st.seconds += relax.seconds;
-        st.assembly_seconds += relax.assembly_seconds;
-        st.linear_solve_seconds += relax.linear_solve_seconds;
+        add_work(st, relax);
       }
-      st.newton_iterations += direct.newton_iterations;
+      add_work(st, direct);
       st.cutbacks += direct.cutbacks;
-      st.seconds += direct.seconds;
-      st.assembly_seconds += direct.assembly_seconds;
-      st.linear_solve_seconds += direct.linear_solve_seconds;
     }
     if (st.valid) {
       r.stats = with_prior(st, "warm");
