@@ -257,7 +257,8 @@ RunRows rows_to_run(const SweepOptions& o, const SweepPlan& plan, const sweep::R
       if (info.num_vertices != layout.num_vertices)
         throw InputError(o.out, "/meta/num_vertices", "differs from this build's skin (" +
                                                           std::to_string(layout.num_vertices) + ")");
-      sweep::check_same_physics(o.out, info, layout.physics_version, layout.template_version, "this build computes",
+      sweep::check_same_physics(o.out, info, layout.physics_version, layout.physics_options, layout.template_version,
+                                "this run computes",
                                 "refusing to restart (file left untouched); run the sweep into a new file");
     }
     for (const sweep::WorkUnit& u : plan.units) {

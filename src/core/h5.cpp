@@ -177,6 +177,10 @@ long long read_attr_int(hid_t obj, const std::string& name, const std::string& f
 long long read_attr_int_or(hid_t obj, const std::string& name, long long fallback, const std::string& file) {
   return H5Aexists(obj, name.c_str()) > 0 ? read_attr_int(obj, name, file) : fallback;
 }
+std::string read_attr_string_or(hid_t obj, const std::string& name, const std::string& fallback,
+                                const std::string& file) {
+  return H5Aexists(obj, name.c_str()) > 0 ? read_attr_string(obj, name, file) : fallback;
+}
 
 void write_strings(hid_t loc, const std::string& name, const std::vector<std::string>& values) {
   std::vector<const char*> ptrs;

@@ -67,6 +67,9 @@ double read_attr_double(hid_t obj, const std::string& name, const std::string& f
 long long read_attr_int(hid_t obj, const std::string& name, const std::string& file);
 /// The integer attribute, or `fallback` where the object has none (files older than the attribute).
 long long read_attr_int_or(hid_t obj, const std::string& name, long long fallback, const std::string& file);
+/// The string attribute, or `fallback` where the object has none.
+std::string read_attr_string_or(hid_t obj, const std::string& name, const std::string& fallback,
+                                const std::string& file);
 
 /// Variable-length string list as a 1-D dataset.
 void write_strings(hid_t loc, const std::string& name, const std::vector<std::string>& values);

@@ -299,6 +299,10 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   solver.set_project_psd(sc.project_psd);
   solver.set_skin_detail(sc.skin_detail);
   summary["solver"] = solver_summary(table, sc.controls);
+  // What computed the result (as a results file's /meta records it, docs/results-format.md).
+  summary["physics_version"] = kPhysicsVersion;
+  summary["physics_options"] = physics_options();
+  summary["petsc_options"] = petsc_options_in_use();
   log::info("head: %d nodes, %d tets; effects built in %.2f s", model.tets.mesh.num_nodes(),
             model.tets.mesh.num_tets(), solver.build_seconds());
 

@@ -36,6 +36,19 @@ namespace softdeca::fem {
 ///    (was 45) and lip_release 22 mm (was 0): every sample moves.
 inline constexpr int kPhysicsVersion = 5;
 
+/// The PETSc options set in this process that change what a sample computes beyond the solver
+/// tolerance (not only how it is solved), each as "-name value" in the list's order, values
+/// normalised (a flag reads 1) and options at their default left out; "" when none is set. A
+/// results file records it beside kPhysicsVersion (/meta/physics_options) and a restart, merge
+/// or training refuses rows of another; head-scene summaries report it. The list is
+/// kPhysicsOptions in physics_options.cpp: an option that changes results is one line there.
+/// Needs PETSc initialised.
+std::string physics_options();
+
+/// Every option in the PETSc options database ("-name value ..."; PetscOptionsGetAll), the
+/// defaults softdeca inserts included: a record of how a result was solved. Needs PETSc initialised.
+std::string petsc_options_in_use();
+
 /// Parameters of one material (units: E in kPa, density in kg/m^3). Validated on parse.
 struct MaterialParams {
   std::string model = "stable-neo-hookean";  ///< registered material name

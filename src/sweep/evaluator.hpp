@@ -24,6 +24,8 @@ struct ResultsLayout {
   std::vector<std::string> blendshape_names; ///< 52 ARKit names, Apple's order
   int template_version = 0;
   int physics_version = 0;                   ///< fem::kPhysicsVersion for "fem" (what a sample computes)
+  std::string physics_options;               ///< fem::physics_options() for "fem" ("" = none set)
+  std::string petsc_options;                 ///< fem::petsc_options_in_use() for "fem" (a record only)
   std::string evaluator;                     ///< e.g. "fem" (recorded in /meta)
   std::vector<std::string> identity_code_names;  ///< C coefficient names of /identities/code
 };

@@ -110,6 +110,8 @@ class FemEvaluator final : public SampleEvaluator {
     l.blendshape_names.assign(lhm::arkit_names().begin(), lhm::arkit_names().end());
     l.template_version = lhm::kTemplateVersion;
     l.physics_version = fem::kPhysicsVersion;
+    l.physics_options = fem::physics_options();
+    l.petsc_options = fem::petsc_options_in_use();
     l.evaluator = "fem";
     l.identity_code_names = lhm::identity_mode_names();
     return l;

@@ -124,6 +124,8 @@ void create_results(const std::string& path, const SweepSpec& spec, const std::v
     h5::write_attr(meta, "spec_name", spec.name);
     h5::write_attr(meta, "template_version", static_cast<long long>(layout.template_version));
     h5::write_attr(meta, "physics_version", static_cast<long long>(layout.physics_version));
+    h5::write_attr(meta, "physics_options", layout.physics_options);
+    h5::write_attr(meta, "petsc_options", layout.petsc_options);
     h5::write_attr(meta, "evaluator", layout.evaluator);
     h5::write_attr(meta, "num_samples", static_cast<long long>(samples.size()));
     h5::write_attr(meta, "num_vertices", static_cast<long long>(layout.num_vertices));
@@ -239,6 +241,7 @@ ResultsInfo inspect_results(const std::string& path) {
     info.num_vertices = static_cast<int>(h5::read_attr_int(meta, "num_vertices", path));
     info.template_version = h5::read_attr_int_or(meta, "template_version", 0, path);
     info.physics_version = h5::read_attr_int_or(meta, "physics_version", 0, path);
+    info.physics_options = h5::read_attr_string_or(meta, "physics_options", "", path);
   } catch (const std::runtime_error& e) {
     if (dynamic_cast<const InputError*>(&e)) throw;
     throw InputError(path, "/meta", std::string("unreadable (corrupted?): ") + e.what());
@@ -439,7 +442,8 @@ void write_xdmf(const std::string& xmf_path, const std::string& h5_name, long lo
 }
 
 void check_same_physics(const std::string& file, const ResultsInfo& info, long long physics_version,
-                        long long template_version, const std::string& other, const std::string& action) {
+                        const std::string& physics_options, long long template_version, const std::string& other,
+                        const std::string& action) {
   const auto version = [](long long v) {
     return std::to_string(v) + (v == 0 ? " (absent: written before the version was recorded)" : "");
   };
@@ -447,6 +451,12 @@ void check_same_physics(const std::string& file, const ResultsInfo& info, long l
     throw InputError(file, "/meta/physics_version",
                      "is " + version(info.physics_version) + ", " + other + " " + std::to_string(physics_version) +
                          ": its rows were computed by other FEM code and must not mix; " + action);
+  const auto options = [](const std::string& o) { return o.empty() ? std::string("none") : "'" + o + "'"; };
+  if (info.physics_options != physics_options)
+    throw InputError(file, "/meta/physics_options",
+                     "is " + options(info.physics_options) + ", " + other + " " + options(physics_options) +
+                         " (PETSc options that change the physics, docs/results-format.md): its rows must not mix; " +
+                         action);
   if (info.template_version != template_version)
     throw InputError(file, "/meta/template_version",
                      "is " + version(info.template_version) + ", " + other + " " + std::to_string(template_version) +
@@ -496,8 +506,8 @@ ResultsInfo merge_results(const std::vector<std::string>& inputs, const std::str
                                                          infos[0].spec_hash + " (results of different specs)");
     if (infos[k].num_samples != infos[0].num_samples || infos[k].num_vertices != infos[0].num_vertices)
       throw InputError(inputs[k], "/meta", "sample or vertex count differs from " + inputs[0]);
-    check_same_physics(inputs[k], infos[k], infos[0].physics_version, infos[0].template_version, inputs[0] + " has",
-                       "refusing to merge (nothing written)");
+    check_same_physics(inputs[k], infos[k], infos[0].physics_version, infos[0].physics_options,
+                       infos[0].template_version, inputs[0] + " has", "refusing to merge (nothing written)");
   }
   const std::string tmp = output + ".merging." + std::to_string(::getpid());
   // Removes the temporary file on every way out but the final rename (which consumes it).

@@ -56,6 +56,7 @@ struct ResultsInfo {
   int num_vertices = 0;
   long long template_version = 0;  ///< /meta/template_version (0: absent)
   long long physics_version = 0;   ///< /meta/physics_version (0: absent, a file older than the attribute)
+  std::string physics_options;     ///< /meta/physics_options ("": none set, or a file older than it)
   std::vector<std::int8_t> status;
   /// /identities/status per identity (1 written, 0 not yet); empty for a version-1 file.
   std::vector<std::int8_t> identity_status;
@@ -65,12 +66,14 @@ struct ResultsInfo {
 /// InputError(path, field, problem) on anything wrong; never modifies the file.
 ResultsInfo inspect_results(const std::string& path);
 
-/// Rows of `file` (described by `info`) may join rows computed by `physics_version` on template
-/// `template_version` only when both match: otherwise InputError(file, "/meta/physics_version" or
-/// "/meta/template_version", what differs; `action` says what was refused, e.g. "refusing to
-/// restart (file left untouched)").
+/// Rows of `file` (described by `info`) may join rows computed by `physics_version` with the
+/// result-changing options `physics_options` (fem::physics_options) on template
+/// `template_version` only when all three match: otherwise InputError(file,
+/// "/meta/physics_version", "/meta/physics_options" or "/meta/template_version", what differs;
+/// `action` says what was refused, e.g. "refusing to restart (file left untouched)").
 void check_same_physics(const std::string& file, const ResultsInfo& info, long long physics_version,
-                        long long template_version, const std::string& other, const std::string& action);
+                        const std::string& physics_options, long long template_version, const std::string& other,
+                        const std::string& action);
 
 /// Writes result rows. Constructing and destroying it opens/closes datasets (collective under
 /// MPI-IO); write() is independent (one rank per row).

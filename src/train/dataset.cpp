@@ -123,6 +123,12 @@ Dataset load_results(const std::vector<std::string>& files) {
                              " (expected results of one FEM version and template; 0 = written before it was recorded)");
     };
     same_version("physics_version", ds.physics_version);
+    const std::string options = h5::read_attr_string_or(meta, "physics_options", "", path);
+    if (ds.files.empty()) ds.physics_options = options;
+    else if (options != ds.physics_options)
+      throw InputError(path, "/meta/physics_options",
+                       "is '" + options + "', " + ds.files[0] + " has '" + ds.physics_options +
+                           "' (expected results of one physics: these PETSc options change it)");
     same_version("template_version", ds.template_version);
     if (ds.files.empty()) {
       ds.num_vertices = V;

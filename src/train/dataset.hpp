@@ -27,6 +27,7 @@ struct Dataset {
   std::vector<std::string> files;
   int num_vertices = 0;                  ///< V
   long long physics_version = 0;         ///< /meta/physics_version of every file (0: absent)
+  std::string physics_options;           ///< /meta/physics_options of every file ("": none, or absent)
   long long template_version = 0;        ///< /meta/template_version of every file (0: absent)
   MatX3i faces;                          ///< F by 3 skin triangles
   std::vector<std::string> blendshape_names;  ///< 52

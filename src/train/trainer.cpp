@@ -289,6 +289,7 @@ TrainResult train_model(const Dataset& ds, const TrainConfig& cfg, const std::st
   S["dataset"] = {{"rows_in_files", ds.rows_in_files}, {"usable_rows", ds.rows()}, {"rows_not_done", ds.rows_not_done},
                   {"rows_not_valid", ds.rows_not_valid}, {"vertices", V}, {"identities", identities},
                   {"materials", ds.materials.rows()}, {"physics_version", ds.physics_version},
+                  {"physics_options", ds.physics_options},
                   {"template_version", ds.template_version}};
   // The fixed per-vertex material maps every row ran with (their exponent and the region
   // multipliers are material parameters, in material_names): null where the sweeps had none.

@@ -260,3 +260,26 @@ TEST(Assembly, HessianMatchesFiniteDifferenceOfGradientOnBothPaths) {
   }
   PetscRandomDestroy(&rnd);
 }
+
+// Results record the options that change a sample's physics (/meta/physics_options): only those
+// of the list, only where set away from their default, values normalised.
+TEST(PhysicsOptions, ListsOnlyResultChangingOptionsSetAwayFromTheirDefault) {
+  {
+    ScopedOptions none("");
+    EXPECT_EQ(physics_options(), "");
+  }
+  {
+    ScopedOptions defaults("-snes_rtol 1e-3 -softdeca_partial_relax 0 -softdeca_target_blend extension "
+                           "-softdeca_target_inside_skin 0");
+    EXPECT_EQ(physics_options(), "");
+    EXPECT_NE(petsc_options_in_use().find("-snes_rtol 1e-3"), std::string::npos) << petsc_options_in_use();
+  }
+  {
+    ScopedOptions flag("-softdeca_target_inside_skin -softdeca_target_blend sum");
+    EXPECT_EQ(physics_options(), "-softdeca_target_blend sum -softdeca_target_inside_skin 1");
+  }
+  {
+    ScopedOptions spelled("-softdeca_target_inside_skin true");
+    EXPECT_EQ(physics_options(), "-softdeca_target_inside_skin 1");
+  }
+}

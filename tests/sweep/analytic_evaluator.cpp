@@ -34,6 +34,7 @@ class AnalyticEvaluator final : public SampleEvaluator {
     for (int i = 0; i < 52; ++i) l.blendshape_names.push_back("shape" + std::to_string(i));
     l.template_version = 0;
     l.physics_version = o_.physics_version;
+    l.physics_options = o_.physics_options;
     l.evaluator = "analytic-test";
     return l;
   }

@@ -14,6 +14,7 @@ struct AnalyticOptions {
   int fail_every = 0;         ///< rows with row % fail_every == 2 never converge
   int stop_after = -1;        ///< after this many evaluations on this rank, raise SIGUSR1 (tests)
   int physics_version = 1;    ///< what layout() records (a "newer build" in the physics-version tests)
+  std::string physics_options;  ///< what layout() records as fem::physics_options() would
   /// Pretend identities are costly and cached: prepare_identity() "builds" (counted by
   /// identity_builds()) only when CACHE/analytic-<key> is absent, then writes that marker.
   bool cache_identities = false;

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   app.add_option("--cost-ms", analytic.cost_ms, "busy compute per sample");
   app.add_option("--sleep-ms", analytic.sleep_ms, "sleep per sample");
   app.add_option("--physics-version", analytic.physics_version, "physics version the stand-in records");
+  app.add_option("--physics-options", analytic.physics_options, "result-changing options the stand-in records");
   app.add_option("--retry-every", analytic.retry_every, "rows r % M == 1 need small load steps");
   app.add_option("--fail-every", analytic.fail_every, "rows r % M == 2 never converge");
   app.add_option("--pid-dir", pid_dir, "write DIR/rank<r>.pid");

@@ -562,6 +562,28 @@ TEST(TrainInput, FilesOfDifferentPhysicsAreAnInputError) {
   fs::remove(b);
 }
 
+// Rows computed with other result-changing PETSc options (/meta/physics_options) neither.
+TEST(TrainInput, FilesOfDifferentPhysicsOptionsAreAnInputError) {
+  const std::string a = tiny_path() + ".oa.h5", b = tiny_path() + ".ob.h5";
+  write_tiny_results(a, true);
+  write_tiny_results(b, true);
+  {
+    h5::Handle file = h5::open_file(b, true);
+    h5::Handle meta(H5Gopen2(file, "meta", H5P_DEFAULT));
+    h5::write_attr(meta, "physics_options", std::string("-softdeca_target_inside_skin 1"));
+  }
+  try {
+    train::load_results({a, b});
+    ADD_FAILURE() << "files of two physics options trained together";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/meta/physics_options: is '-softdeca_target_inside_skin 1'"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove(a);
+  fs::remove(b);
+}
+
 // The sweeps' fixed per-vertex material maps (/meta/local_material_maps) come with the data set;
 // files with other maps (or none beside some) are an InputError naming the field, since the rows'
 // parameters do not say which map they ran with.
