@@ -345,7 +345,25 @@ ActivationData compute_activation(const lhm::HeadModel& model, const ActivationO
     w[i] = 1.0;
     skull_disp[i] = skull_displacements(model, skull, w);
   }
-  std::vector<RowMatX3d> u = extend_skin_displacements(model, bs.deltas, skull_disp, options, &skull);
+  // The jaw shapes take their own skin weight (jaw_skin_weight): one more factorisation.
+  const std::array<int, 4> jaw_shapes{kJawOpenIndex, kJawLeftIndex, kJawRightIndex, kJawForwardIndex};
+  auto is_jaw = [&](int i) { return std::find(jaw_shapes.begin(), jaw_shapes.end(), i) != jaw_shapes.end(); };
+  std::vector<RowMatX3d> u(52);
+  if (options.jaw_skin_weight == options.skin_weight) {
+    u = extend_skin_displacements(model, bs.deltas, skull_disp, options, &skull);
+  } else {
+    std::vector<RowMatX3d> skin_j, skull_j, skin_o, skull_o;
+    for (int i = 0; i < 52; ++i) {
+      (is_jaw(i) ? skin_j : skin_o).push_back(bs.deltas[static_cast<std::size_t>(i)]);
+      (is_jaw(i) ? skull_j : skull_o).push_back(skull_disp[static_cast<std::size_t>(i)]);
+    }
+    ActivationOptions jaw_options = options;
+    jaw_options.skin_weight = options.jaw_skin_weight;
+    std::vector<RowMatX3d> uj = extend_skin_displacements(model, skin_j, skull_j, jaw_options, &skull);
+    std::vector<RowMatX3d> uo = extend_skin_displacements(model, skin_o, skull_o, options, &skull);
+    std::size_t kj = 0, ko = 0;
+    for (int i = 0; i < 52; ++i) u[static_cast<std::size_t>(i)] = std::move(is_jaw(i) ? uj[kj++] : uo[ko++]);
+  }
 
   // Every soft-tissue tet gets a target (see activation.hpp); the muscles effect decides how
   // strongly each region follows it.
@@ -407,10 +425,34 @@ std::filesystem::path& cache_file_setting() {
 }
 }  // namespace
 
+namespace {
+double weight_option(const char* name, double value) {
+  ensure_petsc_initialized();
+  PetscReal w = value;
+  PetscBool set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetReal(nullptr, nullptr, name, &w, &set));
+  if (set && !(w > 0.0)) throw InputError("PETSc options", name, "must be > 0, got " + std::to_string(w));
+  return set ? static_cast<double>(w) : value;
+}
+}  // namespace
+
+ActivationOptions activation_options_from_petsc(const ActivationOptions& options) {
+  ActivationOptions o = options;
+  o.skin_weight = weight_option("-activation_skin_weight", options.skin_weight);
+  o.jaw_skin_weight = weight_option("-activation_jaw_skin_weight", options.jaw_skin_weight);
+  return o;
+}
+
 std::string activation_model_hash(const lhm::HeadModel& model, const SkullConstraints& skull) {
   Fnv1a64 f;
   const int versions[2] = {lhm::kTemplateVersion, kActivationVersion};
   f.bytes(versions, sizeof versions);
+  // A cache of other skin weights is stale (the defaults' key is that of activation v7).
+  const ActivationOptions defaults, o = activation_options_from_petsc(defaults);
+  if (o.skin_weight != defaults.skin_weight || o.jaw_skin_weight != defaults.jaw_skin_weight) {
+    const double w[2] = {o.skin_weight, o.jaw_skin_weight};
+    f.bytes(w, sizeof w);
+  }
   f.eigen(model.tets.mesh.V);
   f.eigen(model.tets.mesh.T);
   f.eigen(model.tets.node_class);
@@ -502,7 +544,7 @@ ActivationData load_or_compute_activation(const lhm::HeadModel& model,
       return *cached;
     }
   }
-  ActivationData d = compute_activation(model, options, &skull);
+  ActivationData d = compute_activation(model, activation_options_from_petsc(options), &skull);
   log::info("activation: %d targeted tets x 52 shapes in %.2f s", static_cast<int>(d.targeted_tets.size()),
             d.seconds);
   if (!cache_file.empty()) {

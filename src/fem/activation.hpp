@@ -67,7 +67,12 @@ int fill_from_neighbours(RowMatX6d& L, std::vector<char> known, const std::vecto
 Eigen::Matrix3d polar_stretch(const Eigen::Matrix3d& F, double lo, double hi, bool* clamped = nullptr);
 
 struct ActivationOptions {
-  double skin_weight = 100.0;  ///< relative weight of the embedded-skin constraint (> 0)
+  /// Relative weight of the embedded-skin constraint (> 0) for every shape but the four jaw
+  /// shapes, which take jaw_skin_weight; -activation_skin_weight W and
+  /// -activation_jaw_skin_weight W override them in load_or_compute_activation (docs/fem-head.md,
+  /// "The extension's skin weight").
+  double skin_weight = 100.0;
+  double jaw_skin_weight = 100.0;
   double min_stretch = 0.5, max_stretch = 2.0;  ///< tissue-plausible principal stretches (0 < min < 1 < max)
 };
 
@@ -111,8 +116,13 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
 ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options = {},
                                   const SkullConstraints* skull = nullptr);
 
+/// `options` with the skin weights of the PETSc options `-activation_skin_weight`,
+/// `-activation_jaw_skin_weight` where given (> 0, else an input error).
+ActivationOptions activation_options_from_petsc(const ActivationOptions& options = {});
+
 /// Hex content hash of what the activation depends on (tets, labels, embedding, blendshapes, jaw,
-/// skull constraints, template and activation versions).
+/// skull constraints, the skin weights of activation_options_from_petsc() where not the defaults, template and
+/// activation versions).
 std::string activation_model_hash(const lhm::HeadModel& model, const SkullConstraints& skull);
 
 void save_activation(const ActivationData& data, const std::filesystem::path& file);

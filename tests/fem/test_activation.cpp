@@ -8,6 +8,9 @@
 #include <random>
 #include <unistd.h>
 
+#include <petscsys.h>
+
+#include "core/error.hpp"
 #include "fem/activation.hpp"
 #include "fem/jaw.hpp"
 #include "lhm/head_model.hpp"
@@ -108,5 +111,47 @@ TEST(Activation, CacheRoundTripAndStaleness) {
   EXPECT_FALSE(load_activation(file, activation_model_hash(m, build_skull_constraints(m))).has_value());
   const ActivationData c = load_or_compute_activation(m, file);
   EXPECT_FALSE(c.from_cache);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Activation, JawShapesTakeTheirOwnSkinWeight) {
+  // The four jaw shapes are extended with jaw_skin_weight, the other 48 with skin_weight: each
+  // group equals a run with that weight for every shape.
+  lhm::HeadModel m = box_model(3, 4.0, true);
+  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
+  G(0, 0) = 0.1;
+  m.blendshapes.deltas[43] = m.skin.V * G.transpose();
+  m.blendshapes.deltas[kJawOpenIndex] = m.skin.V * G.transpose();
+  ActivationOptions split, low, high;
+  split.skin_weight = low.skin_weight = low.jaw_skin_weight = 3.0;
+  split.jaw_skin_weight = high.skin_weight = high.jaw_skin_weight = 100.0;
+  const ActivationData s = compute_activation(m, split), l = compute_activation(m, low), h = compute_activation(m, high);
+  EXPECT_LT(((*s.node_extension)[43] - (*l.node_extension)[43]).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_LT(((*s.node_extension)[kJawOpenIndex] - (*h.node_extension)[kJawOpenIndex]).cwiseAbs().maxCoeff(), 1e-10);
+  // and the two weights do give different extensions of the smile
+  EXPECT_GT(((*l.node_extension)[43] - (*h.node_extension)[43]).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+TEST(Activation, SkinWeightOptionsEnterTheCacheKey) {
+  // -activation_skin_weight changes the extension and the key (a cache of the default weights is
+  // stale for it); without the option the key is the defaults' again. A bad value is an input error.
+  lhm::HeadModel m = box_model(2, 4.0, false);
+  m.blendshapes.deltas[10] = RowMatX3d::Constant(m.skin.V.rows(), 3, 0.3);
+  const SkullConstraints skull = build_skull_constraints(m);
+  const std::string plain = activation_model_hash(m, skull);
+  const auto dir = std::filesystem::temp_directory_path() / ("softdeca_act_sw_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "activation.h5";
+  const ActivationData a = load_or_compute_activation(m, file);
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-activation_skin_weight", "0.5"), 0);
+  EXPECT_NE(activation_model_hash(m, skull), plain);
+  EXPECT_EQ(activation_options_from_petsc().skin_weight, 0.5);
+  const ActivationData b = load_or_compute_activation(m, file);
+  EXPECT_FALSE(b.from_cache);
+  EXPECT_GT(((*a.node_extension)[10] - (*b.node_extension)[10]).cwiseAbs().maxCoeff(), 1e-4);
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-activation_skin_weight", "-1"), 0);
+  EXPECT_THROW(activation_options_from_petsc(), InputError);
+  ASSERT_EQ(PetscOptionsClearValue(nullptr, "-activation_skin_weight"), 0);
+  EXPECT_EQ(activation_model_hash(m, skull), plain);
   std::filesystem::remove_all(dir);
 }
