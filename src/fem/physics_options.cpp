@@ -1,6 +1,7 @@
 // The options that change a sample's physics (sample_api.hpp, physics_options): a registry.
 #include <petscsys.h>
 
+#include <cstdio>
 #include <string>
 
 #include "fem/petsc_util.hpp"
@@ -9,11 +10,15 @@
 namespace softdeca::fem {
 namespace {
 
-/// One result-changing option: its name, whether it is a flag (PetscOptionsGetBool) or a string,
-/// and its default (the value that equals not setting it).
+/// How an option's value is read and normalised: a flag as 0/1, a number in %.17g (so "0.05"
+/// and "5e-2" are one value), a string as given.
+enum class Kind { kBool, kReal, kString };
+
+/// One result-changing option: its name, kind and default (the normalised value that equals not
+/// setting it).
 struct PhysicsOption {
   const char* name;
-  bool is_bool;
+  Kind kind;
   const char* default_value;
 };
 
@@ -21,8 +26,10 @@ struct PhysicsOption {
 /// (-snes_*, -ksp_*, -pc_*, -softdeca_partial_relax*, -softdeca_partition, ...) are not here: they
 /// change iterations and seconds, and the result only within the Newton tolerance.
 constexpr PhysicsOption kPhysicsOptions[] = {
-    {"-softdeca_target_blend", false, "extension"},  // effects/muscles.cpp
-    {"-softdeca_target_inside_skin", true, "0"},     // effects/muscles.cpp
+    {"-softdeca_target_blend", Kind::kString, "extension"},  // effects/muscles.cpp
+    {"-softdeca_target_inside_skin", Kind::kBool, "0"},      // effects/muscles.cpp
+    {"-activation_skin_weight", Kind::kReal, "100"},         // activation.cpp (ActivationOptions)
+    {"-activation_jaw_skin_weight", Kind::kReal, "100"},     // activation.cpp
 };
 
 }  // namespace
@@ -32,10 +39,16 @@ std::string physics_options() {
   for (const PhysicsOption& o : kPhysicsOptions) {
     std::string value;
     PetscBool set = PETSC_FALSE;
-    if (o.is_bool) {
+    if (o.kind == Kind::kBool) {
       PetscBool b = PETSC_FALSE;
       SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, o.name, &b, &set));
       value = b ? "1" : "0";
+    } else if (o.kind == Kind::kReal) {
+      PetscReal r = 0;
+      SOFTDECA_PETSC(PetscOptionsGetReal(nullptr, nullptr, o.name, &r, &set));
+      char v[32];
+      std::snprintf(v, sizeof v, "%.17g", static_cast<double>(r));
+      value = v;
     } else {
       char v[256] = "";
       SOFTDECA_PETSC(PetscOptionsGetString(nullptr, nullptr, o.name, v, sizeof v, &set));

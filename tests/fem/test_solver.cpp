@@ -282,4 +282,8 @@ TEST(PhysicsOptions, ListsOnlyResultChangingOptionsSetAwayFromTheirDefault) {
     ScopedOptions spelled("-softdeca_target_inside_skin true");
     EXPECT_EQ(physics_options(), "-softdeca_target_inside_skin 1");
   }
+  {
+    ScopedOptions numbers("-activation_skin_weight 1e2 -activation_jaw_skin_weight 5e-1");
+    EXPECT_EQ(physics_options(), "-activation_jaw_skin_weight 0.5");
+  }
 }
