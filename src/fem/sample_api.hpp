@@ -34,7 +34,11 @@ namespace softdeca::fem {
 ///    muscle-layer targets, isochoric fat through the thickness ([materials] isochoric_muscle =
 ///    false, isochoric_fat = true, isochoric_projection = "thickness"), [skull] seam_width 60 mm
 ///    (was 45) and lip_release 22 mm (was 0): every sample moves.
-inline constexpr int kPhysicsVersion = 5;
+/// 6: the activation's harmonic extension fits the skin of the 48 non-jaw shapes with weight 3
+///    (ActivationOptions::skin_weight, was 100; the four jaw shapes keep 100): the extension no
+///    longer folds thin muscle-layer tets at the mouth corners (L4-K2 mouthSmileLeft's rig share
+///    0.760 -> 0.923; docs/fem-head.md): every frame with a non-jaw shape moves.
+inline constexpr int kPhysicsVersion = 6;
 
 /// The PETSc options set in this process that change what a sample computes beyond the solver
 /// tolerance (not only how it is solved), each as "-name value" in the list's order, values
