@@ -438,8 +438,8 @@ double weight_option(const char* name, double value) {
 
 ActivationOptions activation_options_from_petsc(const ActivationOptions& options) {
   ActivationOptions o = options;
-  o.skin_weight = weight_option("-activation_skin_weight", options.skin_weight);
-  o.jaw_skin_weight = weight_option("-activation_jaw_skin_weight", options.jaw_skin_weight);
+  o.skin_weight = weight_option("-softdeca_activation_skin_weight", options.skin_weight);
+  o.jaw_skin_weight = weight_option("-softdeca_activation_jaw_skin_weight", options.jaw_skin_weight);
   return o;
 }
 
@@ -447,7 +447,7 @@ std::string activation_model_hash(const lhm::HeadModel& model, const SkullConstr
   Fnv1a64 f;
   const int versions[2] = {lhm::kTemplateVersion, kActivationVersion};
   f.bytes(versions, sizeof versions);
-  // A cache of other skin weights is stale (the defaults' key is that of activation v7).
+  // A cache of other skin weights is stale (the defaults stay out of the key).
   const ActivationOptions defaults, o = activation_options_from_petsc(defaults);
   if (o.skin_weight != defaults.skin_weight || o.jaw_skin_weight != defaults.jaw_skin_weight) {
     const double w[2] = {o.skin_weight, o.jaw_skin_weight};

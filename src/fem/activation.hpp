@@ -45,7 +45,7 @@
 namespace softdeca::fem {
 
 /// Version of the activation algorithm and of activation.h5's layout (part of the cache key).
-inline constexpr int kActivationVersion = 7;  // 2: all muscle-layer tets, skull constraints; 3/4: inverted/clamped -> rest; 5: every tet, clamped kept; 6: [0.5, 2], inverted filled from neighbours; 7: + node extensions u_i
+inline constexpr int kActivationVersion = 8;  // 2: all muscle-layer tets, skull constraints; 3/4: inverted/clamped -> rest; 5: every tet, clamped kept; 6: [0.5, 2], inverted filled from neighbours; 7: + node extensions u_i; 8: skin_weight 100 -> 3 (jaw shapes 100)
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using RowMatX6d = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
@@ -68,10 +68,12 @@ Eigen::Matrix3d polar_stretch(const Eigen::Matrix3d& F, double lo, double hi, bo
 
 struct ActivationOptions {
   /// Relative weight of the embedded-skin constraint (> 0) for every shape but the four jaw
-  /// shapes, which take jaw_skin_weight; -activation_skin_weight W and
-  /// -activation_jaw_skin_weight W override them in load_or_compute_activation (docs/fem-head.md,
-  /// "The extension's skin weight").
-  double skin_weight = 100.0;
+  /// shapes, which take jaw_skin_weight; -softdeca_activation_skin_weight W and
+  /// -softdeca_activation_jaw_skin_weight W override them in load_or_compute_activation. 3 since
+  /// activation v8 (100 before): the tighter fit folded the thin tets at the mouth corners, which
+  /// the solve cannot follow; the jaw shapes keep 100, with 3 jawOpen = 1 inverts tets under the
+  /// chin at L5-K1 (docs/fem-head.md, "The extension's skin weight and the smile").
+  double skin_weight = 3.0;
   double jaw_skin_weight = 100.0;
   double min_stretch = 0.5, max_stretch = 2.0;  ///< tissue-plausible principal stretches (0 < min < 1 < max)
 };
@@ -116,8 +118,8 @@ std::vector<RowMatX3d> extend_skin_displacements(const lhm::HeadModel& model,
 ActivationData compute_activation(const lhm::HeadModel& model, const ActivationOptions& options = {},
                                   const SkullConstraints* skull = nullptr);
 
-/// `options` with the skin weights of the PETSc options `-activation_skin_weight`,
-/// `-activation_jaw_skin_weight` where given (> 0, else an input error).
+/// `options` with the skin weights of the PETSc options `-softdeca_activation_skin_weight`,
+/// `-softdeca_activation_jaw_skin_weight` where given (> 0, else an input error).
 ActivationOptions activation_options_from_petsc(const ActivationOptions& options = {});
 
 /// Hex content hash of what the activation depends on (tets, labels, embedding, blendshapes, jaw,

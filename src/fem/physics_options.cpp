@@ -28,8 +28,8 @@ struct PhysicsOption {
 constexpr PhysicsOption kPhysicsOptions[] = {
     {"-softdeca_target_blend", Kind::kString, "extension"},  // effects/muscles.cpp
     {"-softdeca_target_inside_skin", Kind::kBool, "0"},      // effects/muscles.cpp
-    {"-activation_skin_weight", Kind::kReal, "100"},         // activation.cpp (ActivationOptions)
-    {"-activation_jaw_skin_weight", Kind::kReal, "100"},     // activation.cpp
+    {"-softdeca_activation_skin_weight", Kind::kReal, "3"},  // activation.cpp (ActivationOptions)
+    {"-softdeca_activation_jaw_skin_weight", Kind::kReal, "100"},  // activation.cpp
 };
 
 }  // namespace

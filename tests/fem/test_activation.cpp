@@ -133,7 +133,7 @@ TEST(Activation, JawShapesTakeTheirOwnSkinWeight) {
 }
 
 TEST(Activation, SkinWeightOptionsEnterTheCacheKey) {
-  // -activation_skin_weight changes the extension and the key (a cache of the default weights is
+  // -softdeca_activation_skin_weight changes the extension and the key (a cache of the default weights is
   // stale for it); without the option the key is the defaults' again. A bad value is an input error.
   lhm::HeadModel m = box_model(2, 4.0, false);
   m.blendshapes.deltas[10] = RowMatX3d::Constant(m.skin.V.rows(), 3, 0.3);
@@ -143,15 +143,15 @@ TEST(Activation, SkinWeightOptionsEnterTheCacheKey) {
   std::filesystem::create_directories(dir);
   const auto file = dir / "activation.h5";
   const ActivationData a = load_or_compute_activation(m, file);
-  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-activation_skin_weight", "0.5"), 0);
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-softdeca_activation_skin_weight", "0.5"), 0);
   EXPECT_NE(activation_model_hash(m, skull), plain);
   EXPECT_EQ(activation_options_from_petsc().skin_weight, 0.5);
   const ActivationData b = load_or_compute_activation(m, file);
   EXPECT_FALSE(b.from_cache);
   EXPECT_GT(((*a.node_extension)[10] - (*b.node_extension)[10]).cwiseAbs().maxCoeff(), 1e-4);
-  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-activation_skin_weight", "-1"), 0);
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-softdeca_activation_skin_weight", "-1"), 0);
   EXPECT_THROW(activation_options_from_petsc(), InputError);
-  ASSERT_EQ(PetscOptionsClearValue(nullptr, "-activation_skin_weight"), 0);
+  ASSERT_EQ(PetscOptionsClearValue(nullptr, "-softdeca_activation_skin_weight"), 0);
   EXPECT_EQ(activation_model_hash(m, skull), plain);
   std::filesystem::remove_all(dir);
 }

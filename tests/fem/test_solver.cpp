@@ -283,7 +283,11 @@ TEST(PhysicsOptions, ListsOnlyResultChangingOptionsSetAwayFromTheirDefault) {
     EXPECT_EQ(physics_options(), "-softdeca_target_inside_skin 1");
   }
   {
-    ScopedOptions numbers("-activation_skin_weight 1e2 -activation_jaw_skin_weight 5e-1");
-    EXPECT_EQ(physics_options(), "-activation_jaw_skin_weight 0.5");
+    ScopedOptions numbers("-softdeca_activation_skin_weight 3 -softdeca_activation_jaw_skin_weight 5e-1");
+    EXPECT_EQ(physics_options(), "-softdeca_activation_jaw_skin_weight 0.5");
+  }
+  {
+    ScopedOptions former("-softdeca_activation_skin_weight 1e2");
+    EXPECT_EQ(physics_options(), "-softdeca_activation_skin_weight 100");
   }
 }
