@@ -33,6 +33,7 @@
 #include "fem/accuracy_study.hpp"
 #include "fem/effects/face_regions.hpp"
 #include "fem/head_solver.hpp"
+#include "fem/materials/registry.hpp"
 #include "fem/nonlinear_solver.hpp"
 #include "fem/petsc_session.hpp"
 #include "fem/stability.hpp"
@@ -167,6 +168,10 @@ int run_stability(CLI::App* sub) {
   summary["cases_ok"] = ok_count;
   summary["cases_valid"] = valid_count;
   summary["material"] = fem::MaterialParams{}.model;
+  // -softdeca_inversion_barrier (materials/inversion_barrier.cpp): null when off.
+  const fem::InversionBarrier barrier = fem::inversion_barrier_from_options();
+  summary["inversion_barrier"] = barrier.threshold > 0.0 ? Json{{"threshold", barrier.threshold}, {"stiffness", barrier.stiffness}}
+                                                         : Json(nullptr);
   summary["solver"] = solvers.report();
   summary["solver_build_seconds"] = solvers.build_seconds();
   summary["imported_rig"] = imported;

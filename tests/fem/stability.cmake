@@ -76,3 +76,23 @@ stability_on_2_ranks(NAME cli_study_stability_quick_2ranks CHECK study_stability
   ONE_RANK out_study_quick ONE_RANK_FIXTURE study_stability_quick REGEX "study stability: 9/9 ok"
   STUDY_ARGS --level 3 --layers 1 --quick --cache ${_l3_cache})
 set_tests_properties(cli_study_stability_quick_2ranks PROPERTIES DEPENDS example_scene_contact)
+# The opt-in inversion barrier (-softdeca_inversion_barrier J0, materials/inversion_barrier.cpp) on
+# the imported ICT-FaceKit rig at level 3, one layer: without it imported_ict_jaw_open and
+# imported_ict_all_52 end with 1 inverted tet each (min det F -0.085 and -0.047, muscle layer),
+# with J0 = 0.05 both valid (0.0147 and 0.066, 9 and 18 Newton its; 2026-12-21; with the activation
+# edits of 18:35 in the tree 0.0158 and 0.042, 11 and 11). Registered only where the rig's file
+# exists (../shared/data/external; the import cases are skipped without it).
+set(_ict_rig ${PROJECT_SOURCE_DIR}/../shared/data/external/ict_facekit_arkit53.glb)
+get_filename_component(_ict_rig ${_ict_rig} ABSOLUTE)
+if(EXISTS ${_ict_rig})
+  softdeca_add_cli_test(NAME cli_study_stability_inversion_barrier
+    ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_barrier --level 3 --layers 1 --cache ${_l3_cache}
+         --cases imported_ict_jaw_open,imported_ict_all_52 -softdeca_inversion_barrier 0.05
+    EXIT 0 REGEX "study stability: 2/2 ok, 2 valid" LABELS stability
+    FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_study_barrier SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_study_barrier/summary.json
+    SUMMARY_CHECKS "inversion_barrier.threshold>0.0499" "inversion_barrier.threshold<0.0501" "inversion_barrier.stiffness>99.9" "inversion_barrier.stiffness<100.1" "cases.0.name=imported_ict_jaw_open"
+                   "cases.0.inverted_tets=0" "cases.0.min_det_F>0" "cases.1.inverted_tets=0" "cases.1.min_det_F>0")
+  set_tests_properties(cli_study_stability_inversion_barrier PROPERTIES DEPENDS example_scene_contact)
+else()
+  message(STATUS "cli_study_stability_inversion_barrier not registered: ${_ict_rig} absent")
+endif()

@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "fem/elements.hpp"
+#include "fem/materials/registry.hpp"
 #include "fem_test_util.hpp"
 
 using namespace softdeca;
@@ -217,4 +218,52 @@ TEST(Elements, RestTransformIsRestShapeChange) {
   EXPECT_NEAR(ev.energy, 0.0, 1e-14);
   EXPECT_LT(ev.gradient.norm(), 1e-13);
   EXPECT_NEAR(s.volume, p1_shape(X).volume * A.determinant(), 1e-15);
+}
+
+// The opt-in inversion barrier (materials/inversion_barrier.cpp): FD-checked below its threshold
+// (the log part and, below J0 / 100, its quadratic continuation, inverted F included), the
+// wrapped material unchanged above it, and a barrier energy that keeps growing as det F falls
+// through 0.
+TEST(Materials, InversionBarrierMatchesFiniteDifferencesAndGrowsAsTetsFlatten) {
+  const double J0 = 0.2;
+  auto plain = test::material("stable-neo-hookean", 15.0, 0.45);
+  auto barred = with_inversion_barrier(plain, {J0, 1.0});
+  EXPECT_EQ(with_inversion_barrier(plain, {0.0, 1.0}), plain);  // J0 = 0: off, the same object
+  EXPECT_TRUE(barred->defined_for_inverted());
+  std::mt19937 rng(11);
+  int below = 0, floor = 0, above = 0;
+  for (int i = 0; i < 400; ++i) {
+    const Mat3 F = random_F(rng, 0.03, 1.3, i % 4 == 3);
+    const double J = F.determinant();
+    const double d = std::abs(J - J0 / 100.0);  // FD across the switch to the quadratic is C2 only
+    if (J < J0 * 0.98 && d > 1e-4) {
+      ++(J < J0 / 100.0 ? floor : below);
+      check_material(*barred, F);
+      EXPECT_GT(barred->energy(F), plain->energy(F));
+    } else if (J > J0) {
+      ++above;
+      MaterialEval a, b;
+      ASSERT_TRUE(barred->evaluate(F, kAll, a));
+      ASSERT_TRUE(plain->evaluate(F, kAll, b));
+      EXPECT_EQ(a.psi, b.psi);
+      EXPECT_EQ((a.P - b.P).norm(), 0.0);
+      EXPECT_EQ((a.dPdF - b.dPdF).norm(), 0.0);
+    }
+  }
+  EXPECT_GT(below, 20);
+  EXPECT_GT(floor, 20);
+  EXPECT_GT(above, 20);
+  // C1 at J0: the stress just below the threshold is the wrapped material's to O((J - J0)^2).
+  const Mat3 at = std::cbrt(J0 * (1.0 - 1e-6)) * Mat3::Identity();
+  EXPECT_LT((barred->stress(at) - plain->stress(at)).norm(), 1e-9);
+  // Along F = cbrt(J) I the barrier's energy grows as J falls, through 0 and beyond.
+  double last = 0.0;
+  for (double J : {1e-1, 1e-2, 1e-3, 1e-6, -1e-2, -0.5}) {
+    const Mat3 F = std::cbrt(J) * Mat3::Identity();
+    const double e = barred->energy(F) - plain->energy(F);
+    EXPECT_GT(e, last) << J;
+    last = e;
+  }
+  // At J = -0.5 the quadratic continuation's curvature ~ 10^4 c dominates: 1/2 b'' 0.502^2.
+  EXPECT_GT(last, 1000.0 * barred->lame().mu);
 }

@@ -48,7 +48,8 @@ void validate_material_params(const MaterialParams& p, const std::string& source
 MaterialPtr make_material(const MaterialParams& p, const std::string& source, const std::string& prefix) {
   validate_material_params(p, source, prefix);
   const Lame classic = lame_from_young_poisson(units::mpa_from_kpa(p.youngs_kpa), p.poisson);
-  return find_entry(p.model)->make(classic, units::tonne_per_mm3_from_kg_per_m3(p.density));
+  return with_inversion_barrier(find_entry(p.model)->make(classic, units::tonne_per_mm3_from_kg_per_m3(p.density)),
+                                inversion_barrier_from_options());
 }
 
 double Material::energy(const Mat3& F) const {

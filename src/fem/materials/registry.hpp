@@ -20,4 +20,16 @@ const std::vector<MaterialEntry>& material_registry();
 MaterialPtr make_stable_neo_hookean(const Lame& classic, double density);
 MaterialPtr make_neo_hookean(const Lame& classic, double density);
 
+/// The opt-in inversion barrier of materials/inversion_barrier.cpp: below det F = threshold
+/// (0: off) the energy gains -k mu (J - J0)^2 log(J / J0), infinite at J <= 0.
+struct InversionBarrier {
+  double threshold = 0.0;  ///< J0, -softdeca_inversion_barrier (0 <= J0 < 1)
+  double stiffness = 100.0;  ///< k, -softdeca_inversion_barrier_stiffness (> 0), in units of mu
+};
+/// The barrier the PETSc options ask for (off when PETSc is not initialised). Throws InputError
+/// (field = the option) for J0 outside [0, 1) or k <= 0.
+InversionBarrier inversion_barrier_from_options();
+/// `inner` with the barrier added (inner itself when b.threshold is 0).
+MaterialPtr with_inversion_barrier(MaterialPtr inner, const InversionBarrier& b);
+
 }  // namespace softdeca::fem
