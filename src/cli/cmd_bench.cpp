@@ -49,6 +49,7 @@
 #include "fem/nonlinear_solver.hpp"
 #include "fem/parameters.hpp"
 #include "fem/petsc_session.hpp"
+#include "fem/petsc_util.hpp"
 #include "fem/template_cache.hpp"
 #include "lhm/mouth_cut.hpp"
 #include "lhm/pipeline.hpp"
@@ -136,22 +137,67 @@ std::vector<Expression> only_expressions(const std::vector<Expression>& all, con
   return out;
 }
 
-/// A solver configuration "START:PRESET[:RTOL][:fresh]", e.g. "shapes:auto" or "shapes:auto:1e-5"
-/// (START: shapes | rest; RTOL: the Newton tolerance SolveControls::rtol, default the head
-/// frames' fem::head_frame_controls().rtol; ":fresh": a new SNES and preconditioner for every
-/// warm solve, SolveControls::keep_warm_solver = false, the behaviour before it was kept).
+/// A solver configuration "START:PRESET[:RTOL][:fresh][+NAME=VALUE...]", e.g. "shapes:auto",
+/// "shapes:auto:1e-5" or "shapes:auto+mg_levels_ksp_max_it=2" (START: shapes | rest; RTOL: the
+/// Newton tolerance SolveControls::rtol, default the head frames' fem::head_frame_controls().rtol;
+/// ":fresh": a new SNES and preconditioner for every warm solve, SolveControls::keep_warm_solver =
+/// false, the behaviour before it was kept; "+NAME=VALUE": the PETSc option -NAME VALUE set for
+/// this configuration's solves only, "+NAME" a flag, so that a former default sits beside the
+/// new one in one run; the kept warm SNES is per configuration, NonlinearSolver).
 struct Config {
   std::string name;
   fem::SolveControls controls;
+  std::vector<std::pair<std::string, std::string>> options;  // ("-NAME", VALUE)
 };
+
+/// Sets PETSc options for its lifetime and restores what was there before (a user's value, a
+/// project default, or nothing).
+class ScopedPetscOptions {
+ public:
+  explicit ScopedPetscOptions(const std::vector<std::pair<std::string, std::string>>& options) {
+    for (const auto& [name, value] : options) {
+      char old[256] = "";
+      PetscBool set = PETSC_FALSE;
+      SOFTDECA_PETSC(PetscOptionsGetString(nullptr, nullptr, name.c_str(), old, sizeof old, &set));
+      previous_.emplace_back(name, set ? std::optional<std::string>(old) : std::nullopt);
+      SOFTDECA_PETSC(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
+    }
+  }
+  ~ScopedPetscOptions() {
+    for (auto it = previous_.rbegin(); it != previous_.rend(); ++it) {
+      if (it->second) PetscOptionsSetValue(nullptr, it->first.c_str(), it->second->empty() ? nullptr : it->second->c_str());
+      else PetscOptionsClearValue(nullptr, it->first.c_str());
+    }
+  }
+  ScopedPetscOptions(const ScopedPetscOptions&) = delete;
+  ScopedPetscOptions& operator=(const ScopedPetscOptions&) = delete;
+
+ private:
+  std::vector<std::pair<std::string, std::optional<std::string>>> previous_;
+};
+
 std::vector<Config> parse_configs(const std::string& text) {
   std::vector<Config> out;
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
+    std::vector<std::pair<std::string, std::string>> options;
+    if (const auto plus = item.find('+'); plus != std::string::npos) {
+      std::stringstream os(item.substr(plus + 1));
+      std::string option;
+      while (std::getline(os, option, '+')) {
+        const auto eq = option.find('=');
+        const std::string name = option.substr(0, eq);
+        if (name.empty() || name[0] == '-')
+          throw InputError("", "--configs", "expected +NAME=VALUE (NAME without its '-'), got '+" + option + "' in '" + item + "'");
+        options.emplace_back("-" + name, eq == std::string::npos ? std::string() : option.substr(eq + 1));
+      }
+    }
+    const std::string name = item;
+    item = item.substr(0, item.find('+'));
     const auto colon = item.find(':');
     if (colon == std::string::npos) throw InputError("", "--configs", "expected START:PRESET, got '" + item + "'");
-    Config c{item, fem::head_frame_controls()};
+    Config c{name, fem::head_frame_controls(), options};
     const std::string start = item.substr(0, colon);
     std::string preset = item.substr(colon + 1);
     if (preset.size() > 6 && preset.compare(preset.size() - 6, 6, ":fresh") == 0) {
@@ -267,7 +313,10 @@ int run_solve(CLI::App* sub) {
         Timer t;
         const std::clock_t cpu0 = std::clock();  // process CPU time: comparable on a shared machine
         const std::map<std::string, double> events0 = fem::solver_event_seconds();
+        std::optional<ScopedPetscOptions> scoped;
+        scoped.emplace(configs[c].options);
         const fem::SampleResult r = solver.solve(materials, exprs[e].w, configs[c].controls);
+        scoped.reset();
         Run& run = results[c][e];
         run.seconds.push_back(t.seconds());
         run.cpu_seconds = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
@@ -317,7 +366,10 @@ int run_solve(CLI::App* sub) {
       for (const Run& r : results[c]) v.push_back(r.breakdown[item.key()].get<double>());
       breakdown[item.key()] = median(v);
     }
+    Json options = Json::object();
+    for (const auto& [name, value] : configs[c].options) options[name] = value;
     cfg_json.push_back({{"config", configs[c].name},
+                        {"petsc_options", options},
                         {"median_breakdown_seconds", breakdown},
                         {"start", fem::solve_start_name(configs[c].controls.start)},
                         {"linear_solver", configs[c].controls.linear_solver},
@@ -641,9 +693,9 @@ const std::vector<Bench>& benches() {
          SolveArgs& a = solve_args();
          add_head_options(s, a.out, a.level, a.layers, a.cache);
          s->add_option("--configs", a.configs,
-                       "comma-separated START:PRESET[:RTOL][:fresh] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-plain|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
+                       "comma-separated START:PRESET[:RTOL][:fresh][+NAME=VALUE...] (START shapes|rest; PRESET auto|cg-gamg|cg-gamg-plain|cg-gamg-ew|cg-gamg-lag|cg-gamg-once|cholmod|mumps; RTOL Newton tolerance, default the head frames' " +
                            fem::format_number(fem::head_frame_controls().rtol) +
-                           "; fresh: a new SNES and preconditioner for every warm solve, not the last one's)")
+                           "; fresh: a new SNES and preconditioner for every warm solve, not the last one's; +NAME=VALUE: PETSc option -NAME VALUE for this configuration only, +NAME a flag)")
              ->capture_default_str();
          s->add_option("--repeat", a.repeat, "solves per expression and configuration (median), 1..100")->capture_default_str();
          s->add_option("--expressions", a.expressions, "only the first N expressions of the set")->capture_default_str();

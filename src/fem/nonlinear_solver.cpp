@@ -179,6 +179,49 @@ bool keep_warm_solver(const SolveControls& c, const ElasticModel& model) {
   return c.keep_warm_solver && on && !model.node_term;
 }
 
+/// -softdeca_ksp_newton_floor (default on for cg-gamg-once, the warm start's preset of "auto"; off
+/// for the other iterative presets; 0 / 1 sets it for all of them): CG measures the true residual ||F + J s|| (KSP norm
+/// "unpreconditioned", the quantity Eisenstat-Walker's forcing bounds) and stops once it is below
+/// half of the Newton stopping test, max(atol, rtol ||F(start)||): a linear solve past that point
+/// cannot lower the Newton residual below what the test asks (F(x + s) = F + J s + O(|s|^2)),
+/// and Eisenstat-Walker's forcing alone asks for 3e-3 at a single shape's last Newton step, where
+/// 2e-2 would pass the test (Kelley, "Iterative Methods for Linear and Nonlinear Equations" 6.3).
+bool ksp_newton_floor(const std::string& preset) {
+  if (preset == "cholmod" || preset == "mumps") return false;
+  PetscBool on = preset == "cg-gamg-once" ? PETSC_TRUE : PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_ksp_newton_floor", &on, nullptr));
+  return on == PETSC_TRUE;
+}
+
+/// SNES update at each Newton step's start (ksp_newton_floor): at step 0 (||F|| of the start
+/// known) the KSP absolute tolerance becomes half the Newton stopping test; Eisenstat-Walker sets
+/// only the relative one (KSPSetTolerances keeps what it is given PETSC_DEFAULT for).
+PetscErrorCode newton_floor_update_cb(SNES snes, PetscInt step) {
+  PetscFunctionBeginUser;
+  if (step == 0) {
+    PetscReal fnorm = 0.0, atol = 0.0, rtol = 0.0, stol = 0.0;
+    PetscInt maxit = 0, maxf = 0;
+    KSP ksp = nullptr;
+    PetscCall(SNESGetFunctionNorm(snes, &fnorm));
+    PetscCall(SNESGetTolerances(snes, &atol, &rtol, &stol, &maxit, &maxf));
+    PetscCall(SNESGetKSP(snes, &ksp));
+    PetscCall(KSPSetTolerances(ksp, PETSC_DEFAULT, 0.5 * std::max(atol, rtol * fnorm), PETSC_DEFAULT, PETSC_DEFAULT));
+  }
+  PetscFunctionReturn(0);
+}
+
+/// What a kept warm SNES was made with: the preset and every option in the database (its
+/// SNESSetFromOptions read them), so that a solve under other options (bench solve's per-config
+/// options, study accuracy's -ksp_rtol) makes its own instead of inheriting the last one's.
+constexpr std::size_t kKeptWarmSolvers = 8;  // bench solve interleaves a few configurations
+std::string warm_solver_key(const std::string& preset) {
+  char* all = nullptr;
+  SOFTDECA_PETSC(PetscOptionsGetAll(nullptr, &all));
+  std::string key = preset + " " + (all ? all : "");
+  SOFTDECA_PETSC(PetscFree(all));
+  return key;
+}
+
 }  // namespace
 
 void set_default_linear_solver_options() {
@@ -350,6 +393,12 @@ SNESHandle NonlinearSolver::make_snes(const char* type) const {
   SOFTDECA_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHBT));
   apply_linear_solver(linear_solver_, snes);
   if (model_.node_term) use_current_smoother_bounds(snes);
+  if (ksp_newton_floor(linear_solver_)) {
+    KSP ksp = nullptr;
+    SOFTDECA_PETSC(SNESGetKSP(snes, &ksp));
+    SOFTDECA_PETSC(KSPSetNormType(ksp, KSP_NORM_UNPRECONDITIONED));
+    SOFTDECA_PETSC(SNESSetUpdate(snes, newton_floor_update_cb));
+  }
   SOFTDECA_PETSC(SNESSetFromOptions(snes));
   if (model_.node_term) {
     SOFTDECA_PETSC(SNESGetLineSearch(snes, &ls));  // after SetFromOptions: the line search it chose
@@ -622,7 +671,8 @@ SolveStats NonlinearSolver::solve_from_admissible(const SolveControls& controls,
   // result does not depend on the solves before (other weights and materials; bench solve's
   // ":fresh" against the kept solver: skins bitwise equal on its 20 expressions, docs/fem.md).
   const bool keep = keep_warm_solver(controls, model_);
-  if (keep && warm_snes_ && warm_snes_preset_ == linear_solver_) snes_ = std::move(warm_snes_);
+  const std::string key = keep ? warm_solver_key(linear_solver_) : std::string();
+  if (auto kept = warm_snes_.find(key); keep && kept != warm_snes_.end() && kept->second) snes_ = std::move(kept->second);
   else snes_ = make_snes(SNESNEWTONLS);
   const bool projected = model_.project_psd;
   bool ok = phases_on(projected) ? solve_phased(controls, psd_phase_iterations(), stats)
@@ -633,8 +683,8 @@ SolveStats NonlinearSolver::solve_from_admissible(const SolveControls& controls,
     ok = retry_projected_from_start(controls, stats);
   }
   if (keep && snes_) {  // (a PETSc error destroyed it: the next warm solve makes a new one)
-    warm_snes_ = std::move(snes_);
-    warm_snes_preset_ = linear_solver_;
+    if (warm_snes_.size() >= kKeptWarmSolvers && !warm_snes_.count(key)) warm_snes_.clear();
+    warm_snes_[key] = std::move(snes_);
   }
   snes_.reset();
   stats.converged = ok;

@@ -127,9 +127,9 @@ class NonlinearSolver {
   std::unique_ptr<SolverContext> ctx_;
   // Per solve(): newtonls, and the newtontr retry (made on demand); destroyed at its end.
   SNESHandle snes_, snes_tr_;
-  // solve_from's SNES kept for the next warm solve (SolveControls::keep_warm_solver) and its preset.
-  SNESHandle warm_snes_;
-  std::string warm_snes_preset_;
+  // solve_from's SNESes kept for the next warm solves (SolveControls::keep_warm_solver), by what
+  // each was made with: its preset and the options database then (warm_solver_key); a few at most.
+  std::map<std::string, SNESHandle> warm_snes_;
   VecHandle u_, r_, u_start_;
   double abs_tol_ = 0.0;  // SNES absolute tolerance of this solve (N): atol * force scale
   int last_iterations_ = 0;

@@ -54,3 +54,17 @@ softdeca_add_cli_test(NAME cli_bench_solve_fresh_and_kept
                  "expressions.1.configs.shapes:auto.max_skin_change_vs_first_config_mm<1e-12"
                  "expressions.2.configs.shapes:auto.max_skin_change_vs_first_config_mm<1e-12")
 set_tests_properties(cli_bench_solve_fresh_and_kept PROPERTIES DEPENDS example_scene_contact)
+# Per-configuration PETSc options ("+NAME=VALUE"): the warm preset's former default (no KSP floor,
+# -softdeca_ksp_newton_floor 0) beside today's in one run, each with its own kept SNES
+# (NonlinearSolver keys it by the options database); a bad "+" item is an input error.
+softdeca_add_cli_test(NAME cli_bench_solve_config_options
+  ARGS bench solve --out ${CMAKE_CURRENT_BINARY_DIR}/out_bench_options --level 2 --layers 1 --only brow_inner_up
+       --configs shapes:auto,shapes:auto+softdeca_ksp_newton_floor=0
+  EXIT 0 REGEX "softdeca_ksp_newton_floor=0" LABELS pipeline
+  FRESH ${CMAKE_CURRENT_BINARY_DIR}/out_bench_options SUMMARY ${CMAKE_CURRENT_BINARY_DIR}/out_bench_options/summary.json
+  SUMMARY_CHECKS "configs.1.petsc_options.-softdeca_ksp_newton_floor=0" "configs.0.valid=1" "configs.1.valid=1"
+                 "configs.0.warm_starts=1" "configs.1.warm_starts=1")
+softdeca_add_cli_test(NAME cli_bench_solve_bad_config_option
+  ARGS bench solve --out ${CMAKE_CURRENT_BINARY_DIR}/out_bench_bad_option --configs shapes:auto+-ksp_rtol=1e-3
+  EXIT 2 REGEX "--configs: expected \\+NAME=VALUE \\(NAME without its '-'\\)"
+  NO_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/out_bench_bad_option)
