@@ -10,7 +10,7 @@
 namespace softdeca::fem {
 namespace {
 
-/// How an option's value is read and normalised: a flag as 0/1, a number in %.17g (so "0.05"
+/// How an option's value is read and normalised: a flag as 0/1, a number in %.15g (so "0.05"
 /// and "5e-2" are one value), a string as given.
 enum class Kind { kBool, kReal, kString };
 
@@ -30,6 +30,8 @@ constexpr PhysicsOption kPhysicsOptions[] = {
     {"-softdeca_target_inside_skin", Kind::kBool, "0"},      // effects/muscles.cpp
     {"-softdeca_activation_skin_weight", Kind::kReal, "3"},  // activation.cpp (ActivationOptions)
     {"-softdeca_activation_jaw_skin_weight", Kind::kReal, "100"},  // activation.cpp
+    {"-softdeca_inversion_barrier", Kind::kReal, "0"},             // materials/inversion_barrier.cpp
+    {"-softdeca_inversion_barrier_stiffness", Kind::kReal, "100"},  // materials/inversion_barrier.cpp
 };
 
 }  // namespace
@@ -47,7 +49,7 @@ std::string physics_options() {
       PetscReal r = 0;
       SOFTDECA_PETSC(PetscOptionsGetReal(nullptr, nullptr, o.name, &r, &set));
       char v[32];
-      std::snprintf(v, sizeof v, "%.17g", static_cast<double>(r));
+      std::snprintf(v, sizeof v, "%.15g", static_cast<double>(r));
       value = v;
     } else {
       char v[256] = "";

@@ -290,4 +290,8 @@ TEST(PhysicsOptions, ListsOnlyResultChangingOptionsSetAwayFromTheirDefault) {
     ScopedOptions former("-softdeca_activation_skin_weight 1e2");
     EXPECT_EQ(physics_options(), "-softdeca_activation_skin_weight 100");
   }
+  {
+    ScopedOptions barrier("-softdeca_inversion_barrier 5e-2");
+    EXPECT_EQ(physics_options(), "-softdeca_inversion_barrier 0.05");
+  }
 }
