@@ -47,6 +47,20 @@ figures "$out/simulate/summary.json"
 
 echo "== 4. demo sweep on 2 ranks"
 mkdir -p "$out/sweep"
+# A rerun continues the demo's results file; one that another physics or template computed (an
+# earlier build's demo) cannot be continued, so it is kept aside under its version and the sweep
+# starts anew.
+if [ -f "$out/sweep/demo.h5" ]; then
+  was=$("$exe" sweep-status "$out/sweep/demo.h5" | /usr/bin/python3 -c \
+    'import json, sys; j = json.load(sys.stdin); print(j["physics_version"], j["template_version"], j["physics_options"] or "-")')
+  now=$("$exe" info | /usr/bin/python3 -c \
+    'import json, sys; j = json.load(sys.stdin); print(j["physics_version"], j["template_version"], "-")')
+  if [ "$was" != "$now" ]; then
+    kept="$out/sweep/demo-physics-${was%% *}-$(date +%Y%m%dT%H%M%S).h5"
+    echo "   $out/sweep/demo.h5 was computed by physics/template/options $was, this build computes $now: kept as $kept"
+    mv "$out/sweep/demo.h5" "$kept"
+  fi
+fi
 "$root/jobs/sweep-local.sh" "$root/inputs/sweeps/demo.toml" "$out/sweep/demo.h5" 2
 
 echo "== 5. hypernetwork trained on the demo sweep, evaluated against the FEM"

@@ -8,6 +8,7 @@
 #include "cli/command.hpp"
 #include "core/summary.hpp"
 #include "fem/parameters.hpp"
+#include "fem/sample_api.hpp"
 #include "lhm/head_model.hpp"
 #include "sweep/spec.hpp"
 
@@ -25,6 +26,7 @@ void register_info(Registrar& r) {
     Json j;
     j["softdeca"] = "0.1.0";
     j["template_version"] = lhm::kTemplateVersion;
+    j["physics_version"] = fem::kPhysicsVersion;  // what this build's sweeps record (docs/results-format.md)
     j["hdf5"] = std::to_string(maj) + "." + std::to_string(min) + "." + std::to_string(rel);
     j["mpi"] = std::string(mpi_version, mpi_version + std::strlen(mpi_version));
     if (parameters) {

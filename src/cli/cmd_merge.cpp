@@ -62,6 +62,10 @@ void register_merge(Registrar& r) {
       Json j;
       j["file"] = status_file;
       j["spec_hash"] = info.spec_hash;
+      // What computed the rows (a restart or merge needs them equal; softdeca info: this build's).
+      j["physics_version"] = info.physics_version;
+      j["physics_options"] = info.physics_options;
+      j["template_version"] = info.template_version;
       j["samples_total"] = info.num_samples;
       j["done"] = info.count(sweep::kDone);
       j["failed"] = info.count(sweep::kFailed);

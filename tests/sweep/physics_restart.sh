@@ -19,6 +19,8 @@ refused_restart "$work/tiny.toml" "$work/v1.h5" \
   "/meta/physics_options: is none, this run computes '-softdeca_target_inside_skin 1'" \
   "refusing to restart \(file left untouched\)"
 run --out "$work/v1.h5" --restart --physics-version 1 || fail "restart at the same physics version failed"
+"$softdeca" sweep-status "$work/v1.h5" | grep -q '"physics_version":1,"physics_options":"","template_version":' ||
+  fail "sweep-status does not report what computed the rows: $("$softdeca" sweep-status "$work/v1.h5")"
 
 run --out "$work/slice0.h5" --slice 0/2 --physics-version 1 || fail "slice 0 failed"
 run --out "$work/slice1.h5" --slice 1/2 --physics-version 2 || fail "slice 1 failed"
