@@ -214,13 +214,7 @@ PetscErrorCode newton_floor_update_cb(SNES snes, PetscInt step) {
 /// SNESSetFromOptions read them), so that a solve under other options (bench solve's per-config
 /// options, study accuracy's -ksp_rtol) makes its own instead of inheriting the last one's.
 constexpr std::size_t kKeptWarmSolvers = 8;  // bench solve interleaves a few configurations
-std::string warm_solver_key(const std::string& preset) {
-  char* all = nullptr;
-  SOFTDECA_PETSC(PetscOptionsGetAll(nullptr, &all));
-  std::string key = preset + " " + (all ? all : "");
-  SOFTDECA_PETSC(PetscFree(all));
-  return key;
-}
+std::string warm_solver_key(const std::string& preset) { return preset + " " + petsc_options_in_use(); }
 
 }  // namespace
 
