@@ -294,4 +294,13 @@ TEST(PhysicsOptions, ListsOnlyResultChangingOptionsSetAwayFromTheirDefault) {
     ScopedOptions barrier("-softdeca_inversion_barrier 5e-2");
     EXPECT_EQ(physics_options(), "-softdeca_inversion_barrier 0.05");
   }
+  {
+    ScopedOptions stiffer("-softdeca_inversion_barrier 5e-2 -softdeca_inversion_barrier_stiffness 1e3");
+    EXPECT_EQ(physics_options(), "-softdeca_inversion_barrier 0.05 -softdeca_inversion_barrier_stiffness 1000");
+  }
+  {
+    // Without the barrier its stiffness acts on nothing: not a different physics.
+    ScopedOptions barrier_off("-softdeca_inversion_barrier_stiffness 1e3");
+    EXPECT_EQ(physics_options(), "");
+  }
 }
