@@ -255,13 +255,19 @@ std::vector<double> linear_fat_volumes(const HeadSolver& solver, const std::vect
   const lhm::HeadModel& h = solver.head();
   const RowMatX3d& X = h.tets.mesh.V;
   std::vector<double> volumes;
+  // The rig's own motion, fitted tightly (the jaw shapes' weight 100, the former fit of every
+  // shape): the activation's looser weight 3 for the other shapes leaves a share of the skin's
+  // motion to the detail layer, which is no rig figure (it took the demo's rig fat change from
+  // -0.23 % to -0.58 %, docs/fem-head.md).
+  ActivationOptions tight;
+  tight.skin_weight = tight.jaw_skin_weight;
   for (std::size_t b = 0; b < frames.size(); b += kBatch) {
     std::vector<RowMatX3d> skin, skull;
     for (std::size_t i = b; i < std::min(frames.size(), b + kBatch); ++i) {
       skin.push_back(lhm::linear_rig(h, frames[i].weights) - h.skin.V);
       skull.push_back(skull_displacements(h, solver.skull(), frames[i].weights));
     }
-    for (const RowMatX3d& u : extend_skin_displacements(h, skin, skull, {}, &solver.skull()))
+    for (const RowMatX3d& u : extend_skin_displacements(h, skin, skull, tight, &solver.skull()))
       volumes.push_back(solver.fat_volume(X + u));
   }
   return volumes;
@@ -327,6 +333,7 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   const double rest_skin = enclosed_volume(model.skin);
   Json frames = Json::array();
   bool all_converged = true, all_valid = true;
+  bool all_skin_kept = true, all_fat_kept = true;  // |dV_FEM| < |dV_rig| on every frame (skin; fat)
   int newton = 0, cutbacks = 0, load_steps = 0;
   double residual = 0.0, min_det = INFINITY, assembly = 0.0, linear_solve = 0.0, solve_seconds = 0.0;
   std::string reason, first_invalid;
@@ -383,6 +390,21 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     lin.V = r.linear;
     j["skin_volume_change_percent"] = percent_change(enclosed_volume(skin), rest_skin);
     j["linear_skin_volume_change_percent"] = percent_change(enclosed_volume(lin), rest_skin);
+    TriMesh embedded = model.skin;  // the FEM skin alone (without the detail layer)
+    embedded.V = r.embedded;
+    j["embedded_skin_volume_change_percent"] = percent_change(enclosed_volume(embedded), rest_skin);
+    // Issue 9 item 3's goal per frame: the FEM changes the volume less than the linear rig
+    // (equal only at rest, where both are 0).
+    const bool skin_kept = std::abs(j["skin_volume_change_percent"].get<double>()) <=
+                           std::abs(j["linear_skin_volume_change_percent"].get<double>());
+    j["skin_volume_within_rig"] = skin_kept;
+    all_skin_kept = all_skin_kept && skin_kept;
+    if (sc.linear_fat_volume) {
+      const bool fat_kept = std::abs(j["fat_volume_change_percent"].get<double>()) <=
+                            std::abs(j["linear_fat_volume_change_percent"].get<double>());
+      j["fat_volume_within_rig"] = fat_kept;
+      all_fat_kept = all_fat_kept && fat_kept;
+    }
     const Eigen::VectorXd disp = (r.skin - model.skin.V).rowwise().norm();
     const Eigen::VectorXd to_lin = (r.skin - r.linear).rowwise().norm();
     const Eigen::VectorXd rest_to_lin = (model.skin.V - r.linear).rowwise().norm();
@@ -442,10 +464,12 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
   summary["residual_norm"] = residual;
   summary["min_det_F"] = min_det;
   for (const char* k : {"inverted_tets", "fat_volume_change_percent", "linear_fat_volume_change_percent", "skin_volume_change_percent",
-                        "linear_skin_volume_change_percent", "max_displacement_mm", "mean_distance_to_linear_mm",
+                        "linear_skin_volume_change_percent", "embedded_skin_volume_change_percent", "max_displacement_mm", "mean_distance_to_linear_mm",
                         "max_distance_to_linear_mm", "mean_distance_rest_to_linear_mm", "rig_share",
                         "rig_share_without_detail", "skin_detail"})
     if (frames.back().contains(k)) summary[k] = frames.back()[k];
+  summary["skin_volume_within_rig"] = all_skin_kept;  // every frame
+  if (sc.linear_fat_volume) summary["fat_volume_within_rig"] = all_fat_kept;
   summary["linear_fat_volume"] = sc.linear_fat_volume;  // [head] linear_fat_volume: the figure above and its cost
   summary["linear_fat_volume_seconds"] = linear_fat_seconds;
   summary["intersection_checks"] = {{"lips", contact_on}, {"eyelids", eyelids_on}};  // per frame, CGAL

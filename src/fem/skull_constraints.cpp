@@ -10,8 +10,21 @@
 
 #include "core/error.hpp"
 #include "fem/jaw.hpp"
+#include "fem/petsc_util.hpp"
 
 namespace softdeca::fem {
+
+double default_lip_release() {
+  PetscBool initialized = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscInitialized(&initialized));
+  if (!initialized) return kDefaultLipRelease;
+  PetscReal mm = kDefaultLipRelease;
+  PetscBool set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetReal(nullptr, nullptr, "-softdeca_lip_release", &mm, &set));
+  if (set && !(mm >= 0.0 && std::isfinite(mm)))
+    throw InputError("options", "-softdeca_lip_release", "expected a finite release >= 0 mm (0: off), got " + std::to_string(mm));
+  return set ? static_cast<double>(mm) : kDefaultLipRelease;
+}
 
 const char* seam_metric_name(SeamMetric m) { return m == SeamMetric::kEuclidean ? "euclidean" : "wrap_edges"; }
 

@@ -68,8 +68,16 @@ struct SkullConstraintOptions {
 /// The lips' drum release of a closed mouth since physics version 5 (mm; docs/fem-head.md).
 inline constexpr double kDefaultLipRelease = 22.0;
 
-/// The release in mm that `o` asks for: its lip_release, or kDefaultLipRelease when unset.
-inline double lip_release_mm(const SkullConstraintOptions& o) { return o.lip_release.value_or(kDefaultLipRelease); }
+/// The release of an unset lip_release: the PETSc option -softdeca_lip_release MM where given
+/// (>= 0, finite, else an InputError naming it; read only once PETSc is initialised), else
+/// kDefaultLipRelease. Result-changing (physics_options.cpp): it sets where the drum is held
+/// (docs/fem-head.md, "Isochoric targets: volume against the rig").
+double default_lip_release();
+
+/// The release in mm that `o` asks for: its lip_release, or default_lip_release() when unset.
+inline double lip_release_mm(const SkullConstraintOptions& o) {
+  return o.lip_release ? *o.lip_release : default_lip_release();
+}
 
 struct SkullConstraints {
   Eigen::VectorXi node_class;    ///< #N effective NodeClass (kFreeNode, kCraniumNode, kMandibleNode)

@@ -4,9 +4,11 @@
 // landmarks keeps its wrap, and freeing the drum under the mouth lets the harmonic extension of mouthSmileLeft
 // carry more of the rig's skin motion (the clamped drum held the deep lip skin still).
 #include <gtest/gtest.h>
+#include <petscsys.h>
 
 #include <algorithm>
 #include <limits>
+#include <string>
 
 #include "core/error.hpp"
 #include "fem/activation.hpp"
@@ -125,4 +127,34 @@ TEST(LipRelease, RaisesTheShareOfTheSmileTheExtensionCarries) {
   const double released = extension_share(m, build_skull_constraints(m, on));
   std::printf("mouthSmileLeft extension share at L3-K1: clamped drum %.3f, released %.3f\n", clamped, released);
   EXPECT_GT(released, clamped + 0.05);
+}
+
+// -softdeca_lip_release MM sets the release of a scene that leaves lip_release unset (the
+// candidate default of docs/fem-head.md, "Isochoric targets: volume against the rig"): the same
+// nodes as the explicit value, an explicit value wins over it, and a bad value is an input error
+// naming the option.
+TEST(LipRelease, PetscOptionSetsTheUnsetRelease) {
+  PetscSession petsc;
+  const lhm::HeadModel& m = small_template();
+  SkullConstraintOptions explicit_18;
+  explicit_18.lip_release = 18.0;
+  const int at_18 = build_skull_constraints(m, explicit_18).lip_released_nodes;
+  EXPECT_EQ(default_lip_release(), kDefaultLipRelease);
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-softdeca_lip_release", "18"), 0);
+  EXPECT_EQ(default_lip_release(), 18.0);
+  const SkullConstraints unset = build_skull_constraints(m);
+  EXPECT_EQ(unset.lip_released_nodes, at_18);
+  EXPECT_EQ(unset.node_class, build_skull_constraints(m, explicit_18).node_class);
+  SkullConstraintOptions explicit_22;
+  explicit_22.lip_release = kRelease;
+  EXPECT_GT(build_skull_constraints(m, explicit_22).lip_released_nodes, at_18);  // the scene's value wins
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-softdeca_lip_release", "-1"), 0);
+  try {
+    build_skull_constraints(m);
+    ADD_FAILURE() << "-softdeca_lip_release -1 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("-softdeca_lip_release"), std::string::npos) << e.what();
+  }
+  ASSERT_EQ(PetscOptionsClearValue(nullptr, "-softdeca_lip_release"), 0);
+  EXPECT_EQ(build_skull_constraints(m).lip_released_nodes, build_skull_constraints(m, explicit_22).lip_released_nodes);
 }
