@@ -156,5 +156,7 @@ TEST(LipRelease, PetscOptionSetsTheUnsetRelease) {
     EXPECT_NE(std::string(e.what()).find("-softdeca_lip_release"), std::string::npos) << e.what();
   }
   ASSERT_EQ(PetscOptionsClearValue(nullptr, "-softdeca_lip_release"), 0);
-  EXPECT_EQ(build_skull_constraints(m).lip_released_nodes, build_skull_constraints(m, explicit_22).lip_released_nodes);
+  SkullConstraintOptions by_default;
+  by_default.lip_release = kDefaultLipRelease;
+  EXPECT_EQ(build_skull_constraints(m).lip_released_nodes, build_skull_constraints(m, by_default).lip_released_nodes);
 }
