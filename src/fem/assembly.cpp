@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -145,6 +147,7 @@ Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), 
     if (!touches && !counts) continue;
     if (touches) assembled_.push_back(static_cast<int>(my_tets_.size()));
     if (counts) counted_.push_back(static_cast<int>(my_tets_.size()));
+    tet_role_.push_back(static_cast<std::uint8_t>((touches ? kAssembledTet : 0) | (counts ? kCountedTet : 0)));
     my_tets_.push_back(t);
     for (int a = 0; a < 4; ++a) needed[m.T(t, a)] = 1;
   }
@@ -167,6 +170,11 @@ Assembler::Assembler(const ElasticModel& model, MPI_Comm comm) : model_(model), 
     for (int d : set.dofs) constrained_.at(d) = 1;
   for (int n = 0; n < nV; ++n)
     if (orphan[n]) constrained_[3 * n] = constrained_[3 * n + 1] = constrained_[3 * n + 2] = 1;
+  constrained_mask_.assign(my_tets_.size(), 0);
+  for (std::size_t lt = 0; lt < my_tets_.size(); ++lt)
+    for (int a = 0; a < 4; ++a)
+      for (int k = 0; k < 3; ++k)
+        if (constrained_[3 * m.T(my_tets_[lt], a) + k]) constrained_mask_[lt] |= static_cast<std::uint16_t>(1u << (3 * a + k));
 
   // Diagonal for constrained rows: a typical element stiffness (lambda + 2 mu) h, for conditioning
   // (materials at construction; fixed afterwards so every solve sees the same matrix pattern).
@@ -261,6 +269,22 @@ void Assembler::localize(Vec u) {
     }
   }
   SOFTDECA_PETSC(VecRestoreArrayRead(u_local_, &a));
+  refresh_transformed_shapes();
+}
+
+void Assembler::refresh_transformed_shapes() {
+  if (model_.rest_transform.empty()) return;
+  const std::size_t n = my_tets_.size();
+  if (transformed_shapes_.size() != n) {
+    transformed_shapes_.assign(n, TetShape{});
+    transformed_from_.assign(n, Mat3::Constant(std::numeric_limits<double>::quiet_NaN()));
+  }
+  for (std::size_t lt = 0; lt < n; ++lt) {
+    const Mat3& A = model_.rest_transform[my_tets_[lt]];
+    if (std::memcmp(A.data(), transformed_from_[lt].data(), sizeof(double) * 9) == 0) continue;
+    transformed_shapes_[lt] = p1_shape_transformed(shapes_[lt], A);
+    transformed_from_[lt] = A;
+  }
 }
 
 Mat34 Assembler::element_positions(int lt) const {
@@ -270,9 +294,10 @@ Mat34 Assembler::element_positions(int lt) const {
   return x;
 }
 
-TetShape Assembler::shape(int lt) const {
+// Valid after localize() (which refreshes the transformed shapes).
+const TetShape& Assembler::shape(int lt) const {
   if (model_.rest_transform.empty()) return shapes_[lt];
-  return p1_shape_transformed(shapes_[lt], model_.rest_transform[my_tets_[lt]]);
+  return transformed_shapes_[lt];
 }
 
 bool Assembler::has_inertia_term() const {
@@ -310,6 +335,20 @@ void Assembler::add_damping_term(int lt, const Mat34& x, int needs, ElementEval&
   if (needs & kTangent) ev.hessian += w * D;
 }
 
+// The owned nodes' part of the energy after the elements': minus the external forces' work, plus
+// the inertia term.
+double Assembler::finish_energy(double local) const {
+  if (model_.external_force.size() == model_.num_dofs()) {
+    for (int p = owned_begin_; p < owned_end_; ++p) {
+      const int n = petsc_to_node_[p];
+      const int li = node_to_local_[n];
+      for (int k = 0; k < 3; ++k)
+        local -= model_.external_force[3 * n + k] * (x_local_[3 * li + k] - model_.mesh.V(n, k));
+    }
+  }
+  return local + inertia_energy();
+}
+
 double Assembler::inertia_energy() const {
   if (!has_inertia_term()) return 0.0;
   double e = 0.0;
@@ -340,15 +379,7 @@ bool Assembler::energy(Vec u, double* E) {
       local += ev.energy;
     }
   });
-  if (model_.external_force.size() == model_.num_dofs()) {
-    for (int p = owned_begin_; p < owned_end_; ++p) {
-      const int n = petsc_to_node_[p];
-      const int li = node_to_local_[n];
-      for (int k = 0; k < 3; ++k)
-        local -= model_.external_force[3 * n + k] * (x_local_[3 * li + k] - model_.mesh.V(n, k));
-    }
-  }
-  local += inertia_energy();
+  local = finish_energy(local);
   std::string term_error;
   if (!add_node_term(&local, nullptr, nullptr, &term_error)) local = std::numeric_limits<double>::infinity();
   const std::string error = element_error.empty() ? term_error : element_error;
@@ -403,6 +434,15 @@ bool Assembler::gradient(Vec u, Vec g) {
     SOFTDECA_PETSC(VecAssemblyBegin(g));
     SOFTDECA_PETSC(VecAssemblyEnd(g));
   }
+  finish_gradient(g, ok);
+  times_.assembly += timer.seconds();
+  return collective_ok(ok == 1, error, comm_);
+}
+
+// The owned rows of g after the elements' (and the node-set term's) parts: zero at constrained
+// DOFs, minus the external forces, plus the inertia term; ok = 0 where an entry is not finite.
+void Assembler::finish_gradient(Vec g, int& ok) const {
+  PetscScalar* a = nullptr;
   SOFTDECA_PETSC(VecGetArray(g, &a));
   const bool have_f = model_.external_force.size() == model_.num_dofs();
   const bool have_q = has_inertia_term();
@@ -419,8 +459,48 @@ bool Assembler::gradient(Vec u, Vec g) {
     }
   }
   SOFTDECA_PETSC(VecRestoreArray(g, &a));
+}
+
+// One element pass for both (energy() and gradient() each localize and evaluate every tet): the
+// same element values summed in the same order, so bitwise energy()'s E and gradient()'s g.
+bool Assembler::energy_and_gradient(Vec u, double* E, Vec g, bool* gradient_ok) {
+  if (model_.node_term) throw std::logic_error("Assembler::energy_and_gradient: not with a node-set term");
+  Timer timer;
+  localize(u);
+  SOFTDECA_PETSC(VecZeroEntries(g));
+  double local = 0.0;
+  int ok = 1;
+  ElementEval ev;
+  const bool damped = has_damping_term();
+  PetscScalar* a = nullptr;
+  SOFTDECA_PETSC(VecGetArray(g, &a));
+  const std::string error = run_elements([&] {
+    for (std::size_t lt = 0; lt < my_tets_.size(); ++lt) {
+      const int t = my_tets_[lt];
+      const Mat34 x = element_positions(static_cast<int>(lt));
+      const bool finite =
+          p1_element_eval(*model_.materials[model_.tet_material[t]], shape(static_cast<int>(lt)), x, kEnergy | kStress, false, ev);
+      if (damped) add_damping_term(static_cast<int>(lt), x, finite ? kEnergy | kStress : kEnergy, ev);
+      if (tet_role_[lt] & kCountedTet) local += ev.energy;
+      if (!(tet_role_[lt] & kAssembledTet)) continue;
+      if (!finite) {
+        ok = 0;
+        continue;
+      }
+      add_owned(a, static_cast<int>(lt), ev.gradient, false);
+    }
+  });
+  SOFTDECA_PETSC(VecRestoreArray(g, &a));
+  local = finish_energy(local);
+  finish_gradient(g, ok);
+  const double mine[3] = {local, error.empty() ? 0.0 : 1.0, ok == 1 ? 0.0 : 1.0};
+  double all[3] = {0.0, 0.0, 0.0};
+  MPI_Allreduce(mine, all, 3, MPI_DOUBLE, MPI_SUM, comm_);
   times_.assembly += timer.seconds();
-  return collective_ok(ok == 1, error, comm_);
+  if (all[1] > 0.0) throw std::runtime_error(error.empty() ? "assembly: exception on another rank" : error);
+  *E = all[0];
+  *gradient_ok = all[2] == 0.0;
+  return std::isfinite(*E);
 }
 
 void Assembler::csr_parts(Mat* diag, Mat* offdiag) const {
@@ -518,11 +598,11 @@ bool Assembler::constrained_element_tangent(int lt, ElementEval& ev) const {
   if (!p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), x, kTangent, model_.project_psd, ev))
     return false;
   if (has_damping_term()) add_damping_term(lt, x, kTangent, ev);
-  for (int a = 0; a < 4; ++a)
-    for (int k = 0; k < 3; ++k)
-      if (constrained_[3 * model_.mesh.T(t, a) + k]) {
-        ev.hessian.row(3 * a + k).setZero();
-        ev.hessian.col(3 * a + k).setZero();
+  if (const std::uint16_t mask = constrained_mask_[lt])
+    for (int i = 0; i < 12; ++i)
+      if (mask & (1u << i)) {
+        ev.hessian.row(i).setZero();
+        ev.hessian.col(i).setZero();
       }
   return ev.hessian.allFinite();
 }

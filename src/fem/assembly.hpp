@@ -22,6 +22,7 @@
 #include <mpi.h>
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <map>
 #include <string>
 #include <utility>
@@ -63,6 +64,9 @@ class Assembler {
   bool energy(Vec u, double* E);
   /// g = dE/du with zeros at constrained DOFs. Returns false if non-finite.
   bool gradient(Vec u, Vec g);
+  /// energy() and gradient() in one element pass (bitwise their values): E(u) into *E (returns
+  /// false if non-finite), g, and *gradient_ok = whether g is finite. Not with a node-set term.
+  bool energy_and_gradient(Vec u, double* E, Vec g, bool* gradient_ok);
   /// H = d2E/du2 (constrained rows/columns replaced by the scaled identity). False if non-finite.
   bool hessian(Vec u, Mat H);
 
@@ -110,7 +114,10 @@ class Assembler {
  private:
   void localize(Vec u);  // u -> x_local_ (positions of the nodes this rank touches)
   Mat34 element_positions(int local_tet) const;
-  TetShape shape(int tet) const;
+  const TetShape& shape(int local_tet) const;
+  double finish_energy(double local) const;
+  void finish_gradient(Vec g, int& ok) const;
+  void refresh_transformed_shapes();  // the rest-transformed shapes of every tet whose A_e changed
 
   const ElasticModel& model_;
   MPI_Comm comm_;
@@ -121,10 +128,18 @@ class Assembler {
   std::vector<int> my_tets_;              // model tet ids this rank evaluates (ascending): local tet lt
   std::vector<int> assembled_;            // local tets touching an owned node (gradient, Hessian)
   std::vector<int> counted_;              // local tets counted here once (energy, det F, fields)
+  static constexpr std::uint8_t kAssembledTet = 1, kCountedTet = 2;
+  std::vector<std::uint8_t> tet_role_;    // per my tet: kAssembledTet | kCountedTet
   std::vector<int> local_nodes_;          // model node ids whose positions this rank needs
   std::vector<int> node_to_local_;        // model node -> index in local_nodes_ or -1
   std::vector<TetShape> shapes_;          // per my tet, reference shape
+  // Per my tet, the shape with its rest transform A_e (Dm^-1 A^-1, V det A) and the A_e it was
+  // computed from (compared bitwise at every localize(): an effect may change A_e between any
+  // two evaluations, and the inverse and determinant cost more than the comparison).
+  std::vector<TetShape> transformed_shapes_;
+  std::vector<Mat3> transformed_from_;
   std::vector<char> constrained_;         // per model DOF
+  std::vector<std::uint16_t> constrained_mask_;  // per my tet: bit 3a+k set where DOF k of node a is constrained
   Eigen::VectorXd x_local_;               // 3 * #local_nodes current positions
   double dirichlet_diagonal_ = 1.0;
   VecHandle u_local_;                     // sequential, 3 * #local_nodes

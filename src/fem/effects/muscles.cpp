@@ -69,41 +69,55 @@ Vec6 pack(const Eigen::Matrix3d& M) {
   return v;
 }
 
-/// Eigen-decomposition L = Q diag(lambda) Q^T of a returned target, kept when it is exactly the
-/// one sym_exp(L) would solve for (the target left unchanged by P).
+/// Eigen-decomposition L = Q diag(lambda) Q^T of a blended log-stretch, then of its target
+/// (plausible_target), for exp(s L) without another eigen-solve (Muscles::apply).
 struct TargetEigen {
-  Eigen::Matrix3d Q;
-  Eigen::Vector3d lambda;
+  Eigen::Matrix3d Q = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d lambda = Eigen::Vector3d::Zero();
   bool valid = false;
 };
 
 /// The projection P of the file comment: trace-free (Q(L)) and scaled into [-log hi, log hi]
 /// (isochoric), or eigenvalues clamped to [log lo, log hi]. lo < 1 < hi. thickness: the unit
-/// direction n of Q "thickness", or null for "deviatoric".
+/// direction n of Q "thickness", or null for "deviatoric". eig: on entry L's decomposition where
+/// known (valid; the blend's, from the polar stretch), on return the target's. Q "deviatoric",
+/// the clamp and the scale keep L's eigenvectors, so only Q "thickness" and an unknown
+/// decomposition solve a 3x3 eigen-problem.
 Vec6 plausible_target(Vec6 L, bool isochoric, const Eigen::Vector3d* thickness, double lo, double hi,
                       TargetEigen& eig) {
+  bool known = eig.valid;
   eig.valid = false;
   if (isochoric) {
     const double trace = L.head<3>().sum();
-    if (thickness) L -= trace * pack(*thickness * thickness->transpose());
-    else L.head<3>().array() -= trace / 3.0;
+    if (thickness) {
+      L -= trace * pack(*thickness * thickness->transpose());
+      known = false;
+    } else {
+      L.head<3>().array() -= trace / 3.0;
+      eig.lambda.array() -= trace / 3.0;
+    }
   }
   if (L.isZero(0.0)) return L;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(unpack(L));
-  const Eigen::Vector3d e = es.eigenvalues();
-  bool unchanged;
+  if (!known) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(unpack(L));
+    eig.Q = es.eigenvectors();
+    eig.lambda = es.eigenvalues();
+  }
+  const Eigen::Vector3d e = eig.lambda;
   Vec6 target;
   if (isochoric) {
     const double limit = std::min(-std::log(lo), std::log(hi));
     const double largest = e.cwiseAbs().maxCoeff();
-    unchanged = !(largest > limit);
+    const bool unchanged = !(largest > limit);
     target = unchanged ? L : Vec6(L * (limit / largest));
+    if (!unchanged) eig.lambda = e * (limit / largest);
   } else {
     const Eigen::Vector3d c = e.cwiseMax(std::log(lo)).cwiseMin(std::log(hi));
-    unchanged = (c == e);
-    target = unchanged ? L : pack(es.eigenvectors() * c.asDiagonal() * es.eigenvectors().transpose());
+    const bool unchanged = (c == e);
+    target = unchanged ? L : pack(eig.Q * c.asDiagonal() * eig.Q.transpose());
+    eig.lambda = c;
   }
-  if (unchanged) eig = {es.eigenvectors(), e, true};
+  eig.valid = true;
   return target;
 }
 
@@ -193,6 +207,14 @@ class Muscles : public HeadEffect {
     }
     from_extension_ = blend_from_extension();
     if (!from_extension_) return;
+    rest_Dm_inv_.resize(static_cast<std::size_t>(M));
+    const RowMatX3d& X = p.head.tets.mesh.V;
+    for (Eigen::Index m = 0; m < M; ++m) {
+      const Eigen::RowVector4i t = p.head.tets.mesh.T.row(data_.targeted_tets[m]);
+      Eigen::Matrix3d Dm;
+      for (int a = 0; a < 3; ++a) Dm.col(a) = (X.row(t[a + 1]) - X.row(t[0])).transpose();
+      rest_Dm_inv_[static_cast<std::size_t>(m)] = Dm.inverse();
+    }
     shape_norm_.resize(M, 52);
     for (int i = 0; i < 52; ++i)
       for (Eigen::Index m = 0; m < M; ++m) shape_norm_(m, i) = frobenius(data_.log_stretch[i].row(m).transpose());
@@ -200,7 +222,10 @@ class Muscles : public HeadEffect {
   }
   // "extension" blend of the file comment into blended_log_: per targeted tet F = Ds Dm^-1 of
   // the blended extension, L~ = log polar_stretch(F) (clamped), inverted tets filled from their
-  // neighbours, then L = L~ min(1, max_i |w_i| |log S_i|_F / |L~|_F).
+  // neighbours, then L = L~ min(1, max_i |w_i| |log S_i|_F / |L~|_F). L~ is formed from the one
+  // eigen-solve of F^T F (log S = Q diag(log clamp(sqrt sigma)) Q^T; the same matrix as
+  // sym_log(polar_stretch(F)) to rounding, one eigen-solve instead of two), and that
+  // decomposition is kept in target_eigen_ for the projection and exp of begin_sample/apply.
   void blend_extension(const HeadProblem& p, const std::array<double, 52>& w) {
     const RowMatX3d u = data_.blend_extensions(w);
     const RowMatX3d& X = p.head.tets.mesh.V;
@@ -210,27 +235,36 @@ class Muscles : public HeadEffect {
     std::vector<char> valid(static_cast<std::size_t>(M), 1);
     for (Eigen::Index m = 0; m < M; ++m) {
       const Eigen::RowVector4i t = T.row(data_.targeted_tets[m]);
-      Eigen::Matrix3d Dm, Ds;
-      for (int a = 0; a < 3; ++a) {
-        Dm.col(a) = (X.row(t[a + 1]) - X.row(t[0])).transpose();
-        Ds.col(a) = Dm.col(a) + (u.row(t[a + 1]) - u.row(t[0])).transpose();
-      }
-      const Eigen::Matrix3d F = Ds * Dm.inverse();
+      Eigen::Matrix3d Ds;
+      for (int a = 0; a < 3; ++a)
+        Ds.col(a) = (X.row(t[a + 1]) - X.row(t[0])).transpose() + (u.row(t[a + 1]) - u.row(t[0])).transpose();
+      const Eigen::Matrix3d F = Ds * rest_Dm_inv_[static_cast<std::size_t>(m)];
+      TargetEigen& eig = target_eigen_[static_cast<std::size_t>(m)];
+      eig.valid = false;
       if (!(F.determinant() > 0.0)) {
         valid[static_cast<std::size_t>(m)] = 0;
         continue;
       }
-      blended_log_.row(m) = sym_log(polar_stretch(F, range.min_stretch, range.max_stretch)).transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(F.transpose() * F);
+      const Eigen::Vector3d stretch =
+          es.eigenvalues().cwiseMax(0.0).cwiseSqrt().cwiseMax(range.min_stretch).cwiseMin(range.max_stretch);
+      eig = {es.eigenvectors(), stretch.array().log(), true};
+      blended_log_.row(m) = pack(eig.Q * eig.lambda.asDiagonal() * eig.Q.transpose()).transpose();
     }
     fill_from_neighbours(blended_log_, valid, neighbours_);
+    // max_i |w_i| |log S_im|_F, column by column over the shapes with a weight (shape_norm_ is
+    // column-major; the shapes without one add 0 to a max over non-negative terms).
+    Eigen::VectorXd strongest = Eigen::VectorXd::Zero(M);
+    for (int i = 0; i < 52; ++i)
+      if (w[i] != 0.0) strongest = strongest.cwiseMax(std::abs(w[i]) * shape_norm_.col(i));
     bounded_tets_ = 0;
     for (Eigen::Index m = 0; m < M; ++m) {
-      double strongest = 0.0;
-      for (int i = 0; i < 52; ++i) strongest = std::max(strongest, std::abs(w[i]) * shape_norm_(m, i));
       const double norm = frobenius(blended_log_.row(m).transpose());
-      // The tolerance keeps a single shape at weight 1 bitwise (its L~ is its stored target).
-      if (norm > strongest * (1.0 + 1e-12)) {
-        blended_log_.row(m) *= strongest / norm;
+      // The tolerance keeps a single shape at weight 1 unbounded (its L~ is its stored target
+      // to rounding).
+      if (norm > strongest[m] * (1.0 + 1e-12)) {
+        blended_log_.row(m) *= strongest[m] / norm;
+        target_eigen_[static_cast<std::size_t>(m)].lambda *= strongest[m] / norm;
         ++bounded_tets_;
       }
     }
@@ -246,26 +280,29 @@ class Muscles : public HeadEffect {
     const bool along_thickness = projection == "thickness" && !thickness_.empty();
     const Eigen::Index M = data_.targeted_tets.size();
     blended_log_ = RowMatX6d::Zero(M, 6);
-    target_eigen_.resize(static_cast<std::size_t>(M));
+    target_eigen_.assign(static_cast<std::size_t>(M), TargetEigen{});  // valid = false: not known
     if (from_extension_) blend_extension(p, s.weights);
     else
       for (int i = 0; i < 52; ++i)
         if (s.weights[i] != 0.0) blended_log_ += s.weights[i] * data_.log_stretch[i];
     const ActivationOptions range;
     for (Eigen::Index m = 0; m < M; ++m) {
-      if (in_fat_[m]) blended_log_.row(m) *= f;
-      if (!inside_share_.empty()) blended_log_.row(m) *= inside_share_[static_cast<std::size_t>(m)];
+      TargetEigen& eig = target_eigen_[static_cast<std::size_t>(m)];
+      if (in_fat_[m]) blended_log_.row(m) *= f, eig.lambda *= f;
+      if (!inside_share_.empty()) {
+        blended_log_.row(m) *= inside_share_[static_cast<std::size_t>(m)];
+        eig.lambda *= inside_share_[static_cast<std::size_t>(m)];
+      }
       const bool isochoric = in_fat_[m] ? s.materials.isochoric_fat : s.materials.isochoric_muscle;
       const Eigen::Vector3d* n = along_thickness ? &thickness_[static_cast<std::size_t>(m)] : nullptr;
-      blended_log_.row(m) = plausible_target(blended_log_.row(m).transpose(), isochoric, n, range.min_stretch,
-                                             range.max_stretch, target_eigen_[static_cast<std::size_t>(m)])
-                                .transpose();
+      blended_log_.row(m) =
+          plausible_target(blended_log_.row(m).transpose(), isochoric, n, range.min_stretch, range.max_stretch, eig)
+              .transpose();
     }
   }
-  // Multiplies A_e into the rest transform (identity unless another effect wrote one). At
-  // s a = 1 (the warm start's single load step, no paralysis) L is the target itself, whose
-  // eigen-decomposition begin_sample kept: exp from it is bitwise sym_exp(L), one 3x3 eigen-solve
-  // per tet fewer.
+  // Multiplies A_e into the rest transform (identity unless another effect wrote one):
+  // exp(s a L) = Q diag(exp(s a lambda)) Q^T from the target's decomposition L = Q diag(lambda)
+  // Q^T that begin_sample kept (plausible_target), no 3x3 eigen-solve per tet and load step.
   void apply(double s, HeadProblem& p) override {
     for (Eigen::Index m = 0; m < blended_log_.rows(); ++m) {
       const double a = p.activation_scale.empty() ? 1.0 : p.activation_scale[data_.targeted_tets[m]];  // "paralysis"
@@ -273,7 +310,7 @@ class Muscles : public HeadEffect {
       if (L.isZero(0.0)) continue;
       const TargetEigen& eig = target_eigen_[static_cast<std::size_t>(m)];
       Mat3& A = p.model.rest_transform[data_.targeted_tets[m]];
-      A = (s * a == 1.0 && eig.valid ? sym_exp_of_eigen(eig.Q, eig.lambda) : sym_exp(L)) * A;
+      A = (eig.valid ? sym_exp_of_eigen(eig.Q, (s * a) * eig.lambda) : sym_exp(L)) * A;
     }
   }
   bool uses_rest_transform() const override { return true; }
@@ -301,6 +338,7 @@ class Muscles : public HeadEffect {
   long long outside_skin_tets_ = 0;             ///< targeted tets with inside_share_ < 1
   std::vector<TargetEigen> target_eigen_;  ///< per targeted tet: blended_log_'s decomposition where kept
   std::vector<Eigen::Vector3d> thickness_;  ///< per targeted tet: n of Q "thickness" (empty: not layered)
+  std::vector<Eigen::Matrix3d> rest_Dm_inv_;  ///< per targeted tet: Dm^-1 of the rest shape ("extension" only)
 };
 
 }  // namespace
