@@ -1,11 +1,29 @@
-// Model helpers: lumped gravity, dead-load tractions, tet orientation.
+// Model helpers: lumped gravity, dead-load tractions, tet orientation, the materials without
+// the inversion barrier.
 #include "fem/model.hpp"
 
 #include <cmath>
 
 #include "core/error.hpp"
+#include "fem/materials/registry.hpp"
 
 namespace softdeca::fem {
+
+bool has_inversion_barrier(const ElasticModel& model) {
+  for (const MaterialPtr& m : model.materials)
+    if (without_inversion_barrier(m) != m) return true;
+  return false;
+}
+
+WithoutInversionBarrier::WithoutInversionBarrier(ElasticModel& model) : model_(model) {
+  if (!has_inversion_barrier(model)) return;
+  with_barrier_ = model.materials;
+  for (MaterialPtr& m : model.materials) m = without_inversion_barrier(m);
+}
+
+WithoutInversionBarrier::~WithoutInversionBarrier() {
+  if (!with_barrier_.empty()) model_.materials = std::move(with_barrier_);
+}
 
 Eigen::VectorXd gravity_forces(const ElasticModel& model, const Eigen::Vector3d& g) {
   const TetMesh& m = model.mesh;

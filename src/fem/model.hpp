@@ -98,6 +98,27 @@ Eigen::VectorXd gravity_forces(const ElasticModel& model, const Eigen::Vector3d&
 /// third of t * area to each corner. Returns 3#V.
 Eigen::VectorXd traction_forces(const TetMesh& mesh, const RowMatX3i& faces, const Eigen::Vector3d& t);
 
+/// While alive, `model.materials` are the materials without the opt-in inversion barrier
+/// (materials/registry.hpp without_inversion_barrier); the destructor puts the barrier back. What
+/// for: the Newton stop test's reference residual (nonlinear_solver.cpp), which the barrier's
+/// forces at a start with nearly flat tets would inflate by orders of magnitude (L4-K2 jawOpen's
+/// partial warm start: 5.5e5 N against the stable neo-Hookean's 94.5 N), stopping Newton far from
+/// the equilibrium. Without the barrier in the model it changes nothing.
+class WithoutInversionBarrier {
+ public:
+  explicit WithoutInversionBarrier(ElasticModel& model);
+  ~WithoutInversionBarrier();
+  WithoutInversionBarrier(const WithoutInversionBarrier&) = delete;
+  WithoutInversionBarrier& operator=(const WithoutInversionBarrier&) = delete;
+
+ private:
+  ElasticModel& model_;
+  std::vector<MaterialPtr> with_barrier_;  ///< the model's own materials (empty: none had the barrier)
+};
+
+/// Whether any of the model's materials has the inversion barrier.
+bool has_inversion_barrier(const ElasticModel& model);
+
 /// Orients every tet positively (swaps two nodes if det < 0); throws InputError(source, "tets")
 /// naming the first degenerate tet (|V| <= tol * mean |V|).
 void orient_tets(TetMesh& mesh, const std::string& source, double tol = 1e-12);

@@ -11,7 +11,10 @@
 // Tolerances: SNES stops a load step when ||g||_2 < max(atol k L, rtol ||g_0||_2), g_0 the step's
 // first residual and k L the model's force scale (Assembler::force_scale(): mean element
 // stiffness times bounding-box diagonal), so atol is a displacement relative to the part's size
-// (SolveControls). Unless -snes_rtol / -snes_atol / -snes_max_it are given.
+// (SolveControls). Unless -snes_rtol / -snes_atol / -snes_max_it are given. With the opt-in
+// inversion barrier, ||g_0|| is the start's residual without the barrier (reference_residual):
+// the barrier's forces at a start with nearly flat tets would loosen the test by orders of
+// magnitude (docs/stability.md); without the barrier the test is the one above, unchanged.
 //
 // Every solve() is independent of the ones before it (a sample's result depends only on the
 // sample): it builds its own SNES (with its KSP and PC) and destroys it at the end, and starts
@@ -118,6 +121,8 @@ class NonlinearSolver {
   std::string admissible_start_problem(const Eigen::VectorXd& start);
   /// solve_from's solve from u_start_ (admissible, at load(1)'s loads).
   SolveStats solve_from_admissible(const SolveControls& controls, Timer& total, double assembly0);
+  /// ||g(u_)|| without the inversion barrier: the relative stop test's reference (NaN if not finite).
+  double reference_residual();
   /// The end of every solve: residual, det F, inverted tets and validity of u_, times.
   void finish(SolveStats& stats, double assembly0, double seconds);
   std::string linear_solver_ = "auto";  // preset of this solve (SolveControls::linear_solver)

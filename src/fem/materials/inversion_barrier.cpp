@@ -42,6 +42,7 @@ class WithInversionBarrier final : public Material {
         c_(b.stiffness * inner_->lame().mu) {}
 
   const std::string& name() const override { return name_; }
+  const MaterialPtr& inner() const { return inner_; }
   bool defined_for_inverted() const override { return inner_->defined_for_inverted(); }
   Lame lame() const override { return inner_->lame(); }
   double density() const override { return inner_->density(); }
@@ -107,6 +108,11 @@ InversionBarrier inversion_barrier_from_options() {
 MaterialPtr with_inversion_barrier(MaterialPtr inner, const InversionBarrier& b) {
   if (!(b.threshold > 0.0)) return inner;
   return std::make_shared<WithInversionBarrier>(std::move(inner), b);
+}
+
+MaterialPtr without_inversion_barrier(const MaterialPtr& m) {
+  const auto* barred = dynamic_cast<const WithInversionBarrier*>(m.get());
+  return barred ? barred->inner() : m;
 }
 
 }  // namespace softdeca::fem
