@@ -25,6 +25,14 @@ struct SolverContext {
   bool energy_known = false;
   double energy = 0.0;
   VecHandle energy_at;
+  // With remember_energy (and no node-set term): the objective callback computes the gradient in
+  // the same element pass (Assembler::energy_and_gradient) and the function callback returns it
+  // for a bitwise-equal iterate: bt evaluates the function at the point its accepted trial's
+  // objective was evaluated at. Off with -softdeca_gradient_with_objective 0.
+  bool gradient_with_energy = false;
+  bool gradient_known = false;
+  bool gradient_finite = false;
+  VecHandle gradient;
 };
 
 namespace {
@@ -53,7 +61,16 @@ PetscErrorCode objective_cb(SNES, Vec u, PetscReal* E, void* p) {
       }
     }
     double e = 0.0;
-    *E = ctx->assembler->energy(u, &e) ? e : PETSC_INFINITY;
+    ctx->gradient_known = false;
+    if (ctx->remember_energy && ctx->gradient_with_energy) {
+      if (!ctx->gradient) PetscCall(VecDuplicate(u, ctx->gradient.out()));
+      bool finite = false;
+      *E = ctx->assembler->energy_and_gradient(u, &e, ctx->gradient, &finite) ? e : PETSC_INFINITY;
+      ctx->gradient_finite = finite;
+      ctx->gradient_known = true;
+    } else {
+      *E = ctx->assembler->energy(u, &e) ? e : PETSC_INFINITY;
+    }
     if (ctx->remember_energy) {
       if (!ctx->energy_at) PetscCall(VecDuplicate(u, ctx->energy_at.out()));
       PetscCall(VecCopy(u, ctx->energy_at));
@@ -72,6 +89,15 @@ PetscErrorCode function_cb(SNES snes, Vec u, Vec g, void* p) {
   PetscFunctionBeginUser;
   Ctx* ctx = static_cast<Ctx*>(p);
   try {
+    if (ctx->gradient_known) {  // computed with the last objective, at energy_at
+      PetscBool same = PETSC_FALSE;
+      PetscCall(VecEqual(u, ctx->energy_at, &same));  // bitwise, all ranks
+      if (same) {
+        PetscCall(VecCopy(ctx->gradient, g));
+        if (!ctx->gradient_finite) PetscCall(SNESSetFunctionDomainError(snes));
+        PetscFunctionReturn(0);
+      }
+    }
     if (!ctx->assembler->gradient(u, g)) PetscCall(SNESSetFunctionDomainError(snes));
   } catch (const std::exception& e) {
     return callback_failed(ctx, "function", e.what());
@@ -168,6 +194,14 @@ bool remember_objective(const SolveControls& c) {
   PetscBool on = PETSC_TRUE, set = PETSC_FALSE;
   SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_remember_objective", &on, &set));
   return c.keep_warm_solver && on;
+}
+
+/// Whether the objective callback computes the gradient too (SolverContext::gradient_with_energy;
+/// with remember_objective), unless -softdeca_gradient_with_objective 0.
+bool gradient_with_objective() {
+  PetscBool on = PETSC_TRUE, set = PETSC_FALSE;
+  SOFTDECA_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-softdeca_gradient_with_objective", &on, &set));
+  return on == PETSC_TRUE;
 }
 
 /// Whether solve_from keeps its SNES (KSP, PC) for the next warm solve: asked for by the controls,
@@ -408,13 +442,22 @@ bool NonlinearSolver::run_snes(SNESHandle& snes, const char* type, const SolveCo
                                bool set_tolerances) {
   if (!snes) snes = make_snes(type);
   if (stats.ksp_pc.empty()) stats.ksp_pc = ksp_pc_text(snes);
-  if (set_tolerances && !tolerances_from_command_line())
-    SOFTDECA_PETSC(SNESSetTolerances(snes, abs_tol_, c.rtol, PETSC_DEFAULT, c.max_newton, 1000000));
+  if (set_tolerances && !tolerances_from_command_line()) {
+    if (has_inversion_barrier(model_)) {  // SNES's own rtol would take the barrier's forces at the start
+      const double g0 = reference_residual();
+      const double stop = std::isfinite(g0) ? std::max(abs_tol_, c.rtol * g0) : abs_tol_;
+      SOFTDECA_PETSC(SNESSetTolerances(snes, stop, 0.0, PETSC_DEFAULT, c.max_newton, 1000000));
+    } else {
+      SOFTDECA_PETSC(SNESSetTolerances(snes, abs_tol_, c.rtol, PETSC_DEFAULT, c.max_newton, 1000000));
+    }
+  }
   assembler_->apply_dirichlet(u_);
   const double assembly_before = assembler_->times().assembly;
   ctx_->error.clear();
   ctx_->energy_known = false;  // the loads or the tangent kind may have changed since the last SNESSolve
+  ctx_->gradient_known = false;
   ctx_->remember_energy = remember_objective(c);
+  ctx_->gradient_with_energy = gradient_with_objective() && !model_.node_term;
   Timer timer;
   const PetscErrorCode ierr = SNESSolve(snes, nullptr, u_);  // an error is a failed step, not a throw
   const double inside = timer.seconds();
@@ -707,14 +750,7 @@ bool NonlinearSolver::retry_projected_from_start(const SolveControls& controls, 
 // phase accepts no step (stalled), a phase ends in a PETSc error, or both budgets are spent; the
 // caller then takes the former retries (a projected solve from the start, ...).
 bool NonlinearSolver::solve_phased(const SolveControls& c, int phase, SolveStats& stats) {
-  double g0 = NAN;
-  {
-    const VecHandle g = assembler_->create_vector();
-    try {
-      if (assembler_->gradient(u_, g)) SOFTDECA_PETSC(VecNorm(g, NORM_2, &g0));
-    } catch (const std::exception&) {  // the SNES callback meets it again and fails the step
-    }
-  }
+  const double g0 = reference_residual();
   const double stop = std::isfinite(g0) ? std::max(abs_tol_, c.rtol * g0) : abs_tol_;
   const bool projected = model_.project_psd;
   int exact_left = c.max_newton, projected_left = c.max_newton;
@@ -757,6 +793,23 @@ bool NonlinearSolver::solve_phased(const SolveControls& c, int phase, SolveStats
   }
   last_iterations_ = stats.newton_iterations - iterations_before;  // the step's, for the step growth
   return ok;
+}
+
+// ||g(u_)||_2 without the opt-in inversion barrier (model.hpp WithoutInversionBarrier): the
+// reference of the relative stop test. The barrier's forces at a start with nearly flat tets are
+// no scale of the problem (L4-K2 jawOpen's partial warm start: 5.5e5 N with them, 94.5 N without;
+// Newton stopped 4.8 mm from the equilibrium, docs/stability.md). Without the barrier this is the
+// start's own residual, as before. NaN where it is not finite (the SNES callback meets that
+// again and fails the step).
+double NonlinearSolver::reference_residual() {
+  double g0 = NAN;
+  const WithoutInversionBarrier plain(model_);
+  const VecHandle g = assembler_->create_vector();
+  try {
+    if (assembler_->gradient(u_, g)) SOFTDECA_PETSC(VecNorm(g, NORM_2, &g0));
+  } catch (const std::exception&) {
+  }
+  return g0;
 }
 
 void NonlinearSolver::finish(SolveStats& stats, double assembly0, double seconds) {
