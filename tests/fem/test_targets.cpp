@@ -125,7 +125,8 @@ TEST(Targets, ThicknessProjectionKeepsTheStretchAlongTheLayers) {
 // extension sum_i w_i u_i, bounded per tet by its strongest weighted shape: a shape given twice
 // (two slots with the same skin motion, both at 1) targets about what the shape alone does, where
 // the sum of log-stretches ("sum", before) doubles it. A single shape at weight 1 keeps its target
-// bitwise; a bad option value is an InputError naming it.
+// to rounding (the extension's log-stretch comes from one eigen-solve of the blended F^T F, the
+// sum's from the cached log S_i); a bad option value is an InputError naming it.
 TEST(Targets, ExtensionBlendIsBoundedByTheStrongestShape) {
   PetscSession petsc;
   lhm::HeadModel m = test::sphere_head(2, 1);
@@ -149,7 +150,7 @@ TEST(Targets, ExtensionBlendIsBoundedByTheStrongestShape) {
   }
   const double sum_gap = (x[0][1] - x[0][0]).norm(), extension_gap = (x[1][1] - x[1][0]).norm();
   std::printf("|x(twice) - x(single)|: sum %.4f mm, extension %.4f mm\n", sum_gap, extension_gap);
-  EXPECT_EQ((x[1][0] - x[0][0]).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LT((x[1][0] - x[0][0]).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_GT(sum_gap, 0.0);
   EXPECT_LT(extension_gap, 0.2 * sum_gap);
   PetscOptionsSetValue(nullptr, "-softdeca_target_blend", "mean");
