@@ -33,6 +33,7 @@ constexpr PhysicsOption kPhysicsOptions[] = {
     {"-softdeca_target_inside_skin", Kind::kBool, "0"},      // effects/muscles.cpp
     {"-softdeca_activation_skin_weight", Kind::kReal, "3"},  // activation.cpp (ActivationOptions)
     {"-softdeca_activation_jaw_skin_weight", Kind::kReal, "100"},  // activation.cpp
+    {"-softdeca_lip_release", Kind::kReal, "18"},  // skull_constraints.cpp (an unset [skull] lip_release)
     {"-softdeca_inversion_barrier", Kind::kReal, "0"},             // materials/inversion_barrier.cpp
     {"-softdeca_inversion_barrier_stiffness", Kind::kReal, "100", "-softdeca_inversion_barrier"},
 };

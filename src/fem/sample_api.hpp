@@ -38,7 +38,11 @@ namespace softdeca::fem {
 ///    (ActivationOptions::skin_weight, was 100; the four jaw shapes keep 100): the extension no
 ///    longer folds thin muscle-layer tets at the mouth corners (L4-K2 mouthSmileLeft's rig share
 ///    0.760 -> 0.923; docs/fem-head.md): every frame with a non-jaw shape moves.
-inline constexpr int kPhysicsVersion = 6;
+/// 7: [skull] lip_release 22 -> 18 mm (kDefaultLipRelease): the released drum under the mouth
+///    slit sank into the wrap as the jaw opened, so the demo frame's skin lost more volume than
+///    the rig (issue 9 item 3: -0.605 % against -0.545 %; now -0.515 %); every sample moves a little
+///    (the smile's share 0.923 -> 0.927), jaw frames most (docs/fem-head.md).
+inline constexpr int kPhysicsVersion = 7;
 
 /// The PETSc options set in this process that change what a sample computes beyond the solver
 /// tolerance (not only how it is solved), each as "-name value" in the list's order, values

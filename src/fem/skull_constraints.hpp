@@ -32,7 +32,9 @@
 //      which slide over the teeth rather than being held by them; clamped, those nodes held the
 //      deep lip skin and the mouth corners still (mouthSmileLeft at L4-K2, FEM skin without the
 //      detail layer: 41 % of the rig's motion clamped, 64 % released with lip_release = 22;
-//      jawOpen 86 % -> 92 %). 22 mm by default since physics version 5 (with volumetric muscle
+//      jawOpen 86 % -> 92 %). 18 mm by default since physics version 7 (22 in versions 5-6: the
+//      outer ring 18-22 mm sank into the wrap as the jaw opened and the demo frame's skin lost more
+//      volume than the rig, docs/fem-head.md "Isochoric targets"; with volumetric muscle
 //      targets; with the former isochoric muscle targets and the skin detail layer the output
 //      smile got worse, 0.69 -> 0.65); it also removes the inverted tets in front of the mandible
 //      at L5-K1 jawOpen = 1 (docs/fem-head.md, "Seam"). Freed nodes (2, 3) leave the cranium/mandible sets before the
@@ -65,8 +67,9 @@ struct SkullConstraintOptions {
   std::optional<double> lip_release;
 };
 
-/// The lips' drum release of a closed mouth since physics version 5 (mm; docs/fem-head.md).
-inline constexpr double kDefaultLipRelease = 22.0;
+/// The lips' drum release of a closed mouth (mm; 22 in physics versions 5-6, 18 since 7: the
+/// outer ring held keeps the demo frame's skin volume, docs/fem-head.md).
+inline constexpr double kDefaultLipRelease = 18.0;
 
 /// The release of an unset lip_release: the PETSc option -softdeca_lip_release MM where given
 /// (>= 0, finite, else an InputError naming it; read only once PETSc is initialised), else

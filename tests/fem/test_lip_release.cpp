@@ -98,7 +98,10 @@ TEST(LipRelease, FreesTheSkullWrapNearTheLipLineAndNothingElse) {
   EXPECT_EQ(freed, near);
   EXPECT_EQ(released.lip_released_nodes, near);
   EXPECT_EQ(released.to_json()["lip_released_nodes"].get<int>(), near);
-  EXPECT_EQ(build_skull_constraints(m).lip_released_nodes, near);  // the default releases 22 mm
+  SkullConstraintOptions by_default;
+  by_default.lip_release = kDefaultLipRelease;
+  EXPECT_EQ(build_skull_constraints(m).lip_released_nodes, build_skull_constraints(m, by_default).lip_released_nodes);
+  EXPECT_EQ(kDefaultLipRelease, 18.0);  // physics version 7
 }
 
 TEST(LipRelease, BadValuesAreInputErrorsAndNoLandmarksNoRelease) {

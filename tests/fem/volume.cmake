@@ -2,7 +2,7 @@
 # frame at L4-K2 the FEM changes the fat's and the skin-enclosed volume less than the linear rig
 # (summary.json frames.N.skin_volume_within_rig / fat_volume_within_rig: |dV_FEM| < |dV_rig|),
 # and the smile keeps item 5's rig share >= 0.9 without the detail layer. Measured 2026-12-21
-# (lip_release 18): demo skin -0.515 % against -0.545 %, fat -0.114 % against -0.234 %, smile
+# (lip_release 18, the default since physics version 7; 22 fails): demo skin -0.515 % against -0.545 %, fat -0.114 % against -0.234 %, smile
 # 0.927. About 16 s with the template build (its cache below the test's folder).
 set(_volume_out ${CMAKE_CURRENT_BINARY_DIR}/volume_demo)
 file(MAKE_DIRECTORY ${_volume_out})
