@@ -2,6 +2,8 @@
 # at level 3, one layer per tissue; the full set at production resolution is `softdeca study
 # stability`.
 softdeca_add_test(NAME fem_stability SOURCES test_stability.cpp LIBS softdeca_fem LABELS stability TIMEOUT 300)
+# The Newton stop test with the inversion barrier: its reference is the start's residual without it.
+softdeca_add_test(NAME fem_barrier_stop SOURCES test_barrier_stop.cpp LIBS softdeca_fem LABELS stability unit)
 # The study command: bad options exit 2 and write nothing; the quick set through the CLI.
 softdeca_add_cli_test(NAME cli_study_stability_bad_level
   ARGS study stability --out ${CMAKE_CURRENT_BINARY_DIR}/out_study_bad --level 9
