@@ -475,19 +475,19 @@ bool Assembler::energy_and_gradient(Vec u, double* E, Vec g, bool* gradient_ok) 
   PetscScalar* a = nullptr;
   SOFTDECA_PETSC(VecGetArray(g, &a));
   const std::string error = run_elements([&] {
-    for (std::size_t lt = 0; lt < my_tets_.size(); ++lt) {
+    for (int lt = 0; lt < static_cast<int>(my_tets_.size()); ++lt) {
       const int t = my_tets_[lt];
-      const Mat34 x = element_positions(static_cast<int>(lt));
+      const Mat34 x = element_positions(lt);
       const bool finite =
-          p1_element_eval(*model_.materials[model_.tet_material[t]], shape(static_cast<int>(lt)), x, kEnergy | kStress, false, ev);
-      if (damped) add_damping_term(static_cast<int>(lt), x, finite ? kEnergy | kStress : kEnergy, ev);
+          p1_element_eval(*model_.materials[model_.tet_material[t]], shape(lt), x, kEnergy | kStress, false, ev);
+      if (damped) add_damping_term(lt, x, finite ? kEnergy | kStress : kEnergy, ev);
       if (tet_role_[lt] & kCountedTet) local += ev.energy;
       if (!(tet_role_[lt] & kAssembledTet)) continue;
       if (!finite) {
         ok = 0;
         continue;
       }
-      add_owned(a, static_cast<int>(lt), ev.gradient, false);
+      add_owned(a, lt, ev.gradient, false);
     }
   });
   SOFTDECA_PETSC(VecRestoreArray(g, &a));

@@ -395,13 +395,14 @@ int run_head_scene(const toml::table& table, const std::filesystem::path& scene_
     j["embedded_skin_volume_change_percent"] = percent_change(enclosed_volume(embedded), rest_skin);
     // Issue 9 item 3's goal per frame: the FEM changes the volume less than the linear rig
     // (equal only at rest, where both are 0).
-    const bool skin_kept = std::abs(j["skin_volume_change_percent"].get<double>()) <=
-                           std::abs(j["linear_skin_volume_change_percent"].get<double>());
+    const auto within_rig = [&j](const char* fem, const char* rig) {
+      return std::abs(j[fem].get<double>()) <= std::abs(j[rig].get<double>());
+    };
+    const bool skin_kept = within_rig("skin_volume_change_percent", "linear_skin_volume_change_percent");
     j["skin_volume_within_rig"] = skin_kept;
     all_skin_kept = all_skin_kept && skin_kept;
     if (sc.linear_fat_volume) {
-      const bool fat_kept = std::abs(j["fat_volume_change_percent"].get<double>()) <=
-                            std::abs(j["linear_fat_volume_change_percent"].get<double>());
+      const bool fat_kept = within_rig("fat_volume_change_percent", "linear_fat_volume_change_percent");
       j["fat_volume_within_rig"] = fat_kept;
       all_fat_kept = all_fat_kept && fat_kept;
     }
